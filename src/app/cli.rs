@@ -1,0 +1,128 @@
+//! Command-line definitions only (clap derive). Validation beyond parsing happens in the
+//! command modules and in the core, where parameters enter.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Control-design toolbox for the pneumatic constant-force grinding end-effector.
+#[derive(Debug, Parser)]
+#[command(name = "pumpgrind", version, about, long_about = None)]
+pub struct Cli {
+    /// What to compute.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the effective parameter set (Tables 1 and 2) with units and provenance.
+    Params(ParamsArgs),
+    /// Transfer functions of the plant (Eq. 24–27) for one cylinder or all of Table 2.
+    Tf(TfArgs),
+    /// Valve flow functions and the balance-point linearisation K1..K4 (Eq. 12–18).
+    Linearize(LinearizeArgs),
+    /// Grinding-force setpoint from the grinding conditions (Eq. 1).
+    Force(ForceArgs),
+}
+
+/// Options every subcommand takes.
+#[derive(Debug, Args)]
+pub struct Common {
+    /// JSON file overriding any subset of the parameters (see `pumpgrind params --json`).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Model variant (see docs/model.md and NOTES.md errata 6–7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum VariantArg {
+    /// The equations as printed in the paper.
+    #[default]
+    Paper,
+    /// Errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring) applied.
+    Corrected,
+}
+
+/// Options of every subcommand that builds the plant.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// Model variant.
+    #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
+    pub variant: VariantArg,
+}
+
+/// `pumpgrind params`.
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind tf`.
+#[derive(Debug, Args)]
+pub struct TfArgs {
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "stroke",
+        conflicts_with = "all",
+        allow_negative_numbers = true
+    )]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        conflicts_with = "all",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+    /// All cylinders of Table 2, as one table.
+    #[arg(long)]
+    pub all: bool,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind linearize`.
+#[derive(Debug, Args)]
+pub struct LinearizeArgs {
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind force`.
+#[derive(Debug, Args)]
+pub struct ForceArgs {
+    /// Grinding (radial) depth f_r, mm.
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    pub depth_mm: f64,
+    /// Axial feed speed f_av, m/min.
+    #[arg(long, value_name = "M_PER_MIN", allow_negative_numbers = true)]
+    pub feed_m_min: f64,
+    /// Linear speed of workpiece rotation v_w, m/min.
+    #[arg(long, value_name = "M_PER_MIN", allow_negative_numbers = true)]
+    pub speed_m_min: f64,
+    /// Grinding ratio F_n/F_t in [1.5, 3]; without it, the whole range is printed.
+    #[arg(long, allow_negative_numbers = true)]
+    pub ratio: Option<f64>,
+    #[command(flatten)]
+    pub common: Common,
+}

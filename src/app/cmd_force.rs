@@ -1,0 +1,58 @@
+//! `pumpgrind force`: the grinding-force setpoint of Eq. 1.
+
+use std::fmt::Write as _;
+
+use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
+use serde_json::json;
+
+use super::cli::ForceArgs;
+use super::{json, params_file};
+
+pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
+    // The setpoint does not depend on the parameter set, but a bad --params file is still an
+    // error, as on every subcommand.
+    params_file::load(a.common.params.as_deref())?;
+    let c = Conditions {
+        depth_mm: a.depth_mm,
+        feed_m_min: a.feed_m_min,
+        speed_m_min: a.speed_m_min,
+    };
+    let s = setpoint(&c, a.ratio)?;
+    if a.common.json {
+        return json::to_string(&json!({
+            "conditions": {
+                "depth_mm": json::num(c.depth_mm),
+                "feed_m_min": json::num(c.feed_m_min),
+                "speed_m_min": json::num(c.speed_m_min),
+            },
+            "tangential_n": json::num(s.tangential_n),
+            "ratio": {"min": json::num(s.ratio.0), "max": json::num(s.ratio.1)},
+            "normal_n": {"min": json::num(s.normal_n.0), "max": json::num(s.normal_n.1)},
+        }));
+    }
+    let mut out = String::new();
+    writeln!(
+        out,
+        "Grinding force (Eq. 1): f_r = {} mm, f_av = {} m/min, v_w = {} m/min",
+        c.depth_mm, c.feed_m_min, c.speed_m_min
+    )?;
+    writeln!(
+        out,
+        "  F_t = 169·f_r^0.62·f_av^0.44·v_w^0.69 = {:.2} N",
+        s.tangential_n
+    )?;
+    if s.ratio.0 == s.ratio.1 {
+        writeln!(
+            out,
+            "  F_n = ratio·F_t = {}·F_t = {:.2} N   (force setpoint)",
+            s.ratio.0, s.normal_n.0
+        )?;
+    } else {
+        writeln!(
+            out,
+            "  F_n = ratio·F_t, ratio {}–{} (paper §2): {:.2} – {:.2} N   (give --ratio for one setpoint)",
+            RATIO_RANGE.0, RATIO_RANGE.1, s.normal_n.0, s.normal_n.1
+        )?;
+    }
+    Ok(out)
+}

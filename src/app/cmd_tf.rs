@@ -1,0 +1,308 @@
+//! `pumpgrind tf`: geometry, valve gains, the coefficients of Eq. 24 with their formulas, and
+//! the transfer functions Y/U, Y/F_L and F/U, for one cylinder or the whole of Table 2.
+
+use std::fmt::Write as _;
+
+use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Reduced};
+use pumpgrind::{Cylinder, ParamSet, Params, Plant, Tf, Variant, pneumatic};
+use serde_json::{Value, json};
+
+use super::cli::TfArgs;
+use super::fmt::{roots, sci};
+use super::{InputError, json, params_file, variant};
+
+pub fn run(a: &TfArgs) -> anyhow::Result<String> {
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let v = variant(a.model.variant);
+    if a.all {
+        let plants = pneumatic::table2(&set)?
+            .into_iter()
+            .map(|c| Plant::build(&params, c, v))
+            .collect::<pumpgrind::Result<Vec<_>>>()?;
+        return if a.common.json {
+            let cyl: Vec<Value> = plants
+                .iter()
+                .map(plant_json)
+                .collect::<anyhow::Result<_>>()?;
+            json::to_string(&json!({ "cylinders": cyl }))
+        } else {
+            table(&plants, v)
+        };
+    }
+    let c = cylinder(a, &set)?;
+    let plant = Plant::build(&params, c, v)?;
+    if a.common.json {
+        json::to_string(&plant_json(&plant)?)
+    } else {
+        detail(&plant, &params)
+    }
+}
+
+fn cylinder(a: &TfArgs, set: &ParamSet) -> anyhow::Result<Cylinder> {
+    let (Some(bore), Some(stroke)) = (a.bore, a.stroke) else {
+        return Err(InputError(
+            "give one cylinder with --bore MM --stroke MM [--rod MM], or --all for Table 2".into(),
+        )
+        .into());
+    };
+    let rod = match a.rod.or_else(|| set.rod_for_bore(bore)) {
+        Some(r) => r,
+        None => {
+            let std: Vec<String> = set.bores.iter().map(|b| b.bore_mm.to_string()).collect();
+            return Err(InputError(format!(
+                "bore_mm = {bore} is not a Table 2 bore ({} mm): give its rod with --rod MM",
+                std.join(", ")
+            ))
+            .into());
+        }
+    };
+    Ok(Cylinder::from_mm(bore, rod, stroke)?)
+}
+
+fn mm(x: f64) -> f64 {
+    // Round-trip mm values: 0.08 m → 80 mm exactly as typed, not 80.00000000000001.
+    (x * 1e3 * 1e9).round() / 1e9
+}
+
+fn plant_json(p: &Plant) -> anyhow::Result<Value> {
+    let c = &p.cylinder;
+    Ok(json!({
+        "variant": p.variant.name(),
+        "deviations": p.variant.deviations(),
+        "cylinder": {
+            "bore_mm": json::num(mm(c.bore())),
+            "rod_mm": json::num(mm(c.rod())),
+            "stroke_mm": json::num(mm(c.stroke())),
+            "a1_m2": json::num(c.a1()),
+            "a2_m2": json::num(c.a2()),
+            "v1_m3": json::num(c.v1()),
+            "v2_m3": json::num(c.v2()),
+        },
+        "valve": {
+            "k1": json::num(p.valve.k1),
+            "k2": json::num(p.valve.k2),
+            "k3": json::num(p.valve.k3),
+            "k4": json::num(p.valve.k4),
+            "phi_supply": json::num(p.valve.phi_supply),
+            "phi_exhaust": json::num(p.valve.phi_exhaust),
+            "regime_supply": p.valve.regime_supply.name(),
+            "regime_exhaust": p.valve.regime_exhaust.name(),
+            "critical_ratio": json::num(p.valve.critical_ratio),
+        },
+        "coefficients": {
+            "b0": json::num(p.b0),
+            "a3": json::num(p.a3),
+            "a2": json::num(p.a2),
+            "a1": json::num(p.a1),
+            "air_spring_n_per_m": json::num(p.air_spring),
+        },
+        "position": {
+            "num": json::poly(p.position.tf.num()),
+            "den": json::poly(p.position.tf.den()),
+            "poles": json::complexes(&p.position.tf.poles()?),
+            "cancelled": json::complexes(&p.position.cancelled),
+        },
+        "load": {
+            "num": json::poly(p.load.num()),
+            "den": json::poly(p.load.den()),
+            "poles": json::complexes(&p.load.poles()?),
+        },
+        "force": {
+            "num": json::poly(p.force.tf.num()),
+            "den": json::poly(p.force.tf.den()),
+            "poles": json::complexes(&p.force.tf.poles()?),
+            "cancelled": json::complexes(&p.force.cancelled),
+        },
+    }))
+}
+
+fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
+    let c = &p.cylinder;
+    let v = p.variant;
+    let mut o = String::new();
+    writeln!(
+        o,
+        "Cylinder D = {} mm, d = {} mm, L = {} mm   (variant: {})",
+        mm(c.bore()),
+        mm(c.rod()),
+        mm(c.stroke()),
+        v.name()
+    )?;
+    writeln!(o)?;
+    writeln!(o, "Geometry (Table 2; mid-stroke volumes)")?;
+    writeln!(o, "  A1 = π·D²/4       = {} m²", sci(c.a1()))?;
+    writeln!(o, "  A2 = π·(D²−d²)/4  = {} m²", sci(c.a2()))?;
+    writeln!(o, "  V1 = A1·L/2       = {} m³", sci(c.v1()))?;
+    writeln!(o, "  V2 = A2·L/2       = {} m³", sci(c.v2()))?;
+    writeln!(o)?;
+    let l = &p.valve;
+    writeln!(o, "Valve at balance (Eq. 12–18; see `pumpgrind linearize`)")?;
+    writeln!(
+        o,
+        "  Φ(P10/Ps) = Φ({:.4}) = {:.6} ({}),  Φ(Pa/P20) = Φ({:.4}) = {:.6} ({}),  critical ratio {:.6}",
+        l.ratio_supply,
+        l.phi_supply,
+        l.regime_supply.name(),
+        l.ratio_exhaust,
+        l.phi_exhaust,
+        l.regime_exhaust.name(),
+        l.critical_ratio
+    )?;
+    writeln!(
+        o,
+        "  K1 = {} kg/(s·V),  K3 = {} kg/(s·V),  K2 = K4 = 0",
+        sci(l.k1),
+        sci(l.k3)
+    )?;
+    writeln!(o)?;
+    writeln!(
+        o,
+        "Coefficients (Eq. 24; R = {} J/(kg·K), T0 = {} K, k = {}, M = {} kg, f = {} N·s/m)",
+        params.gas_constant, params.t0, params.k, params.mass, params.damping
+    )?;
+    writeln!(
+        o,
+        "  {:<40} = {} N/m",
+        v.air_spring_formula(),
+        sci(p.air_spring)
+    )?;
+    writeln!(o, "  {:<40} = {}", v.b0_formula(), sci(p.b0))?;
+    for (name, formula) in COEFFICIENT_FORMULAS {
+        let value = match name {
+            "a3" => p.a3,
+            "a2" => p.a2,
+            _ => p.a1,
+        };
+        writeln!(o, "  {formula:<40} = {}", sci(value))?;
+    }
+    writeln!(o)?;
+    writeln!(
+        o,
+        "Transfer functions (coefficients SI, descending powers of s)"
+    )?;
+    reduced(&mut o, "Y/U   (Eq. 24), m/V", &p.position)?;
+    if !p.position.cancelled.is_empty() {
+        writeln!(
+            o,
+            "    note: A1·P1/U − A2·P2/U puts both chamber integrators over V1·V2·s²; they share the pole at s = 0, which minreal removes once."
+        )?;
+    }
+    writeln!(o, "  Y/F_L (Eq. 25), m/N, with U = 0")?;
+    writeln!(o, "    {}", p.load)?;
+    writeln!(o, "    normalised: {}", p.load.normalized()?)?;
+    writeln!(o, "    poles: {}", roots(&p.load.poles()?))?;
+    writeln!(
+        o,
+        "    (Eq. 26 is the same with the opposite sign: displacement per unit grinding force F_n = −F_L)"
+    )?;
+    reduced(&mut o, "F/U   (Eq. 27), N/V", &p.force)?;
+    if p.force.cancelled.len() == 2 {
+        writeln!(
+            o,
+            "    note: the numerator M·s² + f·s + K_p cancels exactly against a3·s² + a2·s + a1 = V1·V2·(M·s² + f·s + K_p):"
+        )?;
+        writeln!(
+            o,
+            "          F/U = b0/(V1·V2·s), a pure integrator (NOTES.md erratum 9). The paper's force transients"
+        )?;
+        writeln!(
+            o,
+            "          with impact and oscillation (Fig. 9–10) cannot come from this transfer function."
+        )?;
+    }
+    writeln!(o)?;
+    writeln!(o, "Deviations from the printed paper in force:")?;
+    for d in v.deviations() {
+        writeln!(o, "  - {d}")?;
+    }
+    Ok(o)
+}
+
+fn reduced(o: &mut String, title: &str, r: &Reduced) -> anyhow::Result<()> {
+    writeln!(o, "  {title}")?;
+    if r.cancelled.is_empty() {
+        writeln!(o, "    {}", r.tf)?;
+    } else {
+        writeln!(o, "    as composed: {}", r.raw)?;
+        writeln!(o, "    minreal:     {}", r.tf)?;
+        writeln!(o, "    cancelled:   {}", roots(&r.cancelled))?;
+    }
+    writeln!(o, "    normalised:  {}", r.tf.normalized()?)?;
+    writeln!(o, "    poles:       {}", roots(&r.tf.poles()?))?;
+    writeln!(o, "    zeros:       {}", roots(&r.tf.zeros()?))?;
+    Ok(())
+}
+
+fn table(plants: &[Plant], v: Variant) -> anyhow::Result<String> {
+    let mut o = String::new();
+    writeln!(
+        o,
+        "Table 2 cylinders, variant {} (SI; Y/U = b0/(a3·s³ + a2·s² + a1·s), F/U = K_F/s after minreal)",
+        v.name()
+    )?;
+    writeln!(
+        o,
+        "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8}  {:>10}",
+        "D mm",
+        "d mm",
+        "L mm",
+        "A1 m²",
+        "A2 m²",
+        "V1 m³",
+        "V2 m³",
+        "K_p N/m",
+        "b0",
+        "a3",
+        "a2",
+        "a1",
+        "ωn rad/s",
+        "ζ",
+        "K_F N/(V·s)"
+    )?;
+    for p in plants {
+        let c = &p.cylinder;
+        let (wn, zeta) = resonance(p.a3, p.a2, p.a1);
+        let kf = integrator_gain(&p.force.tf);
+        writeln!(
+            o,
+            "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8.5}  {:>10}",
+            mm(c.bore()),
+            mm(c.rod()),
+            mm(c.stroke()),
+            sci(c.a1()),
+            sci(c.a2()),
+            sci(c.v1()),
+            sci(c.v2()),
+            sci(p.air_spring),
+            sci(p.b0),
+            sci(p.a3),
+            sci(p.a2),
+            sci(p.a1),
+            sci(wn),
+            zeta,
+            kf.map_or("—".to_string(), sci)
+        )?;
+    }
+    writeln!(o)?;
+    writeln!(
+        o,
+        "ωn = √(a1/a3) = √(K_p/M), ζ = a2/(2·√(a1·a3)): the air-spring resonance. F/U cancels exactly to b0/(V1·V2·s) (erratum 9)."
+    )?;
+    writeln!(o, "Deviations in force ({}):", v.name())?;
+    for d in v.deviations() {
+        writeln!(o, "  - {d}")?;
+    }
+    Ok(o)
+}
+
+fn resonance(a3: f64, a2: f64, a1: f64) -> (f64, f64) {
+    let wn = (a1 / a3).sqrt();
+    (wn, a2 / (2.0 * (a1 * a3).sqrt()))
+}
+
+/// K of K/s when the TF is exactly that, else None.
+fn integrator_gain(tf: &Tf) -> Option<f64> {
+    let (n, d) = (tf.num(), tf.den());
+    (n.degree() == Some(0) && d.degree() == Some(1) && d.coeff(0) == 0.0)
+        .then(|| n.coeff(0) / d.coeff(1))
+}

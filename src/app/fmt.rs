@@ -1,0 +1,37 @@
+//! Number formatting for the text outputs.
+
+use pumpgrind::C64;
+
+/// Five significant digits in scientific notation, e.g. `2.1341e-3`.
+pub fn sci(x: f64) -> String {
+    format!("{:.4e}", x + 0.0)
+}
+
+/// A complex root as `-2.0000e0 ± 1.9565e2j` when its partner is implied, or `a + bj`.
+pub fn root(z: C64) -> String {
+    if z.im == 0.0 {
+        sci(z.re)
+    } else {
+        let sign = if z.im < 0.0 { '-' } else { '+' };
+        format!("{} {sign} {}j", sci(z.re), sci(z.im.abs()))
+    }
+}
+
+/// A list of roots, conjugate pairs printed once with ±.
+pub fn roots(zs: &[C64]) -> String {
+    if zs.is_empty() {
+        return "none".into();
+    }
+    let mut parts = Vec::new();
+    for z in zs {
+        if z.im < 0.0 && zs.iter().any(|w| w.im > 0.0 && *w == z.conj()) {
+            continue;
+        }
+        if z.im > 0.0 {
+            parts.push(format!("{} ± {}j", sci(z.re), sci(z.im)));
+        } else {
+            parts.push(root(*z));
+        }
+    }
+    parts.join(", ")
+}

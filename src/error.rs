@@ -1,0 +1,72 @@
+//! The core's typed errors. The binary maps every variant to exit code 2 (bad input)
+//! or 1 (a computation that could not be completed), see `app`.
+
+use thiserror::Error;
+
+/// Everything the numerical core can refuse or fail at.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// A parameter is outside its accepted range (or not finite).
+    #[error("parameter `{name}` = {value}: {accepted}")]
+    InvalidParameter {
+        /// The parameter's key, as written in the params file or on the command line.
+        name: String,
+        /// The offending value, formatted for the user.
+        value: String,
+        /// The accepted range, or the relation that was violated.
+        accepted: String,
+    },
+    /// A parameter key that the tool does not know.
+    #[error("unknown parameter `{key}`{}", suggestion_text(.suggestion))]
+    UnknownParameter {
+        /// The unknown key.
+        key: String,
+        /// The nearest valid key, if one is close.
+        suggestion: Option<String>,
+    },
+    /// A transfer function whose denominator is the zero polynomial.
+    #[error("transfer function with a zero denominator")]
+    ZeroDenominator,
+    /// A polynomial coefficient that is NaN or infinite.
+    #[error("polynomial coefficient {index} is {value}: coefficients must be finite")]
+    NonFiniteCoefficient {
+        /// Index of the coefficient in descending powers (0 = highest power).
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// An operation that needs a non-zero polynomial got the zero polynomial.
+    #[error("{what}: the polynomial is zero")]
+    ZeroPolynomial {
+        /// What was being attempted.
+        what: &'static str,
+    },
+    /// The eigenvalue iteration behind the root finder did not converge.
+    #[error("root finder did not converge for a degree-{degree} polynomial")]
+    RootsDidNotConverge {
+        /// Degree of the polynomial.
+        degree: usize,
+    },
+    /// A negative feedback loop whose closed-loop denominator `1 + G·H` (times the
+    /// denominators) is identically zero, so the loop has no transfer function.
+    #[error("ill-posed feedback loop: the closed-loop denominator is identically zero")]
+    IllPosedFeedback,
+}
+
+impl Error {
+    /// `true` when the error is caused by the input (exit code 2), `false` when a computation
+    /// could not be completed on valid input (exit code 1).
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, Error::RootsDidNotConverge { .. })
+    }
+}
+
+fn suggestion_text(s: &Option<String>) -> String {
+    match s {
+        Some(k) => format!(" (did you mean `{k}`?)"),
+        None => String::new(),
+    }
+}
+
+/// Result alias of the core.
+pub type Result<T> = std::result::Result<T, Error>;

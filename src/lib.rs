@@ -1,0 +1,24 @@
+//! pumpgrind: control design for the pneumatic constant-force end-effector of a
+//! pump-housing grinding robot (Su et al., Appl. Sci. 2022, 12(19), 9708).
+//!
+//! The library is the numerical core and does no I/O. It reads top-down:
+//! parameters ([`pneumatic::params`]) → valve ([`pneumatic::valve`]) → plant
+//! ([`pneumatic::plant`]) over the algebra of [`poly`] and [`tf`]; [`grinding`] gives the
+//! force setpoint (Eq. 1). Units are SI inside; conventions are in `docs/conventions.md`.
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod grinding;
+pub mod pneumatic;
+pub mod poly;
+pub mod tf;
+
+pub use error::{Error, Result};
+pub use pneumatic::Cylinder;
+pub use pneumatic::params::{ParamSet, Params};
+pub use pneumatic::plant::{Plant, Variant};
+pub use poly::Poly;
+pub use tf::Tf;
+
+/// Complex number type of roots and frequency responses.
+pub type C64 = nalgebra::Complex<f64>;

@@ -1,0 +1,618 @@
+//! The parameter set of Table 1 and the cylinders of Table 2.
+//!
+//! Two layers, as in ripgrep's flags → config split:
+//! - [`ParamSet`]: the user-facing keyed set (units in the key names, mm/MPa at the edge), with
+//!   unit and provenance per value. Its defaults come from `data/default_params.json`, compiled
+//!   in by `build.rs`, so that file is the one source of truth.
+//! - [`Params`]: the validated, SI-unit values the model computes with. The only way to get one
+//!   is [`ParamSet::resolve`], so every `Params` in the program has passed validation once.
+
+use crate::error::{Error, Result};
+
+/// One default entry, as compiled from `data/default_params.json`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DefaultEntry {
+    pub key: &'static str,
+    pub value: Option<f64>,
+    pub unit: &'static str,
+    pub symbol: &'static str,
+    pub source: &'static str,
+}
+
+include!(concat!(env!("OUT_DIR"), "/default_params.rs"));
+
+/// How a scalar parameter is checked when it enters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Accepted {
+    /// x > 0.
+    Positive,
+    /// x ≥ 0.
+    NonNegative,
+    /// lo < x ≤ hi.
+    LeftOpen(f64, f64),
+}
+
+impl Accepted {
+    fn check(self, x: f64) -> bool {
+        x.is_finite()
+            && match self {
+                Accepted::Positive => x > 0.0,
+                Accepted::NonNegative => x >= 0.0,
+                Accepted::LeftOpen(lo, hi) => x > lo && x <= hi,
+            }
+    }
+
+    /// Human-readable statement of the accepted range.
+    pub fn describe(self) -> String {
+        match self {
+            Accepted::Positive => "must be a finite number > 0".into(),
+            Accepted::NonNegative => "must be a finite number >= 0".into(),
+            Accepted::LeftOpen(lo, hi) => format!("must be a finite number in ({lo}, {hi}]"),
+        }
+    }
+}
+
+/// The schema of one scalar parameter: key, unit at the edge, factor to SI, accepted range.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamSpec {
+    /// Key in params files and JSON, carrying its unit in the name.
+    pub key: &'static str,
+    /// The unit of the key's value (must match the data file's `unit`).
+    pub unit: &'static str,
+    /// Multiply the key's value by this to get SI.
+    pub to_si: f64,
+    /// The accepted range of the key's value.
+    pub accepted: Accepted,
+    /// `true` if the value may be `null` (derived from other parameters).
+    pub optional: bool,
+}
+
+/// The scalar parameters, in the order they are printed.
+pub const SPECS: &[ParamSpec] = &[
+    spec(
+        "gas_constant_j_per_kg_k",
+        "J/(kg·K)",
+        1.0,
+        Accepted::Positive,
+    ),
+    spec(
+        "isentropic_index",
+        "1",
+        1.0,
+        Accepted::LeftOpen(1.0, 5.0 / 3.0),
+    ),
+    spec("temperature_k", "K", 1.0, Accepted::Positive),
+    spec(
+        "supply_pressure_mpa",
+        "MPa (absolute)",
+        1e6,
+        Accepted::Positive,
+    ),
+    spec(
+        "atmospheric_pressure_mpa",
+        "MPa (absolute)",
+        1e6,
+        Accepted::Positive,
+    ),
+    spec("balance_pressure_drop_mpa", "MPa", 1e6, Accepted::Positive),
+    ParamSpec {
+        optional: true,
+        ..spec(
+            "rodless_pressure_mpa",
+            "MPa (absolute)",
+            1e6,
+            Accepted::Positive,
+        )
+    },
+    ParamSpec {
+        optional: true,
+        ..spec(
+            "rod_pressure_mpa",
+            "MPa (absolute)",
+            1e6,
+            Accepted::Positive,
+        )
+    },
+    spec("load_mass_kg", "kg", 1.0, Accepted::Positive),
+    spec("flow_coefficient", "1", 1.0, Accepted::LeftOpen(0.0, 1.0)),
+    spec("spool_diameter_mm", "mm", 1e-3, Accepted::Positive),
+    spec("valve_gain_m_per_v", "m/V", 1.0, Accepted::Positive),
+    spec(
+        "viscous_damping_n_s_per_m",
+        "N·s/m",
+        1.0,
+        Accepted::NonNegative,
+    ),
+    spec("friction_n", "N", 1.0, Accepted::NonNegative),
+    spec("valve_voltage_limit_v", "V", 1.0, Accepted::Positive),
+];
+
+const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
+    ParamSpec {
+        key,
+        unit,
+        to_si,
+        accepted,
+        optional: false,
+    }
+}
+
+/// The keys of the cylinder table, accepted beside the scalar keys.
+pub const CYLINDER_KEYS: &[&str] = &["cylinders", "bores", "strokes_mm", "bore_mm", "rod_mm"];
+
+/// Where a value came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// The built-in default (`data/default_params.json`).
+    Default,
+    /// Overridden by the user; the string says where (e.g. the params file's path).
+    Override(String),
+}
+
+/// One scalar entry of a [`ParamSet`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    /// Key, with its unit in the name.
+    pub key: &'static str,
+    /// Value in the key's unit; `None` for a derived value.
+    pub value: Option<f64>,
+    /// Unit of `value`.
+    pub unit: &'static str,
+    /// Symbol in the paper.
+    pub symbol: &'static str,
+    /// Provenance of the default value.
+    pub source: &'static str,
+    /// Default or overridden.
+    pub origin: Origin,
+}
+
+/// A bore with its piston rod, in mm (one row of Table 2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoreRod {
+    /// Cylinder bore D, mm.
+    pub bore_mm: f64,
+    /// Piston-rod diameter d, mm.
+    pub rod_mm: f64,
+}
+
+/// The user-facing, keyed parameter set: defaults plus overrides, not yet validated as a whole.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSet {
+    entries: Vec<Entry>,
+    /// Table 2: bores with their rods.
+    pub bores: Vec<BoreRod>,
+    /// Table 2: strokes, mm.
+    pub strokes_mm: Vec<f64>,
+    /// Where the cylinder table came from.
+    pub cylinders_origin: Origin,
+}
+
+impl Default for ParamSet {
+    fn default() -> Self {
+        Self::defaults()
+    }
+}
+
+impl ParamSet {
+    /// The built-in default set of NOTES.md.
+    pub fn defaults() -> ParamSet {
+        let entries = SPECS
+            .iter()
+            .map(|s| {
+                // build.rs compiled the data file; a key missing there is caught by a unit test.
+                let d = DEFAULT_PARAMETERS.iter().find(|d| d.key == s.key);
+                Entry {
+                    key: s.key,
+                    value: d.and_then(|d| d.value),
+                    unit: d.map_or(s.unit, |d| d.unit),
+                    symbol: d.map_or("", |d| d.symbol),
+                    source: d.map_or("", |d| d.source),
+                    origin: Origin::Default,
+                }
+            })
+            .collect();
+        ParamSet {
+            entries,
+            bores: DEFAULT_BORES
+                .iter()
+                .map(|&(bore_mm, rod_mm)| BoreRod { bore_mm, rod_mm })
+                .collect(),
+            strokes_mm: DEFAULT_STROKES_MM.to_vec(),
+            cylinders_origin: Origin::Default,
+        }
+    }
+
+    /// Provenance of the default cylinder table.
+    pub fn cylinders_source() -> &'static str {
+        CYLINDERS_SOURCE
+    }
+
+    /// The scalar entries in print order.
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
+    }
+
+    /// The value of a key (in the key's unit), `None` when derived.
+    pub fn get(&self, key: &str) -> Result<Option<f64>> {
+        self.entries
+            .iter()
+            .find(|e| e.key == key)
+            .map(|e| e.value)
+            .ok_or_else(|| unknown_key(key))
+    }
+
+    /// Override one scalar parameter. `None` is accepted only for derived parameters.
+    /// The value is range-checked here; relations between parameters are checked by
+    /// [`ParamSet::resolve`].
+    pub fn set(&mut self, key: &str, value: Option<f64>, origin: Origin) -> Result<()> {
+        let spec = SPECS
+            .iter()
+            .find(|s| s.key == key)
+            .ok_or_else(|| unknown_key(key))?;
+        match value {
+            None if !spec.optional => {
+                return Err(Error::InvalidParameter {
+                    name: key.into(),
+                    value: "null".into(),
+                    accepted: spec.accepted.describe(),
+                });
+            }
+            Some(x) if !spec.accepted.check(x) => {
+                return Err(Error::InvalidParameter {
+                    name: key.into(),
+                    value: format!("{x}"),
+                    accepted: spec.accepted.describe(),
+                });
+            }
+            _ => {}
+        }
+        if let Some(e) = self.entries.iter_mut().find(|e| e.key == key) {
+            e.value = value;
+            e.origin = origin;
+        }
+        Ok(())
+    }
+
+    /// Replace the cylinder table (Table 2). Each bore/rod pair and stroke is validated.
+    pub fn set_cylinders(
+        &mut self,
+        bores: Option<Vec<BoreRod>>,
+        strokes_mm: Option<Vec<f64>>,
+        origin: Origin,
+    ) -> Result<()> {
+        if let Some(b) = bores {
+            if b.is_empty() {
+                return Err(invalid("bores", "[]", "must list at least one bore"));
+            }
+            for br in &b {
+                crate::pneumatic::Cylinder::from_mm(br.bore_mm, br.rod_mm, 1.0)?;
+            }
+            self.bores = b;
+        }
+        if let Some(s) = strokes_mm {
+            if s.is_empty() {
+                return Err(invalid("strokes_mm", "[]", "must list at least one stroke"));
+            }
+            for &l in &s {
+                if !Accepted::Positive.check(l) {
+                    return Err(invalid("stroke_mm", l, &Accepted::Positive.describe()));
+                }
+            }
+            self.strokes_mm = s;
+        }
+        self.cylinders_origin = origin;
+        Ok(())
+    }
+
+    /// The rod that Table 2 pairs with a bore, if the bore is in the table.
+    pub fn rod_for_bore(&self, bore_mm: f64) -> Option<f64> {
+        self.bores
+            .iter()
+            .find(|b| (b.bore_mm - bore_mm).abs() <= 1e-9 * bore_mm.abs())
+            .map(|b| b.rod_mm)
+    }
+
+    /// Validate the whole set once and convert it to SI.
+    pub fn resolve(&self) -> Result<Params> {
+        let si = |key: &str| -> Result<Option<f64>> {
+            let spec = SPECS
+                .iter()
+                .find(|s| s.key == key)
+                .ok_or_else(|| unknown_key(key))?;
+            Ok(self.get(key)?.map(|v| v * spec.to_si))
+        };
+        let req = |key: &str| -> Result<f64> {
+            si(key)?.ok_or_else(|| invalid(key, "null", "a value is required"))
+        };
+        // Every scalar was range-checked on entry, but a default could have been edited in the
+        // data file: check again here so that resolve() alone guarantees validity.
+        for e in &self.entries {
+            if let (Some(spec), Some(v)) = (SPECS.iter().find(|s| s.key == e.key), e.value)
+                && !spec.accepted.check(v)
+            {
+                return Err(invalid(e.key, v, &spec.accepted.describe()));
+            }
+        }
+        let ps = req("supply_pressure_mpa")?;
+        let pa = req("atmospheric_pressure_mpa")?;
+        let dp = req("balance_pressure_drop_mpa")?;
+        let mpa = |x: f64| x / 1e6;
+        if ps <= pa {
+            return Err(invalid(
+                "supply_pressure_mpa",
+                mpa(ps),
+                &format!("must exceed atmospheric_pressure_mpa = {} MPa", mpa(pa)),
+            ));
+        }
+        let (p10, p10_derived) = match si("rodless_pressure_mpa")? {
+            Some(p) => (p, false),
+            None => (ps - dp, true),
+        };
+        let (p20, p20_derived) = match si("rod_pressure_mpa")? {
+            Some(p) => (p, false),
+            None => (pa + dp, true),
+        };
+        let name10 = if p10_derived {
+            "rodless_pressure_mpa (derived as supply_pressure_mpa − balance_pressure_drop_mpa)"
+        } else {
+            "rodless_pressure_mpa"
+        };
+        let name20 = if p20_derived {
+            "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)"
+        } else {
+            "rod_pressure_mpa"
+        };
+        let order = format!(
+            "the balance pressures must satisfy Pa < P20 < P10 < Ps (Pa = {} MPa, Ps = {} MPa)",
+            mpa(pa),
+            mpa(ps)
+        );
+        if p20 <= pa {
+            return Err(invalid(name20, mpa(p20), &order));
+        }
+        if p10 >= ps {
+            return Err(invalid(name10, mpa(p10), &order));
+        }
+        if p10 <= p20 {
+            let culprit = if p10_derived && p20_derived {
+                "balance_pressure_drop_mpa"
+            } else {
+                name10
+            };
+            let value = if culprit == "balance_pressure_drop_mpa" {
+                mpa(dp)
+            } else {
+                mpa(p10)
+            };
+            return Err(invalid(
+                culprit,
+                value,
+                &format!(
+                    "{order}; here P10 = {} MPa is not above P20 = {} MPa",
+                    mpa(p10),
+                    mpa(p20)
+                ),
+            ));
+        }
+        Ok(Params {
+            gas_constant: req("gas_constant_j_per_kg_k")?,
+            k: req("isentropic_index")?,
+            t0: req("temperature_k")?,
+            ps,
+            pa,
+            dp,
+            p10,
+            p20,
+            p10_derived,
+            p20_derived,
+            mass: req("load_mass_kg")?,
+            flow_coefficient: req("flow_coefficient")?,
+            spool_diameter: req("spool_diameter_mm")?,
+            valve_gain: req("valve_gain_m_per_v")?,
+            damping: req("viscous_damping_n_s_per_m")?,
+            friction: req("friction_n")?,
+            voltage_limit: req("valve_voltage_limit_v")?,
+        })
+    }
+
+    /// The error for a key that is not a parameter, with the nearest valid key.
+    pub fn unknown_key(key: &str) -> Error {
+        unknown_key(key)
+    }
+
+    /// The nearest valid key to `key`, if one is reasonably close.
+    pub fn suggest(key: &str) -> Option<String> {
+        SPECS
+            .iter()
+            .map(|s| s.key)
+            .chain(CYLINDER_KEYS.iter().copied())
+            .map(|k| {
+                (
+                    strsim::damerau_levenshtein(key.rsplit('.').next().unwrap_or(key), k),
+                    k,
+                )
+            })
+            .filter(|&(d, k)| d <= (k.len() / 3).max(2) || k.contains(key) && key.len() >= 3)
+            .min_by_key(|&(d, _)| d)
+            .map(|(_, k)| k.to_string())
+    }
+}
+
+fn unknown_key(key: &str) -> Error {
+    Error::UnknownParameter {
+        key: key.into(),
+        suggestion: ParamSet::suggest(key),
+    }
+}
+
+fn invalid(name: &str, value: impl std::fmt::Display, accepted: &str) -> Error {
+    Error::InvalidParameter {
+        name: name.into(),
+        value: value.to_string(),
+        accepted: accepted.into(),
+    }
+}
+
+/// The validated parameter set in SI units (Table 1). Obtained only from [`ParamSet::resolve`].
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Params {
+    /// Gas constant R, J/(kg·K) (Eq. 3).
+    pub gas_constant: f64,
+    /// Isentropic index k (Eq. 6).
+    pub k: f64,
+    /// Temperature T0, K (Eq. 9).
+    pub t0: f64,
+    /// Supply pressure Ps (the paper's P_p), Pa absolute.
+    pub ps: f64,
+    /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
+    pub pa: f64,
+    /// Pressure drop across the valve port at balance, Pa.
+    pub dp: f64,
+    /// Rodless-chamber pressure at balance P10, Pa absolute.
+    pub p10: f64,
+    /// Rod-chamber pressure at balance P20, Pa absolute.
+    pub p20: f64,
+    /// `true` when P10 was derived as Ps − Δp.
+    pub p10_derived: bool,
+    /// `true` when P20 was derived as Pa + Δp.
+    pub p20_derived: bool,
+    /// Moving mass M, kg (Eq. 19).
+    pub mass: f64,
+    /// Flow coefficient μ (Eq. 12).
+    pub flow_coefficient: f64,
+    /// Valve spool diameter d_v, m (ω = π·d_v, Eq. 13; erratum 4).
+    pub spool_diameter: f64,
+    /// Valve gain K_u, m/V (x_v = K_u·u, Eq. 16).
+    pub valve_gain: f64,
+    /// Viscous damping f, N·s/m (Eq. 19).
+    pub damping: f64,
+    /// Coulomb friction F_f, N (Eq. 19; dropped in the transfer functions).
+    pub friction: f64,
+    /// Valve voltage range ±u_max, V.
+    pub voltage_limit: f64,
+}
+
+impl Params {
+    /// The default set, validated.
+    pub fn defaults() -> Result<Params> {
+        ParamSet::defaults().resolve()
+    }
+
+    /// A copy with the viscous damping replaced (used by stability margins), validated.
+    pub fn with_damping(&self, damping: f64) -> Result<Params> {
+        if !Accepted::NonNegative.check(damping) {
+            return Err(invalid(
+                "viscous_damping_n_s_per_m",
+                damping,
+                &Accepted::NonNegative.describe(),
+            ));
+        }
+        Ok(Params {
+            damping,
+            ..self.clone()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn data_file_matches_schema() {
+        for s in SPECS {
+            let d = DEFAULT_PARAMETERS
+                .iter()
+                .find(|d| d.key == s.key)
+                .unwrap_or_else(|| panic!("{} missing from data/default_params.json", s.key));
+            assert_eq!(d.unit, s.unit, "unit of {}", s.key);
+            assert!(!d.source.is_empty() && !d.symbol.is_empty(), "{}", s.key);
+        }
+        for d in DEFAULT_PARAMETERS {
+            assert!(
+                SPECS.iter().any(|s| s.key == d.key),
+                "{} not in schema",
+                d.key
+            );
+        }
+    }
+
+    #[test]
+    fn defaults_resolve_to_notes_values() {
+        let p = Params::defaults().unwrap();
+        assert_eq!(p.ps, 0.7e6);
+        assert!((p.p10 - 0.68e6).abs() < 1e-6);
+        assert!((p.p20 - 0.12e6).abs() < 1e-6);
+        assert!((p.spool_diameter - 6e-3).abs() < 1e-15);
+        assert_eq!(ParamSet::defaults().bores.len(), 4);
+        assert_eq!(
+            ParamSet::defaults().strokes_mm,
+            vec![100.0, 80.0, 50.0, 25.0]
+        );
+    }
+
+    #[test]
+    fn unknown_key_suggests_nearest() {
+        let mut s = ParamSet::defaults();
+        let e = s
+            .set("suply_pressure_mpa", Some(0.8), Origin::Default)
+            .unwrap_err();
+        assert_eq!(
+            e,
+            Error::UnknownParameter {
+                key: "suply_pressure_mpa".into(),
+                suggestion: Some("supply_pressure_mpa".into())
+            }
+        );
+        assert_eq!(ParamSet::suggest("zzzz"), None);
+    }
+
+    #[test]
+    fn relations_are_checked() {
+        let mut s = ParamSet::defaults();
+        s.set("supply_pressure_mpa", Some(0.09), Origin::Default)
+            .unwrap();
+        let e = s.resolve().unwrap_err().to_string();
+        assert!(
+            e.contains("supply_pressure_mpa") && e.contains("0.09"),
+            "{e}"
+        );
+
+        let mut s = ParamSet::defaults();
+        s.set("rodless_pressure_mpa", Some(0.75), Origin::Default)
+            .unwrap();
+        let e = s.resolve().unwrap_err().to_string();
+        assert!(
+            e.contains("rodless_pressure_mpa") && e.contains("0.75"),
+            "{e}"
+        );
+
+        let mut s = ParamSet::defaults();
+        s.set("rod_pressure_mpa", Some(0.69), Origin::Default)
+            .unwrap();
+        let e = s.resolve().unwrap_err().to_string();
+        assert!(
+            e.contains("rodless_pressure_mpa") && e.contains("P20 = 0.69"),
+            "{e}"
+        );
+
+        let mut s = ParamSet::defaults();
+        s.set("balance_pressure_drop_mpa", Some(0.3), Origin::Default)
+            .unwrap();
+        let e = s.resolve().unwrap_err().to_string();
+        assert!(e.contains("balance_pressure_drop_mpa"), "{e}");
+
+        let mut s = ParamSet::defaults();
+        assert!(
+            s.set("flow_coefficient", Some(1.2), Origin::Default)
+                .is_err()
+        );
+        assert!(
+            s.set("flow_coefficient", Some(f64::NAN), Origin::Default)
+                .is_err()
+        );
+        assert!(s.set("load_mass_kg", None, Origin::Default).is_err());
+        assert!(s.set("rod_pressure_mpa", None, Origin::Default).is_ok());
+    }
+}

@@ -1,0 +1,280 @@
+//! The linear plant (Eq. 19–27), composed from the blocks of Eq. 20–23 with the transfer
+//! function algebra, so that the cancellations of the composition are found by `minreal` and
+//! reported rather than typed in.
+//!
+//! Blocks (Laplace domain, deviations about the balance point):
+//! - Eq. 20–22: P1/U = R·T0·k·K1/(V1·s) and P2/U = ±R·T0·k·K3/(V2·s)
+//!   (`+` as printed, `Variant::Paper`; `−` physically, `Variant::Corrected`, erratum 6);
+//! - Eq. 23: F_p = A1·P1 − A2·P2 drives Y = (F_p − F_L)/(M·s² + f·s + K_p).
+
+use super::Cylinder;
+use super::params::Params;
+use super::valve::{Linearization, linearize};
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::poly::Poly;
+use crate::tf::{MINREAL_REL_TOL, Tf};
+
+/// Which reading of the paper's equations the plant follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// The equations as printed (default; the fitted valve gain K_u is calibrated for it).
+    #[default]
+    Paper,
+    /// Errata 6 and 7 of NOTES.md applied: the sign of the K3 term in b0 and the asymmetric
+    /// air-spring stiffness.
+    Corrected,
+}
+
+impl Variant {
+    /// Lower-case name, as on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Paper => "paper",
+            Variant::Corrected => "corrected",
+        }
+    }
+
+    /// The deviations from the printed paper that are in force for this variant.
+    pub fn deviations(self) -> Vec<&'static str> {
+        let mut d = vec![
+            "erratum 1: Eq. 10 second line uses q_m2 (printed q_m1)",
+            "erratum 2: Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k",
+            "erratum 3: K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18",
+            "erratum 4: valve area gradient ω = π·d_v uses the spool diameter, not the bore",
+            "erratum 8: K2 = K4 = 0 (flow proportional to u); all damping is f",
+        ];
+        match self {
+            Variant::Paper => d.push(
+                "not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)",
+            ),
+            Variant::Corrected => {
+                d.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)");
+                d.push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)");
+            }
+        }
+        d
+    }
+
+    /// The formula of b0 for this variant, as printed in reports.
+    pub fn b0_formula(self) -> &'static str {
+        match self {
+            Variant::Paper => "b0 = R·T0·k·(K1·A1·V2 − K3·A2·V1)",
+            Variant::Corrected => "b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)",
+        }
+    }
+
+    /// The formula of the air-spring stiffness K_p for this variant.
+    pub fn air_spring_formula(self) -> &'static str {
+        match self {
+            Variant::Paper => "K_p = 4·k·P10·A1/L",
+            Variant::Corrected => "K_p = k·(P10·A1²/V1 + P20·A2²/V2)",
+        }
+    }
+}
+
+/// The formulas of the remaining coefficients of Eq. 24 (same in both variants).
+pub const COEFFICIENT_FORMULAS: [(&str, &str); 3] = [
+    ("a3", "a3 = M·V1·V2"),
+    ("a2", "a2 = f·V1·V2"),
+    ("a1", "a1 = K_p·V1·V2"),
+];
+
+/// A transfer function of the plant with what `minreal` cancelled while composing it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reduced {
+    /// The composition before cancellation.
+    pub raw: Tf,
+    /// The composition after `minreal`.
+    pub tf: Tf,
+    /// The roots cancelled between numerator and denominator.
+    pub cancelled: Vec<C64>,
+}
+
+/// The linear plant of one cylinder under one parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant {
+    /// The cylinder.
+    pub cylinder: Cylinder,
+    /// The model variant.
+    pub variant: Variant,
+    /// The linearised valve.
+    pub valve: Linearization,
+    /// Air-spring stiffness K_p, N/m.
+    pub air_spring: f64,
+    /// b0 of Eq. 24 (from the formula).
+    pub b0: f64,
+    /// a3 = M·V1·V2.
+    pub a3: f64,
+    /// a2 = f·V1·V2.
+    pub a2: f64,
+    /// a1 = K_p·V1·V2.
+    pub a1: f64,
+    /// P1/U (Eq. 22, first line), Pa/V.
+    pub p1_u: Tf,
+    /// P2/U (Eq. 22, second line, sign per variant), Pa/V.
+    pub p2_u: Tf,
+    /// Y/U, m/V (Eq. 24).
+    pub position: Reduced,
+    /// Y/F_L with U = 0, m/N (Eq. 25: −1/(M·s² + f·s + K_p); Eq. 26 is its negative, the
+    /// displacement per unit grinding (reaction) force).
+    pub load: Tf,
+    /// F/U, N/V (Eq. 27), which cancels to b0/(V1·V2·s) (erratum 9).
+    pub force: Reduced,
+}
+
+impl Plant {
+    /// Build the plant of `cylinder` under `params` by composing Eq. 20–23.
+    pub fn build(params: &Params, cylinder: Cylinder, variant: Variant) -> Result<Plant> {
+        let p = params;
+        let c = cylinder;
+        let (a1_area, a2_area, v1, v2) = (c.a1(), c.a2(), c.v1(), c.v2());
+        let valve = linearize(p);
+        let rtk = p.gas_constant * p.t0 * p.k;
+
+        let air_spring = match variant {
+            Variant::Paper => 4.0 * p.k * p.p10 * a1_area / c.stroke(),
+            Variant::Corrected => {
+                p.k * (p.p10 * a1_area * a1_area / v1 + p.p20 * a2_area * a2_area / v2)
+            }
+        };
+        let k3_sign = match variant {
+            Variant::Paper => 1.0,
+            Variant::Corrected => -1.0,
+        };
+
+        // Eq. 20–22: each chamber is an integrator of its valve flow.
+        let p1_u = Tf::new(Poly::constant(rtk * valve.k1), Poly::monomial(v1, 1))?;
+        let p2_u = Tf::new(
+            Poly::constant(k3_sign * rtk * valve.k3),
+            Poly::monomial(v2, 1),
+        )?;
+        // Eq. 23: net pneumatic force A1·P1 − A2·P2 into the mass–damper–air-spring.
+        let fp_u = p1_u.scale(a1_area).parallel(&p2_u.scale(-a2_area));
+        let mech_poly = Poly::from_ascending(vec![air_spring, p.damping, p.mass])?;
+        let mech = Tf::new(Poly::constant(1.0), mech_poly.clone())?;
+
+        let raw_position = fp_u.series(&mech);
+        let position = reduce(raw_position)?;
+        if position.tf.num().is_zero() {
+            return Err(Error::InvalidParameter {
+                name: "valve".into(),
+                value: "b0 = 0".into(),
+                accepted: "K1·A1·V2 and K3·A2·V1 must not balance exactly: the valve would not move the piston".into(),
+            });
+        }
+
+        // Eq. 25: Y/F_L with U = 0.
+        let load = mech.neg();
+        // Eq. 27: the contact force equals the force the piston stack transmits,
+        // F = (M·s² + f·s + K_p)·Y, i.e. Y/U divided by Eq. 26.
+        let raw_force = position
+            .tf
+            .series(&Tf::new(mech_poly, Poly::constant(1.0))?);
+        let force = reduce(raw_force)?;
+
+        let b0 = rtk * (valve.k1 * a1_area * v2 - k3_sign * valve.k3 * a2_area * v1);
+        let vv = v1 * v2;
+        Ok(Plant {
+            cylinder,
+            variant,
+            valve,
+            air_spring,
+            b0,
+            a3: p.mass * vv,
+            a2: p.damping * vv,
+            a1: air_spring * vv,
+            p1_u,
+            p2_u,
+            position,
+            load,
+            force,
+        })
+    }
+
+    /// Y/U written with the coefficients of Eq. 24, b0/(a3·s³ + a2·s² + a1·s), for comparison
+    /// with the composed [`Plant::position`].
+    pub fn eq24(&self) -> Result<Tf> {
+        Tf::new(
+            Poly::constant(self.b0),
+            Poly::from_ascending(vec![0.0, self.a1, self.a2, self.a3])?,
+        )
+    }
+}
+
+fn reduce(raw: Tf) -> Result<Reduced> {
+    let m = raw.minreal(MINREAL_REL_TOL)?;
+    Ok(Reduced {
+        raw,
+        tf: m.tf,
+        cancelled: m.cancelled,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    fn reference(variant: Variant) -> Plant {
+        let p = Params::defaults().unwrap();
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        Plant::build(&p, c, variant).unwrap()
+    }
+
+    #[test]
+    fn notes_reference_point_paper() {
+        let pl = reference(Variant::Paper);
+        assert!(rel(pl.b0, 2.1341e-3) < 5e-5, "b0 {}", pl.b0);
+        assert!(rel(pl.a3, 2.8498e-7) < 5e-5, "a3 {}", pl.a3);
+        assert!(rel(pl.a2, 1.1399e-6) < 5e-5, "a2 {}", pl.a2);
+        assert!(rel(pl.a1, 1.0910e-2) < 5e-5, "a1 {}", pl.a1);
+        assert!(rel(pl.air_spring, 1.9141e5) < 5e-5, "Kp {}", pl.air_spring);
+    }
+
+    #[test]
+    fn notes_reference_point_corrected() {
+        let pl = reference(Variant::Corrected);
+        assert!(rel(pl.b0, 4.7628e-3) < 5e-5, "b0 {}", pl.b0);
+        assert!(rel(pl.air_spring, 1.1095e5) < 5e-5, "Kp {}", pl.air_spring);
+        assert!(rel(pl.a1, 6.3235e-3) < 5e-5, "a1 {}", pl.a1);
+    }
+
+    #[test]
+    fn composition_equals_eq24() {
+        for v in [Variant::Paper, Variant::Corrected] {
+            let pl = reference(v);
+            let eq = pl.eq24().unwrap();
+            // Compare as monic-denominator forms: the composition may carry another scale.
+            let g = pl.position.tf.clone();
+            let s = C64::new(0.3, 7.0);
+            let rel_err = (g.eval(s) - eq.eval(s)).norm() / eq.eval(s).norm();
+            assert!(rel_err < 1e-12, "{rel_err}");
+            assert_eq!(g.den().degree(), Some(3));
+            assert_eq!(g.num().degree(), Some(0));
+        }
+    }
+
+    #[test]
+    fn force_cancels_to_an_integrator() {
+        let pl = reference(Variant::Paper);
+        // Erratum 9: F/U = b0/(V1·V2·s), two complex roots cancelled.
+        assert_eq!(pl.force.cancelled.len(), 2);
+        assert_eq!(pl.force.tf.den().degree(), Some(1));
+        assert_eq!(pl.force.tf.num().degree(), Some(0));
+        let c = pl.cylinder;
+        let expect = pl.b0 / (c.v1() * c.v2());
+        let got = pl.force.tf.num().coeff(0) / pl.force.tf.den().coeff(1);
+        assert!(rel(got, expect) < 1e-10, "{got} vs {expect}");
+        assert_eq!(pl.force.tf.den().coeff(0), 0.0);
+        // The cancelled pair is the mass–damper–air-spring: s² + (f/M)s + K_p/M = 0.
+        let wn2 = pl.air_spring / 5.0;
+        for r in &pl.force.cancelled {
+            assert!(rel(r.norm_sqr(), wn2) < 1e-9);
+            assert!(rel(r.re, -2.0) < 1e-9); // −f/(2M) = −2
+        }
+    }
+}

@@ -1,0 +1,287 @@
+//! The servo valve: Sanville flow through the metering edge (Eq. 12–16) and its linearisation
+//! at the balance point (Eq. 17–18).
+//!
+//! Errata applied (both variants): Φ is Eq. 12 with the square root over the whole bracket, so
+//! it is continuous at the critical ratio (erratum 2); the critical ratio is computed from k,
+//! not taken as 0.528; K1 and K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18
+//! (erratum 3); the valve's area gradient uses the spool diameter, not the bore (erratum 4).
+
+use super::params::Params;
+
+/// Critical pressure ratio b = (2/(k+1))^(k/(k−1)): below it the flow is choked.
+pub fn critical_ratio(k: f64) -> f64 {
+    (2.0 / (k + 1.0)).powf(k / (k - 1.0))
+}
+
+/// Flow regime through the metering edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Regime {
+    /// P_d/P_u above the critical ratio: the flow depends on the downstream pressure.
+    Subsonic,
+    /// P_d/P_u at or below the critical ratio: sonic at the throat, Φ is constant.
+    Choked,
+}
+
+impl Regime {
+    /// The regime at pressure ratio `r` = P_d/P_u.
+    pub fn at(r: f64, k: f64) -> Regime {
+        if r <= critical_ratio(k) {
+            Regime::Choked
+        } else {
+            Regime::Subsonic
+        }
+    }
+
+    /// Lower-case name, as printed and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Subsonic => "subsonic",
+            Regime::Choked => "choked",
+        }
+    }
+}
+
+/// Φ(r) of Eq. 12 for the pressure ratio r = P_d/P_u, clamped to [0, 1].
+pub fn phi(r: f64, k: f64) -> f64 {
+    let r = r.clamp(0.0, 1.0);
+    if r <= critical_ratio(k) {
+        (k / (k + 1.0) * (2.0 / (k + 1.0)).powf(2.0 / (k - 1.0))).sqrt()
+    } else {
+        (k / (k - 1.0) * (r.powf(2.0 / k) - r.powf((k + 1.0) / k)))
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// dΦ/dr: zero when choked; in the subsonic branch the derivative of the square root.
+/// At r = 1 (no pressure difference) it is −∞; callers never linearise there because the
+/// valve at balance always has a pressure drop (validated Pa < P20 < P10 < Ps).
+pub fn dphi_dr(r: f64, k: f64) -> f64 {
+    if r <= critical_ratio(k) || r >= 1.0 {
+        if r >= 1.0 {
+            return f64::NEG_INFINITY;
+        }
+        return 0.0;
+    }
+    let g = k / (k - 1.0) * (r.powf(2.0 / k) - r.powf((k + 1.0) / k));
+    let dg = k / (k - 1.0) * (2.0 / k * r.powf(2.0 / k - 1.0) - (k + 1.0) / k * r.powf(1.0 / k));
+    dg / (2.0 * g.sqrt())
+}
+
+/// One metering edge of the valve: q_m = μ·ω·K_u·u·P_u·√(2/(R·T0))·Φ(P_d/P_u) (Eq. 14–16).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orifice {
+    /// μ·ω·K_u·√(2/(R·T0)): the flow per volt per pascal of upstream pressure per unit Φ.
+    pub coefficient: f64,
+    /// Isentropic index k.
+    pub k: f64,
+}
+
+/// Partial derivatives of the orifice mass flow at one operating point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowJacobian {
+    /// ∂q/∂u, kg/(s·V).
+    pub du: f64,
+    /// ∂q/∂P_u, kg/(s·Pa).
+    pub dp_up: f64,
+    /// ∂q/∂P_d, kg/(s·Pa).
+    pub dp_down: f64,
+}
+
+impl Orifice {
+    /// The orifice of the parameter set's valve (area gradient ω = π·d_v).
+    pub fn of(p: &Params) -> Orifice {
+        let omega = std::f64::consts::PI * p.spool_diameter;
+        Orifice {
+            coefficient: p.flow_coefficient
+                * omega
+                * p.valve_gain
+                * (2.0 / (p.gas_constant * p.t0)).sqrt(),
+            k: p.k,
+        }
+    }
+
+    /// Mass flow from `p_up` to `p_down` at valve voltage `u`, kg/s. Linear in u as in Eq. 16;
+    /// if `p_down > p_up` the flow runs the other way (negative), so q is continuous there.
+    pub fn mass_flow(&self, u: f64, p_up: f64, p_down: f64) -> f64 {
+        if p_down > p_up {
+            return -self.mass_flow(u, p_down, p_up);
+        }
+        self.coefficient * u * p_up * phi(p_down / p_up, self.k)
+    }
+
+    /// Analytic partial derivatives of [`Orifice::mass_flow`] (for p_up > p_down > 0).
+    pub fn jacobian(&self, u: f64, p_up: f64, p_down: f64) -> FlowJacobian {
+        let r = p_down / p_up;
+        let ph = phi(r, self.k);
+        let dph = dphi_dr(r, self.k);
+        let c = self.coefficient;
+        FlowJacobian {
+            du: c * p_up * ph,
+            // q = c·u·P_u·Φ(P_d/P_u): ∂/∂P_u = c·u·(Φ − r·Φ'), ∂/∂P_d = c·u·Φ'.
+            dp_up: c * u * (ph - r * dph),
+            dp_down: c * u * dph,
+        }
+    }
+}
+
+/// The linearised valve at the balance point (Eq. 18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearization {
+    /// Critical pressure ratio computed from k.
+    pub critical_ratio: f64,
+    /// Supply edge pressure ratio P10/Ps.
+    pub ratio_supply: f64,
+    /// Exhaust edge pressure ratio Pa/P20.
+    pub ratio_exhaust: f64,
+    /// Φ(P10/Ps).
+    pub phi_supply: f64,
+    /// Φ(Pa/P20).
+    pub phi_exhaust: f64,
+    /// Regime of the supply edge.
+    pub regime_supply: Regime,
+    /// Regime of the exhaust edge.
+    pub regime_exhaust: Regime,
+    /// K1 = ∂q_m1/∂u, kg/(s·V).
+    pub k1: f64,
+    /// K2 = −∂q_m1/∂p1 (sign as in Eq. 18), kg/(s·Pa); zero at u = 0 (erratum 8).
+    pub k2: f64,
+    /// K3 = ∂q_m2/∂u, kg/(s·V).
+    pub k3: f64,
+    /// K4 = ∂q_m2/∂p2, kg/(s·Pa); zero at u = 0 (erratum 8).
+    pub k4: f64,
+    /// q_m1 at full valve opening (u = u_max) at the balance pressures, kg/s.
+    pub q1_at_limit: f64,
+    /// q_m2 at full valve opening (u = u_max) at the balance pressures, kg/s.
+    pub q2_at_limit: f64,
+}
+
+/// Linearise both metering edges about u = 0, P1 = P10, P2 = P20 (Eq. 18).
+/// q_m1 flows from the supply into the rodless chamber, q_m2 from the rod chamber to
+/// atmosphere (Eq. 15).
+pub fn linearize(p: &Params) -> Linearization {
+    let o = Orifice::of(p);
+    let j1 = o.jacobian(0.0, p.ps, p.p10);
+    let j2 = o.jacobian(0.0, p.p20, p.pa);
+    let ratio_supply = p.p10 / p.ps;
+    let ratio_exhaust = p.pa / p.p20;
+    Linearization {
+        critical_ratio: critical_ratio(p.k),
+        ratio_supply,
+        ratio_exhaust,
+        phi_supply: phi(ratio_supply, p.k),
+        phi_exhaust: phi(ratio_exhaust, p.k),
+        regime_supply: Regime::at(ratio_supply, p.k),
+        regime_exhaust: Regime::at(ratio_exhaust, p.k),
+        k1: j1.du,
+        // Eq. 18 writes q_m1 = K1·Δu − K2·Δp1, so K2 is minus the partial derivative;
+        // `+ 0.0` keeps an exact zero from printing as −0.
+        k2: -j1.dp_down + 0.0,
+        k3: j2.du,
+        k4: j2.dp_up + 0.0,
+        q1_at_limit: o.mass_flow(p.voltage_limit, p.ps, p.p10),
+        q2_at_limit: o.mass_flow(p.voltage_limit, p.p20, p.pa),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const K: f64 = 1.4;
+
+    #[test]
+    fn critical_ratio_of_air() {
+        // (2/2.4)^(3.5) = 0.528281788...
+        assert!((critical_ratio(K) - 0.528_281_787_717_174).abs() < 1e-14);
+    }
+
+    #[test]
+    fn phi_is_continuous_at_the_critical_ratio() {
+        let b = critical_ratio(K);
+        let below = phi(b * (1.0 - 1e-12), K);
+        let above = phi(b * (1.0 + 1e-12), K);
+        assert!((below - above).abs() < 1e-10, "{below} vs {above}");
+        // Choked value sqrt(k/(k+1)·(2/(k+1))^(2/(k−1))) = sqrt(0.583333·0.401878) = 0.484178:
+        let choked = (1.4_f64 / 2.4 * (2.0_f64 / 2.4).powi(5)).sqrt();
+        assert!((below - choked).abs() < 1e-15);
+        assert!((choked - 0.484_178_3).abs() < 1e-6);
+    }
+
+    #[test]
+    fn notes_values_of_phi_and_gains() {
+        let p = Params::defaults().unwrap();
+        let l = linearize(&p);
+        assert!((l.phi_supply - 0.166_424).abs() < 5e-7, "{}", l.phi_supply);
+        assert!(
+            (l.phi_exhaust - 0.370_024).abs() < 5e-7,
+            "{}",
+            l.phi_exhaust
+        );
+        assert!((l.k1 / 2.5674e-2 - 1.0).abs() < 5e-5, "{}", l.k1);
+        assert!((l.k3 / 9.7856e-3 - 1.0).abs() < 5e-5, "{}", l.k3);
+        assert_eq!(l.regime_supply, Regime::Subsonic);
+        assert_eq!(l.regime_exhaust, Regime::Subsonic);
+        assert_eq!((l.k2, l.k4), (0.0, 0.0));
+        // K1 by hand: μ·π·d_v·K_u·Ps·√(2/(R·T0))·Φ(0.68/0.7)
+        let by_hand = 0.8
+            * std::f64::consts::PI
+            * 0.006
+            * 2.998e-3
+            * 0.7e6
+            * (2.0_f64 / (287.1 * 293.15)).sqrt()
+            * l.phi_supply;
+        assert!((l.k1 - by_hand).abs() < 1e-15);
+    }
+
+    #[test]
+    fn regimes() {
+        assert_eq!(Regime::at(0.3, K), Regime::Choked);
+        assert_eq!(Regime::at(0.9, K), Regime::Subsonic);
+    }
+
+    fn central(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
+        (f(x + h) - f(x - h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let p = Params::defaults().unwrap();
+        let o = Orifice::of(&p);
+        // Points in both regimes, at several openings, away from the kink at the critical ratio.
+        for &(u, pu, pd) in &[
+            (0.0, 0.7e6, 0.68e6),
+            (1.3, 0.7e6, 0.68e6),
+            (-2.0, 0.7e6, 0.5e6),
+            (2.5, 0.7e6, 0.2e6),
+            (4.0, 0.12e6, 0.1e6),
+            (0.7, 0.5e6, 0.45e6),
+        ] {
+            let j = o.jacobian(u, pu, pd);
+            let du = central(|x| o.mass_flow(x, pu, pd), u, 1e-4);
+            let dup = central(|x| o.mass_flow(u, x, pd), pu, 1.0);
+            let dpd = central(|x| o.mass_flow(u, pu, x), pd, 1.0);
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-6 * scale + 1e-18;
+            assert!(
+                close(j.du, du, du.abs()),
+                "du {} vs {du} at {u},{pu},{pd}",
+                j.du
+            );
+            let scale = j.du / pu; // typical size of a pressure derivative at this point
+            assert!(close(j.dp_up, dup, scale.abs()), "dpu {} vs {dup}", j.dp_up);
+            assert!(
+                close(j.dp_down, dpd, scale.abs()),
+                "dpd {} vs {dpd}",
+                j.dp_down
+            );
+        }
+    }
+
+    #[test]
+    fn reverse_flow_is_negative_and_continuous() {
+        let p = Params::defaults().unwrap();
+        let o = Orifice::of(&p);
+        assert!(o.mass_flow(1.0, 0.5e6, 0.6e6) < 0.0);
+        assert_eq!(o.mass_flow(1.0, 0.5e6, 0.5e6), 0.0);
+    }
+}

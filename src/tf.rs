@@ -1,0 +1,793 @@
+//! SISO transfer functions `G(s) = num(s) / den(s)` with real polynomial
+//! numerator and denominator.
+//!
+//! Every [`Tf`] value is valid: its denominator is never the zero polynomial and
+//! its coefficients are finite when built through [`Tf::new`].
+
+use std::fmt;
+
+use crate::poly::Poly;
+use crate::{C64, Error, Result};
+
+/// Default relative tolerance of [`Tf::minreal`].
+pub const MINREAL_REL_TOL: f64 = 1e-6;
+
+/// A SISO transfer function `num(s) / den(s)` with a non-zero denominator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tf {
+    num: Poly,
+    den: Poly,
+}
+
+/// Low-frequency behaviour of a transfer function, see [`Tf::dc_gain`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DcGain {
+    /// `G(0)` is finite (a zero numerator gives `Finite(0.0)`).
+    Finite(f64),
+    /// `order` poles at the origin remain after cancelling common `s` factors;
+    /// `gain = lim_{s→0} s^order G(s)` (velocity constant for `order = 1`).
+    Integrating {
+        /// Number of uncancelled poles at `s = 0`.
+        order: usize,
+        /// `lim_{s→0} s^order G(s)`.
+        gain: f64,
+    },
+    /// `order` zeros at the origin remain after cancelling common `s` factors,
+    /// so `G(0) = 0` exactly.
+    Differentiating {
+        /// Number of uncancelled zeros at `s = 0`.
+        order: usize,
+    },
+}
+
+impl DcGain {
+    /// `G(0)` when it is finite: the `Finite` value, or `0.0` for
+    /// `Differentiating`; `None` for `Integrating`.
+    pub fn value(&self) -> Option<f64> {
+        match *self {
+            DcGain::Finite(k) => Some(k),
+            DcGain::Differentiating { .. } => Some(0.0),
+            DcGain::Integrating { .. } => None,
+        }
+    }
+}
+
+/// Result of [`Tf::minreal`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Minreal {
+    /// The reduced transfer function.
+    pub tf: Tf,
+    /// The cancelled roots (each zero/pole pair reported once, as the average of
+    /// the two; complex pairs reported as both conjugates), in root order.
+    pub cancelled: Vec<C64>,
+    /// The relative tolerance that was used.
+    pub rel_tol: f64,
+}
+
+/// One factor of the normalised (time-constant) form, see [`Normalized`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Factor {
+    /// The factor `(1 - s/root)` of a real, non-zero root.
+    Real {
+        /// The root.
+        root: f64,
+    },
+    /// The factor `s^2/wn^2 + 2 zeta s/wn + 1` of a complex conjugate pair
+    /// `-zeta wn ± j wn sqrt(1 - zeta^2)`.
+    Pair {
+        /// Natural frequency `|root|` (rad/s).
+        wn: f64,
+        /// Damping ratio `-re(root)/|root|`.
+        zeta: f64,
+    },
+}
+
+impl Factor {
+    /// Time constant `-1/root` of a real factor (positive for a stable root);
+    /// `None` for a pair or a root that is exactly 0.
+    pub fn time_constant(&self) -> Option<f64> {
+        match *self {
+            Factor::Real { root } if root != 0.0 => Some(-1.0 / root),
+            _ => None,
+        }
+    }
+
+    /// Value of the factor at `s`.
+    pub fn eval(&self, s: C64) -> C64 {
+        match *self {
+            Factor::Real { root } => C64::new(1.0, 0.0) - s / root,
+            Factor::Pair { wn, zeta } => s * s / (wn * wn) + s * (2.0 * zeta / wn) + 1.0,
+        }
+    }
+
+    fn from_root(r: C64) -> Factor {
+        if r.im == 0.0 {
+            Factor::Real { root: r.re }
+        } else {
+            let wn = r.norm();
+            Factor::Pair {
+                wn,
+                zeta: -r.re / wn,
+            }
+        }
+    }
+}
+
+impl fmt::Display for Factor {
+    /// `(1 + s/2.000e0)` for a root at -2, `(1 - s/2.000e0)` for +2,
+    /// `(s^2/1.956e2^2 + 2·1.023e-2·s/1.956e2 + 1)` for a pair (`- 2·…` if zeta < 0).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Factor::Real { root } if root < 0.0 => write!(f, "(1 + s/{:.3e})", -root),
+            Factor::Real { root } => write!(f, "(1 - s/{root:.3e})"),
+            Factor::Pair { wn, zeta } => {
+                let sign = if zeta < 0.0 { '-' } else { '+' };
+                write!(
+                    f,
+                    "(s^2/{wn:.3e}^2 {sign} 2·{:.3e}·s/{wn:.3e} + 1)",
+                    zeta.abs()
+                )
+            }
+        }
+    }
+}
+
+/// Bode / time-constant form
+/// `G(s) = gain · s^(-integrators) · Π zeros[i] / Π poles[j]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Normalized {
+    /// Low-frequency gain `lim s^integrators G(s)`.
+    pub gain: f64,
+    /// Net number of poles at the origin (`< 0`: zeros at the origin).
+    pub integrators: i32,
+    /// Numerator factors (one per real zero or conjugate pair), in root order.
+    pub zeros: Vec<Factor>,
+    /// Denominator factors (one per real pole or conjugate pair), in root order.
+    pub poles: Vec<Factor>,
+}
+
+impl Normalized {
+    /// Value of the normalised form at `s` (for checking it against the Tf).
+    pub fn eval(&self, s: C64) -> C64 {
+        let num = self
+            .zeros
+            .iter()
+            .fold(C64::new(self.gain, 0.0), |acc, f| acc * f.eval(s));
+        let den = self
+            .poles
+            .iter()
+            .fold(C64::new(1.0, 0.0), |acc, f| acc * f.eval(s));
+        num / den * s.powi(-self.integrators)
+    }
+}
+
+fn s_power(k: u32) -> String {
+    if k == 1 {
+        "s".to_string()
+    } else {
+        format!("s^{k}")
+    }
+}
+
+impl fmt::Display for Normalized {
+    /// Format: the gain (`{:.3e}`), then ` · ` and each of `s^k` (zeros at the
+    /// origin) and the zero factors; then, if anything is in the denominator,
+    /// ` / ` and either the single item or `(item · item · …)`, the items being
+    /// `s^k` (integrators) followed by the pole factors. `s^1` is written `s`.
+    /// Examples: `3.744e4 / s`,
+    /// `5.000e-1 · (1 + s/2.000e0) / (s · (s^2/1.956e2^2 + 2·1.023e-2·s/1.956e2 + 1))`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut num = vec![format!("{:.3e}", self.gain)];
+        let mut den = Vec::new();
+        if self.integrators < 0 {
+            num.push(s_power(self.integrators.unsigned_abs()));
+        } else if self.integrators > 0 {
+            den.push(s_power(self.integrators.unsigned_abs()));
+        }
+        num.extend(self.zeros.iter().map(|z| z.to_string()));
+        den.extend(self.poles.iter().map(|p| p.to_string()));
+        write!(f, "{}", num.join(" · "))?;
+        match den.len() {
+            0 => Ok(()),
+            1 => write!(f, " / {}", den[0]),
+            _ => write!(f, " / ({})", den.join(" · ")),
+        }
+    }
+}
+
+fn check_finite(p: &Poly) -> Result<()> {
+    let n = p.coeffs().len();
+    match p.coeffs().iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((i, &value)) => Err(Error::NonFiniteCoefficient {
+            index: n - 1 - i,
+            value,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Factors of a polynomial from its (sorted) roots: one per real root, one per
+/// conjugate pair (taken at its `im > 0` member).
+fn factors(roots: &[C64]) -> Vec<Factor> {
+    roots
+        .iter()
+        .filter(|r| r.im >= 0.0)
+        .map(|&r| Factor::from_root(r))
+        .collect()
+}
+
+impl Tf {
+    /// `num / den`; refuses a zero denominator ([`Error::ZeroDenominator`]) and
+    /// non-finite coefficients ([`Error::NonFiniteCoefficient`], descending index).
+    pub fn new(num: Poly, den: Poly) -> Result<Tf> {
+        if den.is_zero() {
+            return Err(Error::ZeroDenominator);
+        }
+        check_finite(&num)?;
+        check_finite(&den)?;
+        Ok(Tf { num, den })
+    }
+
+    /// From coefficient lists in descending powers.
+    pub fn from_descending(num: &[f64], den: &[f64]) -> Result<Tf> {
+        Tf::new(Poly::from_descending(num)?, Poly::from_descending(den)?)
+    }
+
+    /// The static gain `k / 1`.
+    pub fn gain(k: f64) -> Tf {
+        Tf {
+            num: Poly::constant(k),
+            den: Poly::constant(1.0),
+        }
+    }
+
+    /// The integrator `1 / s`.
+    pub fn integrator() -> Tf {
+        Tf {
+            num: Poly::constant(1.0),
+            den: Poly::monomial(1.0, 1),
+        }
+    }
+
+    /// Numerator.
+    pub fn num(&self) -> &Poly {
+        &self.num
+    }
+
+    /// Denominator (never zero).
+    pub fn den(&self) -> &Poly {
+        &self.den
+    }
+
+    /// Applies `op` to the operands; if the resulting denominator is zero, which
+    /// for a product of non-zero denominators only happens by underflow of tiny
+    /// coefficients, it retries on monic-denominator copies of the operands (same
+    /// transfer functions). A product of monic denominators is monic, hence
+    /// non-zero, so series and parallel connections always get a valid result.
+    fn combine(&self, other: &Tf, op: impl Fn(&Tf, &Tf) -> (Poly, Poly)) -> (Poly, Poly) {
+        let (num, den) = op(self, other);
+        if !den.is_zero() {
+            return (num, den);
+        }
+        op(&self.normalize_monic_den(), &other.normalize_monic_den())
+    }
+
+    /// Series connection `self · other` (numerators and denominators multiplied).
+    pub fn series(&self, other: &Tf) -> Tf {
+        let (num, den) = self.combine(other, |a, b| (&a.num * &b.num, &a.den * &b.den));
+        Tf { num, den }
+    }
+
+    /// Parallel connection `self + other`: `(n1 d2 + n2 d1) / (d1 d2)`, or
+    /// `(n1 + n2) / d` when both denominators are exactly equal.
+    pub fn parallel(&self, other: &Tf) -> Tf {
+        if self.den == other.den {
+            return Tf {
+                num: &self.num + &other.num,
+                den: self.den.clone(),
+            };
+        }
+        let op = |a: &Tf, b: &Tf| (&(&a.num * &b.den) + &(&b.num * &a.den), &a.den * &b.den);
+        let (num, den) = self.combine(other, op);
+        Tf { num, den }
+    }
+
+    /// Negative feedback `G / (1 + G H)` with `G = self`:
+    /// `nG dH / (dG dH + nG nH)`. Refuses an ill-posed loop whose closed-loop
+    /// denominator is identically zero ([`Error::IllPosedFeedback`]).
+    pub fn feedback(&self, h: &Tf) -> Result<Tf> {
+        let op = |g: &Tf, h: &Tf| (&g.num * &h.den, &(&g.den * &h.den) + &(&g.num * &h.num));
+        let (num, den) = self.combine(h, op);
+        if den.is_zero() {
+            return Err(Error::IllPosedFeedback);
+        }
+        Ok(Tf { num, den })
+    }
+
+    /// Unity negative feedback `G / (1 + G)`.
+    pub fn unity_feedback(&self) -> Result<Tf> {
+        self.feedback(&Tf::gain(1.0))
+    }
+
+    /// `1 / G`; refuses a zero numerator ([`Error::ZeroDenominator`]).
+    pub fn inverse(&self) -> Result<Tf> {
+        if self.num.is_zero() {
+            return Err(Error::ZeroDenominator);
+        }
+        Ok(Tf {
+            num: self.den.clone(),
+            den: self.num.clone(),
+        })
+    }
+
+    /// `k · G` (the numerator is scaled).
+    pub fn scale(&self, k: f64) -> Tf {
+        Tf {
+            num: self.num.scale(k),
+            den: self.den.clone(),
+        }
+    }
+
+    /// `-G`.
+    pub fn neg(&self) -> Tf {
+        Tf {
+            num: -&self.num,
+            den: self.den.clone(),
+        }
+    }
+
+    /// The same transfer function with a monic denominator (coefficients divided
+    /// by the leading denominator coefficient, so the new leading one is exactly 1).
+    pub fn normalize_monic_den(&self) -> Tf {
+        let l = self.den.leading();
+        let div =
+            |p: &Poly| Poly::from_coeffs_unchecked(p.coeffs().iter().map(|a| a / l).collect());
+        Tf {
+            num: div(&self.num),
+            den: div(&self.den),
+        }
+    }
+
+    /// Poles (roots of the denominator), see [`Poly::roots`] for order and accuracy.
+    pub fn poles(&self) -> Result<Vec<C64>> {
+        self.den.roots()
+    }
+
+    /// Zeros (roots of the numerator); the zero transfer function has none.
+    pub fn zeros(&self) -> Result<Vec<C64>> {
+        if self.num.is_zero() {
+            return Ok(Vec::new());
+        }
+        self.num.roots()
+    }
+
+    /// `G(s)`; infinite or NaN at a pole.
+    pub fn eval(&self, s: C64) -> C64 {
+        self.num.eval_complex(s) / self.den.eval_complex(s)
+    }
+
+    /// `deg den - deg num` (for a zero numerator: `deg den`).
+    pub fn relative_degree(&self) -> i64 {
+        let dd = self.den.degree().unwrap_or(0) as i64;
+        match self.num.degree() {
+            Some(dn) => dd - dn as i64,
+            None => dd,
+        }
+    }
+
+    /// `deg num <= deg den`.
+    pub fn is_proper(&self) -> bool {
+        self.relative_degree() >= 0
+    }
+
+    /// `deg num < deg den`; the zero transfer function counts as strictly proper.
+    pub fn is_strictly_proper(&self) -> bool {
+        self.num.is_zero() || self.relative_degree() > 0
+    }
+
+    /// Low-frequency behaviour after cancelling common exact `s` factors; never
+    /// NaN and never divides by zero (it can overflow to ±inf for absurd ratios).
+    pub fn dc_gain(&self) -> DcGain {
+        if self.num.is_zero() {
+            return DcGain::Finite(0.0);
+        }
+        let (zn, n) = self.num.deflate_zero_roots();
+        let (zd, d) = self.den.deflate_zero_roots();
+        // After deflation n(0) and d(0) are both non-zero.
+        let ratio = n.coeff(0) / d.coeff(0);
+        match zd.cmp(&zn) {
+            std::cmp::Ordering::Greater => DcGain::Integrating {
+                order: zd - zn,
+                gain: ratio,
+            },
+            std::cmp::Ordering::Less => DcGain::Differentiating { order: zn - zd },
+            std::cmp::Ordering::Equal => DcGain::Finite(ratio),
+        }
+    }
+
+    /// Minimal realisation by zero/pole cancellation.
+    ///
+    /// Rule: common exact roots at the origin are cancelled first (reported as
+    /// `0+0j`). Then each remaining zero, in root order, is paired with the nearest
+    /// unused pole of the same kind (real with real; a complex zero's `im > 0`
+    /// member with a pole's `im > 0` member, so both conjugates cancel together),
+    /// and the pair is cancelled if `|z - p| <= rel_tol · max(|z|, |p|)`. The
+    /// cancelled factor is the real polynomial of the pair averages `(z + p)/2`;
+    /// it is divided out of numerator and denominator (the better of high- and
+    /// low-order division, the tiny remainder discarded). A zero numerator gives
+    /// `0 / 1` with nothing reported cancelled.
+    ///
+    /// Refuses a negative or non-finite `rel_tol` ([`Error::InvalidParameter`]).
+    pub fn minreal(&self, rel_tol: f64) -> Result<Minreal> {
+        if !(rel_tol.is_finite() && rel_tol >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "rel_tol".to_string(),
+                value: rel_tol.to_string(),
+                accepted: "finite and >= 0".to_string(),
+            });
+        }
+        if self.num.is_zero() {
+            return Ok(Minreal {
+                tf: Tf::gain(0.0),
+                cancelled: Vec::new(),
+                rel_tol,
+            });
+        }
+        let (zn, n) = self.num.deflate_zero_roots();
+        let (zd, d) = self.den.deflate_zero_roots();
+        let k = zn.min(zd);
+        let num = Poly::from_ascending(self.num.coeffs()[k..].to_vec())?;
+        let den = Poly::from_ascending(self.den.coeffs()[k..].to_vec())?;
+        let mut cancelled = vec![C64::new(0.0, 0.0); k];
+
+        let zeros: Vec<C64> = n.roots()?.into_iter().filter(|r| r.im >= 0.0).collect();
+        let poles: Vec<C64> = d.roots()?.into_iter().filter(|r| r.im >= 0.0).collect();
+        let mut used = vec![false; poles.len()];
+        let mut common = Vec::new();
+        for z in &zeros {
+            let is_real = z.im == 0.0;
+            let best = poles
+                .iter()
+                .enumerate()
+                .filter(|(j, p)| !used[*j] && (p.im == 0.0) == is_real)
+                .map(|(j, p)| (j, (z - p).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((j, dist)) = best {
+                let p = poles[j];
+                if dist <= rel_tol * z.norm().max(p.norm()) {
+                    used[j] = true;
+                    let avg = (z + p) * 0.5;
+                    // Keep the kind exact so the factor is real linear or quadratic.
+                    common.push(if is_real { C64::new(avg.re, 0.0) } else { avg });
+                }
+            }
+        }
+        let (num, den) = if common.is_empty() {
+            (num, den)
+        } else {
+            let c = Poly::from_roots(&common, 1.0);
+            (num.exact_quotient(&c)?, den.exact_quotient(&c)?)
+        };
+        for r in &common {
+            cancelled.push(*r);
+            if r.im != 0.0 {
+                cancelled.push(r.conj());
+            }
+        }
+        cancelled.sort_by(crate::poly::root_order);
+        Ok(Minreal {
+            tf: Tf::new(num, den)?,
+            cancelled,
+            rel_tol,
+        })
+    }
+
+    /// Bode / time-constant form, see [`Normalized`]. The gain is taken from the
+    /// lowest non-zero coefficients (`num_m / den_k`), not from root products, so
+    /// it is as accurate as the coefficients. A zero numerator gives gain 0 and
+    /// no factors.
+    pub fn normalized(&self) -> Result<Normalized> {
+        if self.num.is_zero() {
+            return Ok(Normalized {
+                gain: 0.0,
+                integrators: 0,
+                zeros: Vec::new(),
+                poles: Vec::new(),
+            });
+        }
+        let (zn, n) = self.num.deflate_zero_roots();
+        let (zd, d) = self.den.deflate_zero_roots();
+        let too_many = |_| Error::InvalidParameter {
+            name: "degree".to_string(),
+            value: format!("{}", zn.max(zd)),
+            accepted: "at most i32::MAX roots at the origin".to_string(),
+        };
+        let integrators =
+            i32::try_from(zd).map_err(too_many)? - i32::try_from(zn).map_err(too_many)?;
+        Ok(Normalized {
+            gain: n.coeff(0) / d.coeff(0),
+            integrators,
+            zeros: factors(&n.roots()?),
+            poles: factors(&d.roots()?),
+        })
+    }
+}
+
+impl fmt::Display for Tf {
+    /// `num / (den)`, the numerator parenthesised when it has several terms, e.g.
+    /// `2.134e-3 / (2.850e-7 s^3 + 1.140e-6 s^2 + 1.091e-2 s)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.num.term_count() > 1 {
+            write!(f, "({}) / ({})", self.num, self.den)
+        } else {
+            write!(f, "{} / ({})", self.num, self.den)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn tf(num: &[f64], den: &[f64]) -> Tf {
+        Tf::from_descending(num, den).unwrap()
+    }
+
+    const M: f64 = 5.0;
+    const F: f64 = 20.0;
+    const KP: f64 = 1.9141e5;
+    const V1V2: f64 = 5.6997e-8;
+    const B0: f64 = 2.1341e-3;
+
+    /// `b0 (M s^2 + f s + Kp) / (s V1V2 (M s^2 + f s + Kp))`.
+    fn pneumatic() -> Tf {
+        let q = Poly::from_descending(&[M, F, KP]).unwrap();
+        Tf::new(q.scale(B0), &Poly::monomial(V1V2, 1) * &q).unwrap()
+    }
+
+    #[test]
+    fn construction() {
+        assert_eq!(
+            Tf::new(Poly::constant(1.0), Poly::zero()),
+            Err(Error::ZeroDenominator)
+        );
+        assert_eq!(
+            Tf::from_descending(&[1.0], &[0.0, 0.0]),
+            Err(Error::ZeroDenominator)
+        );
+        assert!(matches!(
+            Tf::from_descending(&[1.0], &[1.0, f64::NAN]),
+            Err(Error::NonFiniteCoefficient { index: 1, .. })
+        ));
+        assert_eq!(Tf::integrator(), tf(&[1.0], &[1.0, 0.0]));
+        assert_eq!(Tf::gain(3.0), tf(&[3.0], &[1.0]));
+        let g = tf(&[1.0, 2.0], &[1.0, 3.0]);
+        assert_eq!(g.num(), &Poly::from_descending(&[1.0, 2.0]).unwrap());
+        assert_eq!(g.den(), &Poly::from_descending(&[1.0, 3.0]).unwrap());
+    }
+
+    #[test]
+    fn interconnections_by_hand() {
+        let a = tf(&[1.0], &[1.0, 1.0]);
+        let b = tf(&[2.0], &[1.0, 2.0]);
+        assert_eq!(a.series(&b), tf(&[2.0], &[1.0, 3.0, 2.0]));
+        // 1/(s+1) + 2/(s+2) = (3s + 4)/(s^2 + 3s + 2)
+        assert_eq!(a.parallel(&b), tf(&[3.0, 4.0], &[1.0, 3.0, 2.0]));
+        // Shared denominator is kept, not squared.
+        assert_eq!(a.parallel(&a.scale(2.0)), tf(&[3.0], &[1.0, 1.0]));
+        // 1/(s(s+1)) in unity feedback = 1/(s^2 + s + 1)
+        let l = tf(&[1.0], &[1.0, 1.0, 0.0]);
+        assert_eq!(l.unity_feedback().unwrap(), tf(&[1.0], &[1.0, 1.0, 1.0]));
+        // (1/s) with H = 1/(s+2): (s+2)/(s^2 + 2s + 1)
+        let fb = Tf::integrator().feedback(&tf(&[1.0], &[1.0, 2.0])).unwrap();
+        assert_eq!(fb, tf(&[1.0, 2.0], &[1.0, 2.0, 1.0]));
+        assert_eq!(
+            Tf::gain(-1.0).unity_feedback(),
+            Err(Error::IllPosedFeedback)
+        );
+        assert_eq!(a.inverse().unwrap(), tf(&[1.0, 1.0], &[1.0]));
+        assert_eq!(Tf::gain(0.0).inverse(), Err(Error::ZeroDenominator));
+        assert_eq!(a.neg(), tf(&[-1.0], &[1.0, 1.0]));
+        assert_eq!(a.scale(4.0), tf(&[4.0], &[1.0, 1.0]));
+        assert_eq!(
+            tf(&[2.0], &[2.0, 4.0]).normalize_monic_den(),
+            tf(&[1.0], &[1.0, 2.0])
+        );
+    }
+
+    #[test]
+    fn series_survives_underflow() {
+        let tiny = tf(&[2e-200], &[1e-200]);
+        let g = tiny.series(&tiny);
+        assert!(!g.den().is_zero());
+        assert_relative_eq!(g.eval(C64::new(0.0, 0.0)).re, 4.0, max_relative = 1e-15);
+    }
+
+    #[test]
+    fn poles_zeros_eval_degree() {
+        let g = tf(&[1.0, 2.0], &[1.0, 3.0, 2.0, 0.0]);
+        let p = g.poles().unwrap();
+        assert_eq!(p.len(), 3);
+        assert_relative_eq!(p[0].re, -2.0, max_relative = 1e-14);
+        assert_relative_eq!(p[1].re, -1.0, max_relative = 1e-14);
+        assert_eq!(p[2], C64::new(0.0, 0.0));
+        assert_eq!(g.zeros().unwrap(), vec![C64::new(-2.0, 0.0)]);
+        assert!(Tf::gain(0.0).zeros().unwrap().is_empty());
+        assert_eq!(g.eval(C64::new(1.0, 0.0)), C64::new(0.5, 0.0));
+        assert_eq!(g.relative_degree(), 2);
+        assert!(g.is_proper() && g.is_strictly_proper());
+        let h = tf(&[1.0, 0.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(h.relative_degree(), -1);
+        assert!(!h.is_proper());
+        assert!(tf(&[1.0, 0.0], &[1.0, 1.0]).is_proper());
+        assert!(!tf(&[1.0, 0.0], &[1.0, 1.0]).is_strictly_proper());
+        assert_eq!(tf(&[0.0], &[1.0, 1.0]).relative_degree(), 1);
+        assert!(Tf::gain(0.0).is_strictly_proper());
+    }
+
+    #[test]
+    fn dc_gains() {
+        assert_eq!(
+            Tf::integrator().dc_gain(),
+            DcGain::Integrating {
+                order: 1,
+                gain: 1.0
+            }
+        );
+        assert_eq!(
+            tf(&[1.0, 2.0], &[1.0, 1.0, 0.0]).dc_gain(),
+            DcGain::Integrating {
+                order: 1,
+                gain: 2.0
+            }
+        );
+        let d = tf(&[1.0, 0.0], &[1.0, 1.0]).dc_gain();
+        assert_eq!(d, DcGain::Differentiating { order: 1 });
+        assert_eq!(d.value(), Some(0.0));
+        assert_eq!(tf(&[2.0], &[1.0, 4.0]).dc_gain(), DcGain::Finite(0.5));
+        assert_eq!(Tf::gain(0.0).dc_gain(), DcGain::Finite(0.0));
+        // Common s cancels: s/(s(s+2)) = 1/(s+2).
+        assert_eq!(
+            tf(&[1.0, 0.0], &[1.0, 2.0, 0.0]).dc_gain(),
+            DcGain::Finite(0.5)
+        );
+        assert_eq!(
+            tf(&[3.0, 0.0], &[1.0, 0.0, 0.0, 0.0]).dc_gain(),
+            DcGain::Integrating {
+                order: 2,
+                gain: 3.0
+            }
+        );
+        assert_eq!(Tf::integrator().dc_gain().value(), None);
+    }
+
+    #[test]
+    fn minreal_simple() {
+        // (s+1)(s+2) / ((s+1)(s+3))
+        let g = tf(&[1.0, 3.0, 2.0], &[1.0, 4.0, 3.0]);
+        let m = g.minreal(MINREAL_REL_TOL).unwrap();
+        assert_eq!(m.cancelled.len(), 1);
+        assert_relative_eq!(m.cancelled[0].re, -1.0, max_relative = 1e-14);
+        assert_eq!(m.cancelled[0].im, 0.0);
+        let (n, d) = (m.tf.num().coeffs(), m.tf.den().coeffs());
+        assert_eq!((n.len(), d.len()), (2, 2));
+        assert_relative_eq!(n[0], 2.0, max_relative = 1e-14);
+        assert_relative_eq!(n[1], 1.0, max_relative = 1e-14);
+        assert_relative_eq!(d[0], 3.0, max_relative = 1e-14);
+        assert_relative_eq!(d[1], 1.0, max_relative = 1e-14);
+        assert_eq!(m.rel_tol, MINREAL_REL_TOL);
+        // Nothing in common: unchanged.
+        let h = tf(&[1.0, 2.0], &[1.0, 3.0]);
+        let m = h.minreal(MINREAL_REL_TOL).unwrap();
+        assert!(m.cancelled.is_empty());
+        assert_eq!(m.tf, h);
+        // Exact origin cancellation: s(s+1)/(s^2 (s+2)).
+        let m = tf(&[1.0, 1.0, 0.0], &[1.0, 2.0, 0.0, 0.0])
+            .minreal(1e-9)
+            .unwrap();
+        assert_eq!(m.cancelled, vec![C64::new(0.0, 0.0)]);
+        assert_eq!(m.tf, tf(&[1.0, 1.0], &[1.0, 2.0, 0.0]));
+        assert!(matches!(
+            g.minreal(-1.0),
+            Err(Error::InvalidParameter { .. })
+        ));
+        assert!(matches!(
+            g.minreal(f64::NAN),
+            Err(Error::InvalidParameter { .. })
+        ));
+        let z = Tf::from_descending(&[0.0], &[1.0, 5.0])
+            .unwrap()
+            .minreal(1e-6)
+            .unwrap();
+        assert_eq!(z.tf, Tf::gain(0.0));
+    }
+
+    #[test]
+    fn minreal_pneumatic() {
+        let m = pneumatic().minreal(MINREAL_REL_TOL).unwrap();
+        assert_eq!(m.cancelled.len(), 2);
+        let want = C64::new(-F / (2.0 * M), (KP / M - (F / (2.0 * M)).powi(2)).sqrt());
+        assert!((m.cancelled[1] - want).norm() <= 1e-12 * want.norm());
+        assert_eq!(m.cancelled[0], m.cancelled[1].conj());
+        let (n, d) = (m.tf.num(), m.tf.den());
+        assert_eq!((n.degree(), d.degree()), (Some(0), Some(1)));
+        assert_eq!(d.coeff(0), 0.0);
+        assert_relative_eq!(n.coeff(0) / d.coeff(1), B0 / V1V2, max_relative = 1e-12);
+        match m.tf.dc_gain() {
+            DcGain::Integrating { order: 1, gain } => {
+                assert_relative_eq!(gain, B0 / V1V2, max_relative = 1e-12)
+            }
+            other => panic!("{other:?}"),
+        }
+        let nf = m.tf.normalized().unwrap();
+        assert_eq!(nf.to_string(), "3.744e4 / s");
+        assert_eq!(nf.integrators, 1);
+    }
+
+    #[test]
+    fn normalized_forms() {
+        let g = pneumatic();
+        let nf = g.normalized().unwrap();
+        assert_eq!(nf.integrators, 1);
+        assert_relative_eq!(nf.gain, B0 / V1V2, max_relative = 1e-14);
+        let wn = (KP / M).sqrt();
+        let zeta = F / (2.0 * (KP * M).sqrt());
+        for f in nf.zeros.iter().chain(&nf.poles) {
+            match *f {
+                Factor::Pair { wn: w, zeta: z } => {
+                    assert_relative_eq!(w, wn, max_relative = 1e-12);
+                    assert_relative_eq!(z, zeta, max_relative = 1e-10);
+                }
+                Factor::Real { .. } => panic!("expected a pair"),
+            }
+        }
+        assert_eq!(
+            nf.to_string(),
+            "3.744e4 · (s^2/1.957e2^2 + 2·1.022e-2·s/1.957e2 + 1) \
+             / (s · (s^2/1.957e2^2 + 2·1.022e-2·s/1.957e2 + 1))"
+        );
+        let s = C64::new(0.3, 40.0);
+        assert!((nf.eval(s) - g.eval(s)).norm() <= 1e-12 * g.eval(s).norm());
+
+        // (s+2)/(s(s+1)) = 2 (1 + s/2) / (s (1 + s/1))
+        let h = tf(&[1.0, 2.0], &[1.0, 1.0, 0.0]).normalized().unwrap();
+        assert_eq!(h.gain, 2.0);
+        assert_eq!(h.zeros, vec![Factor::Real { root: -2.0 }]);
+        assert_eq!(h.poles, vec![Factor::Real { root: -1.0 }]);
+        assert_eq!(h.poles[0].time_constant(), Some(1.0));
+        assert_eq!(
+            h.to_string(),
+            "2.000e0 · (1 + s/2.000e0) / (s · (1 + s/1.000e0))"
+        );
+        // s^2 / (s - 3): zeros at the origin and an unstable real pole.
+        let k = tf(&[1.0, 0.0, 0.0], &[1.0, -3.0]).normalized().unwrap();
+        assert_eq!(k.integrators, -2);
+        assert_eq!(k.to_string(), "-3.333e-1 · s^2 / (1 - s/3.000e0)");
+        assert_eq!(Tf::gain(2.0).normalized().unwrap().to_string(), "2.000e0");
+        let neg = Factor::Pair {
+            wn: 2.0,
+            zeta: -0.5,
+        };
+        assert_eq!(
+            neg.to_string(),
+            "(s^2/2.000e0^2 - 2·5.000e-1·s/2.000e0 + 1)"
+        );
+        assert_eq!(neg.time_constant(), None);
+    }
+
+    #[test]
+    fn display() {
+        let g = tf(&[2.1341e-3], &[2.8498e-7, 1.1399e-6, 1.0910e-2, 0.0]);
+        assert_eq!(
+            g.to_string(),
+            "2.134e-3 / (2.850e-7 s^3 + 1.140e-6 s^2 + 1.091e-2 s)"
+        );
+        let h = tf(&[1.0, 2.0], &[1.0, 3.0, 2.0]);
+        assert_eq!(
+            h.to_string(),
+            "(1.000e0 s + 2.000e0) / (1.000e0 s^2 + 3.000e0 s + 2.000e0)"
+        );
+        assert_eq!(Tf::gain(0.0).to_string(), "0 / (1.000e0)");
+    }
+}

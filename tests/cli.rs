@@ -1,0 +1,413 @@
+//! CLI tests: every subcommand, its JSON contract, and the bad inputs of the foundation issue.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn pumpgrind() -> Command {
+    Command::cargo_bin("pumpgrind").expect("binary builds")
+}
+
+fn run_json(args: &[&str]) -> Value {
+    let out = pumpgrind().args(args).arg("--json").assert().success();
+    serde_json::from_slice(&out.get_output().stdout).expect("stdout is JSON")
+}
+
+/// Runs and expects exit code 2 with one error line on stderr that contains every `needle`.
+fn bad(args: &[&str], needles: &[&str]) {
+    let out = pumpgrind().args(args).assert().code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    for n in needles {
+        assert!(stderr.contains(n), "stderr {stderr:?} lacks {n:?}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        out.get_output().stdout.is_empty(),
+        "nothing on stdout on error"
+    );
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs()
+}
+
+fn temp_file(name: &str, content: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, content).unwrap();
+    p
+}
+
+#[test]
+fn tf_reference_cylinder_json_contract() {
+    let v = run_json(&["tf", "--bore", "80", "--stroke", "100"]);
+    assert_eq!(v["variant"], "paper");
+    let c = &v["coefficients"];
+    // NOTES.md reference point, 4 significant digits.
+    assert!(close(f(&c["b0"]), 2.1341e-3, 5e-5));
+    assert!(close(f(&c["a3"]), 2.8498e-7, 5e-5));
+    assert!(close(f(&c["a2"]), 1.1399e-6, 5e-5));
+    assert!(close(f(&c["a1"]), 1.0910e-2, 5e-5));
+    assert!(close(f(&c["air_spring_n_per_m"]), 1.9141e5, 5e-5));
+    let cyl = &v["cylinder"];
+    assert_eq!(f(&cyl["bore_mm"]), 80.0);
+    assert_eq!(f(&cyl["rod_mm"]), 25.0);
+    assert_eq!(f(&cyl["stroke_mm"]), 100.0);
+    for key in ["a1_m2", "a2_m2", "v1_m3", "v2_m3"] {
+        assert!(f(&cyl[key]) > 0.0);
+    }
+    for key in ["k1", "k3", "phi_supply", "phi_exhaust", "critical_ratio"] {
+        assert!(f(&v["valve"][key]) > 0.0, "{key}");
+    }
+    // Y/U = b0/(a3 s^3 + a2 s^2 + a1 s), descending powers, as computed.
+    let den = v["position"]["den"].as_array().unwrap();
+    assert_eq!(den.len(), 4);
+    assert!(close(f(&den[0]), f(&c["a3"]), 1e-12));
+    assert!(close(f(&den[2]), f(&c["a1"]), 1e-12));
+    assert_eq!(f(&den[3]), 0.0);
+    assert_eq!(v["position"]["poles"].as_array().unwrap().len(), 3);
+    let pole = &v["position"]["poles"][0];
+    assert!(pole["re"].is_number() && pole["im"].is_number());
+    assert_eq!(v["load"]["den"].as_array().unwrap().len(), 3);
+    // F/U after minreal: b0/(V1·V2·s), the complex pair cancelled.
+    assert_eq!(v["force"]["cancelled"].as_array().unwrap().len(), 2);
+    let num = v["force"]["num"].as_array().unwrap();
+    let den = v["force"]["den"].as_array().unwrap();
+    assert_eq!((num.len(), den.len()), (1, 2));
+    let vv = f(&cyl["v1_m3"]) * f(&cyl["v2_m3"]);
+    assert!(close(f(&num[0]) / f(&den[0]), f(&c["b0"]) / vv, 1e-10));
+    assert!(!v["deviations"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn tf_text_shows_formulas_and_cancellation() {
+    let out = pumpgrind()
+        .args(["tf", "--bore", "50", "--stroke", "80"])
+        .assert()
+        .success();
+    let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    for needle in [
+        "D = 50 mm, d = 20 mm, L = 80 mm",
+        "b0 = R·T0·k·(K1·A1·V2 − K3·A2·V1)",
+        "a3 = M·V1·V2",
+        "K_p = 4·k·P10·A1/L",
+        "Y/U",
+        "F/U",
+        "cancelled",
+        "erratum 9",
+        "normalised",
+        "poles",
+    ] {
+        assert!(s.contains(needle), "missing {needle:?} in\n{s}");
+    }
+}
+
+#[test]
+fn tf_corrected_variant() {
+    let v = run_json(&[
+        "tf",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--variant",
+        "corrected",
+    ]);
+    assert_eq!(v["variant"], "corrected");
+    assert!(close(f(&v["coefficients"]["b0"]), 4.7628e-3, 5e-5));
+    assert!(close(
+        f(&v["coefficients"]["air_spring_n_per_m"]),
+        1.1095e5,
+        5e-5
+    ));
+    let dev = v["deviations"].to_string();
+    assert!(dev.contains("erratum 6") && dev.contains("erratum 7"));
+}
+
+#[test]
+fn tf_all_has_sixteen_cylinders_and_is_deterministic() {
+    let a = pumpgrind()
+        .args(["tf", "--all", "--json"])
+        .assert()
+        .success();
+    let b = pumpgrind()
+        .args(["tf", "--all", "--json"])
+        .assert()
+        .success();
+    assert_eq!(a.get_output().stdout, b.get_output().stdout);
+    let v: Value = serde_json::from_slice(&a.get_output().stdout).unwrap();
+    let cyl = v["cylinders"].as_array().unwrap();
+    assert_eq!(cyl.len(), 16);
+    assert!(!String::from_utf8_lossy(&a.get_output().stdout).contains("NaN"));
+    let text = pumpgrind().args(["tf", "--all"]).assert().success();
+    let s = String::from_utf8_lossy(&text.get_output().stdout).to_string();
+    assert_eq!(
+        s.lines()
+            .filter(|l| l.trim_start().starts_with("80 "))
+            .count(),
+        4
+    );
+}
+
+#[test]
+fn tf_nonstandard_bore_needs_rod() {
+    bad(&["tf", "--bore", "40", "--stroke", "50"], &["--rod", "40"]);
+    let v = run_json(&["tf", "--bore", "40", "--rod", "16", "--stroke", "50"]);
+    assert_eq!(f(&v["cylinder"]["rod_mm"]), 16.0);
+}
+
+#[test]
+fn tf_bad_geometry() {
+    bad(
+        &["tf", "--bore", "50", "--rod", "50", "--stroke", "80"],
+        &["rod_mm", "50", "smaller"],
+    );
+    bad(
+        &["tf", "--bore", "50", "--rod", "60", "--stroke", "80"],
+        &["rod_mm", "60"],
+    );
+    bad(
+        &["tf", "--bore", "50", "--stroke", "0"],
+        &["stroke_mm", "0", "> 0"],
+    );
+    bad(
+        &["tf", "--bore", "50", "--stroke", "-5"],
+        &["stroke_mm", "-5"],
+    );
+    bad(
+        &["tf", "--bore", "50", "--stroke", "NaN"],
+        &["stroke_mm", "NaN"],
+    );
+    bad(
+        &["tf", "--bore", "50", "--stroke", "abc"],
+        &["--stroke", "abc"],
+    );
+    bad(&["tf"], &["--bore", "--all"]);
+}
+
+#[test]
+fn params_file_overrides_a_subset() {
+    let p = temp_file(
+        "mass.json",
+        r#"{"load_mass_kg": 10, "parameters": {"viscous_damping_n_s_per_m": {"value": 40, "unit": "N·s/m"}}}"#,
+    );
+    let v = run_json(&[
+        "tf",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--params",
+        p.to_str().unwrap(),
+    ]);
+    // a3 = M·V1·V2 doubles, a2 = f·V1·V2 doubles, a1 unchanged.
+    assert!(close(f(&v["coefficients"]["a3"]), 2.0 * 2.8498e-7, 5e-5));
+    assert!(close(f(&v["coefficients"]["a2"]), 2.0 * 1.1399e-6, 5e-5));
+    assert!(close(f(&v["coefficients"]["a1"]), 1.0910e-2, 5e-5));
+}
+
+#[test]
+fn params_json_round_trips() {
+    let first = pumpgrind().args(["params", "--json"]).assert().success();
+    let text = String::from_utf8_lossy(&first.get_output().stdout).to_string();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(f(&v["parameters"]["supply_pressure_mpa"]["value"]), 0.7);
+    assert!(v["parameters"]["rodless_pressure_mpa"]["value"].is_null());
+    assert!(close(
+        f(&v["parameters"]["rodless_pressure_mpa"]["derived_value"]),
+        0.68,
+        1e-12
+    ));
+    assert_eq!(v["cylinders"]["bores"].as_array().unwrap().len(), 4);
+    // The printed file is accepted back and changes nothing in the model.
+    let p = temp_file("roundtrip.json", &text);
+    let a = run_json(&["tf", "--all", "--params", p.to_str().unwrap()]);
+    let b = run_json(&["tf", "--all"]);
+    assert_eq!(a, b);
+    // And an edited copy takes effect.
+    let edited = text.replace("\"value\": 0.7,", "\"value\": 0.8,");
+    assert_ne!(edited, text);
+    let p = temp_file("edited.json", &edited);
+    let v = run_json(&["params", "--params", p.to_str().unwrap()]);
+    assert_eq!(f(&v["parameters"]["supply_pressure_mpa"]["value"]), 0.8);
+    assert!(
+        v["parameters"]["supply_pressure_mpa"]["origin"]
+            .as_str()
+            .unwrap()
+            .starts_with("override")
+    );
+    let text = pumpgrind().arg("params").assert().success();
+    let s = String::from_utf8_lossy(&text.get_output().stdout).to_string();
+    assert!(s.contains("supply_pressure_mpa") && s.contains("MPa") && s.contains("80/25"));
+}
+
+#[test]
+fn params_file_bad_inputs() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "nan.json",
+            r#"{"supply_pressure_mpa": NaN}"#,
+            &["NaN", "invalid JSON"],
+        ),
+        (
+            "string.json",
+            r#"{"supply_pressure_mpa": "high"}"#,
+            &["supply_pressure_mpa", "string"],
+        ),
+        (
+            "unknown.json",
+            r#"{"suply_pressure_mpa": 0.7}"#,
+            &["suply_pressure_mpa", "supply_pressure_mpa"],
+        ),
+        (
+            "below.json",
+            r#"{"supply_pressure_mpa": 0.05}"#,
+            &["supply_pressure_mpa", "0.05", "atmospheric"],
+        ),
+        (
+            "mu.json",
+            r#"{"flow_coefficient": 1.5}"#,
+            &["flow_coefficient", "1.5", "(0, 1]"],
+        ),
+        (
+            "neg.json",
+            r#"{"load_mass_kg": -5}"#,
+            &["load_mass_kg", "-5", "> 0"],
+        ),
+        (
+            "rod.json",
+            r#"{"cylinders": {"bores": [{"bore_mm": 30, "rod_mm": 35}]}}"#,
+            &["rod_mm", "35"],
+        ),
+        (
+            "stroke.json",
+            r#"{"cylinders": {"strokes_mm": [100, 0]}}"#,
+            &["stroke_mm", "0"],
+        ),
+        (
+            "unit.json",
+            r#"{"parameters": {"supply_pressure_mpa": {"value": 7, "unit": "bar"}}}"#,
+            &["supply_pressure_mpa", "bar"],
+        ),
+        ("array.json", "[1, 2]", &["object"]),
+    ];
+    for (name, content, needles) in cases {
+        let p = temp_file(name, content);
+        for cmd in ["params", "tf --all", "linearize"] {
+            let mut args: Vec<&str> = cmd.split(' ').collect();
+            args.extend(["--params", p.to_str().unwrap()]);
+            bad(&args, needles);
+        }
+    }
+    bad(
+        &["params", "--params", "/nonexistent/p.json"],
+        &["/nonexistent/p.json"],
+    );
+}
+
+#[test]
+fn linearize_json_and_text() {
+    let v = run_json(&["linearize"]);
+    assert!(close(f(&v["supply_edge"]["k1"]), 2.5674e-2, 5e-5));
+    assert!(close(f(&v["exhaust_edge"]["k3"]), 9.7856e-3, 5e-5));
+    assert!(close(f(&v["supply_edge"]["phi"]), 0.166424, 5e-6));
+    assert!(close(f(&v["exhaust_edge"]["phi"]), 0.370024, 5e-6));
+    assert!(close(f(&v["critical_ratio"]), 0.528282, 1e-6));
+    assert_eq!(v["supply_edge"]["regime"], "subsonic");
+    assert_eq!(f(&v["supply_edge"]["k2"]), 0.0);
+    let out = pumpgrind().arg("linearize").assert().success();
+    let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(s.contains("K1 = ") && s.contains("subsonic") && s.contains("0.528282"));
+    // A supply so high that the supply edge chokes.
+    let p = temp_file("choke.json", r#"{"rodless_pressure_mpa": 0.3}"#);
+    let v = run_json(&["linearize", "--params", p.to_str().unwrap()]);
+    assert_eq!(v["supply_edge"]["regime"], "choked");
+}
+
+#[test]
+fn force_setpoint() {
+    let v = run_json(&[
+        "force",
+        "--depth-mm",
+        "0.02",
+        "--feed-m-min",
+        "1.5",
+        "--speed-m-min",
+        "30",
+        "--ratio",
+        "2",
+    ]);
+    // 169 · 0.02^0.62 · 1.5^0.44 · 30^0.69 = 186.732 N (hand calculation in src/grinding.rs)
+    assert!(close(f(&v["tangential_n"]), 186.732, 1e-5));
+    assert!(close(f(&v["normal_n"]["min"]), 373.464, 1e-5));
+    let v = run_json(&[
+        "force",
+        "--depth-mm",
+        "0.02",
+        "--feed-m-min",
+        "1.5",
+        "--speed-m-min",
+        "30",
+    ]);
+    assert_eq!(f(&v["ratio"]["min"]), 1.5);
+    assert_eq!(f(&v["ratio"]["max"]), 3.0);
+    let out = pumpgrind()
+        .args([
+            "force",
+            "--depth-mm",
+            "0.02",
+            "--feed-m-min",
+            "1.5",
+            "--speed-m-min",
+            "30",
+        ])
+        .assert()
+        .success();
+    let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(
+        s.contains("186.73 N") && s.contains("280.10") && s.contains("560.20"),
+        "{s}"
+    );
+    bad(
+        &[
+            "force",
+            "--depth-mm",
+            "0.02",
+            "--feed-m-min",
+            "1.5",
+            "--speed-m-min",
+            "30",
+            "--ratio",
+            "4",
+        ],
+        &["ratio", "4", "[1.5, 3]"],
+    );
+    bad(
+        &[
+            "force",
+            "--depth-mm",
+            "-1",
+            "--feed-m-min",
+            "1.5",
+            "--speed-m-min",
+            "30",
+        ],
+        &["depth_mm", "-1"],
+    );
+    bad(
+        &[
+            "force",
+            "--depth-mm",
+            "0.02",
+            "--feed-m-min",
+            "0",
+            "--speed-m-min",
+            "30",
+        ],
+        &["feed_m_min", "0"],
+    );
+}
