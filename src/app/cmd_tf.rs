@@ -8,7 +8,7 @@ use pumpgrind::{Cylinder, ParamSet, Params, Plant, Tf, Variant, pneumatic};
 use serde_json::{Value, json};
 
 use super::cli::TfArgs;
-use super::fmt::{roots, sci};
+use super::fmt::{dc_gain, roots, sci};
 use super::{InputError, json, params_file, variant};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
@@ -101,17 +101,20 @@ fn plant_json(p: &Plant) -> anyhow::Result<Value> {
             "den": json::poly(p.position.tf.den()),
             "poles": json::complexes(&p.position.tf.poles()?),
             "cancelled": json::complexes(&p.position.cancelled),
+            "dc_gain": json::dc_gain(p.position.tf.dc_gain()),
         },
         "load": {
             "num": json::poly(p.load.num()),
             "den": json::poly(p.load.den()),
             "poles": json::complexes(&p.load.poles()?),
+            "dc_gain": json::dc_gain(p.load.dc_gain()),
         },
         "force": {
             "num": json::poly(p.force.tf.num()),
             "den": json::poly(p.force.tf.den()),
             "poles": json::complexes(&p.force.tf.poles()?),
             "cancelled": json::complexes(&p.force.cancelled),
+            "dc_gain": json::dc_gain(p.force.tf.dc_gain()),
         },
     }))
 }
@@ -180,7 +183,7 @@ fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
         o,
         "Transfer functions (coefficients SI, descending powers of s)"
     )?;
-    reduced(&mut o, "Y/U   (Eq. 24), m/V", &p.position)?;
+    reduced(&mut o, "Y/U   (Eq. 24), m/V", "m/V", &p.position)?;
     if !p.position.cancelled.is_empty() {
         writeln!(
             o,
@@ -191,11 +194,12 @@ fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
     writeln!(o, "    {}", p.load)?;
     writeln!(o, "    normalised: {}", p.load.normalized()?)?;
     writeln!(o, "    poles: {}", roots(&p.load.poles()?))?;
+    writeln!(o, "    DC gain: {}", dc_gain(p.load.dc_gain(), "m/N"))?;
     writeln!(
         o,
         "    (Eq. 26 is the same with the opposite sign: displacement per unit grinding force F_n = −F_L)"
     )?;
-    reduced(&mut o, "F/U   (Eq. 27), N/V", &p.force)?;
+    reduced(&mut o, "F/U   (Eq. 27), N/V", "N/V", &p.force)?;
     if p.force.cancelled.len() == 2 {
         writeln!(
             o,
@@ -218,7 +222,7 @@ fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
     Ok(o)
 }
 
-fn reduced(o: &mut String, title: &str, r: &Reduced) -> anyhow::Result<()> {
+fn reduced(o: &mut String, title: &str, unit: &str, r: &Reduced) -> anyhow::Result<()> {
     writeln!(o, "  {title}")?;
     if r.cancelled.is_empty() {
         writeln!(o, "    {}", r.tf)?;
@@ -230,6 +234,7 @@ fn reduced(o: &mut String, title: &str, r: &Reduced) -> anyhow::Result<()> {
     writeln!(o, "    normalised:  {}", r.tf.normalized()?)?;
     writeln!(o, "    poles:       {}", roots(&r.tf.poles()?))?;
     writeln!(o, "    zeros:       {}", roots(&r.tf.zeros()?))?;
+    writeln!(o, "    DC gain:     {}", dc_gain(r.tf.dc_gain(), unit))?;
     Ok(())
 }
 

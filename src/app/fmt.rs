@@ -1,6 +1,7 @@
 //! Number formatting for the text outputs.
 
 use pumpgrind::C64;
+use pumpgrind::tf::DcGain;
 
 /// Five significant digits in scientific notation, e.g. `2.1341e-3`.
 pub fn sci(x: f64) -> String {
@@ -34,4 +35,24 @@ pub fn roots(zs: &[C64]) -> String {
         }
     }
     parts.join(", ")
+}
+
+/// The DC gain in words: a number, or the integrator and its gain lim s^n·G(s).
+pub fn dc_gain(g: DcGain, unit: &str) -> String {
+    match g {
+        DcGain::Finite(v) => format!("{} {unit}", sci(v)),
+        DcGain::Integrating { order: 1, gain } => {
+            format!(
+                "integrating (one pole at s = 0), lim s·G(s) = {} ({unit})/s",
+                sci(gain)
+            )
+        }
+        DcGain::Integrating { order, gain } => format!(
+            "integrating ({order} poles at s = 0), lim s^{order}·G(s) = {} ({unit})/s^{order}",
+            sci(gain)
+        ),
+        DcGain::Differentiating { order } => {
+            format!("0 ({order} zero(s) at s = 0)")
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! JSON helpers: numbers that are never NaN (infinities become the strings "inf"/"-inf"),
 //! complex roots as {"re","im"}, polynomials in descending powers.
 
+use pumpgrind::tf::DcGain;
 use pumpgrind::{C64, Poly};
 use serde_json::{Value, json};
 
@@ -50,5 +51,19 @@ fn contains_nan(v: &Value) -> bool {
         Value::Array(a) => a.iter().any(contains_nan),
         Value::Object(o) => o.values().any(contains_nan),
         _ => false,
+    }
+}
+
+/// The DC gain: `{"kind": "finite", "value"}`, `{"kind": "integrating", "order", "gain"}`
+/// (gain = lim s^order·G(s)), or `{"kind": "differentiating", "order", "value": 0}`.
+pub fn dc_gain(g: DcGain) -> Value {
+    match g {
+        DcGain::Finite(v) => json!({"kind": "finite", "value": num(v)}),
+        DcGain::Integrating { order, gain } => {
+            json!({"kind": "integrating", "order": order, "gain": num(gain)})
+        }
+        DcGain::Differentiating { order } => {
+            json!({"kind": "differentiating", "order": order, "value": 0.0})
+        }
     }
 }
