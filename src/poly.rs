@@ -360,6 +360,31 @@ impl Poly {
         out
     }
 
+    /// The power-of-two frequency scale α = 2^e that minimises the spread of the coefficient
+    /// magnitudes of p(α·z) (the same choice the root finder makes), as the exponent `e`.
+    /// 0 for a polynomial of degree < 1 or with a zero constant term removed to nothing.
+    pub fn balancing_exponent(&self) -> i64 {
+        let (_, q) = self.deflate_zero_roots();
+        match q.degree() {
+            Some(n) if n >= 1 => scale_exponent(&q.c, n),
+            _ => 0,
+        }
+    }
+
+    /// p(2^e·z) divided by its leading coefficient: monic in z, exact in binary.
+    /// The zero polynomial stays zero.
+    pub fn monic_scaled(&self, e: i64) -> Poly {
+        let Some(n) = self.degree() else {
+            return Poly::zero();
+        };
+        let an = self.c[n];
+        Poly::trimmed(
+            (0..=n)
+                .map(|k| ldexp(self.c[k] / an, (k as i64 - n as i64) * e))
+                .collect(),
+        )
+    }
+
     /// Number of non-zero coefficients.
     pub fn term_count(&self) -> usize {
         self.c.iter().filter(|a| **a != 0.0).count()

@@ -1,0 +1,628 @@
+//! Stability (Section 5, Eq. 28–42): Hurwitz matrix and minors, the Routh array with its
+//! special cases, critical gains and minimum damping, and steady-state errors by the
+//! final-value theorem.
+//!
+//! This plant's coefficients are tiny (a3 ≈ 3e-7) and raw determinants of its Hurwitz matrix
+//! underflow into meaninglessness, so every test runs on a *normalised* polynomial: divided by
+//! its leading coefficient and frequency-scaled s = α·z with α a power of two (exact in
+//! binary), chosen so the coefficients are O(1). Neither step moves a root across the
+//! imaginary axis, so the verdict is that of the original polynomial.
+
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::poly::Poly;
+use crate::tf::{DcGain, Tf};
+
+/// A Hurwitz minor or Routh entry is treated as zero when its magnitude is at most this
+/// fraction of the size of the terms it was computed from (for a minor: the Hadamard bound
+/// Π‖row‖₂ of its block; for a Routh entry: the larger of the two products it subtracts).
+pub const ZERO_REL_TOL: f64 = 1e-9;
+
+/// The ε of the Routh ε method, relative to the largest entry of the row above.
+pub const ROUTH_EPSILON_REL: f64 = 1e-9;
+
+/// The polynomial is frequency-scaled only if its monic coefficients span more than this
+/// ratio; textbook polynomials with O(1) coefficients are analysed as given.
+pub const SCALE_SPREAD_LIMIT: f64 = 1e3;
+
+/// How a polynomial was normalised before analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Normalization {
+    /// The normalised polynomial q(z) = p(α·z)/(a_n·α^n), monic.
+    pub poly: Poly,
+    /// α = 2^exponent.
+    pub exponent: i64,
+    /// α, the frequency unit of z: s = α·z.
+    pub alpha: f64,
+    /// The leading coefficient a_n that p was divided by.
+    pub leading: f64,
+}
+
+/// Normalise `p`: monic, and frequency-scaled when its coefficients span more than
+/// [`SCALE_SPREAD_LIMIT`].
+pub fn normalize(p: &Poly) -> Result<Normalization> {
+    let leading = p.leading();
+    if p.is_zero() {
+        return Err(Error::ZeroPolynomial {
+            what: "stability analysis",
+        });
+    }
+    let monic = p.monic_scaled(0);
+    let nonzero: Vec<f64> = monic
+        .coeffs()
+        .iter()
+        .filter(|c| **c != 0.0)
+        .map(|c| c.abs())
+        .collect();
+    let max = nonzero.iter().copied().fold(0.0, f64::max);
+    let min = nonzero.iter().copied().fold(f64::INFINITY, f64::min);
+    let exponent = if max / min > SCALE_SPREAD_LIMIT {
+        p.balancing_exponent()
+    } else {
+        0
+    };
+    Ok(Normalization {
+        poly: p.monic_scaled(exponent),
+        exponent,
+        alpha: 2f64.powi(exponent.clamp(-1000, 1000) as i32),
+        leading,
+    })
+}
+
+/// The Hurwitz matrix of Eq. 29 for a polynomial of degree n: H_ij = a_{n−2j+i} (1-based,
+/// a_k the coefficient of s^k, zero outside 0..=n). Rows are returned top to bottom.
+pub fn hurwitz_matrix(p: &Poly) -> Vec<Vec<f64>> {
+    let n = p.degree().unwrap_or(0);
+    (1..=n)
+        .map(|i| {
+            (1..=n)
+                .map(|j| {
+                    let k = n as i64 - 2 * j as i64 + i as i64;
+                    if (0..=n as i64).contains(&k) {
+                        p.coeff(k as usize)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The leading principal minors Δ1..Δn of `h` with their Hadamard bounds Π‖row‖₂, the scale
+/// against which [`ZERO_REL_TOL`] judges a minor to be zero.
+pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    let n = h.len();
+    let mut minors = Vec::with_capacity(n);
+    let mut bounds = Vec::with_capacity(n);
+    let mut a = vec![0.0; n * n];
+    for k in 1..=n {
+        let mut bound = 1.0;
+        for (i, row) in h.iter().take(k).enumerate() {
+            a[i * k..i * k + k].copy_from_slice(&row[..k]);
+            bound *= row[..k].iter().map(|x| x * x).sum::<f64>().sqrt();
+        }
+        minors.push(det_in_place(&mut a[..k * k], k));
+        bounds.push(bound);
+    }
+    (minors, bounds)
+}
+
+/// Determinant by Gaussian elimination with partial pivoting (destroys `a`).
+fn det_in_place(a: &mut [f64], n: usize) -> f64 {
+    let mut det = 1.0;
+    for col in 0..n {
+        let (piv, max) =
+            (col..n)
+                .map(|r| (r, a[r * n + col].abs()))
+                .fold(
+                    (col, -1.0),
+                    |best, cur| if cur.1 > best.1 { cur } else { best },
+                );
+        if max == 0.0 {
+            return 0.0;
+        }
+        if piv != col {
+            for j in 0..n {
+                a.swap(col * n + j, piv * n + j);
+            }
+            det = -det;
+        }
+        let d = a[col * n + col];
+        det *= d;
+        for r in col + 1..n {
+            let f = a[r * n + col] / d;
+            if f != 0.0 {
+                for j in col..n {
+                    a[r * n + j] -= f * a[col * n + j];
+                }
+            }
+        }
+    }
+    det
+}
+
+/// A special case met while building the Routh array.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RouthSpecial {
+    /// The first entry of the row of s^power was zero (the rest not): replaced by ε > 0.
+    Epsilon {
+        /// Power of s of the row.
+        power: usize,
+        /// The ε used.
+        epsilon: f64,
+    },
+    /// The row of s^power was all zero: it was replaced by the derivative of the auxiliary
+    /// polynomial formed from the row above (whose roots are symmetric about the origin).
+    ZeroRow {
+        /// Power of s of the zero row.
+        power: usize,
+        /// The auxiliary polynomial (from the row of s^(power+1)).
+        auxiliary: Poly,
+    },
+}
+
+/// The Routh array and what it says about the roots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Routh {
+    /// Rows from s^n down to s^0, each padded to the same length.
+    pub rows: Vec<Vec<f64>>,
+    /// Special cases in the order they were met.
+    pub specials: Vec<RouthSpecial>,
+    /// Roots in the open right half-plane (sign changes of the first column).
+    pub rhp_roots: usize,
+    /// Roots on the imaginary axis (from the first all-zero row's auxiliary polynomial).
+    pub imag_roots: usize,
+    /// A second all-zero row appeared: imaginary-axis roots are repeated.
+    pub repeated_imaginary: bool,
+}
+
+/// The Routh array of `p`, whose constant coefficient must be non-zero (strip roots at the
+/// origin first, see [`analyze`]).
+pub fn routh(p: &Poly) -> Result<Routh> {
+    let n = p.degree().ok_or(Error::ZeroPolynomial {
+        what: "Routh array",
+    })?;
+    let width = n / 2 + 1;
+    let row_of = |start: usize| -> Vec<f64> {
+        (0..width)
+            .map(|j| {
+                let k = n as i64 - start as i64 - 2 * j as i64;
+                if k >= 0 { p.coeff(k as usize) } else { 0.0 }
+            })
+            .collect()
+    };
+    let mut rows = vec![row_of(0)];
+    let mut specials = Vec::new();
+    let mut first_zero_row: Option<usize> = None;
+    let mut repeated_imaginary = false;
+    if n >= 1 {
+        let mut r1 = row_of(1);
+        fix_row(
+            &rows[0],
+            &mut r1,
+            None,
+            n - 1,
+            &mut specials,
+            &mut first_zero_row,
+            &mut repeated_imaginary,
+        );
+        rows.push(r1);
+    }
+    for i in 2..=n {
+        let (prev2, prev1) = (&rows[i - 2], &rows[i - 1]);
+        let mut scale = vec![0.0; width];
+        let mut new = vec![0.0; width];
+        for j in 0..width - 1 {
+            let a = prev1[0] * prev2[j + 1];
+            let b = prev2[0] * prev1[j + 1];
+            new[j] = (a - b) / prev1[0];
+            scale[j] = a.abs().max(b.abs()) / prev1[0].abs();
+        }
+        let power = n - i;
+        fix_row(
+            prev1,
+            &mut new,
+            Some(&scale),
+            power,
+            &mut specials,
+            &mut first_zero_row,
+            &mut repeated_imaginary,
+        );
+        rows.push(new);
+    }
+    let first: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let changes = |from: usize| {
+        first[from..]
+            .windows(2)
+            .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
+            .count()
+    };
+    let rhp_roots = changes(0);
+    let imag_roots = match first_zero_row {
+        // The auxiliary polynomial of degree m sits in row index n − m; its roots are
+        // symmetric about the origin: r in the RHP, r mirrored in the LHP, the rest on the
+        // imaginary axis. The sign changes from its row down count the r.
+        Some(zero_power) => {
+            let m = zero_power + 1;
+            m.saturating_sub(2 * changes(n - m))
+        }
+        None => 0,
+    };
+    Ok(Routh {
+        rows,
+        specials,
+        rhp_roots,
+        imag_roots,
+        repeated_imaginary,
+    })
+}
+
+/// Zero detection on a freshly computed row: an all-zero row becomes the derivative of the
+/// auxiliary polynomial of `above`; a zero first entry becomes ε.
+#[allow(clippy::too_many_arguments)]
+fn fix_row(
+    above: &[f64],
+    row: &mut [f64],
+    scale: Option<&[f64]>,
+    power: usize,
+    specials: &mut Vec<RouthSpecial>,
+    first_zero_row: &mut Option<usize>,
+    repeated: &mut bool,
+) {
+    let is_zero = |j: usize, x: f64| match scale {
+        Some(s) => x.abs() <= ZERO_REL_TOL * s[j],
+        None => x == 0.0,
+    };
+    if row.iter().enumerate().all(|(j, &x)| is_zero(j, x)) {
+        // Auxiliary polynomial A(s) = Σ above[j]·s^(power+1−2j); the row becomes A'(s).
+        let ap = power + 1;
+        let mut asc = vec![0.0; ap + 1];
+        for (j, &c) in above.iter().enumerate() {
+            if 2 * j <= ap {
+                asc[ap - 2 * j] = c;
+            }
+        }
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = if 2 * j < ap {
+                above[j] * (ap - 2 * j) as f64
+            } else {
+                0.0
+            };
+        }
+        specials.push(RouthSpecial::ZeroRow {
+            power,
+            auxiliary: Poly::from_coeffs_unchecked(asc),
+        });
+        if first_zero_row.is_some() {
+            *repeated = true;
+        } else {
+            *first_zero_row = Some(power);
+        }
+        return;
+    }
+    if is_zero(0, row[0]) {
+        let big = above.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let epsilon = ROUTH_EPSILON_REL * big;
+        row[0] = epsilon;
+        specials.push(RouthSpecial::Epsilon { power, epsilon });
+    }
+}
+
+/// The stability verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// All roots in the open left half-plane.
+    Stable,
+    /// No root in the right half-plane, simple roots on the imaginary axis.
+    Marginal,
+    /// A root in the right half-plane, or repeated roots on the imaginary axis.
+    Unstable,
+}
+
+impl Verdict {
+    /// Lower-case name, as printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Stable => "stable",
+            Verdict::Marginal => "marginal",
+            Verdict::Unstable => "unstable",
+        }
+    }
+}
+
+/// Everything the Hurwitz and Routh tests say about one polynomial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stability {
+    /// The polynomial as given.
+    pub characteristic: Poly,
+    /// How it was normalised; the matrix, minors and array are of `normalization.poly`.
+    pub normalization: Normalization,
+    /// Hurwitz matrix of the normalised polynomial (Eq. 29).
+    pub hurwitz_matrix: Vec<Vec<f64>>,
+    /// Leading principal minors Δ1..Δn (Eq. 30).
+    pub minors: Vec<f64>,
+    /// Δk divided by its Hadamard bound: |value| ≤ [`ZERO_REL_TOL`] counts as zero.
+    pub relative_minors: Vec<f64>,
+    /// Routh array of the normalised polynomial with its roots at the origin removed.
+    pub routh: Routh,
+    /// Roots exactly at the origin (zero low-order coefficients), removed before Routh.
+    pub zero_roots: usize,
+    /// Roots in the open right half-plane.
+    pub rhp_roots: usize,
+    /// Roots on the imaginary axis, the origin included.
+    pub imag_roots: usize,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Why, in one sentence.
+    pub reason: String,
+}
+
+/// Hurwitz minors and Routh array of `p`, with a verdict and its reason.
+pub fn analyze(p: &Poly) -> Result<Stability> {
+    let normalization = normalize(p)?;
+    let q = &normalization.poly;
+    let hurwitz_matrix = hurwitz_matrix(q);
+    let (minors, bounds) = leading_minors(&hurwitz_matrix);
+    let relative_minors: Vec<f64> = minors
+        .iter()
+        .zip(&bounds)
+        .map(|(&d, &b)| if b > 0.0 { d / b } else { 0.0 })
+        .collect();
+    let (zero_roots, stripped) = q.deflate_zero_roots();
+    let routh = routh(&stripped)?;
+    let rhp_roots = routh.rhp_roots;
+    let imag_roots = routh.imag_roots + zero_roots;
+    // The stripped polynomial has no root at the origin, so the two sources never overlap.
+    let repeated = routh.repeated_imaginary || zero_roots >= 2;
+    let verdict = if rhp_roots > 0 || repeated {
+        Verdict::Unstable
+    } else if imag_roots > 0 {
+        Verdict::Marginal
+    } else {
+        Verdict::Stable
+    };
+    let reason = reason(
+        verdict,
+        &relative_minors,
+        rhp_roots,
+        imag_roots,
+        repeated,
+        q.degree(),
+    );
+    Ok(Stability {
+        characteristic: p.clone(),
+        normalization,
+        hurwitz_matrix,
+        minors,
+        relative_minors,
+        routh,
+        zero_roots,
+        rhp_roots,
+        imag_roots,
+        verdict,
+        reason,
+    })
+}
+
+fn reason(
+    verdict: Verdict,
+    rel: &[f64],
+    rhp: usize,
+    imag: usize,
+    repeated: bool,
+    degree: Option<usize>,
+) -> String {
+    if degree == Some(0) {
+        return "a constant polynomial has no roots".into();
+    }
+    let first_bad = rel.iter().position(|&r| r <= ZERO_REL_TOL);
+    let minor_text = match first_bad {
+        None => {
+            let smallest = rel.iter().copied().fold(f64::INFINITY, f64::min);
+            format!("all Hurwitz minors are positive (smallest Δk/bound = {smallest:.3e})")
+        }
+        Some(k) if rel[k].abs() <= ZERO_REL_TOL => format!(
+            "Δ{} ≈ 0 (|Δ{}|/bound = {:.1e} ≤ {ZERO_REL_TOL:e})",
+            k + 1,
+            k + 1,
+            rel[k].abs()
+        ),
+        Some(k) => format!("Δ{} < 0 (Δ{}/bound = {:.3e})", k + 1, k + 1, rel[k]),
+    };
+    match verdict {
+        Verdict::Stable => format!("{minor_text}: all roots in the open left half-plane"),
+        Verdict::Marginal => format!(
+            "{minor_text}; Routh: no root in the right half-plane, {imag} simple root(s) on the imaginary axis"
+        ),
+        Verdict::Unstable if repeated && rhp == 0 => format!(
+            "{minor_text}; Routh: repeated roots on the imaginary axis ({imag} in all): the response grows"
+        ),
+        Verdict::Unstable => format!(
+            "{minor_text}; Routh: {rhp} root(s) in the right half-plane{}",
+            if imag > 0 {
+                format!(", {imag} on the imaginary axis")
+            } else {
+                String::new()
+            }
+        ),
+    }
+}
+
+/// The characteristic polynomial of the negative-feedback loop G/(1 + G·H):
+/// den(G)·den(H) + num(G)·num(H).
+pub fn characteristic(g: &Tf, h: &Tf) -> Poly {
+    &(g.den() * h.den()) + &(g.num() * h.num())
+}
+
+/// The largest proportional gain before the loop K·G closed with unity feedback loses
+/// stability, and the frequency of the crossing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriticalGain {
+    /// K_crit: the loop is stable for 0 < K < K_crit; +∞ if it never loses stability,
+    /// 0 if it is not stable for any small K.
+    pub gain: f64,
+    /// |ω| where the closed-loop roots cross the imaginary axis at K_crit (rad/s);
+    /// `None` when K_crit is infinite.
+    pub frequency: Option<f64>,
+}
+
+/// K_crit of K·G under unity feedback, by bracketing and bisection on the Routh verdict of
+/// den + K·num; the crossing frequency from the roots at K_crit.
+pub fn critical_gain(g: &Tf) -> Result<CriticalGain> {
+    let stable = |k: f64| -> Result<bool> {
+        let p = g.den() + &g.num().scale(k);
+        Ok(analyze(&p)?.verdict == Verdict::Stable)
+    };
+    let inf_norm = |p: &Poly| p.coeffs().iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+    let num_norm = inf_norm(g.num());
+    if num_norm == 0.0 {
+        return Ok(CriticalGain {
+            gain: f64::INFINITY,
+            frequency: None,
+        });
+    }
+    let k_ref = inf_norm(g.den()) / num_norm;
+    let mut lo = k_ref * 1e-9;
+    if !stable(lo)? {
+        return Ok(CriticalGain {
+            gain: 0.0,
+            frequency: crossing(g, 0.0)?,
+        });
+    }
+    let mut hi = lo * 2.0;
+    while stable(hi)? {
+        lo = hi;
+        hi *= 2.0;
+        if hi > k_ref * 1e15 {
+            return Ok(CriticalGain {
+                gain: f64::INFINITY,
+                frequency: None,
+            });
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi || (hi - lo) <= 1e-14 * hi {
+            break;
+        }
+        if stable(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let k = 0.5 * (lo + hi);
+    Ok(CriticalGain {
+        gain: k,
+        frequency: crossing(g, k)?,
+    })
+}
+
+/// |Im| of the closed-loop root nearest the imaginary axis at gain k.
+fn crossing(g: &Tf, k: f64) -> Result<Option<f64>> {
+    let p = g.den() + &g.num().scale(k);
+    let roots = p.roots()?;
+    Ok(roots
+        .iter()
+        .min_by(|a, b| a.re.abs().total_cmp(&b.re.abs()))
+        .map(|z: &C64| z.im.abs()))
+}
+
+/// Static error constants of the open loop L = G·H (Eq. 31–42 generalised).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorConstants {
+    /// System type: the number of poles of L at the origin.
+    pub system_type: usize,
+    /// Position constant K_p = lim L(s), s → 0 (may be ±∞).
+    pub kp: f64,
+    /// Velocity constant K_v = lim s·L(s).
+    pub kv: f64,
+    /// Acceleration constant K_a = lim s²·L(s).
+    pub ka: f64,
+}
+
+/// Steady-state errors for inputs A/s, A/s², A/s³ (step, ramp, parabola).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyState {
+    /// The error constants of L = G·H.
+    pub constants: ErrorConstants,
+    /// The closed loop's stability (the final-value theorem needs `Stable`).
+    pub closed_loop: Verdict,
+    /// e_ss for a step of amplitude A; `None` when the theorem does not apply.
+    pub step: Option<f64>,
+    /// e_ss for a ramp A·t.
+    pub ramp: Option<f64>,
+    /// e_ss for a parabola A·t²/2.
+    pub parabola: Option<f64>,
+}
+
+/// lim_{s→0} s^extra·G(s): ±∞ for leftover poles, 0 for leftover zeros.
+fn limit(dc: DcGain) -> f64 {
+    match dc {
+        DcGain::Finite(v) => v,
+        DcGain::Integrating { gain, .. } => {
+            if gain < 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            }
+        }
+        DcGain::Differentiating { .. } => 0.0,
+    }
+}
+
+/// Steady-state error of the loop of Fig. 11: e_ss = lim s·U(s)/(H(s)·(1 + G(s)·H(s)))
+/// (Eq. 40–41 with the factor s of the final-value theorem, erratum 10), for U = A/s^(k+1).
+/// Only when the closed loop is stable; otherwise the theorem does not apply.
+pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
+    let l = g.series(h);
+    let (system_type, gain) = match l.dc_gain() {
+        DcGain::Integrating { order, gain } => (order, gain),
+        DcGain::Finite(v) => (0, v),
+        DcGain::Differentiating { .. } => (0, 0.0),
+    };
+    let inf = if gain < 0.0 {
+        f64::NEG_INFINITY
+    } else {
+        f64::INFINITY
+    };
+    let constant = |order: usize| -> f64 {
+        match system_type.cmp(&order) {
+            std::cmp::Ordering::Equal => gain,
+            std::cmp::Ordering::Greater => inf,
+            std::cmp::Ordering::Less => 0.0,
+        }
+    };
+    let constants = ErrorConstants {
+        system_type,
+        kp: constant(0),
+        kv: constant(1),
+        ka: constant(2),
+    };
+    let closed_loop = analyze(&characteristic(g, h))?.verdict;
+    if closed_loop != Verdict::Stable {
+        return Ok(SteadyState {
+            constants,
+            closed_loop,
+            step: None,
+            ramp: None,
+            parabola: None,
+        });
+    }
+    // Ge = 1/(H·(1 + G·H)) (Eq. 39).
+    let ge = h.series(&Tf::gain(1.0).parallel(&l)).inverse()?;
+    let mut e = [0.0; 3];
+    let mut shaped = ge;
+    for slot in &mut e {
+        *slot = amplitude * limit(shaped.dc_gain());
+        shaped = shaped.series(&Tf::integrator());
+    }
+    Ok(SteadyState {
+        constants,
+        closed_loop,
+        step: Some(e[0]),
+        ramp: Some(e[1]),
+        parabola: Some(e[2]),
+    })
+}
