@@ -14,8 +14,8 @@ use crate::poly::Poly;
 use crate::tf::{DcGain, Tf};
 
 /// A Hurwitz minor or Routh entry is treated as zero when its magnitude is at most this
-/// fraction of the size of the terms it was computed from (for a minor: the Hadamard bound
-/// Π‖row‖₂ of its block; for a Routh entry: the larger of the two products it subtracts).
+/// fraction of the size of the terms it was computed from (for a minor: see
+/// [`leading_minors`]; for a Routh entry: the larger of the two products it subtracts).
 pub const ZERO_REL_TOL: f64 = 1e-9;
 
 /// The ε of the Routh ε method, relative to the largest entry of the row above.
@@ -39,32 +39,33 @@ pub struct Normalization {
 }
 
 /// Normalise `p`: monic, and frequency-scaled when its coefficients span more than
-/// [`SCALE_SPREAD_LIMIT`].
+/// [`SCALE_SPREAD_LIMIT`]. The scale is the power of two nearest the geometric mean of the
+/// root magnitudes, α ≈ |a_m/a_n|^(1/(n−m)) (a_m the lowest non-zero coefficient), which
+/// makes the first and last coefficients O(1).
 pub fn normalize(p: &Poly) -> Result<Normalization> {
-    let leading = p.leading();
-    if p.is_zero() {
+    let Some(n) = p.degree() else {
         return Err(Error::ZeroPolynomial {
             what: "stability analysis",
         });
+    };
+    let leading = p.leading();
+    let c = p.coeffs();
+    let (mut max, mut min) = (0.0_f64, f64::INFINITY);
+    for x in c.iter().filter(|x| **x != 0.0) {
+        max = max.max(x.abs());
+        min = min.min(x.abs());
     }
-    let monic = p.monic_scaled(0);
-    let nonzero: Vec<f64> = monic
-        .coeffs()
-        .iter()
-        .filter(|c| **c != 0.0)
-        .map(|c| c.abs())
-        .collect();
-    let max = nonzero.iter().copied().fold(0.0, f64::max);
-    let min = nonzero.iter().copied().fold(f64::INFINITY, f64::min);
-    let exponent = if max / min > SCALE_SPREAD_LIMIT {
-        p.balancing_exponent()
+    let m = p.zero_roots();
+    let exponent = if max / min > SCALE_SPREAD_LIMIT && n > m {
+        let log2_alpha = (c[m].abs().log2() - leading.abs().log2()) / (n - m) as f64;
+        log2_alpha.round().clamp(-1000.0, 1000.0) as i64
     } else {
         0
     };
     Ok(Normalization {
         poly: p.monic_scaled(exponent),
         exponent,
-        alpha: 2f64.powi(exponent.clamp(-1000, 1000) as i32),
+        alpha: 2f64.powi(exponent as i32),
         leading,
     })
 }
@@ -89,23 +90,59 @@ pub fn hurwitz_matrix(p: &Poly) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The leading principal minors Δ1..Δn of `h` with their Hadamard bounds Π‖row‖₂, the scale
-/// against which [`ZERO_REL_TOL`] judges a minor to be zero.
+/// The leading principal minors Δ1..Δn of `h`, each with the scale against which
+/// [`ZERO_REL_TOL`] judges it to be zero.
+///
+/// One Gaussian elimination without pivoting gives every leading minor at once,
+/// Δk = Δ(k−1)·u_kk; its pivots u_kk = Δk/Δ(k−1) are the first column of the Routh array. A
+/// pivot is computed as a_kk minus a sum of products; its scale S_k is the sum of the
+/// magnitudes of those terms (the classical rounding-error bound of the elimination), and
+/// the scale of Δk is |Δ(k−1)|·S_k, so Δk/scale = u_kk/S_k ∈ [−1, 1] measures how much
+/// cancellation produced the minor. Where a pivot is zero within tolerance the remaining
+/// minors are computed one by one with partial pivoting, and their scale is the Hadamard
+/// bound Π‖row‖₂ of their block (loose, but only reached when the verdict is already not
+/// "stable").
 pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     let n = h.len();
+    let mut a: Vec<f64> = h.iter().flat_map(|r| r.iter().copied()).collect();
+    let mut mag: Vec<f64> = a.iter().map(|x| x.abs()).collect();
     let mut minors = Vec::with_capacity(n);
-    let mut bounds = Vec::with_capacity(n);
-    let mut a = vec![0.0; n * n];
-    for k in 1..=n {
+    let mut scales = Vec::with_capacity(n);
+    let mut det: f64 = 1.0;
+    for k in 0..n {
+        let pivot = a[k * n + k];
+        let scale = det.abs() * mag[k * n + k];
+        if pivot == 0.0 || pivot.abs() <= ZERO_REL_TOL * mag[k * n + k] {
+            minors.push(det * pivot);
+            scales.push(scale);
+            break;
+        }
+        det *= pivot;
+        minors.push(det);
+        scales.push(scale);
+        for r in k + 1..n {
+            let f = a[r * n + k] / pivot;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    let t = f * a[k * n + j];
+                    a[r * n + j] -= t;
+                    mag[r * n + j] += t.abs();
+                }
+            }
+        }
+    }
+    let mut block = Vec::new();
+    for k in minors.len() + 1..=n {
+        block.resize(k * k, 0.0);
         let mut bound = 1.0;
         for (i, row) in h.iter().take(k).enumerate() {
-            a[i * k..i * k + k].copy_from_slice(&row[..k]);
+            block[i * k..i * k + k].copy_from_slice(&row[..k]);
             bound *= row[..k].iter().map(|x| x * x).sum::<f64>().sqrt();
         }
-        minors.push(det_in_place(&mut a[..k * k], k));
-        bounds.push(bound);
+        minors.push(det_in_place(&mut block[..k * k], k));
+        scales.push(bound);
     }
-    (minors, bounds)
+    (minors, scales)
 }
 
 /// Determinant by Gaussian elimination with partial pivoting (destroys `a`).
@@ -209,9 +246,9 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         );
         rows.push(r1);
     }
+    let mut scale = vec![0.0; width];
     for i in 2..=n {
         let (prev2, prev1) = (&rows[i - 2], &rows[i - 1]);
-        let mut scale = vec![0.0; width];
         let mut new = vec![0.0; width];
         for j in 0..width - 1 {
             let a = prev1[0] * prev2[j + 1];
@@ -342,7 +379,8 @@ pub struct Stability {
     pub hurwitz_matrix: Vec<Vec<f64>>,
     /// Leading principal minors Δ1..Δn (Eq. 30).
     pub minors: Vec<f64>,
-    /// Δk divided by its Hadamard bound: |value| ≤ [`ZERO_REL_TOL`] counts as zero.
+    /// Δk divided by its scale (see [`leading_minors`]): |value| ≤ [`ZERO_REL_TOL`] counts as
+    /// zero.
     pub relative_minors: Vec<f64>,
     /// Routh array of the normalised polynomial with its roots at the origin removed.
     pub routh: Routh,
@@ -354,8 +392,23 @@ pub struct Stability {
     pub imag_roots: usize,
     /// The verdict.
     pub verdict: Verdict,
-    /// Why, in one sentence.
-    pub reason: String,
+    /// Imaginary-axis roots are repeated (the verdict is then "unstable").
+    pub repeated_imaginary: bool,
+}
+
+impl Stability {
+    /// Why the verdict is what it is, in one sentence (formatted on demand: number formatting
+    /// costs more than the analysis itself).
+    pub fn reason(&self) -> String {
+        reason(
+            self.verdict,
+            &self.relative_minors,
+            self.rhp_roots,
+            self.imag_roots,
+            self.repeated_imaginary,
+            self.normalization.poly.degree(),
+        )
+    }
 }
 
 /// Hurwitz minors and Routh array of `p`, with a verdict and its reason.
@@ -363,10 +416,10 @@ pub fn analyze(p: &Poly) -> Result<Stability> {
     let normalization = normalize(p)?;
     let q = &normalization.poly;
     let hurwitz_matrix = hurwitz_matrix(q);
-    let (minors, bounds) = leading_minors(&hurwitz_matrix);
+    let (minors, scales) = leading_minors(&hurwitz_matrix);
     let relative_minors: Vec<f64> = minors
         .iter()
-        .zip(&bounds)
+        .zip(&scales)
         .map(|(&d, &b)| if b > 0.0 { d / b } else { 0.0 })
         .collect();
     let (zero_roots, stripped) = q.deflate_zero_roots();
@@ -382,14 +435,6 @@ pub fn analyze(p: &Poly) -> Result<Stability> {
     } else {
         Verdict::Stable
     };
-    let reason = reason(
-        verdict,
-        &relative_minors,
-        rhp_roots,
-        imag_roots,
-        repeated,
-        q.degree(),
-    );
     Ok(Stability {
         characteristic: p.clone(),
         normalization,
@@ -401,7 +446,7 @@ pub fn analyze(p: &Poly) -> Result<Stability> {
         rhp_roots,
         imag_roots,
         verdict,
-        reason,
+        repeated_imaginary: repeated,
     })
 }
 
@@ -420,15 +465,15 @@ fn reason(
     let minor_text = match first_bad {
         None => {
             let smallest = rel.iter().copied().fold(f64::INFINITY, f64::min);
-            format!("all Hurwitz minors are positive (smallest Δk/bound = {smallest:.3e})")
+            format!("all Hurwitz minors are positive (smallest Δk/scale = {smallest:.3e})")
         }
         Some(k) if rel[k].abs() <= ZERO_REL_TOL => format!(
-            "Δ{} ≈ 0 (|Δ{}|/bound = {:.1e} ≤ {ZERO_REL_TOL:e})",
+            "Δ{} ≈ 0 (|Δ{}|/scale = {:.1e} ≤ {ZERO_REL_TOL:e})",
             k + 1,
             k + 1,
             rel[k].abs()
         ),
-        Some(k) => format!("Δ{} < 0 (Δ{}/bound = {:.3e})", k + 1, k + 1, rel[k]),
+        Some(k) => format!("Δ{} < 0 (Δ{}/scale = {:.3e})", k + 1, k + 1, rel[k]),
     };
     match verdict {
         Verdict::Stable => format!("{minor_text}: all roots in the open left half-plane"),

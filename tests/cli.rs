@@ -411,3 +411,146 @@ fn force_setpoint() {
         &["feed_m_min", "0"],
     );
 }
+
+#[test]
+fn hurwitz_all_cylinders_json_contract() {
+    let v = run_json(&["hurwitz"]);
+    let cyl = v["cylinders"].as_array().unwrap();
+    assert_eq!(cyl.len(), 16);
+    // NOTES.md: f_min = 0.98 / 2.50 / 6.11 / 10.02 N·s/m (paper variant), all 16 stable at f = 20.
+    let want = [0.98, 2.50, 6.11, 10.02];
+    for (i, c) in cyl.iter().enumerate() {
+        for key in [
+            "characteristic",
+            "normalized",
+            "scaling",
+            "hurwitz_matrix",
+            "minors",
+            "stable",
+            "marginal",
+            "rhp_roots",
+            "imag_roots",
+            "routh",
+            "routh_special",
+            "steady_state",
+            "bore_mm",
+            "rod_mm",
+            "stroke_mm",
+            "f_min",
+            "k_crit",
+            "w_crit",
+        ] {
+            assert!(c.get(key).is_some(), "missing {key}");
+        }
+        assert_eq!(c["stable"], true, "{}", c["label"]);
+        assert!((f(&c["f_min"]) - want[i / 4]).abs() < 0.006);
+        assert_eq!(c["minors"].as_array().unwrap().len(), 3);
+        assert_eq!(c["steady_state"]["type"], 1);
+        assert_eq!(c["steady_state"]["kp"], "inf");
+        assert_eq!(f(&c["steady_state"]["step"]), 0.0);
+        assert_eq!(c["steady_state"]["parabola"], "inf");
+        // K_crit = a1·a2/(a3·b0), w_crit = √(a1/a3) from the characteristic polynomial.
+        let ch: Vec<f64> = c["characteristic"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f)
+            .collect();
+        assert!(close(
+            f(&c["k_crit"]),
+            ch[2] * ch[1] / (ch[0] * ch[3]),
+            1e-12
+        ));
+        assert!(close(f(&c["w_crit"]), (ch[2] / ch[0]).sqrt(), 1e-12));
+    }
+}
+
+#[test]
+fn hurwitz_corrected_small_bores_are_unstable() {
+    let v = run_json(&["hurwitz", "--variant", "corrected"]);
+    for c in v["cylinders"].as_array().unwrap() {
+        let unstable_expected = f(&c["bore_mm"]) <= 32.0;
+        assert_eq!(c["stable"], !unstable_expected, "{}", c["label"]);
+        if unstable_expected {
+            assert_eq!(c["rhp_roots"], 2);
+            assert!(c["steady_state"]["step"].is_null());
+            assert!(
+                c["steady_state"]["final_value_theorem"]
+                    .as_str()
+                    .unwrap()
+                    .contains("does not apply")
+            );
+        }
+    }
+}
+
+#[test]
+fn hurwitz_damping_override_flips_the_verdict() {
+    // f_min of D=50 is 2.5038 N·s/m: 2.4 is unstable, 2.6 stable.
+    for (f_val, stable) in [(2.4, false), (2.6, true)] {
+        let p = temp_file(
+            &format!("damp{f_val}.json"),
+            &format!(r#"{{"viscous_damping_n_s_per_m": {f_val}}}"#),
+        );
+        let v = run_json(&[
+            "hurwitz",
+            "--bore",
+            "50",
+            "--stroke",
+            "80",
+            "--params",
+            p.to_str().unwrap(),
+        ]);
+        assert_eq!(v["cylinders"][0]["stable"], stable, "f = {f_val}");
+    }
+}
+
+#[test]
+fn hurwitz_polynomials_and_open_loops() {
+    let v = run_json(&["hurwitz", "--poly", "1 2 8 12 20 16 16"]);
+    assert_eq!(v["marginal"], true);
+    assert_eq!(
+        (v["rhp_roots"].as_u64(), v["imag_roots"].as_u64()),
+        (Some(0), Some(4))
+    );
+    assert_eq!(v["routh_special"][0]["kind"], "zero_row");
+    assert_eq!(
+        v["routh_special"][0]["auxiliary"],
+        serde_json::json!([2.0, 0.0, 12.0, 0.0, 16.0])
+    );
+    assert!(v["steady_state"].is_null());
+    let v = run_json(&["hurwitz", "--poly", "1,2,2,4,11,10"]);
+    assert_eq!(v["rhp_roots"], 2);
+    assert_eq!(v["routh_special"][0]["kind"], "epsilon");
+    let v = run_json(&["hurwitz", "--poly", "1 0 1"]);
+    assert_eq!(v["marginal"], true);
+    // Type 1 loop 4/(s(s+2)): e_ramp = 1/Kv = 0.5.
+    let v = run_json(&["hurwitz", "--num", "4", "--den", "1 2 0"]);
+    assert_eq!(v["stable"], true);
+    assert!(close(f(&v["steady_state"]["ramp"]), 0.5, 1e-12));
+    assert_eq!(v["steady_state"]["kp"], "inf");
+    let out = pumpgrind()
+        .args(["hurwitz", "--poly", "1 2 3 4"])
+        .assert()
+        .success();
+    let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(s.contains("STABLE") && s.contains("Routh") && s.contains("Δ3"));
+}
+
+#[test]
+fn hurwitz_bad_input() {
+    bad(&["hurwitz", "--poly", ""], &["--poly", "empty"]);
+    bad(&["hurwitz", "--poly", "0 1 2"], &["leading coefficient"]);
+    bad(&["hurwitz", "--poly", "1 abc 2"], &["coefficient 2", "abc"]);
+    bad(&["hurwitz", "--poly", "1 NaN"], &["coefficient 2", "NaN"]);
+    bad(&["hurwitz", "--poly", "1 inf"], &["coefficient 2", "inf"]);
+    bad(
+        &["hurwitz", "--num", "1", "--den", "0 1"],
+        &["--den", "leading"],
+    );
+    bad(
+        &["hurwitz", "--bore", "50", "--rod", "55", "--stroke", "80"],
+        &["rod_mm", "55"],
+    );
+    bad(&["hurwitz", "--amplitude", "NaN"], &["amplitude"]);
+}

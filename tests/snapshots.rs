@@ -82,3 +82,16 @@ fn linearize_text() {
 fn params_json() {
     check("params.json", &["params", "--json"]);
 }
+
+#[test]
+fn hurwitz_all_text() {
+    check("hurwitz_all.txt", &["hurwitz"]);
+}
+
+#[test]
+fn hurwitz_reference_json() {
+    check(
+        "hurwitz_80_25_100.json",
+        &["hurwitz", "--bore", "80", "--stroke", "100", "--json"],
+    );
+}

@@ -25,6 +25,19 @@ pub enum Command {
     Linearize(LinearizeArgs),
     /// Grinding-force setpoint from the grinding conditions (Eq. 1).
     Force(ForceArgs),
+    /// Stability: Hurwitz minors, Routh array, f_min, K_crit and steady-state errors
+    /// (Eq. 28–42), for the cylinders' loops or any polynomial / open loop.
+    Hurwitz(HurwitzArgs),
+}
+
+/// Which feedback loop of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum LoopArg {
+    /// Displacement feedback around Y/U (Fig. 7–8).
+    #[default]
+    Position,
+    /// Force feedback around F/U (Fig. 9–10).
+    Force,
 }
 
 /// Options every subcommand takes.
@@ -123,6 +136,66 @@ pub struct ForceArgs {
     /// Grinding ratio F_n/F_t in [1.5, 3]; without it, the whole range is printed.
     #[arg(long, allow_negative_numbers = true)]
     pub ratio: Option<f64>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind hurwitz`.
+#[derive(Debug, Args)]
+pub struct HurwitzArgs {
+    /// Cylinder bore D, mm (default: all cylinders of Table 2).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "stroke",
+        allow_negative_numbers = true
+    )]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+    /// Which loop of the cylinder is closed with unity feedback.
+    #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
+    pub loop_: LoopArg,
+    /// Any polynomial, coefficients in descending powers: --poly "1 2 8 12 20 16 16".
+    #[arg(long, value_name = "COEFFS", allow_hyphen_values = true, conflicts_with_all = ["bore", "num", "den"])]
+    pub poly: Option<String>,
+    /// Numerator of any open loop G, closed with unity feedback (descending powers).
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "den",
+        conflicts_with = "bore"
+    )]
+    pub num: Option<String>,
+    /// Denominator of that open loop.
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "num",
+        conflicts_with = "bore"
+    )]
+    pub den: Option<String>,
+    /// Amplitude A of the step, ramp and parabola inputs for the steady-state errors.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    #[command(flatten)]
+    pub model: ModelArgs,
     #[command(flatten)]
     pub common: Common,
 }

@@ -4,12 +4,13 @@
 use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Reduced};
-use pumpgrind::{Cylinder, ParamSet, Params, Plant, Tf, Variant, pneumatic};
+use pumpgrind::{Params, Plant, Tf, Variant, pneumatic};
 use serde_json::{Value, json};
 
 use super::cli::TfArgs;
+use super::fmt::mm;
 use super::fmt::{dc_gain, roots, sci};
-use super::{InputError, json, params_file, variant};
+use super::{InputError, cylinder, json, params_file, variant};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
@@ -29,39 +30,18 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
             table(&plants, v)
         };
     }
-    let c = cylinder(a, &set)?;
+    let Some(c) = cylinder(a.bore, a.stroke, a.rod, &set)? else {
+        return Err(InputError(
+            "give one cylinder with --bore MM --stroke MM [--rod MM], or --all for Table 2".into(),
+        )
+        .into());
+    };
     let plant = Plant::build(&params, c, v)?;
     if a.common.json {
         json::to_string(&plant_json(&plant)?)
     } else {
         detail(&plant, &params)
     }
-}
-
-fn cylinder(a: &TfArgs, set: &ParamSet) -> anyhow::Result<Cylinder> {
-    let (Some(bore), Some(stroke)) = (a.bore, a.stroke) else {
-        return Err(InputError(
-            "give one cylinder with --bore MM --stroke MM [--rod MM], or --all for Table 2".into(),
-        )
-        .into());
-    };
-    let rod = match a.rod.or_else(|| set.rod_for_bore(bore)) {
-        Some(r) => r,
-        None => {
-            let std: Vec<String> = set.bores.iter().map(|b| b.bore_mm.to_string()).collect();
-            return Err(InputError(format!(
-                "bore_mm = {bore} is not a Table 2 bore ({} mm): give its rod with --rod MM",
-                std.join(", ")
-            ))
-            .into());
-        }
-    };
-    Ok(Cylinder::from_mm(bore, rod, stroke)?)
-}
-
-fn mm(x: f64) -> f64 {
-    // Round-trip mm values: 0.08 m → 80 mm exactly as typed, not 80.00000000000001.
-    (x * 1e3 * 1e9).round() / 1e9
 }
 
 fn plant_json(p: &Plant) -> anyhow::Result<Value> {

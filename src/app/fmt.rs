@@ -56,3 +56,8 @@ pub fn dc_gain(g: DcGain, unit: &str) -> String {
         }
     }
 }
+
+/// Metres to millimetres, rounded so that 0.08 m prints as 80 mm, not 80.00000000000001.
+pub fn mm(x: f64) -> f64 {
+    (x * 1e3 * 1e9).round() / 1e9
+}

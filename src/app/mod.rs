@@ -3,18 +3,20 @@
 
 mod cli;
 mod cmd_force;
+mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
 mod cmd_tf;
 mod fmt;
 mod json;
 mod params_file;
+mod polyarg;
 
 use std::process::ExitCode;
 
 use clap::Parser;
 
-use cli::{Cli, Command, VariantArg};
+use cli::{Cli, Command, LoopArg, VariantArg};
 
 /// An error caused by the user's input: exit code 2.
 #[derive(Debug, thiserror::Error)]
@@ -51,6 +53,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Tf(a) => cmd_tf::run(&a),
         Command::Linearize(a) => cmd_linearize::run(&a),
         Command::Force(a) => cmd_force::run(&a),
+        Command::Hurwitz(a) => cmd_hurwitz::run(&a),
     }
 }
 
@@ -69,9 +72,41 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     1
 }
 
+fn loop_kind(l: LoopArg) -> pumpgrind::pneumatic::loops::Loop {
+    match l {
+        LoopArg::Position => pumpgrind::pneumatic::loops::Loop::Position,
+        LoopArg::Force => pumpgrind::pneumatic::loops::Loop::Force,
+    }
+}
+
 fn variant(v: VariantArg) -> pumpgrind::Variant {
     match v {
         VariantArg::Paper => pumpgrind::Variant::Paper,
         VariantArg::Corrected => pumpgrind::Variant::Corrected,
     }
+}
+
+/// The cylinder named by `--bore/--stroke[/--rod]`, or `None` when no bore was given. The
+/// rod comes from Table 2 for a standard bore; any other bore needs `--rod`.
+fn cylinder(
+    bore: Option<f64>,
+    stroke: Option<f64>,
+    rod: Option<f64>,
+    set: &pumpgrind::ParamSet,
+) -> anyhow::Result<Option<pumpgrind::Cylinder>> {
+    let (Some(bore), Some(stroke)) = (bore, stroke) else {
+        return Ok(None);
+    };
+    let rod = match rod.or_else(|| set.rod_for_bore(bore)) {
+        Some(r) => r,
+        None => {
+            let std: Vec<String> = set.bores.iter().map(|b| b.bore_mm.to_string()).collect();
+            return Err(InputError(format!(
+                "bore_mm = {bore} is not a Table 2 bore ({} mm): give its rod with --rod MM",
+                std.join(", ")
+            ))
+            .into());
+        }
+    };
+    Ok(Some(pumpgrind::Cylinder::from_mm(bore, rod, stroke)?))
 }

@@ -1,6 +1,7 @@
 //! The paper's physics: parameters (Tables 1–2), the valve (Eq. 12–18) and the linear plant
 //! (Eq. 19–27).
 
+pub mod loops;
 pub mod params;
 pub mod plant;
 pub mod valve;

@@ -1,0 +1,43 @@
+//! Hurwitz minors + Routh array (`stability::analyze`) of a degree-10 polynomial and of the
+//! plant's closed position loop.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+use pumpgrind::stability::{analyze, hurwitz_matrix, leading_minors, normalize, routh};
+use pumpgrind::{C64, Poly};
+
+fn bench(c: &mut Criterion) {
+    // Degree 10, stable, roots spread over two decades.
+    let roots: Vec<C64> = [
+        C64::new(-0.5, 0.0),
+        C64::new(-1.0, 3.0),
+        C64::new(-1.0, -3.0),
+        C64::new(-2.0, 0.0),
+        C64::new(-0.3, 7.0),
+        C64::new(-0.3, -7.0),
+        C64::new(-5.0, 0.0),
+        C64::new(-4.0, 12.0),
+        C64::new(-4.0, -12.0),
+        C64::new(-20.0, 0.0),
+    ]
+    .to_vec();
+    let p10 = Poly::from_roots(&roots, 1.0);
+    c.bench_function("analyze_deg10", |b| b.iter(|| analyze(black_box(&p10))));
+    c.bench_function("hurwitz_minors_deg10", |b| {
+        b.iter(|| leading_minors(&hurwitz_matrix(black_box(&p10))))
+    });
+    c.bench_function("routh_deg10", |b| b.iter(|| routh(black_box(&p10))));
+    c.bench_function("normalize_deg10", |b| b.iter(|| normalize(black_box(&p10))));
+    c.bench_function("balancing_exponent_deg10", |b| {
+        b.iter(|| black_box(&p10).balancing_exponent())
+    });
+    let plant = Poly::from_descending(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 2.1341e-3])
+        .expect("finite coefficients");
+    c.bench_function("analyze_plant_position_loop", |b| {
+        b.iter(|| analyze(black_box(&plant)))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,420 @@
+//! `pumpgrind hurwitz`: Hurwitz minors, Routh array, margins and steady-state errors of the
+//! cylinders' loops (Section 5), or of any polynomial or open loop.
+
+use std::fmt::Write as _;
+
+use pumpgrind::pneumatic::loops::{self, Loop, Margins};
+use pumpgrind::stability::{RouthSpecial, Stability, SteadyState, Verdict, analyze, steady_state};
+use pumpgrind::{Plant, Poly, Tf, pneumatic};
+use serde_json::{Map, Value, json};
+
+use super::cli::HurwitzArgs;
+use super::fmt::{mm, sci};
+use super::{InputError, cylinder, json, loop_kind, params_file, polyarg, variant};
+
+/// One analysed case: the polynomial's stability, and for loops the steady state.
+struct Case {
+    label: String,
+    stability: Stability,
+    steady: Option<SteadyState>,
+    cylinder: Option<(Plant, Loop, Margins)>,
+}
+
+pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
+    if !a.amplitude.is_finite() || a.amplitude == 0.0 {
+        return Err(InputError(format!(
+            "amplitude = {}: must be a finite non-zero number",
+            a.amplitude
+        ))
+        .into());
+    }
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    if let Some(text) = &a.poly {
+        let p = polyarg::parse("--poly", text, false)?;
+        let case = Case {
+            label: "polynomial".into(),
+            stability: analyze(&p)?,
+            steady: None,
+            cylinder: None,
+        };
+        return output(a, &[case], false);
+    }
+    if let (Some(n), Some(d)) = (&a.num, &a.den) {
+        let g = Tf::new(
+            polyarg::parse("--num", n, true)?,
+            polyarg::parse("--den", d, false)?,
+        )?;
+        let one = Tf::gain(1.0);
+        let case = Case {
+            label: format!("unity feedback of G = {g}"),
+            stability: analyze(&pumpgrind::stability::characteristic(&g, &one))?,
+            steady: Some(steady_state(&g, &one, a.amplitude)?),
+            cylinder: None,
+        };
+        return output(a, &[case], false);
+    }
+    let v = variant(a.model.variant);
+    let l = loop_kind(a.loop_);
+    let cylinders = match cylinder(a.bore, a.stroke, a.rod, &set)? {
+        Some(c) => vec![c],
+        None => pneumatic::table2(&set)?,
+    };
+    let all = cylinders.len() > 1 || a.bore.is_none();
+    let mut cases = Vec::with_capacity(cylinders.len());
+    for c in cylinders {
+        let plant = Plant::build(&params, c, v)?;
+        let g = l.open_loop(&plant).clone();
+        let chi = loops::characteristic(&plant, l, 1.0);
+        let m = loops::margins(&plant, l);
+        cases.push(Case {
+            label: format!(
+                "{} loop, D = {} mm, d = {} mm, L = {} mm, variant {}",
+                l.name(),
+                mm(c.bore()),
+                mm(c.rod()),
+                mm(c.stroke()),
+                v.name()
+            ),
+            stability: analyze(&chi)?,
+            steady: Some(steady_state(&g, &Tf::gain(1.0), a.amplitude)?),
+            cylinder: Some((plant, l, m)),
+        });
+    }
+    output(a, &cases, all)
+}
+
+fn output(a: &HurwitzArgs, cases: &[Case], table: bool) -> anyhow::Result<String> {
+    if a.common.json {
+        let list: Vec<Value> = cases.iter().map(|c| case_json(c, a.amplitude)).collect();
+        return if cases.iter().any(|c| c.cylinder.is_some()) {
+            json::to_string(&json!({ "cylinders": list }))
+        } else {
+            json::to_string(&list[0])
+        };
+    }
+    if table {
+        return summary_table(cases, a.amplitude);
+    }
+    let mut o = String::new();
+    for c in cases {
+        detail(&mut o, c, a.amplitude)?;
+    }
+    Ok(o)
+}
+
+fn poly_json(p: &Poly) -> Value {
+    json::poly(p)
+}
+
+fn case_json(c: &Case, amplitude: f64) -> Value {
+    let s = &c.stability;
+    let mut m = Map::new();
+    m.insert("label".into(), json!(c.label));
+    if let Some((plant, l, mg)) = &c.cylinder {
+        let cy = plant.cylinder;
+        m.insert("bore_mm".into(), json::num(mm(cy.bore())));
+        m.insert("rod_mm".into(), json::num(mm(cy.rod())));
+        m.insert("stroke_mm".into(), json::num(mm(cy.stroke())));
+        m.insert("loop".into(), json!(l.name()));
+        m.insert("variant".into(), json!(plant.variant.name()));
+        m.insert("f_min".into(), json::num(mg.f_min));
+        m.insert("k_crit".into(), json::num(mg.k_crit));
+        m.insert("w_crit".into(), mg.w_crit.map_or(Value::Null, json::num));
+    }
+    m.insert("characteristic".into(), poly_json(&s.characteristic));
+    m.insert("normalized".into(), poly_json(&s.normalization.poly));
+    m.insert(
+        "scaling".into(),
+        json!({
+            "alpha": json::num(s.normalization.alpha),
+            "exponent": s.normalization.exponent,
+            "leading": json::num(s.normalization.leading),
+            "note": "normalized(z) = characteristic(alpha·z) / (leading·alpha^n); matrix, minors and Routh array are of the normalized polynomial",
+        }),
+    );
+    let matrix: Vec<Value> = s
+        .hurwitz_matrix
+        .iter()
+        .map(|r| Value::Array(r.iter().map(|&x| json::num(x)).collect()))
+        .collect();
+    m.insert("hurwitz_matrix".into(), Value::Array(matrix));
+    m.insert(
+        "minors".into(),
+        Value::Array(s.minors.iter().map(|&x| json::num(x)).collect()),
+    );
+    m.insert(
+        "relative_minors".into(),
+        Value::Array(s.relative_minors.iter().map(|&x| json::num(x)).collect()),
+    );
+    m.insert("stable".into(), json!(s.verdict == Verdict::Stable));
+    m.insert("marginal".into(), json!(s.verdict == Verdict::Marginal));
+    m.insert("verdict".into(), json!(s.verdict.name()));
+    m.insert("reason".into(), json!(s.reason()));
+    m.insert("rhp_roots".into(), json!(s.rhp_roots));
+    m.insert("imag_roots".into(), json!(s.imag_roots));
+    let routh: Vec<Value> = s
+        .routh
+        .rows
+        .iter()
+        .map(|r| Value::Array(r.iter().map(|&x| json::num(x)).collect()))
+        .collect();
+    m.insert("routh".into(), Value::Array(routh));
+    let specials: Vec<Value> = s
+        .routh
+        .specials
+        .iter()
+        .map(|sp| match sp {
+            RouthSpecial::Epsilon { power, epsilon } => {
+                json!({"kind": "epsilon", "power": power, "epsilon": json::num(*epsilon)})
+            }
+            RouthSpecial::ZeroRow { power, auxiliary } => {
+                json!({"kind": "zero_row", "power": power, "auxiliary": poly_json(auxiliary)})
+            }
+        })
+        .collect();
+    m.insert("routh_special".into(), Value::Array(specials));
+    m.insert(
+        "steady_state".into(),
+        c.steady
+            .as_ref()
+            .map_or(Value::Null, |e| steady_json(e, amplitude)),
+    );
+    Value::Object(m)
+}
+
+fn steady_json(e: &SteadyState, amplitude: f64) -> Value {
+    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
+    let fvt = if e.step.is_some() {
+        "applies: closed loop stable".to_string()
+    } else {
+        format!(
+            "does not apply: the closed loop is {}",
+            e.closed_loop.name()
+        )
+    };
+    json!({
+        "type": e.constants.system_type,
+        "kp": json::num(e.constants.kp),
+        "kv": json::num(e.constants.kv),
+        "ka": json::num(e.constants.ka),
+        "amplitude": json::num(amplitude),
+        "step": opt(e.step),
+        "ramp": opt(e.ramp),
+        "parabola": opt(e.parabola),
+        "final_value_theorem": fvt,
+    })
+}
+
+fn opt_sci(x: Option<f64>) -> String {
+    match x {
+        None => "n/a".into(),
+        Some(v) if v.is_infinite() => if v > 0.0 { "inf" } else { "-inf" }.into(),
+        Some(v) => sci(v),
+    }
+}
+
+fn num_text(x: f64) -> String {
+    opt_sci(Some(x))
+}
+
+fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
+    let s = &c.stability;
+    let nz = &s.normalization;
+    writeln!(o, "{}", c.label)?;
+    writeln!(o, "  characteristic polynomial: {}", s.characteristic)?;
+    if nz.exponent == 0 {
+        writeln!(
+            o,
+            "  normalised (divided by {}; coefficients already O(1), not rescaled): {}",
+            sci(nz.leading),
+            nz.poly.format_with("z")
+        )?;
+    } else {
+        writeln!(
+            o,
+            "  normalised: s = α·z, α = 2^{} = {}, divided by {}·α^n:",
+            nz.exponent,
+            sci(nz.alpha),
+            sci(nz.leading)
+        )?;
+        writeln!(o, "    {}", nz.poly.format_with("z"))?;
+    }
+    writeln!(o, "  Hurwitz matrix of the normalised polynomial (Eq. 29):")?;
+    for row in &s.hurwitz_matrix {
+        let cells: Vec<String> = row.iter().map(|&x| format!("{:>11}", sci(x))).collect();
+        writeln!(o, "    [{} ]", cells.join(""))?;
+    }
+    for (k, (d, r)) in s.minors.iter().zip(&s.relative_minors).enumerate() {
+        writeln!(
+            o,
+            "  Δ{} = {:>11}   (Δ{}/scale = {:.3e})",
+            k + 1,
+            sci(*d),
+            k + 1,
+            r
+        )?;
+    }
+    writeln!(o, "  Routh array of the normalised polynomial:")?;
+    let n = s.routh.rows.len();
+    for (i, row) in s.routh.rows.iter().enumerate() {
+        let cells: Vec<String> = row.iter().map(|&x| format!("{:>12}", sci(x))).collect();
+        writeln!(
+            o,
+            "    z^{:<2} |{}",
+            n - 1 - i + s.zero_roots,
+            cells.join("")
+        )?;
+    }
+    if s.zero_roots > 0 {
+        writeln!(
+            o,
+            "    ({} root(s) at the origin removed first)",
+            s.zero_roots
+        )?;
+    }
+    for sp in &s.routh.specials {
+        match sp {
+            RouthSpecial::Epsilon { power, epsilon } => writeln!(
+                o,
+                "    special: zero first entry in row z^{power}, replaced by ε = {}",
+                sci(*epsilon)
+            )?,
+            RouthSpecial::ZeroRow { power, auxiliary } => writeln!(
+                o,
+                "    special: row z^{power} all zero; auxiliary polynomial {} and its derivative used",
+                auxiliary.format_with("z")
+            )?,
+        }
+    }
+    writeln!(
+        o,
+        "  roots: {} in the right half-plane, {} on the imaginary axis",
+        s.rhp_roots, s.imag_roots
+    )?;
+    writeln!(
+        o,
+        "  verdict: {} — {}",
+        s.verdict.name().to_uppercase(),
+        s.reason()
+    )?;
+    if let Some((plant, l, m)) = &c.cylinder {
+        writeln!(o, "  margins ({} loop, unity feedback):", l.name())?;
+        let fnow = plant.a2 / (plant.cylinder.v1() * plant.cylinder.v2());
+        match l {
+            Loop::Position => {
+                writeln!(
+                    o,
+                    "    f_min  = M·b0/(K_p·V1·V2) = {} N·s/m   (f = {} N·s/m)",
+                    num_text(m.f_min),
+                    fnow
+                )?;
+                writeln!(
+                    o,
+                    "    K_crit = a1·a2/(a3·b0)     = {}   crossing at ω = √(a1/a3) = {} rad/s",
+                    num_text(m.k_crit),
+                    opt_sci(m.w_crit)
+                )?;
+            }
+            Loop::Force => {
+                writeln!(
+                    o,
+                    "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0"
+                )?;
+                writeln!(o, "    f_min = 0 (any f > 0), K_crit = inf")?;
+            }
+        }
+    }
+    if let Some(e) = &c.steady {
+        writeln!(
+            o,
+            "  steady state (Eq. 31–42, unity feedback, amplitude {amplitude}):"
+        )?;
+        writeln!(
+            o,
+            "    type {}, K_p = {}, K_v = {}, K_a = {}",
+            e.constants.system_type,
+            num_text(e.constants.kp),
+            num_text(e.constants.kv),
+            num_text(e.constants.ka)
+        )?;
+        if e.step.is_some() {
+            writeln!(
+                o,
+                "    e_ss: step {}, ramp {}, parabola {}   (final-value theorem with its factor s, erratum 10)",
+                opt_sci(e.step),
+                opt_sci(e.ramp),
+                opt_sci(e.parabola)
+            )?;
+        } else {
+            writeln!(
+                o,
+                "    e_ss: the final-value theorem does not apply: the closed loop is {}",
+                e.closed_loop.name()
+            )?;
+        }
+    }
+    writeln!(o)?;
+    Ok(())
+}
+
+fn summary_table(cases: &[Case], amplitude: f64) -> anyhow::Result<String> {
+    let mut o = String::new();
+    let first = cases.first().and_then(|c| c.cylinder.as_ref());
+    let (l, v) = first.map_or(("position", "paper"), |(p, l, _)| {
+        (l.name(), p.variant.name())
+    });
+    writeln!(
+        o,
+        "Hurwitz stability of the closed {l} loop (unity feedback), variant {v}; minors of the normalised polynomial"
+    )?;
+    writeln!(
+        o,
+        "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10}  {:<9} {:>10} {:>10} {:>10}  {:>9}  characteristic polynomial",
+        "D mm",
+        "d mm",
+        "L mm",
+        "Δ1",
+        "Δ2",
+        "Δ3",
+        "verdict",
+        "f_min",
+        "K_crit",
+        "ω_crit",
+        "e_ss step"
+    )?;
+    for c in cases {
+        let Some((plant, _, m)) = &c.cylinder else {
+            continue;
+        };
+        let s = &c.stability;
+        let cy = plant.cylinder;
+        let minor = |k: usize| s.minors.get(k).map_or("—".to_string(), |&x| sci(x));
+        let step = c.steady.as_ref().and_then(|e| e.step);
+        writeln!(
+            o,
+            "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10}  {:<9} {:>10} {:>10} {:>10}  {:>9}  {}",
+            mm(cy.bore()),
+            mm(cy.rod()),
+            mm(cy.stroke()),
+            minor(0),
+            minor(1),
+            minor(2),
+            s.verdict.name(),
+            num_text(m.f_min),
+            num_text(m.k_crit),
+            opt_sci(m.w_crit),
+            opt_sci(step),
+            s.characteristic
+        )?;
+    }
+    writeln!(o)?;
+    writeln!(
+        o,
+        "f_min in N·s/m (the loop needs f > f_min), K_crit = largest proportional gain before instability, ω_crit in rad/s,"
+    )?;
+    writeln!(
+        o,
+        "e_ss for a step of amplitude {amplitude} by the final-value theorem (n/a: closed loop not stable). Details: --bore B --stroke L."
+    )?;
+    Ok(o)
+}

@@ -1,0 +1,89 @@
+//! Parsing polynomial coefficients given on the command line ("1 2 8 12", descending powers,
+//! separated by spaces or commas).
+
+use pumpgrind::Poly;
+
+use super::InputError;
+
+/// Parse `text` given to `flag`. `allow_zero` accepts the single coefficient "0" (a zero
+/// numerator); otherwise the leading coefficient must be non-zero.
+pub fn parse(flag: &str, text: &str, allow_zero: bool) -> Result<Poly, InputError> {
+    let tokens: Vec<&str> = text
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|t| !t.is_empty())
+        .collect();
+    if tokens.is_empty() {
+        return Err(InputError(format!(
+            "{flag} is empty: give the coefficients in descending powers of s, e.g. {flag} \"1 2 3\""
+        )));
+    }
+    let n = tokens.len() - 1;
+    let mut coeffs = Vec::with_capacity(tokens.len());
+    for (i, t) in tokens.iter().enumerate() {
+        let power = n - i;
+        let x: f64 = t.parse().map_err(|_| {
+            InputError(format!(
+                "{flag}: coefficient {} (of s^{power}) is {t:?}, not a number",
+                i + 1
+            ))
+        })?;
+        if !x.is_finite() {
+            return Err(InputError(format!(
+                "{flag}: coefficient {} (of s^{power}) is {x}: coefficients must be finite",
+                i + 1
+            )));
+        }
+        coeffs.push(x);
+    }
+    if coeffs[0] == 0.0 && !(allow_zero && coeffs.len() == 1) {
+        return Err(InputError(format!(
+            "{flag}: the leading coefficient (coefficient 1, of s^{n}) is zero: drop it or give a non-zero one"
+        )));
+    }
+    Poly::from_descending(&coeffs).map_err(|e| InputError(format!("{flag}: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_refuses() {
+        assert_eq!(
+            parse("--poly", "1 2, 3", false).unwrap(),
+            Poly::from_descending(&[1.0, 2.0, 3.0]).unwrap()
+        );
+        assert!(
+            parse("--poly", "  ", false)
+                .unwrap_err()
+                .0
+                .contains("empty")
+        );
+        assert!(
+            parse("--poly", "1 x 3", false)
+                .unwrap_err()
+                .0
+                .contains("coefficient 2")
+        );
+        assert!(
+            parse("--poly", "1 NaN", false)
+                .unwrap_err()
+                .0
+                .contains("NaN")
+        );
+        assert!(
+            parse("--poly", "1 inf", false)
+                .unwrap_err()
+                .0
+                .contains("inf")
+        );
+        assert!(
+            parse("--poly", "0 1 2", false)
+                .unwrap_err()
+                .0
+                .contains("leading")
+        );
+        assert!(parse("--num", "0", true).unwrap().is_zero());
+        assert!(parse("--poly", "0", false).is_err());
+    }
+}
