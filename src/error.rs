@@ -51,6 +51,16 @@ pub enum Error {
     /// denominators) is identically zero, so the loop has no transfer function.
     #[error("ill-posed feedback loop: the closed-loop denominator is identically zero")]
     IllPosedFeedback,
+    /// A transfer function with more zeros than poles cannot be simulated.
+    #[error(
+        "improper transfer function (numerator degree {num_degree} > denominator degree {den_degree}): it cannot be simulated"
+    )]
+    Improper {
+        /// Degree of the numerator.
+        num_degree: usize,
+        /// Degree of the denominator.
+        den_degree: usize,
+    },
 }
 
 impl Error {

@@ -11,6 +11,7 @@ pub mod error;
 pub mod grinding;
 pub mod pneumatic;
 pub mod poly;
+pub mod sim;
 pub mod stability;
 pub mod tf;
 

@@ -1,0 +1,220 @@
+//! The continuous-time response between two samples, for refining crossings and extrema
+//! off the grid.
+//!
+//! With a constant input u on [t_k, t_k + h], x(t_k + τ) = x_k + Σ_{j≥1} τ^j/j!·A^{j−1}·z,
+//! z = A·x_k + B·u, so y(t_k + τ) is a power series in τ with coefficients C·A^{j−1}·z/j!. It
+//! converges quickly where τ·‖A‖ is small; longer intervals are cut into pieces of
+//! ‖A‖·length ≤ 1/2, their start states propagated exactly with e^{A·L}.
+
+use super::ss::StateSpace;
+
+/// Taylor terms kept at most. Pieces are cut so that ‖A‖·length ≤ 4, where the series has
+/// converged to rounding after about 40 terms and its cancellation costs at most e⁴·ε.
+const MAX_TERMS: usize = 60;
+
+/// The longest piece, in units of 1/‖A‖.
+const PIECE_NORM: f64 = 4.0;
+
+/// The output of one system over one sampling interval, as a few power series.
+#[derive(Debug, Clone)]
+pub struct Interval {
+    /// (start offset, length, coefficients y_0, y_1/1!, y_2/2!, … of the piece).
+    pieces: Vec<(f64, f64, Vec<f64>)>,
+}
+
+impl Interval {
+    /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
+    /// row `out` of `sys`.
+    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Interval {
+        let n = sys.states();
+        // Row-major copy of A: the series below is a handful of small mat-vecs.
+        let am: Vec<f64> = (0..n * n).map(|k| sys.a[(k / n, k % n)]).collect();
+        let norm_a = am
+            .chunks_exact(n.max(1))
+            .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let count = ((norm_a * h / PIECE_NORM).ceil() as usize).clamp(1, 100_000);
+        let len = h / count as f64;
+        let bu: Vec<f64> = (0..n)
+            .map(|i| u.iter().enumerate().map(|(j, uj)| sys.b[(i, j)] * uj).sum())
+            .collect();
+        let du: f64 = u
+            .iter()
+            .enumerate()
+            .map(|(j, uj)| sys.d[(out, j)] * uj)
+            .sum();
+        let crow: Vec<f64> = (0..n).map(|j| sys.c[(out, j)]).collect();
+        let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(a, b)| a * b).sum::<f64>();
+        let matvec = |v: &[f64], out: &mut Vec<f64>| {
+            out.clear();
+            out.extend(am.chunks_exact(n).map(|row| dot(row, v)));
+        };
+        let mut xs = x.to_vec();
+        let mut v = Vec::with_capacity(n);
+        let mut w = Vec::with_capacity(n);
+        let mut pieces = Vec::with_capacity(count);
+        for p in 0..count {
+            // v_j = A^{j−1}·(A·x + B·u); the state series x(τ) = x + Σ τ^j/j!·v_j is summed
+            // alongside to start the next piece.
+            let mut coef = Vec::with_capacity(24);
+            coef.push(dot(&crow, &xs) + du);
+            matvec(&xs, &mut v);
+            for (vi, bi) in v.iter_mut().zip(&bu) {
+                *vi += bi;
+            }
+            let mut term = 1.0; // len^j / j!
+            let mut inv_fact = 1.0; // 1 / j!
+            let mut next_x = xs.clone();
+            let scale = coef[0].abs().max(f64::MIN_POSITIVE);
+            for j in 1..=MAX_TERMS {
+                term *= len / j as f64;
+                inv_fact /= j as f64;
+                coef.push(dot(&crow, &v) * inv_fact);
+                if count > 1 {
+                    for (xi, vi) in next_x.iter_mut().zip(&v) {
+                        *xi += term * vi;
+                    }
+                }
+                let size = v.iter().fold(0.0_f64, |m, x| m.max(x.abs())) * term;
+                if j > 3
+                    && size <= 1e-17 * scale.max(next_x.iter().fold(0.0, |m, x| m.max(x.abs())))
+                {
+                    break;
+                }
+                matvec(&v, &mut w);
+                std::mem::swap(&mut v, &mut w);
+            }
+            pieces.push((p as f64 * len, len, coef));
+            xs = next_x;
+        }
+        Interval { pieces }
+    }
+
+    fn piece(&self, tau: f64) -> (&[f64], f64) {
+        let i = self
+            .pieces
+            .iter()
+            .rposition(|(s, _, _)| *s <= tau)
+            .unwrap_or(0);
+        let (s, _, c) = &self.pieces[i];
+        (c, tau - s)
+    }
+
+    /// y(t_k + τ).
+    pub fn value(&self, tau: f64) -> f64 {
+        let (c, t) = self.piece(tau);
+        c.iter().rev().fold(0.0, |acc, a| acc * t + a)
+    }
+
+    /// dy/dt at t_k + τ.
+    pub fn slope(&self, tau: f64) -> f64 {
+        let (c, t) = self.piece(tau);
+        c.iter()
+            .enumerate()
+            .skip(1)
+            .rev()
+            .fold(0.0, |acc, (j, a)| acc * t + j as f64 * a)
+    }
+
+    /// d²y/dt² at t_k + τ.
+    pub fn curvature(&self, tau: f64) -> f64 {
+        let (c, t) = self.piece(tau);
+        c.iter()
+            .enumerate()
+            .skip(2)
+            .rev()
+            .fold(0.0, |acc, (j, a)| acc * t + (j * (j - 1)) as f64 * a)
+    }
+
+    /// A root of `f` (with derivative `df`) in [a, b], given a sign change there: Newton steps
+    /// kept inside a shrinking bracket, bisection when a step leaves it.
+    pub fn newton_root(
+        &self,
+        f: impl Fn(&Interval, f64) -> f64,
+        df: impl Fn(&Interval, f64) -> f64,
+        mut a: f64,
+        mut b: f64,
+    ) -> f64 {
+        let fa = f(self, a);
+        if fa == 0.0 {
+            return a;
+        }
+        let tol = 1e-15 * a.abs().max(b.abs()).max(b - a);
+        let mut x = 0.5 * (a + b);
+        for _ in 0..100 {
+            let fx = f(self, x);
+            if fx == 0.0 {
+                return x;
+            }
+            if (fx > 0.0) == (fa > 0.0) {
+                a = x;
+            } else {
+                b = x;
+            }
+            let d = df(self, x);
+            let mut next = x - fx / d;
+            if !next.is_finite() || next <= a || next >= b {
+                next = 0.5 * (a + b);
+            }
+            if (next - x).abs() <= tol || b - a <= tol {
+                return next;
+            }
+            x = next;
+        }
+        x
+    }
+
+    /// Breakpoints of the pieces (interior extrema are searched piece by piece).
+    pub fn piece_bounds(&self) -> Vec<(f64, f64)> {
+        self.pieces.iter().map(|(s, l, _)| (*s, s + l)).collect()
+    }
+}
+
+/// A root of f in [a, b] given f(a)·f(b) ≤ 0, by the Illinois variant of regula falsi with
+/// bisection safeguards, to |b − a| ≤ 1e-15·max(|a|, |b|, scale).
+pub fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, scale: f64) -> f64 {
+    let (mut fa, mut fb) = (f(a), f(b));
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let mut side = 0i8;
+    let tol = 1e-15 * a.abs().max(b.abs()).max(scale);
+    let mut last = f64::NAN;
+    for _ in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let mut c = (a * fb - b * fa) / (fb - fa);
+        if !c.is_finite() || c <= a.min(b) || c >= a.max(b) {
+            c = 0.5 * (a + b);
+        }
+        // Converged when the estimate stops moving (one side of the bracket may stay put).
+        if (c - last).abs() <= tol {
+            return c;
+        }
+        last = c;
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (a + b)
+}

@@ -1,0 +1,214 @@
+//! Time-domain simulation: state-space realisation ([`ss`]), exact zero-order-hold
+//! simulation of piecewise-constant and ramp inputs ([`simulate`], [`signal`]), the
+//! continuous response between samples ([`interval`]) and step metrics ([`stepinfo`]).
+
+pub mod interval;
+pub mod signal;
+pub mod simulate;
+pub mod ss;
+pub mod stepinfo;
+
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::tf::{DcGain, Tf};
+use signal::Signal;
+use simulate::{Grid, Trajectory, simulate};
+use ss::StateSpace;
+use stepinfo::{Nature, NotSettled, StepInfo, step_info};
+
+/// The default settling band: 2 %.
+pub const DEFAULT_BAND: f64 = 0.02;
+
+/// Options of a step response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOptions {
+    /// Step amplitude.
+    pub amplitude: f64,
+    /// Settling band as a fraction of the step's total change, in (0, 0.5).
+    pub band: f64,
+    /// Horizon; `None`: chosen from the poles (and extended until the response settles).
+    pub t_final: Option<f64>,
+    /// Number of samples; `None`: chosen from the fastest pole.
+    pub samples: Option<usize>,
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        StepOptions {
+            amplitude: 1.0,
+            band: DEFAULT_BAND,
+            t_final: None,
+            samples: None,
+        }
+    }
+}
+
+impl StepOptions {
+    /// Check the options.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: String, accepted: &str| Error::InvalidParameter {
+            name: name.into(),
+            value,
+            accepted: accepted.into(),
+        };
+        if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
+            return Err(bad(
+                "settle_band",
+                format!("{}", self.band),
+                "must be in (0, 0.5)",
+            ));
+        }
+        if !(self.amplitude.is_finite() && self.amplitude != 0.0) {
+            return Err(bad(
+                "amplitude",
+                format!("{}", self.amplitude),
+                "must be a finite non-zero number",
+            ));
+        }
+        if let Some(t) = self.t_final
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(bad(
+                "t_final",
+                format!("{t}"),
+                "must be a finite duration > 0",
+            ));
+        }
+        if let Some(n) = self.samples
+            && !(2..=simulate::MAX_SAMPLES).contains(&n)
+        {
+            return Err(bad(
+                "samples",
+                format!("{n}"),
+                &format!("must be in [2, {}]", simulate::MAX_SAMPLES),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Pole-based facts about a system: how fast, how slow, stable or not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Modes {
+    /// Largest |pole|, rad/s.
+    pub omega_max: f64,
+    /// Slowest decay rate among the stable poles, 1/s (`None` if there are none).
+    pub slowest_decay: Option<f64>,
+    /// Largest real part among the non-zero poles.
+    pub max_real: f64,
+    /// A non-zero pole on the imaginary axis.
+    pub undamped: bool,
+    /// Slowest non-zero frequency on the imaginary axis, rad/s.
+    pub undamped_frequency: Option<f64>,
+}
+
+impl Modes {
+    /// Classify poles; a real part within 1e-9·ω_max of zero counts as on the axis, a pole
+    /// within 1e-9·ω_max of the origin as an integrator.
+    pub fn of(poles: &[C64]) -> Modes {
+        let omega_max = poles.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let tol = 1e-9 * omega_max.max(f64::MIN_POSITIVE);
+        let mut m = Modes {
+            omega_max,
+            slowest_decay: None,
+            max_real: f64::NEG_INFINITY,
+            undamped: false,
+            undamped_frequency: None,
+        };
+        for z in poles {
+            if z.norm() <= tol {
+                continue;
+            }
+            let re = if z.re.abs() <= tol { 0.0 } else { z.re };
+            m.max_real = m.max_real.max(re);
+            if re < 0.0 {
+                m.slowest_decay = Some(m.slowest_decay.map_or(-re, |s: f64| s.min(-re)));
+            } else if re == 0.0 {
+                m.undamped = true;
+                let w = z.im.abs();
+                m.undamped_frequency = Some(m.undamped_frequency.map_or(w, |u: f64| u.min(w)));
+            }
+        }
+        m
+    }
+
+    /// A horizon long enough to settle into `band` and a grid fine enough for the fastest
+    /// mode: t_final = 1.5·ln(100/band)/σ_slow (σ_slow the slowest decay rate), steps of at
+    /// most 0.25/ω_max, between 1001 and 1,000,001 samples.
+    pub fn horizon(&self, band: f64) -> (f64, usize) {
+        let w = self.omega_max.max(1e-12);
+        let t_final = if self.max_real > 0.0 {
+            6.0 / self.max_real
+        } else if let Some(wu) = self.undamped_frequency {
+            10.0 * 2.0 * std::f64::consts::PI / wu
+        } else if let Some(s) = self.slowest_decay {
+            1.5 * (100.0 / band).ln() / s
+        } else {
+            10.0 / w.max(1.0)
+        };
+        let t_final = if t_final.is_finite() && t_final > 0.0 {
+            t_final
+        } else {
+            10.0
+        };
+        let samples = ((t_final * w / 0.25).ceil() as usize + 1).clamp(1001, 1_000_001);
+        (t_final, samples)
+    }
+}
+
+/// A step response with its metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResponse {
+    /// The simulated trajectory (outputs: the one asked for).
+    pub trajectory: Trajectory,
+    /// The metrics.
+    pub info: StepInfo,
+}
+
+/// The step response of `sys` from input `input` to output `output` (other inputs zero).
+/// `channel` is the transfer function of that channel, used for the steady state (DC gain);
+/// the poles of the realisation decide stability, hidden modes included.
+pub fn step_response(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    channel: &Tf,
+    opts: &StepOptions,
+) -> Result<StepResponse> {
+    opts.validate()?;
+    let modes = Modes::of(&sys.poles()?);
+    let (y_final, integrating) = match channel.dc_gain() {
+        DcGain::Finite(g) => (Some(opts.amplitude * g), None),
+        DcGain::Differentiating { .. } => (Some(0.0), None),
+        DcGain::Integrating { gain, .. } => (None, Some((gain * opts.amplitude).signum())),
+    };
+    let nature = Nature {
+        y_final,
+        integrating,
+        max_real: modes.max_real,
+        undamped: modes.undamped,
+        omega_max: modes.omega_max,
+    };
+    let (auto_t, auto_n) = modes.horizon(opts.band);
+    let mut t_final = opts.t_final.unwrap_or(auto_t);
+    let mut samples = opts.samples.unwrap_or(auto_n);
+    let mut inputs = vec![Signal::Zero; sys.inputs()];
+    inputs[input] = Signal::step(opts.amplitude);
+    let mut extensions = 0;
+    loop {
+        let grid = Grid::new(t_final, samples)?;
+        let trajectory = simulate(sys, &inputs, grid, &[output])?;
+        let info = step_info(&trajectory, 0, output, nature, opts.band);
+        let retry = info.not_settled == Some(NotSettled::Horizon)
+            && opts.t_final.is_none()
+            && extensions < 6;
+        if !retry {
+            return Ok(StepResponse { trajectory, info });
+        }
+        extensions += 1;
+        t_final *= 2.0;
+        if opts.samples.is_none() {
+            samples = (samples * 2).min(2_000_001);
+        }
+    }
+}

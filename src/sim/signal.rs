@@ -1,0 +1,211 @@
+//! Input signals: piecewise-constant in time (steps, the pulse train of Fig. 19, held
+//! samples) plus ramps, which the simulator turns into steps through an integrator so that
+//! every response stays exact.
+
+use crate::error::{Error, Result};
+
+/// An input signal u(t), right-continuous.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Signal {
+    /// u = 0.
+    Zero,
+    /// u = amplitude for t ≥ delay.
+    Step {
+        /// Step height.
+        amplitude: f64,
+        /// Time of the step, s.
+        delay: f64,
+    },
+    /// A pulse train: amplitude during the first `width`·period of every period, starting at
+    /// `delay` (Fig. 19: amplitude 1, period 20 s, width 5 %, delay 100 s).
+    Pulse {
+        /// Pulse height.
+        amplitude: f64,
+        /// Period, s.
+        period: f64,
+        /// Pulse width as a fraction of the period, in (0, 1).
+        width: f64,
+        /// Start of the first pulse, s.
+        delay: f64,
+    },
+    /// u = slope·(t − delay) for t ≥ delay.
+    Ramp {
+        /// Slope, units per second.
+        slope: f64,
+        /// Start of the ramp, s.
+        delay: f64,
+    },
+    /// Samples held over each step of the simulation grid (zero-order hold); the last value
+    /// is held beyond the end.
+    Samples(Vec<f64>),
+}
+
+impl Signal {
+    /// A unit-free step of `amplitude` at t = 0.
+    pub fn step(amplitude: f64) -> Signal {
+        Signal::Step {
+            amplitude,
+            delay: 0.0,
+        }
+    }
+
+    /// Check the signal's parameters; `name` is used in the error.
+    pub fn validate(&self, name: &str) -> Result<()> {
+        let bad = |field: &str, x: f64, accepted: &str| Error::InvalidParameter {
+            name: format!("{name}.{field}"),
+            value: format!("{x}"),
+            accepted: accepted.into(),
+        };
+        let finite = |field: &str, x: f64| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(field, x, "must be finite"))
+            }
+        };
+        let non_negative = |field: &str, x: f64| {
+            if x.is_finite() && x >= 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, x, "must be a finite number >= 0"))
+            }
+        };
+        match self {
+            Signal::Zero => Ok(()),
+            Signal::Step { amplitude, delay } => {
+                finite("amplitude", *amplitude)?;
+                non_negative("delay", *delay)
+            }
+            Signal::Ramp { slope, delay } => {
+                finite("slope", *slope)?;
+                non_negative("delay", *delay)
+            }
+            Signal::Pulse {
+                amplitude,
+                period,
+                width,
+                delay,
+            } => {
+                finite("amplitude", *amplitude)?;
+                non_negative("delay", *delay)?;
+                if !(period.is_finite() && *period > 0.0) {
+                    return Err(bad("period", *period, "must be a finite number > 0"));
+                }
+                if !(width.is_finite() && *width > 0.0 && *width < 1.0) {
+                    return Err(bad("width", *width, "must be a fraction in (0, 1)"));
+                }
+                Ok(())
+            }
+            Signal::Samples(v) => {
+                if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                    return Err(bad(&format!("sample[{i}]"), *x, "must be finite"));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `true` for a ramp (simulated through an integrator).
+    pub fn is_ramp(&self) -> bool {
+        matches!(self, Signal::Ramp { .. })
+    }
+
+    /// The value at time t (right-continuous); `h` is the grid step, used by `Samples`.
+    pub fn value(&self, t: f64, h: f64) -> f64 {
+        match self {
+            Signal::Zero => 0.0,
+            Signal::Step { amplitude, delay } => {
+                if t >= *delay {
+                    *amplitude
+                } else {
+                    0.0
+                }
+            }
+            Signal::Ramp { slope, delay } => {
+                if t >= *delay {
+                    slope * (t - delay)
+                } else {
+                    0.0
+                }
+            }
+            Signal::Pulse {
+                amplitude,
+                period,
+                width,
+                delay,
+            } => {
+                if t < *delay {
+                    return 0.0;
+                }
+                let phase = (t - delay) / period;
+                if phase - phase.floor() < *width {
+                    *amplitude
+                } else {
+                    0.0
+                }
+            }
+            Signal::Samples(v) => {
+                if v.is_empty() {
+                    return 0.0;
+                }
+                let k = ((t / h) + 1e-9).floor().max(0.0) as usize;
+                v[k.min(v.len() - 1)]
+            }
+        }
+    }
+
+    /// The value driving the simulated system: a ramp enters through an integrator, so it is
+    /// driven by its slope (a step).
+    pub fn drive(&self, t: f64, h: f64) -> f64 {
+        match self {
+            Signal::Ramp { slope, delay } => {
+                if t >= *delay {
+                    *slope
+                } else {
+                    0.0
+                }
+            }
+            other => other.value(t, h),
+        }
+    }
+
+    /// The times in [0, t_end] where the driving value jumps (grid-aligned `Samples` jumps
+    /// are not listed: they fall on grid points).
+    pub fn breakpoints(&self, t_end: f64) -> Vec<f64> {
+        match self {
+            Signal::Zero | Signal::Samples(_) => Vec::new(),
+            Signal::Step { delay, .. } | Signal::Ramp { delay, .. } => {
+                if *delay <= t_end {
+                    vec![*delay]
+                } else {
+                    Vec::new()
+                }
+            }
+            Signal::Pulse {
+                period,
+                width,
+                delay,
+                ..
+            } => {
+                let mut out = Vec::new();
+                let mut k = 0u64;
+                loop {
+                    let start = delay + k as f64 * period;
+                    if start > t_end {
+                        break;
+                    }
+                    out.push(start);
+                    let stop = start + width * period;
+                    if stop <= t_end {
+                        out.push(stop);
+                    }
+                    k += 1;
+                    if k > 10_000_000 {
+                        break;
+                    }
+                }
+                out
+            }
+        }
+    }
+}

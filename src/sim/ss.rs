@@ -1,0 +1,295 @@
+//! State-space realisations, loop interconnection and exact zero-order-hold discretisation.
+//!
+//! The plant's transfer-function coefficients span 15 orders of magnitude, so a realisation is
+//! built in a frequency-scaled variable z = s/α (α a power of two, exact in binary) where the
+//! monic denominator has O(1) coefficients, as the controllable canonical form of G(α·z),
+//! then mapped back to real time (A = α·Ã, B = α·B̃) and balanced by a diagonal similarity
+//! (Parlett–Reinsch, powers of two). Time responses do not depend on the realisation; its
+//! conditioning decides how accurately they are computed.
+
+use nalgebra::DMatrix;
+use nalgebra::linalg::balancing::balance_parlett_reinsch;
+
+use crate::error::{Error, Result};
+use crate::tf::Tf;
+
+/// A continuous-time LTI system ẋ = A·x + B·u, y = C·x + D·u (n states, m inputs, p outputs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    /// n×n.
+    pub a: DMatrix<f64>,
+    /// n×m.
+    pub b: DMatrix<f64>,
+    /// p×n.
+    pub c: DMatrix<f64>,
+    /// p×m.
+    pub d: DMatrix<f64>,
+}
+
+impl StateSpace {
+    /// Number of states.
+    pub fn states(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of inputs.
+    pub fn inputs(&self) -> usize {
+        self.b.ncols()
+    }
+    /// Number of outputs.
+    pub fn outputs(&self) -> usize {
+        self.c.nrows()
+    }
+
+    /// A balanced, frequency-scaled controllable-canonical realisation of a proper SISO
+    /// transfer function. Improper transfer functions are refused.
+    pub fn from_tf(g: &Tf) -> Result<StateSpace> {
+        let n = g.den().degree().unwrap_or(0);
+        if let Some(m) = g.num().degree()
+            && m > n
+        {
+            return Err(Error::Improper {
+                num_degree: m,
+                den_degree: n,
+            });
+        }
+        let e = g.den().balancing_exponent().clamp(-1000, 1000);
+        let alpha = 2f64.powi(e as i32);
+        // G(α·z) = Ñ(z)/D̃(z), both divided by the leading coefficient of D(α·z).
+        let lead = g.den().leading() * alpha.powi(n as i32);
+        let scaled = |c: &[f64], k: usize| -> f64 {
+            c.get(k).copied().unwrap_or(0.0) * alpha.powi(k as i32) / lead
+        };
+        let dc = g.den().coeffs();
+        let nc = g.num().coeffs();
+        let d0 = scaled(nc, n);
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DMatrix::<f64>::zeros(n, 1);
+        let mut c = DMatrix::<f64>::zeros(1, n);
+        if n > 0 {
+            // Controllable canonical form: x_{i+1}' = x_{i+2}, x_n' = −Σ d̃_k x_{k+1} + u.
+            for i in 0..n - 1 {
+                a[(i, i + 1)] = alpha;
+            }
+            for k in 0..n {
+                a[(n - 1, k)] = -alpha * scaled(dc, k);
+                c[(0, k)] = scaled(nc, k) - d0 * scaled(dc, k);
+            }
+            b[(n - 1, 0)] = alpha;
+        }
+        let d = DMatrix::from_element(1, 1, d0);
+        let ss = StateSpace { a, b, c, d };
+        if !ss.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "transfer function".into(),
+                value: format!("{g}"),
+                accepted: "coefficients whose scaled realisation stays within the f64 range".into(),
+            });
+        }
+        Ok(ss.balanced())
+    }
+
+    /// All entries finite.
+    pub fn is_finite(&self) -> bool {
+        [&self.a, &self.b, &self.c, &self.d]
+            .iter()
+            .all(|m| m.iter().all(|x| x.is_finite()))
+    }
+
+    /// The same system after a diagonal similarity x = T·x' that balances A.
+    pub fn balanced(mut self) -> StateSpace {
+        if self.states() == 0 {
+            return self;
+        }
+        let t = balance_parlett_reinsch(&mut self.a);
+        for i in 0..self.states() {
+            let ti = t[i];
+            for j in 0..self.inputs() {
+                self.b[(i, j)] /= ti;
+            }
+            for r in 0..self.outputs() {
+                self.c[(r, i)] *= ti;
+            }
+        }
+        self
+    }
+
+    /// Exact zero-order-hold discretisation with step h: Φ = e^{A·h}, Γ = ∫₀ʰ e^{A·τ} dτ·B,
+    /// from one exponential of the augmented matrix [[A, B], [0, 0]]·h.
+    pub fn discretize(&self, h: f64) -> Discrete {
+        let (n, m) = (self.states(), self.inputs());
+        let mut aug = DMatrix::<f64>::zeros(n + m, n + m);
+        aug.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
+        aug.view_mut((0, n), (n, m)).copy_from(&(&self.b * h));
+        let e = aug.exp();
+        Discrete {
+            phi: e.view((0, 0), (n, n)).into_owned(),
+            gamma: e.view((0, n), (n, m)).into_owned(),
+            c: self.c.clone(),
+            d: self.d.clone(),
+            h,
+        }
+    }
+
+    /// The same system with an integrator in front of input `j`: a step into the new input
+    /// is a ramp into the old one (exact ramp responses with a zero-order hold).
+    pub fn with_input_integrator(&self, j: usize) -> StateSpace {
+        let (n, m, p) = (self.states(), self.inputs(), self.outputs());
+        let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
+        a.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        let mut b = DMatrix::<f64>::zeros(n + 1, m);
+        let mut c = DMatrix::<f64>::zeros(p, n + 1);
+        let mut d = self.d.clone();
+        for i in 0..n {
+            a[(i, n)] = self.b[(i, j)];
+            for k in 0..m {
+                if k != j {
+                    b[(i, k)] = self.b[(i, k)];
+                }
+            }
+        }
+        b[(n, j)] = 1.0;
+        for r in 0..p {
+            for i in 0..n {
+                c[(r, i)] = self.c[(r, i)];
+            }
+            c[(r, n)] = self.d[(r, j)];
+            d[(r, j)] = 0.0;
+        }
+        StateSpace { a, b, c, d }
+    }
+
+    /// Eigenvalues of A (the poles of the realisation, hidden modes included).
+    pub fn poles(&self) -> Result<Vec<crate::C64>> {
+        let n = self.states();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let schur = nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, 100 * n + 100)
+            .ok_or(Error::RootsDidNotConverge { degree: n })?;
+        Ok(schur.complex_eigenvalues().iter().copied().collect())
+    }
+}
+
+/// Where a disturbance enters the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DisturbanceAt {
+    /// Added to the controller output, at the plant input.
+    Input,
+    /// Added to the plant output (e.g. a force pulse on the measured force, Fig. 19).
+    #[default]
+    Output,
+}
+
+/// Outputs of a closed-loop realisation, in this order.
+pub const LOOP_OUTPUTS: [&str; 3] = ["y", "e", "u"];
+
+/// The closed loop of Fig. 11/12/15 as one state-space system with inputs [r, d] and
+/// outputs [y, e, u]: e = r − H·y, u = C·e (controller output), the plant driven by u (+ d
+/// at the input) and y = plant output (+ d at the output). `controller = None` is a unit
+/// gain, `feedback = None` unity feedback. Hidden modes of the parts are kept (the
+/// interconnection is done on realisations, not on transfer functions).
+pub fn closed_loop(
+    plant: &StateSpace,
+    controller: Option<&StateSpace>,
+    feedback: Option<&StateSpace>,
+    at: DisturbanceAt,
+) -> Result<StateSpace> {
+    let unit = StateSpace {
+        a: DMatrix::zeros(0, 0),
+        b: DMatrix::zeros(0, 1),
+        c: DMatrix::zeros(1, 0),
+        d: DMatrix::from_element(1, 1, 1.0),
+    };
+    let (p, c, h) = (
+        plant,
+        controller.unwrap_or(&unit),
+        feedback.unwrap_or(&unit),
+    );
+    let (np, nc, nh) = (p.states(), c.states(), h.states());
+    let n = np + nc + nh;
+    let (dp, dc, dh) = (p.d[(0, 0)], c.d[(0, 0)], h.d[(0, 0)]);
+    let den = 1.0 + dh * dp * dc;
+    if den.abs() <= 1e-12 * (1.0 + (dh * dp * dc).abs()) {
+        return Err(Error::IllPosedFeedback);
+    }
+    let k = 1.0 / den;
+    let (d_in, d_out) = match at {
+        DisturbanceAt::Input => (1.0, 0.0),
+        DisturbanceAt::Output => (0.0, 1.0),
+    };
+    // Row vectors over the stacked state [xp; xc; xh] and coefficients of [r, d].
+    let zeros = || DMatrix::<f64>::zeros(1, n);
+    let mut e_x = zeros();
+    for i in 0..np {
+        e_x[(0, i)] = -k * dh * p.c[(0, i)];
+    }
+    for i in 0..nc {
+        e_x[(0, np + i)] = -k * dh * dp * c.c[(0, i)];
+    }
+    for i in 0..nh {
+        e_x[(0, np + nc + i)] = -k * h.c[(0, i)];
+    }
+    let e_w = [k, -k * dh * (dp * d_in + d_out)];
+    let mut u_x = &e_x * dc;
+    for i in 0..nc {
+        u_x[(0, np + i)] += c.c[(0, i)];
+    }
+    let u_w = [dc * e_w[0], dc * e_w[1]];
+    let up_w = [u_w[0], u_w[1] + d_in];
+    let mut y_x = &u_x * dp;
+    for i in 0..np {
+        y_x[(0, i)] += p.c[(0, i)];
+    }
+    let y_w = [dp * up_w[0], dp * up_w[1] + d_out];
+
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, 2);
+    a.view_mut((0, 0), (np, np)).copy_from(&p.a);
+    a.view_mut((np, np), (nc, nc)).copy_from(&c.a);
+    a.view_mut((np + nc, np + nc), (nh, nh)).copy_from(&h.a);
+    for i in 0..np {
+        let bi = p.b[(i, 0)];
+        for j in 0..n {
+            a[(i, j)] += bi * u_x[(0, j)];
+        }
+        b[(i, 0)] = bi * up_w[0];
+        b[(i, 1)] = bi * up_w[1];
+    }
+    for i in 0..nc {
+        let bi = c.b[(i, 0)];
+        for j in 0..n {
+            a[(np + i, j)] += bi * e_x[(0, j)];
+        }
+        b[(np + i, 0)] = bi * e_w[0];
+        b[(np + i, 1)] = bi * e_w[1];
+    }
+    for i in 0..nh {
+        let bi = h.b[(i, 0)];
+        for j in 0..n {
+            a[(np + nc + i, j)] += bi * y_x[(0, j)];
+        }
+        b[(np + nc + i, 0)] = bi * y_w[0];
+        b[(np + nc + i, 1)] = bi * y_w[1];
+    }
+    let mut cm = DMatrix::<f64>::zeros(3, n);
+    cm.row_mut(0).copy_from(&y_x);
+    cm.row_mut(1).copy_from(&e_x);
+    cm.row_mut(2).copy_from(&u_x);
+    let d = DMatrix::from_row_slice(3, 2, &[y_w[0], y_w[1], e_w[0], e_w[1], u_w[0], u_w[1]]);
+    Ok(StateSpace { a, b, c: cm, d }.balanced())
+}
+
+/// A discretised system x_{k+1} = Φ·x_k + Γ·u_k, y_k = C·x_k + D·u_k with step h.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Discrete {
+    /// Φ = e^{A·h}.
+    pub phi: DMatrix<f64>,
+    /// Γ = ∫₀ʰ e^{A·τ} dτ·B.
+    pub gamma: DMatrix<f64>,
+    /// C.
+    pub c: DMatrix<f64>,
+    /// D.
+    pub d: DMatrix<f64>,
+    /// Step, s.
+    pub h: f64,
+}
