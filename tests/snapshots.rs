@@ -95,3 +95,18 @@ fn hurwitz_reference_json() {
         &["hurwitz", "--bore", "80", "--stroke", "100", "--json"],
     );
 }
+
+#[test]
+fn step_all_text() {
+    check("step_all.txt", &["step", "--all"]);
+}
+
+#[test]
+fn step_force_json() {
+    check(
+        "step_force_80_100.json",
+        &[
+            "step", "--bore", "80", "--stroke", "100", "--loop", "force", "--json",
+        ],
+    );
+}

@@ -28,6 +28,8 @@ pub enum Command {
     /// Stability: Hurwitz minors, Routh array, f_min, K_crit and steady-state errors
     /// (Eq. 28–42), for the cylinders' loops or any polynomial / open loop.
     Hurwitz(HurwitzArgs),
+    /// Step responses with exact step metrics (rise, settling, overshoot, peak), plots and CSV.
+    Step(StepArgs),
 }
 
 /// Which feedback loop of the paper.
@@ -194,6 +196,83 @@ pub struct HurwitzArgs {
     /// Amplitude A of the step, ramp and parabola inputs for the steady-state errors.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub amplitude: f64,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind step`.
+#[derive(Debug, Args)]
+pub struct StepArgs {
+    /// Cylinder bore D, mm.
+    #[arg(long, value_name = "MM", requires = "stroke", conflicts_with_all = ["all", "num"], allow_negative_numbers = true)]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+    /// All cylinders of Table 2 (plots: one panel per bore with its strokes, one per stroke
+    /// with its bores, as Fig. 7–8 / 9–10).
+    #[arg(long, conflicts_with = "num")]
+    pub all: bool,
+    /// Which loop of the cylinder.
+    #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
+    pub loop_: LoopArg,
+    /// The open loop (the plant alone) instead of the unity-feedback loop.
+    #[arg(long)]
+    pub open: bool,
+    /// Numerator of any transfer function (descending powers), simulated as given.
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "den"
+    )]
+    pub num: Option<String>,
+    /// Denominator of that transfer function.
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "num"
+    )]
+    pub den: Option<String>,
+    /// Simulated horizon, e.g. 20s, 500ms, 1.5min (default: chosen from the poles).
+    #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+    pub t_final: Option<String>,
+    /// Number of samples (default: chosen from the fastest pole).
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub samples: Option<String>,
+    /// Settling band, e.g. 2% or 0.02, in (0, 0.5).
+    #[arg(
+        long,
+        value_name = "BAND",
+        default_value = "2%",
+        allow_hyphen_values = true
+    )]
+    pub settle_band: String,
+    /// Step amplitude.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    /// Write a plot: .svg or .png by the extension.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the response as CSV (t, y, u).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]

@@ -6,11 +6,15 @@ mod cmd_force;
 mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
+mod cmd_step;
 mod cmd_tf;
 mod fmt;
 mod json;
+mod output;
 mod params_file;
+mod plot;
 mod polyarg;
+mod units;
 
 use std::process::ExitCode;
 
@@ -54,6 +58,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Linearize(a) => cmd_linearize::run(&a),
         Command::Force(a) => cmd_force::run(&a),
         Command::Hurwitz(a) => cmd_hurwitz::run(&a),
+        Command::Step(a) => cmd_step::run(&a),
     }
 }
 

@@ -123,15 +123,25 @@ impl Trajectory {
         self.grid.time(k)
     }
 
-    /// The values of input `i` at the sample times (ramps as ramps).
+    /// The values of input `i` at the sample times, as held from each sample on (ramps as
+    /// ramps).
     pub fn input_values(&self, i: usize) -> Vec<f64> {
         let h = self.grid.step();
+        let s = &self.inputs[i];
         (0..self.grid.samples)
-            .map(|k| self.inputs[i].value(self.grid.time(k), h))
+            .map(|k| {
+                let t = self.grid.time(k);
+                if s.is_ramp() {
+                    s.value(t, h)
+                } else {
+                    s.value(t + 0.5 * h, h)
+                }
+            })
             .collect()
     }
 
-    /// The state x_k and the (driving) input held over [t_k, t_{k+1}).
+    /// The state x_k and the (driving) input held over [t_k, t_{k+1}) (for a step with an
+    /// input edge inside, the input held at its midpoint).
     pub fn state(&self, k: usize) -> (Vec<f64>, Vec<f64>) {
         let cp = &self.checkpoints;
         let i = cp.k.partition_point(|&c| c <= k).saturating_sub(1);
@@ -221,8 +231,11 @@ pub fn simulate(
     let held = inputs.iter().any(|s| matches!(s, Signal::Samples(_)));
     let mut next_break = 0usize;
     let mut k = 0usize;
+    // The input held over [a, b) is read at its midpoint, so that an edge at a (computed in
+    // floating point, never exactly on a grid time) is always in effect.
+    let held_over = |a: f64, b: f64| drive(0.5 * (a + b));
     while k + 1 < samples {
-        let uk = drive(t(k));
+        let uk = held_over(t(k), t(k + 1));
         // Edges at or before t_k are in effect through right-continuity.
         while next_break < breaks.len() && breaks[next_break] <= t(k) + tol {
             next_break += 1;
@@ -256,22 +269,28 @@ pub fn simulate(
         // An edge inside (t_k, t_{k+1}): split the step exactly at every edge.
         let ui = checkpoints.input(&uk);
         checkpoints.push(k, &x, ui);
-        lifted.record(&uk, &x, &mut y, k);
+        // y_k uses the input right after t_k (before the first edge inside the step).
+        let first_edge = breaks
+            .get(next_break)
+            .copied()
+            .unwrap_or(t(k + 1))
+            .min(t(k + 1));
+        lifted.record(&held_over(t(k), first_edge), &x, &mut y, k);
         let mut t0 = t(k);
-        let mut u = uk;
         while let Some(&e) = breaks.get(next_break) {
             if e >= t(k + 1) - tol {
                 break;
             }
+            let u = held_over(t0, e);
             advance(&sys, &mut x, &u, e - t0, m);
             t0 = e;
-            u = drive(e);
             next_break += 1;
         }
+        let u = held_over(t0, t(k + 1));
         advance(&sys, &mut x, &u, t(k + 1) - t0, m);
         k += 1;
     }
-    let last = drive(t(samples - 1));
+    let last = drive(t(samples - 1) + 0.5 * h);
     let ui = checkpoints.input(&last);
     checkpoints.push(samples - 1, &x, ui);
     lifted.record(&last, &x, &mut y, samples - 1);

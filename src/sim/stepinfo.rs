@@ -61,7 +61,8 @@ pub struct StepInfo {
     pub undershoot: Option<f64>,
     /// Peak |y|.
     pub peak: Option<f64>,
-    /// Time of the peak.
+    /// Time of the peak; `None` when the peak is the steady state itself, approached
+    /// monotonically and reached only as t → ∞.
     pub peak_time: Option<f64>,
     /// Steady-state value y_final (from the DC gain); +∞/−∞ for an integrating response,
     /// `None` when there is none (unstable, undamped).
@@ -321,6 +322,14 @@ pub fn step_info(
     } else {
         (all_min.0.abs(), all_min.1)
     };
+    // A peak on the last sample of a settled response is the approach to y_final: its
+    // supremum |y_final| is reached only as t → ∞, so it has no peak time.
+    let t_end = traj.time(samples - 1);
+    let (peak, peak_time) = if settled && peak_time >= t_end && yf.abs() >= peak {
+        (yf.abs(), None)
+    } else {
+        (peak, Some(peak_time))
+    };
     let (toward, away) = if dir > 0.0 {
         (all_max.0, all_min.0)
     } else {
@@ -342,7 +351,7 @@ pub fn step_info(
         overshoot,
         undershoot,
         peak: Some(peak),
-        peak_time: Some(peak_time),
+        peak_time,
         steady_state: Some(yf),
         settled,
         not_settled: (!settled).then_some(NotSettled::Horizon),

@@ -1,0 +1,435 @@
+//! `pumpgrind step`: step responses of the cylinders' loops (Fig. 7–10) or of any transfer
+//! function, with exact step metrics, a plot and the samples as CSV.
+
+use std::fmt::Write as _;
+
+use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
+use pumpgrind::sim::stepinfo::StepInfo;
+use pumpgrind::sim::{StepOptions, StepResponse, step_response};
+use pumpgrind::{Plant, Tf, pneumatic};
+use serde_json::{Map, Value, json};
+
+use super::cli::StepArgs;
+use super::fmt::{mm, sci};
+use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
+use super::{InputError, cylinder, json, loop_kind, output, params_file, polyarg, units, variant};
+
+/// Points per plotted series at most (min/max decimation keeps the envelope).
+const PLOT_POINTS: usize = 4000;
+
+/// One simulated case.
+struct Case {
+    label: String,
+    short: String,
+    channel: Tf,
+    response: StepResponse,
+    cylinder: Option<(f64, f64, f64, Loop)>,
+}
+
+pub fn run(a: &StepArgs) -> anyhow::Result<String> {
+    let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
+    let t_final = a
+        .t_final
+        .as_deref()
+        .map(|t| units::duration("--t-final", t))
+        .transpose()
+        .map_err(InputError)?;
+    let samples = a.samples.as_deref().map(parse_samples).transpose()?;
+    let opts = StepOptions {
+        amplitude: a.amplitude,
+        band,
+        t_final,
+        samples,
+    };
+    opts.validate()?;
+    if let Some(p) = &a.plot {
+        output::check_writable("--plot", p)?;
+        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
+    }
+    if let Some(p) = &a.csv {
+        output::check_writable("--csv", p)?;
+    }
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+
+    let mut cases = Vec::new();
+    if let (Some(n), Some(d)) = (&a.num, &a.den) {
+        let g = Tf::new(
+            polyarg::parse("--num", n, true)?,
+            polyarg::parse("--den", d, false)?,
+        )?;
+        let ss = StateSpace::from_tf(&g)?;
+        let response = step_response(&ss, 0, 0, &g, &opts)?;
+        cases.push(Case {
+            label: format!("G(s) = {g}"),
+            short: "G(s)".into(),
+            channel: g,
+            response,
+            cylinder: None,
+        });
+    } else {
+        let v = variant(a.model.variant);
+        let l = loop_kind(a.loop_);
+        let cylinders = match cylinder(a.bore, a.stroke, a.rod, &set)? {
+            Some(c) => vec![c],
+            None if a.all => pneumatic::table2(&set)?,
+            None => {
+                return Err(InputError(
+                    "give a cylinder with --bore MM --stroke MM, --all for Table 2, or --num/--den"
+                        .into(),
+                )
+                .into());
+            }
+        };
+        for c in cylinders {
+            let plant = Plant::build(&params, c, v)?;
+            // Simulate the reduced transfer functions: the modes minreal removed cannot be
+            // excited from the reference (see `hurwitz` for their stability).
+            let g = match l {
+                Loop::Position => plant.position.tf.clone(),
+                Loop::Force => plant.force.tf.clone(),
+            };
+            let plant_ss = StateSpace::from_tf(&g)?;
+            let (ss, channel, kind) = if a.open {
+                (plant_ss, g.clone(), "open")
+            } else {
+                let cl = closed_loop(&plant_ss, None, None, DisturbanceAt::Output)?;
+                (cl, g.unity_feedback()?, "closed")
+            };
+            let response = step_response(&ss, 0, 0, &channel, &opts)?;
+            let (d, rod, stroke) = (mm(c.bore()), mm(c.rod()), mm(c.stroke()));
+            cases.push(Case {
+                label: format!(
+                    "{kind} {} loop, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
+                    l.name(),
+                    v.name()
+                ),
+                short: format!("D={d} L={stroke}"),
+                channel,
+                response,
+                cylinder: Some((d, rod, stroke, l)),
+            });
+        }
+    }
+
+    if let Some(p) = &a.plot {
+        let fig = figure(&cases, a);
+        let format = Format::from_path(p)?;
+        output::write_atomic(p, &super::plot::render(&fig, format)?)?;
+    }
+    if let Some(p) = &a.csv {
+        output::write_atomic(p, csv(&cases).as_bytes())?;
+    }
+    if a.common.json {
+        let list: Vec<Value> = cases.iter().map(case_json).collect();
+        return json::to_string(&json!({ "cases": list }));
+    }
+    text(&cases, band)
+}
+
+fn parse_samples(s: &str) -> Result<usize, InputError> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| InputError(format!("--samples = {s:?}: not a number")))?;
+    let max = pumpgrind::sim::simulate::MAX_SAMPLES as f64;
+    if !(x.is_finite() && x.fract() == 0.0 && x >= 2.0) {
+        return Err(InputError(format!(
+            "--samples = {s}: must be a whole number >= 2"
+        )));
+    }
+    if x > max {
+        return Err(InputError(format!(
+            "--samples = {s}: more than {max:e} samples would exhaust memory; use a shorter --t-final or fewer samples"
+        )));
+    }
+    Ok(x as usize)
+}
+
+fn info_json(i: &StepInfo) -> Value {
+    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
+    json!({
+        "rise_time": opt(i.rise_time),
+        "settling_time": opt(i.settling_time),
+        "settling_min": opt(i.settling_min),
+        "settling_max": opt(i.settling_max),
+        "overshoot": opt(i.overshoot),
+        "undershoot": opt(i.undershoot),
+        "peak": opt(i.peak),
+        "peak_time": opt(i.peak_time),
+        "steady_state": opt(i.steady_state),
+        "settled": i.settled,
+        "not_settled": i.not_settled.map(|n| n.name()),
+        "band": json::num(i.band),
+    })
+}
+
+fn case_json(c: &Case) -> Value {
+    let mut m = Map::new();
+    m.insert("label".into(), json!(c.label));
+    m.insert("num".into(), json::poly(c.channel.num()));
+    m.insert("den".into(), json::poly(c.channel.den()));
+    if let Some((d, rod, l, lp)) = c.cylinder {
+        m.insert("bore_mm".into(), json::num(d));
+        m.insert("rod_mm".into(), json::num(rod));
+        m.insert("stroke_mm".into(), json::num(l));
+        m.insert("loop".into(), json!(lp.name()));
+    }
+    let g = c.response.trajectory.grid;
+    m.insert("t_final".into(), json::num(g.t_final));
+    m.insert("samples".into(), json!(g.samples));
+    m.insert("step_info".into(), info_json(&c.response.info));
+    Value::Object(m)
+}
+
+fn opt(x: Option<f64>, unit: &str) -> String {
+    match x {
+        Some(v) if v.is_infinite() => if v > 0.0 { "inf" } else { "-inf" }.into(),
+        Some(v) => format!("{}{unit}", sci(v)),
+        None => "—".into(),
+    }
+}
+
+fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
+    let mut o = String::new();
+    writeln!(
+        o,
+        "Step responses (settling band {}%, times refined in continuous time)",
+        band * 100.0
+    )?;
+    for c in cases {
+        let i = &c.response.info;
+        writeln!(o, "{}", c.label)?;
+        if !i.settled {
+            let why = i.not_settled.map_or("", |n| n.name());
+            writeln!(o, "  does not settle: {why}")?;
+        }
+        writeln!(
+            o,
+            "  rise {}   settling {}   overshoot {}   undershoot {}",
+            opt(i.rise_time, " s"),
+            opt(i.settling_time, " s"),
+            opt(i.overshoot, " %"),
+            opt(i.undershoot, " %")
+        )?;
+        writeln!(
+            o,
+            "  peak {} at {}   settling min {} max {}   steady state {}",
+            opt(i.peak, ""),
+            opt(i.peak_time, " s"),
+            opt(i.settling_min, ""),
+            opt(i.settling_max, ""),
+            opt(i.steady_state, "")
+        )?;
+    }
+    Ok(o)
+}
+
+/// Time and output of a case, decimated to at most `PLOT_POINTS` points (min and max of each
+/// bucket, in time order) and cut at twice the settling time where there is one.
+fn series(c: &Case, label: String) -> Series {
+    let tr = &c.response.trajectory;
+    let t = tr.times();
+    let y = &tr.y[0];
+    let end = match c.response.info.settling_time {
+        Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
+        _ => t.len(),
+    };
+    let bucket = (end / (PLOT_POINTS / 2)).max(1);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for start in (0..end).step_by(bucket) {
+        let stop = (start + bucket).min(end);
+        let (mut lo, mut hi) = (start, start);
+        for k in start..stop {
+            if y[k] < y[lo] {
+                lo = k;
+            }
+            if y[k] > y[hi] {
+                hi = k;
+            }
+        }
+        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
+            if xs.last() != Some(&t[k]) {
+                xs.push(t[k]);
+                ys.push(y[k]);
+            }
+        }
+    }
+    Series {
+        label,
+        x: xs,
+        y: ys,
+        dashed: false,
+    }
+}
+
+fn y_label(c: &Case) -> String {
+    match c.cylinder {
+        Some((_, _, _, Loop::Position)) => "displacement y (m per m of reference)".into(),
+        Some((_, _, _, Loop::Force)) => "force F (N per N of setpoint)".into(),
+        None => "output y".into(),
+    }
+}
+
+fn band_lines(c: &Case) -> Vec<HLine> {
+    let i = &c.response.info;
+    match i.steady_state {
+        Some(yf) if yf.is_finite() && i.settled => {
+            let w = i.band * (yf - c.response.trajectory.y[0][0]).abs();
+            vec![
+                HLine {
+                    y: yf + w,
+                    label: Some(format!("±{}% band", i.band * 100.0)),
+                },
+                HLine {
+                    y: yf - w,
+                    label: None,
+                },
+            ]
+        }
+        _ => Vec::new(),
+    }
+}
+
+fn figure(cases: &[Case], a: &StepArgs) -> Figure {
+    let kind = if a.open { "open" } else { "closed" };
+    if cases.len() == 1 {
+        let c = &cases[0];
+        let i = &c.response.info;
+        let vlines = i
+            .settling_time
+            .map(|ts| VLine {
+                x: ts,
+                label: Some(format!("t_s = {:.4} s", ts)),
+            })
+            .into_iter()
+            .collect();
+        let label = match i.settling_time {
+            Some(ts) => format!("{} (t_s = {ts:.4} s)", c.short),
+            None => format!("{} (does not settle)", c.short),
+        };
+        return Figure {
+            title: format!("Step response, {}", c.label),
+            panels: vec![Panel {
+                title: c.short.clone(),
+                x_label: "time t (s)".into(),
+                y_label: y_label(c),
+                series: vec![series(c, label)],
+                hlines: band_lines(c),
+                vlines,
+                log_x: false,
+                x_range: None,
+                y_range: None,
+            }],
+            columns: 1,
+            panel_width: 1100,
+            panel_height: 560,
+        };
+    }
+    // The paper's layout: one panel per bore (its strokes), then one per stroke (its bores).
+    let mut bores: Vec<f64> = Vec::new();
+    let mut strokes: Vec<f64> = Vec::new();
+    for c in cases {
+        if let Some((d, _, l, _)) = c.cylinder {
+            if !bores.contains(&d) {
+                bores.push(d);
+            }
+            if !strokes.contains(&l) {
+                strokes.push(l);
+            }
+        }
+    }
+    let label_of = |c: &Case, what: String| match c.response.info.settling_time {
+        Some(ts) => format!("{what} (t_s = {ts:.3} s)"),
+        None => format!("{what} (does not settle)"),
+    };
+    let mut panels = Vec::new();
+    for &d in &bores {
+        let members: Vec<&Case> = cases
+            .iter()
+            .filter(|c| c.cylinder.is_some_and(|(b, ..)| b == d))
+            .collect();
+        let rod = members
+            .first()
+            .and_then(|c| c.cylinder)
+            .map_or(0.0, |c| c.1);
+        panels.push(Panel {
+            title: format!("D = {d} mm, d = {rod} mm"),
+            x_label: "time t (s)".into(),
+            y_label: members.first().map_or_else(String::new, |c| y_label(c)),
+            series: members
+                .iter()
+                .map(|c| {
+                    series(
+                        c,
+                        label_of(c, format!("L = {} mm", c.cylinder.map_or(0.0, |x| x.2))),
+                    )
+                })
+                .collect(),
+            hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
+            vlines: Vec::new(),
+            log_x: false,
+            x_range: None,
+            y_range: None,
+        });
+    }
+    for &l in &strokes {
+        let members: Vec<&Case> = cases
+            .iter()
+            .filter(|c| c.cylinder.is_some_and(|(_, _, s, _)| s == l))
+            .collect();
+        panels.push(Panel {
+            title: format!("L = {l} mm"),
+            x_label: "time t (s)".into(),
+            y_label: members.first().map_or_else(String::new, |c| y_label(c)),
+            series: members
+                .iter()
+                .map(|c| {
+                    series(
+                        c,
+                        label_of(c, format!("D = {} mm", c.cylinder.map_or(0.0, |x| x.0))),
+                    )
+                })
+                .collect(),
+            hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
+            vlines: Vec::new(),
+            log_x: false,
+            x_range: None,
+            y_range: None,
+        });
+    }
+    let lp = cases
+        .first()
+        .and_then(|c| c.cylinder)
+        .map_or("position", |c| c.3.name());
+    Figure {
+        title: format!(
+            "Step responses of the {kind} {lp} loops (Table 2 cylinders): by bore (top), by stroke (bottom)"
+        ),
+        columns: bores.len().max(1),
+        panels,
+        panel_width: 640,
+        panel_height: 420,
+    }
+}
+
+fn csv(cases: &[Case]) -> String {
+    let mut o = String::new();
+    let multi = cases.len() > 1;
+    if multi {
+        o.push_str("case,t,y,u\n");
+    } else {
+        o.push_str("t,y,u\n");
+    }
+    for c in cases {
+        let tr = &c.response.trajectory;
+        let u = tr.input_values(0);
+        for (k, (t, y)) in tr.times().iter().zip(&tr.y[0]).enumerate() {
+            if multi {
+                let _ = write!(o, "\"{}\",", c.short);
+            }
+            let _ = writeln!(o, "{t:e},{y:e},{:e}", u[k]);
+        }
+    }
+    o
+}

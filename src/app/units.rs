@@ -1,0 +1,72 @@
+//! Parsing quantities given on the command line: durations ("2s", "500ms", "1.5min", a bare
+//! number is seconds) and fractions ("2%", "0.02").
+
+/// Parse a duration in seconds for `flag`; it must be finite and > 0.
+pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("ms") {
+        (v, 1e-3)
+    } else if let Some(v) = t.strip_suffix("us").or_else(|| t.strip_suffix("µs")) {
+        (v, 1e-6)
+    } else if let Some(v) = t.strip_suffix("min") {
+        (v, 60.0)
+    } else if let Some(v) = t.strip_suffix('s') {
+        (v, 1.0)
+    } else if let Some(v) = t.strip_suffix('h') {
+        (v, 3600.0)
+    } else {
+        (t, 1.0)
+    };
+    let x: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{flag} = {text:?}: not a duration (write e.g. 2s, 500ms, 1.5min)"))?;
+    let s = x * factor;
+    if !(s.is_finite() && s > 0.0) {
+        return Err(format!("{flag} = {text:?}: must be a finite duration > 0"));
+    }
+    Ok(s)
+}
+
+/// Parse a fraction for `flag`: "2%" is 0.02, a bare number is taken as is.
+pub fn fraction(flag: &str, text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let (number, factor) = match t.strip_suffix('%') {
+        Some(v) => (v, 0.01),
+        None => (t, 1.0),
+    };
+    let x: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{flag} = {text:?}: not a number (write e.g. 2% or 0.02)"))?;
+    if !x.is_finite() {
+        return Err(format!("{flag} = {text:?}: must be finite"));
+    }
+    Ok(x * factor)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations() {
+        assert_eq!(duration("--t", "2s"), Ok(2.0));
+        assert_eq!(duration("--t", "500ms"), Ok(0.5));
+        assert_eq!(duration("--t", "1.5min"), Ok(90.0));
+        assert_eq!(duration("--t", "3"), Ok(3.0));
+        assert!((duration("--t", "100us").unwrap() - 1e-4).abs() < 1e-18);
+        assert!(duration("--t", "0s").is_err());
+        assert!(duration("--t", "-2s").is_err());
+        assert!(duration("--t", "inf").is_err());
+        assert!(duration("--t", "NaN s").is_err());
+        assert!(duration("--t", "abc").unwrap_err().contains("--t"));
+    }
+
+    #[test]
+    fn fractions() {
+        assert_eq!(fraction("--b", "2%"), Ok(0.02));
+        assert_eq!(fraction("--b", "0.05"), Ok(0.05));
+        assert!(fraction("--b", "x%").is_err());
+    }
+}

@@ -1,0 +1,240 @@
+//! `pumpgrind step`: JSON contract, plots (PNG decodes and is not blank, SVG deterministic),
+//! CSV, and the bad inputs.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn pumpgrind() -> Command {
+    Command::cargo_bin("pumpgrind").expect("binary builds")
+}
+
+fn dir() -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("pumpgrind-step-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = pumpgrind().args(args).arg("--json").assert().success();
+    serde_json::from_slice(&out.get_output().stdout).unwrap()
+}
+
+fn bad(args: &[&str], needles: &[&str]) {
+    let out = pumpgrind().args(args).assert().code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    for n in needles {
+        assert!(err.contains(n), "{err:?} lacks {n:?}");
+    }
+}
+
+#[test]
+fn cylinder_json_contract() {
+    let v = json(&["step", "--bore", "32", "--stroke", "100"]);
+    let c = &v["cases"][0];
+    for key in [
+        "label",
+        "num",
+        "den",
+        "step_info",
+        "bore_mm",
+        "rod_mm",
+        "stroke_mm",
+        "loop",
+    ] {
+        assert!(c.get(key).is_some(), "{key}");
+    }
+    let i = &c["step_info"];
+    for key in [
+        "rise_time",
+        "settling_time",
+        "settling_min",
+        "settling_max",
+        "overshoot",
+        "undershoot",
+        "peak",
+        "peak_time",
+        "steady_state",
+        "settled",
+    ] {
+        assert!(i.get(key).is_some(), "{key}");
+    }
+    assert_eq!(c["loop"], "position");
+    assert_eq!(i["settled"], true);
+    // NOTES.md: 3.191 s.
+    assert!((i["settling_time"].as_f64().unwrap() - 3.191).abs() < 1e-3);
+    let v = json(&["step", "--all"]);
+    assert_eq!(v["cases"].as_array().unwrap().len(), 16);
+}
+
+#[test]
+fn open_loop_integrates_and_says_so() {
+    let v = json(&["step", "--bore", "80", "--stroke", "100", "--open"]);
+    let i = &v["cases"][0]["step_info"];
+    assert_eq!(i["settled"], false);
+    assert_eq!(i["not_settled"], "integrating");
+    assert_eq!(i["steady_state"], "inf");
+    assert!(i["settling_time"].is_null() && i["rise_time"].is_null());
+    let out = pumpgrind()
+        .args(["step", "--num", "1", "--den", "1 -1"])
+        .assert()
+        .success();
+    assert!(String::from_utf8_lossy(&out.get_output().stdout).contains("unstable"));
+}
+
+#[test]
+fn png_plot_decodes_and_is_not_blank() {
+    let p = dir().join("one.png");
+    pumpgrind()
+        .args([
+            "step",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+            "--plot",
+            p.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&p).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let bpp = info.line_size / w;
+    assert!(w >= 600 && h >= 400);
+    // In the middle of the plot area there must be coloured (curve) pixels and dark (text or
+    // axis) pixels somewhere: not blank, and fonts rendered.
+    let px =
+        |x: usize, y: usize| &buf[y * info.line_size + x * bpp..y * info.line_size + x * bpp + 3];
+    let mut coloured = 0;
+    let mut dark = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let p = px(x, y);
+            let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            if (r - g).abs() > 60 || (g - b).abs() > 60 || (r - b).abs() > 60 {
+                if x > w / 10 && x < w * 9 / 10 && y > h / 10 && y < h * 9 / 10 {
+                    coloured += 1;
+                }
+            } else if r < 80 && g < 80 && b < 80 {
+                dark += 1;
+            }
+        }
+    }
+    assert!(coloured > 500, "curve pixels: {coloured}");
+    assert!(dark > 500, "text/axis pixels: {dark}");
+}
+
+#[test]
+fn svg_plot_is_deterministic_and_labelled() {
+    let d = dir();
+    let (a, b) = (d.join("a.svg"), d.join("b.svg"));
+    for p in [&a, &b] {
+        pumpgrind()
+            .args(["step", "--all", "--plot", p.to_str().unwrap()])
+            .assert()
+            .success();
+    }
+    let sa = std::fs::read_to_string(&a).unwrap();
+    assert_eq!(sa, std::fs::read_to_string(&b).unwrap());
+    assert!(sa.starts_with("<svg") || sa.starts_with("<?xml"));
+    assert!(sa.trim_end().ends_with("</svg>"));
+    for needle in ["D = 80 mm", "L = 25 mm", "time t (s)", "band"] {
+        assert!(sa.contains(needle), "{needle}");
+    }
+}
+
+#[test]
+fn csv_has_a_header_and_the_samples() {
+    let p = dir().join("r.csv");
+    pumpgrind()
+        .args([
+            "step",
+            "--num",
+            "1",
+            "--den",
+            "1 1",
+            "--samples",
+            "101",
+            "--t-final",
+            "5s",
+        ])
+        .args(["--csv", p.to_str().unwrap()])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,y,u"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 101);
+    let last = &rows[100];
+    assert!((last[0] - 5.0).abs() < 1e-12);
+    assert!((last[1] - (1.0 - (-5.0f64).exp())).abs() < 1e-12);
+    assert_eq!(last[2], 1.0);
+}
+
+#[test]
+fn bad_inputs() {
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--t-final", "0s"],
+        &["--t-final", "> 0"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--t-final", "-2s"],
+        &["--t-final"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--t-final", "soon"],
+        &["--t-final", "duration"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--settle-band", "60%"],
+        &["settle_band", "(0, 0.5)"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--settle-band", "0"],
+        &["settle_band"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--samples", "1"],
+        &["--samples", ">= 2"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--samples", "1e9"],
+        &["--samples", "memory"],
+    );
+    bad(&["step", "--num", "1 0 0", "--den", "1 1"], &["improper"]);
+    bad(
+        &[
+            "step",
+            "--num",
+            "1",
+            "--den",
+            "1 1",
+            "--plot",
+            "/nonexistent/dir/x.png",
+        ],
+        &["--plot", "does not exist"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--plot", "x.jpg"],
+        &["--plot", ".svg or .png"],
+    );
+    bad(
+        &[
+            "step",
+            "--num",
+            "1",
+            "--den",
+            "1 1",
+            "--csv",
+            "/nonexistent/r.csv",
+        ],
+        &["--csv", "does not exist"],
+    );
+    bad(&["step"], &["--bore", "--all"]);
+    assert!(!std::path::Path::new("x.jpg").exists());
+}
