@@ -163,21 +163,22 @@ pub fn step_info(
     // Between samples y can pass its sampled values only near an extremum, and an extremum
     // of y in (t_{k−1}, t_{k+1}) makes y_k an extremum of the samples (the grid keeps
     // ω_max·h small: one turn at most per two steps). The parabola through the three samples
-    // estimates the excursion beyond y_k; twice that bounds it. Entries: (k, bound, max?).
+    // estimates the excursion beyond y_k to within a few % at that resolution (for a sine
+    // sampled 25 times a period, 0.3 %); 1.25 times it bounds it. Entries: (k, bound, max?).
     let mut extrema: Vec<(usize, f64, bool)> = Vec::new();
-    for k in 1..samples.saturating_sub(1) {
-        let (d0, d1) = (y[k] - y[k - 1], y[k + 1] - y[k]);
+    for (j, w) in y.windows(3).enumerate() {
+        let (d0, d1) = (w[1] - w[0], w[2] - w[1]);
         // Branch-free test (a ripple flips the signs unpredictably): the slope turns at k.
         let turn = ((d0 > 0.0) & (d1 <= 0.0)) | ((d0 < 0.0) & (d1 >= 0.0));
         if turn {
             let a = 0.5 * (d1 - d0);
             let b = 0.5 * (d1 + d0);
             let bound = if a != 0.0 {
-                2.0 * (b * b / (4.0 * a)).abs()
+                1.25 * (b * b / (4.0 * a)).abs()
             } else {
                 b.abs()
             };
-            extrema.push((k, bound + 4.0 * f64::EPSILON * y[k].abs(), d0 > 0.0));
+            extrema.push((j + 1, bound + 4.0 * f64::EPSILON * w[1].abs(), d0 > 0.0));
         }
     }
     // The refined extremum around sample k, in (t_{k−1}, t_{k+1}): (time, value), memoised:
