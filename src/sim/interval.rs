@@ -22,72 +22,118 @@ pub struct Interval {
     pieces: Vec<(f64, f64, Vec<f64>)>,
 }
 
-impl Interval {
-    /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
-    /// row `out` of `sys`.
-    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Interval {
-        let n = sys.states();
-        // Row-major copy of A: the series below is a handful of small mat-vecs.
-        let am: Vec<f64> = (0..n * n).map(|k| sys.a[(k / n, k % n)]).collect();
-        let norm_a = am
+/// The parts of a system one output's series needs, laid out once for many intervals.
+#[derive(Debug, Clone)]
+pub struct Model {
+    n: usize,
+    /// A, row-major.
+    a: Vec<f64>,
+    /// B, row-major (n × m).
+    b: Vec<f64>,
+    m: usize,
+    /// Row `out` of C.
+    c: Vec<f64>,
+    /// Row `out` of D.
+    d: Vec<f64>,
+    norm_a: f64,
+}
+
+impl Model {
+    /// The model of output row `out` of `sys`.
+    pub fn new(sys: &StateSpace, out: usize) -> Model {
+        let (n, m) = (sys.states(), sys.inputs());
+        let mut a = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                a.push(sys.a[(i, j)]);
+            }
+        }
+        let mut b = Vec::with_capacity(n * m);
+        for i in 0..n {
+            for j in 0..m {
+                b.push(sys.b[(i, j)]);
+            }
+        }
+        let norm_a = a
             .chunks_exact(n.max(1))
             .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
             .fold(0.0, f64::max);
-        let count = ((norm_a * h / PIECE_NORM).ceil() as usize).clamp(1, 100_000);
+        Model {
+            n,
+            a,
+            b,
+            m,
+            c: (0..n).map(|j| sys.c[(out, j)]).collect(),
+            d: (0..m).map(|j| sys.d[(out, j)]).collect(),
+            norm_a,
+        }
+    }
+
+    /// The interval [t_k, t_k + h] from state `x` with constant input `u`.
+    pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
+        let n = self.n;
+        let count = ((self.norm_a * h / PIECE_NORM).ceil() as usize).clamp(1, 100_000);
         let len = h / count as f64;
-        let bu: Vec<f64> = (0..n)
-            .map(|i| u.iter().enumerate().map(|(j, uj)| sys.b[(i, j)] * uj).sum())
-            .collect();
-        let du: f64 = u
-            .iter()
-            .enumerate()
-            .map(|(j, uj)| sys.d[(out, j)] * uj)
-            .sum();
-        let crow: Vec<f64> = (0..n).map(|j| sys.c[(out, j)]).collect();
         let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(a, b)| a * b).sum::<f64>();
-        let matvec = |v: &[f64], out: &mut Vec<f64>| {
-            out.clear();
-            out.extend(am.chunks_exact(n).map(|row| dot(row, v)));
+        let bu: Vec<f64> = if self.m == 0 {
+            vec![0.0; n]
+        } else {
+            self.b.chunks_exact(self.m).map(|row| dot(row, u)).collect()
+        };
+        let du = dot(&self.d, u);
+        let matvec = |v: &[f64], out: &mut [f64]| {
+            for (o, row) in out.iter_mut().zip(self.a.chunks_exact(n)) {
+                *o = dot(row, v);
+            }
         };
         let mut xs = x.to_vec();
-        let mut v = Vec::with_capacity(n);
-        let mut w = Vec::with_capacity(n);
+        let mut v = vec![0.0; n];
+        let mut w = vec![0.0; n];
         let mut pieces = Vec::with_capacity(count);
         for p in 0..count {
             // v_j = A^{j−1}·(A·x + B·u); the state series x(τ) = x + Σ τ^j/j!·v_j is summed
-            // alongside to start the next piece.
+            // alongside when another piece follows.
             let mut coef = Vec::with_capacity(24);
-            coef.push(dot(&crow, &xs) + du);
+            coef.push(dot(&self.c, &xs) + du);
             matvec(&xs, &mut v);
             for (vi, bi) in v.iter_mut().zip(&bu) {
                 *vi += bi;
             }
             let mut term = 1.0; // len^j / j!
             let mut inv_fact = 1.0; // 1 / j!
-            let mut next_x = xs.clone();
-            let scale = coef[0].abs().max(f64::MIN_POSITIVE);
+            let mut next_x = if count > 1 { xs.clone() } else { Vec::new() };
+            let x_scale = xs.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            let scale = coef[0].abs().max(x_scale).max(f64::MIN_POSITIVE);
             for j in 1..=MAX_TERMS {
                 term *= len / j as f64;
                 inv_fact /= j as f64;
-                coef.push(dot(&crow, &v) * inv_fact);
+                coef.push(dot(&self.c, &v) * inv_fact);
                 if count > 1 {
                     for (xi, vi) in next_x.iter_mut().zip(&v) {
                         *xi += term * vi;
                     }
                 }
                 let size = v.iter().fold(0.0_f64, |m, x| m.max(x.abs())) * term;
-                if j > 3
-                    && size <= 1e-17 * scale.max(next_x.iter().fold(0.0, |m, x| m.max(x.abs())))
-                {
+                if j > 3 && size <= 1e-17 * scale {
                     break;
                 }
                 matvec(&v, &mut w);
                 std::mem::swap(&mut v, &mut w);
             }
             pieces.push((p as f64 * len, len, coef));
-            xs = next_x;
+            if count > 1 {
+                xs = next_x;
+            }
         }
         Interval { pieces }
+    }
+}
+
+impl Interval {
+    /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
+    /// row `out` of `sys` (a one-off [`Model`]).
+    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Interval {
+        Model::new(sys, out).interval(x, u, h)
     }
 
     fn piece(&self, tau: f64) -> (&[f64], f64) {

@@ -13,7 +13,7 @@
 //! A response with no steady state (an integrator, an unstable or undamped mode) gets none
 //! of these numbers: it is reported as not settled, with the reason.
 
-use super::interval::{Interval, bracketed_root};
+use super::interval::{Model, bracketed_root};
 use super::simulate::Trajectory;
 
 /// A refined extremum (time, value), if the interval has one.
@@ -129,9 +129,10 @@ pub fn step_info(
     let h = traj.grid.step();
     let samples = y.len();
     // The continuous response over `steps` grid steps from sample k.
+    let model = Model::new(&traj.system, out);
     let interval_n = |k: usize, steps: usize| {
         let (x, u) = traj.state(k);
-        Interval::new(&traj.system, out, &x, &u, steps as f64 * h)
+        model.interval(&x, &u, steps as f64 * h)
     };
     let interval = |k: usize| interval_n(k, 1);
 
@@ -288,9 +289,11 @@ pub fn step_info(
     // visited from the most promising candidate down until none can.
     let improve = |from: Option<f64>, mx: (f64, f64), mn: (f64, f64)| {
         let best = |sign: f64, mut cur: (f64, f64)| {
+            // Extrema around samples before `from` lie before it (one step of slack).
+            let first = from.map_or(0, |f| ((f / h).floor() as usize).saturating_sub(1));
             let mut cands: Vec<(f64, usize)> = extrema
                 .iter()
-                .filter(|e| e.2 == (sign > 0.0))
+                .filter(|e| e.2 == (sign > 0.0) && e.0 >= first)
                 .map(|&(k, bound, _)| (sign * y[k] + bound, k))
                 .filter(|&(potential, _)| potential > sign * cur.0)
                 .collect();
