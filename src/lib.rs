@@ -7,7 +7,9 @@
 //! force setpoint (Eq. 1). Units are SI inside; conventions are in `docs/conventions.md`.
 #![deny(missing_docs)]
 
+pub mod control;
 pub mod error;
+pub mod freq;
 pub mod grinding;
 pub mod pneumatic;
 pub mod poly;

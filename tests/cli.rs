@@ -554,3 +554,58 @@ fn hurwitz_bad_input() {
     );
     bad(&["hurwitz", "--amplitude", "NaN"], &["amplitude"]);
 }
+
+#[test]
+fn bode_margins_and_contract() {
+    // 2/(s+1)³: GM 12.0412 dB at √3, PM 67.5981° at 0.76642 rad/s.
+    let v = run_json(&["bode", "--num", "2", "--den", "1 3 3 1"]);
+    let m = &v["margins"];
+    assert!((f(&m["gain_margin_db"]) - 12.0412).abs() < 1e-4);
+    assert!((f(&m["phase_crossover"]) - 1.7321).abs() < 1e-4);
+    assert!((f(&m["phase_margin"]) - 67.5981).abs() < 1e-4);
+    assert!((f(&m["gain_crossover"]) - 0.76642).abs() < 1e-5);
+    assert!(f(&m["delay_margin"]) > 0.0);
+    let pts = v["frequency"].as_array().unwrap();
+    assert!(pts.len() >= 400);
+    for key in ["w", "magnitude_db", "phase_deg"] {
+        assert!(pts[0][key].is_number());
+    }
+    // 1/(s³+2s²+3s+4): GM 2 at √3, no gain crossover.
+    let v = run_json(&["bode", "--num", "1", "--den", "1 2 3 4"]);
+    assert!((f(&v["margins"]["gain_margin_db"]) - 20.0 * 2f64.log10()).abs() < 1e-6);
+    assert_eq!(v["margins"]["phase_margin"], "inf");
+    assert!(v["margins"]["gain_crossover"].is_null());
+    // A P-controlled cylinder: GM = K_crit/K (hurwitz), here 20.449/10.
+    let v = run_json(&[
+        "bode", "--bore", "80", "--stroke", "100", "--pid", "10,0,0,0",
+    ]);
+    assert!((f(&v["margins"]["gain_margin_db"]) - 20.0 * (20.449 / 10.0f64).log10()).abs() < 1e-3);
+    let p = temp_file("bode.svg", "");
+    pumpgrind()
+        .args([
+            "bode",
+            "--num",
+            "2",
+            "--den",
+            "1 3 3 1",
+            "--plot",
+            p.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(&p).unwrap();
+    assert!(svg.contains("phase margin") || svg.contains("PM ="));
+    bad(
+        &["bode", "--num", "1", "--den", "1 1", "--pid", "1,2"],
+        &["--pid", "four"],
+    );
+    bad(
+        &["bode", "--num", "1", "--den", "1 1", "--pid", "1,0,0.1,0"],
+        &["tf", "> 0"],
+    );
+    bad(
+        &["bode", "--num", "1", "--den", "1 1", "--points", "1"],
+        &["--points"],
+    );
+    bad(&["bode"], &["--bore", "--num"]);
+}

@@ -30,6 +30,8 @@ pub enum Command {
     Hurwitz(HurwitzArgs),
     /// Step responses with exact step metrics (rise, settling, overshoot, peak), plots and CSV.
     Step(StepArgs),
+    /// Frequency response and stability margins (gain, phase, delay) of an open loop.
+    Bode(BodeArgs),
 }
 
 /// Which feedback loop of the paper.
@@ -273,6 +275,69 @@ pub struct StepArgs {
     /// Write the response as CSV (t, y, u).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind bode`.
+#[derive(Debug, Args)]
+pub struct BodeArgs {
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "stroke",
+        conflicts_with = "num",
+        allow_negative_numbers = true
+    )]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+    /// Which loop of the cylinder.
+    #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
+    pub loop_: LoopArg,
+    /// A controller in series with the plant: KP,KI,KD,TF (parallel form, Tf the
+    /// derivative filter time constant in s).
+    #[arg(long, value_name = "KP,KI,KD,TF", allow_hyphen_values = true)]
+    pub pid: Option<String>,
+    /// Numerator of any open loop (descending powers).
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "den"
+    )]
+    pub num: Option<String>,
+    /// Denominator of that open loop.
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "num"
+    )]
+    pub den: Option<String>,
+    /// Number of frequency points.
+    #[arg(long, default_value_t = 400)]
+    pub points: usize,
+    /// Write a Bode plot: .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]

@@ -61,3 +61,17 @@ pub fn dc_gain(g: DcGain, unit: &str) -> String {
 pub fn mm(x: f64) -> f64 {
     (x * 1e3 * 1e9).round() / 1e9
 }
+
+/// A controller in words, only its non-zero terms: "P: Kp = 10", "PID: Kp = 2, Ki = 0.5,
+/// Kd = 0.01, Tf = 0.01 s".
+pub fn pid(c: &pumpgrind::control::Pid) -> String {
+    let mut parts = vec![format!("Kp = {}", c.kp)];
+    if c.ki != 0.0 {
+        parts.push(format!("Ki = {}", c.ki));
+    }
+    if c.kd != 0.0 {
+        parts.push(format!("Kd = {}", c.kd));
+        parts.push(format!("Tf = {} s", c.tf));
+    }
+    format!("{}: {}", c.form().name().to_uppercase(), parts.join(", "))
+}

@@ -2,6 +2,7 @@
 //! module and turns core results into text or JSON.
 
 mod cli;
+mod cmd_bode;
 mod cmd_force;
 mod cmd_hurwitz;
 mod cmd_linearize;
@@ -59,6 +60,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Force(a) => cmd_force::run(&a),
         Command::Hurwitz(a) => cmd_hurwitz::run(&a),
         Command::Step(a) => cmd_step::run(&a),
+        Command::Bode(a) => cmd_bode::run(&a),
     }
 }
 
@@ -114,4 +116,29 @@ fn cylinder(
         }
     };
     Ok(Some(pumpgrind::Cylinder::from_mm(bore, rod, stroke)?))
+}
+
+/// Parse `--pid KP,KI,KD,TF`.
+fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 4 {
+        return Err(InputError(format!(
+            "--pid {text:?}: give four numbers KP,KI,KD,TF (e.g. 10,0,0,0 for a P controller)"
+        )));
+    }
+    let mut v = [0.0; 4];
+    for (i, (p, name)) in parts.iter().zip(["KP", "KI", "KD", "TF"]).enumerate() {
+        v[i] = p
+            .parse()
+            .map_err(|_| InputError(format!("--pid: {name} = {p:?} is not a number")))?;
+    }
+    let pid = pumpgrind::control::Pid {
+        kp: v[0],
+        ki: v[1],
+        kd: v[2],
+        tf: v[3],
+    };
+    pid.validate()
+        .map_err(|e| InputError(format!("--pid: {e}")))?;
+    Ok(pid)
 }

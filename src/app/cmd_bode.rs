@@ -1,0 +1,214 @@
+//! `pumpgrind bode`: the frequency response and margins of an open loop, as a table, JSON
+//! and a Bode plot with the crossovers marked.
+
+use std::fmt::Write as _;
+
+use pumpgrind::freq::{self, Margins};
+use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::{Plant, Tf};
+use serde_json::{Value, json};
+
+use super::cli::BodeArgs;
+use super::fmt::{mm, sci};
+use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
+use super::{
+    InputError, cylinder, json, loop_kind, output, params_file, parse_pid, polyarg, variant,
+};
+
+pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
+    if !(2..=100_000).contains(&a.points) {
+        return Err(InputError(format!("--points = {}: must be in [2, 100000]", a.points)).into());
+    }
+    if let Some(p) = &a.plot {
+        output::check_writable("--plot", p)?;
+        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
+    }
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let controller = a.pid.as_deref().map(parse_pid).transpose()?;
+    let (plant_tf, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
+        let g = Tf::new(
+            polyarg::parse("--num", n, true)?,
+            polyarg::parse("--den", d, false)?,
+        )?;
+        let label = format!("L(s) = {g}");
+        (g, label)
+    } else {
+        let Some(c) = cylinder(a.bore, a.stroke, a.rod, &set)? else {
+            return Err(InputError(
+                "give a cylinder with --bore MM --stroke MM, or an open loop with --num/--den"
+                    .into(),
+            )
+            .into());
+        };
+        let v = variant(a.model.variant);
+        let l = loop_kind(a.loop_);
+        let plant = Plant::build(&params, c, v)?;
+        let g = match l {
+            Loop::Position => plant.position.tf.clone(),
+            Loop::Force => plant.force.tf.clone(),
+        };
+        let label = format!(
+            "{} loop, D = {} mm, d = {} mm, L = {} mm, variant {}",
+            l.name(),
+            mm(c.bore()),
+            mm(c.rod()),
+            mm(c.stroke()),
+            v.name()
+        );
+        (g, label)
+    };
+    let (open_loop, label) = match controller {
+        Some(pid) => (
+            pid.tf()?.series(&plant_tf),
+            format!("{label}, {}", super::fmt::pid(&pid)),
+        ),
+        None => (plant_tf, label),
+    };
+    let m = freq::margins(&open_loop)?;
+    let (w0, w1) = freq::default_range(&open_loop, &m)?;
+    let points = freq::bode(&open_loop, w0, w1, a.points)?;
+    if let Some(p) = &a.plot {
+        let fig = figure(&label, &points, &m);
+        let format = Format::from_path(p)?;
+        output::write_atomic(p, &super::plot::render(&fig, format)?)?;
+    }
+    if a.common.json {
+        let freq: Vec<Value> = points
+            .iter()
+            .map(|p| {
+                json!({"w": json::num(p.w), "magnitude_db": json::num(p.magnitude_db), "phase_deg": json::num(p.phase_deg)})
+            })
+            .collect();
+        return json::to_string(&json!({
+            "label": label,
+            "num": json::poly(open_loop.num()),
+            "den": json::poly(open_loop.den()),
+            "margins": margins_json(&m),
+            "frequency": freq,
+        }));
+    }
+    let mut o = String::new();
+    writeln!(o, "Open loop: {label}")?;
+    writeln!(o, "  L(s) = {open_loop}")?;
+    write_margins(&mut o, &m)?;
+    writeln!(
+        o,
+        "  {:>12} {:>12} {:>12}",
+        "ω (rad/s)", "|L| (dB)", "∠L (deg)"
+    )?;
+    let stride = (points.len() / 24).max(1);
+    for p in points.iter().step_by(stride) {
+        writeln!(
+            o,
+            "  {:>12} {:>12.3} {:>12.3}",
+            sci(p.w),
+            p.magnitude_db,
+            p.phase_deg
+        )?;
+    }
+    Ok(o)
+}
+
+/// The margins as JSON (shared with `tune`).
+pub fn margins_json(m: &Margins) -> Value {
+    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
+    json!({
+        "gain_margin_db": json::num(m.gain_margin_db),
+        "phase_crossover": opt(m.phase_crossover),
+        "phase_margin": json::num(m.phase_margin),
+        "gain_crossover": opt(m.gain_crossover),
+        "delay_margin": json::num(m.delay_margin),
+    })
+}
+
+fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
+    let f = |x: f64| {
+        if x.is_infinite() {
+            "inf".to_string()
+        } else {
+            format!("{x:.4}")
+        }
+    };
+    let w = |x: Option<f64>| x.map_or("—".to_string(), sci);
+    writeln!(
+        o,
+        "  gain margin  {} dB at the phase crossover ω = {} rad/s",
+        f(m.gain_margin_db),
+        w(m.phase_crossover)
+    )?;
+    writeln!(
+        o,
+        "  phase margin {}° at the gain crossover ω = {} rad/s",
+        f(m.phase_margin),
+        w(m.gain_crossover)
+    )?;
+    writeln!(o, "  delay margin {} s", f(m.delay_margin))
+}
+
+fn figure(label: &str, points: &[freq::Point], m: &Margins) -> Figure {
+    let w: Vec<f64> = points.iter().map(|p| p.w).collect();
+    let marks = |unit_label: bool| -> Vec<VLine> {
+        let mut v = Vec::new();
+        if let Some(x) = m.gain_crossover {
+            v.push(VLine {
+                x,
+                label: unit_label
+                    .then(|| format!("ω_gc = {x:.4} rad/s, PM = {:.1}°", m.phase_margin)),
+            });
+        }
+        if let Some(x) = m.phase_crossover {
+            v.push(VLine {
+                x,
+                label: unit_label
+                    .then(|| format!("ω_pc = {x:.4} rad/s, GM = {:.2} dB", m.gain_margin_db)),
+            });
+        }
+        v
+    };
+    let panel =
+        |title: &str, y_label: &str, y: Vec<f64>, line: f64, line_label: &str, labels: bool| {
+            Panel {
+                title: title.into(),
+                x_label: "frequency ω (rad/s)".into(),
+                y_label: y_label.into(),
+                series: vec![Series {
+                    label: "L(jω)".into(),
+                    x: w.clone(),
+                    y,
+                    dashed: false,
+                }],
+                hlines: vec![HLine {
+                    y: line,
+                    label: Some(line_label.into()),
+                }],
+                vlines: marks(labels),
+                log_x: true,
+                x_range: None,
+                y_range: None,
+            }
+        };
+    Figure {
+        title: format!("Bode plot: {label}"),
+        panels: vec![
+            panel(
+                "magnitude",
+                "|L(jω)| (dB)",
+                points.iter().map(|p| p.magnitude_db).collect(),
+                0.0,
+                "0 dB",
+                true,
+            ),
+            panel(
+                "phase",
+                "∠L(jω) (deg)",
+                points.iter().map(|p| p.phase_deg).collect(),
+                -180.0,
+                "−180°",
+                false,
+            ),
+        ],
+        columns: 1,
+        panel_width: 1100,
+        panel_height: 380,
+    }
+}
