@@ -16,6 +16,7 @@ pub mod poly;
 pub mod sim;
 pub mod stability;
 pub mod tf;
+pub mod tune;
 
 pub use error::{Error, Result};
 pub use pneumatic::Cylinder;

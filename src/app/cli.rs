@@ -32,6 +32,23 @@ pub enum Command {
     Step(StepArgs),
     /// Frequency response and stability margins (gain, phase, delay) of an open loop.
     Bode(BodeArgs),
+    /// Tune P/PI/PD/PID gains to a settling-time target under overshoot and margin limits
+    /// (Section 6, Table 3); `--paper` evaluates the paper's gains instead.
+    Tune(TuneArgs),
+}
+
+/// Controller structure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum FormArg {
+    /// Proportional.
+    P,
+    /// Proportional-integral.
+    #[default]
+    Pi,
+    /// Proportional-derivative (filtered).
+    Pd,
+    /// Proportional-integral-derivative (filtered).
+    Pid,
 }
 
 /// Which feedback loop of the paper.
@@ -336,6 +353,80 @@ pub struct BodeArgs {
     #[arg(long, default_value_t = 400)]
     pub points: usize,
     /// Write a Bode plot: .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind tune`.
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// Target settling time (2 % band by default), e.g. 2s.
+    #[arg(
+        long,
+        value_name = "DURATION",
+        default_value = "2s",
+        allow_hyphen_values = true
+    )]
+    pub target_settle: String,
+    /// Largest overshoot, e.g. 2%.
+    #[arg(long, default_value = "2%", allow_hyphen_values = true)]
+    pub overshoot: String,
+    /// Smallest phase margin, degrees.
+    #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
+    pub phase_margin: f64,
+    /// Smallest gain margin, e.g. 6dB.
+    #[arg(long, default_value = "6dB", allow_hyphen_values = true)]
+    pub gain_margin: String,
+    /// Settling band, e.g. 2%.
+    #[arg(long, default_value = "2%", allow_hyphen_values = true)]
+    pub settle_band: String,
+    /// Which loop.
+    #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
+    pub loop_: LoopArg,
+    /// Controller structure.
+    #[arg(long, value_enum, default_value_t = FormArg::Pi)]
+    pub form: FormArg,
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "stroke",
+        conflicts_with = "all",
+        allow_negative_numbers = true
+    )]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+    /// All cylinders of Table 2 (the default without --bore).
+    #[arg(long)]
+    pub all: bool,
+    /// Evaluate the paper's controllers (Table 3, Fig. 13, Fig. 16–17) instead of tuning.
+    #[arg(long)]
+    pub paper: bool,
+    /// Step for the peak valve voltage, in m (position loop) or N (force loop); default
+    /// 10 mm, or the Eq. 1 setpoint F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min,
+    /// v_w = 30 m/min (373.5 N).
+    #[arg(long, allow_negative_numbers = true)]
+    pub step_amplitude: Option<f64>,
+    /// Write the step responses of the tuned loops: .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     #[command(flatten)]

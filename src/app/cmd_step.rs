@@ -146,7 +146,7 @@ fn parse_samples(s: &str) -> Result<usize, InputError> {
     Ok(x as usize)
 }
 
-fn info_json(i: &StepInfo) -> Value {
+pub fn info_json(i: &StepInfo) -> Value {
     let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
     json!({
         "rise_time": opt(i.rise_time),

@@ -65,13 +65,23 @@ pub fn mm(x: f64) -> f64 {
 /// A controller in words, only its non-zero terms: "P: Kp = 10", "PID: Kp = 2, Ki = 0.5,
 /// Kd = 0.01, Tf = 0.01 s".
 pub fn pid(c: &pumpgrind::control::Pid) -> String {
-    let mut parts = vec![format!("Kp = {}", c.kp)];
+    let g = |x: f64| {
+        let s = format!("{x:.4e}");
+        // 4 significant digits, plain where that reads better.
+        if (1e-3..1e4).contains(&x.abs()) {
+            let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+            format!("{x:.digits$}")
+        } else {
+            s
+        }
+    };
+    let mut parts = vec![format!("Kp = {}", g(c.kp))];
     if c.ki != 0.0 {
-        parts.push(format!("Ki = {}", c.ki));
+        parts.push(format!("Ki = {}", g(c.ki)));
     }
     if c.kd != 0.0 {
-        parts.push(format!("Kd = {}", c.kd));
-        parts.push(format!("Tf = {} s", c.tf));
+        parts.push(format!("Kd = {}", g(c.kd)));
+        parts.push(format!("Tf = {} s", g(c.tf)));
     }
     format!("{}: {}", c.form().name().to_uppercase(), parts.join(", "))
 }

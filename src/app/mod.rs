@@ -9,6 +9,7 @@ mod cmd_linearize;
 mod cmd_params;
 mod cmd_step;
 mod cmd_tf;
+mod cmd_tune;
 mod fmt;
 mod json;
 mod output;
@@ -22,6 +23,16 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use cli::{Cli, Command, LoopArg, VariantArg};
+
+/// A complete output whose targets were not all met: printed on stdout, exit code 1.
+#[derive(Debug, thiserror::Error)]
+#[error("{summary}")]
+pub struct Unmet {
+    /// The full output.
+    pub output: String,
+    /// One line for stderr.
+    pub summary: String,
+}
 
 /// An error caused by the user's input: exit code 2.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +55,11 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
+            if let Some(u) = e.downcast_ref::<Unmet>() {
+                print!("{}", u.output);
+                eprintln!("not met: {}", u.summary);
+                return ExitCode::from(1);
+            }
             eprintln!("error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
@@ -61,6 +77,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Hurwitz(a) => cmd_hurwitz::run(&a),
         Command::Step(a) => cmd_step::run(&a),
         Command::Bode(a) => cmd_bode::run(&a),
+        Command::Tune(a) => cmd_tune::run(&a),
     }
 }
 
