@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod control;
+pub mod disturbance;
 pub mod error;
 pub mod freq;
 pub mod grinding;

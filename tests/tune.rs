@@ -214,3 +214,49 @@ fn bad_input() {
         );
     }
 }
+
+#[test]
+fn disturbance_scenario_of_fig_19() {
+    let (v, code) = json(&["disturb"]);
+    assert_eq!(code, 0);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 3);
+    for c in cases {
+        for key in [
+            "label",
+            "average_error_pct",
+            "peak_error_pct",
+            "recovery_times",
+        ] {
+            assert!(c.get(key).is_some(), "{key}");
+        }
+    }
+    // Five pulses start in [100, 200) s; the undisturbed loop has none.
+    assert_eq!(cases[1]["recovery_times"].as_array().unwrap().len(), 5);
+    assert!(cases[2]["recovery_times"].as_array().unwrap().is_empty());
+    assert_eq!(f(&cases[1]["paper_average_error_pct"]), 0.785);
+    // The PID rejects the unit pulse on a unit setpoint: it never exceeds 100 % + the
+    // derivative kick, and it recovers within the pulse period.
+    assert!(f(&cases[1]["peak_error_pct"]) >= 100.0);
+    for r in cases[1]["recovery_times"].as_array().unwrap() {
+        assert!(f(r) < 20.0);
+    }
+    // Without disturbance the error only falls after settling.
+    assert!(f(&cases[2]["average_error_pct"]) < f(&cases[1]["average_error_pct"]));
+    // Inputs at the plant input work too, and bad values are refused.
+    let (v, _) = json(&["disturb", "--at", "input"]);
+    assert_eq!(v["cases"].as_array().unwrap().len(), 3);
+    for (args, needle) in [
+        (vec!["--period", "0s"], "--period"),
+        (vec!["--width", "150%"], "width"),
+        (vec!["--reference", "0"], "reference"),
+    ] {
+        let out = pumpgrind().arg("disturb").args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(needle),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}

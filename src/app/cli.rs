@@ -35,6 +35,18 @@ pub enum Command {
     /// Tune P/PI/PD/PID gains to a settling-time target under overshoot and margin limits
     /// (Section 6, Table 3); `--paper` evaluates the paper's gains instead.
     Tune(TuneArgs),
+    /// Rejection of a pulse-train disturbance by the force loop (Fig. 19, Table 4).
+    Disturb(DisturbArgs),
+}
+
+/// Where a disturbance enters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum AtArg {
+    /// At the plant input (added to the valve voltage).
+    Input,
+    /// At the plant output (added to the force).
+    #[default]
+    Output,
 }
 
 /// Controller structure.
@@ -427,6 +439,62 @@ pub struct TuneArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub step_amplitude: Option<f64>,
     /// Write the step responses of the tuned loops: .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind disturb`.
+#[derive(Debug, Args)]
+pub struct DisturbArgs {
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 80.0,
+        allow_negative_numbers = true
+    )]
+    pub bore: f64,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 100.0,
+        allow_negative_numbers = true
+    )]
+    pub stroke: f64,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    pub rod: Option<f64>,
+    /// The controller KP,KI,KD,TF (default: the paper's force PID of Fig. 16–17,
+    /// 1e-4,1e-6,1e-6 with Tf = 0.01 s assumed).
+    #[arg(long, value_name = "KP,KI,KD,TF", allow_hyphen_values = true)]
+    pub pid: Option<String>,
+    /// Force setpoint r, N.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub reference: f64,
+    /// Pulse amplitude.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    /// Pulse period.
+    #[arg(long, default_value = "20s", allow_hyphen_values = true)]
+    pub period: String,
+    /// Pulse width, % of the period.
+    #[arg(long, default_value = "5%", allow_hyphen_values = true)]
+    pub width: String,
+    /// Start of the first pulse.
+    #[arg(long, default_value = "100s", allow_hyphen_values = true)]
+    pub delay: String,
+    /// Simulated horizon.
+    #[arg(long, default_value = "200s", allow_hyphen_values = true)]
+    pub t_final: String,
+    /// Where the pulses enter.
+    #[arg(long, value_enum, default_value_t = AtArg::Output)]
+    pub at: AtArg,
+    /// Write a plot of the three responses: .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
     #[command(flatten)]

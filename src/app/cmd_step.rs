@@ -235,26 +235,7 @@ fn series(c: &Case, label: String) -> Series {
         Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
         _ => t.len(),
     };
-    let bucket = (end / (PLOT_POINTS / 2)).max(1);
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for start in (0..end).step_by(bucket) {
-        let stop = (start + bucket).min(end);
-        let (mut lo, mut hi) = (start, start);
-        for k in start..stop {
-            if y[k] < y[lo] {
-                lo = k;
-            }
-            if y[k] > y[hi] {
-                hi = k;
-            }
-        }
-        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
-            if xs.last() != Some(&t[k]) {
-                xs.push(t[k]);
-                ys.push(y[k]);
-            }
-        }
-    }
+    let (xs, ys) = super::plot::decimate(&t[..end], &y[..end], PLOT_POINTS);
     Series {
         label,
         x: xs,

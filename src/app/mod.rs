@@ -3,6 +3,7 @@
 
 mod cli;
 mod cmd_bode;
+mod cmd_disturb;
 mod cmd_force;
 mod cmd_hurwitz;
 mod cmd_linearize;
@@ -78,6 +79,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Step(a) => cmd_step::run(&a),
         Command::Bode(a) => cmd_bode::run(&a),
         Command::Tune(a) => cmd_tune::run(&a),
+        Command::Disturb(a) => cmd_disturb::run(&a),
     }
 }
 

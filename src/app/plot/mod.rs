@@ -295,3 +295,30 @@ where
 
 #[cfg(test)]
 mod tests;
+
+/// At most `max_points` points of (x, y) that keep the envelope: the minimum and maximum of
+/// each bucket of consecutive samples, in order.
+pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len().min(y.len());
+    let bucket = (n / (max_points / 2).max(1)).max(1);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for start in (0..n).step_by(bucket) {
+        let stop = (start + bucket).min(n);
+        let (mut lo, mut hi) = (start, start);
+        for k in start..stop {
+            if y[k] < y[lo] {
+                lo = k;
+            }
+            if y[k] > y[hi] {
+                hi = k;
+            }
+        }
+        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
+            if xs.last() != Some(&x[k]) {
+                xs.push(x[k]);
+                ys.push(y[k]);
+            }
+        }
+    }
+    (xs, ys)
+}

@@ -1,0 +1,201 @@
+//! Disturbance rejection of the force loop (Section 6.3, Fig. 19, Table 4): a pulse train
+//! added at the plant input or output while the loop holds a constant setpoint.
+//!
+//! Metrics (docs/conventions.md):
+//! - average steady-state error: the mean of |r − y|/|r| in %, over [t_s, t_final], t_s the
+//!   settling time of the same loop without disturbance;
+//! - peak error: max |r − y|/|r| in % over each pulse period after the first pulse starts;
+//! - recovery time of each pulse: from the pulse's start to the last time in its period
+//!   (until the next pulse) that |r − y|/|r| exceeds the settling band, or `None` when the
+//!   error never leaves the band.
+
+use crate::control::Pid;
+use crate::error::{Error, Result};
+use crate::sim::signal::Signal;
+use crate::sim::simulate::{Grid, simulate};
+use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
+use crate::sim::{StepOptions, step_response};
+use crate::tf::Tf;
+
+/// The scenario of Fig. 19.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Force setpoint r (a step at t = 0).
+    pub reference: f64,
+    /// Pulse height.
+    pub amplitude: f64,
+    /// Pulse period, s.
+    pub period: f64,
+    /// Pulse width as a fraction of the period.
+    pub width: f64,
+    /// Start of the first pulse, s.
+    pub delay: f64,
+    /// Simulated horizon, s.
+    pub t_final: f64,
+    /// Grid step, s (pulse edges need not fall on it: they are simulated exactly).
+    pub step: f64,
+    /// Where the pulses enter.
+    pub at: DisturbanceAt,
+    /// Settling band for the settling and recovery times.
+    pub band: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            reference: 1.0,
+            amplitude: 1.0,
+            period: 20.0,
+            width: 0.05,
+            delay: 100.0,
+            t_final: 200.0,
+            step: 1e-3,
+            at: DisturbanceAt::Output,
+            band: 0.02,
+        }
+    }
+}
+
+/// The response of one loop to the scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// The loop output y.
+    pub y: Vec<f64>,
+    /// The settling time of the loop without disturbance (start of the averaging window).
+    pub settle_from: f64,
+    /// Average steady-state error, %.
+    pub average_error_pct: f64,
+    /// Largest error after the first pulse (or after settling, without pulses), %.
+    pub peak_error_pct: f64,
+    /// Recovery time of each pulse, s.
+    pub recovery_times: Vec<Option<f64>>,
+}
+
+impl Scenario {
+    /// Check the scenario.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, v: f64, accepted: &str| Error::InvalidParameter {
+            name: name.into(),
+            value: format!("{v}"),
+            accepted: accepted.into(),
+        };
+        if !(self.reference.is_finite() && self.reference != 0.0) {
+            return Err(bad(
+                "reference",
+                self.reference,
+                "must be finite and non-zero",
+            ));
+        }
+        if !(self.t_final.is_finite() && self.t_final > 0.0) {
+            return Err(bad(
+                "t_final",
+                self.t_final,
+                "must be a finite duration > 0",
+            ));
+        }
+        if !(self.step.is_finite() && self.step > 0.0 && self.t_final / self.step <= 5e7) {
+            return Err(bad(
+                "step",
+                self.step,
+                "must be > 0 with at most 5e7 samples",
+            ));
+        }
+        if !(self.band > 0.0 && self.band < 0.5) {
+            return Err(bad("band", self.band, "must be in (0, 0.5)"));
+        }
+        self.pulses().validate("disturbance")
+    }
+
+    fn pulses(&self) -> Signal {
+        Signal::Pulse {
+            amplitude: self.amplitude,
+            period: self.period,
+            width: self.width,
+            delay: self.delay,
+        }
+    }
+}
+
+/// Simulate the unity-feedback loop around `plant` with `controller` (`None`: a unit gain,
+/// the paper's loop without PID), with or without the pulses.
+pub fn simulate_scenario(
+    plant: &Tf,
+    controller: Option<&Pid>,
+    s: &Scenario,
+    with_pulses: bool,
+) -> Result<Outcome> {
+    s.validate()?;
+    let c_tf = match controller {
+        Some(p) => p.tf()?,
+        None => Tf::gain(1.0),
+    };
+    let c_ss = StateSpace::from_tf(&c_tf)?;
+    let cl = closed_loop(&StateSpace::from_tf(plant)?, Some(&c_ss), None, s.at)?;
+    let channel = c_tf.series(plant).unity_feedback()?;
+    let undisturbed = step_response(
+        &cl,
+        0,
+        0,
+        &channel,
+        &StepOptions {
+            amplitude: s.reference,
+            band: s.band,
+            ..StepOptions::default()
+        },
+    )?;
+    let settle_from = undisturbed.info.settling_time.unwrap_or(s.t_final);
+    let samples = (s.t_final / s.step).round() as usize + 1;
+    let grid = Grid::new(s.t_final, samples.max(2))?;
+    let d = if with_pulses {
+        s.pulses()
+    } else {
+        Signal::Zero
+    };
+    let tr = simulate(&cl, &[Signal::step(s.reference), d], grid, &[0])?;
+    let t = tr.times();
+    let y = tr.y[0].clone();
+    let rel = |k: usize| 100.0 * (s.reference - y[k]).abs() / s.reference.abs();
+    let from = t.partition_point(|&x| x < settle_from);
+    let average_error_pct = if from < t.len() {
+        // Trapezoidal mean over [t_s, t_final].
+        let mut area = 0.0;
+        for k in from..t.len() - 1 {
+            area += 0.5 * (rel(k) + rel(k + 1)) * (t[k + 1] - t[k]);
+        }
+        let span = t[t.len() - 1] - t[from];
+        if span > 0.0 { area / span } else { rel(from) }
+    } else {
+        f64::INFINITY
+    };
+    let band_pct = 100.0 * s.band;
+    let mut recovery_times = Vec::new();
+    let peak_from = if with_pulses {
+        t.partition_point(|&x| x < s.delay)
+    } else {
+        from
+    };
+    let peak_error_pct = (peak_from..t.len()).map(rel).fold(0.0, f64::max);
+    if with_pulses {
+        let mut start = s.delay;
+        while start < s.t_final {
+            let end = (start + s.period).min(s.t_final);
+            let (a, b) = (
+                t.partition_point(|&x| x < start),
+                t.partition_point(|&x| x < end),
+            );
+            let last_out = (a..b).rev().find(|&k| rel(k) > band_pct);
+            recovery_times.push(last_out.map(|k| t[k] - start));
+            start += s.period;
+        }
+    }
+    Ok(Outcome {
+        t,
+        y,
+        settle_from,
+        average_error_pct,
+        peak_error_pct,
+        recovery_times,
+    })
+}
