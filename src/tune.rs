@@ -133,7 +133,13 @@ pub enum StopReason {
         /// The limit the closest design misses most.
         binding: Limit,
     },
+    /// The evaluation budget ([`MAX_EVALUATIONS`]) ran out before the search ended; the best
+    /// design so far is returned.
+    IterationLimit,
 }
+
+/// Designs the tuner evaluates at most for one plant.
+pub const MAX_EVALUATIONS: usize = 5000;
 
 impl StopReason {
     /// As printed and in JSON.
@@ -141,6 +147,7 @@ impl StopReason {
         match self {
             StopReason::Met => "met".into(),
             StopReason::Infeasible { binding } => format!("infeasible: {}", binding.name()),
+            StopReason::IterationLimit => format!("iteration limit ({MAX_EVALUATIONS} designs)"),
         }
     }
 }
@@ -351,8 +358,13 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
             closest = Some(e);
         }
     };
-    for &wi_rel in wis {
+    let mut exhausted = false;
+    'shapes: for &wi_rel in wis {
         for &td_rel in tds {
+            if ev.evaluations() >= MAX_EVALUATIONS {
+                exhausted = true;
+                break 'shapes;
+            }
             let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
             let k_crit = critical_gain(&shaped(1.0, wi, td).tf()?.series(plant))?.gain;
             // An analytic start: a first-order closed loop of time constant T/4 from the plant's
@@ -401,6 +413,13 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         }
     }
     let evaluations = ev.evaluations();
+    if exhausted && let Some(b) = best.clone().or_else(|| closest.clone()) {
+        return Ok(Tuned {
+            best: b,
+            stop: StopReason::IterationLimit,
+            evaluations,
+        });
+    }
     match (best, closest) {
         (Some(b), _) => Ok(Tuned {
             best: b,
@@ -419,5 +438,64 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
             value: format!("{plant}"),
             accepted: "a plant the tuner can evaluate".into(),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn p_control_of_an_integrator_has_a_closed_form() {
+        // K/s under unity feedback: y = 1 − e^{−K·t} settles (2 %) at ln(50)/K.
+        let g = Tf::from_descending(&[1.0], &[1.0, 0.0]).unwrap();
+        let r = tune(&g, Form::P, Target::default()).unwrap();
+        assert_eq!(r.stop, StopReason::Met);
+        let ts = r.best.step.settling_time.unwrap();
+        assert!((1.8..=2.0).contains(&ts), "{ts}");
+        assert!((r.best.pid.kp * ts - 50f64.ln()).abs() < 1e-9 * 50f64.ln());
+        assert!((r.best.margins.phase_margin - 90.0).abs() < 1e-9);
+        assert!(r.evaluations < MAX_EVALUATIONS);
+    }
+
+    #[test]
+    fn an_impossible_target_names_its_binding_limit() {
+        // A lightly damped plant that cannot settle in 1 ms with 6 dB of gain margin.
+        let g = Tf::from_descending(&[1.0], &[1.0, 0.2, 100.0, 0.0]).unwrap();
+        let t = Target {
+            settling_time: 1e-3,
+            ..Target::default()
+        };
+        let r = tune(&g, Form::P, t).unwrap();
+        assert!(
+            matches!(r.stop, StopReason::Infeasible { .. }),
+            "{:?}",
+            r.stop
+        );
+        assert!(!r.best.meets());
+        assert!(
+            Target {
+                settling_time: 0.0,
+                ..t
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Target {
+                overshoot: 100.0,
+                ..t
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            Target {
+                phase_margin: -1.0,
+                ..t
+            }
+            .validate()
+            .is_err()
+        );
     }
 }
