@@ -515,7 +515,7 @@ fn figure(rows: &[Row], params: &Params, v: Variant, l: Loop, t: Target) -> anyh
         });
     }
     Ok(Figure {
-        title: format!("{} loop with PID control (variant {})", l.name(), v.name()),
+        title: format!("{} loop, tuned controllers (variant {}, target {} s)", l.name(), v.name(), t.settling_time),
         columns: panels.len().clamp(1, 2),
         panels,
         panel_width: 720,
