@@ -37,6 +37,9 @@ pub enum Command {
     Tune(TuneArgs),
     /// Rejection of a pulse-train disturbance by the force loop (Fig. 19, Table 4).
     Disturb(DisturbArgs),
+    /// The design report: the paper's figures and tables regenerated and compared, as
+    /// Markdown and self-contained HTML with PNG/SVG figures and the data behind them.
+    Report(ReportArgs),
 }
 
 /// Where a disturbance enters.
@@ -501,4 +504,31 @@ pub struct DisturbArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub common: Common,
+}
+
+/// `pumpgrind report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Output folder (replaced whole on success).
+    #[arg(long, value_name = "DIR", default_value = "report")]
+    pub out: PathBuf,
+    /// Settling-time target of the tuned controllers.
+    #[arg(
+        long,
+        value_name = "DURATION",
+        default_value = "2s",
+        allow_hyphen_values = true
+    )]
+    pub target_settle: String,
+    /// Replace an existing folder that is not a previous report.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// JSON file overriding any subset of the parameters.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Print a JSON summary (the files written) instead of text.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -515,7 +515,12 @@ fn figure(rows: &[Row], params: &Params, v: Variant, l: Loop, t: Target) -> anyh
         });
     }
     Ok(Figure {
-        title: format!("{} loop, tuned controllers (variant {}, target {} s)", l.name(), v.name(), t.settling_time),
+        title: format!(
+            "{} loop, tuned controllers (variant {}, target {} s)",
+            l.name(),
+            v.name(),
+            t.settling_time
+        ),
         columns: panels.len().clamp(1, 2),
         panels,
         panel_width: 720,

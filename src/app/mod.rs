@@ -17,6 +17,7 @@ mod output;
 mod params_file;
 mod plot;
 mod polyarg;
+mod report;
 mod units;
 
 use std::process::ExitCode;
@@ -80,6 +81,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Bode(a) => cmd_bode::run(&a),
         Command::Tune(a) => cmd_tune::run(&a),
         Command::Disturb(a) => cmd_disturb::run(&a),
+        Command::Report(a) => report::run(&a),
     }
 }
 
