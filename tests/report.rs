@@ -45,24 +45,56 @@ fn writes_a_complete_deterministic_report() {
     let fa = files(&a);
     assert!(fa.iter().any(|p| p.ends_with("report.md")));
     assert!(fa.iter().any(|p| p.ends_with("report.html")));
-    let pngs = fa.iter().filter(|p| p.extension().is_some_and(|e| e == "png")).count();
-    let svgs = fa.iter().filter(|p| p.extension().is_some_and(|e| e == "svg")).count();
+    let pngs = fa
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .count();
+    let svgs = fa
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .count();
     assert!(pngs >= 8 && pngs == svgs, "{pngs} PNG, {svgs} SVG");
-    assert!(fa.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).count() >= 8);
+    assert!(
+        fa.iter()
+            .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+            .count()
+            >= 8
+    );
     // Byte-identical reruns.
     for p in &fa {
         let q = b.join(p.strip_prefix(&a).unwrap());
-        assert_eq!(std::fs::read(p).unwrap(), std::fs::read(&q).unwrap(), "{}", p.display());
+        assert_eq!(
+            std::fs::read(p).unwrap(),
+            std::fs::read(&q).unwrap(),
+            "{}",
+            p.display()
+        );
     }
     let md = std::fs::read_to_string(a.join("report.md")).unwrap();
     for needle in [
-        "Table 1", "Table 2", "Eq. 27", "Hurwitz", "Fig. 7", "Fig. 13", "Table 3", "Fig. 16",
-        "Fig. 18", "Table 4", "Fig. 19", "Paper vs pumpgrind", "erratum 9", "f_min", "K_crit",
+        "Table 1",
+        "Table 2",
+        "Eq. 27",
+        "Hurwitz",
+        "Fig. 7",
+        "Fig. 13",
+        "Table 3",
+        "Fig. 16",
+        "Fig. 18",
+        "Table 4",
+        "Fig. 19",
+        "Paper vs pumpgrind",
+        "erratum 9",
+        "f_min",
+        "K_crit",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle}");
     }
     let html = std::fs::read_to_string(a.join("report.html")).unwrap();
-    assert!(!html.contains("http://") && !html.contains("https://"), "no network resources");
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no network resources"
+    );
     assert_eq!(html.matches("data:image/png;base64,").count(), pngs);
     // A rerun replaces the previous report in place.
     report(&a);
@@ -74,24 +106,39 @@ fn refuses_a_folder_that_is_not_a_report() {
     let out = base.join("mine");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "keep me").unwrap();
-    let o = pumpgrind().args(["report", "--out", out.to_str().unwrap()]).output().unwrap();
+    let o = pumpgrind()
+        .args(["report", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "keep me"
+    );
     pumpgrind()
         .args(["report", "--force", "--out", out.to_str().unwrap()])
         .assert()
         .success();
     assert!(out.join("report.html").exists() && !out.join("notes.txt").exists());
     // A missing parent: exit 2 and nothing written.
-    let o = pumpgrind().args(["report", "--out", "/nonexistent/dir/report"]).output().unwrap();
+    let o = pumpgrind()
+        .args(["report", "--out", "/nonexistent/dir/report"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     // Bad parameters: exit 2 and the previous report is left as it was.
     let before = std::fs::read(out.join("report.md")).unwrap();
     let bad = base.join("bad.json");
     std::fs::write(&bad, r#"{"load_mass_kg": -1}"#).unwrap();
     let o = pumpgrind()
-        .args(["report", "--out", out.to_str().unwrap(), "--params", bad.to_str().unwrap()])
+        .args([
+            "report",
+            "--out",
+            out.to_str().unwrap(),
+            "--params",
+            bad.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -101,7 +148,10 @@ fn refuses_a_folder_that_is_not_a_report() {
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .filter(|n| n.starts_with('.'))
         .collect();
-    assert!(leftovers.is_empty(), "temporary folders left: {leftovers:?}");
+    assert!(
+        leftovers.is_empty(),
+        "temporary folders left: {leftovers:?}"
+    );
 }
 
 /// Chromium from Debian's package (`.ci/run` installs it).
@@ -118,7 +168,9 @@ fn html_renders_in_headless_chromium_with_every_image_loaded() {
         if std::env::var_os("PUMPGRIND_SKIP_BROWSER").is_some() {
             return;
         }
-        panic!("Chromium not found (install Debian's `chromium`, as .ci/run does, or set PUMPGRIND_SKIP_BROWSER=1)");
+        panic!(
+            "Chromium not found (install Debian's `chromium`, as .ci/run does, or set PUMPGRIND_SKIP_BROWSER=1)"
+        );
     };
     let base = scratch("browser");
     let out = base.join("report");
@@ -151,5 +203,13 @@ fn html_renders_in_headless_chromium_with_every_image_loaded() {
     let n = html.matches("<img ").count();
     assert!(n >= 8);
     let want = format!("data-images=\"{n}/{n}\"");
-    assert!(dom.contains(&want), "expected {want}; chromium stderr: {}", String::from_utf8_lossy(&o.stderr).lines().take(5).collect::<Vec<_>>().join(" | "));
+    assert!(
+        dom.contains(&want),
+        "expected {want}; chromium stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .take(5)
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
 }

@@ -120,6 +120,10 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         for (name, content) in &report.data {
             put(format!("data/{name}"), content.as_bytes())?;
         }
+        // The data behind every figure, as plotted: one row per point.
+        for (stem, fig) in &report.figures {
+            put(format!("data/{stem}.csv"), figure_csv(fig).as_bytes())?;
+        }
         put(
             MARKER.into(),
             b"pumpgrind report folder: replaced whole by `pumpgrind report`\n",
@@ -145,11 +149,12 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         }));
     }
     Ok(format!(
-        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} data files)\n",
+        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} tables and {} figures' data as CSV)\n",
         a.out.display(),
         files.len(),
         rendered.len(),
-        report.data.len()
+        report.data.len(),
+        rendered.len()
     ))
 }
 
@@ -220,4 +225,23 @@ fn replace_dir(tmp: &Path, out: &Path) -> anyhow::Result<()> {
             .with_context(|| format!("cannot move the report into {}", out.display()))?;
     }
     Ok(())
+}
+
+/// A figure's plotted points: panel, series, x, y (7 significant digits: the points as drawn;
+/// the exact metrics are in the tables).
+fn figure_csv(fig: &Figure) -> String {
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    let mut o = String::from("panel,series,x,y\n");
+    for p in &fig.panels {
+        for s in &p.series {
+            for (x, y) in s.x.iter().zip(&s.y) {
+                o.push_str(&format!(
+                    "{},{},{x:.6e},{y:.6e}\n",
+                    quote(&p.title),
+                    quote(&s.label)
+                ));
+            }
+        }
+    }
+    o
 }
