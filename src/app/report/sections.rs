@@ -86,7 +86,7 @@ fn series_of(r: &StepResponse, label: String, until: Option<f64>) -> Series {
     let end = until.map_or(t.len(), |u| {
         t.partition_point(|&x| x <= u).max(2).min(t.len())
     });
-    let (x, y) = decimate(&t[..end], &tr.y[0][..end], 3000);
+    let (x, y) = decimate(&t[..end], &tr.y[0][..end], 1200);
     Series {
         label,
         x,
