@@ -12,6 +12,7 @@ pub mod disturbance;
 pub mod error;
 pub mod freq;
 pub mod grinding;
+pub mod paper;
 pub mod pneumatic;
 pub mod poly;
 pub mod sim;

@@ -97,6 +97,35 @@ pub enum VariantArg {
     Corrected,
 }
 
+/// One cylinder: `--bore`, `--stroke` and optionally `--rod`, in mm.
+#[derive(Debug, Args)]
+pub struct CylinderArgs {
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "stroke",
+        allow_negative_numbers = true
+    )]
+    pub bore: Option<f64>,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub stroke: Option<f64>,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(
+        long,
+        value_name = "MM",
+        requires = "bore",
+        allow_negative_numbers = true
+    )]
+    pub rod: Option<f64>,
+}
+
 /// Options of every subcommand that builds the plant.
 #[derive(Debug, Args)]
 pub struct ModelArgs {
@@ -115,34 +144,10 @@ pub struct ParamsArgs {
 /// `pumpgrind tf`.
 #[derive(Debug, Args)]
 pub struct TfArgs {
-    /// Cylinder bore D, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "stroke",
-        conflicts_with = "all",
-        allow_negative_numbers = true
-    )]
-    pub bore: Option<f64>,
-    /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        conflicts_with = "all",
-        allow_negative_numbers = true
-    )]
-    pub stroke: Option<f64>,
-    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub rod: Option<f64>,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
     /// All cylinders of Table 2, as one table.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "bore")]
     pub all: bool,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -179,30 +184,8 @@ pub struct ForceArgs {
 /// `pumpgrind hurwitz`.
 #[derive(Debug, Args)]
 pub struct HurwitzArgs {
-    /// Cylinder bore D, mm (default: all cylinders of Table 2).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "stroke",
-        allow_negative_numbers = true
-    )]
-    pub bore: Option<f64>,
-    /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub stroke: Option<f64>,
-    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub rod: Option<f64>,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
     /// Which loop of the cylinder is closed with unity feedback.
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
     pub loop_: LoopArg,
@@ -239,28 +222,11 @@ pub struct HurwitzArgs {
 /// `pumpgrind step`.
 #[derive(Debug, Args)]
 pub struct StepArgs {
-    /// Cylinder bore D, mm.
-    #[arg(long, value_name = "MM", requires = "stroke", conflicts_with_all = ["all", "num"], allow_negative_numbers = true)]
-    pub bore: Option<f64>,
-    /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub stroke: Option<f64>,
-    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub rod: Option<f64>,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
     /// All cylinders of Table 2 (plots: one panel per bore with its strokes, one per stroke
     /// with its bores, as Fig. 7–8 / 9–10).
-    #[arg(long, conflicts_with = "num")]
+    #[arg(long, conflicts_with_all = ["num", "bore"])]
     pub all: bool,
     /// Which loop of the cylinder.
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
@@ -316,31 +282,8 @@ pub struct StepArgs {
 /// `pumpgrind bode`.
 #[derive(Debug, Args)]
 pub struct BodeArgs {
-    /// Cylinder bore D, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "stroke",
-        conflicts_with = "num",
-        allow_negative_numbers = true
-    )]
-    pub bore: Option<f64>,
-    /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub stroke: Option<f64>,
-    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub rod: Option<f64>,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
     /// Which loop of the cylinder.
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
     pub loop_: LoopArg,
@@ -405,33 +348,10 @@ pub struct TuneArgs {
     /// Controller structure.
     #[arg(long, value_enum, default_value_t = FormArg::Pi)]
     pub form: FormArg,
-    /// Cylinder bore D, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "stroke",
-        conflicts_with = "all",
-        allow_negative_numbers = true
-    )]
-    pub bore: Option<f64>,
-    /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub stroke: Option<f64>,
-    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
-    pub rod: Option<f64>,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
     /// All cylinders of Table 2 (the default without --bore).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "bore")]
     pub all: bool,
     /// Evaluate the paper's controllers (Table 3, Fig. 13, Fig. 16–17) instead of tuning.
     #[arg(long)]

@@ -33,7 +33,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         let label = format!("L(s) = {g}");
         (g, label)
     } else {
-        let Some(c) = cylinder(a.bore, a.stroke, a.rod, &set)? else {
+        let Some(c) = cylinder(&a.cyl, &set)? else {
             return Err(InputError(
                 "give a cylinder with --bore MM --stroke MM, or an open loop with --num/--den"
                     .into(),

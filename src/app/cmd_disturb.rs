@@ -4,7 +4,6 @@
 use std::fmt::Write as _;
 
 use pumpgrind::Plant;
-use pumpgrind::control::Pid;
 use pumpgrind::disturbance::{Outcome, Scenario, simulate_scenario};
 use pumpgrind::sim::ss::DisturbanceAt;
 use serde_json::{Value, json};
@@ -12,18 +11,10 @@ use serde_json::{Value, json};
 use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
 use super::plot::{Figure, Format, Panel, Series};
-use super::{InputError, cylinder, json, output, params_file, parse_pid, units, variant};
+use super::{InputError, cylinder_mm, json, output, params_file, parse_pid, units, variant};
 
-/// The paper's force controller (Fig. 16–17), with the filter Tf assumed as in `tune --paper`.
-const PAPER_PID: Pid = Pid {
-    kp: 1e-4,
-    ki: 1e-6,
-    kd: 1e-6,
-    tf: 0.01,
-};
-
-/// The paper's average steady-state errors (Fig. 19, Table 4), %.
-const PAPER: [f64; 3] = [5.95, 0.785, 0.042];
+/// The paper's average steady-state errors (Fig. 19), %.
+const PAPER: [f64; 3] = pumpgrind::paper::FIG19_AVERAGE_ERROR;
 
 pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let dur = |flag: &str, v: &str| units::duration(flag, v).map_err(InputError);
@@ -53,7 +44,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
     }
     let (set, params) = params_file::load(a.common.params.as_deref())?;
-    let c = cylinder(Some(a.bore), Some(a.stroke), a.rod, &set)?
+    let c = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
         .ok_or_else(|| InputError("give --bore and --stroke".into()))?;
     let v = variant(a.model.variant);
     let plant = Plant::build(&params, c, v)?;
@@ -63,7 +54,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         .as_deref()
         .map(parse_pid)
         .transpose()?
-        .unwrap_or(PAPER_PID);
+        .unwrap_or_else(|| pumpgrind::paper::force_pid(a.bore, a.stroke));
     let cases: Vec<(String, Outcome)> = vec![
         (
             "without PID (unit-gain loop), with disturbance".into(),

@@ -55,11 +55,11 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     }
     let v = variant(a.model.variant);
     let l = loop_kind(a.loop_);
-    let cylinders = match cylinder(a.bore, a.stroke, a.rod, &set)? {
+    let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
         None => pneumatic::table2(&set)?,
     };
-    let all = cylinders.len() > 1 || a.bore.is_none();
+    let all = cylinders.len() > 1 || a.cyl.bore.is_none();
     let mut cases = Vec::with_capacity(cylinders.len());
     for c in cylinders {
         let plant = Plant::build(&params, c, v)?;

@@ -70,7 +70,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     } else {
         let v = variant(a.model.variant);
         let l = loop_kind(a.loop_);
-        let cylinders = match cylinder(a.bore, a.stroke, a.rod, &set)? {
+        let cylinders = match cylinder(&a.cyl, &set)? {
             Some(c) => vec![c],
             None if a.all => pneumatic::table2(&set)?,
             None => {

@@ -30,7 +30,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
             table(&plants, v)
         };
     }
-    let Some(c) = cylinder(a.bore, a.stroke, a.rod, &set)? else {
+    let Some(c) = cylinder(&a.cyl, &set)? else {
         return Err(InputError(
             "give one cylinder with --bore MM --stroke MM [--rod MM], or --all for Table 2".into(),
         )

@@ -17,9 +17,7 @@ use super::fmt::{mm, pid as pid_text, sci};
 use super::plot::{Figure, Format, Panel, Series};
 use super::{InputError, Unmet, cylinder, json, loop_kind, output, params_file, units, variant};
 
-/// The derivative filter time constant assumed for the paper's controllers, which give Kd
-/// without a filter: Simulink's default filter coefficient N = 100, Tf = 1/N.
-const PAPER_TF: f64 = 0.01;
+use pumpgrind::paper::{self, ASSUMED_TF as PAPER_TF};
 
 struct Row {
     cylinder: Cylinder,
@@ -111,7 +109,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
             }
         },
     };
-    let cylinders = match cylinder(a.bore, a.stroke, a.rod, &set)? {
+    let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
         None => pneumatic::table2(&set)?,
     };
@@ -225,66 +223,37 @@ fn paper_rows(
         let (d, stroke) = (mm(c.bore()), mm(c.stroke()));
         let (pid, paper) = match l {
             Loop::Position => {
-                // Table 3 gives L = 100 and L = 80 (the rest of the table is lost); Fig. 13's
-                // caption gains 5/3/0.9/0.9 come with the transition times ≈4/2.5/3.5/2 s.
-                let table3 = match (d as i64, stroke as i64) {
-                    (80, 100) => Some(10.0),
-                    (80, 80) => Some(8.5),
-                    (50, 100 | 80) => Some(3.5),
-                    (32, 100 | 80) => Some(1.5),
-                    (25, 100 | 80) => Some(0.9),
-                    _ => None,
+                // Table 3 gives L = 100 and L = 80 (the rest of the table is lost).
+                let Some(kp) = paper::table3_kp(d, stroke) else {
+                    continue;
                 };
-                let Some(kp) = table3 else { continue };
                 (
-                    Pid {
-                        kp,
-                        ki: 1e-9,
-                        kd: 1e-6,
-                        tf: PAPER_TF,
-                    },
+                    paper::position_pid(kp),
                     PaperRef {
                         settling: None,
                         source: "Table 3",
                     },
                 )
             }
-            Loop::Force => {
-                let big = d as i64 == 80 && (stroke as i64 == 50 || stroke as i64 == 25);
-                (
-                    Pid {
-                        kp: if big { 2e-4 } else { 1e-4 },
-                        ki: 1e-6,
-                        kd: if big { 1e-5 } else { 1e-6 },
-                        tf: PAPER_TF,
-                    },
-                    PaperRef {
-                        settling: None,
-                        source: "Fig. 16–17",
-                    },
-                )
-            }
+            Loop::Force => (
+                paper::force_pid(d, stroke),
+                PaperRef {
+                    settling: None,
+                    source: "Fig. 16–17",
+                },
+            ),
         };
         let g = plant_tf(params, c, v, l)?;
         let ev = pumpgrind::tune::Evaluator::new(&g, target)?;
         rows.push(paper_row(c, &ev, pid, paper, amplitude)?);
-        if l == Loop::Position && stroke as i64 == 100 {
-            let (kp, ts) = match d as i64 {
-                80 => (5.0, 4.0),
-                50 => (3.0, 2.5),
-                32 => (0.9, 3.5),
-                _ => (0.9, 2.0),
-            };
-            let pid = Pid {
-                kp,
-                ki: 1e-9,
-                kd: 1e-6,
-                tf: PAPER_TF,
-            };
+        if l == Loop::Position
+            && stroke as i64 == 100
+            && let Some(&(_, kp, ts)) = paper::FIG13.iter().find(|f| f.0 == d)
+        {
             rows.push(paper_row(
                 c,
                 &ev,
-                pid,
+                paper::position_pid(kp),
                 PaperRef {
                     settling: Some(ts),
                     source: "Fig. 13",

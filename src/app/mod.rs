@@ -117,6 +117,14 @@ fn variant(v: VariantArg) -> pumpgrind::Variant {
 /// The cylinder named by `--bore/--stroke[/--rod]`, or `None` when no bore was given. The
 /// rod comes from Table 2 for a standard bore; any other bore needs `--rod`.
 fn cylinder(
+    args: &cli::CylinderArgs,
+    set: &pumpgrind::ParamSet,
+) -> anyhow::Result<Option<pumpgrind::Cylinder>> {
+    cylinder_mm(args.bore, args.stroke, args.rod, set)
+}
+
+/// [`cylinder`] from the values themselves.
+fn cylinder_mm(
     bore: Option<f64>,
     stroke: Option<f64>,
     rod: Option<f64>,

@@ -3,6 +3,7 @@
 use pumpgrind::control::{Form, Pid};
 use pumpgrind::disturbance::{Scenario, simulate_scenario};
 use pumpgrind::freq;
+use pumpgrind::paper;
 use pumpgrind::pneumatic::loops::{self, Loop};
 use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
@@ -18,14 +19,6 @@ use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
 /// Progress ticks `build` makes.
 pub const STEPS: u64 = 9;
-
-/// The paper's force PID (Fig. 16–17), Tf assumed (Simulink's default N = 100).
-const PAPER_FORCE: Pid = Pid {
-    kp: 1e-4,
-    ki: 1e-6,
-    kd: 1e-6,
-    tf: 0.01,
-};
 
 fn f4(x: f64) -> String {
     if x.is_infinite() {
@@ -399,26 +392,9 @@ pub fn build(
         .par_iter()
         .map(|c| tune(&c.plant.position.tf, Form::Pi, target))
         .collect::<Result<_, _>>()?;
-    let fig13_kp = |d: f64| match d as i64 {
-        80 => 5.0,
-        50 => 3.0,
-        32 => 0.9,
-        _ => 0.9,
-    };
-    let table3_kp = |d: f64, l: f64| match (d as i64, l as i64) {
-        (80, 100) => Some(10.0),
-        (80, 80) => Some(8.5),
-        (50, 100 | 80) => Some(3.5),
-        (32, 100 | 80) => Some(1.5),
-        (25, 100 | 80) => Some(0.9),
-        _ => None,
-    };
-    let paper_pid = |kp: f64| Pid {
-        kp,
-        ki: 1e-9,
-        kd: 1e-6,
-        tf: 0.01,
-    };
+    let fig13_kp = |d: f64| paper::FIG13.iter().find(|f| f.0 == d).map_or(1.0, |f| f.1);
+    let table3_kp = paper::table3_kp;
+    let paper_pid = paper::position_pid;
     let fig13: Vec<StepResponse> = cyls
         .par_iter()
         .map(|c| closed(&c.plant.position.tf, Some(&paper_pid(fig13_kp(c.d))), &opts))
@@ -526,17 +502,7 @@ pub fn build(
 
     // 6. Force PID (Fig. 16–17).
     r.h(1, "Force PID (Fig. 16–17)");
-    let paper_force = |c: &Cyl| {
-        if c.d as i64 == 80 && (c.l as i64 == 50 || c.l as i64 == 25) {
-            Pid {
-                kp: 2e-4,
-                kd: 1e-5,
-                ..PAPER_FORCE
-            }
-        } else {
-            PAPER_FORCE
-        }
-    };
+    let paper_force = |c: &Cyl| paper::force_pid(c.d, c.l);
     let force_paper: Vec<StepResponse> = cyls
         .par_iter()
         .map(|c| closed(&c.plant.force.tf, Some(&paper_force(c)), &opts))
@@ -643,17 +609,17 @@ pub fn build(
             (
                 "without PID, with disturbance",
                 simulate_scenario(g, None, &scen, true)?,
-                5.95,
+                paper::FIG19_AVERAGE_ERROR[0],
             ),
             (
                 "with PID, with disturbance",
-                simulate_scenario(g, Some(&PAPER_FORCE), &scen, true)?,
-                0.785,
+                simulate_scenario(g, Some(&paper_force(c)), &scen, true)?,
+                paper::FIG19_AVERAGE_ERROR[1],
             ),
             (
                 "with PID, without disturbance",
-                simulate_scenario(g, Some(&PAPER_FORCE), &scen, false)?,
-                0.042,
+                simulate_scenario(g, Some(&paper_force(c)), &scen, false)?,
+                paper::FIG19_AVERAGE_ERROR[2],
             ),
         ];
         let series = cases
@@ -798,7 +764,7 @@ pub fn build(
         pick(d, l).and_then(|i| resps[i].info.settling_time)
     };
     let mut rows = Vec::new();
-    for (d, paper) in [(80.0, 20.0), (50.0, 8.0), (32.0, 3.0), (25.0, 1.5)] {
+    for (d, paper) in paper::POSITION_WITHOUT_PID {
         let ours = ts_of(&pos, d, 100.0);
         rows.push(vec![
             format!("position transition without PID, D = {d}, L = 100 (Fig. 7)"),
@@ -809,7 +775,7 @@ pub fn build(
             }),
         ]);
     }
-    for (d, paper) in [(80.0, 0.3), (50.0, 0.4)] {
+    for (d, paper) in paper::FORCE_WITHOUT_PID {
         let ours = ts_of(&frc, d, 100.0);
         rows.push(vec![
             format!("force transition without PID, D = {d} (Fig. 9–10)"),
@@ -818,7 +784,7 @@ pub fn build(
             "not reproducible: F/U is an integrator (erratum 9)".into(),
         ]);
     }
-    for (d, paper) in [(80.0, 4.0), (50.0, 2.5), (32.0, 3.5), (25.0, 2.0)] {
+    for &(d, _, paper) in &paper::FIG13 {
         let ours = ts_of(&fig13, d, 100.0);
         rows.push(vec![
             format!("position with Fig. 13's gains, D = {d}, L = 100"),
