@@ -91,8 +91,8 @@ pub fn html(title: &str, blocks: &[Block], png: &dyn Fn(&str) -> Option<Vec<u8>>
     o.push_str(
         "<style>\nbody{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\n\
          table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\n\
-         th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\n\
-         th{background:#eee}td:first-child,th:first-child{text-align:left}\n\
+         th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:left}\n\
+         th{background:#eee}td.n{text-align:right}\n\
          figure{margin:1.5em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}\n\
          figcaption{font-style:italic;margin-top:0.4em}code{background:#f3f3f3;padding:0 0.2em}\n</style>\n",
     );
@@ -121,7 +121,10 @@ pub fn html(title: &str, blocks: &[Block], png: &dyn Fn(&str) -> Option<Vec<u8>>
                 for r in rows {
                     o.push_str("<tr>");
                     for c in r {
-                        o.push_str(&format!("<td>{}</td>", inline_html(c)));
+                        // Numbers right-aligned, text left-aligned.
+                        let numeric = c.trim().parse::<f64>().is_ok() || c == "inf" || c == "—";
+                        let class = if numeric { " class=\"n\"" } else { "" };
+                        o.push_str(&format!("<td{class}>{}</td>", inline_html(c)));
                     }
                     o.push_str("</tr>\n");
                 }

@@ -204,7 +204,7 @@ pub fn build(
         "D (mm)", "d (mm)", "L (mm)", "A1 (m²)", "A2 (m²)", "V1 (m³)", "V2 (m³)",
     ];
     r.p(format!(
-        "Cylinders: {} (A1 = πD²/4, A2 = π(D²−d²)/4, V1 = A1·L/2, V2 = A2·L/2).",
+        "Cylinders: {}; A1 = πD²/4, A2 = π(D²−d²)/4.",
         ParamSet::cylinders_source()
     ));
     r.table(&head, rows.clone());
