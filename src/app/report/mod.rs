@@ -2,6 +2,7 @@
 //! the paper's order as [`doc::Block`]s, and written into a temporary folder that replaces the
 //! output folder only when the whole report exists.
 
+mod common;
 mod doc;
 mod sections;
 

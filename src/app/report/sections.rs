@@ -1,119 +1,24 @@
 //! The report's sections, in the paper's order.
 
-use pumpgrind::control::{Form, Pid};
+use pumpgrind::control::Form;
 use pumpgrind::disturbance::{Scenario, simulate_scenario};
 use pumpgrind::freq;
 use pumpgrind::paper;
 use pumpgrind::pneumatic::loops::{self, Loop};
 use pumpgrind::pneumatic::params::Origin;
-use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use pumpgrind::sim::{StepOptions, StepResponse, step_response};
+use pumpgrind::sim::{StepOptions, StepResponse};
 use pumpgrind::stability::analyze;
 use pumpgrind::tune::{StopReason, Target, tune};
-use pumpgrind::{Cylinder, ParamSet, Params, Plant, Tf, Variant, pneumatic};
+use pumpgrind::{Cylinder, ParamSet, Params, Plant, Variant, pneumatic};
 use rayon::prelude::*;
 
 use super::Report;
+use super::common::{Y_FORCE, Y_POS, closed, csv, f4, figure, opt4, panel, series_of};
 use crate::app::fmt::{mm, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
 /// Progress ticks `build` makes.
 pub const STEPS: u64 = 9;
-
-fn f4(x: f64) -> String {
-    if x.is_infinite() {
-        if x > 0.0 { "inf".into() } else { "-inf".into() }
-    } else {
-        format!("{x:.4}")
-    }
-}
-
-fn opt4(x: Option<f64>) -> String {
-    x.map_or("—".into(), f4)
-}
-
-fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
-    let mut o = header.join(",");
-    o.push('\n');
-    for r in rows {
-        let cells: Vec<String> = r
-            .iter()
-            .map(|c| {
-                if c.contains(',') || c.contains('"') {
-                    format!("\"{}\"", c.replace('"', "\"\""))
-                } else {
-                    c.clone()
-                }
-            })
-            .collect();
-        o.push_str(&cells.join(","));
-        o.push('\n');
-    }
-    o
-}
-
-/// The step response of C·G under unity feedback (C = 1 without a controller).
-fn closed(g: &Tf, c: Option<&Pid>, opts: &StepOptions) -> anyhow::Result<StepResponse> {
-    let c_tf = match c {
-        Some(p) => p.tf()?,
-        None => Tf::gain(1.0),
-    };
-    let cl = closed_loop(
-        &StateSpace::from_tf(g)?,
-        Some(&StateSpace::from_tf(&c_tf)?),
-        None,
-        DisturbanceAt::Output,
-    )?;
-    Ok(step_response(
-        &cl,
-        0,
-        0,
-        &c_tf.series(g).unity_feedback()?,
-        opts,
-    )?)
-}
-
-fn series_of(r: &StepResponse, label: String, until: Option<f64>) -> Series {
-    let tr = &r.trajectory;
-    let t = tr.times();
-    let end = until.map_or(t.len(), |u| {
-        t.partition_point(|&x| x <= u).max(2).min(t.len())
-    });
-    let (x, y) = decimate(&t[..end], &tr.y[0][..end], 1200);
-    Series {
-        label,
-        x,
-        y,
-        dashed: false,
-    }
-}
-
-fn panel(title: String, y_label: &str, series: Vec<Series>, vlines: Vec<VLine>) -> Panel {
-    Panel {
-        title,
-        x_label: "time t (s)".into(),
-        y_label: y_label.into(),
-        series,
-        hlines: Vec::new(),
-        vlines,
-        log_x: false,
-        x_range: None,
-        y_range: None,
-    }
-}
-
-fn figure(title: String, panels: Vec<Panel>, columns: usize) -> Figure {
-    Figure {
-        title,
-        columns,
-        panels,
-        panel_width: 640,
-        panel_height: 420,
-    }
-}
-
-const Y_POS: &str = "displacement y (m per m of reference)";
-const Y_FORCE: &str = "force F (N per N of setpoint)";
 
 struct Cyl {
     c: Cylinder,
