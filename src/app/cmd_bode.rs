@@ -3,9 +3,9 @@
 
 use std::fmt::Write as _;
 
+use pumpgrind::Plant;
 use pumpgrind::freq::{self, Margins};
 use pumpgrind::pneumatic::loops::Loop;
-use pumpgrind::{Plant, Tf};
 use serde_json::{Value, json};
 
 use super::cli::BodeArgs;
@@ -26,10 +26,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
     let (plant_tf, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = Tf::new(
-            polyarg::parse("--num", n, true)?,
-            polyarg::parse("--den", d, false)?,
-        )?;
+        let g = polyarg::transfer_function(n, d)?;
         let label = format!("L(s) = {g}");
         (g, label)
     } else {

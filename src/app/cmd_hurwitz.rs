@@ -40,10 +40,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         return output(a, &[case], false);
     }
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = Tf::new(
-            polyarg::parse("--num", n, true)?,
-            polyarg::parse("--den", d, false)?,
-        )?;
+        let g = polyarg::transfer_function(n, d)?;
         let one = Tf::gain(1.0);
         let case = Case {
             label: format!("unity feedback of G = {g}"),

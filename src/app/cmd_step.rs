@@ -24,8 +24,11 @@ struct Case {
     short: String,
     channel: Tf,
     response: StepResponse,
-    cylinder: Option<(f64, f64, f64, Loop)>,
+    cylinder: Option<CylKey>,
 }
+
+/// A cylinder case: bore, rod and stroke in mm, and the loop.
+type CylKey = (f64, f64, f64, Loop);
 
 pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
@@ -54,10 +57,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
 
     let mut cases = Vec::new();
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = Tf::new(
-            polyarg::parse("--num", n, true)?,
-            polyarg::parse("--den", d, false)?,
-        )?;
+        let g = polyarg::transfer_function(n, d)?;
         let ss = StateSpace::from_tf(&g)?;
         let response = step_response(&ss, 0, 0, &g, &opts)?;
         cases.push(Case {
@@ -324,61 +324,45 @@ fn figure(cases: &[Case], a: &StepArgs) -> Figure {
         Some(ts) => format!("{what} (t_s = {ts:.3} s)"),
         None => format!("{what} (does not settle)"),
     };
-    let mut panels = Vec::new();
-    for &d in &bores {
-        let members: Vec<&Case> = cases
-            .iter()
-            .filter(|c| c.cylinder.is_some_and(|(b, ..)| b == d))
-            .collect();
-        let rod = members
-            .first()
-            .and_then(|c| c.cylinder)
-            .map_or(0.0, |c| c.1);
-        panels.push(Panel {
-            title: format!("D = {d} mm, d = {rod} mm"),
-            x_label: "time t (s)".into(),
-            y_label: members.first().map_or_else(String::new, |c| y_label(c)),
-            series: members
+    let group =
+        |title: String, keep: &dyn Fn(&CylKey) -> bool, name: &dyn Fn(&CylKey) -> String| {
+            let members: Vec<&Case> = cases
                 .iter()
-                .map(|c| {
-                    series(
-                        c,
-                        label_of(c, format!("L = {} mm", c.cylinder.map_or(0.0, |x| x.2))),
-                    )
-                })
-                .collect(),
-            hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
-            vlines: Vec::new(),
-            log_x: false,
-            x_range: None,
-            y_range: None,
-        });
-    }
-    for &l in &strokes {
-        let members: Vec<&Case> = cases
-            .iter()
-            .filter(|c| c.cylinder.is_some_and(|(_, _, s, _)| s == l))
-            .collect();
-        panels.push(Panel {
-            title: format!("L = {l} mm"),
-            x_label: "time t (s)".into(),
-            y_label: members.first().map_or_else(String::new, |c| y_label(c)),
-            series: members
+                .filter(|c| c.cylinder.as_ref().is_some_and(keep))
+                .collect();
+            Panel {
+                title,
+                x_label: "time t (s)".into(),
+                y_label: members.first().map_or_else(String::new, |c| y_label(c)),
+                series: members
+                    .iter()
+                    .filter_map(|c| c.cylinder.map(|cy| series(c, label_of(c, name(&cy)))))
+                    .collect(),
+                hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
+                vlines: Vec::new(),
+                log_x: false,
+                x_range: None,
+                y_range: None,
+            }
+        };
+    let mut panels: Vec<Panel> = bores
+        .iter()
+        .map(|&d| {
+            let rod = cases
                 .iter()
-                .map(|c| {
-                    series(
-                        c,
-                        label_of(c, format!("D = {} mm", c.cylinder.map_or(0.0, |x| x.0))),
-                    )
-                })
-                .collect(),
-            hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
-            vlines: Vec::new(),
-            log_x: false,
-            x_range: None,
-            y_range: None,
-        });
-    }
+                .filter_map(|c| c.cylinder)
+                .find(|c| c.0 == d)
+                .map_or(0.0, |c| c.1);
+            group(format!("D = {d} mm, d = {rod} mm"), &|c| c.0 == d, &|c| {
+                format!("L = {} mm", c.2)
+            })
+        })
+        .collect();
+    panels.extend(strokes.iter().map(|&l| {
+        group(format!("L = {l} mm"), &|c| c.2 == l, &|c| {
+            format!("D = {} mm", c.0)
+        })
+    }));
     let lp = cases
         .first()
         .and_then(|c| c.cylinder)

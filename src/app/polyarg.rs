@@ -43,6 +43,14 @@ pub fn parse(flag: &str, text: &str, allow_zero: bool) -> Result<Poly, InputErro
     Poly::from_descending(&coeffs).map_err(|e| InputError(format!("{flag}: {e}")))
 }
 
+/// The transfer function of `--num` and `--den`.
+pub fn transfer_function(num: &str, den: &str) -> anyhow::Result<pumpgrind::Tf> {
+    Ok(pumpgrind::Tf::new(
+        parse("--num", num, true)?,
+        parse("--den", den, false)?,
+    )?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -215,38 +215,36 @@ pub fn build(
         .par_iter()
         .map(|c| closed(&c.plant.force.tf, None, &opts))
         .collect::<anyhow::Result<_>>()?;
+    // The paper's layout: one panel per bore (its strokes), then one per stroke (its bores).
     let by_layout = |resps: &[StepResponse], y_label: &str, until: f64| -> Vec<Panel> {
-        let mut panels = Vec::new();
-        for &d in &bores {
+        let group = |title: String, keep: &dyn Fn(&Cyl) -> bool, name: &dyn Fn(&Cyl) -> String| {
             let series = cyls
                 .iter()
                 .zip(resps)
-                .filter(|(c, _)| c.d == d)
+                .filter(|(c, _)| keep(c))
                 .map(|(c, s)| {
                     series_of(
                         s,
-                        format!("L = {} mm (t_s = {})", c.l, opt4(s.info.settling_time)),
+                        format!("{} (t_s = {})", name(c), opt4(s.info.settling_time)),
                         Some(until * s.info.settling_time.unwrap_or(1.0)),
                     )
                 })
                 .collect();
-            panels.push(panel(format!("D = {d} mm"), y_label, series, Vec::new()));
-        }
-        for &l in &strokes {
-            let series = cyls
-                .iter()
-                .zip(resps)
-                .filter(|(c, _)| c.l == l)
-                .map(|(c, s)| {
-                    series_of(
-                        s,
-                        format!("D = {} mm (t_s = {})", c.d, opt4(s.info.settling_time)),
-                        Some(until * s.info.settling_time.unwrap_or(1.0)),
-                    )
+            panel(title, y_label, series, Vec::new())
+        };
+        let mut panels: Vec<Panel> = bores
+            .iter()
+            .map(|&d| {
+                group(format!("D = {d} mm"), &|c| c.d == d, &|c| {
+                    format!("L = {} mm", c.l)
                 })
-                .collect();
-            panels.push(panel(format!("L = {l} mm"), y_label, series, Vec::new()));
-        }
+            })
+            .collect();
+        panels.extend(strokes.iter().map(|&l| {
+            group(format!("L = {l} mm"), &|c| c.l == l, &|c| {
+                format!("D = {} mm", c.d)
+            })
+        }));
         panels
     };
     r.figure(
