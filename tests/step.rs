@@ -196,7 +196,8 @@ fn times_do_not_depend_on_the_grid() {
     let g = tf(&[1.0, 5.0, 5.0], &[1.0, 1.65, 5.0, 6.5, 2.0]);
     let ss = StateSpace::from_tf(&g).unwrap();
     let base = step(&g).info;
-    for samples in [3_001, 7_919, 20_000] {
+    // 41 samples over 40 s is coarse (ω_max·h ≈ 2.2): the metrics come from a fine grid then.
+    for samples in [41, 3_001, 7_919, 20_000] {
         let opts = StepOptions {
             t_final: Some(40.0),
             samples: Some(samples),

@@ -198,7 +198,17 @@ pub fn step_response(
     loop {
         let grid = Grid::new(t_final, samples)?;
         let trajectory = simulate(sys, &inputs, grid, &[output])?;
-        let info = step_info(&trajectory, 0, output, nature, opts.band);
+        // The metrics search between samples assumes the fastest mode moves little per step
+        // (ω_max·h ≤ 0.5). On a coarser grid asked for by the user, they are computed on a
+        // fine grid over the same horizon, so they still do not depend on the grid.
+        let fine = (t_final * modes.omega_max / 0.25).ceil() as usize + 1;
+        let info = if modes.omega_max * grid.step() > 0.5 && fine <= simulate::MAX_SAMPLES / 10 {
+            let fine_grid = Grid::new(t_final, fine.max(samples))?;
+            let fine_traj = simulate(sys, &inputs, fine_grid, &[output])?;
+            step_info(&fine_traj, 0, output, nature, opts.band)
+        } else {
+            step_info(&trajectory, 0, output, nature, opts.band)
+        };
         let retry = info.not_settled == Some(NotSettled::Horizon)
             && opts.t_final.is_none()
             && extensions < 6;
