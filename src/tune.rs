@@ -340,7 +340,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         &[0.0]
     };
     let tds: &[f64] = if form.has_derivative() {
-        &[0.002, 0.01, 0.04]
+        &[0.0005, 0.002, 0.01]
     } else {
         &[0.0]
     };
