@@ -238,3 +238,27 @@ fn bad_inputs() {
     bad(&["step"], &["--bore", "--all"]);
     assert!(!std::path::Path::new("x.jpg").exists());
 }
+
+#[test]
+fn loop_signals_error_and_valve_voltage() {
+    // With the unit controller of the paper's loop, u = e: both start at the step (1) and
+    // settle to 0 exactly when y settles to 1 (type-1 loop).
+    let y = json(&["step", "--bore", "50", "--stroke", "80"]);
+    for out in ["e", "u"] {
+        let v = json(&["step", "--bore", "50", "--stroke", "80", "--output", out]);
+        let i = &v["cases"][0]["step_info"];
+        assert_eq!(i["steady_state"].as_f64(), Some(0.0), "{out}");
+        assert_eq!(i["peak"].as_f64(), Some(1.0), "{out}");
+        let ts = i["settling_time"].as_f64().unwrap();
+        let ts_y = y["cases"][0]["step_info"]["settling_time"]
+            .as_f64()
+            .unwrap();
+        assert!((ts - ts_y).abs() < 1e-9 * ts_y, "{out}: {ts} vs {ts_y}");
+    }
+    bad(
+        &[
+            "step", "--bore", "50", "--stroke", "80", "--open", "--output", "u",
+        ],
+        &["--output"],
+    );
+}

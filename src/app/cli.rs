@@ -42,6 +42,18 @@ pub enum Command {
     Report(ReportArgs),
 }
 
+/// A signal of the closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum OutputArg {
+    /// The plant output (position or force).
+    #[default]
+    Y,
+    /// The error e = r − y.
+    E,
+    /// The controller output u, the valve voltage.
+    U,
+}
+
 /// Where a disturbance enters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum AtArg {
@@ -234,6 +246,10 @@ pub struct StepArgs {
     /// The open loop (the plant alone) instead of the unity-feedback loop.
     #[arg(long)]
     pub open: bool,
+    /// Which signal of the closed loop to record: the plant output y, the error e = r − y,
+    /// or the controller output u (the valve voltage).
+    #[arg(long, value_enum, default_value_t = OutputArg::Y, conflicts_with = "open")]
+    pub output: OutputArg,
     /// Numerator of any transfer function (descending powers), simulated as given.
     #[arg(
         long,

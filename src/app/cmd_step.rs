@@ -10,7 +10,7 @@ use pumpgrind::sim::{StepOptions, StepResponse, step_response};
 use pumpgrind::{Plant, Tf, pneumatic};
 use serde_json::{Map, Value, json};
 
-use super::cli::StepArgs;
+use super::cli::{OutputArg, StepArgs};
 use super::fmt::{mm, sci};
 use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
 use super::{InputError, cylinder, json, loop_kind, output, params_file, polyarg, units, variant};
@@ -90,18 +90,29 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
                 Loop::Force => plant.force.tf.clone(),
             };
             let plant_ss = StateSpace::from_tf(&g)?;
-            let (ss, channel, kind) = if a.open {
-                (plant_ss, g.clone(), "open")
+            let (ss, channel, kind, out) = if a.open {
+                (plant_ss, g.clone(), "open", 0)
             } else {
                 let cl = closed_loop(&plant_ss, None, None, DisturbanceAt::Output)?;
-                (cl, g.unity_feedback()?, "closed")
+                // Y/R = G/(1 + G), E/R = 1/(1 + G), U/R = 1/(1 + G) with a unit controller.
+                let (channel, out) = match a.output {
+                    OutputArg::Y => (g.unity_feedback()?, 0),
+                    OutputArg::E => (Tf::gain(1.0).feedback(&g)?, 1),
+                    OutputArg::U => (Tf::gain(1.0).feedback(&g)?, 2),
+                };
+                (cl, channel, "closed", out)
             };
-            let response = step_response(&ss, 0, 0, &channel, &opts)?;
+            let response = step_response(&ss, 0, out, &channel, &opts)?;
             let (d, rod, stroke) = (mm(c.bore()), mm(c.rod()), mm(c.stroke()));
             cases.push(Case {
                 label: format!(
-                    "{kind} {} loop, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
+                    "{kind} {} loop{}, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
                     l.name(),
+                    match (a.open, a.output) {
+                        (false, OutputArg::E) => " (error e = r − y)",
+                        (false, OutputArg::U) => " (valve voltage u)",
+                        _ => "",
+                    },
                     v.name()
                 ),
                 short: format!("D={d} L={stroke}"),
