@@ -9,7 +9,7 @@ use pumpgrind::pneumatic::loops::Loop;
 use serde_json::{Value, json};
 
 use super::cli::BodeArgs;
-use super::fmt::{mm, sci};
+use super::fmt::sci;
 use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
 use super::{
     InputError, cylinder, json, loop_kind, output, params_file, parse_pid, polyarg, variant,
@@ -45,11 +45,9 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
             Loop::Force => plant.force.tf.clone(),
         };
         let label = format!(
-            "{} loop, D = {} mm, d = {} mm, L = {} mm, variant {}",
+            "{} loop, {}, variant {}",
             l.name(),
-            mm(c.bore()),
-            mm(c.rod()),
-            mm(c.stroke()),
+            super::fmt::cylinder(&c),
             v.name()
         );
         (g, label)

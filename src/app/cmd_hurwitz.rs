@@ -65,11 +65,9 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         let m = loops::margins(&plant, l);
         cases.push(Case {
             label: format!(
-                "{} loop, D = {} mm, d = {} mm, L = {} mm, variant {}",
+                "{} loop, {}, variant {}",
                 l.name(),
-                mm(c.bore()),
-                mm(c.rod()),
-                mm(c.stroke()),
+                super::fmt::cylinder(&c),
                 v.name()
             ),
             stability: analyze(&chi)?,

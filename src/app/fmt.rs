@@ -85,3 +85,13 @@ pub fn pid(c: &pumpgrind::control::Pid) -> String {
     }
     format!("{}: {}", c.form().name().to_uppercase(), parts.join(", "))
 }
+
+/// "D = 80 mm, d = 25 mm, L = 100 mm".
+pub fn cylinder(c: &pumpgrind::Cylinder) -> String {
+    format!(
+        "D = {} mm, d = {} mm, L = {} mm",
+        mm(c.bore()),
+        mm(c.rod()),
+        mm(c.stroke())
+    )
+}
