@@ -298,6 +298,12 @@ fn responses_that_do_not_settle() {
     let i = step(&tf(&[1.0], &[1.0, 0.0, 4.0])).info;
     assert_eq!(i.not_settled, Some(NotSettled::Undamped));
     assert!(!i.settled);
+    // So lightly damped (ζ = 5e-7) that resolving it until it settles would need ~1e8
+    // samples: no metric rather than an aliased one.
+    let i = step(&tf(&[1.0], &[1.0, 1e-6, 1.0])).info;
+    assert_eq!(i.not_settled, Some(NotSettled::Unresolved));
+    assert_eq!((i.rise_time, i.peak), (None, None));
+    assert_eq!(i.steady_state, Some(1.0));
     // A stable response cut short by a user horizon.
     let g = tf(&[1.0], &[1.0, 0.1, 1.0]);
     let opts = StepOptions {

@@ -16,6 +16,10 @@ use simulate::{Grid, Trajectory, simulate};
 use ss::StateSpace;
 use stepinfo::{Nature, NotSettled, StepInfo, step_info};
 
+/// The most samples the step metrics use to resolve the fastest mode over the horizon
+/// (ω_max·h ≤ 0.25); beyond it a response is reported as unresolved.
+pub const RESOLVE_BUDGET: usize = 20_000_000;
+
 /// The default settling band: 2 %.
 pub const DEFAULT_BAND: f64 = 0.02;
 
@@ -201,13 +205,32 @@ pub fn step_response(
         // The metrics search between samples assumes the fastest mode moves little per step
         // (ω_max·h ≤ 0.5). On a coarser grid asked for by the user, they are computed on a
         // fine grid over the same horizon, so they still do not depend on the grid.
-        let fine = (t_final * modes.omega_max / 0.25).ceil() as usize + 1;
-        let info = if modes.omega_max * grid.step() > 0.5 && fine <= simulate::MAX_SAMPLES / 10 {
-            let fine_grid = Grid::new(t_final, fine.max(samples))?;
+        let fine = (t_final * modes.omega_max / 0.25).ceil();
+        let coarse = modes.omega_max * grid.step() > 0.5;
+        let info = if !coarse {
+            step_info(&trajectory, 0, output, nature, opts.band)
+        } else if fine <= RESOLVE_BUDGET as f64 {
+            let fine_grid = Grid::new(t_final, (fine as usize + 1).max(samples))?;
             let fine_traj = simulate(sys, &inputs, fine_grid, &[output])?;
             step_info(&fine_traj, 0, output, nature, opts.band)
         } else {
-            step_info(&trajectory, 0, output, nature, opts.band)
+            let mut i = step_info(&trajectory, 0, output, nature, opts.band);
+            if i.not_settled.is_none() || i.not_settled == Some(NotSettled::Horizon) {
+                i = StepInfo {
+                    rise_time: None,
+                    settling_time: None,
+                    settling_min: None,
+                    settling_max: None,
+                    overshoot: None,
+                    undershoot: None,
+                    peak: None,
+                    peak_time: None,
+                    settled: false,
+                    not_settled: Some(NotSettled::Unresolved),
+                    ..i
+                };
+            }
+            i
         };
         let retry = info.not_settled == Some(NotSettled::Horizon)
             && opts.t_final.is_none()

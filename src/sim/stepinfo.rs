@@ -30,6 +30,10 @@ pub enum NotSettled {
     Integrating,
     /// Stable, but still outside the band at the end of the simulated horizon.
     Horizon,
+    /// So lightly damped that resolving its fastest mode over the time it takes to settle
+    /// needs more samples than the budget ([`crate::sim::RESOLVE_BUDGET`]): no metric is
+    /// given rather than an aliased one.
+    Unresolved,
 }
 
 impl NotSettled {
@@ -40,6 +44,9 @@ impl NotSettled {
             NotSettled::Undamped => "undamped",
             NotSettled::Integrating => "integrating",
             NotSettled::Horizon => "not settled within the simulated horizon",
+            NotSettled::Unresolved => {
+                "too lightly damped to resolve exactly within the sample budget"
+            }
         }
     }
 }
