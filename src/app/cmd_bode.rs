@@ -60,6 +60,11 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         None => (plant_tf, label),
     };
     let m = freq::margins(&open_loop)?;
+    // Margins describe a loop that is stable when closed; say when it is not.
+    let closed = pumpgrind::stability::analyze(&pumpgrind::stability::characteristic(
+        &open_loop,
+        &pumpgrind::Tf::gain(1.0),
+    ))?;
     let (w0, w1) = freq::default_range(&open_loop, &m)?;
     let points = freq::bode(&open_loop, w0, w1, a.points)?;
     if let Some(p) = &a.plot {
@@ -79,6 +84,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
             "num": json::poly(open_loop.num()),
             "den": json::poly(open_loop.den()),
             "margins": margins_json(&m),
+            "closed_loop": closed.verdict.name(),
             "frequency": freq,
         }));
     }
@@ -86,6 +92,16 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     writeln!(o, "Open loop: {label}")?;
     writeln!(o, "  L(s) = {open_loop}")?;
     write_margins(&mut o, &m)?;
+    writeln!(
+        o,
+        "  closed loop (unity feedback): {}{}",
+        closed.verdict.name(),
+        if closed.verdict == pumpgrind::stability::Verdict::Stable {
+            ""
+        } else {
+            " — the margins above do not describe a stable loop"
+        }
+    )?;
     writeln!(
         o,
         "  {:>12} {:>12} {:>12}",
