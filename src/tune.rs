@@ -4,8 +4,9 @@
 //! The method: the controller's shape is fixed by two ratios — the integral corner
 //! ω_i = Ki/Kp and the derivative time T_d = Kd/Kp (filter T_f = T_d/10) — taken from a small
 //! fixed set scaled to the target T; for each shape the proportional gain is found by
-//! bisection (in log Kp) on the *exact* settling time of the closed loop, aiming at 0.97·T so
-//! that the result lies in the window [0.9·T, T]. Every candidate is checked on the exact
+//! bisection (in log Kp) on the *exact* settling time of the closed loop, aiming at 0.995·T
+//! (the slow end of the window [0.9·T, T], where the margins are largest) and, if that finds
+//! nothing inside the window, at 0.95·T. Every candidate is checked on the exact
 //! step metrics and the exact margins (`freq`); among those that meet every limit the one
 //! with the largest phase margin wins. When none does, the closest candidate (smallest summed
 //! relative violation) is returned with the limit that binds. Everything is deterministic.
