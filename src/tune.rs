@@ -208,6 +208,10 @@ pub struct Evaluator<'a> {
     plant_ss: StateSpace,
     target: Target,
     count: std::cell::Cell<usize>,
+    /// Resolve only the oscillatory modes (and real ones up to 40/T): for the search, where
+    /// a derivative filter's fast real pole would otherwise set the grid. The chosen design is
+    /// always re-evaluated with every mode resolved.
+    search: bool,
 }
 
 impl<'a> Evaluator<'a> {
@@ -219,7 +223,14 @@ impl<'a> Evaluator<'a> {
             plant_ss: StateSpace::from_tf(plant)?,
             target,
             count: std::cell::Cell::new(0),
+            search: false,
         })
+    }
+
+    /// The same evaluator for searching (see the `search` field).
+    fn for_search(mut self) -> Self {
+        self.search = true;
+        self
     }
 
     /// The closed loop of `pid` around the plant, with inputs [r, d] and outputs [y, e, u].
@@ -235,16 +246,32 @@ impl<'a> Evaluator<'a> {
         let cl = self.closed_loop(pid)?;
         let l = pid.tf()?.series(self.plant);
         let channel = l.unity_feedback()?;
-        let modes = Modes::of(&cl.poles()?);
+        let poles = cl.poles()?;
+        let modes = Modes::of(&poles);
         let stable = modes.max_real < 0.0 && !modes.undamped;
         let m = margins(&l)?;
         let horizon = 4.0 * t.settling_time;
-        let samples = ((horizon * modes.omega_max / 0.25).ceil() as usize + 1).clamp(2001, 400_001);
+        let omega = if self.search {
+            poles
+                .iter()
+                .map(|p| {
+                    if p.im.abs() > 1e-3 * p.norm() {
+                        p.norm()
+                    } else {
+                        p.norm().min(40.0 / t.settling_time)
+                    }
+                })
+                .fold(0.0, f64::max)
+        } else {
+            modes.omega_max
+        };
+        let samples = ((horizon * omega / 0.25).ceil() as usize + 1).clamp(2001, 400_001);
         let opts = StepOptions {
             amplitude: 1.0,
             band: t.band,
             t_final: Some(horizon),
             samples: Some(samples),
+            resolve: self.search.then_some(omega),
         };
         let step = if stable {
             step_response(&cl, 0, 0, &channel, &opts)?.info
@@ -332,7 +359,7 @@ fn shaped(kp: f64, wi: f64, td: f64) -> Pid {
 
 /// Tune a controller of `form` for `plant` to `target`.
 pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
-    let ev = Evaluator::new(plant, target)?;
+    let ev = Evaluator::new(plant, target)?.for_search();
     let t = target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
@@ -414,32 +441,28 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         }
     }
     let evaluations = ev.evaluations();
-    if exhausted && let Some(b) = best.clone().or_else(|| closest.clone()) {
-        return Ok(Tuned {
-            best: b,
-            stop: StopReason::IterationLimit,
-            evaluations,
-        });
-    }
-    match (best, closest) {
-        (Some(b), _) => Ok(Tuned {
-            best: b,
-            stop: StopReason::Met,
-            evaluations,
-        }),
-        (None, Some(c)) => Ok(Tuned {
-            stop: StopReason::Infeasible {
-                binding: c.binding(),
-            },
-            best: c,
-            evaluations,
-        }),
-        (None, None) => Err(Error::InvalidParameter {
-            name: "plant".into(),
-            value: format!("{plant}"),
-            accepted: "a plant the tuner can evaluate".into(),
-        }),
-    }
+    // The chosen design, judged again with every mode resolved: what is reported.
+    let exact = Evaluator::new(plant, target)?;
+    let chosen = best.or(closest).ok_or_else(|| Error::InvalidParameter {
+        name: "plant".into(),
+        value: format!("{plant}"),
+        accepted: "a plant the tuner can evaluate".into(),
+    })?;
+    let e = exact.evaluate(&chosen.pid)?;
+    let stop = if exhausted {
+        StopReason::IterationLimit
+    } else if e.meets() {
+        StopReason::Met
+    } else {
+        StopReason::Infeasible {
+            binding: e.binding(),
+        }
+    };
+    Ok(Tuned {
+        best: e,
+        stop,
+        evaluations: evaluations + 1,
+    })
 }
 
 #[cfg(test)]

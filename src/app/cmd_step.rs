@@ -44,6 +44,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         band,
         t_final,
         samples,
+        resolve: None,
     };
     opts.validate()?;
     if let Some(p) = &a.plot {

@@ -34,6 +34,10 @@ pub struct StepOptions {
     pub t_final: Option<f64>,
     /// Number of samples; `None`: chosen from the fastest pole.
     pub samples: Option<usize>,
+    /// The fastest frequency the metrics must resolve between samples, rad/s; `None`: the
+    /// fastest pole. A search may pass the fastest *oscillatory* mode, when fast real modes
+    /// (a derivative filter) cannot make the response turn.
+    pub resolve: Option<f64>,
 }
 
 impl Default for StepOptions {
@@ -43,6 +47,7 @@ impl Default for StepOptions {
             band: DEFAULT_BAND,
             t_final: None,
             samples: None,
+            resolve: None,
         }
     }
 }
@@ -205,8 +210,11 @@ pub fn step_response(
         // The metrics search between samples assumes the fastest mode moves little per step
         // (ω_max·h ≤ 0.5). On a coarser grid asked for by the user, they are computed on a
         // fine grid over the same horizon, so they still do not depend on the grid.
-        let fine = (t_final * modes.omega_max / 0.25).ceil();
-        let coarse = modes.omega_max * grid.step() > 0.5;
+        let omega = opts
+            .resolve
+            .map_or(modes.omega_max, |w| w.min(modes.omega_max));
+        let fine = (t_final * omega / 0.25).ceil();
+        let coarse = omega * grid.step() > 0.5;
         let info = if !coarse {
             step_info(&trajectory, 0, output, nature, opts.band)
         } else if fine <= RESOLVE_BUDGET as f64 {
