@@ -356,10 +356,10 @@ fn text(
         let result = match r.paper {
             Some(p) => match (p.settling, e.step.settling_time) {
                 (Some(s), Some(ours)) => format!(
-                    "paper ({}): ≈{s} s; ours {:.2} s ({:+.0} %)",
+                    "paper ({}): ≈{s} s; ours {:.2} s ({})",
                     p.source,
                     ours,
-                    100.0 * (ours - s) / s
+                    super::fmt::pct_diff(ours, s)
                 ),
                 (Some(s), None) => format!("paper ({}): ≈{s} s; ours does not settle", p.source),
                 (None, _) => format!("paper ({}): no time reported", p.source),

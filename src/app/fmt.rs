@@ -95,3 +95,13 @@ pub fn cylinder(c: &pumpgrind::Cylinder) -> String {
         mm(c.stroke())
     )
 }
+
+/// A relative difference in whole per cent with its sign, "+4 %", "−2 %", "0 %" (no "−0").
+pub fn pct_diff(ours: f64, theirs: f64) -> String {
+    let p = (100.0 * (ours - theirs) / theirs).round();
+    if p == 0.0 {
+        "0 %".into()
+    } else {
+        format!("{p:+} %")
+    }
+}

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::Report;
 use super::common::{Y_FORCE, Y_POS, closed, csv, f4, figure, opt4, panel, series_of};
-use crate::app::fmt::{mm, pid as pid_text, sci};
+use crate::app::fmt::{mm, pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
 /// Progress ticks `build` makes.
@@ -673,9 +673,7 @@ pub fn build(
             format!("position transition without PID, D = {d}, L = 100 (Fig. 7)"),
             format!("≈{paper} s"),
             opt4(ours),
-            ours.map_or("—".into(), |o| {
-                format!("{:+.0} %", 100.0 * (o - paper) / paper)
-            }),
+            ours.map_or("—".into(), |o| pct_diff(o, paper)),
         ]);
     }
     for (d, paper) in paper::FORCE_WITHOUT_PID {
@@ -693,9 +691,7 @@ pub fn build(
             format!("position with Fig. 13's gains, D = {d}, L = 100"),
             format!("≈{paper} s"),
             opt4(ours),
-            ours.map_or("—".into(), |o| {
-                format!("{:+.0} %", 100.0 * (o - paper) / paper)
-            }),
+            ours.map_or("—".into(), |o| pct_diff(o, paper)),
         ]);
     }
     for row in &dist_rows {
