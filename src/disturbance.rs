@@ -13,8 +13,8 @@ use crate::control::Pid;
 use crate::error::{Error, Result};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
-use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use crate::sim::{StepOptions, step_response};
+use crate::sim::ss::DisturbanceAt;
+use crate::sim::{StepOptions, step_response, unity_loop};
 use crate::tf::Tf;
 
 /// The scenario of Fig. 19.
@@ -127,13 +127,9 @@ pub fn simulate_scenario(
     with_pulses: bool,
 ) -> Result<Outcome> {
     s.validate()?;
-    let c_tf = match controller {
-        Some(p) => p.tf()?,
-        None => Tf::gain(1.0),
-    };
-    let c_ss = StateSpace::from_tf(&c_tf)?;
-    let cl = closed_loop(&StateSpace::from_tf(plant)?, Some(&c_ss), None, s.at)?;
-    let channel = c_tf.series(plant).unity_feedback()?;
+    let c_tf = controller.map(Pid::tf).transpose()?;
+    let lp = unity_loop(plant, c_tf.as_ref(), s.at)?;
+    let (cl, channel) = (lp.system, lp.y_over_r);
     let undisturbed = step_response(
         &cl,
         0,

@@ -265,7 +265,7 @@ impl<'a> Evaluator<'a> {
         } else {
             modes.omega_max
         };
-        let samples = ((horizon * omega / 0.25).ceil() as usize + 1).clamp(2001, 400_001);
+        let samples = self.samples(omega);
         let opts = StepOptions {
             amplitude: 1.0,
             band: t.band,
@@ -331,7 +331,7 @@ impl<'a> Evaluator<'a> {
         let cl = self.closed_loop(pid)?;
         let modes = Modes::of(&cl.poles()?);
         let horizon = 4.0 * self.target.settling_time;
-        let samples = ((horizon * modes.omega_max / 0.25).ceil() as usize + 1).clamp(2001, 400_001);
+        let samples = self.samples(modes.omega_max);
         let tr = simulate(
             &cl,
             &[Signal::step(amplitude), Signal::Zero],
@@ -339,6 +339,12 @@ impl<'a> Evaluator<'a> {
             &[2],
         )?;
         Ok(tr.y[0].iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+    }
+
+    /// Samples over the 4·T horizon that resolve frequency `omega` (ω·h ≤ 0.25).
+    fn samples(&self, omega: f64) -> usize {
+        let horizon = 4.0 * self.target.settling_time;
+        ((horizon * omega / 0.25).ceil() as usize + 1).clamp(2001, 400_001)
     }
 
     /// Designs evaluated so far.

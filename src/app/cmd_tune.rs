@@ -444,16 +444,18 @@ fn figure(rows: &[Row], params: &Params, v: Variant, l: Loop, t: Target) -> anyh
         let mut series = Vec::new();
         for r in rows.iter().filter(|r| mm(r.cylinder.bore()) == d) {
             let g = plant_tf(params, r.cylinder, v, l)?;
-            let ev = pumpgrind::tune::Evaluator::new(&g, t)?;
-            let cl = ev.closed_loop(&r.tuned.best.pid)?;
-            let channel = r.tuned.best.pid.tf()?.series(&g).unity_feedback()?;
+            let lp = pumpgrind::sim::unity_loop(
+                &g,
+                Some(&r.tuned.best.pid.tf()?),
+                pumpgrind::sim::ss::DisturbanceAt::Output,
+            )?;
             let opts = pumpgrind::sim::StepOptions {
                 band: t.band,
                 t_final: Some(2.0 * t.settling_time),
                 samples: Some(4001),
                 ..Default::default()
             };
-            let resp = pumpgrind::sim::step_response(&cl, 0, 0, &channel, &opts)?;
+            let resp = pumpgrind::sim::step_response(&lp.system, 0, 0, &lp.y_over_r, &opts)?;
             series.push(Series {
                 label: format!(
                     "L = {} mm, {}",

@@ -165,6 +165,33 @@ impl Modes {
     }
 }
 
+/// The unity-feedback loop C·G of Fig. 12/15 as one realisation (inputs [r, d], outputs
+/// [y, e, u], see [`ss::closed_loop`]) with its transfer function Y/R.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnityLoop {
+    /// The realisation.
+    pub system: StateSpace,
+    /// Y/R = C·G/(1 + C·G), for the steady state of a step.
+    pub y_over_r: Tf,
+}
+
+/// The unity-feedback loop around `plant` with `controller` (a unit gain when `None`) and a
+/// disturbance entering `at`.
+pub fn unity_loop(plant: &Tf, controller: Option<&Tf>, at: ss::DisturbanceAt) -> Result<UnityLoop> {
+    let unit = Tf::gain(1.0);
+    let c = controller.unwrap_or(&unit);
+    let system = ss::closed_loop(
+        &StateSpace::from_tf(plant)?,
+        Some(&StateSpace::from_tf(c)?),
+        None,
+        at,
+    )?;
+    Ok(UnityLoop {
+        system,
+        y_over_r: c.series(plant).unity_feedback()?,
+    })
+}
+
 /// A step response with its metrics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepResponse {
@@ -222,23 +249,13 @@ pub fn step_response(
             let fine_traj = simulate(sys, &inputs, fine_grid, &[output])?;
             step_info(&fine_traj, 0, output, nature, opts.band)
         } else {
-            let mut i = step_info(&trajectory, 0, output, nature, opts.band);
-            if i.not_settled.is_none() || i.not_settled == Some(NotSettled::Horizon) {
-                i = StepInfo {
-                    rise_time: None,
-                    settling_time: None,
-                    settling_min: None,
-                    settling_max: None,
-                    overshoot: None,
-                    undershoot: None,
-                    peak: None,
-                    peak_time: None,
-                    settled: false,
-                    not_settled: Some(NotSettled::Unresolved),
-                    ..i
-                };
+            let i = step_info(&trajectory, 0, output, nature, opts.band);
+            match i.not_settled {
+                None | Some(NotSettled::Horizon) => {
+                    StepInfo::unsettled(NotSettled::Unresolved, i.steady_state, opts.band)
+                }
+                Some(_) => i,
             }
-            i
         };
         let retry = info.not_settled == Some(NotSettled::Horizon)
             && opts.t_final.is_none()

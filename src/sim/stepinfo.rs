@@ -82,6 +82,26 @@ pub struct StepInfo {
     pub band: f64,
 }
 
+impl StepInfo {
+    /// The metrics of a response that does not settle: none, only the steady state if any.
+    pub fn unsettled(reason: NotSettled, steady_state: Option<f64>, band: f64) -> StepInfo {
+        StepInfo {
+            rise_time: None,
+            settling_time: None,
+            settling_min: None,
+            settling_max: None,
+            overshoot: None,
+            undershoot: None,
+            peak: None,
+            peak_time: None,
+            steady_state,
+            settled: false,
+            not_settled: Some(reason),
+            band,
+        }
+    }
+}
+
 /// What the caller knows about the system behind the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nature {
@@ -106,20 +126,7 @@ pub fn step_info(
     nature: Nature,
     band: f64,
 ) -> StepInfo {
-    let empty = |reason: NotSettled, steady: Option<f64>| StepInfo {
-        rise_time: None,
-        settling_time: None,
-        settling_min: None,
-        settling_max: None,
-        overshoot: None,
-        undershoot: None,
-        peak: None,
-        peak_time: None,
-        steady_state: steady,
-        settled: false,
-        not_settled: Some(reason),
-        band,
-    };
+    let empty = |reason, steady| StepInfo::unsettled(reason, steady, band);
     if nature.max_real > 0.0 {
         return empty(NotSettled::Unstable, None);
     }

@@ -3,8 +3,8 @@
 
 use pumpgrind::Tf;
 use pumpgrind::control::Pid;
-use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use pumpgrind::sim::{StepOptions, StepResponse, step_response};
+use pumpgrind::sim::ss::DisturbanceAt;
+use pumpgrind::sim::{StepOptions, StepResponse, step_response, unity_loop};
 
 use crate::app::plot::{Figure, Panel, Series, VLine, decimate};
 
@@ -42,23 +42,9 @@ pub(super) fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
 
 /// The step response of C·G under unity feedback (C = 1 without a controller).
 pub(super) fn closed(g: &Tf, c: Option<&Pid>, opts: &StepOptions) -> anyhow::Result<StepResponse> {
-    let c_tf = match c {
-        Some(p) => p.tf()?,
-        None => Tf::gain(1.0),
-    };
-    let cl = closed_loop(
-        &StateSpace::from_tf(g)?,
-        Some(&StateSpace::from_tf(&c_tf)?),
-        None,
-        DisturbanceAt::Output,
-    )?;
-    Ok(step_response(
-        &cl,
-        0,
-        0,
-        &c_tf.series(g).unity_feedback()?,
-        opts,
-    )?)
+    let c_tf = c.map(Pid::tf).transpose()?;
+    let lp = unity_loop(g, c_tf.as_ref(), DisturbanceAt::Output)?;
+    Ok(step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?)
 }
 
 pub(super) fn series_of(r: &StepResponse, label: String, until: Option<f64>) -> Series {
