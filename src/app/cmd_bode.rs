@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 
 use super::cli::BodeArgs;
 use super::fmt::sci;
-use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
+use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{
     InputError, cylinder, json, loop_kind, output, params_file, parse_pid, polyarg, variant,
 };
@@ -19,10 +19,11 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     if !(2..=100_000).contains(&a.points) {
         return Err(InputError(format!("--points = {}: must be in [2, 100000]", a.points)).into());
     }
-    if let Some(p) = &a.plot {
-        output::check_writable("--plot", p)?;
-        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
-    }
+    let plot_out = a
+        .plot
+        .as_deref()
+        .map(|p| output::OutputTarget::plot("--plot", p))
+        .transpose()?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
     let (plant_tf, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
@@ -67,10 +68,11 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     ))?;
     let (w0, w1) = freq::default_range(&open_loop, &m)?;
     let points = freq::bode(&open_loop, w0, w1, a.points)?;
-    if let Some(p) = &a.plot {
-        let fig = figure(&label, &points, &m);
-        let format = Format::from_path(p)?;
-        output::write_atomic(p, &super::plot::render(&fig, format)?)?;
+    if let Some(t) = &plot_out {
+        t.write(&super::plot::render(
+            &figure(&label, &points, &m),
+            t.format(),
+        )?)?;
     }
     if a.common.json {
         let freq: Vec<Value> = points

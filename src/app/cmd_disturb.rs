@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 
 use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
-use super::plot::{Figure, Format, Panel, Series};
+use super::plot::{Figure, Panel, Series};
 use super::{InputError, cylinder_mm, json, output, params_file, parse_pid, units, variant};
 
 /// The paper's average steady-state errors (Fig. 19), %.
@@ -39,10 +39,11 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         ..Scenario::default()
     };
     scenario.validate()?;
-    if let Some(p) = &a.plot {
-        output::check_writable("--plot", p)?;
-        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
-    }
+    let plot_out = a
+        .plot
+        .as_deref()
+        .map(|p| output::OutputTarget::plot("--plot", p))
+        .transpose()?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let c = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
         .ok_or_else(|| InputError("give --bore and --stroke".into()))?;
@@ -84,9 +85,8 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             DisturbanceAt::Output => "output",
         }
     );
-    if let Some(p) = &a.plot {
-        let fig = figure(&label, &cases);
-        output::write_atomic(p, &super::plot::render(&fig, Format::from_path(p)?)?)?;
+    if let Some(t) = &plot_out {
+        t.write(&super::plot::render(&figure(&label, &cases), t.format())?)?;
     }
     let paper_applies = a.pid.is_none()
         && scenario

@@ -12,7 +12,7 @@ use serde_json::{Map, Value, json};
 
 use super::cli::{OutputArg, StepArgs};
 use super::fmt::{mm, sci};
-use super::plot::{Figure, Format, HLine, Panel, Series, VLine};
+use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{InputError, cylinder, json, loop_kind, output, params_file, polyarg, units, variant};
 
 /// Points per plotted series at most (min/max decimation keeps the envelope).
@@ -47,13 +47,17 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         resolve: None,
     };
     opts.validate()?;
-    if let Some(p) = &a.plot {
-        output::check_writable("--plot", p)?;
-        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
-    }
-    if let Some(p) = &a.csv {
-        output::check_writable("--csv", p)?;
-    }
+    let plot_out = a
+        .plot
+        .as_deref()
+        .map(|p| output::OutputTarget::plot("--plot", p))
+        .transpose()?;
+    let csv_out = a
+        .csv
+        .as_deref()
+        .map(|p| output::OutputTarget::parse("--csv", p))
+        .transpose()?;
+    output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
 
     let mut cases = Vec::new();
@@ -124,13 +128,11 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         }
     }
 
-    if let Some(p) = &a.plot {
-        let fig = figure(&cases, a);
-        let format = Format::from_path(p)?;
-        output::write_atomic(p, &super::plot::render(&fig, format)?)?;
+    if let Some(t) = &plot_out {
+        t.write(&super::plot::render(&figure(&cases, a), t.format())?)?;
     }
-    if let Some(p) = &a.csv {
-        output::write_atomic(p, csv(&cases).as_bytes())?;
+    if let Some(t) = &csv_out {
+        t.write(csv(&cases).as_bytes())?;
     }
     if a.common.json {
         let list: Vec<Value> = cases.iter().map(case_json).collect();

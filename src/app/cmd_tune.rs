@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 use super::cli::{FormArg, TuneArgs};
 use super::cmd_bode::margins_json;
 use super::fmt::{mm, pid as pid_text, sci};
-use super::plot::{Figure, Format, Panel, Series};
+use super::plot::{Figure, Panel, Series};
 use super::{InputError, Unmet, cylinder, json, loop_kind, output, params_file, units, variant};
 
 use pumpgrind::paper::{self, ASSUMED_TF as PAPER_TF};
@@ -82,10 +82,11 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
         band,
     };
     target.validate()?;
-    if let Some(p) = &a.plot {
-        output::check_writable("--plot", p)?;
-        Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
-    }
+    let plot_out = a
+        .plot
+        .as_deref()
+        .map(|p| output::OutputTarget::plot("--plot", p))
+        .transpose()?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
     let l = loop_kind(a.loop_);
@@ -140,9 +141,9 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
         }
         rows?
     };
-    if let Some(p) = &a.plot {
+    if let Some(t) = &plot_out {
         let fig = figure(&rows, &params, v, l, target)?;
-        output::write_atomic(p, &super::plot::render(&fig, Format::from_path(p)?)?)?;
+        t.write(&super::plot::render(&fig, t.format())?)?;
     }
     let out = if a.common.json {
         json_out(&rows, target, l, v, a)?

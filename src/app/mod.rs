@@ -53,12 +53,21 @@ pub fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(out) => {
-            print!("{out}");
+            // With `-` as an output target stdout carries that file; the summary goes aside.
+            if output::stdout_taken() {
+                eprint!("{out}");
+            } else {
+                print!("{out}");
+            }
             ExitCode::SUCCESS
         }
         Err(e) => {
             if let Some(u) = e.downcast_ref::<Unmet>() {
-                print!("{}", u.output);
+                if output::stdout_taken() {
+                    eprint!("{}", u.output);
+                } else {
+                    print!("{}", u.output);
+                }
                 eprintln!("not met: {}", u.summary);
                 return ExitCode::from(1);
             }

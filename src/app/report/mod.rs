@@ -9,11 +9,11 @@ mod sections;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use rayon::prelude::*;
 use serde_json::json;
 
 use super::cli::ReportArgs;
+use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
 use super::{InputError, json, params_file, units, variant};
 use doc::Block;
@@ -56,7 +56,8 @@ impl Report {
 
 pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     let target = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
-    check_out(&a.out, a.force)?;
+    // The folder is checked, and its working folder created, before any work.
+    let out = OutFolder::check(&a.out, a.force)?;
     let (set, params) = params_file::load(a.params.as_deref())?;
     let v = variant(a.model.variant);
     let bar = (std::io::stderr().is_terminal()).then(|| {
@@ -100,45 +101,27 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     };
     let html = doc::html(&title, &report.blocks, &png_of);
 
-    let tmp = sibling(&a.out, "tmp");
-    let _ = std::fs::remove_dir_all(&tmp);
-    let written = (|| -> anyhow::Result<Vec<String>> {
-        std::fs::create_dir_all(tmp.join("figures"))
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        std::fs::create_dir_all(tmp.join("data"))?;
-        let mut files = Vec::new();
-        let mut put = |rel: String, bytes: &[u8]| -> anyhow::Result<()> {
-            std::fs::write(tmp.join(&rel), bytes).with_context(|| format!("cannot write {rel}"))?;
-            files.push(rel);
-            Ok(())
-        };
-        put("report.md".into(), md.as_bytes())?;
-        put("report.html".into(), html.as_bytes())?;
-        for (stem, png, svg) in &rendered {
-            put(format!("figures/{stem}.png"), png)?;
-            put(format!("figures/{stem}.svg"), svg)?;
-        }
-        for (name, content) in &report.data {
-            put(format!("data/{name}"), content.as_bytes())?;
-        }
-        // The data behind every figure, as plotted: one row per point.
-        for (stem, fig) in &report.figures {
-            put(format!("data/{stem}.csv"), figure_csv(fig).as_bytes())?;
-        }
-        put(
-            MARKER.into(),
-            b"pumpgrind report folder: replaced whole by `pumpgrind report`\n",
-        )?;
-        Ok(files)
-    })();
-    let files = match written {
-        Ok(f) => f,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            return Err(e);
-        }
-    };
-    replace_dir(&tmp, &a.out)?;
+    // Every file of the folder, each path once.
+    let mut files = Files::default();
+    files.put("report.md", md.into_bytes())?;
+    files.put("report.html", html.into_bytes())?;
+    let n_figures = rendered.len();
+    for (stem, png, svg) in rendered {
+        files.put(&format!("figures/{stem}.png"), png)?;
+        files.put(&format!("figures/{stem}.svg"), svg)?;
+    }
+    for (name, content) in &report.data {
+        files.put(&format!("data/{name}"), content.clone().into_bytes())?;
+    }
+    // The data behind every figure, as plotted: one row per point.
+    for (stem, fig) in &report.figures {
+        files.put(&format!("data/{stem}.csv"), figure_csv(fig).into_bytes())?;
+    }
+    files.put(
+        MARKER,
+        b"pumpgrind report folder: replaced whole by `pumpgrind report`\n".to_vec(),
+    )?;
+    let names = out.commit(&files)?;
     tick();
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -146,84 +129,199 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     if a.json {
         return json::to_string(&json!({
             "out": a.out.display().to_string(),
-            "files": files,
+            "files": names,
         }));
     }
     Ok(format!(
-        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} tables and {} figures' data as CSV)\n",
+        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} tables and {} figures' data as CSV, and the marker {MARKER})\n",
         a.out.display(),
-        files.len(),
-        rendered.len(),
+        names.len(),
+        n_figures,
         report.data.len(),
-        rendered.len()
+        n_figures
     ))
 }
 
+/// The report's files by relative path; a path given twice is an internal error, so no file
+/// is ever written over another.
+#[derive(Default)]
+struct Files(Vec<(String, Vec<u8>)>);
+
+impl Files {
+    fn put(&mut self, rel: &str, bytes: Vec<u8>) -> anyhow::Result<()> {
+        if self.0.iter().any(|(r, _)| r == rel) {
+            anyhow::bail!("internal error: the report names {rel} twice");
+        }
+        self.0.push((rel.to_string(), bytes));
+        Ok(())
+    }
+}
+
+/// The output folder, checked up front, with its working folder beside it.
+struct OutFolder {
+    /// As the user gave it (for messages).
+    user: PathBuf,
+    /// With every symlink resolved: the folder that is replaced.
+    real: PathBuf,
+    /// `<parent>/.<name>.tmp-<pid>`, created by [`OutFolder::check`], removed on any exit.
+    tmp: TempPath,
+}
+
 /// `<parent>/.<name>.<what>-<pid>`: a working name beside the output folder.
-fn sibling(out: &Path, what: &str) -> PathBuf {
-    let name = out
+fn sibling(real: &Path, what: &str, pid: u32) -> PathBuf {
+    let name = real
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_else(|| "report".into());
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    parent.join(format!(".{name}.{what}-{}", std::process::id()))
+    output::parent_of(real).join(format!(".{name}.{what}-{pid}"))
 }
 
-/// Refuse an output that cannot be written, or an existing folder that is not a report.
-fn check_out(out: &Path, force: bool) -> Result<(), InputError> {
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
+/// Whether process `pid` is alive (Linux: /proc; elsewhere assume it is not).
+fn alive(pid: u32) -> bool {
+    Path::new("/proc/self").exists() && Path::new("/proc").join(pid.to_string()).exists()
+}
+
+impl OutFolder {
+    /// Refuse an output that cannot be written, the current folder or one of its ancestors,
+    /// or an existing folder that is not a report; remove what a crashed run left; create the
+    /// working folder (which proves the parent writable).
+    fn check(out: &Path, force: bool) -> Result<Self, InputError> {
+        let say = |what: String| InputError(format!("--out {}: {what}", out.display()));
+        if out.as_os_str().is_empty() {
+            return Err(InputError("--out: the path is empty; give a folder".into()));
+        }
+        let real = match std::fs::metadata(out) {
+            Ok(m) if m.is_dir() => std::fs::canonicalize(out)
+                .map_err(|e| say(format!("cannot resolve the path: {e}")))?,
+            Ok(_) => return Err(say("exists and is not a folder".into())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let parent = output::parent_of(out);
+                if !parent.is_dir() {
+                    return Err(say(format!(
+                        "the folder {} does not exist",
+                        parent.display()
+                    )));
+                }
+                let Some(name) = out.file_name() else {
+                    return Err(say("give a folder name".into()));
+                };
+                std::fs::canonicalize(&parent)
+                    .map_err(|e| say(format!("cannot resolve the path: {e}")))?
+                    .join(name)
+            }
+            Err(e) => return Err(say(format!("cannot examine the path: {e}"))),
+        };
+        // Replacing the folder we are in (or any ancestor, or /) would move it away.
+        if real.parent().is_none() {
+            return Err(say(
+                "is the root folder; give a new folder, e.g. --out report".into(),
+            ));
+        }
+        if let Ok(cwd) = std::env::current_dir().and_then(std::fs::canonicalize)
+            && cwd.starts_with(&real)
+        {
+            return Err(say(
+                "is the current folder or one of its parents; give a new folder, e.g. --out report"
+                    .into(),
+            ));
+        }
+        if real.is_dir() {
+            let empty = std::fs::read_dir(&real)
+                .map(|mut d| d.next().is_none())
+                .unwrap_or(false);
+            if !force && !empty && !real.join(MARKER).exists() {
+                return Err(say(
+                    "the folder exists and is not a previous pumpgrind report; use --force to replace it"
+                        .into(),
+                ));
+            }
+        }
+        clean_stale(&real);
+        let tmp = TempPath::new(sibling(&real, "tmp", std::process::id()));
+        {
+            let _lock = output::critical();
+            std::fs::create_dir(tmp.path()).map_err(|e| {
+                say(format!(
+                    "cannot create the report beside it, in {}: {e}",
+                    output::parent_of(&real).display()
+                ))
+            })?;
+        }
+        Ok(OutFolder {
+            user: out.to_path_buf(),
+            real,
+            tmp,
+        })
+    }
+
+    /// Write every file into the working folder, then move it into place, replacing a
+    /// previous report only now that the new one is complete. Returns the paths written.
+    fn commit(self, files: &Files) -> anyhow::Result<Vec<String>> {
+        let say = |what: String| InputError(format!("--out {}: {what}", self.user.display()));
+        {
+            let _lock = output::critical();
+            for (rel, bytes) in &files.0 {
+                let p = self.tmp.path().join(rel);
+                if let Some(dir) = p.parent() {
+                    std::fs::create_dir_all(dir)
+                        .map_err(|e| say(format!("cannot create {rel}: {e}")))?;
+                }
+                std::fs::write(&p, bytes).map_err(|e| say(format!("cannot write {rel}: {e}")))?;
+            }
+            replace_dir(self.tmp.path(), &self.real).map_err(say)?;
+        }
+        Ok(files.0.iter().map(|(r, _)| r.clone()).collect())
+    }
+}
+
+/// Remove the working folders a crashed run left beside `real` (their process is gone); when
+/// the crash came between moving the previous report aside and moving the new one in, put
+/// the previous one back first.
+fn clean_stale(real: &Path) {
+    let Some(name) = real.file_name().map(|n| n.to_string_lossy().to_string()) else {
+        return;
     };
-    if !parent.is_dir() {
-        return Err(InputError(format!(
-            "--out {}: the directory {} does not exist",
-            out.display(),
-            parent.display()
-        )));
-    }
-    if out.exists() {
-        if !out.is_dir() {
-            return Err(InputError(format!(
-                "--out {}: exists and is not a folder",
-                out.display()
-            )));
-        }
-        let empty = std::fs::read_dir(out)
-            .map(|mut d| d.next().is_none())
-            .unwrap_or(false);
-        if !force && !empty && !out.join(MARKER).exists() {
-            return Err(InputError(format!(
-                "--out {}: the folder exists and is not a previous pumpgrind report; use --force to replace it",
-                out.display()
-            )));
+    let Ok(entries) = std::fs::read_dir(output::parent_of(real)) else {
+        return;
+    };
+    let mut stale: Vec<(PathBuf, bool)> = Vec::new();
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().to_string();
+        for (what, old) in [("tmp", false), ("old", true)] {
+            if let Some(pid) = n.strip_prefix(&format!(".{name}.{what}-"))
+                && let Ok(pid) = pid.parse::<u32>()
+                && pid != std::process::id()
+                && !alive(pid)
+            {
+                stale.push((e.path(), old));
+            }
         }
     }
-    Ok(())
+    for (p, old) in stale {
+        if old && !real.exists() && p.join(MARKER).exists() {
+            let _ = std::fs::rename(&p, real);
+        } else {
+            let _ = std::fs::remove_dir_all(&p);
+        }
+    }
 }
 
 /// Move `tmp` into place as `out`, replacing a previous folder only now that the new one is
 /// complete.
-fn replace_dir(tmp: &Path, out: &Path) -> anyhow::Result<()> {
+fn replace_dir(tmp: &Path, out: &Path) -> Result<(), String> {
     if out.exists() {
-        let old = sibling(out, "old");
+        let old = sibling(out, "old", std::process::id());
         let _ = std::fs::remove_dir_all(&old);
         std::fs::rename(out, &old)
-            .with_context(|| format!("cannot move the previous {} aside", out.display()))?;
+            .map_err(|e| format!("cannot move the previous report aside: {e}"))?;
         if let Err(e) = std::fs::rename(tmp, out) {
             // Put the previous report back: never leave no report behind.
             let _ = std::fs::rename(&old, out);
-            let _ = std::fs::remove_dir_all(tmp);
-            return Err(e)
-                .with_context(|| format!("cannot move the report into {}", out.display()));
+            return Err(format!("cannot move the report into place: {e}"));
         }
         let _ = std::fs::remove_dir_all(&old);
     } else {
-        std::fs::rename(tmp, out)
-            .with_context(|| format!("cannot move the report into {}", out.display()))?;
+        std::fs::rename(tmp, out).map_err(|e| format!("cannot move the report into place: {e}"))?;
     }
     Ok(())
 }

@@ -570,7 +570,7 @@ pub fn build(
             "recovery after each pulse (s)",
         ];
         r.table(&head, dist_rows.clone());
-        r.data("fig19_disturbance.csv", csv(&head, &dist_rows));
+        r.data("fig19_disturbance_metrics.csv", csv(&head, &dist_rows));
         r.p("The trend does not match the paper: here the loop without PID (a unit gain, closed-loop pole at K_F ≈ 3.7e4 rad/s) rejects the pulses within microseconds, while the paper's slow PID (loop gain ≈ 3.7 rad/s) needs about 2 s. The paper's 5.95 % → 0.785 % come from a Simulink model whose force loop shows impact and oscillation (Fig. 9–10), which the linear F/U of Eq. 27 cannot produce (erratum 9).");
     }
     tick();
