@@ -1,8 +1,18 @@
-//! `pumpgrind report`: the folder's contents, determinism, the refusal to overwrite a folder
-//! that is not a report, and the HTML rendered in headless Chromium with every image loaded.
+//! `pumpgrind report`: the folder's contents (every file once, counted right), determinism and
+//! replacement in place, the refusals (a folder that is not a report, the current folder and
+//! its ancestors, unwritable places — all before any work), no working folder left behind
+//! (errors, SIGINT/SIGTERM, a previous crash), Table 3's and Fig. 19's numbers against the
+//! subcommands' JSON, the HTML checked in pure Rust (every image embedded and decoding) and in
+//! headless Chromium where it is installed.
+//!
+//! The report is generated once per test binary ([`shared`]) and shared by the checks that
+//! only read it.
 
 use assert_cmd::Command;
+use base64::Engine as _;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 fn pumpgrind() -> Command {
     Command::cargo_bin("pumpgrind").expect("binary builds")
@@ -15,13 +25,29 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-fn report(out: &Path) {
-    pumpgrind()
-        .args(["report", "--out", out.to_str().unwrap()])
-        .assert()
-        .success();
+/// The default report, generated once: its folder and the `--json` summary.
+struct Shared {
+    dir: PathBuf,
+    summary: Value,
 }
 
+fn shared() -> &'static Shared {
+    static S: OnceLock<Shared> = OnceLock::new();
+    S.get_or_init(|| {
+        let dir = scratch("shared").join("report");
+        let o = pumpgrind()
+            .args(["report", "--json", "--out", dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        Shared {
+            dir,
+            summary: serde_json::from_slice(&o.stdout).unwrap(),
+        }
+    })
+}
+
+/// Every file under `dir`, hidden ones included, sorted.
 fn files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for e in std::fs::read_dir(dir).unwrap() {
@@ -36,40 +62,50 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-#[test]
-fn writes_a_complete_deterministic_report() {
-    let base = scratch("det");
-    let (a, b) = (base.join("a"), base.join("b"));
-    report(&a);
-    report(&b);
-    let fa = files(&a);
-    assert!(fa.iter().any(|p| p.ends_with("report.md")));
-    assert!(fa.iter().any(|p| p.ends_with("report.html")));
-    let pngs = fa
+/// The names in `dir` that start with `prefix` (working folders).
+fn leftovers(dir: &Path, prefix: &str) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(prefix))
+        .collect()
+}
+
+/// Assert that `b` holds exactly the files of `a`, byte for byte.
+fn assert_same_tree(a: &Path, b: &Path) {
+    let fa: Vec<_> = files(a)
         .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "png"))
-        .count();
-    let svgs = fa
+        .map(|p| p.strip_prefix(a).unwrap().to_path_buf())
+        .collect();
+    let fb: Vec<_> = files(b)
         .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
-        .count();
-    assert!(pngs >= 8 && pngs == svgs, "{pngs} PNG, {svgs} SVG");
-    assert!(
-        fa.iter()
-            .filter(|p| p.extension().is_some_and(|e| e == "csv"))
-            .count()
-            >= 8
-    );
-    // Byte-identical reruns.
+        .map(|p| p.strip_prefix(b).unwrap().to_path_buf())
+        .collect();
+    assert_eq!(fa, fb);
     for p in &fa {
-        let q = b.join(p.strip_prefix(&a).unwrap());
         assert_eq!(
-            std::fs::read(p).unwrap(),
-            std::fs::read(&q).unwrap(),
+            std::fs::read(a.join(p)).unwrap(),
+            std::fs::read(b.join(p)).unwrap(),
             "{}",
             p.display()
         );
     }
+}
+
+#[test]
+fn writes_a_complete_report() {
+    let a = &shared().dir;
+    let fa = files(a);
+    assert!(fa.iter().any(|p| p.ends_with("report.md")));
+    assert!(fa.iter().any(|p| p.ends_with("report.html")));
+    let count = |ext: &str| {
+        fa.iter()
+            .filter(|p| p.extension().is_some_and(|e| e == ext))
+            .count()
+    };
+    let (pngs, svgs) = (count("png"), count("svg"));
+    assert!(pngs >= 8 && pngs == svgs, "{pngs} PNG, {svgs} SVG");
+    assert!(count("csv") >= 8);
     let md = std::fs::read_to_string(a.join("report.md")).unwrap();
     for needle in [
         "Table 1",
@@ -95,9 +131,79 @@ fn writes_a_complete_deterministic_report() {
         !html.contains("http://") && !html.contains("https://"),
         "no network resources"
     );
-    assert_eq!(html.matches("data:image/png;base64,").count(), pngs);
-    // A rerun replaces the previous report in place.
-    report(&a);
+}
+
+/// Regression: data/fig19_disturbance.csv was written twice (the table, then the figure's
+/// points over it) and the summary counted 38 files where 37 existed.
+#[test]
+fn report_writes_every_file_once_and_counts_the_files_on_disk() {
+    let s = shared();
+    let listed: Vec<String> = s.summary["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    let mut unique = listed.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(
+        unique.len(),
+        listed.len(),
+        "a path written twice: {listed:?}"
+    );
+    let mut on_disk: Vec<String> = files(&s.dir)
+        .iter()
+        .map(|p| {
+            p.strip_prefix(&s.dir)
+                .unwrap()
+                .to_string_lossy()
+                .to_string()
+        })
+        .collect();
+    on_disk.sort();
+    assert_eq!(unique, on_disk);
+    assert!(listed.iter().any(|f| f == "data/fig19_disturbance.csv"));
+    assert!(
+        listed
+            .iter()
+            .any(|f| f == "data/fig19_disturbance_metrics.csv")
+    );
+}
+
+/// A rerun over a previous report replaces it in place with byte-identical files (nothing of
+/// the previous folder survives), and removes the working folders a crashed run left.
+#[test]
+fn rerun_replaces_the_previous_report_byte_identical_and_removes_stale_working_folders() {
+    let a = &shared().dir;
+    let base = scratch("rerun");
+    let b = base.join("report");
+    std::fs::create_dir_all(b.join("data")).unwrap();
+    // A previous report: the marker, a stale extra file and an edited one.
+    std::fs::copy(a.join(".pumpgrind-report"), b.join(".pumpgrind-report")).unwrap();
+    std::fs::write(b.join("data/old.csv"), "stale").unwrap();
+    std::fs::write(b.join("report.md"), "old").unwrap();
+    // Working folders of a crashed run (a process that no longer exists).
+    // Above any pid_max Linux allows (2^22).
+    let dead = 2_000_000_000u32;
+    for what in ["tmp", "old"] {
+        let w = base.join(format!(".report.{what}-{dead}"));
+        std::fs::create_dir_all(&w).unwrap();
+        std::fs::write(w.join("x"), "partial").unwrap();
+    }
+    let o = pumpgrind()
+        .args(["report", "--out", b.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_same_tree(a, &b);
+    // The text summary counts the files on disk.
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(&format!("({} files:", files(&b).len())),
+        "{text}"
+    );
+    assert_eq!(leftovers(&base, "."), Vec::<String>::new());
 }
 
 #[test]
@@ -121,12 +227,6 @@ fn refuses_a_folder_that_is_not_a_report() {
         .assert()
         .success();
     assert!(out.join("report.html").exists() && !out.join("notes.txt").exists());
-    // A missing parent: exit 2 and nothing written.
-    let o = pumpgrind()
-        .args(["report", "--out", "/nonexistent/dir/report"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
     // Bad parameters: exit 2 and the previous report is left as it was.
     let before = std::fs::read(out.join("report.md")).unwrap();
     let bad = base.join("bad.json");
@@ -143,15 +243,382 @@ fn refuses_a_folder_that_is_not_a_report() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read(out.join("report.md")).unwrap(), before);
-    let leftovers: Vec<_> = std::fs::read_dir(&base)
+    assert_eq!(leftovers(&base, "."), Vec::<String>::new());
+}
+
+/// Regression: `report --out .` left `.report.tmp-PID` (≈ 15 MB) behind after the work; the
+/// current folder, its ancestors, `/`, unwritable places and files are refused before any
+/// work (the output is checked before the parameters file is even read), leaving nothing.
+#[test]
+fn out_refusals_come_before_any_work_and_leave_nothing() {
+    let base = scratch("out");
+    let cwd = base.join("a/b");
+    std::fs::create_dir_all(&cwd).unwrap();
+    std::fs::write(base.join("file"), "x").unwrap();
+    let ro = base.join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    use std::os::unix::fs::PermissionsExt as _;
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    // Root writes into a read-only folder anyway; test it only where the mode holds.
+    let ro_holds = std::fs::write(ro.join("probe"), "").is_err();
+    let mut cases = vec![
+        (".".to_string(), "current folder"),
+        ("./".to_string(), "current folder"),
+        ("..".to_string(), "current folder"),
+        (base.join("a").display().to_string(), "current folder"),
+        ("../b".to_string(), "current folder"),
+        ("/".to_string(), "root folder"),
+        ("/proc/rep".to_string(), "cannot create"),
+        ("/nonexistent/dir/report".to_string(), "does not exist"),
+        (base.join("file").display().to_string(), "not a folder"),
+    ];
+    if ro_holds {
+        cases.push((ro.join("rep").display().to_string(), "cannot create"));
+    }
+    for (out, why) in &cases {
+        let o = pumpgrind()
+            .current_dir(&cwd)
+            .args([
+                "report",
+                "--out",
+                out,
+                "--params",
+                "/nonexistent/params.json",
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--out {out}: {err}");
+        assert!(
+            err.lines().count() == 1 && err.contains(&format!("--out {out}:")) && err.contains(why),
+            "--out {out}: {err}"
+        );
+        assert!(!err.contains(".tmp-"), "names the working folder: {err}");
+    }
+    for d in [&base, &base.join("a"), &cwd] {
+        assert_eq!(leftovers(d, "."), Vec::<String>::new(), "{}", d.display());
+    }
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+/// SIGTERM and SIGINT in the middle of a run: the working folder is removed and the exit code
+/// is 128 + the signal (143, 130); no report appears.
+#[test]
+fn signal_mid_run_removes_the_working_folder_and_exits_128_plus_signal() {
+    for (sig, code) in [("TERM", 143), ("INT", 130)] {
+        let base = scratch(&format!("signal-{sig}"));
+        let out = base.join("rep");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pumpgrind"))
+            .args(["report", "--out", out.to_str().unwrap()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let tmp = base.join(format!(".rep.tmp-{}", child.id()));
+        // The working folder exists from the start of the run (it proves the parent
+        // writable), long before the report is done.
+        let mut seen = false;
+        for _ in 0..20_000 {
+            if tmp.exists() {
+                seen = true;
+                break;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(500));
+        }
+        assert!(seen, "the working folder never appeared");
+        let killed = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "SIG{sig}: {status:?}");
+        assert_eq!(leftovers(&base, "."), Vec::<String>::new(), "SIG{sig}");
+        assert!(!out.exists());
+    }
+}
+
+/// Regression: a params file listing a bore (or a stroke) twice duplicated every cylinder
+/// built from it, so the report simulated and plotted each series twice.
+#[test]
+fn a_bore_or_stroke_listed_twice_builds_each_cylinder_once() {
+    let base = scratch("dup");
+    let dup = base.join("dup.json");
+    std::fs::write(
+        &dup,
+        r#"{"cylinders": {"bores": [{"bore_mm": 50, "rod_mm": 20}, {"bore_mm": 32, "rod_mm": 12}, {"bore_mm": 50, "rod_mm": 20}],
+            "strokes_mm": [100, 80, 100.0]}}"#,
+    )
+    .unwrap();
+    let o = pumpgrind()
+        .args(["tf", "--all", "--json", "--params", dup.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let list = v["cylinders"].as_array().expect("a list of cylinders");
+    assert_eq!(list.len(), 4, "2 bores × 2 strokes: {text}");
+    // Two rods for one bore cannot both be Table 2's: refused.
+    std::fs::write(
+        &dup,
+        r#"{"cylinders": {"bores": [{"bore_mm": 50, "rod_mm": 20}, {"bore_mm": 50, "rod_mm": 16}], "strokes_mm": [100]}}"#,
+    )
+    .unwrap();
+    let o = pumpgrind()
+        .args(["tf", "--all", "--params", dup.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rod"));
+}
+
+/// The rows of the Markdown table whose header starts with `head`.
+fn md_table(md: &str, head: &str) -> Vec<Vec<String>> {
+    let mut lines = md.lines().skip_while(|l| !l.starts_with(head));
+    assert!(lines.next().is_some(), "no table {head}");
+    lines
+        .skip(1)
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            l.trim_matches('|')
+                .split(" | ")
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect()
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let o = pumpgrind().args(args).output().unwrap();
+    // `tune --paper` exits 1 when the paper's gains miss a target: the JSON is still complete.
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn num(cell: &str) -> f64 {
+    cell.parse()
+        .unwrap_or_else(|_| panic!("{cell:?} is not a number"))
+}
+
+/// Whether `cell` is `x` printed with `decimals` decimals.
+fn close(cell: &str, x: f64, decimals: i32) -> bool {
+    (num(cell) - x).abs() <= 0.51 * 10f64.powi(-decimals)
+}
+
+/// The gain after `name = ` in a controller cell such as `PI: Kp = 9.075, Ki = 0.3630`.
+fn gain(cell: &str, name: &str) -> f64 {
+    let rest = cell
+        .split(&format!("{name} = "))
+        .nth(1)
+        .unwrap_or_else(|| panic!("{cell:?} has no {name}"));
+    num(rest.split([',', ' ']).next().unwrap())
+}
+
+/// Table 3 in the report holds the numbers `tune --json` (tuned PI) and `tune --paper --json`
+/// (the paper's Table 3 gains) compute for every cylinder.
+#[test]
+fn table3_numbers_match_tune_json() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(&md, "| D | d | L | paper Kp (Table 3)");
+    assert_eq!(rows.len(), 16);
+    let tuned = json_of(&["tune", "--json"]);
+    let paper = json_of(&["tune", "--paper", "--json"]);
+    let find = |v: &Value, d: f64, l: f64, source: Option<&str>| -> Option<Value> {
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| {
+                r["bore_mm"] == d
+                    && r["stroke_mm"] == l
+                    && source.is_none_or(|s| r["paper"]["source"] == s)
+            })
+            .cloned()
+    };
+    let mut paper_rows = 0;
+    for row in &rows {
+        let (d, l) = (num(&row[0]), num(&row[2]));
+        let t = find(&tuned, d, l, None).unwrap_or_else(|| panic!("tune has no D={d} L={l}"));
+        assert_eq!(row[1], format!("{}", t["rod_mm"].as_f64().unwrap()));
+        let si = &t["step_info"];
+        assert!(
+            close(&row[6], si["settling_time"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        assert!(
+            close(&row[7], si["overshoot"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        assert!(
+            close(&row[8], t["margins"]["phase_margin"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        assert!(
+            close(&row[9], t["margins"]["gain_margin_db"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        for (name, key) in [("Kp", "kp"), ("Ki", "ki")] {
+            let want = t["pid"][key].as_f64().unwrap();
+            assert!(
+                (gain(&row[5], name) - want).abs() <= 5e-4 * want.abs(),
+                "{name}: {row:?} vs {want}"
+            );
+        }
+        assert_eq!(row[10] == "met", t["met"] == true, "{row:?}");
+        match find(&paper, d, l, Some("Table 3")) {
+            Some(p) => {
+                paper_rows += 1;
+                assert_eq!(num(&row[3]), p["pid"]["kp"].as_f64().unwrap(), "{row:?}");
+                assert!(
+                    close(
+                        &row[4],
+                        p["step_info"]["settling_time"].as_f64().unwrap(),
+                        4
+                    ),
+                    "{row:?}"
+                );
+            }
+            None => assert_eq!((row[3].as_str(), row[4].as_str()), ("(lost)", "—")),
+        }
+    }
+    assert_eq!(
+        paper_rows, 8,
+        "Table 3 keeps the rows for L = 100 and 80 mm"
+    );
+}
+
+/// Fig. 19's table in the report holds the numbers `disturb --json` computes for the same
+/// scenario (D = 80, L = 100, the paper's force PID).
+#[test]
+fn fig19_numbers_match_disturb_json() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(&md, "| case | average error (%)");
+    let v = json_of(&["disturb", "--bore", "80", "--stroke", "100", "--json"]);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert_eq!(cases.len(), 3);
+    for (row, c) in rows.iter().zip(cases) {
+        let label = c["label"].as_str().unwrap();
+        assert_eq!(
+            label.starts_with("without PID"),
+            row[0].starts_with("without PID"),
+            "{row:?} vs {label}"
+        );
+        assert_eq!(
+            label.ends_with("without disturbance"),
+            row[0].ends_with("without disturbance")
+        );
+        assert!(
+            close(&row[1], c["average_error_pct"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        assert_eq!(num(&row[2]), c["paper_average_error_pct"].as_f64().unwrap());
+        assert!(
+            close(&row[3], c["peak_error_pct"].as_f64().unwrap(), 2),
+            "{row:?}"
+        );
+        let rec: Vec<f64> = c["recovery_times"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let cells: Vec<&str> = row
+            .get(4)
+            .map(|s| s.split(" / ").filter(|s| !s.is_empty()).collect())
+            .unwrap_or_default();
+        assert_eq!(cells.len(), rec.len(), "{row:?}");
+        for (cell, r) in cells.iter().zip(&rec) {
+            assert!(close(cell, *r, 3), "{row:?}");
+        }
+    }
+}
+
+/// The pure-Rust check of the HTML, which always runs: parsed with an HTML5 tokenizer, every
+/// `<img>` is embedded as a data URI whose bytes are figures/STEM.png (the figure's id), and
+/// decode as PNG; its SVG twin parses as XML with the same size; no figure is missing.
+#[test]
+fn html_embeds_every_figure_and_each_image_decodes() {
+    use html5gum::{Token, Tokenizer};
+    let dir = &shared().dir;
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let mut figure_id: Option<String> = None;
+    let mut seen = Vec::new();
+    for token in Tokenizer::new(html.as_str()) {
+        let Ok(Token::StartTag(tag)) = token else {
+            continue;
+        };
+        let name = String::from_utf8_lossy(&tag.name).to_string();
+        let attr = |k: &str| {
+            tag.attributes
+                .get(k.as_bytes())
+                .map(|v| String::from_utf8_lossy(v).to_string())
+        };
+        assert!(
+            !(matches!(name.as_str(), "link" | "iframe" | "object" | "embed")
+                || (name == "script" && attr("src").is_some())),
+            "external resource <{name}>"
+        );
+        if name == "figure" {
+            figure_id = attr("id");
+        }
+        if name != "img" {
+            continue;
+        }
+        let stem = figure_id
+            .take()
+            .expect("every <img> sits in a <figure id=STEM>");
+        let src = attr("src").expect("an <img> has a src");
+        let b64 = src
+            .strip_prefix("data:image/png;base64,")
+            .unwrap_or_else(|| panic!("{stem}: not an embedded PNG: {:.40}", src));
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(b64)
+            .unwrap_or_else(|e| panic!("{stem}: {e}"));
+        let file = std::fs::read(dir.join(format!("figures/{stem}.png"))).unwrap();
+        assert_eq!(bytes.len(), file.len(), "{stem}: size");
+        assert_eq!(bytes, file, "{stem}: bytes");
+        let mut reader = png::Decoder::new(std::io::Cursor::new(&bytes))
+            .read_info()
+            .unwrap_or_else(|e| panic!("{stem}: {e}"));
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let frame = reader
+            .next_frame(&mut buf)
+            .unwrap_or_else(|e| panic!("{stem}: {e}"));
+        assert!(frame.width > 100 && frame.height > 100);
+        assert!(buf.iter().any(|&p| p != buf[0]), "{stem}: a blank image");
+        let svg = std::fs::read_to_string(dir.join(format!("figures/{stem}.svg"))).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{stem}.svg: {e}"));
+        let root = doc.root_element();
+        assert_eq!(root.tag_name().name(), "svg");
+        assert_eq!(
+            root.attribute("width"),
+            Some(frame.width.to_string().as_str())
+        );
+        assert_eq!(
+            root.attribute("height"),
+            Some(frame.height.to_string().as_str())
+        );
+        assert!(root.descendants().filter(|n| n.is_element()).count() > 20);
+        seen.push(stem);
+    }
+    let mut pngs: Vec<String> = std::fs::read_dir(dir.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .filter(|n| n.starts_with('.'))
+        .filter_map(|n| n.strip_suffix(".png").map(str::to_string))
         .collect();
-    assert!(
-        leftovers.is_empty(),
-        "temporary folders left: {leftovers:?}"
-    );
+    pngs.sort();
+    seen.sort();
+    assert!(seen.len() >= 8);
+    assert_eq!(seen, pngs, "every figure appears once in the HTML");
 }
 
 /// Chromium from Debian's package (`.ci/run` installs it).
@@ -162,21 +629,26 @@ fn chromium() -> Option<PathBuf> {
         .find(|p| p.exists())
 }
 
+/// Headless Chromium loads the page and decodes every image. Without Chromium the test says
+/// so and passes, except under CI=true (`.ci/run` installs Chromium): there its absence fails.
 #[test]
 fn html_renders_in_headless_chromium_with_every_image_loaded() {
     let Some(browser) = chromium() else {
-        if std::env::var_os("PUMPGRIND_SKIP_BROWSER").is_some() {
-            return;
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("Chromium not found under CI=true: .ci/run installs Debian's `chromium`");
         }
-        panic!(
-            "Chromium not found (install Debian's `chromium`, as .ci/run does, or set PUMPGRIND_SKIP_BROWSER=1)"
-        );
+        let line = "SKIPPED html_renders_in_headless_chromium_with_every_image_loaded: Chromium not found (/usr/bin/chromium); install Debian's `chromium` to run it (the pure-Rust HTML check ran)";
+        // libtest captures `eprintln!` of a passing test; the handle itself is not captured,
+        // so the line shows in the normal `cargo test` output.
+        eprintln!("{line}");
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "{line}");
+        return;
     };
+    let dir = &shared().dir;
     let base = scratch("browser");
-    let out = base.join("report");
-    report(&out);
     // A copy of the page with a probe that records how many images decoded.
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     let probe = "<script>addEventListener('load',()=>{const i=[...document.images];\
         document.body.setAttribute('data-images',i.filter(x=>x.complete&&x.naturalWidth>0).length+'/'+i.length)})</script></body>";
     let page = base.join("probe.html");

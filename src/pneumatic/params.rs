@@ -284,10 +284,27 @@ impl ParamSet {
             if b.is_empty() {
                 return Err(invalid("bores", "[]", "must list at least one bore"));
             }
-            for br in &b {
+            // A bore listed twice would build every cylinder of it twice: keep it once, and
+            // refuse two rods for one bore (rod_for_bore could not choose).
+            let mut unique: Vec<BoreRod> = Vec::with_capacity(b.len());
+            for br in b {
                 crate::pneumatic::Cylinder::from_mm(br.bore_mm, br.rod_mm, 1.0)?;
+                match unique.iter().find(|u| same_mm(u.bore_mm, br.bore_mm)) {
+                    Some(u) if same_mm(u.rod_mm, br.rod_mm) => {}
+                    Some(u) => {
+                        return Err(invalid(
+                            "bores",
+                            format!(
+                                "bore_mm = {} twice, with rod_mm = {} and {}",
+                                br.bore_mm, u.rod_mm, br.rod_mm
+                            ),
+                            "one rod per bore",
+                        ));
+                    }
+                    None => unique.push(br),
+                }
             }
-            self.bores = b;
+            self.bores = unique;
         }
         if let Some(s) = strokes_mm {
             if s.is_empty() {
@@ -298,7 +315,13 @@ impl ParamSet {
                     return Err(invalid("stroke_mm", l, &Accepted::Positive.describe()));
                 }
             }
-            self.strokes_mm = s;
+            let mut unique: Vec<f64> = Vec::with_capacity(s.len());
+            for l in s {
+                if !unique.iter().any(|&u| same_mm(u, l)) {
+                    unique.push(l);
+                }
+            }
+            self.strokes_mm = unique;
         }
         self.cylinders_origin = origin;
         Ok(())
@@ -443,6 +466,11 @@ fn unknown_key(key: &str) -> Error {
         key: key.into(),
         suggestion: ParamSet::suggest(key),
     }
+}
+
+/// Two lengths in mm that name the same size (as [`ParamSet::rod_for_bore`] compares).
+fn same_mm(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
 fn invalid(name: &str, value: impl std::fmt::Display, accepted: &str) -> Error {

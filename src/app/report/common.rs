@@ -4,9 +4,12 @@
 use pumpgrind::Tf;
 use pumpgrind::control::Pid;
 use pumpgrind::sim::ss::DisturbanceAt;
-use pumpgrind::sim::{StepOptions, StepResponse, step_response, unity_loop};
+use pumpgrind::sim::stepinfo::StepInfo;
+use pumpgrind::sim::{StepOptions, step_response, unity_loop};
 
-use crate::app::plot::{Figure, Panel, Series, VLine, decimate};
+#[cfg(test)]
+use crate::app::plot::decimate;
+use crate::app::plot::{Figure, Panel, Series, VLine};
 
 pub(super) fn f4(x: f64) -> String {
     if x.is_infinite() {
@@ -40,24 +43,94 @@ pub(super) fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
     o
 }
 
-/// The step response of C·G under unity feedback (C = 1 without a controller).
-pub(super) fn closed(g: &Tf, c: Option<&Pid>, opts: &StepOptions) -> anyhow::Result<StepResponse> {
-    let c_tf = c.map(Pid::tf).transpose()?;
-    let lp = unity_loop(g, c_tf.as_ref(), DisturbanceAt::Output)?;
-    Ok(step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?)
+/// What the report keeps of a step response: its metrics and the points it plots, never the
+/// full-length trajectory (which is dropped as soon as it has been reduced), so the report's
+/// memory grows with the plotted points only.
+pub(super) struct Plotted {
+    pub info: StepInfo,
+    x: Vec<f64>,
+    y: Vec<f64>,
 }
 
-pub(super) fn series_of(r: &StepResponse, label: String, until: Option<f64>) -> Series {
+/// The step response of C·G under unity feedback (C = 1 without a controller), plotted up to
+/// `until(metrics)` (the whole horizon for `None`).
+pub(super) fn closed(
+    g: &Tf,
+    c: Option<&Pid>,
+    opts: &StepOptions,
+    until: &(dyn Fn(&StepInfo) -> Option<f64> + Sync),
+) -> anyhow::Result<Plotted> {
+    let c_tf = c.map(Pid::tf).transpose()?;
+    let lp = unity_loop(g, c_tf.as_ref(), DisturbanceAt::Output)?;
+    let r = step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?;
     let tr = &r.trajectory;
-    let t = tr.times();
-    let end = until.map_or(t.len(), |u| {
-        t.partition_point(|&x| x <= u).max(2).min(t.len())
+    let n = tr.grid.samples;
+    let end = until(&r.info).map_or(n, |u| {
+        // The first sample after `u` (samples are in time order).
+        let (mut lo, mut hi) = (0, n);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if tr.time(mid) <= u {
+                lo = mid + 1
+            } else {
+                hi = mid
+            }
+        }
+        lo.max(2).min(n)
     });
-    let (x, y) = decimate(&t[..end], &tr.y[0][..end], 1200);
+    let (x, y) = decimate_by(&|k| tr.time(k), &tr.y[0][..end], 1200);
+    Ok(Plotted { info: r.info, x, y })
+}
+
+/// [`decimate`] with the abscissa computed per sample, so the full-length time vector is never
+/// built (the same points as `decimate(&times, y, max_points)`).
+fn decimate_by(x: &dyn Fn(usize) -> f64, y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = y.len();
+    let bucket = (n / (max_points / 2).max(1)).max(1);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for start in (0..n).step_by(bucket) {
+        let stop = (start + bucket).min(n);
+        let (mut lo, mut hi) = (start, start);
+        for k in start..stop {
+            if y[k] < y[lo] {
+                lo = k;
+            }
+            if y[k] > y[hi] {
+                hi = k;
+            }
+        }
+        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
+            if xs.last() != Some(&x(k)) {
+                xs.push(x(k));
+                ys.push(y[k]);
+            }
+        }
+    }
+    (xs, ys)
+}
+
+#[cfg(test)]
+mod tests {
+    /// The report's reduction plots exactly the points of the shared decimation.
+    #[test]
+    fn decimate_by_matches_decimate() {
+        for n in [0usize, 1, 2, 7, 1199, 1200, 1201, 5000, 123_457] {
+            let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
+            let y: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1013) as f64).collect();
+            assert_eq!(
+                super::decimate_by(&|k| k as f64 * 0.37, &y, 1200),
+                super::decimate(&t, &y, 1200),
+                "n = {n}"
+            );
+        }
+    }
+}
+
+pub(super) fn series_of(p: &Plotted, label: String) -> Series {
     Series {
         label,
-        x,
-        y,
+        x: p.x.clone(),
+        y: p.y.clone(),
         dashed: false,
     }
 }

@@ -9,6 +9,7 @@ mod sections;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
+use anyhow::Context as _;
 use rayon::prelude::*;
 use serde_json::json;
 
@@ -73,20 +74,28 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
             b.inc(1);
         }
     };
-    let report = sections::build(&set, &params, v, target, &tick)?;
-
-    // Render every figure (in parallel), then write the folder.
-    let rendered: Vec<(String, Vec<u8>, Vec<u8>)> = report
-        .figures
-        .par_iter()
-        .map(|(stem, fig)| -> anyhow::Result<_> {
-            Ok((
-                stem.clone(),
-                render(fig, Format::Png)?,
-                render(fig, Format::Svg)?,
-            ))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    // At most two simulations (or bitmaps) in flight: each full-length trajectory is tens of
+    // MB while it lives, so the peak memory must not grow with the number of cores.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .context("cannot start the report's worker threads")?;
+    let (report, rendered) = pool.install(|| -> anyhow::Result<_> {
+        let report = sections::build(&set, &params, v, target, &tick)?;
+        // Render every figure (in parallel), then write the folder.
+        let rendered: Vec<(String, Vec<u8>, Vec<u8>)> = report
+            .figures
+            .par_iter()
+            .map(|(stem, fig)| -> anyhow::Result<_> {
+                Ok((
+                    stem.clone(),
+                    render(fig, Format::Png)?,
+                    render(fig, Format::Svg)?,
+                ))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        Ok((report, rendered))
+    })?;
     tick();
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",

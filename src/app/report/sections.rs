@@ -6,14 +6,15 @@ use pumpgrind::freq;
 use pumpgrind::paper;
 use pumpgrind::pneumatic::loops::{self, Loop};
 use pumpgrind::pneumatic::params::Origin;
-use pumpgrind::sim::{StepOptions, StepResponse};
+use pumpgrind::sim::StepOptions;
+use pumpgrind::sim::stepinfo::StepInfo;
 use pumpgrind::stability::analyze;
 use pumpgrind::tune::{StopReason, Target, tune};
 use pumpgrind::{Cylinder, ParamSet, Params, Plant, Variant, pneumatic};
 use rayon::prelude::*;
 
 use super::Report;
-use super::common::{Y_FORCE, Y_POS, closed, csv, f4, figure, opt4, panel, series_of};
+use super::common::{Plotted, Y_FORCE, Y_POS, closed, csv, f4, figure, opt4, panel, series_of};
 use crate::app::fmt::{mm, pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
@@ -207,16 +208,18 @@ pub fn build(
     // 4. Responses without PID (Fig. 7–10).
     r.h(1, "Step responses without PID (Fig. 7–10)");
     let opts = StepOptions::default();
-    let pos: Vec<StepResponse> = cyls
+    // Plotted up to twice the settling time.
+    let twice_ts = |i: &StepInfo| Some(2.0 * i.settling_time.unwrap_or(1.0));
+    let pos: Vec<Plotted> = cyls
         .par_iter()
-        .map(|c| closed(&c.plant.position.tf, None, &opts))
+        .map(|c| closed(&c.plant.position.tf, None, &opts, &twice_ts))
         .collect::<anyhow::Result<_>>()?;
-    let frc: Vec<StepResponse> = cyls
+    let frc: Vec<Plotted> = cyls
         .par_iter()
-        .map(|c| closed(&c.plant.force.tf, None, &opts))
+        .map(|c| closed(&c.plant.force.tf, None, &opts, &twice_ts))
         .collect::<anyhow::Result<_>>()?;
     // The paper's layout: one panel per bore (its strokes), then one per stroke (its bores).
-    let by_layout = |resps: &[StepResponse], y_label: &str, until: f64| -> Vec<Panel> {
+    let by_layout = |resps: &[Plotted], y_label: &str| -> Vec<Panel> {
         let group = |title: String, keep: &dyn Fn(&Cyl) -> bool, name: &dyn Fn(&Cyl) -> String| {
             let series = cyls
                 .iter()
@@ -226,7 +229,6 @@ pub fn build(
                     series_of(
                         s,
                         format!("{} (t_s = {})", name(c), opt4(s.info.settling_time)),
-                        Some(until * s.info.settling_time.unwrap_or(1.0)),
                     )
                 })
                 .collect();
@@ -250,12 +252,12 @@ pub fn build(
     r.figure(
         "fig07_08_position",
         "Fig. 7–8: unity-feedback position loops; top row one panel per bore (its strokes), bottom row one per stroke (its bores). t_s: 2 % settling time, s.",
-        figure("Position step responses without PID (Fig. 7–8)".into(), by_layout(&pos, Y_POS, 2.0), bores.len().max(1)),
+        figure("Position step responses without PID (Fig. 7–8)".into(), by_layout(&pos, Y_POS), bores.len().max(1)),
     );
     r.figure(
         "fig09_10_force",
         "Fig. 9–10: unity-feedback force loops. F/U is an integrator (erratum 9), so every loop is first order and settles in about 0.1 ms; the paper's ≈0.3 s transients with impact and oscillation cannot come from this transfer function.",
-        figure("Force step responses without PID (Fig. 9–10)".into(), by_layout(&frc, Y_FORCE, 2.0), bores.len().max(1)),
+        figure("Force step responses without PID (Fig. 9–10)".into(), by_layout(&frc, Y_FORCE), bores.len().max(1)),
     );
     let rows: Vec<Vec<String>> = cyls
         .iter()
@@ -298,16 +300,26 @@ pub fn build(
     let fig13_kp = |d: f64| paper::FIG13.iter().find(|f| f.0 == d).map_or(1.0, |f| f.1);
     let table3_kp = paper::table3_kp;
     let paper_pid = paper::position_pid;
-    let fig13: Vec<StepResponse> = cyls
+    // Plotted up to twice the settling time, and at least twice the target.
+    let pid_until =
+        |i: &StepInfo| Some(2.0 * i.settling_time.unwrap_or(target_settle).max(target_settle));
+    let fig13: Vec<Plotted> = cyls
         .par_iter()
-        .map(|c| closed(&c.plant.position.tf, Some(&paper_pid(fig13_kp(c.d))), &opts))
+        .map(|c| {
+            closed(
+                &c.plant.position.tf,
+                Some(&paper_pid(fig13_kp(c.d))),
+                &opts,
+                &pid_until,
+            )
+        })
         .collect::<anyhow::Result<_>>()?;
-    let tuned_resp: Vec<StepResponse> = cyls
+    let tuned_resp: Vec<Plotted> = cyls
         .par_iter()
         .zip(&tuned_pos)
-        .map(|(c, t)| closed(&c.plant.position.tf, Some(&t.best.pid), &opts))
+        .map(|(c, t)| closed(&c.plant.position.tf, Some(&t.best.pid), &opts, &pid_until))
         .collect::<anyhow::Result<_>>()?;
-    let per_bore = |resps: &[StepResponse],
+    let per_bore = |resps: &[Plotted],
                     y_label: &str,
                     label: &dyn Fn(&Cyl) -> String,
                     vl: Option<f64>|
@@ -323,13 +335,6 @@ pub fn build(
                         series_of(
                             s,
                             format!("{} (t_s = {})", label(c), opt4(s.info.settling_time)),
-                            Some(
-                                2.0 * s
-                                    .info
-                                    .settling_time
-                                    .unwrap_or(target_settle)
-                                    .max(target_settle),
-                            ),
                         )
                     })
                     .collect();
@@ -360,9 +365,11 @@ pub fn build(
             Ok(match table3_kp(c.d, c.l) {
                 Some(kp) => Some((
                     kp,
-                    closed(&c.plant.position.tf, Some(&paper_pid(kp)), &opts)?
-                        .info
-                        .settling_time,
+                    closed(&c.plant.position.tf, Some(&paper_pid(kp)), &opts, &|_| {
+                        Some(0.0)
+                    })?
+                    .info
+                    .settling_time,
                 )),
                 None => None,
             })
@@ -406,9 +413,9 @@ pub fn build(
     // 6. Force PID (Fig. 16–17).
     r.h(1, "Force PID (Fig. 16–17)");
     let paper_force = |c: &Cyl| paper::force_pid(c.d, c.l);
-    let force_paper: Vec<StepResponse> = cyls
+    let force_paper: Vec<Plotted> = cyls
         .par_iter()
-        .map(|c| closed(&c.plant.force.tf, Some(&paper_force(c)), &opts))
+        .map(|c| closed(&c.plant.force.tf, Some(&paper_force(c)), &opts, &pid_until))
         .collect::<anyhow::Result<_>>()?;
     let tuned_force: Vec<_> = cyls
         .par_iter()
@@ -508,35 +515,32 @@ pub fn build(
         let c = &cyls[i];
         let g = &c.plant.force.tf;
         let scen = Scenario::default();
-        let cases = [
-            (
-                "without PID, with disturbance",
-                simulate_scenario(g, None, &scen, true)?,
-                paper::FIG19_AVERAGE_ERROR[0],
-            ),
-            (
-                "with PID, with disturbance",
-                simulate_scenario(g, Some(&paper_force(c)), &scen, true)?,
-                paper::FIG19_AVERAGE_ERROR[1],
-            ),
-            (
-                "with PID, without disturbance",
-                simulate_scenario(g, Some(&paper_force(c)), &scen, false)?,
-                paper::FIG19_AVERAGE_ERROR[2],
-            ),
+        let pid = paper_force(c);
+        let specs = [
+            ("without PID, with disturbance", None, true),
+            ("with PID, with disturbance", Some(&pid), true),
+            ("with PID, without disturbance", Some(&pid), false),
         ];
-        let series = cases
-            .iter()
-            .map(|(l, o, _)| {
-                let (x, y) = decimate(&o.t, &o.y, 8000);
-                Series {
-                    label: (*l).into(),
-                    x,
-                    y,
-                    dashed: false,
-                }
-            })
-            .collect();
+        // Each outcome is reduced to its plotted points and metrics at once.
+        let mut series = Vec::new();
+        let mut cases = Vec::new();
+        for ((l, ctrl, disturbed), paper) in specs.into_iter().zip(paper::FIG19_AVERAGE_ERROR) {
+            let o = simulate_scenario(g, ctrl, &scen, disturbed)?;
+            let (x, y) = decimate(&o.t, &o.y, 8000);
+            series.push(Series {
+                label: l.into(),
+                x,
+                y,
+                dashed: false,
+            });
+            cases.push((
+                l,
+                o.average_error_pct,
+                o.peak_error_pct,
+                o.recovery_times,
+                paper,
+            ));
+        }
         r.figure(
             "fig19_disturbance",
             "Fig. 19: D = 80 / d = 25 / L = 100 force loop, unit setpoint, pulses of amplitude 1 every 20 s, width 5 % of the period, from 100 s, at the plant output; the paper's force PID.",
@@ -548,17 +552,16 @@ pub fn build(
                 panel_height: 460,
             },
         );
-        for (l, o, paper) in &cases {
-            let rec: Vec<String> = o
-                .recovery_times
+        for (l, average, peak, recovery, paper) in &cases {
+            let rec: Vec<String> = recovery
                 .iter()
                 .map(|x| x.map_or("—".into(), |v| format!("{v:.3}")))
                 .collect();
             dist_rows.push(vec![
                 (*l).to_string(),
-                format!("{:.4}", o.average_error_pct),
+                format!("{average:.4}"),
                 format!("{paper}"),
-                format!("{:.2}", o.peak_error_pct),
+                format!("{peak:.2}"),
                 rec.join(" / "),
             ]);
         }
@@ -663,9 +666,8 @@ pub fn build(
 
     // 10. Paper vs pumpgrind.
     r.h(1, "Paper vs pumpgrind");
-    let ts_of = |resps: &[StepResponse], d: f64, l: f64| {
-        pick(d, l).and_then(|i| resps[i].info.settling_time)
-    };
+    let ts_of =
+        |resps: &[Plotted], d: f64, l: f64| pick(d, l).and_then(|i| resps[i].info.settling_time);
     let mut rows = Vec::new();
     for (d, paper) in paper::POSITION_WITHOUT_PID {
         let ours = ts_of(&pos, d, 100.0);
