@@ -109,23 +109,6 @@ fn decimate_by(x: &dyn Fn(usize) -> f64, y: &[f64], max_points: usize) -> (Vec<f
     (xs, ys)
 }
 
-#[cfg(test)]
-mod tests {
-    /// The report's reduction plots exactly the points of the shared decimation.
-    #[test]
-    fn decimate_by_matches_decimate() {
-        for n in [0usize, 1, 2, 7, 1199, 1200, 1201, 5000, 123_457] {
-            let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
-            let y: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1013) as f64).collect();
-            assert_eq!(
-                super::decimate_by(&|k| k as f64 * 0.37, &y, 1200),
-                super::decimate(&t, &y, 1200),
-                "n = {n}"
-            );
-        }
-    }
-}
-
 pub(super) fn series_of(p: &Plotted, label: String) -> Series {
     Series {
         label,
@@ -166,3 +149,20 @@ pub(super) fn figure(title: String, panels: Vec<Panel>, columns: usize) -> Figur
 
 pub(super) const Y_POS: &str = "displacement y (m per m of reference)";
 pub(super) const Y_FORCE: &str = "force F (N per N of setpoint)";
+
+#[cfg(test)]
+mod tests {
+    /// The report's reduction plots exactly the points of the shared decimation.
+    #[test]
+    fn decimate_by_matches_decimate() {
+        for n in [0usize, 1, 2, 7, 1199, 1200, 1201, 5000, 123_457] {
+            let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
+            let y: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1013) as f64).collect();
+            assert_eq!(
+                super::decimate_by(&|k| k as f64 * 0.37, &y, 1200),
+                super::decimate(&t, &y, 1200),
+                "n = {n}"
+            );
+        }
+    }
+}
