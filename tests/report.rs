@@ -261,6 +261,7 @@ fn out_refusals_come_before_any_work_and_leave_nothing() {
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
     // Root writes into a read-only folder anyway; test it only where the mode holds.
     let ro_holds = std::fs::write(ro.join("probe"), "").is_err();
+    let _ = std::fs::remove_file(ro.join("probe"));
     let mut cases = vec![
         (".".to_string(), "current folder"),
         ("./".to_string(), "current folder"),

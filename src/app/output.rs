@@ -83,12 +83,18 @@ impl OutputTarget {
     /// A plot target: `.svg` or `.png` by the extension, or `-` for SVG on stdout (PNG is
     /// binary and is only written to a file).
     pub fn plot(flag: &'static str, path: &Path) -> Result<Self, InputError> {
+        // What is at the path first (a FIFO named `fifo` is refused as a FIFO), then the format.
+        let mut t = Self::parse(flag, path)?;
         let format = if path.as_os_str() == "-" {
             Format::Svg
         } else {
-            Format::from_path(path).map_err(|e| InputError(format!("{flag}: {e}")))?
+            Format::from_path(path).map_err(|_| {
+                InputError(format!(
+                    "{flag} {}: the extension tells the image format: use .svg or .png (or - for SVG on stdout)",
+                    path.display()
+                ))
+            })?
         };
-        let mut t = Self::parse(flag, path)?;
         t.format = Some(format);
         Ok(t)
     }
