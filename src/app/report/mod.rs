@@ -10,7 +10,6 @@ use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use rayon::prelude::*;
 use serde_json::json;
 
 use super::cli::ReportArgs;
@@ -74,63 +73,51 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
             b.inc(1);
         }
     };
-    // At most two simulations (or bitmaps) in flight: each full-length trajectory is tens of
-    // MB while it lives, so the peak memory must not grow with the number of cores.
+    // One simulation in flight: a full-length trajectory is tens of MB while it lives (the
+    // report keeps only its plotted points), so the peak must not grow with the cores.
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .context("cannot start the report's worker threads")?;
-    let (report, rendered) = pool.install(|| -> anyhow::Result<_> {
-        let report = sections::build(&set, &params, v, target, &tick)?;
-        // Render every figure (in parallel), then write the folder.
-        let rendered: Vec<(String, Vec<u8>, Vec<u8>)> = report
-            .figures
-            .par_iter()
-            .map(|(stem, fig)| -> anyhow::Result<_> {
-                Ok((
-                    stem.clone(),
-                    render(fig, Format::Png)?,
-                    render(fig, Format::Svg)?,
-                ))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        Ok((report, rendered))
-    })?;
-    tick();
+    let report = pool.install(|| sections::build(&set, &params, v, target, &tick))?;
+
+    // Each file goes into the working folder as soon as it exists, so only the plotted points
+    // (and the PNGs the HTML embeds) stay in memory.
+    let mut files = Files::new(&out);
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",
         v.name()
     );
-    let md = doc::markdown(&title, &report.blocks);
-    let png_of = |stem: &str| {
-        rendered
-            .iter()
-            .find(|(s, _, _)| s == stem)
-            .map(|(_, p, _)| p.clone())
-    };
-    let html = doc::html(&title, &report.blocks, &png_of);
-
-    // Every file of the folder, each path once.
-    let mut files = Files::default();
-    files.put("report.md", md.into_bytes())?;
-    files.put("report.html", html.into_bytes())?;
-    let n_figures = rendered.len();
-    for (stem, png, svg) in rendered {
-        files.put(&format!("figures/{stem}.png"), png)?;
-        files.put(&format!("figures/{stem}.svg"), svg)?;
-    }
-    for (name, content) in &report.data {
-        files.put(&format!("data/{name}"), content.clone().into_bytes())?;
-    }
-    // The data behind every figure, as plotted: one row per point.
+    files.put(
+        "report.md",
+        doc::markdown(&title, &report.blocks).as_bytes(),
+    )?;
+    let mut pngs: Vec<(String, Vec<u8>)> = Vec::new();
     for (stem, fig) in &report.figures {
-        files.put(&format!("data/{stem}.csv"), figure_csv(fig).into_bytes())?;
+        let png = render(fig, Format::Png)?;
+        files.put(&format!("figures/{stem}.png"), &png)?;
+        files.put(&format!("figures/{stem}.svg"), &render(fig, Format::Svg)?)?;
+        // The data behind every figure, as plotted: one row per point.
+        files.put(&format!("data/{stem}.csv"), figure_csv(fig).as_bytes())?;
+        pngs.push((stem.clone(), png));
+    }
+    tick();
+    let png_of = |stem: &str| pngs.iter().find(|(s, _)| s == stem).map(|(_, p)| p.clone());
+    files.put(
+        "report.html",
+        doc::html(&title, &report.blocks, &png_of).as_bytes(),
+    )?;
+    drop(pngs);
+    for (name, content) in &report.data {
+        files.put(&format!("data/{name}"), content.as_bytes())?;
     }
     files.put(
         MARKER,
-        b"pumpgrind report folder: replaced whole by `pumpgrind report`\n".to_vec(),
+        b"pumpgrind report folder: replaced whole by `pumpgrind report`\n",
     )?;
-    let names = out.commit(&files)?;
+    let n_figures = report.figures.len();
+    let names = files.names;
+    out.commit()?;
     tick();
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -151,17 +138,36 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     ))
 }
 
-/// The report's files by relative path; a path given twice is an internal error, so no file
-/// is ever written over another.
-#[derive(Default)]
-struct Files(Vec<(String, Vec<u8>)>);
+/// The report's files, written into the working folder one by one; a path given twice is an
+/// internal error, so no file is ever written over another.
+struct Files {
+    dir: PathBuf,
+    user: PathBuf,
+    names: Vec<String>,
+}
 
 impl Files {
-    fn put(&mut self, rel: &str, bytes: Vec<u8>) -> anyhow::Result<()> {
-        if self.0.iter().any(|(r, _)| r == rel) {
+    fn new(out: &OutFolder) -> Self {
+        Files {
+            dir: out.tmp.path().to_path_buf(),
+            user: out.user.clone(),
+            names: Vec::new(),
+        }
+    }
+
+    fn put(&mut self, rel: &str, bytes: &[u8]) -> anyhow::Result<()> {
+        if self.names.iter().any(|r| r == rel) {
             anyhow::bail!("internal error: the report names {rel} twice");
         }
-        self.0.push((rel.to_string(), bytes));
+        let say = |what: String| InputError(format!("--out {}: {what}", self.user.display()));
+        let p = self.dir.join(rel);
+        // Under the lock: the signal handler removes the folder only between two files.
+        let _lock = output::critical();
+        if let Some(dir) = p.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| say(format!("cannot create {rel}: {e}")))?;
+        }
+        std::fs::write(&p, bytes).map_err(|e| say(format!("cannot write {rel}: {e}")))?;
+        self.names.push(rel.to_string());
         Ok(())
     }
 }
@@ -263,23 +269,12 @@ impl OutFolder {
         })
     }
 
-    /// Write every file into the working folder, then move it into place, replacing a
-    /// previous report only now that the new one is complete. Returns the paths written.
-    fn commit(self, files: &Files) -> anyhow::Result<Vec<String>> {
-        let say = |what: String| InputError(format!("--out {}: {what}", self.user.display()));
-        {
-            let _lock = output::critical();
-            for (rel, bytes) in &files.0 {
-                let p = self.tmp.path().join(rel);
-                if let Some(dir) = p.parent() {
-                    std::fs::create_dir_all(dir)
-                        .map_err(|e| say(format!("cannot create {rel}: {e}")))?;
-                }
-                std::fs::write(&p, bytes).map_err(|e| say(format!("cannot write {rel}: {e}")))?;
-            }
-            replace_dir(self.tmp.path(), &self.real).map_err(say)?;
-        }
-        Ok(files.0.iter().map(|(r, _)| r.clone()).collect())
+    /// Move the complete working folder into place, replacing a previous report only now.
+    fn commit(self) -> anyhow::Result<()> {
+        let _lock = output::critical();
+        replace_dir(self.tmp.path(), &self.real)
+            .map_err(|e| InputError(format!("--out {}: {e}", self.user.display())))?;
+        Ok(())
     }
 }
 
