@@ -72,6 +72,7 @@ impl OutputTarget {
         let real = resolve(path).map_err(say)?;
         let dir = parent_of(&real);
         probe_dir(&dir).map_err(say)?;
+        remove_stale_temps(&real);
         Ok(OutputTarget {
             flag,
             user,
@@ -242,13 +243,47 @@ fn resolve(path: &Path) -> Result<PathBuf, String> {
     }
 }
 
-/// The temporary name beside `target`.
-fn temp_beside(target: &Path) -> PathBuf {
+/// The temporary name beside `target` for process `pid`.
+fn temp_name(target: &Path, pid: u32) -> PathBuf {
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_else(|| "output".into());
-    parent_of(target).join(format!(".{name}.{}.tmp", std::process::id()))
+    parent_of(target).join(format!(".{name}.{pid}.tmp"))
+}
+
+/// The temporary name beside `target`.
+fn temp_beside(target: &Path) -> PathBuf {
+    temp_name(target, std::process::id())
+}
+
+/// Whether process `pid` is alive (Linux: /proc; elsewhere it is assumed alive, so nothing
+/// of another process is ever removed).
+pub fn pid_alive(pid: u32) -> bool {
+    !Path::new("/proc/self").exists() || Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Remove the temporary files a crashed run left beside `real` (their process is gone).
+fn remove_stale_temps(real: &Path) {
+    let Some(name) = real.file_name().map(|n| n.to_string_lossy().to_string()) else {
+        return;
+    };
+    let Ok(entries) = std::fs::read_dir(parent_of(real)) else {
+        return;
+    };
+    let prefix = format!(".{name}.");
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().to_string();
+        if let Some(pid) = n.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".tmp"))
+            && let Ok(pid) = pid.parse::<u32>()
+            && pid != std::process::id()
+            && !pid_alive(pid)
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && e.path() == temp_name(real, pid)
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// Check that files can be created in `dir` by creating (and removing) one: permission bits
@@ -446,6 +481,25 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
+    }
+
+    /// A crash during a write left `.NAME.PID.tmp` beside the target: the next run removes it
+    /// (and leaves a live process's alone).
+    #[test]
+    fn a_stale_temp_file_of_a_crashed_run_is_removed() {
+        let d = scratch("stale");
+        let file = d.join("a.csv");
+        let stale = d.join(".a.csv.2000000000.tmp");
+        std::fs::write(&stale, "partial").unwrap();
+        let live = d.join(format!(".a.csv.{}.tmp", std::process::id()));
+        let parent = d.join(".a.csv.1.tmp"); // pid 1 is alive
+        std::fs::write(&parent, "theirs").unwrap();
+        OutputTarget::parse("--csv", &file)
+            .unwrap()
+            .write(b"x")
+            .unwrap();
+        assert!(!stale.exists() && !live.exists() && parent.exists());
+        assert_eq!(std::fs::read(&file).unwrap(), b"x");
     }
 
     #[test]

@@ -191,11 +191,6 @@ fn sibling(real: &Path, what: &str, pid: u32) -> PathBuf {
     output::parent_of(real).join(format!(".{name}.{what}-{pid}"))
 }
 
-/// Whether process `pid` is alive (Linux: /proc; elsewhere assume it is not).
-fn alive(pid: u32) -> bool {
-    Path::new("/proc/self").exists() && Path::new("/proc").join(pid.to_string()).exists()
-}
-
 impl OutFolder {
     /// Refuse an output that cannot be written, the current folder or one of its ancestors,
     /// or an existing folder that is not a report; remove what a crashed run left; create the
@@ -295,7 +290,7 @@ fn clean_stale(real: &Path) {
             if let Some(pid) = n.strip_prefix(&format!(".{name}.{what}-"))
                 && let Ok(pid) = pid.parse::<u32>()
                 && pid != std::process::id()
-                && !alive(pid)
+                && !output::pid_alive(pid)
             {
                 stale.push((e.path(), old));
             }
