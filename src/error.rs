@@ -80,3 +80,48 @@ fn suggestion_text(s: &Option<String>) -> String {
 
 /// Result alias of the core.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// A number as it is echoed to the user, readable at any magnitude: shortest round-trip
+/// digits, positional between 1e-4 and 1e6 (`0.02`, `80`, `186.73`), scientific outside
+/// (`1e308`, `1.5e-10`), `NaN`, `inf`, `-inf`. Never hundreds of digits, never a `-0`.
+/// The app's text output uses the same function, so a value reads the same everywhere.
+pub fn number(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    let x = x + 0.0;
+    let a = x.abs();
+    if a == 0.0 || (1e-4..1e6).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_are_readable_at_any_magnitude() {
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(number(-1e308), "-1e308");
+        assert_eq!(number(1e-10), "1e-10");
+        assert_eq!(number(f64::MIN_POSITIVE / 4.0), "5.562684646268003e-309");
+        assert_eq!(number(80.0), "80");
+        assert_eq!(number(0.02), "0.02");
+        assert_eq!(number(-0.0), "0");
+        assert_eq!(number(999_999.5), "999999.5");
+        assert_eq!(number(1e6), "1e6");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+        // Round trip: the printed text parses back to the same value.
+        for x in [1.2345678901234567e-300, 0.1 + 0.2, 123456.789, 7e21] {
+            assert_eq!(number(x).parse::<f64>().unwrap(), x);
+            assert!(number(x).len() <= 24, "{}", number(x));
+        }
+    }
+}

@@ -28,24 +28,46 @@ pub struct Setpoint {
     pub normal_n: (f64, f64),
 }
 
-fn positive(name: &str, x: f64) -> Result<f64> {
-    if x.is_finite() && x > 0.0 {
+/// Accepted grinding depth f_r, mm: from polishing passes to heavy roughing.
+pub const DEPTH_RANGE_MM: (f64, f64) = (1e-4, 10.0);
+/// Accepted axial feed speed f_av, m/min.
+pub const FEED_RANGE_M_MIN: (f64, f64) = (1e-3, 100.0);
+/// Accepted workpiece speed v_w, m/min.
+pub const SPEED_RANGE_M_MIN: (f64, f64) = (1e-2, 1e4);
+
+fn in_range(name: &str, x: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64> {
+    if x.is_finite() && x >= lo && x <= hi {
         Ok(x)
     } else {
+        let n = crate::error::number;
         Err(Error::InvalidParameter {
             name: name.into(),
-            value: format!("{x}"),
-            accepted: "must be a finite number > 0".into(),
+            value: n(x),
+            accepted: format!(
+                "out of range: must be in [{}, {}] {unit} (the range of Eq. 1's inputs)",
+                n(lo),
+                n(hi)
+            ),
         })
     }
 }
 
-/// F_t = 169·f_r^0.62·f_av^0.44·v_w^0.69, N (Eq. 1).
+/// F_t = 169·f_r^0.62·f_av^0.44·v_w^0.69, N (Eq. 1). Each input must lie in its accepted
+/// range ([`DEPTH_RANGE_MM`], [`FEED_RANGE_M_MIN`], [`SPEED_RANGE_M_MIN`]); inside them
+/// F_t is at most ≈ 3.1e6 N, and the result is checked to be finite all the same.
 pub fn tangential_force(c: &Conditions) -> Result<f64> {
-    let fr = positive("depth_mm", c.depth_mm)?;
-    let fav = positive("feed_m_min", c.feed_m_min)?;
-    let vw = positive("speed_m_min", c.speed_m_min)?;
-    Ok(169.0 * fr.powf(0.62) * fav.powf(0.44) * vw.powf(0.69))
+    let fr = in_range("depth_mm", c.depth_mm, DEPTH_RANGE_MM, "mm")?;
+    let fav = in_range("feed_m_min", c.feed_m_min, FEED_RANGE_M_MIN, "m/min")?;
+    let vw = in_range("speed_m_min", c.speed_m_min, SPEED_RANGE_M_MIN, "m/min")?;
+    let ft = 169.0 * fr.powf(0.62) * fav.powf(0.44) * vw.powf(0.69);
+    if !(ft.is_finite() && ft > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "tangential force F_t".into(),
+            value: crate::error::number(ft),
+            accepted: "Eq. 1 gave no finite positive force for these conditions".into(),
+        });
+    }
+    Ok(ft)
 }
 
 /// The setpoint for one ratio (checked against [`RATIO_RANGE`]) or, with `None`, the range.
@@ -57,7 +79,7 @@ pub fn setpoint(c: &Conditions, ratio: Option<f64>) -> Result<Setpoint> {
         Some(r) => {
             return Err(Error::InvalidParameter {
                 name: "ratio".into(),
-                value: format!("{r}"),
+                value: crate::error::number(r),
                 accepted: format!(
                     "must be in [{}, {}] (the grinding ratio F_n/F_t of §2)",
                     RATIO_RANGE.0, RATIO_RANGE.1
@@ -101,5 +123,35 @@ mod tests {
             })
             .is_err()
         );
+    }
+
+    #[test]
+    fn overflow_is_refused_with_the_range() {
+        let c = Conditions {
+            depth_mm: 1e308,
+            feed_m_min: 1e308,
+            speed_m_min: 1e308,
+        };
+        let e = tangential_force(&c).unwrap_err().to_string();
+        assert!(
+            e.contains("depth_mm") && e.contains("1e308") && e.contains("[0.0001, 10] mm"),
+            "{e}"
+        );
+        // At the top of every range, F_t = 169·10^0.62·100^0.44·10000^0.69 by hand:
+        // 10^0.62 = 4.168694, 100^0.44 = 7.585776, 10^(4·0.69) = 575.4399, so
+        // 169 · 4.168694 · 7.585776 · 575.4399 = 3.07529e6 N, finite.
+        let top = Conditions {
+            depth_mm: DEPTH_RANGE_MM.1,
+            feed_m_min: FEED_RANGE_M_MIN.1,
+            speed_m_min: SPEED_RANGE_M_MIN.1,
+        };
+        let ft = tangential_force(&top).unwrap();
+        assert!((ft / 3.07529e6 - 1.0).abs() < 1e-5, "{ft}");
+        let bottom = Conditions {
+            depth_mm: DEPTH_RANGE_MM.0,
+            feed_m_min: FEED_RANGE_M_MIN.0,
+            speed_m_min: SPEED_RANGE_M_MIN.0,
+        };
+        assert!(tangential_force(&bottom).unwrap() > 0.0);
     }
 }

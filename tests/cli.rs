@@ -20,10 +20,30 @@ fn bad(args: &[&str], needles: &[&str]) {
         assert!(stderr.contains(n), "stderr {stderr:?} lacks {n:?}");
     }
     assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one line per error: {stderr:?}");
+    assert!(stderr.starts_with("error: "), "{stderr:?}");
     assert!(
         out.get_output().stdout.is_empty(),
         "nothing on stdout on error"
     );
+}
+
+/// [`bad`] for a params file: the error starts with the file's name.
+fn bad_file(cmd: &[&str], name: &str, content: &[u8], needles: &[&str]) {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, content).unwrap();
+    let path = p.to_str().unwrap();
+    let mut args = cmd.to_vec();
+    args.extend(["--params", path]);
+    let out = pumpgrind().args(&args).assert().code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        stderr.starts_with(&format!("error: {path}")),
+        "{stderr:?} does not start with the file name"
+    );
+    bad(&args, needles);
 }
 
 fn f(v: &Value) -> f64 {
@@ -47,7 +67,7 @@ fn tf_reference_cylinder_json_contract() {
     let v = run_json(&["tf", "--bore", "80", "--stroke", "100"]);
     assert_eq!(v["variant"], "paper");
     let c = &v["coefficients"];
-    // NOTES.md reference point, 4 significant digits.
+    // The reference point of docs/paper.md (D = 80, d = 25, L = 100 mm), 4 significant digits.
     assert!(close(f(&c["b0"]), 2.1341e-3, 5e-5));
     assert!(close(f(&c["a3"]), 2.8498e-7, 5e-5));
     assert!(close(f(&c["a2"]), 1.1399e-6, 5e-5));
@@ -164,23 +184,23 @@ fn tf_nonstandard_bore_needs_rod() {
 fn tf_bad_geometry() {
     bad(
         &["tf", "--bore", "50", "--rod", "50", "--stroke", "80"],
-        &["rod_mm", "50", "smaller"],
+        &["--rod = 50", "smaller than the bore", "[0.1, 49.7493] mm"],
     );
     bad(
         &["tf", "--bore", "50", "--rod", "60", "--stroke", "80"],
-        &["rod_mm", "60"],
+        &["--rod = 60"],
     );
     bad(
         &["tf", "--bore", "50", "--stroke", "0"],
-        &["stroke_mm", "0", "> 0"],
+        &["--stroke = 0", "[1, 10000] mm"],
     );
     bad(
         &["tf", "--bore", "50", "--stroke", "-5"],
-        &["stroke_mm", "-5"],
+        &["--stroke = -5"],
     );
     bad(
         &["tf", "--bore", "50", "--stroke", "NaN"],
-        &["stroke_mm", "NaN"],
+        &["--stroke = NaN"],
     );
     bad(
         &["tf", "--bore", "50", "--stroke", "abc"],
@@ -251,7 +271,7 @@ fn params_file_bad_inputs() {
         (
             "nan.json",
             r#"{"supply_pressure_mpa": NaN}"#,
-            &["NaN", "invalid JSON"],
+            &["nan.json:1:", "NaN", "invalid JSON"],
         ),
         (
             "string.json",
@@ -271,22 +291,22 @@ fn params_file_bad_inputs() {
         (
             "mu.json",
             r#"{"flow_coefficient": 1.5}"#,
-            &["flow_coefficient", "1.5", "(0, 1]"],
+            &["mu.json: flow_coefficient = 1.5", "[0.001, 1]"],
         ),
         (
             "neg.json",
             r#"{"load_mass_kg": -5}"#,
-            &["load_mass_kg", "-5", "> 0"],
+            &["neg.json: load_mass_kg = -5", "[0.001, 10000] kg"],
         ),
         (
             "rod.json",
             r#"{"cylinders": {"bores": [{"bore_mm": 30, "rod_mm": 35}]}}"#,
-            &["rod_mm", "35"],
+            &["rod.json: cylinders.bores[0].rod_mm = 35"],
         ),
         (
             "stroke.json",
             r#"{"cylinders": {"strokes_mm": [100, 0]}}"#,
-            &["stroke_mm", "0"],
+            &["stroke.json: cylinders.strokes_mm[1] = 0"],
         ),
         (
             "unit.json",
@@ -396,7 +416,7 @@ fn force_setpoint() {
             "--speed-m-min",
             "30",
         ],
-        &["depth_mm", "-1"],
+        &["--depth-mm = -1", "[0.0001, 10] mm"],
     );
     bad(
         &[
@@ -408,7 +428,7 @@ fn force_setpoint() {
             "--speed-m-min",
             "30",
         ],
-        &["feed_m_min", "0"],
+        &["--feed-m-min = 0", "[0.001, 100] m/min"],
     );
 }
 
@@ -417,7 +437,7 @@ fn hurwitz_all_cylinders_json_contract() {
     let v = run_json(&["hurwitz"]);
     let cyl = v["cylinders"].as_array().unwrap();
     assert_eq!(cyl.len(), 16);
-    // NOTES.md: f_min = 0.98 / 2.50 / 6.11 / 10.02 N·s/m (paper variant), all 16 stable at f = 20.
+    // docs/paper.md: f_min = 0.98 / 2.50 / 6.11 / 10.02 N·s/m (paper variant), all 16 stable at f = 20.
     let want = [0.98, 2.50, 6.11, 10.02];
     for (i, c) in cyl.iter().enumerate() {
         for key in [
@@ -550,7 +570,7 @@ fn hurwitz_bad_input() {
     );
     bad(
         &["hurwitz", "--bore", "50", "--rod", "55", "--stroke", "80"],
-        &["rod_mm", "55"],
+        &["--rod = 55"],
     );
     bad(&["hurwitz", "--amplitude", "NaN"], &["amplitude"]);
 }
@@ -601,11 +621,408 @@ fn bode_margins_and_contract() {
     );
     bad(
         &["bode", "--num", "1", "--den", "1 1", "--pid", "1,0,0.1,0"],
-        &["tf", "> 0"],
+        &["--pid TF = 0", "> 0"],
     );
     bad(
         &["bode", "--num", "1", "--den", "1 1", "--points", "1"],
         &["--points"],
     );
     bad(&["bode"], &["--bore", "--num"]);
+}
+
+#[test]
+fn clap_errors_are_one_line_with_exit_2() {
+    // Each of clap's multi-line errors, wrapped into one line (checked by `bad`).
+    bad(&["step", "--bogus"], &["unexpected argument '--bogus'"]);
+    bad(&["tune", "--strok", "100"], &["--strok", "tip", "--stroke"]);
+    bad(
+        &["force"],
+        &["required", "--depth-mm", "--feed-m-min", "--speed-m-min"],
+    );
+    bad(&["tf", "--bore"], &["value is required", "--bore"]);
+    bad(
+        &["tf", "--bore", "--stroke", "100"],
+        &["value is required", "--bore", "--stroke"],
+    );
+    bad(
+        &["step", "--loop", "sideways"],
+        &["sideways", "position, force"],
+    );
+    bad(
+        &["tf", "--bore", "abc", "--stroke", "1"],
+        &["abc", "--bore"],
+    );
+    bad(
+        &["tf", "--all", "--bore", "80", "--stroke", "100"],
+        &["--all", "--bore"],
+    );
+    bad(&["frobnicate"], &["frobnicate"]);
+    bad(&[], &["subcommand is required", "params", "report"]);
+    // Help and version still print normally, on stdout, exit 0.
+    let out = pumpgrind().args(["tf", "--help"]).assert().success();
+    let help = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(
+        help.lines().count() > 5 && help.contains("Usage:"),
+        "{help}"
+    );
+    let out = pumpgrind().arg("--version").assert().success();
+    assert!(String::from_utf8_lossy(&out.get_output().stdout).starts_with("pumpgrind "));
+}
+
+#[test]
+fn values_that_look_like_flags_reach_the_validator() {
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--amplitude", "-inf"],
+        &["--amplitude = -inf", "finite"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--amplitude", "-nan"],
+        &["--amplitude", "NaN"],
+    );
+    bad(
+        &["bode", "--num", "1", "--den", "1 1", "--points", "-1"],
+        &["--points", "-1", "whole number"],
+    );
+    bad(
+        &["tf", "--bore", "-80", "--stroke", "100"],
+        &["--bore = -80", "[1, 1000] mm"],
+    );
+    bad(
+        &["tf", "--bore", "80", "--stroke", "-1e-3"],
+        &["--stroke = -0.001"],
+    );
+    bad(
+        &[
+            "force",
+            "--depth-mm",
+            "-0.02",
+            "--feed-m-min",
+            "1.5",
+            "--speed-m-min",
+            "30",
+        ],
+        &["--depth-mm = -0.02"],
+    );
+    bad(
+        &[
+            "force",
+            "--depth-mm",
+            "0.02",
+            "--feed-m-min",
+            "1.5",
+            "--speed-m-min",
+            "30",
+            "--ratio",
+            "-2",
+        ],
+        &["--ratio = -2", "[1.5, 3]"],
+    );
+    bad(
+        &[
+            "tune",
+            "--phase-margin",
+            "-5",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+        ],
+        &["--phase-margin", "-5"],
+    );
+    // A negative gain is a valid (if unstable) controller for bode: it is parsed, not refused
+    // by the parser.
+    let out = pumpgrind()
+        .args(["bode", "--num", "1", "--den", "1 1", "--pid", "-1,0,0,0"])
+        .assert();
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(!stderr.contains("unexpected argument"), "{stderr}");
+}
+
+#[test]
+fn cylinder_dimensions_out_of_range_are_named() {
+    for (args, needles) in [
+        (
+            vec!["tf", "--bore", "1e308", "--rod", "1", "--stroke", "1"],
+            vec!["--bore = 1e308", "out of range", "[1, 1000] mm"],
+        ),
+        (
+            vec!["tf", "--bore", "40", "--rod", "10", "--stroke", "1e300"],
+            vec!["--stroke = 1e300", "[1, 10000] mm"],
+        ),
+        (
+            vec!["tf", "--bore", "80", "--rod", "1e-10", "--stroke", "100"],
+            vec!["--rod = 1e-10", "[0.1, 79.5989] mm"],
+        ),
+        (
+            vec!["hurwitz", "--bore", "0.5", "--rod", "0.2", "--stroke", "10"],
+            vec!["--bore = 0.5", "[1, 1000] mm"],
+        ),
+        (
+            vec!["step", "--bore", "1e-300", "--rod", "1", "--stroke", "10"],
+            vec!["--bore = 1e-300"],
+        ),
+    ] {
+        bad(&args, &needles);
+        let out = pumpgrind().args(&args).assert().code(2);
+        let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(!stderr.contains("coefficient"), "{stderr}");
+        assert!(stderr.len() < 300, "{stderr}");
+    }
+}
+
+#[test]
+fn force_overflow_is_refused_not_printed() {
+    for big in ["1e308", "1e200", "1e30"] {
+        bad(
+            &[
+                "force",
+                "--depth-mm",
+                big,
+                "--feed-m-min",
+                big,
+                "--speed-m-min",
+                big,
+            ],
+            &["--depth-mm", big, "out of range"],
+        );
+        bad(
+            &[
+                "force",
+                "--depth-mm",
+                "0.02",
+                "--feed-m-min",
+                big,
+                "--speed-m-min",
+                "30",
+            ],
+            &["--feed-m-min", big, "[0.001, 100] m/min"],
+        );
+        bad(
+            &[
+                "force",
+                "--depth-mm",
+                "0.02",
+                "--feed-m-min",
+                "1.5",
+                "--speed-m-min",
+                big,
+                "--json",
+            ],
+            &["--speed-m-min", big, "[0.01, 10000] m/min"],
+        );
+    }
+    // At the top of every range the force is finite: 169·10^0.62·100^0.44·10000^0.69.
+    let v = run_json(&[
+        "force",
+        "--depth-mm",
+        "10",
+        "--feed-m-min",
+        "100",
+        "--speed-m-min",
+        "10000",
+        "--ratio",
+        "3",
+    ]);
+    let by_hand = 169.0 * 10f64.powf(0.62) * 100f64.powf(0.44) * 10000f64.powf(0.69);
+    assert!(close(f(&v["tangential_n"]), by_hand, 1e-12));
+    assert!(close(f(&v["normal_n"]["max"]), 3.0 * by_hand, 1e-12));
+}
+
+#[test]
+fn numbers_are_echoed_readably() {
+    // A tiny rod inside the range prints as itself, not "d = 0 mm".
+    let out = pumpgrind()
+        .args(["tf", "--bore", "40", "--rod", "0.125", "--stroke", "50"])
+        .assert()
+        .success();
+    let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(s.contains("d = 0.125 mm"), "{s}");
+    let v = run_json(&["tf", "--bore", "40", "--rod", "0.1", "--stroke", "50"]);
+    assert_eq!(f(&v["cylinder"]["rod_mm"]), 0.1);
+    // No output or error line carries a run of 20+ digits.
+    let long = |t: &str| {
+        let mut run = 0;
+        t.chars().any(|c| {
+            run = if c.is_ascii_digit() { run + 1 } else { 0 };
+            run > 20
+        })
+    };
+    for args in [
+        vec![
+            "force",
+            "--depth-mm",
+            "1e308",
+            "--feed-m-min",
+            "1",
+            "--speed-m-min",
+            "1",
+        ],
+        vec!["tf", "--bore", "1e300", "--stroke", "1"],
+        vec![
+            "tune",
+            "--step-amplitude",
+            "1e308",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+        ],
+        vec!["step", "--num", "1", "--den", "1 1", "--amplitude", "1e300"],
+    ] {
+        let out = pumpgrind().args(&args).output().unwrap();
+        let all = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!long(&all), "{args:?}: {all}");
+    }
+}
+
+#[test]
+fn table2_label_only_for_table2_cylinders() {
+    let text = |args: &[&str]| {
+        let out = pumpgrind().args(args).assert().success();
+        String::from_utf8_lossy(&out.get_output().stdout).to_string()
+    };
+    let s = text(&["tf", "--bore", "80", "--stroke", "100"]);
+    assert!(s.contains("a Table 2 cylinder"), "{s}");
+    for args in [
+        &["tf", "--bore", "40", "--rod", "16", "--stroke", "50"][..],
+        &["tf", "--bore", "80", "--rod", "20", "--stroke", "100"][..],
+        &["tf", "--bore", "80", "--stroke", "60"][..],
+    ] {
+        let s = text(args);
+        assert!(
+            !s.contains("Table 2") && s.contains("outside the cylinder table"),
+            "{args:?}\n{s}"
+        );
+    }
+    let p = temp_file(
+        "own_table.json",
+        r#"{"cylinders": {"bores": [{"bore_mm": 40, "rod_mm": 16}]}}"#,
+    );
+    let s = text(&["tf", "--all", "--params", p.to_str().unwrap()]);
+    assert!(
+        s.starts_with("Cylinders of ") && !s.starts_with("Table 2"),
+        "{s}"
+    );
+}
+
+#[test]
+fn params_file_messages_name_the_file_and_the_users_words() {
+    // Every error starts with the file name (checked by `bad_file`).
+    let cmd = &["params"][..];
+    bad_file(
+        cmd,
+        "syntax.json",
+        b"{\"load_mass_kg\": 5,}",
+        &["syntax.json:1:", "invalid JSON"],
+    );
+    bad_file(cmd, "empty.json", b"", &["empty.json", "invalid JSON"]);
+    bad_file(
+        cmd,
+        "hex.json",
+        b"{\"load_mass_kg\": 0x10}",
+        &["invalid JSON"],
+    );
+    bad_file(cmd, "nonutf8.json", &[0x7b, 0xff, 0x7d], &["UTF-8"]);
+    bad_file(
+        cmd,
+        "dup.json",
+        br#"{"load_mass_kg": 5, "load_mass_kg": 6}"#,
+        &["load_mass_kg", "twice"],
+    );
+    bad_file(
+        cmd,
+        "range.json",
+        br#"{"load_mass_kg": 1e308}"#,
+        &["load_mass_kg = 1e308", "[0.001, 10000] kg"],
+    );
+    bad_file(
+        cmd,
+        "rel.json",
+        br#"{"supply_pressure_mpa": 0.05}"#,
+        &["supply_pressure_mpa = 0.05", "atmospheric"],
+    );
+    bad_file(
+        cmd,
+        "unknown.json",
+        br#"{"bore": 80}"#,
+        &["unknown parameter", "bore"],
+    );
+    bad_file(
+        cmd,
+        "quoted.json",
+        br#"{"load_mass_kg": "5"}"#,
+        &["load_mass_kg", "without quotes"],
+    );
+    bad_file(
+        cmd,
+        "huge.json",
+        br#"{"load_mass_kg": 1e999}"#,
+        &["64-bit float"],
+    );
+    bad_file(
+        cmd,
+        "unit.json",
+        br#"{"temperature_k": {"value": 20, "unit": "degC"}}"#,
+        &["temperature_k", "degC", "\"K\""],
+    );
+    bad_file(
+        cmd,
+        "bores.json",
+        br#"{"cylinders": {"bores": [{"bore_mm": 1e308, "rod_mm": 20}]}}"#,
+        &["cylinders.bores[0].bore_mm = 1e308", "[1, 1000] mm"],
+    );
+    // NaN / Infinity are mentioned only when the file has them.
+    bad_file(
+        cmd,
+        "inf.json",
+        br#"{"load_mass_kg": Infinity}"#,
+        &["NaN or Infinity"],
+    );
+    for (name, content) in [("trailing.json", &b"{\"a\": 1,}"[..]), ("brace.json", b"{")] {
+        let p = temp_file(name, std::str::from_utf8(content).unwrap());
+        let out = pumpgrind()
+            .args(["params", "--params", p.to_str().unwrap()])
+            .assert()
+            .code(2);
+        let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(
+            !stderr.contains("NaN") && !stderr.contains("Infinity"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
+fn params_file_bom_and_units_by_meaning_are_accepted() {
+    let p = temp_file(
+        "bom.json",
+        "\u{feff}{\"parameters\": {\"supply_pressure_mpa\": {\"value\": 0.8, \"unit\": \"MPa\"}, \"gas_constant_j_per_kg_k\": {\"value\": 287.1, \"unit\": \"J/(kg*K)\"}, \"viscous_damping_n_s_per_m\": {\"value\": 30, \"unit\": \"N s/m\"}}}",
+    );
+    let v = run_json(&["params", "--params", p.to_str().unwrap()]);
+    assert_eq!(f(&v["parameters"]["supply_pressure_mpa"]["value"]), 0.8);
+    assert_eq!(
+        f(&v["parameters"]["viscous_damping_n_s_per_m"]["value"]),
+        30.0
+    );
+}
+
+#[test]
+fn duplicate_cylinders_in_a_params_file_are_computed_once() {
+    let p = temp_file(
+        "dups.json",
+        r#"{"cylinders": {"bores": [{"bore_mm": 80, "rod_mm": 25}, {"bore_mm": 80, "rod_mm": 25}, {"bore_mm": 50, "rod_mm": 20}], "strokes_mm": [100, 100, 50]}}"#,
+    );
+    let v = run_json(&["tf", "--all", "--params", p.to_str().unwrap()]);
+    let cyl = v["cylinders"].as_array().unwrap();
+    assert_eq!(cyl.len(), 4, "2 unique bores × 2 unique strokes");
+    let v = run_json(&["params", "--params", p.to_str().unwrap()]);
+    assert_eq!(v["cylinders"]["bores"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        v["cylinders"]["strokes_mm"],
+        serde_json::json!([100.0, 50.0])
+    );
 }

@@ -99,7 +99,7 @@ pub struct Common {
     pub json: bool,
 }
 
-/// Model variant (see docs/model.md and NOTES.md errata 6–7).
+/// Model variant (see docs/model.md and docs/paper.md, errata 6–7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
 pub enum VariantArg {
     /// The equations as printed in the paper.
@@ -117,24 +117,14 @@ pub struct CylinderArgs {
         long,
         value_name = "MM",
         requires = "stroke",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub bore: Option<f64>,
     /// Stroke L, mm.
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
     pub stroke: Option<f64>,
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(
-        long,
-        value_name = "MM",
-        requires = "bore",
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
     pub rod: Option<f64>,
 }
 
@@ -178,16 +168,16 @@ pub struct LinearizeArgs {
 #[derive(Debug, Args)]
 pub struct ForceArgs {
     /// Grinding (radial) depth f_r, mm.
-    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub depth_mm: f64,
     /// Axial feed speed f_av, m/min.
-    #[arg(long, value_name = "M_PER_MIN", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
     pub feed_m_min: f64,
     /// Linear speed of workpiece rotation v_w, m/min.
-    #[arg(long, value_name = "M_PER_MIN", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
     pub speed_m_min: f64,
     /// Grinding ratio F_n/F_t in [1.5, 3]; without it, the whole range is printed.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ratio: Option<f64>,
     #[command(flatten)]
     pub common: Common,
@@ -223,7 +213,7 @@ pub struct HurwitzArgs {
     )]
     pub den: Option<String>,
     /// Amplitude A of the step, ramp and parabola inputs for the steady-state errors.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -281,7 +271,7 @@ pub struct StepArgs {
     )]
     pub settle_band: String,
     /// Step amplitude.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     /// Write a plot: .svg or .png by the extension.
     #[arg(long, value_name = "FILE")]
@@ -324,7 +314,7 @@ pub struct BodeArgs {
     )]
     pub den: Option<String>,
     /// Number of frequency points.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 400, allow_hyphen_values = true, value_parser = points)]
     pub points: usize,
     /// Write a Bode plot: .svg or .png.
     #[arg(long, value_name = "FILE")]
@@ -350,7 +340,7 @@ pub struct TuneArgs {
     #[arg(long, default_value = "2%", allow_hyphen_values = true)]
     pub overshoot: String,
     /// Smallest phase margin, degrees.
-    #[arg(long, default_value_t = 45.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
     pub phase_margin: f64,
     /// Smallest gain margin, e.g. 6dB.
     #[arg(long, default_value = "6dB", allow_hyphen_values = true)]
@@ -375,7 +365,7 @@ pub struct TuneArgs {
     /// Step for the peak valve voltage, in m (position loop) or N (force loop); default
     /// 10 mm, or the Eq. 1 setpoint F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min,
     /// v_w = 30 m/min (373.5 N).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub step_amplitude: Option<f64>,
     /// Write the step responses of the tuned loops: .svg or .png.
     #[arg(long, value_name = "FILE")]
@@ -394,7 +384,7 @@ pub struct DisturbArgs {
         long,
         value_name = "MM",
         default_value_t = 80.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub bore: f64,
     /// Stroke L, mm.
@@ -402,21 +392,21 @@ pub struct DisturbArgs {
         long,
         value_name = "MM",
         default_value_t = 100.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub stroke: f64,
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub rod: Option<f64>,
     /// The controller KP,KI,KD,TF (default: the paper's force PID of Fig. 16–17,
     /// 1e-4,1e-6,1e-6 with Tf = 0.01 s assumed).
     #[arg(long, value_name = "KP,KI,KD,TF", allow_hyphen_values = true)]
     pub pid: Option<String>,
     /// Force setpoint r, N.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub reference: f64,
     /// Pulse amplitude.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     /// Pulse period.
     #[arg(long, default_value = "20s", allow_hyphen_values = true)]
@@ -467,4 +457,13 @@ pub struct ReportArgs {
     /// Print a JSON summary (the files written) instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--points N`: a whole number; its range is checked by `bode`. A negative or fractional
+/// value is named with what was expected, instead of Rust's "invalid digit".
+fn points(text: &str) -> Result<usize, String> {
+    let t = text.trim();
+    t.parse::<usize>().map_err(|_| {
+        format!("{t:?} is not a whole number of frequency points (write e.g. 400; at least 2)")
+    })
 }

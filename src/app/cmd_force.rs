@@ -6,6 +6,7 @@ use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use serde_json::json;
 
 use super::cli::ForceArgs;
+use super::fmt::num;
 use super::{json, params_file};
 
 pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
@@ -34,7 +35,9 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
     writeln!(
         out,
         "Grinding force (Eq. 1): f_r = {} mm, f_av = {} m/min, v_w = {} m/min",
-        c.depth_mm, c.feed_m_min, c.speed_m_min
+        num(c.depth_mm),
+        num(c.feed_m_min),
+        num(c.speed_m_min)
     )?;
     writeln!(
         out,
@@ -45,7 +48,8 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
         writeln!(
             out,
             "  F_n = ratio·F_t = {}·F_t = {:.2} N   (force setpoint)",
-            s.ratio.0, s.normal_n.0
+            num(s.ratio.0),
+            s.normal_n.0
         )?;
     } else {
         writeln!(

@@ -7,7 +7,7 @@ use serde_json::json;
 use pumpgrind::pneumatic::valve::linearize;
 
 use super::cli::LinearizeArgs;
-use super::fmt::sci;
+use super::fmt::{num, sci};
 use super::{json, params_file};
 
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
@@ -46,17 +46,18 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "  balance: Ps = {} MPa, P10 = {} MPa{}, P20 = {} MPa{}, Pa = {} MPa",
-        p.ps / 1e6,
-        p.p10 / 1e6,
+        num(p.ps / 1e6),
+        num(p.p10 / 1e6),
         if p.p10_derived { " (Ps − Δp)" } else { "" },
-        p.p20 / 1e6,
+        num(p.p20 / 1e6),
         if p.p20_derived { " (Pa + Δp)" } else { "" },
-        p.pa / 1e6
+        num(p.pa / 1e6)
     )?;
     writeln!(
         o,
         "  critical ratio b = (2/(k+1))^(k/(k−1)) = {:.6}   (k = {})",
-        l.critical_ratio, p.k
+        l.critical_ratio,
+        num(p.k)
     )?;
     writeln!(o, "  supply edge, Ps → chamber 1 (q_m1, Eq. 15):")?;
     writeln!(
@@ -79,7 +80,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "    q_m1 at u = {} V: {} kg/s",
-        p.voltage_limit,
+        num(p.voltage_limit),
         sci(l.q1_at_limit)
     )?;
     writeln!(o, "  exhaust edge, chamber 2 → atmosphere (q_m2, Eq. 15):")?;
@@ -103,7 +104,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "    q_m2 at u = {} V: {} kg/s",
-        p.voltage_limit,
+        num(p.voltage_limit),
         sci(l.q2_at_limit)
     )?;
     writeln!(

@@ -8,6 +8,7 @@ use pumpgrind::pneumatic::params::{Entry, Origin};
 use serde_json::{Map, Value, json};
 
 use super::cli::ParamsArgs;
+use super::fmt::num;
 use super::{json, params_file};
 
 pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
@@ -30,8 +31,8 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     let w = set.entries().iter().map(|e| e.key.len()).max().unwrap_or(0);
     for e in set.entries() {
         let value = match (e.value, derived(e)) {
-            (Some(v), _) => format!("{v}"),
-            (None, Some(d)) => format!("{d} (derived)"),
+            (Some(v), _) => num(v),
+            (None, Some(d)) => format!("{} (derived)", num(d)),
             (None, None) => "derived".into(),
         };
         let origin = match &e.origin {
@@ -53,10 +54,10 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     let bores: Vec<String> = set
         .bores
         .iter()
-        .map(|b| format!("{}/{}", b.bore_mm, b.rod_mm))
+        .map(|b| format!("{}/{}", num(b.bore_mm), num(b.rod_mm)))
         .collect();
     writeln!(out, "  bore/rod, mm: {}", bores.join(", "))?;
-    let strokes: Vec<String> = set.strokes_mm.iter().map(|s| s.to_string()).collect();
+    let strokes: Vec<String> = set.strokes_mm.iter().map(|&s| num(s)).collect();
     writeln!(out, "  strokes, mm:  {}", strokes.join(", "))?;
     Ok(out)
 }

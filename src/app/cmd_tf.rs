@@ -8,9 +8,8 @@ use pumpgrind::{Params, Plant, Tf, Variant, pneumatic};
 use serde_json::{Value, json};
 
 use super::cli::TfArgs;
-use super::fmt::mm;
-use super::fmt::{dc_gain, roots, sci};
-use super::{InputError, cylinder, json, params_file, variant};
+use super::fmt::{dc_gain, mm, num, roots, sci};
+use super::{InputError, cylinder, in_table, json, params_file, variant};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
@@ -27,7 +26,11 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
                 .collect::<anyhow::Result<_>>()?;
             json::to_string(&json!({ "cylinders": cyl }))
         } else {
-            table(&plants, v)
+            let title = match &set.cylinders_origin {
+                pumpgrind::pneumatic::params::Origin::Default => "Table 2 cylinders".to_string(),
+                pumpgrind::pneumatic::params::Origin::Override(f) => format!("Cylinders of {f}"),
+            };
+            table(&plants, v, &title)
         };
     }
     let Some(c) = cylinder(&a.cyl, &set)? else {
@@ -40,7 +43,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     if a.common.json {
         json::to_string(&plant_json(&plant)?)
     } else {
-        detail(&plant, &params)
+        detail(&plant, &params, in_table(&c, &set))
     }
 }
 
@@ -99,20 +102,27 @@ fn plant_json(p: &Plant) -> anyhow::Result<Value> {
     }))
 }
 
-fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
+fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> {
     let c = &p.cylinder;
     let v = p.variant;
     let mut o = String::new();
     writeln!(
         o,
         "Cylinder D = {} mm, d = {} mm, L = {} mm   (variant: {})",
-        mm(c.bore()),
-        mm(c.rod()),
-        mm(c.stroke()),
+        num(mm(c.bore())),
+        num(mm(c.rod())),
+        num(mm(c.stroke())),
         v.name()
     )?;
     writeln!(o)?;
-    writeln!(o, "Geometry (Table 2; mid-stroke volumes)")?;
+    if in_table {
+        writeln!(o, "Geometry (a Table 2 cylinder; mid-stroke volumes)")?;
+    } else {
+        writeln!(
+            o,
+            "Geometry (a cylinder outside the cylinder table; mid-stroke volumes)"
+        )?;
+    }
     writeln!(o, "  A1 = π·D²/4       = {} m²", sci(c.a1()))?;
     writeln!(o, "  A2 = π·(D²−d²)/4  = {} m²", sci(c.a2()))?;
     writeln!(o, "  V1 = A1·L/2       = {} m³", sci(c.v1()))?;
@@ -141,7 +151,11 @@ fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
     writeln!(
         o,
         "Coefficients (Eq. 24; R = {} J/(kg·K), T0 = {} K, k = {}, M = {} kg, f = {} N·s/m)",
-        params.gas_constant, params.t0, params.k, params.mass, params.damping
+        num(params.gas_constant),
+        num(params.t0),
+        num(params.k),
+        num(params.mass),
+        num(params.damping)
     )?;
     writeln!(
         o,
@@ -187,7 +201,7 @@ fn detail(p: &Plant, params: &Params) -> anyhow::Result<String> {
         )?;
         writeln!(
             o,
-            "          F/U = b0/(V1·V2·s), a pure integrator (NOTES.md erratum 9). The paper's force transients"
+            "          F/U = b0/(V1·V2·s), a pure integrator (erratum 9, docs/paper.md). The paper's force transients"
         )?;
         writeln!(
             o,
@@ -218,11 +232,11 @@ fn reduced(o: &mut String, title: &str, unit: &str, r: &Reduced) -> anyhow::Resu
     Ok(())
 }
 
-fn table(plants: &[Plant], v: Variant) -> anyhow::Result<String> {
+fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(
         o,
-        "Table 2 cylinders, variant {} (SI; Y/U = b0/(a3·s³ + a2·s² + a1·s), F/U = K_F/s after minreal)",
+        "{title}, variant {} (SI; Y/U = b0/(a3·s³ + a2·s² + a1·s), F/U = K_F/s after minreal)",
         v.name()
     )?;
     writeln!(
@@ -251,9 +265,9 @@ fn table(plants: &[Plant], v: Variant) -> anyhow::Result<String> {
         writeln!(
             o,
             "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8.5}  {:>10}",
-            mm(c.bore()),
-            mm(c.rod()),
-            mm(c.stroke()),
+            num(mm(c.bore())),
+            num(mm(c.rod())),
+            num(mm(c.stroke())),
             sci(c.a1()),
             sci(c.a2()),
             sci(c.v1()),

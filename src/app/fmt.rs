@@ -57,9 +57,68 @@ pub fn dc_gain(g: DcGain, unit: &str) -> String {
     }
 }
 
-/// Metres to millimetres, rounded so that 0.08 m prints as 80 mm, not 80.00000000000001.
+/// A user value as echoed in text and errors: readable at any magnitude (`1e308`, `1e-10`,
+/// `0.02`, `80`), never hundreds of digits. The same function as the core's error values.
+pub fn num(x: f64) -> String {
+    pumpgrind::error::number(x)
+}
+
+/// Metres to millimetres, rounded to 12 significant digits so that 0.08 m prints as 80 mm,
+/// not 80.00000000000001, while a rod of 1e-10 mm stays 1e-10 mm (not 0).
 pub fn mm(x: f64) -> f64 {
-    (x * 1e3 * 1e9).round() / 1e9
+    let v = x * 1e3;
+    if !v.is_finite() || v == 0.0 {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// Rewrite every number of more than 25 digits in `text` (how Rust's `{}` prints a float
+/// beyond 1e25 or below 1e-8 with all its digits) as the same value in [`num`]'s form, so no
+/// message or table prints a 300-digit number, whichever code formatted it. Values are
+/// preserved exactly (round trip). JSON numbers (at most 17 significant digits and 5 leading
+/// zeros) are below the threshold and never touched.
+pub fn readable_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    let mut last = 0;
+    while i < b.len() {
+        if b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'.'))
+        {
+            let start = if i > 0 && b[i - 1] == b'-' { i - 1 } else { i };
+            let mut j = i;
+            let mut digits = 0;
+            let mut dot = false;
+            while j < b.len() && (b[j].is_ascii_digit() || (b[j] == b'.' && !dot)) {
+                if b[j] == b'.' {
+                    // A dot not followed by a digit ends the number ("80 mm." stays).
+                    if !(j + 1 < b.len() && b[j + 1].is_ascii_digit()) {
+                        break;
+                    }
+                    dot = true;
+                } else {
+                    digits += 1;
+                }
+                j += 1;
+            }
+            let followed_by_exponent = j < b.len() && matches!(b[j], b'e' | b'E');
+            if digits > 25
+                && !followed_by_exponent
+                && let Ok(x) = text[start..j].parse::<f64>()
+            {
+                out.push_str(&text[last..start]);
+                out.push_str(&num(x));
+                last = j;
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out.push_str(&text[last..]);
+    out
 }
 
 /// A controller in words, only its non-zero terms: "P: Kp = 10", "PID: Kp = 2, Ki = 0.5,
@@ -90,9 +149,9 @@ pub fn pid(c: &pumpgrind::control::Pid) -> String {
 pub fn cylinder(c: &pumpgrind::Cylinder) -> String {
     format!(
         "D = {} mm, d = {} mm, L = {} mm",
-        mm(c.bore()),
-        mm(c.rod()),
-        mm(c.stroke())
+        num(mm(c.bore())),
+        num(mm(c.rod())),
+        num(mm(c.stroke()))
     )
 }
 
@@ -103,5 +162,36 @@ pub fn pct_diff(ours: f64, theirs: f64) -> String {
         "0 %".into()
     } else {
         format!("{p:+} %")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn millimetres_keep_small_values_and_drop_float_noise() {
+        assert_eq!(mm(0.08), 80.0);
+        assert_eq!(mm(0.025), 25.0);
+        assert_eq!(mm(1e-13), 1e-10);
+        assert_eq!(num(mm(1e-13)), "1e-10");
+    }
+
+    #[test]
+    fn long_digit_runs_become_readable() {
+        let long = format!("f_r = {} mm, v = {} m/min", 1e308, -1e300);
+        let r = readable_numbers(&long);
+        assert_eq!(r, "f_r = 1e308 mm, v = -1e300 m/min");
+        let small = format!("x = {}.", 1e-30);
+        assert_eq!(readable_numbers(&small), "x = 1e-30.");
+        // Ordinary numbers, exponents and identifiers are left alone.
+        for t in [
+            "D = 80 mm, 2.1341e-3, 0.30000000000000004, v2_m3 1234567890123",
+            "abc123456789012345678901234 x",
+            "",
+            "1e3000000000000000000000000000",
+        ] {
+            assert_eq!(readable_numbers(t), t);
+        }
     }
 }

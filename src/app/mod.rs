@@ -43,29 +43,215 @@ pub struct InputError(pub String);
 
 /// Parse the command line, run, print any error as one line on stderr, map it to an exit code.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let words: Vec<String> = argv
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    let cli = match parse(&argv) {
         Ok(cli) => cli,
-        Err(e) => {
-            // clap prints help/version to stdout (code 0) and usage errors to stderr (code 2).
+        // Help and version print as clap formats them, on stdout, exit 0.
+        Err(Parsed::Help(e)) => {
             let _ = e.print();
-            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+            return ExitCode::SUCCESS;
+        }
+        Err(Parsed::Error(line)) => {
+            eprintln!("error: {line}");
+            return ExitCode::from(2);
         }
     };
     match run(cli) {
         Ok(out) => {
-            print!("{out}");
+            print!("{}", fmt::readable_numbers(&out));
             ExitCode::SUCCESS
         }
         Err(e) => {
             if let Some(u) = e.downcast_ref::<Unmet>() {
-                print!("{}", u.output);
-                eprintln!("not met: {}", u.summary);
+                print!("{}", fmt::readable_numbers(&u.output));
+                eprintln!("not met: {}", one_line(&u.summary));
                 return ExitCode::from(1);
             }
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_line(&e, &words));
             ExitCode::from(exit_code(&e))
         }
     }
+}
+
+/// Why the command line did not give a [`Cli`].
+#[derive(Debug)]
+pub(crate) enum Parsed {
+    /// `--help` or `--version`: print it, exit 0.
+    Help(clap::Error),
+    /// A usage error, as one line (exit 2).
+    Error(String),
+}
+
+/// Parse the command line. Value options accept values that start with a hyphen (`--amplitude
+/// -inf`, `--pid -1,0,0,0`), so the validators see them; a value option followed directly by
+/// another option of the subcommand (`--bore --stroke 100`) is refused as a missing value
+/// rather than taking the option's name as its value.
+pub(crate) fn parse<I, T>(argv: I) -> Result<Cli, Parsed>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let argv: Vec<std::ffi::OsString> = argv.into_iter().map(Into::into).collect();
+    if let Some(line) = missing_value(&argv) {
+        return Err(Parsed::Error(line));
+    }
+    Cli::try_parse_from(&argv).map_err(|e| match clap_error_line(&e) {
+        None => Parsed::Help(e),
+        Some(line) => Parsed::Error(line),
+    })
+}
+
+/// `--bore --stroke 100`: the value of `--bore` is missing, `--stroke` is the next option.
+fn missing_value(argv: &[std::ffi::OsString]) -> Option<String> {
+    use clap::CommandFactory;
+    let words: Vec<String> = argv
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    let cmd = Cli::command();
+    let sub = cmd.find_subcommand(words.get(1)?)?;
+    let longs: Vec<(&str, bool, String)> = sub
+        .get_arguments()
+        .filter_map(|a| {
+            let long = a.get_long()?;
+            let value = a
+                .get_value_names()
+                .and_then(|v| v.first())
+                .map_or_else(|| a.get_id().as_str().to_uppercase(), |v| v.to_string());
+            Some((long, a.get_action().takes_values(), value))
+        })
+        .collect();
+    let is_option = |w: &str| {
+        let name = w
+            .strip_prefix("--")
+            .map(|n| n.split('=').next().unwrap_or(n));
+        matches!(name, Some(n) if n == "help" || longs.iter().any(|(l, _, _)| *l == n)) || w == "-h"
+    };
+    for pair in words[2..].windows(2) {
+        if pair[0] == "--" {
+            break;
+        }
+        let Some(name) = pair[0].strip_prefix("--") else {
+            continue;
+        };
+        if let Some((long, true, value)) = longs.iter().find(|(l, _, _)| *l == name)
+            && is_option(&pair[1])
+        {
+            return Some(format!(
+                "a value is required for '--{long} <{value}>' but none was supplied (the next word, '{}', is an option)",
+                pair[1]
+            ));
+        }
+    }
+    None
+}
+
+/// A clap parse error as one line (`None` for `--help` / `--version`, which print as usual).
+/// clap's own rendering spreads an error over several lines (the message, the usage, a tip,
+/// "For more information"); the message and the tip are kept, joined on one line.
+pub(crate) fn clap_error_line(e: &clap::Error) -> Option<String> {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => return None,
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand => {
+            use clap::CommandFactory;
+            let cmd = Cli::command();
+            let subs: Vec<&str> = cmd.get_subcommands().map(|c| c.get_name()).collect();
+            return Some(format!(
+                "a subcommand is required: one of {} (see pumpgrind --help)",
+                subs.join(", ")
+            ));
+        }
+        _ => {}
+    }
+    let text = e.render().to_string();
+    let mut parts: Vec<String> = Vec::new();
+    for line in text.lines() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with("Usage:") || l.starts_with("For more information") {
+            continue;
+        }
+        // Continuation lines of the usage block are indented under "Usage:".
+        if line.starts_with("       ") && parts.is_empty() {
+            continue;
+        }
+        let l = l.strip_prefix("error: ").unwrap_or(l);
+        parts.push(l.to_string());
+    }
+    let mut line = String::new();
+    for p in parts {
+        if line.is_empty() {
+            line = p;
+        } else if line.ends_with(':') {
+            line = format!("{line} {p}");
+        } else if p.starts_with("tip:") || p.starts_with('[') {
+            line = format!("{line} ({p})");
+        } else {
+            line = format!("{line}, {p}");
+        }
+    }
+    Some(fmt::readable_numbers(&one_line(&line)))
+}
+
+/// Any text as one line: line breaks and the indentation after them become one space.
+fn one_line(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for (i, l) in text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .enumerate()
+    {
+        if i > 0 {
+            out.push(' ');
+        }
+        out.push_str(l);
+    }
+    out
+}
+
+/// The error as the one line printed after `error: `, in the user's words: a core parameter
+/// the user gave as a flag (`amplitude`, `settle_band`, `t_final`, `kp` of `--pid`) is
+/// named by that flag, and every number is readable.
+pub(crate) fn error_line(e: &anyhow::Error, argv: &[String]) -> String {
+    let mut text = format!("{e:#}");
+    for cause in e.chain() {
+        let Some(pumpgrind::Error::InvalidParameter { name, .. }) =
+            cause.downcast_ref::<pumpgrind::Error>()
+        else {
+            continue;
+        };
+        let flag = format!("--{}", name.replace('_', "-"));
+        let pid_part = ["kp", "ki", "kd", "tf"].contains(&name.as_str())
+            && argv.iter().any(|a| a == "--pid" || a.starts_with("--pid="));
+        let user = if pid_part {
+            Some(format!("--pid {}", name.to_uppercase()))
+        } else if argv
+            .iter()
+            .any(|a| *a == flag || a.starts_with(&format!("{flag}=")))
+        {
+            Some(flag)
+        } else {
+            None
+        };
+        if let Some(user) = user {
+            text = text.replace(&format!("parameter `{name}`"), &user);
+        }
+    }
+    // A core parameter already named by its flag needs no "parameter" before it.
+    text = text.replace("parameter `--", "`--");
+    while let Some(i) = text.find("`--") {
+        let Some(len) = text[i + 1..].find('`') else {
+            break;
+        };
+        let flag = text[i + 1..i + 1 + len].to_string();
+        text.replace_range(i..i + len + 2, &flag);
+    }
+    fmt::readable_numbers(&one_line(&text))
 }
 
 /// Run one command and return what it prints on stdout. Nothing is printed until the whole
@@ -123,7 +309,8 @@ fn cylinder(
     cylinder_mm(args.bore, args.stroke, args.rod, set)
 }
 
-/// [`cylinder`] from the values themselves.
+/// [`cylinder`] from the values themselves. Errors name the flags (`--bore`, `--rod`,
+/// `--stroke`) with the accepted range.
 fn cylinder_mm(
     bore: Option<f64>,
     stroke: Option<f64>,
@@ -133,18 +320,39 @@ fn cylinder_mm(
     let (Some(bore), Some(stroke)) = (bore, stroke) else {
         return Ok(None);
     };
+    use pumpgrind::pneumatic::{BORE_RANGE_MM, check_dimension};
+    check_dimension("--bore", bore, BORE_RANGE_MM)?;
     let rod = match rod.or_else(|| set.rod_for_bore(bore)) {
         Some(r) => r,
         None => {
-            let std: Vec<String> = set.bores.iter().map(|b| b.bore_mm.to_string()).collect();
+            let std: Vec<String> = set.bores.iter().map(|b| fmt::num(b.bore_mm)).collect();
             return Err(InputError(format!(
-                "bore_mm = {bore} is not a Table 2 bore ({} mm): give its rod with --rod MM",
+                "--bore {} is not a bore of the cylinder table ({} mm): give its rod with --rod MM",
+                fmt::num(bore),
                 std.join(", ")
             ))
             .into());
         }
     };
-    Ok(Some(pumpgrind::Cylinder::from_mm(bore, rod, stroke)?))
+    Ok(Some(pumpgrind::Cylinder::from_mm_named(
+        bore,
+        rod,
+        stroke,
+        ["--bore", "--rod", "--stroke"],
+    )?))
+}
+
+/// `true` when the cylinder is one of the parameter set's cylinder table (Table 2 by
+/// default): its bore with the table's rod, and one of the table's strokes.
+fn in_table(c: &pumpgrind::Cylinder, set: &pumpgrind::ParamSet) -> bool {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    set.bores
+        .iter()
+        .any(|b| close(fmt::mm(c.bore()), b.bore_mm) && close(fmt::mm(c.rod()), b.rod_mm))
+        && set
+            .strokes_mm
+            .iter()
+            .any(|&l| close(fmt::mm(c.stroke()), l))
 }
 
 /// Parse `--pid KP,KI,KD,TF`.
@@ -155,11 +363,17 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
             "--pid {text:?}: give four numbers KP,KI,KD,TF (e.g. 10,0,0,0 for a P controller)"
         )));
     }
-    let mut v = [0.0; 4];
+    let mut v = [0.0_f64; 4];
     for (i, (p, name)) in parts.iter().zip(["KP", "KI", "KD", "TF"]).enumerate() {
         v[i] = p
             .parse()
             .map_err(|_| InputError(format!("--pid: {name} = {p:?} is not a number")))?;
+        if !v[i].is_finite() {
+            return Err(InputError(format!(
+                "--pid: {name} = {}: must be finite",
+                fmt::num(v[i])
+            )));
+        }
     }
     let pid = pumpgrind::control::Pid {
         kp: v[0],
@@ -167,7 +381,16 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
         kd: v[2],
         tf: v[3],
     };
-    pid.validate()
-        .map_err(|e| InputError(format!("--pid: {e}")))?;
+    pid.validate().map_err(|e| match e {
+        pumpgrind::Error::InvalidParameter {
+            name,
+            value,
+            accepted,
+        } => InputError(format!(
+            "--pid {} = {value}: {accepted}",
+            name.to_uppercase()
+        )),
+        other => InputError(format!("--pid: {other}")),
+    })?;
     Ok(pid)
 }

@@ -16,28 +16,76 @@ pub struct Cylinder {
     stroke: f64,
 }
 
+/// Accepted bore D, mm: from miniature to the largest industrial pneumatic cylinders. The
+/// bounds also keep every coefficient of the plant finite and non-zero in f64 for every
+/// accepted parameter set (see `docs/paper.md`, "Accepted ranges").
+pub const BORE_RANGE_MM: (f64, f64) = (1.0, 1000.0);
+/// Accepted stroke L, mm.
+pub const STROKE_RANGE_MM: (f64, f64) = (1.0, 10_000.0);
+/// Smallest accepted piston-rod diameter d, mm.
+pub const ROD_MIN_MM: f64 = 0.1;
+/// The rod chamber must keep at least this fraction of the piston area: A2 ≥ 1 % of A1, so
+/// d ≤ D·√0.99 (a rod as thick as the bore leaves no chamber and V2 = 0).
+pub const MIN_ANNULUS_FRACTION: f64 = 0.01;
+
+/// The largest accepted rod for a bore, mm: d ≤ D·√(1 − [`MIN_ANNULUS_FRACTION`]).
+pub fn max_rod_mm(bore_mm: f64) -> f64 {
+    bore_mm * (1.0 - MIN_ANNULUS_FRACTION).sqrt()
+}
+
+/// Check one cylinder dimension against its accepted range; `name` is the user's word for it
+/// (a params-file key or a flag).
+pub fn check_dimension(name: &str, x: f64, (lo, hi): (f64, f64)) -> Result<()> {
+    if x.is_finite() && x >= lo && x <= hi {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: name.into(),
+            value: crate::error::number(x),
+            accepted: format!(
+                "out of range: must be in [{}, {}] mm",
+                crate::error::number(lo),
+                crate::error::number(hi)
+            ),
+        })
+    }
+}
+
 impl Cylinder {
-    /// A cylinder from millimetres, validated: all finite and > 0, rod < bore.
+    /// A cylinder from millimetres, validated: bore in [`BORE_RANGE_MM`], stroke in
+    /// [`STROKE_RANGE_MM`], rod in [[`ROD_MIN_MM`], [`max_rod_mm`]].
     pub fn from_mm(bore_mm: f64, rod_mm: f64, stroke_mm: f64) -> Result<Cylinder> {
-        let positive = |name: &str, x: f64| -> Result<()> {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value: format!("{x}"),
-                    accepted: "must be a finite number > 0 (mm)".into(),
-                })
-            }
-        };
-        positive("bore_mm", bore_mm)?;
-        positive("rod_mm", rod_mm)?;
-        positive("stroke_mm", stroke_mm)?;
-        if rod_mm >= bore_mm {
+        Self::from_mm_named(
+            bore_mm,
+            rod_mm,
+            stroke_mm,
+            ["bore_mm", "rod_mm", "stroke_mm"],
+        )
+    }
+
+    /// [`Cylinder::from_mm`] with the names the user gave the three dimensions (e.g.
+    /// `["--bore", "--rod", "--stroke"]`), used in the error.
+    pub fn from_mm_named(
+        bore_mm: f64,
+        rod_mm: f64,
+        stroke_mm: f64,
+        names: [&str; 3],
+    ) -> Result<Cylinder> {
+        check_dimension(names[0], bore_mm, BORE_RANGE_MM)?;
+        check_dimension(names[2], stroke_mm, STROKE_RANGE_MM)?;
+        let max_rod = max_rod_mm(bore_mm);
+        if !(rod_mm.is_finite() && rod_mm >= ROD_MIN_MM && rod_mm <= max_rod) {
+            let n = crate::error::number;
             return Err(Error::InvalidParameter {
-                name: "rod_mm".into(),
-                value: format!("{rod_mm}"),
-                accepted: format!("must be smaller than bore_mm = {bore_mm}"),
+                name: names[1].into(),
+                value: n(rod_mm),
+                accepted: format!(
+                    "out of range: must be in [{}, {}] mm, smaller than the bore {} = {} mm (the rod chamber keeps at least 1 % of the piston area)",
+                    n(ROD_MIN_MM),
+                    n((max_rod * 1e4).floor() / 1e4),
+                    names[0],
+                    n(bore_mm)
+                ),
             });
         }
         Ok(Cylinder {
@@ -107,5 +155,28 @@ mod tests {
         assert!(Cylinder::from_mm(50.0, 20.0, 0.0).is_err());
         assert!(Cylinder::from_mm(50.0, 20.0, -5.0).is_err());
         assert!(Cylinder::from_mm(f64::NAN, 20.0, 5.0).is_err());
+        // Every dimension has a physical range, named in the error.
+        let e = Cylinder::from_mm(1e308, 25.0, 100.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bore_mm") && e.contains("1e308") && e.contains("[1, 1000] mm"),
+            "{e}"
+        );
+        let e = Cylinder::from_mm(80.0, 25.0, 1e300)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("stroke_mm") && e.contains("[1, 10000] mm"),
+            "{e}"
+        );
+        let e = Cylinder::from_mm(80.0, 1e-10, 100.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rod_mm") && e.contains("1e-10"), "{e}");
+        // The largest rod leaves 1 % of the piston area: A2 = 0.01·A1 exactly at the bound.
+        let c = Cylinder::from_mm(50.0, max_rod_mm(50.0), 80.0).unwrap();
+        assert!((c.a2() / c.a1() - 0.01).abs() < 1e-12);
+        assert!(Cylinder::from_mm(50.0, max_rod_mm(50.0) * (1.0 + 1e-12), 80.0).is_err());
     }
 }

@@ -30,24 +30,45 @@ pub enum Accepted {
     NonNegative,
     /// lo < x ≤ hi.
     LeftOpen(f64, f64),
+    /// lo ≤ x ≤ hi: a physical range, so that no coefficient computed from the value can
+    /// overflow or vanish in f64.
+    Closed(f64, f64),
 }
 
 impl Accepted {
-    fn check(self, x: f64) -> bool {
+    /// `true` when `x` is finite and in the range.
+    pub fn check(self, x: f64) -> bool {
         x.is_finite()
             && match self {
                 Accepted::Positive => x > 0.0,
                 Accepted::NonNegative => x >= 0.0,
                 Accepted::LeftOpen(lo, hi) => x > lo && x <= hi,
+                Accepted::Closed(lo, hi) => x >= lo && x <= hi,
             }
     }
 
     /// Human-readable statement of the accepted range.
     pub fn describe(self) -> String {
+        let n = crate::error::number;
         match self {
             Accepted::Positive => "must be a finite number > 0".into(),
             Accepted::NonNegative => "must be a finite number >= 0".into(),
-            Accepted::LeftOpen(lo, hi) => format!("must be a finite number in ({lo}, {hi}]"),
+            Accepted::LeftOpen(lo, hi) => format!("must be in ({}, {}]", n(lo), n(hi)),
+            Accepted::Closed(lo, hi) => format!("must be in [{}, {}]", n(lo), n(hi)),
+        }
+    }
+
+    /// [`Accepted::describe`] with the unit, as printed in errors ("must be in [0.001,
+    /// 10000] kg"); dimensionless units are left out.
+    pub fn describe_in(self, unit: &str) -> String {
+        let d = self.describe();
+        if unit == "1"
+            || unit.is_empty()
+            || matches!(self, Accepted::Positive | Accepted::NonNegative)
+        {
+            d
+        } else {
+            format!("{d} {unit}")
         }
     }
 }
@@ -69,11 +90,14 @@ pub struct ParamSpec {
 
 /// The scalar parameters, in the order they are printed.
 pub const SPECS: &[ParamSpec] = &[
+    // The ranges are physical (a gas, a workshop, a valve), wide enough for any real rig,
+    // and narrow enough that every derived coefficient stays finite and non-zero in f64
+    // (docs/paper.md, "Accepted ranges").
     spec(
         "gas_constant_j_per_kg_k",
         "J/(kg·K)",
         1.0,
-        Accepted::Positive,
+        Accepted::Closed(10.0, 1e5),
     ),
     spec(
         "isentropic_index",
@@ -81,27 +105,32 @@ pub const SPECS: &[ParamSpec] = &[
         1.0,
         Accepted::LeftOpen(1.0, 5.0 / 3.0),
     ),
-    spec("temperature_k", "K", 1.0, Accepted::Positive),
+    spec("temperature_k", "K", 1.0, Accepted::Closed(10.0, 2000.0)),
     spec(
         "supply_pressure_mpa",
         "MPa (absolute)",
         1e6,
-        Accepted::Positive,
+        Accepted::Closed(1e-3, 100.0),
     ),
     spec(
         "atmospheric_pressure_mpa",
         "MPa (absolute)",
         1e6,
-        Accepted::Positive,
+        Accepted::Closed(1e-3, 100.0),
     ),
-    spec("balance_pressure_drop_mpa", "MPa", 1e6, Accepted::Positive),
+    spec(
+        "balance_pressure_drop_mpa",
+        "MPa",
+        1e6,
+        Accepted::Closed(1e-6, 100.0),
+    ),
     ParamSpec {
         optional: true,
         ..spec(
             "rodless_pressure_mpa",
             "MPa (absolute)",
             1e6,
-            Accepted::Positive,
+            Accepted::Closed(1e-3, 100.0),
         )
     },
     ParamSpec {
@@ -110,21 +139,36 @@ pub const SPECS: &[ParamSpec] = &[
             "rod_pressure_mpa",
             "MPa (absolute)",
             1e6,
-            Accepted::Positive,
+            Accepted::Closed(1e-3, 100.0),
         )
     },
-    spec("load_mass_kg", "kg", 1.0, Accepted::Positive),
-    spec("flow_coefficient", "1", 1.0, Accepted::LeftOpen(0.0, 1.0)),
-    spec("spool_diameter_mm", "mm", 1e-3, Accepted::Positive),
-    spec("valve_gain_m_per_v", "m/V", 1.0, Accepted::Positive),
+    spec("load_mass_kg", "kg", 1.0, Accepted::Closed(1e-3, 1e4)),
+    spec("flow_coefficient", "1", 1.0, Accepted::Closed(1e-3, 1.0)),
+    spec(
+        "spool_diameter_mm",
+        "mm",
+        1e-3,
+        Accepted::Closed(0.1, 100.0),
+    ),
+    spec(
+        "valve_gain_m_per_v",
+        "m/V",
+        1.0,
+        Accepted::Closed(1e-9, 1.0),
+    ),
     spec(
         "viscous_damping_n_s_per_m",
         "N·s/m",
         1.0,
-        Accepted::NonNegative,
+        Accepted::Closed(0.0, 1e7),
     ),
-    spec("friction_n", "N", 1.0, Accepted::NonNegative),
-    spec("valve_voltage_limit_v", "V", 1.0, Accepted::Positive),
+    spec("friction_n", "N", 1.0, Accepted::Closed(0.0, 1e6)),
+    spec(
+        "valve_voltage_limit_v",
+        "V",
+        1.0,
+        Accepted::Closed(1e-3, 1e3),
+    ),
 ];
 
 const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
@@ -194,7 +238,7 @@ impl Default for ParamSet {
 }
 
 impl ParamSet {
-    /// The built-in default set of NOTES.md.
+    /// The built-in default set (the reconstruction of Tables 1–2 in docs/paper.md).
     pub fn defaults() -> ParamSet {
         let entries = SPECS
             .iter()
@@ -254,14 +298,17 @@ impl ParamSet {
                 return Err(Error::InvalidParameter {
                     name: key.into(),
                     value: "null".into(),
-                    accepted: spec.accepted.describe(),
+                    accepted: format!(
+                        "a value is required: {}",
+                        spec.accepted.describe_in(spec.unit)
+                    ),
                 });
             }
             Some(x) if !spec.accepted.check(x) => {
                 return Err(Error::InvalidParameter {
                     name: key.into(),
-                    value: format!("{x}"),
-                    accepted: spec.accepted.describe(),
+                    value: crate::error::number(x),
+                    accepted: format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 });
             }
             _ => {}
@@ -273,7 +320,11 @@ impl ParamSet {
         Ok(())
     }
 
-    /// Replace the cylinder table (Table 2). Each bore/rod pair and stroke is validated.
+    /// Replace the cylinder table (Table 2). Each bore/rod pair and stroke is validated, and
+    /// the table is de-duplicated: a bore or stroke listed twice is kept once (first
+    /// occurrence, order preserved), so nothing downstream computes or plots a cylinder twice.
+    /// A bore listed twice with two different rods is refused, since the rod it means is
+    /// ambiguous.
     pub fn set_cylinders(
         &mut self,
         bores: Option<Vec<BoreRod>>,
@@ -284,21 +335,53 @@ impl ParamSet {
             if b.is_empty() {
                 return Err(invalid("bores", "[]", "must list at least one bore"));
             }
-            for br in &b {
-                crate::pneumatic::Cylinder::from_mm(br.bore_mm, br.rod_mm, 1.0)?;
+            let mut unique: Vec<BoreRod> = Vec::with_capacity(b.len());
+            for (i, br) in b.iter().enumerate() {
+                crate::pneumatic::Cylinder::from_mm_named(
+                    br.bore_mm,
+                    br.rod_mm,
+                    crate::pneumatic::STROKE_RANGE_MM.0,
+                    [
+                        &format!("cylinders.bores[{i}].bore_mm"),
+                        &format!("cylinders.bores[{i}].rod_mm"),
+                        "stroke_mm",
+                    ],
+                )?;
+                match unique.iter().find(|u| u.bore_mm == br.bore_mm) {
+                    Some(u) if u.rod_mm == br.rod_mm => {}
+                    Some(u) => {
+                        return Err(invalid(
+                            &format!("cylinders.bores[{i}].rod_mm"),
+                            crate::error::number(br.rod_mm),
+                            &format!(
+                                "bore_mm = {} is listed twice, with rods {} and {} mm: list each bore once",
+                                crate::error::number(br.bore_mm),
+                                crate::error::number(u.rod_mm),
+                                crate::error::number(br.rod_mm)
+                            ),
+                        ));
+                    }
+                    None => unique.push(*br),
+                }
             }
-            self.bores = b;
+            self.bores = unique;
         }
         if let Some(s) = strokes_mm {
             if s.is_empty() {
                 return Err(invalid("strokes_mm", "[]", "must list at least one stroke"));
             }
-            for &l in &s {
-                if !Accepted::Positive.check(l) {
-                    return Err(invalid("stroke_mm", l, &Accepted::Positive.describe()));
+            let mut unique: Vec<f64> = Vec::with_capacity(s.len());
+            for (i, &l) in s.iter().enumerate() {
+                crate::pneumatic::check_dimension(
+                    &format!("cylinders.strokes_mm[{i}]"),
+                    l,
+                    crate::pneumatic::STROKE_RANGE_MM,
+                )?;
+                if !unique.contains(&l) {
+                    unique.push(l);
                 }
             }
-            self.strokes_mm = s;
+            self.strokes_mm = unique;
         }
         self.cylinders_origin = origin;
         Ok(())
@@ -330,13 +413,17 @@ impl ParamSet {
             if let (Some(spec), Some(v)) = (SPECS.iter().find(|s| s.key == e.key), e.value)
                 && !spec.accepted.check(v)
             {
-                return Err(invalid(e.key, v, &spec.accepted.describe()));
+                return Err(invalid(
+                    e.key,
+                    crate::error::number(v),
+                    &format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
+                ));
             }
         }
         let ps = req("supply_pressure_mpa")?;
         let pa = req("atmospheric_pressure_mpa")?;
         let dp = req("balance_pressure_drop_mpa")?;
-        let mpa = |x: f64| x / 1e6;
+        let mpa = |x: f64| crate::error::number(x / 1e6);
         if ps <= pa {
             return Err(invalid(
                 "supply_pressure_mpa",
@@ -504,7 +591,7 @@ impl Params {
         if !Accepted::NonNegative.check(damping) {
             return Err(invalid(
                 "viscous_damping_n_s_per_m",
-                damping,
+                crate::error::number(damping),
                 &Accepted::NonNegative.describe(),
             ));
         }

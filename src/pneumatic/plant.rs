@@ -21,7 +21,7 @@ pub enum Variant {
     /// The equations as printed (default; the fitted valve gain K_u is calibrated for it).
     #[default]
     Paper,
-    /// Errata 6 and 7 of NOTES.md applied: the sign of the K3 term in b0 and the asymmetric
+    /// Errata 6 and 7 (docs/paper.md) applied: the sign of the K3 term in b0 and the asymmetric
     /// air-spring stiffness.
     Corrected,
 }
@@ -142,6 +142,26 @@ impl Plant {
             Variant::Paper => 1.0,
             Variant::Corrected => -1.0,
         };
+        // The accepted ranges of the parameters and of the cylinder keep every coefficient
+        // finite and non-zero; this guards the composition below against a range that was
+        // widened without re-checking that bound.
+        let b0 = rtk * (valve.k1 * a1_area * v2 - k3_sign * valve.k3 * a2_area * v1);
+        let vv = v1 * v2;
+        // (b0 = 0 exactly is a valve that does not move the piston, refused below by name.)
+        for (name, x, may_vanish) in [
+            ("K_p", air_spring, false),
+            ("b0", b0, true),
+            ("a3 = M·V1·V2", p.mass * vv, false),
+            ("a1 = K_p·V1·V2", air_spring * vv, false),
+        ] {
+            if !(x.is_finite() && (may_vanish || x != 0.0)) {
+                return Err(Error::InvalidParameter {
+                    name: "cylinder and parameter set".into(),
+                    value: format!("{name} = {}", crate::error::number(x)),
+                    accepted: "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges".into(),
+                });
+            }
+        }
 
         // Eq. 20–22: each chamber is an integrator of its valve flow.
         let p1_u = Tf::new(Poly::constant(rtk * valve.k1), Poly::monomial(v1, 1))?;
@@ -173,8 +193,6 @@ impl Plant {
             .series(&Tf::new(mech_poly, Poly::constant(1.0))?);
         let force = reduce(raw_force)?;
 
-        let b0 = rtk * (valve.k1 * a1_area * v2 - k3_sign * valve.k3 * a2_area * v1);
-        let vv = v1 * v2;
         Ok(Plant {
             cylinder,
             variant,
