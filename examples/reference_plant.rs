@@ -1,4 +1,4 @@
-//! The plant of the NOTES.md reference cylinder (D = 80, d = 25, L = 100 mm), in both
+//! The plant of the reference cylinder of docs/paper.md (D = 80, d = 25, L = 100 mm), in both
 //! variants, using only the public library API.
 //!
 //! Run with `cargo run --example reference_plant`.

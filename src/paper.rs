@@ -1,4 +1,4 @@
-//! What the paper reports (as listed in NOTES.md): its controllers and the figures to compare
+//! What the paper reports (listed in docs/paper.md): its controllers and the figures to compare
 //! our model with. Kept in one place so every comparison quotes the same numbers.
 
 use crate::control::Pid;

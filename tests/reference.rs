@@ -1,5 +1,5 @@
-//! The plant against the reference values kept in data/reference_plant.json (NOTES.md), and
-//! f_min = M·b0/(K_p·V1·V2) of NOTES.md, computed here from the library's coefficients.
+//! The plant against the reference values kept in data/reference_plant.json (docs/paper.md, Table 2), and
+//! f_min = M·b0/(K_p·V1·V2) of docs/paper.md, computed here from the library's coefficients.
 
 use pumpgrind::pneumatic::plant::Plant;
 use pumpgrind::{Cylinder, Params, Variant};
@@ -60,7 +60,7 @@ fn notes_reference_points() {
 
 #[test]
 fn minimum_damping_of_notes() {
-    // NOTES.md: f_min = M·b0/(K_p·V1·V2), the same for every stroke of a bore:
+    // docs/paper.md: f_min = M·b0/(K_p·V1·V2), the same for every stroke of a bore:
     // paper 0.98 / 2.50 / 6.11 / 10.02 N·s/m for D = 80 / 50 / 32 / 25,
     // corrected 3.77 / 9.73 / 23.69 / 38.93.
     let params = Params::defaults().unwrap();

@@ -1,6 +1,6 @@
 //! Step responses and StepInfo against MATLAB's documented examples, the exact response by
 //! partial fractions (an independent path, written out here), second-order closed forms and
-//! the NOTES.md settling times of the default cylinders.
+//! the settling times of the default cylinders listed in docs/paper.md.
 
 use pumpgrind::sim::signal::Signal;
 use pumpgrind::sim::simulate::{Grid, simulate};
@@ -132,7 +132,8 @@ fn matlab_stepinfo_example_1() {
         let got = got.unwrap();
         assert!(rel(got, want) < 1e-6, "got {got}, exact {want}");
     }
-    // STYLE.md: the continuous-time overshoot is 7.5130 %.
+    // The continuous-time overshoot, by the partial fractions above: 7.5130 % (MATLAB's
+    // 7.4915 % is read off its sample grid).
     assert!((i.overshoot.unwrap() - 7.5130).abs() < 5e-5);
 }
 
@@ -244,7 +245,7 @@ fn simulation_matches_the_exact_response() {
 
 #[test]
 fn default_cylinders_settle_as_in_notes() {
-    // NOTES.md, paper variant, 2 % band, continuous time, strokes 100 / 80 / 50 / 25 mm.
+    // docs/paper.md (cross-checks), paper variant, 2 % band, continuous time, strokes 100 / 80 / 50 / 25 mm.
     let notes = [
         (80.0, 25.0, [20.00, 20.00, 20.00, 20.00]),
         (50.0, 20.0, [7.811, 7.812, 7.812, 7.812]),
@@ -274,7 +275,7 @@ fn default_cylinders_settle_as_in_notes() {
             .unwrap()
             .info;
             let ts = i.settling_time.unwrap();
-            // NOTES gives 4 digits: within half a unit of the last one.
+            // docs/paper.md gives 4 digits: within half a unit of the last one.
             assert!(
                 (ts - want).abs() <= 0.0051 * want / want.max(10.0) * 10.0,
                 "D={d} L={l}: {ts} vs {want}"

@@ -60,7 +60,7 @@ fn cylinder_json_contract() {
     }
     assert_eq!(c["loop"], "position");
     assert_eq!(i["settled"], true);
-    // NOTES.md: 3.191 s.
+    // docs/paper.md, cross-checks: 3.191 s.
     assert!((i["settling_time"].as_f64().unwrap() - 3.191).abs() < 1e-3);
     let v = json(&["step", "--all"]);
     assert_eq!(v["cases"].as_array().unwrap().len(), 16);

@@ -177,7 +177,7 @@ fn infeasible_target_reports_the_binding_limit() {
 
 #[test]
 fn paper_controllers_match_notes() {
-    // NOTES.md: with Fig. 13's gains 5 / 3 / 0.9 / 0.9 at L = 100 our model settles in
+    // docs/paper.md (cross-checks): with Fig. 13's gains 5 / 3 / 0.9 / 0.9 at L = 100 our model settles in
     // 4.00 / 2.60 / 3.56 / 2.20 s.
     let (v, code) = json(&["tune", "--paper"]);
     assert_eq!(code, 0);

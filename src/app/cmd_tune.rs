@@ -26,7 +26,7 @@ struct Row {
     paper: Option<PaperRef>,
 }
 
-/// What the paper reports for a controller (NOTES.md).
+/// What the paper reports for a controller (docs/paper.md).
 #[derive(Clone, Copy)]
 struct PaperRef {
     settling: Option<f64>,
@@ -209,7 +209,7 @@ fn peak_control(g: &Tf, pid: &Pid, target: Target, amplitude: f64) -> anyhow::Re
     Ok(ev.peak_control(pid, amplitude)?)
 }
 
-/// The paper's controllers (NOTES.md): Table 3 and Fig. 13 for position, Fig. 16–17 for force.
+/// The paper's controllers (docs/paper.md): Table 3 and Fig. 13 for position, Fig. 16–17 for force.
 fn paper_rows(
     params: &Params,
     cylinders: &[Cylinder],
@@ -385,7 +385,7 @@ fn text(
     if paper {
         writeln!(
             o,
-            "\nThe paper gives Kd without a filter; Tf = {PAPER_TF} s is assumed (Simulink's default N = 100). With Ki = 1e-9 and Kd = 1e-6 the controllers are proportional in effect (NOTES.md erratum 12)."
+            "\nThe paper gives Kd without a filter; Tf = {PAPER_TF} s is assumed (Simulink's default N = 100). With Ki = 1e-9 and Kd = 1e-6 the controllers are proportional in effect (erratum 12, docs/paper.md)."
         )?;
     }
     Ok(o)

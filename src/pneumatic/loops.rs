@@ -55,7 +55,7 @@ pub struct Margins {
 /// Position loop, characteristic polynomial a3·s³ + a2·s² + a1·s + K·b0 (Eq. 24 with gain K):
 /// with a3, a1 > 0 the Routh array is stable iff K·b0 > 0 and a2·a1 > a3·K·b0, so
 /// K_crit = a1·a2/(a3·b0) = f·K_p/(M·b0)·V1·V2, crossing at ω = √(a1/a3) = √(K_p/M), and at
-/// K = 1, f_min = a3·b0/(a1·V1·V2) = M·b0/(K_p·V1·V2) (NOTES.md). With b0 ≤ 0 the constant
+/// K = 1, f_min = a3·b0/(a1·V1·V2) = M·b0/(K_p·V1·V2) (docs/paper.md, Table 2). With b0 ≤ 0 the constant
 /// term is not positive and no gain or damping stabilises the loop.
 ///
 /// Force loop: den + K·num of Eq. 27 = (M·s² + f·s + K_p)·(V1·V2·s + K·b0), stable for every
