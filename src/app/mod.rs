@@ -12,6 +12,8 @@ mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
 mod fmt;
+#[cfg(test)]
+mod input_props;
 mod json;
 mod output;
 mod params_file;
@@ -21,8 +23,6 @@ mod report;
 mod units;
 
 use std::process::ExitCode;
-
-use clap::Parser;
 
 use cli::{Cli, Command, LoopArg, VariantArg};
 
@@ -96,23 +96,33 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     let argv: Vec<std::ffi::OsString> = argv.into_iter().map(Into::into).collect();
-    if let Some(line) = missing_value(&argv) {
-        return Err(Parsed::Error(line));
+    // The command definition is built once per thread and reused: building it is most of
+    // the cost of a parse (it matters to the property test, which parses 60,000 times).
+    thread_local! {
+        static COMMAND: std::cell::RefCell<clap::Command> =
+            std::cell::RefCell::new(<Cli as clap::CommandFactory>::command());
     }
-    Cli::try_parse_from(&argv).map_err(|e| match clap_error_line(&e) {
-        None => Parsed::Help(e),
-        Some(line) => Parsed::Error(line),
+    COMMAND.with(|cmd| {
+        let mut cmd = cmd.borrow_mut();
+        if let Some(line) = missing_value(&cmd, &argv) {
+            return Err(Parsed::Error(fmt::readable_numbers(&one_line(&line))));
+        }
+        let parsed = cmd
+            .try_get_matches_from_mut(&argv)
+            .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m));
+        parsed.map_err(|e| match clap_error_line(&e) {
+            None => Parsed::Help(e),
+            Some(line) => Parsed::Error(line),
+        })
     })
 }
 
 /// `--bore --stroke 100`: the value of `--bore` is missing, `--stroke` is the next option.
-fn missing_value(argv: &[std::ffi::OsString]) -> Option<String> {
-    use clap::CommandFactory;
+fn missing_value(cmd: &clap::Command, argv: &[std::ffi::OsString]) -> Option<String> {
     let words: Vec<String> = argv
         .iter()
         .map(|a| a.to_string_lossy().into_owned())
         .collect();
-    let cmd = Cli::command();
     let sub = cmd.find_subcommand(words.get(1)?)?;
     let longs: Vec<(&str, bool, String)> = sub
         .get_arguments()
