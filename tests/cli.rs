@@ -1026,3 +1026,32 @@ fn duplicate_cylinders_in_a_params_file_are_computed_once() {
         serde_json::json!([100.0, 50.0])
     );
 }
+
+#[test]
+fn core_errors_name_the_users_flags() {
+    // Not "parameter `disturbance.amplitude`" nor "parameter `step`": the flag the user typed.
+    bad(&["disturb", "--amplitude", "-inf"], &["--amplitude = -inf"]);
+    bad(&["disturb", "--width", "0%"], &["--width = 0"]);
+    bad(&["disturb", "--t-final", "1e9s"], &["--t-final"]);
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--amplitude", "0"],
+        &["--amplitude = 0"],
+    );
+    bad(
+        &["step", "--num", "1", "--den", "1 1", "--settle-band=0.9"],
+        &["--settle-band = 0.9", "(0, 0.5)"],
+    );
+    bad(
+        &["bode", "--num", "1", "--den", "1 1", "--pid", "1,0,1,-1"],
+        &["--pid TF"],
+    );
+    for args in [
+        &["disturb", "--amplitude", "-inf"][..],
+        &["disturb", "--t-final", "1e9s"][..],
+        &["step", "--num", "1", "--den", "1 1", "--amplitude", "0"][..],
+    ] {
+        let out = pumpgrind().args(args).assert().code(2);
+        let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(!stderr.contains("parameter `"), "{stderr}");
+    }
+}

@@ -224,6 +224,16 @@ fn one_line(text: &str) -> String {
     out
 }
 
+/// Core quantities the user did not give directly, per subcommand, in the user's words.
+const INTERNAL_NAMES: &[(&str, &str, &str)] = &[
+    (
+        "disturb",
+        "step",
+        "the sample step that --t-final and the pulse width imply",
+    ),
+    ("disturb", "band", "the settling band"),
+];
+
 /// The error as the one line printed after `error: `, in the user's words: a core parameter
 /// the user gave as a flag (`amplitude`, `settle_band`, `t_final`, `kp` of `--pid`) is
 /// named by that flag, and every number is readable.
@@ -235,18 +245,25 @@ pub(crate) fn error_line(e: &anyhow::Error, argv: &[String]) -> String {
         else {
             continue;
         };
-        let flag = format!("--{}", name.replace('_', "-"));
-        let pid_part = ["kp", "ki", "kd", "tf"].contains(&name.as_str())
-            && argv.iter().any(|a| a == "--pid" || a.starts_with("--pid="));
+        // `disturbance.amplitude` is the flag `--amplitude`: the last segment is the field.
+        let field = name.rsplit('.').next().unwrap_or(name);
+        let flag = format!("--{}", field.replace('_', "-"));
+        let given = |flag: &str| {
+            argv.iter()
+                .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
+        };
+        let pid_part = ["kp", "ki", "kd", "tf"].contains(&field) && given("--pid");
         let user = if pid_part {
-            Some(format!("--pid {}", name.to_uppercase()))
-        } else if argv
-            .iter()
-            .any(|a| *a == flag || a.starts_with(&format!("{flag}=")))
-        {
+            Some(format!("--pid {}", field.to_uppercase()))
+        } else if given(&flag) {
             Some(flag)
         } else {
-            None
+            // Internal quantities derived from what the user gave, named by it.
+            let sub = argv.get(1).map_or("", String::as_str);
+            INTERNAL_NAMES
+                .iter()
+                .find(|(s, n, _)| *s == sub && n == name)
+                .map(|(_, _, words)| words.to_string())
         };
         if let Some(user) = user {
             text = text.replace(&format!("parameter `{name}`"), &user);
