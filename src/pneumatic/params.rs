@@ -181,6 +181,10 @@ const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accep
     }
 }
 
+/// The smallest pressure drop across a metering edge at balance, relative to its upstream
+/// pressure (1 ppm).
+pub const MIN_EDGE_DROP: f64 = 1e-6;
+
 /// The keys of the cylinder table, accepted beside the scalar keys.
 pub const CYLINDER_KEYS: &[&str] = &["cylinders", "bores", "strokes_mm", "bore_mm", "rod_mm"];
 
@@ -481,6 +485,39 @@ impl ParamSet {
                 ),
             ));
         }
+        // Each metering edge needs a pressure drop that f64 resolves: as P_d/P_u → 1, Φ → 0
+        // and dΦ/dr → −∞, and a ratio that rounds to 1 would give K1 = 0 and a NaN K2.
+        let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
+        if !edge(ps - p10, ps) {
+            let (name, value) = if p10_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (name10, mpa(p10))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the supply edge needs P10 below Ps = {} MPa by at least 1 ppm of Ps",
+                    mpa(ps)
+                ),
+            ));
+        }
+        if !edge(p20 - pa, p20) {
+            let (name, value) = if p20_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (name20, mpa(p20))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the exhaust edge needs P20 above Pa = {} MPa by at least 1 ppm of P20",
+                    mpa(pa)
+                ),
+            ));
+        }
         Ok(Params {
             gas_constant: req("gas_constant_j_per_kg_k")?,
             k: req("isentropic_index")?,
@@ -701,5 +738,99 @@ mod tests {
         );
         assert!(s.set("load_mass_kg", None, Origin::Default).is_err());
         assert!(s.set("rod_pressure_mpa", None, Origin::Default).is_ok());
+    }
+
+    /// Every parameter set inside the accepted ranges, with any cylinder inside its ranges,
+    /// builds a plant whose coefficients and valve gains are finite: the ranges are what
+    /// keeps Eq. 12–27 from overflowing (docs/paper.md, "Accepted ranges").
+    mod ranges {
+        use super::*;
+        use crate::pneumatic::plant::{Plant, Variant};
+        use crate::pneumatic::valve::linearize;
+        use crate::pneumatic::{BORE_RANGE_MM, Cylinder, STROKE_RANGE_MM, max_rod_mm};
+        use proptest::prelude::*;
+
+        /// A value in [lo, hi], log-uniform when lo > 0, often exactly at a bound.
+        fn within(a: Accepted, t: f64, corner: u8) -> f64 {
+            let (lo, hi) = match a {
+                Accepted::Closed(lo, hi) => (lo, hi),
+                Accepted::LeftOpen(lo, hi) => (lo + (hi - lo) * 1e-9, hi),
+                _ => unreachable!("every parameter has a bounded range"),
+            };
+            match corner % 4 {
+                0 => lo,
+                1 => hi,
+                _ if lo > 0.0 => (lo.ln() + t * (hi.ln() - lo.ln())).exp().clamp(lo, hi),
+                _ => lo + t * (hi - lo),
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(3000))]
+            #[test]
+            fn coefficients_stay_finite_inside_the_ranges(
+                t in prop::collection::vec(0.0..=1.0f64, 24),
+                corners in prop::collection::vec(0..8u8, 24),
+                explicit in any::<bool>(),
+            ) {
+                let mut set = ParamSet::defaults();
+                for (i, s) in SPECS.iter().enumerate() {
+                    if s.optional && !explicit {
+                        continue;
+                    }
+                    set.set(s.key, Some(within(s.accepted, t[i], corners[i])), Origin::Default)
+                        .unwrap();
+                }
+                // Relations may refuse the set (Pa < P20 < P10 < Ps): that is a clear error.
+                // Pressures drawn in their order Pa < P20 < P10 < Ps, so that most sets pass the
+                // relations and reach the plant (at the corners, the edges are 1 ppm apart).
+                let pa = within(Accepted::Closed(1e-3, 50.0), t[19], corners[19]);
+                let ps = within(Accepted::Closed(pa * (1.0 + 1e-5), 100.0), t[20], corners[20]);
+                let p20 = within(Accepted::Closed(pa * (1.0 + 2e-6), ps * (1.0 - 4e-6)), t[21], corners[21]);
+                let p10 = within(Accepted::Closed(p20 * (1.0 + 1e-9), ps * (1.0 - 2e-6)), t[22], corners[22]);
+                set.set("atmospheric_pressure_mpa", Some(pa), Origin::Default).unwrap();
+                set.set("supply_pressure_mpa", Some(ps), Origin::Default).unwrap();
+                if explicit {
+                    set.set("rod_pressure_mpa", Some(p20), Origin::Default).unwrap();
+                    set.set("rodless_pressure_mpa", Some(p10), Origin::Default).unwrap();
+                } else {
+                    let dp = within(
+                        Accepted::Closed(1e-6, ((ps - pa) * 0.49).clamp(1e-6, 100.0)),
+                        t[23],
+                        corners[23],
+                    );
+                    set.set("balance_pressure_drop_mpa", Some(dp), Origin::Default).unwrap();
+                }
+                // Relations may still refuse the set (a drop below 1 ppm): a clear error.
+                let p = match set.resolve() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        prop_assert!(e.to_string().contains("_mpa"), "{e}");
+                        return Ok(());
+                    }
+                };
+                let l = linearize(&p);
+                for x in [l.k1, l.k2, l.k3, l.k4, l.phi_supply, l.phi_exhaust, l.q1_at_limit] {
+                    prop_assert!(x.is_finite(), "{l:?}");
+                }
+                prop_assert!(l.k1 > 0.0 && l.k3 > 0.0, "{l:?}");
+                let bore = within(Accepted::Closed(BORE_RANGE_MM.0, BORE_RANGE_MM.1), t[16], corners[16]);
+                let stroke = within(Accepted::Closed(STROKE_RANGE_MM.0, STROKE_RANGE_MM.1), t[17], corners[17]);
+                let rod = within(Accepted::Closed(0.1, max_rod_mm(bore)), t[18], corners[18]);
+                let c = Cylinder::from_mm(bore, rod, stroke).unwrap();
+                for v in [Variant::Paper, Variant::Corrected] {
+                    match Plant::build(&p, c, v) {
+                        Ok(pl) => {
+                            for x in [pl.b0, pl.a3, pl.a2, pl.a1, pl.air_spring] {
+                                prop_assert!(x.is_finite(), "{pl:?}");
+                            }
+                            prop_assert!(pl.a3 > 0.0 && pl.a1 > 0.0);
+                        }
+                        // Only the exact balance b0 = 0 may be refused, by name.
+                        Err(e) => prop_assert!(e.to_string().contains("b0 = 0"), "{e}"),
+                    }
+                }
+            }
+        }
     }
 }
