@@ -46,11 +46,10 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
         )?;
     }
     writeln!(out)?;
-    let corigin = match &set.cylinders_origin {
-        Origin::Default => ParamSet::cylinders_source().to_string(),
-        Origin::Override(f) => format!("overridden by {f}"),
-    };
-    writeln!(out, "Cylinders (Table 2): {corigin}")?;
+    match &set.cylinders_origin {
+        Origin::Default => writeln!(out, "Cylinders (Table 2): {}", ParamSet::cylinders_source())?,
+        Origin::Override(f) => writeln!(out, "Cylinders (from {f}, replacing Table 2)")?,
+    }
     let bores: Vec<String> = set
         .bores
         .iter()

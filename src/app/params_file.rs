@@ -582,9 +582,15 @@ mod tests {
         assert!(e.contains("without quotes"), "{e}");
         // A supply edge without a pressure drop f64 can resolve (K1 would vanish, K2 be NaN).
         let e = err(r#"{"rodless_pressure_mpa": 0.6999999999}"#);
-        assert!(e.contains("rodless_pressure_mpa") && e.contains("1 ppm"), "{e}");
+        assert!(
+            e.contains("rodless_pressure_mpa") && e.contains("1 ppm"),
+            "{e}"
+        );
         let e = err(r#"{"balance_pressure_drop_mpa": 1e-6, "supply_pressure_mpa": 100}"#);
-        assert!(e.contains("balance_pressure_drop_mpa") && e.contains("supply edge"), "{e}");
+        assert!(
+            e.contains("balance_pressure_drop_mpa") && e.contains("supply edge"),
+            "{e}"
+        );
         let e = err("\u{0}\u{1}");
         assert!(e.contains("invalid JSON"), "{e}");
         assert!(
