@@ -192,11 +192,11 @@ fn bad_inputs() {
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--settle-band", "60%"],
-        &["settle_band", "(0, 0.5)"],
+        &["--settle-band", "(0, 0.5)"],
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--settle-band", "0"],
-        &["settle_band"],
+        &["--settle-band"],
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--samples", "1"],

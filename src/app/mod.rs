@@ -97,7 +97,7 @@ where
 {
     let argv: Vec<std::ffi::OsString> = argv.into_iter().map(Into::into).collect();
     // The command definition is built once per thread and reused: building it is most of
-    // the cost of a parse (it matters to the property test, which parses 60,000 times).
+    // the cost of a parse (it matters to the property test, which parses 50,000 times).
     thread_local! {
         static COMMAND: std::cell::RefCell<clap::Command> =
             std::cell::RefCell::new(<Cli as clap::CommandFactory>::command());

@@ -125,11 +125,20 @@ impl Cylinder {
     }
 }
 
-/// The 16 cylinders of a parameter set's Table 2, bores outermost (paper order).
+/// The cylinders of a parameter set's table (Table 2 by default: 16), bores outermost (paper
+/// order), each once. [`params::ParamSet::set_cylinders`] already keeps each bore and stroke
+/// once; since the table's fields are public, a repeated bore or stroke is skipped here too,
+/// so no caller computes or plots a cylinder twice.
 pub fn table2(set: &params::ParamSet) -> Result<Vec<Cylinder>> {
-    let mut out = Vec::with_capacity(set.bores.len() * set.strokes_mm.len());
-    for b in &set.bores {
-        for &l in &set.strokes_mm {
+    let mut out: Vec<Cylinder> = Vec::with_capacity(set.bores.len() * set.strokes_mm.len());
+    for (i, b) in set.bores.iter().enumerate() {
+        if set.bores[..i].iter().any(|p| p.bore_mm == b.bore_mm) {
+            continue;
+        }
+        for (j, &l) in set.strokes_mm.iter().enumerate() {
+            if set.strokes_mm[..j].contains(&l) {
+                continue;
+            }
             out.push(Cylinder::from_mm(b.bore_mm, b.rod_mm, l)?);
         }
     }
@@ -147,6 +156,20 @@ mod tests {
         assert!((c.a2() / 4.5357e-3 - 1.0).abs() < 5e-5);
         assert!((c.v1() / 2.5133e-4 - 1.0).abs() < 5e-5);
         assert!((c.v2() / 2.2678e-4 - 1.0).abs() < 5e-5);
+    }
+
+    #[test]
+    fn table_lists_each_cylinder_once() {
+        let mut set = params::ParamSet::defaults();
+        assert_eq!(table2(&set).unwrap().len(), 16);
+        // Written directly into the public fields, bypassing set_cylinders' de-duplication.
+        set.bores.push(set.bores[0]);
+        set.strokes_mm.push(100.0);
+        let t = table2(&set).unwrap();
+        assert_eq!(t.len(), 16);
+        for (i, a) in t.iter().enumerate() {
+            assert!(!t[..i].contains(a), "{a:?} twice");
+        }
     }
 
     #[test]
