@@ -194,4 +194,19 @@ mod tests {
             assert_eq!(readable_numbers(t), t);
         }
     }
+
+    proptest::proptest! {
+        #[test]
+        fn readable_numbers_preserve_values_and_leave_json_alone(x in proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO) {
+            // JSON (serde_json's shortest form) is never rewritten.
+            let j = serde_json::to_string(&x).unwrap();
+            proptest::prop_assert_eq!(readable_numbers(&j), j.clone());
+            // Rust's positional `{}` is rewritten only when long, and to the same value.
+            let text = format!("v = {x} m");
+            let r = readable_numbers(&text);
+            let back: f64 = r.trim_start_matches("v = ").trim_end_matches(" m").parse().unwrap();
+            proptest::prop_assert_eq!(back, x);
+            proptest::prop_assert!(r.len() <= 40, "{}", r);
+        }
+    }
 }
