@@ -30,24 +30,45 @@ pub enum Accepted {
     NonNegative,
     /// lo < x ≤ hi.
     LeftOpen(f64, f64),
+    /// lo ≤ x ≤ hi: a physical range, so that no coefficient computed from the value can
+    /// overflow or vanish in f64.
+    Closed(f64, f64),
 }
 
 impl Accepted {
-    fn check(self, x: f64) -> bool {
+    /// `true` when `x` is finite and in the range.
+    pub fn check(self, x: f64) -> bool {
         x.is_finite()
             && match self {
                 Accepted::Positive => x > 0.0,
                 Accepted::NonNegative => x >= 0.0,
                 Accepted::LeftOpen(lo, hi) => x > lo && x <= hi,
+                Accepted::Closed(lo, hi) => x >= lo && x <= hi,
             }
     }
 
     /// Human-readable statement of the accepted range.
     pub fn describe(self) -> String {
+        let n = crate::error::number;
         match self {
             Accepted::Positive => "must be a finite number > 0".into(),
             Accepted::NonNegative => "must be a finite number >= 0".into(),
-            Accepted::LeftOpen(lo, hi) => format!("must be a finite number in ({lo}, {hi}]"),
+            Accepted::LeftOpen(lo, hi) => format!("must be in ({}, {}]", n(lo), n(hi)),
+            Accepted::Closed(lo, hi) => format!("must be in [{}, {}]", n(lo), n(hi)),
+        }
+    }
+
+    /// [`Accepted::describe`] with the unit, as printed in errors ("must be in [0.001,
+    /// 10000] kg"); dimensionless units are left out.
+    pub fn describe_in(self, unit: &str) -> String {
+        let d = self.describe();
+        if unit == "1"
+            || unit.is_empty()
+            || matches!(self, Accepted::Positive | Accepted::NonNegative)
+        {
+            d
+        } else {
+            format!("{d} {unit}")
         }
     }
 }
@@ -69,11 +90,14 @@ pub struct ParamSpec {
 
 /// The scalar parameters, in the order they are printed.
 pub const SPECS: &[ParamSpec] = &[
+    // The ranges are physical (a gas, a workshop, a valve), wide enough for any real rig,
+    // and narrow enough that every derived coefficient stays finite and non-zero in f64
+    // (docs/paper.md, "Accepted ranges").
     spec(
         "gas_constant_j_per_kg_k",
         "J/(kg·K)",
         1.0,
-        Accepted::Positive,
+        Accepted::Closed(10.0, 1e5),
     ),
     spec(
         "isentropic_index",
@@ -81,27 +105,32 @@ pub const SPECS: &[ParamSpec] = &[
         1.0,
         Accepted::LeftOpen(1.0, 5.0 / 3.0),
     ),
-    spec("temperature_k", "K", 1.0, Accepted::Positive),
+    spec("temperature_k", "K", 1.0, Accepted::Closed(10.0, 2000.0)),
     spec(
         "supply_pressure_mpa",
         "MPa (absolute)",
         1e6,
-        Accepted::Positive,
+        Accepted::Closed(1e-3, 100.0),
     ),
     spec(
         "atmospheric_pressure_mpa",
         "MPa (absolute)",
         1e6,
-        Accepted::Positive,
+        Accepted::Closed(1e-3, 100.0),
     ),
-    spec("balance_pressure_drop_mpa", "MPa", 1e6, Accepted::Positive),
+    spec(
+        "balance_pressure_drop_mpa",
+        "MPa",
+        1e6,
+        Accepted::Closed(1e-6, 100.0),
+    ),
     ParamSpec {
         optional: true,
         ..spec(
             "rodless_pressure_mpa",
             "MPa (absolute)",
             1e6,
-            Accepted::Positive,
+            Accepted::Closed(1e-3, 100.0),
         )
     },
     ParamSpec {
@@ -110,21 +139,36 @@ pub const SPECS: &[ParamSpec] = &[
             "rod_pressure_mpa",
             "MPa (absolute)",
             1e6,
-            Accepted::Positive,
+            Accepted::Closed(1e-3, 100.0),
         )
     },
-    spec("load_mass_kg", "kg", 1.0, Accepted::Positive),
-    spec("flow_coefficient", "1", 1.0, Accepted::LeftOpen(0.0, 1.0)),
-    spec("spool_diameter_mm", "mm", 1e-3, Accepted::Positive),
-    spec("valve_gain_m_per_v", "m/V", 1.0, Accepted::Positive),
+    spec("load_mass_kg", "kg", 1.0, Accepted::Closed(1e-3, 1e4)),
+    spec("flow_coefficient", "1", 1.0, Accepted::Closed(1e-3, 1.0)),
+    spec(
+        "spool_diameter_mm",
+        "mm",
+        1e-3,
+        Accepted::Closed(0.1, 100.0),
+    ),
+    spec(
+        "valve_gain_m_per_v",
+        "m/V",
+        1.0,
+        Accepted::Closed(1e-9, 1.0),
+    ),
     spec(
         "viscous_damping_n_s_per_m",
         "N·s/m",
         1.0,
-        Accepted::NonNegative,
+        Accepted::Closed(0.0, 1e7),
     ),
-    spec("friction_n", "N", 1.0, Accepted::NonNegative),
-    spec("valve_voltage_limit_v", "V", 1.0, Accepted::Positive),
+    spec("friction_n", "N", 1.0, Accepted::Closed(0.0, 1e6)),
+    spec(
+        "valve_voltage_limit_v",
+        "V",
+        1.0,
+        Accepted::Closed(1e-3, 1e3),
+    ),
 ];
 
 const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
@@ -136,6 +180,10 @@ const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accep
         optional: false,
     }
 }
+
+/// The smallest pressure drop across a metering edge at balance, relative to its upstream
+/// pressure (1 ppm).
+pub const MIN_EDGE_DROP: f64 = 1e-6;
 
 /// The keys of the cylinder table, accepted beside the scalar keys.
 pub const CYLINDER_KEYS: &[&str] = &["cylinders", "bores", "strokes_mm", "bore_mm", "rod_mm"];
@@ -194,7 +242,7 @@ impl Default for ParamSet {
 }
 
 impl ParamSet {
-    /// The built-in default set of NOTES.md.
+    /// The built-in default set (the reconstruction of Tables 1–2 in docs/paper.md).
     pub fn defaults() -> ParamSet {
         let entries = SPECS
             .iter()
@@ -254,14 +302,17 @@ impl ParamSet {
                 return Err(Error::InvalidParameter {
                     name: key.into(),
                     value: "null".into(),
-                    accepted: spec.accepted.describe(),
+                    accepted: format!(
+                        "a value is required: {}",
+                        spec.accepted.describe_in(spec.unit)
+                    ),
                 });
             }
             Some(x) if !spec.accepted.check(x) => {
                 return Err(Error::InvalidParameter {
                     name: key.into(),
-                    value: format!("{x}"),
-                    accepted: spec.accepted.describe(),
+                    value: crate::error::number(x),
+                    accepted: format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 });
             }
             _ => {}
@@ -273,7 +324,11 @@ impl ParamSet {
         Ok(())
     }
 
-    /// Replace the cylinder table (Table 2). Each bore/rod pair and stroke is validated.
+    /// Replace the cylinder table (Table 2). Each bore/rod pair and stroke is validated, and
+    /// the table is de-duplicated: a bore or stroke listed twice is kept once (first
+    /// occurrence, order preserved), so nothing downstream computes or plots a cylinder twice.
+    /// A bore listed twice with two different rods is refused, since the rod it means is
+    /// ambiguous.
     pub fn set_cylinders(
         &mut self,
         bores: Option<Vec<BoreRod>>,
@@ -284,24 +339,33 @@ impl ParamSet {
             if b.is_empty() {
                 return Err(invalid("bores", "[]", "must list at least one bore"));
             }
-            // A bore listed twice would build every cylinder of it twice: keep it once, and
-            // refuse two rods for one bore (rod_for_bore could not choose).
             let mut unique: Vec<BoreRod> = Vec::with_capacity(b.len());
-            for br in b {
-                crate::pneumatic::Cylinder::from_mm(br.bore_mm, br.rod_mm, 1.0)?;
+            for (i, br) in b.iter().enumerate() {
+                crate::pneumatic::Cylinder::from_mm_named(
+                    br.bore_mm,
+                    br.rod_mm,
+                    crate::pneumatic::STROKE_RANGE_MM.0,
+                    [
+                        &format!("cylinders.bores[{i}].bore_mm"),
+                        &format!("cylinders.bores[{i}].rod_mm"),
+                        "stroke_mm",
+                    ],
+                )?;
                 match unique.iter().find(|u| same_mm(u.bore_mm, br.bore_mm)) {
                     Some(u) if same_mm(u.rod_mm, br.rod_mm) => {}
                     Some(u) => {
                         return Err(invalid(
-                            "bores",
-                            format!(
-                                "bore_mm = {} twice, with rod_mm = {} and {}",
-                                br.bore_mm, u.rod_mm, br.rod_mm
+                            &format!("cylinders.bores[{i}].rod_mm"),
+                            crate::error::number(br.rod_mm),
+                            &format!(
+                                "bore_mm = {} is listed twice, with rods {} and {} mm: list each bore once",
+                                crate::error::number(br.bore_mm),
+                                crate::error::number(u.rod_mm),
+                                crate::error::number(br.rod_mm)
                             ),
-                            "one rod per bore",
                         ));
                     }
-                    None => unique.push(br),
+                    None => unique.push(*br),
                 }
             }
             self.bores = unique;
@@ -310,13 +374,13 @@ impl ParamSet {
             if s.is_empty() {
                 return Err(invalid("strokes_mm", "[]", "must list at least one stroke"));
             }
-            for &l in &s {
-                if !Accepted::Positive.check(l) {
-                    return Err(invalid("stroke_mm", l, &Accepted::Positive.describe()));
-                }
-            }
             let mut unique: Vec<f64> = Vec::with_capacity(s.len());
-            for l in s {
+            for (i, &l) in s.iter().enumerate() {
+                crate::pneumatic::check_dimension(
+                    &format!("cylinders.strokes_mm[{i}]"),
+                    l,
+                    crate::pneumatic::STROKE_RANGE_MM,
+                )?;
                 if !unique.iter().any(|&u| same_mm(u, l)) {
                     unique.push(l);
                 }
@@ -353,13 +417,17 @@ impl ParamSet {
             if let (Some(spec), Some(v)) = (SPECS.iter().find(|s| s.key == e.key), e.value)
                 && !spec.accepted.check(v)
             {
-                return Err(invalid(e.key, v, &spec.accepted.describe()));
+                return Err(invalid(
+                    e.key,
+                    crate::error::number(v),
+                    &format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
+                ));
             }
         }
         let ps = req("supply_pressure_mpa")?;
         let pa = req("atmospheric_pressure_mpa")?;
         let dp = req("balance_pressure_drop_mpa")?;
-        let mpa = |x: f64| x / 1e6;
+        let mpa = |x: f64| crate::error::number(x / 1e6);
         if ps <= pa {
             return Err(invalid(
                 "supply_pressure_mpa",
@@ -414,6 +482,39 @@ impl ParamSet {
                     "{order}; here P10 = {} MPa is not above P20 = {} MPa",
                     mpa(p10),
                     mpa(p20)
+                ),
+            ));
+        }
+        // Each metering edge needs a pressure drop that f64 resolves: as P_d/P_u → 1, Φ → 0
+        // and dΦ/dr → −∞, and a ratio that rounds to 1 would give K1 = 0 and a NaN K2.
+        let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
+        if !edge(ps - p10, ps) {
+            let (name, value) = if p10_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (name10, mpa(p10))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the supply edge needs P10 below Ps = {} MPa by at least 1 ppm of Ps",
+                    mpa(ps)
+                ),
+            ));
+        }
+        if !edge(p20 - pa, p20) {
+            let (name, value) = if p20_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (name20, mpa(p20))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the exhaust edge needs P20 above Pa = {} MPa by at least 1 ppm of P20",
+                    mpa(pa)
                 ),
             ));
         }
@@ -532,7 +633,7 @@ impl Params {
         if !Accepted::NonNegative.check(damping) {
             return Err(invalid(
                 "viscous_damping_n_s_per_m",
-                damping,
+                crate::error::number(damping),
                 &Accepted::NonNegative.describe(),
             ));
         }
@@ -642,5 +743,99 @@ mod tests {
         );
         assert!(s.set("load_mass_kg", None, Origin::Default).is_err());
         assert!(s.set("rod_pressure_mpa", None, Origin::Default).is_ok());
+    }
+
+    /// Every parameter set inside the accepted ranges, with any cylinder inside its ranges,
+    /// builds a plant whose coefficients and valve gains are finite: the ranges are what
+    /// keeps Eq. 12–27 from overflowing (docs/paper.md, "Accepted ranges").
+    mod ranges {
+        use super::*;
+        use crate::pneumatic::plant::{Plant, Variant};
+        use crate::pneumatic::valve::linearize;
+        use crate::pneumatic::{BORE_RANGE_MM, Cylinder, STROKE_RANGE_MM, max_rod_mm};
+        use proptest::prelude::*;
+
+        /// A value in [lo, hi], log-uniform when lo > 0, often exactly at a bound.
+        fn within(a: Accepted, t: f64, corner: u8) -> f64 {
+            let (lo, hi) = match a {
+                Accepted::Closed(lo, hi) => (lo, hi),
+                Accepted::LeftOpen(lo, hi) => (lo + (hi - lo) * 1e-9, hi),
+                _ => unreachable!("every parameter has a bounded range"),
+            };
+            match corner % 4 {
+                0 => lo,
+                1 => hi,
+                _ if lo > 0.0 => (lo.ln() + t * (hi.ln() - lo.ln())).exp().clamp(lo, hi),
+                _ => lo + t * (hi - lo),
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(3000))]
+            #[test]
+            fn coefficients_stay_finite_inside_the_ranges(
+                t in prop::collection::vec(0.0..=1.0f64, 24),
+                corners in prop::collection::vec(0..8u8, 24),
+                explicit in any::<bool>(),
+            ) {
+                let mut set = ParamSet::defaults();
+                for (i, s) in SPECS.iter().enumerate() {
+                    if s.optional && !explicit {
+                        continue;
+                    }
+                    set.set(s.key, Some(within(s.accepted, t[i], corners[i])), Origin::Default)
+                        .unwrap();
+                }
+                // Relations may refuse the set (Pa < P20 < P10 < Ps): that is a clear error.
+                // Pressures drawn in their order Pa < P20 < P10 < Ps, so that most sets pass the
+                // relations and reach the plant (at the corners, the edges are 1 ppm apart).
+                let pa = within(Accepted::Closed(1e-3, 50.0), t[19], corners[19]);
+                let ps = within(Accepted::Closed(pa * (1.0 + 1e-5), 100.0), t[20], corners[20]);
+                let p20 = within(Accepted::Closed(pa * (1.0 + 2e-6), ps * (1.0 - 4e-6)), t[21], corners[21]);
+                let p10 = within(Accepted::Closed(p20 * (1.0 + 1e-9), ps * (1.0 - 2e-6)), t[22], corners[22]);
+                set.set("atmospheric_pressure_mpa", Some(pa), Origin::Default).unwrap();
+                set.set("supply_pressure_mpa", Some(ps), Origin::Default).unwrap();
+                if explicit {
+                    set.set("rod_pressure_mpa", Some(p20), Origin::Default).unwrap();
+                    set.set("rodless_pressure_mpa", Some(p10), Origin::Default).unwrap();
+                } else {
+                    let dp = within(
+                        Accepted::Closed(1e-6, ((ps - pa) * 0.49).clamp(1e-6, 100.0)),
+                        t[23],
+                        corners[23],
+                    );
+                    set.set("balance_pressure_drop_mpa", Some(dp), Origin::Default).unwrap();
+                }
+                // Relations may still refuse the set (a drop below 1 ppm): a clear error.
+                let p = match set.resolve() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        prop_assert!(e.to_string().contains("_mpa"), "{e}");
+                        return Ok(());
+                    }
+                };
+                let l = linearize(&p);
+                for x in [l.k1, l.k2, l.k3, l.k4, l.phi_supply, l.phi_exhaust, l.q1_at_limit] {
+                    prop_assert!(x.is_finite(), "{l:?}");
+                }
+                prop_assert!(l.k1 > 0.0 && l.k3 > 0.0, "{l:?}");
+                let bore = within(Accepted::Closed(BORE_RANGE_MM.0, BORE_RANGE_MM.1), t[16], corners[16]);
+                let stroke = within(Accepted::Closed(STROKE_RANGE_MM.0, STROKE_RANGE_MM.1), t[17], corners[17]);
+                let rod = within(Accepted::Closed(0.1, max_rod_mm(bore)), t[18], corners[18]);
+                let c = Cylinder::from_mm(bore, rod, stroke).unwrap();
+                for v in [Variant::Paper, Variant::Corrected] {
+                    match Plant::build(&p, c, v) {
+                        Ok(pl) => {
+                            for x in [pl.b0, pl.a3, pl.a2, pl.a1, pl.air_spring] {
+                                prop_assert!(x.is_finite(), "{pl:?}");
+                            }
+                            prop_assert!(pl.a3 > 0.0 && pl.a1 > 0.0);
+                        }
+                        // Only the exact balance b0 = 0 may be refused, by name.
+                        Err(e) => prop_assert!(e.to_string().contains("b0 = 0"), "{e}"),
+                    }
+                }
+            }
+        }
     }
 }
