@@ -61,6 +61,15 @@ pub enum Error {
         /// Degree of the denominator.
         den_degree: usize,
     },
+    /// A value whose computation would leave the f64 range (overflow or underflow): refused
+    /// rather than answered with inf, NaN or a rounded-away zero.
+    #[error("{what}: {reason}")]
+    OutOfRange {
+        /// The quantity, as the user gave it.
+        what: String,
+        /// Why it cannot be represented, and the accepted range.
+        reason: String,
+    },
 }
 
 impl Error {

@@ -15,6 +15,8 @@ use nalgebra::linalg::balancing::balance_parlett_reinsch;
 
 use crate::{C64, Error, Result};
 
+pub mod exact;
+
 /// A real polynomial `c[0] + c[1] s + … + c[n] s^n`.
 ///
 /// Arithmetic follows IEEE-754: coefficients beyond ~1e154 can overflow when
@@ -377,10 +379,15 @@ impl Poly {
         let Some(n) = self.degree() else {
             return Poly::zero();
         };
-        let an = self.c[n];
+        let (mn, en) = frexp(self.c[n]);
+        // Mantissa ratio and exponent apart, so neither the division nor the scaling can
+        // overflow or underflow on the way (1e-300 s² + s + 1e300 is fine).
         Poly::trimmed(
             (0..=n)
-                .map(|k| ldexp(self.c[k] / an, (k as i64 - n as i64) * e))
+                .map(|k| {
+                    let (m, ek) = frexp(self.c[k]);
+                    ldexp(m / mn, ek - en + (k as i64 - n as i64) * e)
+                })
                 .collect(),
         )
     }
@@ -405,8 +412,24 @@ enum Est {
     Pair(C64),
 }
 
+/// `(m, e)` with `x = m·2^e`, 0.5 ≤ |m| < 1 (`(0, 0)` for zero; x finite).
+pub(crate) fn frexp(x: f64) -> (f64, i64) {
+    if x == 0.0 || !x.is_finite() {
+        return (x, 0);
+    }
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    if exp == 0 {
+        // Subnormal: scale into the normal range first (exact).
+        let (m, e) = frexp(x * 2f64.powi(64));
+        return (m, e - 64);
+    }
+    let m = f64::from_bits((bits & !(0x7ff << 52)) | (1022 << 52));
+    (m, exp - 1022)
+}
+
 /// `x · 2^e` without intermediate overflow for the exponents used here.
-fn ldexp(mut x: f64, mut e: i64) -> f64 {
+pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
     // Chunks keep each factor a normal, exactly representable power of two.
     while e > 500 {
         x *= 2f64.powi(500);

@@ -56,14 +56,28 @@ pub fn normalize(p: &Poly) -> Result<Normalization> {
         min = min.min(x.abs());
     }
     let m = p.zero_roots();
+    // max/min can overflow to +inf (1e-300 … 1e300): that too means "scale".
     let exponent = if max / min > SCALE_SPREAD_LIMIT && n > m {
         let log2_alpha = (c[m].abs().log2() - leading.abs().log2()) / (n - m) as f64;
-        log2_alpha.round().clamp(-1000.0, 1000.0) as i64
+        log2_alpha.round().clamp(-1020.0, 1020.0) as i64
     } else {
         0
     };
+    let poly = p.monic_scaled(exponent);
+    // The scaled coefficients are exact up to one rounding unless they leave the f64 range
+    // (roots or coefficient ratios beyond 2^±1023 after the best power-of-two scale).
+    let lost = c
+        .iter()
+        .zip(poly.coeffs())
+        .position(|(a, b)| !b.is_finite() || (*a != 0.0 && *b == 0.0));
+    if let Some(k) = lost {
+        return Err(Error::OutOfRange {
+            what: format!("polynomial coefficient of s^{k} ({:e})", c[k]),
+            reason: "its ratio to the leading coefficient, after the best power-of-two frequency scaling, leaves the f64 range (the roots span more than about 600 decades)".into(),
+        });
+    }
     Ok(Normalization {
-        poly: p.monic_scaled(exponent),
+        poly,
         exponent,
         alpha: 2f64.powi(exponent as i32),
         leading,
@@ -90,8 +104,61 @@ pub fn hurwitz_matrix(p: &Poly) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A number m·2^e kept apart so that a Hurwitz minor of a high-degree polynomial (a product
+/// of many pivots) never overflows or underflows: 0.5 ≤ |m| < 1, or m = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Split {
+    /// Mantissa.
+    pub m: f64,
+    /// Binary exponent.
+    pub e: i64,
+}
+
+impl Split {
+    fn new(x: f64) -> Split {
+        let (m, e) = crate::poly::frexp(x);
+        Split { m, e }
+    }
+    fn mul(self, x: f64) -> Split {
+        let (m, e) = crate::poly::frexp(self.m * x);
+        Split { m, e: e + self.e }
+    }
+    /// The value as an f64 (±inf or 0 when out of range).
+    pub fn value(self) -> f64 {
+        crate::poly::ldexp(self.m, self.e)
+    }
+    /// Whether [`Split::value`] is exact in range (neither overflowed nor underflowed).
+    pub fn in_range(self) -> bool {
+        self.m == 0.0 || (-1021..=1024).contains(&self.e)
+    }
+    /// (d, k) with the value = d·10^k, 1 ≤ |d| < 10 (d = 0 for zero): for printing minors
+    /// beyond the f64 range.
+    pub fn decimal(self) -> (f64, i64) {
+        if self.m == 0.0 {
+            return (0.0, 0);
+        }
+        let l = self.m.abs().log10() + self.e as f64 * std::f64::consts::LOG10_2;
+        let k = l.floor();
+        let d = 10f64.powf(l - k).clamp(1.0, 9.999_999_999_999_998);
+        (d.copysign(self.m), k as i64)
+    }
+}
+
 /// The leading principal minors Δ1..Δn of `h`, each with the scale against which
-/// [`ZERO_REL_TOL`] judges it to be zero.
+/// [`ZERO_REL_TOL`] judges it to be zero (as f64: ±inf or 0 where a high-degree minor
+/// leaves the range; [`leading_minors_split`] keeps them exact in range).
+pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    let (minors, rel) = leading_minors_split(h);
+    let values: Vec<f64> = minors.iter().map(|m| m.value()).collect();
+    let scales = values
+        .iter()
+        .zip(&rel)
+        .map(|(&v, &r)| if r != 0.0 { v / r } else { v.abs() })
+        .collect();
+    (values, scales)
+}
+
+/// The leading principal minors Δ1..Δn of `h` as [`Split`] numbers, and Δk/scale_k.
 ///
 /// One Gaussian elimination without pivoting gives every leading minor at once,
 /// Δk = Δ(k−1)·u_kk; its pivots u_kk = Δk/Δ(k−1) are the first column of the Routh array. A
@@ -102,24 +169,30 @@ pub fn hurwitz_matrix(p: &Poly) -> Vec<Vec<f64>> {
 /// minors are computed one by one with partial pivoting, and their scale is the Hadamard
 /// bound Π‖row‖₂ of their block (loose, but only reached when the verdict is already not
 /// "stable").
-pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+pub fn leading_minors_split(h: &[Vec<f64>]) -> (Vec<Split>, Vec<f64>) {
     let n = h.len();
     let mut a: Vec<f64> = h.iter().flat_map(|r| r.iter().copied()).collect();
     let mut mag: Vec<f64> = a.iter().map(|x| x.abs()).collect();
     let mut minors = Vec::with_capacity(n);
-    let mut scales = Vec::with_capacity(n);
-    let mut det: f64 = 1.0;
+    let mut rel = Vec::with_capacity(n);
+    let mut det = Split { m: 0.5, e: 1 };
     for k in 0..n {
         let pivot = a[k * n + k];
-        let scale = det.abs() * mag[k * n + k];
-        if pivot == 0.0 || pivot.abs() <= ZERO_REL_TOL * mag[k * n + k] {
-            minors.push(det * pivot);
-            scales.push(scale);
+        let s = mag[k * n + k];
+        // Δk/(|Δ(k−1)|·S_k) = sign(Δ(k−1))·u_kk/S_k.
+        let r = if s > 0.0 {
+            pivot / s * det.m.signum()
+        } else {
+            0.0
+        };
+        if pivot == 0.0 || pivot.abs() <= ZERO_REL_TOL * s {
+            minors.push(det.mul(pivot));
+            rel.push(r);
             break;
         }
-        det *= pivot;
+        det = det.mul(pivot);
         minors.push(det);
-        scales.push(scale);
+        rel.push(r);
         for r in k + 1..n {
             let f = a[r * n + k] / pivot;
             if f != 0.0 {
@@ -134,20 +207,25 @@ pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     let mut block = Vec::new();
     for k in minors.len() + 1..=n {
         block.resize(k * k, 0.0);
-        let mut bound = 1.0;
+        let mut bound = Split::new(1.0);
         for (i, row) in h.iter().take(k).enumerate() {
             block[i * k..i * k + k].copy_from_slice(&row[..k]);
-            bound *= row[..k].iter().map(|x| x * x).sum::<f64>().sqrt();
+            bound = bound.mul(row[..k].iter().map(|x| x * x).sum::<f64>().sqrt());
         }
-        minors.push(det_in_place(&mut block[..k * k], k));
-        scales.push(bound);
+        let d = det_in_place(&mut block[..k * k], k);
+        rel.push(if bound.m == 0.0 {
+            0.0
+        } else {
+            crate::poly::ldexp(d.m / bound.m, d.e - bound.e)
+        });
+        minors.push(d);
     }
-    (minors, scales)
+    (minors, rel)
 }
 
 /// Determinant by Gaussian elimination with partial pivoting (destroys `a`).
-fn det_in_place(a: &mut [f64], n: usize) -> f64 {
-    let mut det = 1.0;
+fn det_in_place(a: &mut [f64], n: usize) -> Split {
+    let mut det = Split::new(1.0);
     for col in 0..n {
         let (piv, max) =
             (col..n)
@@ -157,16 +235,16 @@ fn det_in_place(a: &mut [f64], n: usize) -> f64 {
                     |best, cur| if cur.1 > best.1 { cur } else { best },
                 );
         if max == 0.0 {
-            return 0.0;
+            return Split { m: 0.0, e: 0 };
         }
         if piv != col {
             for j in 0..n {
                 a.swap(col * n + j, piv * n + j);
             }
-            det = -det;
+            det.m = -det.m;
         }
         let d = a[col * n + col];
-        det *= d;
+        det = det.mul(d);
         for r in col + 1..n {
             let f = a[r * n + col] / d;
             if f != 0.0 {
@@ -212,7 +290,15 @@ pub struct Routh {
     pub imag_roots: usize,
     /// A second all-zero row appeared: imaginary-axis roots are repeated.
     pub repeated_imaginary: bool,
+    /// No special case was met and every first-column entry exceeds
+    /// [`CERTIFY_FACTOR`] times its first-order rounding-error bound: the signs, hence the
+    /// counts, are those of the exact array of the polynomial as stored.
+    pub certified: bool,
 }
+
+/// A first-column entry is trusted when it is larger than this multiple of its running
+/// rounding-error bound (a first-order bound; the factor covers the neglected terms).
+pub const CERTIFY_FACTOR: f64 = 64.0;
 
 /// The Routh array of `p`, whose constant coefficient must be non-zero (strip roots at the
 /// origin first, see [`analyze`]).
@@ -230,6 +316,10 @@ pub fn routh(p: &Poly) -> Result<Routh> {
             .collect()
     };
     let mut rows = vec![row_of(0)];
+    // Running absolute error bounds of the entries: the inputs carry one rounding each
+    // (normalisation), every Routh step adds its own (see the loop).
+    const U: f64 = f64::EPSILON;
+    let mut errs: Vec<Vec<f64>> = vec![rows[0].iter().map(|x| U * x.abs()).collect()];
     let mut specials = Vec::new();
     let mut first_zero_row: Option<usize> = None;
     let mut repeated_imaginary = false;
@@ -244,18 +334,31 @@ pub fn routh(p: &Poly) -> Result<Routh> {
             &mut first_zero_row,
             &mut repeated_imaginary,
         );
+        errs.push(r1.iter().map(|x| U * x.abs()).collect());
         rows.push(r1);
     }
     let mut scale = vec![0.0; width];
     for i in 2..=n {
         let (prev2, prev1) = (&rows[i - 2], &rows[i - 1]);
+        let (e2, e1) = (&errs[i - 2], &errs[i - 1]);
         let mut new = vec![0.0; width];
+        let mut err = vec![0.0; width];
         for j in 0..width - 1 {
             let a = prev1[0] * prev2[j + 1];
             let b = prev2[0] * prev1[j + 1];
             new[j] = (a - b) / prev1[0];
             scale[j] = a.abs().max(b.abs()) / prev1[0].abs();
+            // new = c − f·d with c = prev2[j+1], f = prev2[0]/prev1[0], d = prev1[j+1]:
+            // δnew ≤ δc + |f|·δd + |d|·δf + rounding, δf/|f| ≤ δ(prev2[0])/|prev2[0]| +
+            // δ(prev1[0])/|prev1[0]|.
+            let f = (prev2[0] / prev1[0]).abs();
+            let d = prev1[j + 1].abs();
+            let rel_f = e2[0] / prev2[0].abs().max(f64::MIN_POSITIVE)
+                + e1[0] / prev1[0].abs().max(f64::MIN_POSITIVE);
+            err[j] =
+                e2[j + 1] + f * e1[j + 1] + d * f * rel_f + 4.0 * U * (scale[j] + new[j].abs());
         }
+        errs.push(err);
         let power = n - i;
         fix_row(
             prev1,
@@ -269,6 +372,11 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         rows.push(new);
     }
     let first: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let certified = specials.is_empty()
+        && first
+            .iter()
+            .zip(&errs)
+            .all(|(x, e)| x.is_finite() && x.abs() > CERTIFY_FACTOR * e[0]);
     let changes = |from: usize| {
         first[from..]
             .windows(2)
@@ -292,6 +400,7 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         rhp_roots,
         imag_roots,
         repeated_imaginary,
+        certified,
     })
 }
 
@@ -355,6 +464,32 @@ pub enum Verdict {
     Marginal,
     /// A root in the right half-plane, or repeated roots on the imaginary axis.
     Unstable,
+    /// Floating point could not decide the root counts and the exact count was over its
+    /// cost bound ([`crate::poly::exact::EXACT_BUDGET`]).
+    Undecided,
+}
+
+/// How the root counts were obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CountMethod {
+    /// The floating-point Routh array, certified (see [`Routh::certified`]).
+    Float,
+    /// Exact integer arithmetic on the coefficients as stored
+    /// ([`crate::poly::exact::root_counts`]).
+    Exact,
+    /// Neither: the counts are undecided.
+    Undecided,
+}
+
+impl CountMethod {
+    /// Lower-case name, as printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            CountMethod::Float => "float",
+            CountMethod::Exact => "exact",
+            CountMethod::Undecided => "undecided",
+        }
+    }
 }
 
 impl Verdict {
@@ -364,6 +499,7 @@ impl Verdict {
             Verdict::Stable => "stable",
             Verdict::Marginal => "marginal",
             Verdict::Unstable => "unstable",
+            Verdict::Undecided => "undecided",
         }
     }
 }
@@ -377,8 +513,11 @@ pub struct Stability {
     pub normalization: Normalization,
     /// Hurwitz matrix of the normalised polynomial (Eq. 29).
     pub hurwitz_matrix: Vec<Vec<f64>>,
-    /// Leading principal minors Δ1..Δn (Eq. 30).
+    /// Leading principal minors Δ1..Δn (Eq. 30), as f64 (±inf or 0 beyond the f64 range:
+    /// see `minors_split`).
     pub minors: Vec<f64>,
+    /// The same minors as m·2^e, exact in range at any degree.
+    pub minors_split: Vec<Split>,
     /// Δk divided by its scale (see [`leading_minors`]): |value| ≤ [`ZERO_REL_TOL`] counts as
     /// zero.
     pub relative_minors: Vec<f64>,
@@ -386,10 +525,14 @@ pub struct Stability {
     pub routh: Routh,
     /// Roots exactly at the origin (zero low-order coefficients), removed before Routh.
     pub zero_roots: usize,
-    /// Roots in the open right half-plane.
-    pub rhp_roots: usize,
-    /// Roots on the imaginary axis, the origin included.
-    pub imag_roots: usize,
+    /// Roots in the open right half-plane (`None`: undecided).
+    pub rhp_roots: Option<usize>,
+    /// Roots on the imaginary axis, the origin included (`None`: undecided).
+    pub imag_roots: Option<usize>,
+    /// How the counts were obtained: the Routh array's own counts are used only when
+    /// certified, otherwise the exact count decides (it differs from `routh`'s counts
+    /// when the float array was misled by rounding or by its ε).
+    pub method: CountMethod,
     /// The verdict.
     pub verdict: Verdict,
     /// Imaginary-axis roots are repeated (the verdict is then "unstable").
@@ -400,14 +543,26 @@ impl Stability {
     /// Why the verdict is what it is, in one sentence (formatted on demand: number formatting
     /// costs more than the analysis itself).
     pub fn reason(&self) -> String {
-        reason(
+        let text = reason(
             self.verdict,
             &self.relative_minors,
-            self.rhp_roots,
-            self.imag_roots,
+            self.rhp_roots.unwrap_or(0),
+            self.imag_roots.unwrap_or(0),
             self.repeated_imaginary,
             self.normalization.poly.degree(),
-        )
+        );
+        match self.method {
+            CountMethod::Float => text,
+            CountMethod::Exact => format!(
+                "{text} (counts by exact integer arithmetic on the coefficients: the floating-point Routh array {})",
+                if self.routh.specials.is_empty() {
+                    "could not be certified against rounding"
+                } else {
+                    "met a zero"
+                }
+            ),
+            CountMethod::Undecided => text,
+        }
     }
 }
 
@@ -416,35 +571,74 @@ pub fn analyze(p: &Poly) -> Result<Stability> {
     let normalization = normalize(p)?;
     let q = &normalization.poly;
     let hurwitz_matrix = hurwitz_matrix(q);
-    let (minors, scales) = leading_minors(&hurwitz_matrix);
-    let relative_minors: Vec<f64> = minors
-        .iter()
-        .zip(&scales)
-        .map(|(&d, &b)| if b > 0.0 { d / b } else { 0.0 })
-        .collect();
+    let (minors_split, relative_minors) = leading_minors_split(&hurwitz_matrix);
+    let minors: Vec<f64> = minors_split.iter().map(|m| m.value()).collect();
     let (zero_roots, stripped) = q.deflate_zero_roots();
     let routh = routh(&stripped)?;
-    let rhp_roots = routh.rhp_roots;
-    let imag_roots = routh.imag_roots + zero_roots;
-    // The stripped polynomial has no root at the origin, so the two sources never overlap.
-    let repeated = routh.repeated_imaginary || zero_roots >= 2;
-    let verdict = if rhp_roots > 0 || repeated {
-        Verdict::Unstable
-    } else if imag_roots > 0 {
-        Verdict::Marginal
+    // Counts: the float array where it is certified (the common, fast case), else exact
+    // integer arithmetic on the polynomial as given (scaling by powers of two and the
+    // division by the leading coefficient change no count; the original coefficients are
+    // used so that no rounding of the normalisation enters).
+    let (counts, method) = if routh.certified {
+        (
+            Some((routh.rhp_roots, routh.imag_roots, routh.repeated_imaginary)),
+            CountMethod::Float,
+        )
     } else {
-        Verdict::Stable
+        // s = 2^E·z is exact and changes no count; it shortens the integers a lot when the
+        // spread of the coefficients comes from the frequency scale.
+        let (_, orig) = p.deflate_zero_roots();
+        let e = normalization.exponent;
+        let scaled: Vec<f64> = orig
+            .coeffs()
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| crate::poly::ldexp(c, k as i64 * e))
+            .collect();
+        // The round trip is exact unless a coefficient left the range (then: unscaled).
+        let exact_in_range = scaled
+            .iter()
+            .zip(orig.coeffs())
+            .enumerate()
+            .all(|(k, (a, b))| crate::poly::ldexp(*a, -(k as i64) * e) == *b);
+        let input = if exact_in_range {
+            &scaled[..]
+        } else {
+            orig.coeffs()
+        };
+        match crate::poly::exact::root_counts(input) {
+            Ok(c) => (Some((c.rhp, c.imag, c.repeated_imag)), CountMethod::Exact),
+            Err(_) => (None, CountMethod::Undecided),
+        }
+    };
+    // The stripped polynomial has no root at the origin, so the two sources never overlap.
+    let (rhp_roots, imag_roots, repeated, verdict) = match counts {
+        Some((rhp, imag, rep)) => {
+            let imag = imag + zero_roots;
+            let repeated = rep || zero_roots >= 2;
+            let verdict = if rhp > 0 || repeated {
+                Verdict::Unstable
+            } else if imag > 0 {
+                Verdict::Marginal
+            } else {
+                Verdict::Stable
+            };
+            (Some(rhp), Some(imag), repeated, verdict)
+        }
+        None => (None, None, false, Verdict::Undecided),
     };
     Ok(Stability {
         characteristic: p.clone(),
         normalization,
         hurwitz_matrix,
         minors,
+        minors_split,
         relative_minors,
         routh,
         zero_roots,
         rhp_roots,
         imag_roots,
+        method,
         verdict,
         repeated_imaginary: repeated,
     })
@@ -461,6 +655,12 @@ fn reason(
     if degree == Some(0) {
         return "a constant polynomial has no roots".into();
     }
+    if verdict == Verdict::Undecided {
+        return format!(
+            "floating point cannot decide the signs of the Routh array and the exact count is over its cost bound (degree³ × coefficient bits^1.5 > {:e})",
+            crate::poly::exact::EXACT_BUDGET
+        );
+    }
     let first_bad = rel.iter().position(|&r| r <= ZERO_REL_TOL);
     let minor_text = match first_bad {
         None => {
@@ -476,6 +676,7 @@ fn reason(
         Some(k) => format!("Δ{} < 0 (Δ{}/scale = {:.3e})", k + 1, k + 1, rel[k]),
     };
     match verdict {
+        Verdict::Undecided => minor_text,
         Verdict::Stable => format!("{minor_text}: all roots in the open left half-plane"),
         Verdict::Marginal => format!(
             "{minor_text}; Routh: no root in the right half-plane, {imag} simple root(s) on the imaginary axis"
@@ -669,5 +870,54 @@ pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
         step: Some(e[0]),
         ramp: Some(e[1]),
         parabola: Some(e[2]),
+    })
+}
+
+/// A root closer to the imaginary axis than this fraction of its modulus is counted as
+/// "near the axis" by [`root_check`]: floating-point roots cannot tell its side.
+pub const ROOT_AXIS_REL: f64 = 1e-9;
+
+/// The root counts read off the computed roots, as a cross-check of the Routh counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RootCheck {
+    /// Roots with Re > [`ROOT_AXIS_REL`]·|s|.
+    pub rhp: usize,
+    /// Roots with Re < −[`ROOT_AXIS_REL`]·|s|.
+    pub lhp: usize,
+    /// The rest (the origin included): their side is not decided by the roots.
+    pub near_axis: usize,
+    /// The Routh counts are consistent with these (each near-axis root may be on either
+    /// side or on the axis); `false` is a disagreement to report, not to hide.
+    pub agrees: bool,
+}
+
+/// Cross-check of `s`'s counts against the roots of its polynomial (companion matrix,
+/// Newton-polished). Costs a root computation, so [`analyze`] does not call it.
+pub fn root_check(s: &Stability) -> Result<RootCheck> {
+    let n = s.characteristic.degree().unwrap_or(0);
+    let roots = if n == 0 {
+        Vec::new()
+    } else {
+        s.characteristic.roots()?
+    };
+    let (mut rhp, mut lhp) = (0, 0);
+    for z in &roots {
+        let tol = ROOT_AXIS_REL * z.norm();
+        if z.re > tol {
+            rhp += 1;
+        } else if z.re < -tol {
+            lhp += 1;
+        }
+    }
+    let near_axis = n - rhp - lhp;
+    let agrees = match (s.rhp_roots, s.imag_roots) {
+        (Some(r), Some(i)) => rhp <= r && lhp + r + i <= n && i <= near_axis,
+        _ => true,
+    };
+    Ok(RootCheck {
+        rhp,
+        lhp,
+        near_axis,
+        agrees,
     })
 }

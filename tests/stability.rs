@@ -48,7 +48,7 @@ fn cubic_stable() {
     // Routh: s³: 1 3 | s²: 2 4 | s¹: (2·3 − 1·4)/2 = 1 | s⁰: 4
     assert_rows(&s.routh.rows, &[&[1.0, 3.0], &[2.0, 4.0], &[1.0], &[4.0]]);
     assert_eq!(s.verdict, Verdict::Stable);
-    assert_eq!((s.rhp_roots, s.imag_roots), (0, 0));
+    assert_eq!((s.rhp_roots, s.imag_roots), (Some(0), Some(0)));
     assert!(s.routh.specials.is_empty());
 }
 
@@ -74,7 +74,7 @@ fn zero_in_first_column_two_rhp_roots() {
     assert!((rows[3][0] - r2).abs() <= 1e-9 * r2.abs() && close(rows[3][1], 10.0));
     assert!((rows[4][0] - r1).abs() <= 1e-9);
     assert!(close(rows[5][0], 10.0));
-    assert_eq!(s.rhp_roots, 2);
+    assert_eq!(s.rhp_roots, Some(2));
     assert_eq!(s.verdict, Verdict::Unstable);
     // Δ2 = a4·a3 − a5·a2 = 2·2 − 1·4 = 0: the minors alone cannot decide; the reason says so.
     assert!(s.reason().contains("Δ2 ≈ 0"), "{}", s.reason());
@@ -116,7 +116,7 @@ fn zero_row_auxiliary_polynomial() {
         other => panic!("expected a zero row at s³, got {other:?}"),
     }
     // No sign change: no RHP root; the auxiliary polynomial's 4 roots ±j√2, ±2j are on the axis.
-    assert_eq!((s.rhp_roots, s.imag_roots), (0, 4));
+    assert_eq!((s.rhp_roots, s.imag_roots), (Some(0), Some(4)));
     assert_eq!(s.verdict, Verdict::Marginal);
 }
 
@@ -125,7 +125,7 @@ fn undamped_oscillator_is_marginal() {
     // s² + 1: s²: 1 1 | s¹: 0 → zero row, A = s² + 1, A' = 2s → s¹: 2 | s⁰: 1
     let s = analyze(&poly(&[1.0, 0.0, 1.0])).unwrap();
     assert_rows(&s.routh.rows, &[&[1.0, 1.0], &[2.0], &[1.0]]);
-    assert_eq!((s.rhp_roots, s.imag_roots), (0, 2));
+    assert_eq!((s.rhp_roots, s.imag_roots), (Some(0), Some(2)));
     assert_eq!(s.verdict, Verdict::Marginal);
     // Hurwitz: [[0, 0], [1, 1]]: Δ1 = 0, Δ2 = 0.
     assert_eq!(s.minors, vec![0.0, 0.0]);
@@ -142,7 +142,7 @@ fn repeated_imaginary_roots_are_unstable() {
     assert_eq!((s.zero_roots, s.verdict), (2, Verdict::Unstable));
     // s·(s + 1): simple root at the origin, marginal.
     let s = analyze(&poly(&[1.0, 1.0, 0.0])).unwrap();
-    assert_eq!((s.imag_roots, s.verdict), (1, Verdict::Marginal));
+    assert_eq!((s.imag_roots, s.verdict), (Some(1), Verdict::Marginal));
 }
 
 #[test]
@@ -239,8 +239,8 @@ proptest! {
         let p = Poly::from_roots(&roots, lead);
         let want_rhp = roots.iter().filter(|z| z.re > 0.0).count();
         let s = analyze(&p).unwrap();
-        prop_assert_eq!(s.rhp_roots, want_rhp);
-        prop_assert_eq!(s.imag_roots, 0);
+        prop_assert_eq!(s.rhp_roots, Some(want_rhp));
+        prop_assert_eq!(s.imag_roots, Some(0));
         prop_assert_eq!(s.verdict == Verdict::Stable, want_rhp == 0);
         // And with the foundation's root finder.
         let found = p.roots().unwrap().iter().filter(|z| z.re > 0.0).count();
@@ -261,8 +261,8 @@ proptest! {
             roots.push(C64::new(0.0, -(w as f64)));
         }
         let s = analyze(&Poly::from_roots(&roots, 1.0)).unwrap();
-        prop_assert_eq!(s.imag_roots, 2 * omegas.len());
-        prop_assert_eq!(s.rhp_roots, 0);
+        prop_assert_eq!(s.imag_roots, Some(2 * omegas.len()));
+        prop_assert_eq!(s.rhp_roots, Some(0));
         prop_assert_eq!(s.verdict, Verdict::Marginal);
     }
 }

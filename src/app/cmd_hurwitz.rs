@@ -4,7 +4,10 @@
 use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::loops::{self, Loop, Margins};
-use pumpgrind::stability::{RouthSpecial, Stability, SteadyState, Verdict, analyze, steady_state};
+use pumpgrind::stability::{
+    RootCheck, RouthSpecial, Split, Stability, SteadyState, Verdict, analyze, root_check,
+    steady_state,
+};
 use pumpgrind::{Plant, Poly, Tf, pneumatic};
 use serde_json::{Map, Value, json};
 
@@ -16,6 +19,9 @@ use super::{InputError, cylinder, json, loop_kind, params_file, polyarg, variant
 struct Case {
     label: String,
     stability: Stability,
+    /// The counts cross-checked against the roots (`None` when the roots could not be
+    /// computed).
+    check: Option<RootCheck>,
     steady: Option<SteadyState>,
     cylinder: Option<(Plant, Loop, Margins)>,
 }
@@ -31,9 +37,11 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     if let Some(text) = &a.poly {
         let p = polyarg::parse("--poly", text, false)?;
+        let stability = analyze(&p)?;
         let case = Case {
             label: "polynomial".into(),
-            stability: analyze(&p)?,
+            check: root_check(&stability).ok(),
+            stability,
             steady: None,
             cylinder: None,
         };
@@ -42,9 +50,11 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
         let one = Tf::gain(1.0);
+        let stability = analyze(&pumpgrind::stability::characteristic(&g, &one))?;
         let case = Case {
             label: format!("unity feedback of G = {g}"),
-            stability: analyze(&pumpgrind::stability::characteristic(&g, &one))?,
+            check: root_check(&stability).ok(),
+            stability,
             steady: Some(steady_state(&g, &one, a.amplitude)?),
             cylinder: None,
         };
@@ -63,14 +73,16 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         let g = l.open_loop(&plant).clone();
         let chi = loops::characteristic(&plant, l, 1.0);
         let m = loops::margins(&plant, l);
+        let stability = analyze(&chi)?;
         cases.push(Case {
+            check: root_check(&stability).ok(),
             label: format!(
                 "{} loop, {}, variant {}",
                 l.name(),
                 super::fmt::cylinder(&c),
                 v.name()
             ),
-            stability: analyze(&chi)?,
+            stability,
             steady: Some(steady_state(&g, &Tf::gain(1.0), a.amplitude)?),
             cylinder: Some((plant, l, m)),
         });
@@ -135,7 +147,7 @@ fn case_json(c: &Case, amplitude: f64) -> Value {
     m.insert("hurwitz_matrix".into(), Value::Array(matrix));
     m.insert(
         "minors".into(),
-        Value::Array(s.minors.iter().map(|&x| json::num(x)).collect()),
+        Value::Array(s.minors_split.iter().map(|&x| minor_json(x)).collect()),
     );
     m.insert(
         "relative_minors".into(),
@@ -145,8 +157,17 @@ fn case_json(c: &Case, amplitude: f64) -> Value {
     m.insert("marginal".into(), json!(s.verdict == Verdict::Marginal));
     m.insert("verdict".into(), json!(s.verdict.name()));
     m.insert("reason".into(), json!(s.reason()));
-    m.insert("rhp_roots".into(), json!(s.rhp_roots));
-    m.insert("imag_roots".into(), json!(s.imag_roots));
+    let count = |c: Option<usize>| c.map_or(json!("undecided"), |n| json!(n));
+    m.insert("rhp_roots".into(), count(s.rhp_roots));
+    m.insert("imag_roots".into(), count(s.imag_roots));
+    m.insert("count_method".into(), json!(s.method.name()));
+    m.insert(
+        "root_check".into(),
+        c.check.map_or(
+            Value::Null,
+            |k| json!({"rhp": k.rhp, "lhp": k.lhp, "near_axis": k.near_axis, "agrees": k.agrees}),
+        ),
+    );
     let routh: Vec<Value> = s
         .routh
         .rows
@@ -200,6 +221,27 @@ fn steady_json(e: &SteadyState, amplitude: f64) -> Value {
     })
 }
 
+/// A Hurwitz minor as text: [`sci`] in the f64 range, the same notation from its split form
+/// beyond it (a degree-60 minor can exceed 1e308).
+fn minor_text(m: Split) -> String {
+    if m.in_range() {
+        sci(m.value())
+    } else {
+        let (d, k) = m.decimal();
+        format!("{d:.4}e{k}")
+    }
+}
+
+/// A Hurwitz minor in JSON: a number in the f64 range, else its decimal text (documented in
+/// docs/json.md), never inf or 0 for a minor that is neither.
+fn minor_json(m: Split) -> Value {
+    if m.in_range() {
+        json::num(m.value())
+    } else {
+        json!(minor_text(m))
+    }
+}
+
 fn opt_sci(x: Option<f64>) -> String {
     match x {
         None => "n/a".into(),
@@ -239,12 +281,12 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
         let cells: Vec<String> = row.iter().map(|&x| format!("{:>11}", sci(x))).collect();
         writeln!(o, "    [{} ]", cells.join(""))?;
     }
-    for (k, (d, r)) in s.minors.iter().zip(&s.relative_minors).enumerate() {
+    for (k, (d, r)) in s.minors_split.iter().zip(&s.relative_minors).enumerate() {
         writeln!(
             o,
             "  Δ{} = {:>11}   (Δ{}/scale = {:.3e})",
             k + 1,
-            sci(*d),
+            minor_text(*d),
             k + 1,
             r
         )?;
@@ -281,11 +323,35 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
             )?,
         }
     }
+    let count = |c: Option<usize>| c.map_or("undecided".to_string(), |n| n.to_string());
     writeln!(
         o,
-        "  roots: {} in the right half-plane, {} on the imaginary axis",
-        s.rhp_roots, s.imag_roots
+        "  roots: {} in the right half-plane, {} on the imaginary axis (counted by {})",
+        count(s.rhp_roots),
+        count(s.imag_roots),
+        match s.method {
+            pumpgrind::stability::CountMethod::Float =>
+                "the Routh array, certified against rounding",
+            pumpgrind::stability::CountMethod::Exact =>
+                "exact integer arithmetic on the coefficients",
+            pumpgrind::stability::CountMethod::Undecided => "nothing: undecided",
+        }
     )?;
+    if let Some(k) = &c.check {
+        writeln!(
+            o,
+            "  cross-check with the computed roots: {} right, {} left, {} within {:e}·|s| of the axis: {}",
+            k.rhp,
+            k.lhp,
+            k.near_axis,
+            pumpgrind::stability::ROOT_AXIS_REL,
+            if k.agrees {
+                "consistent with the counts"
+            } else {
+                "DISAGREES with the counts (the counts are exact for the coefficients as given; the roots are not)"
+            }
+        )?;
+    }
     writeln!(
         o,
         "  verdict: {} — {}",
@@ -295,27 +361,60 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
     if let Some((plant, l, m)) = &c.cylinder {
         writeln!(o, "  margins ({} loop, unity feedback):", l.name())?;
         let fnow = plant.a2 / (plant.cylinder.v1() * plant.cylinder.v2());
-        match l {
-            Loop::Position => {
-                writeln!(
-                    o,
-                    "    f_min  = M·b0/(K_p·V1·V2) = {} N·s/m   (f = {} N·s/m)",
-                    num_text(m.f_min),
-                    fnow
-                )?;
-                writeln!(
-                    o,
-                    "    K_crit = a1·a2/(a3·b0)     = {}   crossing at ω = √(a1/a3) = {} rad/s",
-                    num_text(m.k_crit),
-                    opt_sci(m.w_crit)
-                )?;
-            }
-            Loop::Force => {
-                writeln!(
-                    o,
-                    "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0"
-                )?;
-                writeln!(o, "    f_min = 0 (any f > 0), K_crit = inf")?;
+        if plant.b0 <= 0.0 {
+            // f_min and K_crit have no finite value: say why instead of printing "= inf".
+            writeln!(
+                o,
+                "    b0 = {} {}: the constant term of the characteristic polynomial is K·b0, so no K > 0 and no damping f stabilise this loop{}",
+                sci(plant.b0),
+                if plant.b0 < 0.0 {
+                    "< 0: the valve gain is reversed (opening the valve drives the force the wrong way)"
+                } else {
+                    "= 0: the valve has no effect on the force"
+                },
+                if plant.b0 < 0.0 {
+                    "; a negative gain K < 0 is needed"
+                } else {
+                    ""
+                }
+            )?;
+        } else {
+            match l {
+                Loop::Position => {
+                    let closed_form_stable = fnow > m.f_min;
+                    writeln!(
+                        o,
+                        "    f_min  = M·b0/(K_p·V1·V2) = {} N·s/m; f = {} N·s/m {} f_min: {} by the closed form{}",
+                        num_text(m.f_min),
+                        sci(fnow),
+                        if closed_form_stable { ">" } else { "≤" },
+                        if closed_form_stable {
+                            "stable"
+                        } else {
+                            "not stable"
+                        },
+                        match (closed_form_stable, s.verdict) {
+                            (true, Verdict::Stable)
+                            | (false, Verdict::Unstable | Verdict::Marginal) => "",
+                            _ =>
+                                " (the Routh verdict differs: f is at the boundary within rounding)",
+                        }
+                    )?;
+                    writeln!(
+                        o,
+                        "    K_crit = a1·a2/(a3·b0)     = {}   crossing at ω = √(a1/a3) = {} rad/s",
+                        num_text(m.k_crit),
+                        opt_sci(m.w_crit)
+                    )?;
+                }
+                Loop::Force => {
+                    writeln!(
+                        o,
+                        "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0 (f = {} N·s/m)",
+                        sci(fnow)
+                    )?;
+                    writeln!(o, "    f_min = 0 (any f > 0), K_crit: none (every K > 0)")?;
+                }
             }
         }
     }
@@ -383,7 +482,11 @@ fn summary_table(cases: &[Case], amplitude: f64) -> anyhow::Result<String> {
         };
         let s = &c.stability;
         let cy = plant.cylinder;
-        let minor = |k: usize| s.minors.get(k).map_or("—".to_string(), |&x| sci(x));
+        let minor = |k: usize| {
+            s.minors_split
+                .get(k)
+                .map_or("—".to_string(), |&x| minor_text(x))
+        };
         let step = c.steady.as_ref().and_then(|e| e.step);
         writeln!(
             o,

@@ -1,0 +1,434 @@
+//! Exact root counting for polynomials with f64 coefficients.
+//!
+//! Every finite f64 is a dyadic rational m·2^e, so a polynomial as stored is, after
+//! multiplication by one power of two, a polynomial with integer coefficients. On those
+//! integers the Routh–Hurwitz question is answered without rounding and without the ε of
+//! the textbook Routh array:
+//!
+//! * p(jω) = A(ω) + j·B(ω); the generalised Sturm sequence of (A, B) (primitive pseudo-
+//!   remainders, the signs kept) gives the Cauchy index of B/A (or A/B) over the real line,
+//!   which is n_L − n_R of the part of p with no pair of roots r, −r;
+//! * its last element is G(ω) = gcd(A, B), the factor g(s) = h(s²) of p holding every root
+//!   whose negative is also a root (all roots on the imaginary axis among them); each root x
+//!   of h gives one right-half-plane root ±√x, except a negative x, which gives the pair
+//!   ±j√−x on the axis. Negative roots of h are counted with multiplicity by Sturm chains
+//!   of h, gcd(h, h'), …
+//!
+//! The cost grows about as degree³ × (coefficient bits)^1.5 (measured: degree 60 with
+//! coefficients spread over 1e±8 takes 0.3 s, over 1e±100 9.5 s), so it is refused above
+//! [`EXACT_BUDGET`] of that measure (≈ 0.25 s on one core).
+
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, Zero};
+
+/// The exact path is refused (counts "undecided") when degree³ × bits^1.5 exceeds this
+/// (`bits` the largest coefficient's length after the common power of two is removed):
+/// about 0.25 s on one core. Degree 60 with coefficients of 60 bits ((s+1)^60) costs 1e8,
+/// degree 10 with coefficients over the whole f64 range (2150 bits) 1e8.
+pub const EXACT_BUDGET: f64 = 2e8;
+
+/// The cost measure of [`EXACT_BUDGET`] for a polynomial of degree `n` whose largest
+/// coefficient has `bits` bits.
+pub fn cost(n: usize, bits: u64) -> f64 {
+    (n as f64).powi(3) * (bits.max(1) as f64).powf(1.5)
+}
+
+/// Integer polynomial, ascending powers, trimmed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IPoly(Vec<BigInt>);
+
+impl IPoly {
+    fn trimmed(mut c: Vec<BigInt>) -> IPoly {
+        while c.last().is_some_and(|x| x.is_zero()) {
+            c.pop();
+        }
+        IPoly(c)
+    }
+
+    /// Degree, `None` for zero.
+    pub fn degree(&self) -> Option<usize> {
+        self.0.len().checked_sub(1)
+    }
+
+    fn is_zero(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    fn lead(&self) -> &BigInt {
+        self.0.last().expect("non-zero polynomial")
+    }
+
+    /// Coefficients, ascending.
+    pub fn coeffs(&self) -> &[BigInt] {
+        &self.0
+    }
+
+    fn derivative(&self) -> IPoly {
+        IPoly::trimmed(
+            self.0
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(k, c)| c * BigInt::from(k))
+                .collect(),
+        )
+    }
+
+    /// Divided by the (positive) gcd of its coefficients.
+    fn primitive(mut self) -> IPoly {
+        let mut g = BigInt::zero();
+        for c in &self.0 {
+            g = g.gcd(c);
+            if g.is_one() {
+                return self;
+            }
+        }
+        if !g.is_zero() && !g.is_one() {
+            for c in &mut self.0 {
+                *c /= &g;
+            }
+        }
+        self
+    }
+
+    /// Sign at +∞ (`true`) or −∞ (`false`): ±1, 0 for the zero polynomial.
+    fn sign_at_infinity(&self, positive: bool) -> i8 {
+        let Some(d) = self.degree() else { return 0 };
+        let s = if self.lead().is_positive() { 1 } else { -1 };
+        if positive || d % 2 == 0 { s } else { -s }
+    }
+
+    /// Sign at 0.
+    fn sign_at_zero(&self) -> i8 {
+        match self.0.first() {
+            Some(c) if c.is_positive() => 1,
+            Some(c) if c.is_negative() => -1,
+            _ => 0,
+        }
+    }
+}
+
+/// The exact integer polynomial c·2^k (one k > 0-or-not for all coefficients, chosen so
+/// every coefficient is an integer and at least one is odd) of ascending f64 coefficients.
+/// `None` when a coefficient is not finite.
+pub fn from_f64(c: &[f64]) -> Option<IPoly> {
+    let mut parts = Vec::with_capacity(c.len());
+    let mut emin = i64::MAX;
+    for &x in c {
+        if !x.is_finite() {
+            return None;
+        }
+        if x == 0.0 {
+            parts.push((0u64, 0i64, false));
+            continue;
+        }
+        let bits = x.to_bits();
+        let neg = bits >> 63 != 0;
+        let exp = ((bits >> 52) & 0x7ff) as i64;
+        let frac = bits & ((1u64 << 52) - 1);
+        let (mut m, mut e) = if exp == 0 {
+            (frac, -1074)
+        } else {
+            (frac | (1u64 << 52), exp - 1075)
+        };
+        let tz = m.trailing_zeros() as i64;
+        m >>= tz;
+        e += tz;
+        emin = emin.min(e);
+        parts.push((m, e, neg));
+    }
+    if emin == i64::MAX {
+        return Some(IPoly(Vec::new()));
+    }
+    Some(IPoly::trimmed(
+        parts
+            .into_iter()
+            .map(|(m, e, neg)| {
+                if m == 0 {
+                    return BigInt::zero();
+                }
+                let v = BigInt::from(m) << ((e - emin) as usize);
+                if neg { -v } else { v }
+            })
+            .collect(),
+    ))
+}
+
+/// The largest coefficient's bit length of `p`.
+pub fn max_bits(p: &IPoly) -> u64 {
+    p.0.iter().map(|c| c.bits()).max().unwrap_or(0)
+}
+
+/// −(positive multiple of f mod g), made primitive: the next element of a Sturm sequence.
+fn neg_prem(f: &IPoly, g: &IPoly) -> IPoly {
+    let dg = g.degree().expect("divisor is non-zero");
+    let Some(df) = f.degree() else {
+        return IPoly(Vec::new());
+    };
+    if df < dg {
+        let r: Vec<BigInt> = f.0.iter().map(|c| -c).collect();
+        return IPoly::trimmed(r).primitive();
+    }
+    let lg = g.lead().clone();
+    let mut r = f.0.clone();
+    let mut steps = 0u32;
+    for k in (dg..=df).rev() {
+        let top = r[k].clone();
+        for x in r.iter_mut().take(k + 1) {
+            *x *= &lg;
+        }
+        if !top.is_zero() {
+            for (j, gj) in g.0.iter().enumerate() {
+                r[k - dg + j] -= &top * gj;
+            }
+        }
+        r[k] = BigInt::zero();
+        steps += 1;
+        r.truncate(k);
+        // Keep the numbers small as we go: a positive content never changes a sign.
+        if steps.is_multiple_of(4) {
+            let t = IPoly::trimmed(r.clone()).primitive();
+            r = t.0;
+            r.resize(k, BigInt::zero());
+        }
+    }
+    // r = lg^steps · f mod g (up to a positive factor); make the factor positive.
+    let flip = lg.is_negative() && steps % 2 == 1;
+    let r: Vec<BigInt> = if flip {
+        r
+    } else {
+        r.into_iter().map(|c| -c).collect()
+    };
+    IPoly::trimmed(r).primitive()
+}
+
+/// The generalised Sturm sequence f0, f1, −rem(f0, f1), … up to the last non-zero element.
+fn sturm_chain(f0: IPoly, f1: IPoly) -> Vec<IPoly> {
+    let mut chain = vec![f0.primitive()];
+    if f1.is_zero() {
+        return chain;
+    }
+    chain.push(f1.primitive());
+    loop {
+        let n = chain.len();
+        let next = neg_prem(&chain[n - 2], &chain[n - 1]);
+        if next.is_zero() {
+            return chain;
+        }
+        chain.push(next);
+    }
+}
+
+fn variations(signs: impl Iterator<Item = i8>) -> i64 {
+    let mut last = 0i8;
+    let mut v = 0;
+    for s in signs.filter(|s| *s != 0) {
+        if last != 0 && s != last {
+            v += 1;
+        }
+        last = s;
+    }
+    v
+}
+
+/// gcd of two integer polynomials (primitive, positive leading coefficient).
+fn gcd(a: &IPoly, b: &IPoly) -> IPoly {
+    if b.is_zero() {
+        return a.clone().primitive();
+    }
+    let chain = sturm_chain(a.clone(), b.clone());
+    let g = chain.last().expect("chain is non-empty").clone();
+    if g.lead().is_negative() {
+        IPoly(g.0.into_iter().map(|c| -c).collect())
+    } else {
+        g
+    }
+}
+
+/// Distinct real roots of `h` in (−∞, 0) (h(0) ≠ 0).
+fn distinct_negative_roots(h: &IPoly) -> usize {
+    if h.degree().is_none_or(|d| d == 0) {
+        return 0;
+    }
+    let chain = sturm_chain(h.clone(), h.derivative());
+    let v_minf = variations(chain.iter().map(|f| f.sign_at_infinity(false)));
+    let v_zero = variations(chain.iter().map(|f| f.sign_at_zero()));
+    (v_minf - v_zero).max(0) as usize
+}
+
+/// Exact root counts of a polynomial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExactCounts {
+    /// Roots in the open right half-plane.
+    pub rhp: usize,
+    /// Roots on the imaginary axis, the origin excluded.
+    pub imag: usize,
+    /// Some root on the imaginary axis (origin excluded) is repeated.
+    pub repeated_imag: bool,
+}
+
+/// Why an exact count was not attempted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExactRefusal {
+    /// The [`cost`] is above [`EXACT_BUDGET`].
+    TooCostly {
+        /// The [`cost`] of the polynomial.
+        cost: f64,
+    },
+    /// A coefficient is not finite, or the constant coefficient is zero.
+    NotApplicable,
+}
+
+/// Exact counts of the polynomial with ascending f64 coefficients `c`, whose constant
+/// coefficient must be non-zero (remove roots at the origin first).
+pub fn root_counts(c: &[f64]) -> Result<ExactCounts, ExactRefusal> {
+    let p = from_f64(c).ok_or(ExactRefusal::NotApplicable)?;
+    let Some(n) = p.degree() else {
+        return Err(ExactRefusal::NotApplicable);
+    };
+    if p.0[0].is_zero() {
+        return Err(ExactRefusal::NotApplicable);
+    }
+    let cost = cost(n, max_bits(&p));
+    if cost > EXACT_BUDGET {
+        return Err(ExactRefusal::TooCostly { cost });
+    }
+    if n == 0 {
+        return Ok(ExactCounts {
+            rhp: 0,
+            imag: 0,
+            repeated_imag: false,
+        });
+    }
+    // p(jω) = A(ω) + j·B(ω): j^k = (−1)^(k/2) for even k, j·(−1)^((k−1)/2) for odd k.
+    let mut a = vec![BigInt::zero(); n + 1];
+    let mut b = vec![BigInt::zero(); n + 1];
+    for (k, ck) in p.0.iter().enumerate() {
+        let neg = (k / 2) % 2 == 1;
+        let v = if neg { -ck } else { ck.clone() };
+        if k % 2 == 0 { a[k] = v } else { b[k] = v }
+    }
+    let (a, b) = (IPoly::trimmed(a), IPoly::trimmed(b));
+    // deg f0 = n > deg f1; the index of f1/f0 is V(−∞) − V(+∞).
+    let even = n % 2 == 0;
+    let (f0, f1) = if even { (a, b) } else { (b, a) };
+    let chain = sturm_chain(f0, f1);
+    let index = variations(chain.iter().map(|f| f.sign_at_infinity(false)))
+        - variations(chain.iter().map(|f| f.sign_at_infinity(true)));
+    // n_L − n_R of q = p/g: −I(B/A) for even n, I(A/B) for odd n.
+    let diff = if even { -index } else { index };
+    let g = chain.last().expect("chain is non-empty");
+    let dg = g.degree().unwrap_or(0);
+    let dq = (n - dg) as i64;
+    let nr_q = (dq - diff) / 2;
+    // G(ω) = g(jω) ∝ h(−ω²): h_m = (−1)^m G_2m.
+    let mut h = Vec::with_capacity(dg / 2 + 1);
+    for (k, c) in g.0.iter().enumerate() {
+        if k % 2 == 1 {
+            if !c.is_zero() {
+                // Cannot happen for p(0) ≠ 0: g(s) is even.
+                return Err(ExactRefusal::NotApplicable);
+            }
+            continue;
+        }
+        h.push(if (k / 2) % 2 == 1 { -c } else { c.clone() });
+    }
+    let h = IPoly::trimmed(h);
+    let dh = h.degree().unwrap_or(0);
+    let mut negative = 0;
+    let mut repeated = false;
+    let mut hk = h;
+    let mut level = 0;
+    while hk.degree().is_some_and(|d| d >= 1) {
+        let k = distinct_negative_roots(&hk);
+        if level >= 1 && k > 0 {
+            repeated = true;
+        }
+        negative += k;
+        let dk = hk.derivative();
+        hk = gcd(&hk, &dk);
+        level += 1;
+    }
+    Ok(ExactCounts {
+        rhp: nr_q.max(0) as usize + (dh - negative),
+        imag: 2 * negative,
+        repeated_imag: repeated,
+    })
+}
+
+/// Number of distinct real roots of the polynomial with ascending f64 coefficients `c` in
+/// the open interval (0, ∞), exactly; `None` when over [`EXACT_BUDGET`] or not finite.
+pub fn distinct_positive_roots(c: &[f64]) -> Option<usize> {
+    let p = from_f64(c)?;
+    let n = p.degree()?;
+    if n == 0 {
+        return Some(0);
+    }
+    if cost(n, max_bits(&p)) > EXACT_BUDGET {
+        return None;
+    }
+    // Roots at 0 are not in (0, ∞): divide them out (exact shift).
+    let z = p.0.iter().take_while(|c| c.is_zero()).count();
+    let p = IPoly(p.0[z..].to_vec());
+    if p.degree() == Some(0) {
+        return Some(0);
+    }
+    let chain = sturm_chain(p.clone(), p.derivative());
+    let v_zero = variations(chain.iter().map(|f| f.sign_at_zero()));
+    let v_pinf = variations(chain.iter().map(|f| f.sign_at_infinity(true)));
+    Some((v_zero - v_pinf).max(0) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn counts(desc: &[f64]) -> ExactCounts {
+        let asc: Vec<f64> = desc.iter().rev().copied().collect();
+        root_counts(&asc).unwrap()
+    }
+
+    #[test]
+    fn from_f64_is_exact() {
+        let p = from_f64(&[0.5, 3.0, -0.125]).unwrap();
+        // ×8: 4, 24, −1.
+        assert_eq!(
+            p.0,
+            vec![BigInt::from(4), BigInt::from(24), BigInt::from(-1)]
+        );
+    }
+
+    #[test]
+    fn textbook_counts() {
+        // (s+1)(s+2)(s+3): stable.
+        assert_eq!(counts(&[1.0, 6.0, 11.0, 6.0]).rhp, 0);
+        // (s−1)(s²+s+1) = s³ − 1: one RHP root.
+        let c = counts(&[1.0, 0.0, 0.0, -1.0]);
+        assert_eq!((c.rhp, c.imag), (1, 0));
+        // s⁴ + 5s² + 4 = (s²+1)(s²+4): four axis roots.
+        let c = counts(&[1.0, 0.0, 5.0, 0.0, 4.0]);
+        assert_eq!((c.rhp, c.imag, c.repeated_imag), (0, 4, false));
+        // (s²+1)²: repeated.
+        let c = counts(&[1.0, 0.0, 2.0, 0.0, 1.0]);
+        assert_eq!((c.rhp, c.imag, c.repeated_imag), (0, 4, true));
+        // (s²−1)(s+2): real symmetric pair ±1 → 1 RHP.
+        let c = counts(&[1.0, 2.0, -1.0, -2.0]);
+        assert_eq!((c.rhp, c.imag), (1, 0));
+        // s⁴ + 1: roots at 45°, 135°, …: 2 RHP.
+        let c = counts(&[1.0, 0.0, 0.0, 0.0, 1.0]);
+        assert_eq!((c.rhp, c.imag), (2, 0));
+        // Zero in the first column: s⁴ + s³ + 2s² + 2s + 3 has 2 RHP roots.
+        let c = counts(&[1.0, 1.0, 2.0, 2.0, 3.0]);
+        assert_eq!((c.rhp, c.imag), (2, 0));
+    }
+
+    #[test]
+    fn positive_roots() {
+        // (x−1)(x−2)(x+3) = x³ − 7x + 6.
+        assert_eq!(distinct_positive_roots(&[6.0, -7.0, 0.0, 1.0]), Some(2));
+        // (x−1)²: one distinct.
+        assert_eq!(distinct_positive_roots(&[1.0, -2.0, 1.0]), Some(1));
+        assert_eq!(distinct_positive_roots(&[1.0, 1.0]), Some(0));
+    }
+}
