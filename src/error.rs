@@ -70,13 +70,23 @@ pub enum Error {
         /// Why it cannot be represented, and the accepted range.
         reason: String,
     },
+    /// A computation on valid input that could not be completed to its stated accuracy
+    /// (said instead of answering with a number that may be wrong).
+    #[error("{what}")]
+    Unresolved {
+        /// What could not be resolved, and why.
+        what: String,
+    },
 }
 
 impl Error {
     /// `true` when the error is caused by the input (exit code 2), `false` when a computation
     /// could not be completed on valid input (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        !matches!(self, Error::RootsDidNotConverge { .. })
+        !matches!(
+            self,
+            Error::RootsDidNotConverge { .. } | Error::Unresolved { .. }
+        )
     }
 }
 

@@ -8,7 +8,7 @@
 //! polished on the exact frequency response.
 
 use crate::C64;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
 
@@ -80,43 +80,184 @@ fn imag_over_w_in_w2(n: &Poly, d: &Poly) -> Poly {
     Poly::from_coeffs_unchecked(r)
 }
 
-/// Positive real roots of p (within a relative imaginary tolerance), ascending.
-fn positive_real_roots(p: &Poly) -> Result<Vec<f64>> {
+/// Positive real parts of the roots of p that are real or nearly so (|Im| ≤ 1e-3·|z|):
+/// candidates only, every one is refined and verified on the exact response.
+fn positive_root_candidates(p: &Poly) -> Vec<f64> {
     if p.degree().is_none_or(|d| d == 0) {
-        return Ok(Vec::new());
+        return Vec::new();
     }
-    let mut out: Vec<f64> = p
-        .roots()?
+    p.roots()
+        .unwrap_or_default()
         .into_iter()
-        .filter(|z| z.re > 0.0 && z.im.abs() <= 1e-7 * z.norm())
+        .filter(|z| z.re > 0.0 && z.im.abs() <= 1e-3 * z.norm())
         .map(|z| z.re)
-        .collect();
-    out.sort_by(f64::total_cmp);
-    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
-    Ok(out)
+        .collect()
 }
 
-/// Polish a root ω of f(ln ω) by secant steps in ln ω, keeping the better of the two.
-fn polish(f: impl Fn(f64) -> f64, w: f64) -> f64 {
-    let (mut x0, mut x1) = (w.ln(), w.ln() + 1e-6);
-    let (mut f0, mut f1) = (f(x0.exp()), f(x1.exp()));
-    for _ in 0..30 {
-        if f1 == f0 {
-            break;
+/// A crossing is verified when |L(jω)| = 1 (gain) resp. Im L/|L| = 0 (phase) to this
+/// relative accuracy at the reported frequency.
+pub const CROSSING_VERIFY_REL: f64 = 1e-9;
+
+/// The open loop evaluated through its frequency-scaled, power-of-two normalised
+/// polynomials, so that neither huge nor tiny ω nor huge coefficients overflow.
+struct Scaled {
+    n: Poly,
+    d: Poly,
+    alpha: f64,
+}
+
+impl Scaled {
+    fn new(l: &Tf) -> Scaled {
+        let e = l.den().balancing_exponent().clamp(-1000, 1000);
+        let scale = |p: &Poly| -> Vec<f64> {
+            p.coeffs()
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| crate::poly::ldexp(c, k as i64 * e))
+                .collect()
+        };
+        let (mut n, mut d) = (scale(l.num()), scale(l.den()));
+        // One power of two for both, so the ratio is exact and the largest is O(1).
+        let big = d.iter().chain(&n).fold(0.0_f64, |m, c| m.max(c.abs()));
+        let shift = if big.is_finite() && big > 0.0 {
+            -crate::poly::frexp(big).1
+        } else {
+            0
+        };
+        for c in n.iter_mut().chain(d.iter_mut()) {
+            *c = crate::poly::ldexp(*c, shift);
         }
-        let x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
-        if !x2.is_finite() || (x2 - x1).abs() > 0.1 {
-            break;
-        }
-        x0 = x1;
-        f0 = f1;
-        x1 = x2;
-        f1 = f(x1.exp());
-        if (x1 - x0).abs() < 1e-15 {
-            break;
+        Scaled {
+            n: Poly::from_coeffs_unchecked(n),
+            d: Poly::from_coeffs_unchecked(d),
+            alpha: crate::poly::ldexp(1.0, e),
         }
     }
-    if f1.abs() <= f(w).abs() { x1.exp() } else { w }
+
+    /// L(jω) (ω in rad/s).
+    fn at(&self, w: f64) -> C64 {
+        let z = C64::new(0.0, w / self.alpha);
+        self.n.eval_complex(z) / self.d.eval_complex(z)
+    }
+}
+
+/// ln|L(jω)|: zero at a gain crossover.
+fn gain_fn(s: &Scaled, w: f64) -> f64 {
+    s.at(w).norm().ln()
+}
+
+/// Im L/|L| = sin∠L: zero at a phase crossover (and at ∠L = 0).
+fn phase_fn(s: &Scaled, w: f64) -> f64 {
+    let v = s.at(w);
+    v.im / v.norm()
+}
+
+/// The root of `f` in the bracket [a, b] (f(a)·f(b) < 0), by bisection in ln ω down to
+/// adjacent floats; the end with the smaller |f|.
+fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let mut fa = f(a);
+    for _ in 0..200 {
+        let m = (a.ln() * 0.5 + b.ln() * 0.5).exp();
+        if !(m > a && m < b) {
+            break;
+        }
+        let fm = f(m);
+        if !fm.is_finite() {
+            break;
+        }
+        if (fm > 0.0) == (fa > 0.0) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    if f(a).abs() <= f(b).abs() { a } else { b }
+}
+
+/// Refine a candidate ω of f = 0: find a sign change in widening brackets around it, then
+/// bisect; `None` when there is none and f(ω) itself is not zero to the verification
+/// accuracy.
+fn refine(f: &impl Fn(f64) -> f64, w: f64) -> Option<f64> {
+    let f0 = f(w);
+    if !f0.is_finite() {
+        return None;
+    }
+    let mut best = None;
+    for k in [1e-12, 1e-9, 1e-6, 1e-4, 1e-2, 5e-2] {
+        let (a, b) = (w * (1.0 - k), w * (1.0 + k));
+        let (fa, fb) = (f(a), f(b));
+        if fa.is_finite() && fb.is_finite() {
+            if (fa > 0.0) != (f0 > 0.0) && fa != 0.0 {
+                best = Some(bisect(f, a, w));
+                break;
+            }
+            if (fb > 0.0) != (f0 > 0.0) && fb != 0.0 {
+                best = Some(bisect(f, w, b));
+                break;
+            }
+        }
+    }
+    best.or((f0.abs() <= CROSSING_VERIFY_REL).then_some(w))
+}
+
+/// Roots of `f` over ω > 0: candidates from the crossing polynomial plus a scan of the exact
+/// response on a log grid (the pole and zero frequencies and their neighbours included),
+/// each refined, verified (|f| ≤ [`CROSSING_VERIFY_REL`]) and de-duplicated.
+fn crossings(f: &impl Fn(f64) -> f64, candidates: &[f64], grid: &[f64]) -> Vec<f64> {
+    let mut found: Vec<f64> = candidates.iter().filter_map(|&w| refine(f, w)).collect();
+    let mut prev: Option<(f64, f64)> = None;
+    for &w in grid {
+        let v = f(w);
+        if !v.is_finite() {
+            prev = None;
+            continue;
+        }
+        if v == 0.0 {
+            found.push(w);
+        } else if let Some((pw, pv)) = prev
+            && pv != 0.0
+            && (pv > 0.0) != (v > 0.0)
+        {
+            found.push(bisect(f, pw, w));
+        }
+        prev = Some((w, v));
+    }
+    found.retain(|&w| w.is_finite() && w > 0.0 && f(w).abs() <= CROSSING_VERIFY_REL);
+    found.sort_by(f64::total_cmp);
+    found.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    found
+}
+
+/// The scan grid: `per_decade` log-spaced points over two decades beyond the slowest and
+/// fastest pole or zero, plus each pole and zero frequency's neighbours at ±1e-6 relative.
+fn scan_grid(s: &Scaled, per_decade: usize) -> Vec<f64> {
+    let mut mags: Vec<f64> = Vec::new();
+    for p in [&s.n, &s.d] {
+        if p.degree().is_some_and(|d| d >= 1) {
+            for r in p.roots().unwrap_or_default() {
+                let m = r.norm() * s.alpha;
+                if m > 0.0 && m.is_finite() {
+                    mags.push(m);
+                }
+            }
+        }
+    }
+    let (lo, hi) = mags
+        .iter()
+        .fold((s.alpha, s.alpha), |(a, b), &m| (a.min(m), b.max(m)));
+    let (l0, l1) = ((lo / 100.0).log10(), (hi * 100.0).log10());
+    let points = (((l1 - l0) * per_decade as f64).ceil() as usize).clamp(2, 200_000);
+    let mut ws: Vec<f64> = (0..=points)
+        .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / points as f64))
+        .collect();
+    for m in mags {
+        ws.extend([m * (1.0 - 1e-6), m, m * (1.0 + 1e-6)]);
+    }
+    ws.retain(|w| w.is_finite() && *w > 0.0);
+    ws.sort_by(f64::total_cmp);
+    ws.dedup();
+    ws
 }
 
 /// L(jω).
@@ -125,8 +266,18 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 }
 
 /// Gain and phase margins, their crossover frequencies and the delay margin of the open loop
-/// `l` (closed with negative unity feedback). With several crossovers the smallest margin is
-/// reported.
+/// `l` (closed with negative unity feedback). With several crossovers the margin nearest
+/// instability is reported, the one smallest in magnitude (|PM| in degrees, |GM| in dB), as
+/// python-control and MATLAB do; the delay margin is the smallest over all gain crossovers.
+///
+/// Every reported crossover is verified on the exact response: |L(jω)| = 1 resp.
+/// Im L/|L| = 0 with Re L < 0 to [`CROSSING_VERIFY_REL`]. None is missed: the number of
+/// distinct positive roots of the crossing polynomials, counted exactly (Sturm sequences in
+/// integer arithmetic on the coefficients as stored), must equal the number found;
+/// otherwise the search is repeated on a denser grid, and a remaining difference is an
+/// [`Error::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
+/// imaginary axis is a singularity, not a crossing: the phase polynomial's roots there are
+/// not counted.
 pub fn margins(l: &Tf) -> Result<Margins> {
     let none = Margins {
         gain_margin_db: f64::INFINITY,
@@ -138,28 +289,70 @@ pub fn margins(l: &Tf) -> Result<Margins> {
     if l.num().is_zero() {
         return Ok(none);
     }
-    // Frequency-scale so that the polynomials below are well conditioned: L(α·z).
-    let e = l.den().balancing_exponent().clamp(-500, 500);
-    let alpha = 2f64.powi(e as i32);
-    let scale = |p: &Poly| -> Poly {
-        Poly::from_coeffs_unchecked(
-            p.coeffs()
-                .iter()
-                .enumerate()
-                .map(|(k, c)| c * alpha.powi(k as i32))
-                .collect(),
-        )
-    };
-    let (n, d) = (scale(l.num()), scale(l.den()));
-    let norm = d.coeffs().iter().fold(0.0_f64, |m, c| m.max(c.abs()));
-    let (n, d) = (n.scale(1.0 / norm), d.scale(1.0 / norm));
-
+    let s = Scaled::new(l);
+    let (n, d) = (&s.n, &s.d);
+    let gf = |w: f64| gain_fn(&s, w);
+    let pf = |w: f64| phase_fn(&s, w);
+    let gain_eq = &abs_squared_in_w2(n) - &abs_squared_in_w2(d);
+    let phase_eq = imag_over_w_in_w2(n, d);
+    let to_w = |x: f64| s.alpha * x.sqrt();
+    let gain_cand: Vec<f64> = positive_root_candidates(&gain_eq)
+        .into_iter()
+        .map(to_w)
+        .collect();
+    let phase_cand: Vec<f64> = positive_root_candidates(&phase_eq)
+        .into_iter()
+        .map(to_w)
+        .collect();
+    // Exact counts (None: over the cost bound; then the search stands unverified in count,
+    // every reported crossing still verified in value).
+    let exact = crate::poly::exact::crossing_polys(n.coeffs(), d.coeffs());
+    let want = exact.as_ref().map(|c| {
+        use crate::poly::exact::{distinct_positive, distinct_positive_not_in, is_zero};
+        let g = if is_zero(&c.gain) {
+            None
+        } else {
+            Some(distinct_positive(&c.gain))
+        };
+        let p = if is_zero(&c.phase) {
+            None
+        } else {
+            Some(distinct_positive_not_in(&c.phase, &c.singular))
+        };
+        (g, p)
+    });
+    let mut result = None;
+    for per_decade in [40, 400, 4000] {
+        let grid = scan_grid(&s, per_decade);
+        let gains = crossings(&gf, &gain_cand, &grid);
+        let phases = crossings(&pf, &phase_cand, &grid);
+        let complete = match want {
+            None => true,
+            Some((g, p)) => {
+                g.is_none_or(|g| g == gains.len()) && p.is_none_or(|p| p == phases.len())
+            }
+        };
+        result = Some((gains, phases, complete));
+        if complete {
+            break;
+        }
+    }
+    let (gains, phases, complete) = result.expect("at least one pass");
+    if !complete {
+        let (g, p) = want.expect("incomplete only with exact counts");
+        return Err(Error::Unresolved {
+            what: format!(
+                "stability margins: {} gain and {} phase crossing(s) found, the exact count is {} and {}: the crossings are too close to be separated in floating point",
+                gains.len(),
+                phases.len(),
+                g.map_or("any".into(), |g| g.to_string()),
+                p.map_or("any".into(), |p| p.to_string()),
+            ),
+        });
+    }
     let mut m = none;
-    // Gain crossovers.
-    let gain_eq = &abs_squared_in_w2(&n) - &abs_squared_in_w2(&d);
-    for x in positive_real_roots(&gain_eq)? {
-        let w = polish(|w| response(l, w).norm().ln(), alpha * x.sqrt());
-        let phase = response(l, w).arg().to_degrees();
+    for w in gains {
+        let phase = s.at(w).arg().to_degrees();
         // PM = 180° + ∠L, wrapped into (−180°, 180°].
         let mut pm = 180.0 + phase;
         while pm > 180.0 {
@@ -168,24 +361,34 @@ pub fn margins(l: &Tf) -> Result<Margins> {
         while pm <= -180.0 {
             pm += 360.0;
         }
-        if pm < m.phase_margin {
+        // Ties (±90° of an undamped loop) go to the negative margin.
+        let nearer = |a: f64, b: f64| {
+            a.abs() < b.abs() - 1e-9 * b.abs() || (a.abs() <= b.abs() + 1e-9 * b.abs() && a < b)
+        };
+        if nearer(pm, m.phase_margin) {
             m.phase_margin = pm;
             m.gain_crossover = Some(w);
         }
         let dm = if pm > 0.0 { pm.to_radians() / w } else { 0.0 };
         m.delay_margin = m.delay_margin.min(dm);
     }
-    // Phase crossovers on the negative real axis.
-    let phase_eq = imag_over_w_in_w2(&n, &d);
-    for x in positive_real_roots(&phase_eq)? {
-        let w = polish(
-            |w| response(l, w).im / response(l, w).norm(),
-            alpha * x.sqrt(),
-        );
-        let v = response(l, w);
+    // Phase crossovers on the negative real axis. With L real at every ω (phase
+    // polynomial identically zero) the locus lies on the real axis and meets −1 exactly at
+    // a gain crossover where L < 0: GM = 0 dB there.
+    let real_locus = match &exact {
+        Some(c) => crate::poly::exact::is_zero(&c.phase),
+        None => phase_eq.is_zero(),
+    };
+    let on_axis: Vec<f64> = if real_locus {
+        m.gain_crossover.into_iter().collect()
+    } else {
+        phases
+    };
+    for w in on_axis {
+        let v = s.at(w);
         if v.re < 0.0 {
             let gm_db = -20.0 * v.norm().log10();
-            if gm_db < m.gain_margin_db {
+            if gm_db.abs() < m.gain_margin_db.abs() {
                 m.gain_margin_db = gm_db;
                 m.phase_crossover = Some(w);
             }
@@ -229,18 +432,26 @@ pub fn bode(l: &Tf, w_min: f64, w_max: f64, points: usize) -> Result<Vec<Point>>
             }
         }
     }
+    ws.retain(|w| w.is_finite() && *w > 0.0);
     ws.sort_by(f64::total_cmp);
     ws.dedup();
+    let scaled = Scaled::new(l);
+    // A point exactly on a pole or zero of the imaginary axis has no finite magnitude (nor
+    // a phase): it is left out, its neighbours show the peak.
     Ok(ws
         .into_iter()
-        .map(|w| {
+        .filter_map(|w| {
+            let mag = scaled.at(w).norm();
+            if !(mag.is_finite() && mag > 0.0) {
+                return None;
+            }
             let phase = gain_sign + zeros.iter().map(|z| angle(z, w)).sum::<f64>()
                 - poles.iter().map(|p| angle(p, w)).sum::<f64>();
-            Point {
+            phase.is_finite().then_some(Point {
                 w,
-                magnitude_db: 20.0 * response(l, w).norm().log10(),
+                magnitude_db: 20.0 * mag.log10(),
                 phase_deg: phase,
-            }
+            })
         })
         .collect())
 }
@@ -264,7 +475,13 @@ pub fn default_range(l: &Tf, m: &Margins) -> Result<(f64, f64)> {
     if !lo.is_finite() || hi <= 0.0 {
         return Ok((1e-2, 1e2));
     }
-    Ok((lo / 100.0, hi * 100.0))
+    // Two decades either side, within the range where ω and its powers stay finite.
+    let hi = (hi * 100.0).min(1e307);
+    let mut lo = (lo / 100.0).max(1e-300);
+    if hi <= lo * 10.0 {
+        lo = hi / 1e4;
+    }
+    Ok((lo, hi))
 }
 
 #[cfg(test)]

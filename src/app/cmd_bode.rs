@@ -134,26 +134,43 @@ pub fn margins_json(m: &Margins) -> Value {
 
 fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
     let f = |x: f64| {
-        if x.is_infinite() {
-            "inf".to_string()
+        // No "-0.0000": a margin that rounds to zero is zero.
+        let t = format!("{x:.4}");
+        if t.trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            t.trim_start_matches('-').to_string()
         } else {
-            format!("{x:.4}")
+            t
         }
     };
-    let w = |x: Option<f64>| x.map_or("—".to_string(), sci);
-    writeln!(
-        o,
-        "  gain margin  {} dB at the phase crossover ω = {} rad/s",
-        f(m.gain_margin_db),
-        w(m.phase_crossover)
-    )?;
-    writeln!(
-        o,
-        "  phase margin {}° at the gain crossover ω = {} rad/s",
-        f(m.phase_margin),
-        w(m.gain_crossover)
-    )?;
-    writeln!(o, "  delay margin {} s", f(m.delay_margin))
+    match m.phase_crossover {
+        Some(w) => writeln!(
+            o,
+            "  gain margin  {} dB at the phase crossover ω = {} rad/s",
+            f(m.gain_margin_db),
+            sci(w)
+        )?,
+        None => writeln!(
+            o,
+            "  gain margin  none: the phase never crosses −180° (JSON: inf)"
+        )?,
+    }
+    match m.gain_crossover {
+        Some(w) => writeln!(
+            o,
+            "  phase margin {}° at the gain crossover ω = {} rad/s",
+            f(m.phase_margin),
+            sci(w)
+        )?,
+        None => writeln!(o, "  phase margin none: |L| never crosses 1 (JSON: inf)")?,
+    }
+    if m.delay_margin.is_finite() {
+        writeln!(o, "  delay margin {} s", f(m.delay_margin))
+    } else {
+        writeln!(o, "  delay margin none: no gain crossover (JSON: inf)")
+    }
 }
 
 fn figure(label: &str, points: &[freq::Point], m: &Margins) -> Figure {

@@ -432,3 +432,117 @@ mod tests {
         assert_eq!(distinct_positive_roots(&[1.0, 1.0]), Some(0));
     }
 }
+
+/// Exact integer forms of the two crossing polynomials of an open loop N/D, in x = ω²:
+/// `gain` = |N(jω)|² − |D(jω)|², `phase` = Im(N(jω)·D(−jω))/ω, and `singular` =
+/// |N(jω)|²·|D(jω)|² (its positive roots are the axis poles and zeros, where the phase
+/// polynomial vanishes without a crossing). N and D are scaled by one common power of two,
+/// so the signs are those of the f64 loop as stored.
+#[derive(Debug, Clone)]
+pub struct CrossingPolys {
+    /// |N|² − |D|² in x.
+    pub gain: IPoly,
+    /// Im(N·conj D)/ω in x.
+    pub phase: IPoly,
+    /// |N|²·|D|² in x.
+    pub singular: IPoly,
+}
+
+fn mul(a: &[BigInt], b: &[BigInt]) -> Vec<BigInt> {
+    if a.is_empty() || b.is_empty() {
+        return Vec::new();
+    }
+    let mut r = vec![BigInt::zero(); a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        if x.is_zero() {
+            continue;
+        }
+        for (j, y) in b.iter().enumerate() {
+            r[i + j] += x * y;
+        }
+    }
+    r
+}
+
+fn mirror(p: &[BigInt]) -> Vec<BigInt> {
+    p.iter()
+        .enumerate()
+        .map(|(k, c)| if k % 2 == 1 { -c } else { c.clone() })
+        .collect()
+}
+
+/// p(s)·p(−s) on s = jω as a polynomial in x = ω².
+fn abs2(p: &[BigInt]) -> Vec<BigInt> {
+    mul(p, &mirror(p))
+        .into_iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(m, c)| if m % 2 == 1 { -c } else { c })
+        .collect()
+}
+
+fn sub(a: &[BigInt], b: &[BigInt]) -> Vec<BigInt> {
+    (0..a.len().max(b.len()))
+        .map(|k| {
+            let x = a.get(k).cloned().unwrap_or_default();
+            let y = b.get(k).cloned().unwrap_or_default();
+            x - y
+        })
+        .collect()
+}
+
+/// The crossing polynomials of N/D (ascending f64 coefficients), or `None` when a
+/// coefficient is not finite or the result is over [`EXACT_BUDGET`].
+pub fn crossing_polys(n: &[f64], d: &[f64]) -> Option<CrossingPolys> {
+    let mut all = n.to_vec();
+    all.extend_from_slice(d);
+    let joint = from_f64(&all)?;
+    let mut c = joint.0;
+    c.resize(n.len() + d.len(), BigInt::zero());
+    let (ni, di) = c.split_at(n.len());
+    let deg = n.len().max(d.len()).saturating_sub(1);
+    let bits = ni.iter().chain(di).map(|x| x.bits()).max().unwrap_or(1);
+    // The crossing polynomials have degree ≤ deg and coefficients of about 2·bits.
+    if cost(deg, 2 * bits) > EXACT_BUDGET {
+        return None;
+    }
+    let gain = IPoly::trimmed(sub(&abs2(ni), &abs2(di)));
+    let m = mul(ni, &mirror(di));
+    let phase: Vec<BigInt> = m
+        .iter()
+        .enumerate()
+        .skip(1)
+        .step_by(2)
+        .map(|(k, v)| if (k / 2) % 2 == 1 { -v } else { v.clone() })
+        .collect();
+    let singular = IPoly::trimmed(mul(&abs2(ni), &abs2(di)));
+    Some(CrossingPolys {
+        gain,
+        phase: IPoly::trimmed(phase),
+        singular,
+    })
+}
+
+/// Distinct roots of `p` in (0, ∞), exactly (`p` non-zero).
+pub fn distinct_positive(p: &IPoly) -> usize {
+    let z = p.0.iter().take_while(|c| c.is_zero()).count();
+    let p = IPoly(p.0[z..].to_vec());
+    if p.degree().is_none_or(|d| d == 0) {
+        return 0;
+    }
+    let chain = sturm_chain(p.clone(), p.derivative());
+    let v_zero = variations(chain.iter().map(|f| f.sign_at_zero()));
+    let v_pinf = variations(chain.iter().map(|f| f.sign_at_infinity(true)));
+    (v_zero - v_pinf).max(0) as usize
+}
+
+/// Distinct roots of `p` in (0, ∞) that are not roots of `q` (both non-zero).
+pub fn distinct_positive_not_in(p: &IPoly, q: &IPoly) -> usize {
+    let g = gcd(p, q);
+    distinct_positive(p) - distinct_positive(&g).min(distinct_positive(p))
+}
+
+/// Whether `p` is the zero polynomial.
+pub fn is_zero(p: &IPoly) -> bool {
+    p.is_zero()
+}

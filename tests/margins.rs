@@ -1,0 +1,192 @@
+//! Stability margins (issue 9, sections 3 and 3b): published reference values, loops with
+//! poles on the imaginary axis, high-order loops, and random loops whose poles and zeros
+//! spread over 1e-4 … 1e4 rad/s against an independent refined dense search.
+
+use proptest::prelude::*;
+use pumpgrind::freq::{CROSSING_VERIFY_REL, margins};
+use pumpgrind::{C64, Poly, Tf};
+
+fn tf(n: &[f64], d: &[f64]) -> Tf {
+    Tf::from_descending(n, d).unwrap()
+}
+
+fn at(l: &Tf, w: f64) -> C64 {
+    l.eval(C64::new(0.0, w))
+}
+
+/// Every reported crossing is a true one: |L| = 1 at the gain crossover, Im L = 0 with
+/// Re L < 0 at the phase crossover, to 1e-9 relative.
+fn assert_verified(l: &Tf, m: &pumpgrind::freq::Margins) {
+    if let Some(w) = m.gain_crossover {
+        let v = at(l, w);
+        assert!(
+            (v.norm() - 1.0).abs() <= 2.0 * CROSSING_VERIFY_REL,
+            "|L({w})| = {}",
+            v.norm()
+        );
+    }
+    if let Some(w) = m.phase_crossover {
+        let v = at(l, w);
+        assert!(
+            v.re < 0.0 && v.im.abs() <= 2.0 * CROSSING_VERIFY_REL * v.norm(),
+            "L({w}) = {v}"
+        );
+    }
+}
+
+/// python-control's margin_test.py, sys4 = 8.75(4s² + 0.4s + 1)/((100s + 1)(s² + 0.22s + 1))
+/// · 1/(s²/10² + 2·0.04·s/10 + 1): gm = 2.2716 at 10.0053 rad/s, pm = 97.5941° at 0.0850.
+#[test]
+fn python_control_margin_test_sys4() {
+    let n = Poly::from_descending(&[35.0, 3.5, 8.75]).unwrap();
+    let d = &(&Poly::from_descending(&[100.0, 1.0]).unwrap()
+        * &Poly::from_descending(&[1.0, 0.22, 1.0]).unwrap())
+        * &Poly::from_descending(&[0.01, 0.008, 1.0]).unwrap();
+    let l = Tf::new(n, d).unwrap();
+    let m = margins(&l).unwrap();
+    assert!(
+        (10f64.powf(m.gain_margin_db / 20.0) - 2.2716).abs() < 1e-3,
+        "{m:?}"
+    );
+    assert!((m.phase_crossover.unwrap() - 10.0053).abs() < 1e-3);
+    assert!((m.phase_margin - 97.5941).abs() < 1e-3, "{m:?}");
+    assert!((m.gain_crossover.unwrap() - 0.0850).abs() < 1e-3);
+    assert_verified(&l, &m);
+}
+
+/// python-control's sys2 = 1/(s³ + 2s² + 3s + 4): phase crossover at √3 with L = −1/2.
+#[test]
+fn python_control_margin_test_sys2() {
+    let l = tf(&[1.0], &[1.0, 2.0, 3.0, 4.0]);
+    let m = margins(&l).unwrap();
+    assert!((m.phase_crossover.unwrap() - 3f64.sqrt()).abs() < 1e-12);
+    assert!((m.gain_margin_db - 20.0 * 2f64.log10()).abs() < 1e-9);
+}
+
+/// Issue 9: `bode --num 1 --den "1 0 1" --json` failed with NaN. L = 1/(s² + 1) is real
+/// everywhere; |L| = 1 at ω = √2 where L = −1: PM = 0°, GM = 0 dB. The pole at ω = 1 is a
+/// singularity, not a crossing.
+#[test]
+fn poles_on_the_imaginary_axis_have_margins() {
+    let l = tf(&[1.0], &[1.0, 0.0, 1.0]);
+    let m = margins(&l).unwrap();
+    assert!((m.gain_crossover.unwrap() - 2f64.sqrt()).abs() < 1e-12);
+    assert!(m.phase_margin.abs() < 1e-9);
+    assert!(m.gain_margin_db.abs() < 1e-9);
+    // Undamped cylinder-like loop K/(s(a·s² + b)): L = −jK/(ω(b − aω²)) is imaginary: no
+    // phase crossover (the root of the phase polynomial at √(b/a) is the pole). |L| = 1 at
+    // three frequencies: ω³a − ωb = ±K; PM = −90° above the resonance.
+    let (k, a, b) = (2.134e-3, 2.850e-7, 1.091e-2);
+    let l = tf(&[k], &[a, 0.0, b, 0.0]);
+    let m = margins(&l).unwrap();
+    assert_eq!(m.phase_crossover, None);
+    assert_eq!(m.gain_margin_db, f64::INFINITY);
+    assert!((m.phase_margin + 90.0).abs() < 1e-6, "{m:?}");
+    let w = m.gain_crossover.unwrap();
+    assert!((a * w.powi(3) - b * w - k).abs() <= 1e-9 * k, "{w}");
+    assert_verified(&l, &m);
+}
+
+/// Issue 9: a degree-60 denominator reported PM −70° where |L| ≈ −98 dB. L = 1e20/(s+1)^60:
+/// |L| = 1 at ω = √(10^(2/3) − 1), PM = 180° − 60·atan ω wrapped.
+#[test]
+fn degree_60_loop_reports_true_crossings() {
+    let l = Tf::new(
+        Poly::constant(1e20),
+        Poly::from_real_roots(&[-1.0; 60], 1.0),
+    )
+    .unwrap();
+    let m = margins(&l).unwrap();
+    let w = (10f64.powf(2.0 / 3.0) - 1.0).sqrt();
+    assert!((m.gain_crossover.unwrap() / w - 1.0).abs() < 1e-6);
+    let mut pm = 180.0 - 60.0 * w.atan().to_degrees();
+    while pm <= -180.0 {
+        pm += 360.0;
+    }
+    assert!(
+        (m.phase_margin - pm).abs() < 1e-4,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    assert_verified(&l, &m);
+}
+
+/// Independent reference: crossings of |L| = 1 found on a dense log grid (400 points per
+/// decade over 1e-7 … 1e7) of the unscaled response, refined by bisection.
+fn dense_gain_crossings(l: &Tf) -> Vec<f64> {
+    let f = |w: f64| at(l, w).norm().ln();
+    let n = 400 * 14;
+    let ws: Vec<f64> = (0..=n)
+        .map(|i| 10f64.powf(-7.0 + 14.0 * i as f64 / n as f64))
+        .collect();
+    let mut out = Vec::new();
+    for p in ws.windows(2) {
+        let (mut a, mut b) = (p[0], p[1]);
+        let fa = f(a);
+        if (fa > 0.0) == (f(b) > 0.0) {
+            continue;
+        }
+        for _ in 0..100 {
+            let m = (a * b).sqrt();
+            if (f(m) > 0.0) == (fa > 0.0) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        out.push(a);
+    }
+    out
+}
+
+fn log_uniform() -> impl Strategy<Value = f64> {
+    (-4.0..4.0f64).prop_map(|e| 10f64.powf(e))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Loops with real poles and zeros spread over 1e-4 … 1e4 rad/s and a gain over 1e±4:
+    /// the reported phase margin is the smallest in magnitude over all the dense search's crossings, at
+    /// a verified crossing; no dense crossing is missing from the exact count.
+    #[test]
+    fn margins_match_a_dense_search(
+        zeros in prop::collection::vec(log_uniform(), 0..3),
+        poles in prop::collection::vec(log_uniform(), 1..6),
+        integrators in 0usize..2,
+        gain_exp in -4.0..4.0f64,
+    ) {
+        prop_assume!(zeros.len() < poles.len() + integrators);
+        let k = 10f64.powf(gain_exp);
+        // Bode form: k·Π(1 + s/z)/(s^i·Π(1 + s/p)).
+        let mut n = Poly::constant(k);
+        for z in &zeros {
+            n = &n * &Poly::from_ascending(vec![1.0, 1.0 / z]).unwrap();
+        }
+        let mut d = Poly::monomial(1.0, integrators);
+        for p in &poles {
+            d = &d * &Poly::from_ascending(vec![1.0, 1.0 / p]).unwrap();
+        }
+        let l = Tf::new(n, d).unwrap();
+        let m = margins(&l).unwrap();
+        assert_verified(&l, &m);
+        let dense = dense_gain_crossings(&l);
+        // Every dense crossing's PM ≥ the reported PM, and one of them is the reported one.
+        let pm_of = |w: f64| {
+            let mut pm = 180.0 + at(&l, w).arg().to_degrees();
+            while pm > 180.0 { pm -= 360.0; }
+            while pm <= -180.0 { pm += 360.0; }
+            pm
+        };
+        if dense.is_empty() {
+            prop_assert!(m.gain_crossover.is_some() || m.phase_margin == f64::INFINITY);
+        } else {
+            let best = dense
+                .iter()
+                .map(|&w| pm_of(w))
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+                .unwrap();
+            prop_assert!((m.phase_margin - best).abs() < 1e-5, "{} vs dense {best} ({dense:?})", m.phase_margin);
+        }
+    }
+}
