@@ -462,12 +462,32 @@ impl Tf {
                 }
             }
         }
-        let (num, den) = if common.is_empty() {
+        let (mut num, mut den) = if common.is_empty() {
             (num, den)
         } else {
             let c = Poly::from_roots(&common, 1.0);
             (num.exact_quotient(&c)?, den.exact_quotient(&c)?)
         };
+        // The division leaves rounding residue where a root at the origin belongs (F/U =
+        // b0/(V1·V2·s) came out as b0/(V1·V2·s − 1.65e-24)): a root of a quotient within
+        // the cancellation tolerance of the origin, rel_tol × the smallest cancelled root's
+        // modulus, is the origin.
+        let rho = common
+            .iter()
+            .map(|r| r.norm())
+            .filter(|r| *r > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        if rho.is_finite() {
+            let thr = rel_tol * rho;
+            num = snap_origin(num, thr)?;
+            den = snap_origin(den, thr)?;
+            let z = num.zero_roots().min(den.zero_roots());
+            if z > 0 {
+                num = Poly::from_ascending(num.coeffs()[z..].to_vec())?;
+                den = Poly::from_ascending(den.coeffs()[z..].to_vec())?;
+                cancelled.extend(std::iter::repeat_n(C64::new(0.0, 0.0), z));
+            }
+        }
         for r in &common {
             cancelled.push(*r);
             if r.im != 0.0 {
@@ -511,6 +531,23 @@ impl Tf {
             poles: factors(&d.roots()?),
         })
     }
+}
+
+/// `p` with its roots of modulus ≤ `thr` moved exactly to the origin: p = s^k·q with q the
+/// quotient of p by the factor of those roots (the kind of each root kept: real linear
+/// factors, conjugate pairs quadratic).
+fn snap_origin(p: Poly, thr: f64) -> Result<Poly> {
+    let (z, q) = p.deflate_zero_roots();
+    if q.degree().is_none_or(|d| d == 0) {
+        return Ok(p);
+    }
+    let tiny: Vec<C64> = q.roots()?.into_iter().filter(|r| r.norm() <= thr).collect();
+    if tiny.is_empty() {
+        return Ok(p);
+    }
+    let factor = Poly::from_roots(&tiny, 1.0);
+    let rest = q.exact_quotient(&factor)?;
+    Ok(&Poly::monomial(1.0, z + tiny.len()) * &rest)
 }
 
 impl fmt::Display for Tf {
