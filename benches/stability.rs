@@ -37,6 +37,19 @@ fn bench(c: &mut Criterion) {
     c.bench_function("analyze_plant_position_loop", |b| {
         b.iter(|| analyze(black_box(&plant)))
     });
+    // The exact path: a false zero row in the float array (issue 9).
+    let pz = Poly::from_descending(&[3.0, 2.0, 0.0, 0.0, 3.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+        .expect("finite coefficients");
+    c.bench_function("analyze_exact_deg10", |b| {
+        b.iter(|| analyze(black_box(&pz)))
+    });
+    // Margins of the plant's open position loop with K = 3 (verified, exactly counted).
+    let l =
+        pumpgrind::Tf::from_descending(&[3.0 * 2.1341e-3], &[2.8498e-7, 1.1399e-6, 1.0910e-2, 0.0])
+            .expect("finite coefficients");
+    c.bench_function("margins_plant_position_loop", |b| {
+        b.iter(|| pumpgrind::freq::margins(black_box(&l)))
+    });
 }
 
 criterion_group!(benches, bench);
