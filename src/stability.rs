@@ -319,7 +319,9 @@ pub fn routh(p: &Poly) -> Result<Routh> {
     // Running absolute error bounds of the entries: the inputs carry one rounding each
     // (normalisation), every Routh step adds its own (see the loop).
     const U: f64 = f64::EPSILON;
-    let mut errs: Vec<Vec<f64>> = vec![rows[0].iter().map(|x| U * x.abs()).collect()];
+    // One flat buffer, row i at [i·width, (i+1)·width).
+    let mut errs: Vec<f64> = Vec::with_capacity((n + 1) * width);
+    errs.extend(rows[0].iter().map(|x| U * x.abs()));
     let mut specials = Vec::new();
     let mut first_zero_row: Option<usize> = None;
     let mut repeated_imaginary = false;
@@ -334,31 +336,34 @@ pub fn routh(p: &Poly) -> Result<Routh> {
             &mut first_zero_row,
             &mut repeated_imaginary,
         );
-        errs.push(r1.iter().map(|x| U * x.abs()).collect());
+        errs.extend(r1.iter().map(|x| U * x.abs()));
         rows.push(r1);
     }
     let mut scale = vec![0.0; width];
     for i in 2..=n {
         let (prev2, prev1) = (&rows[i - 2], &rows[i - 1]);
-        let (e2, e1) = (&errs[i - 2], &errs[i - 1]);
+        let base2 = (i - 2) * width;
+        let base1 = (i - 1) * width;
         let mut new = vec![0.0; width];
-        let mut err = vec![0.0; width];
+        // new = c − f·d with c = prev2[j+1], f = prev2[0]/prev1[0], d = prev1[j+1]:
+        // δnew ≤ δc + |f|·δd + |d|·δf + rounding, δf/|f| ≤ δ(prev2[0])/|prev2[0]| +
+        // δ(prev1[0])/|prev1[0]|.
+        let f = (prev2[0] / prev1[0]).abs();
+        let rel_f = errs[base2] / prev2[0].abs().max(f64::MIN_POSITIVE)
+            + errs[base1] / prev1[0].abs().max(f64::MIN_POSITIVE);
+        let inv_abs = 1.0 / prev1[0].abs();
         for j in 0..width - 1 {
             let a = prev1[0] * prev2[j + 1];
             let b = prev2[0] * prev1[j + 1];
             new[j] = (a - b) / prev1[0];
-            scale[j] = a.abs().max(b.abs()) / prev1[0].abs();
-            // new = c − f·d with c = prev2[j+1], f = prev2[0]/prev1[0], d = prev1[j+1]:
-            // δnew ≤ δc + |f|·δd + |d|·δf + rounding, δf/|f| ≤ δ(prev2[0])/|prev2[0]| +
-            // δ(prev1[0])/|prev1[0]|.
-            let f = (prev2[0] / prev1[0]).abs();
-            let d = prev1[j + 1].abs();
-            let rel_f = e2[0] / prev2[0].abs().max(f64::MIN_POSITIVE)
-                + e1[0] / prev1[0].abs().max(f64::MIN_POSITIVE);
-            err[j] =
-                e2[j + 1] + f * e1[j + 1] + d * f * rel_f + 4.0 * U * (scale[j] + new[j].abs());
+            scale[j] = a.abs().max(b.abs()) * inv_abs;
+            let e = errs[base2 + j + 1]
+                + f * errs[base1 + j + 1]
+                + prev1[j + 1].abs() * f * rel_f
+                + 4.0 * U * (scale[j] + new[j].abs());
+            errs.push(e);
         }
-        errs.push(err);
+        errs.push(0.0);
         let power = n - i;
         fix_row(
             prev1,
@@ -375,7 +380,7 @@ pub fn routh(p: &Poly) -> Result<Routh> {
     let certified = specials.is_empty()
         && first
             .iter()
-            .zip(&errs)
+            .zip(errs.chunks(width))
             .all(|(x, e)| x.is_finite() && x.abs() > CERTIFY_FACTOR * e[0]);
     let changes = |from: usize| {
         first[from..]

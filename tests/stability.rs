@@ -266,3 +266,28 @@ proptest! {
         prop_assert_eq!(s.verdict, Verdict::Marginal);
     }
 }
+
+/// The fast path stays the common path: the benchmark's well-conditioned degree-10
+/// polynomial and the plant's loop are certified in floating point (no exact arithmetic).
+#[test]
+fn well_conditioned_polynomials_take_the_float_path() {
+    let roots: Vec<C64> = [
+        (-0.5, 0.0),
+        (-1.0, 3.0),
+        (-1.0, -3.0),
+        (-2.0, 0.0),
+        (-0.3, 7.0),
+        (-0.3, -7.0),
+        (-5.0, 0.0),
+        (-4.0, 12.0),
+        (-4.0, -12.0),
+        (-20.0, 0.0),
+    ]
+    .iter()
+    .map(|&(re, im)| C64::new(re, im))
+    .collect();
+    let s = analyze(&Poly::from_roots(&roots, 1.0)).unwrap();
+    assert_eq!(s.method, pumpgrind::stability::CountMethod::Float);
+    let s = analyze(&poly(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 2.1341e-3])).unwrap();
+    assert_eq!(s.method, pumpgrind::stability::CountMethod::Float);
+}
