@@ -61,13 +61,32 @@ pub enum Error {
         /// Degree of the denominator.
         den_degree: usize,
     },
+    /// A value whose computation would leave the f64 range (overflow or underflow): refused
+    /// rather than answered with inf, NaN or a rounded-away zero.
+    #[error("{what}: {reason}")]
+    OutOfRange {
+        /// The quantity, as the user gave it.
+        what: String,
+        /// Why it cannot be represented, and the accepted range.
+        reason: String,
+    },
+    /// A computation on valid input that could not be completed to its stated accuracy
+    /// (said instead of answering with a number that may be wrong).
+    #[error("{what}")]
+    Unresolved {
+        /// What could not be resolved, and why.
+        what: String,
+    },
 }
 
 impl Error {
     /// `true` when the error is caused by the input (exit code 2), `false` when a computation
     /// could not be completed on valid input (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        !matches!(self, Error::RootsDidNotConverge { .. })
+        !matches!(
+            self,
+            Error::RootsDidNotConverge { .. } | Error::Unresolved { .. }
+        )
     }
 }
 
