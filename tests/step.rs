@@ -304,18 +304,17 @@ fn responses_that_do_not_settle() {
     assert_eq!(i.not_settled, Some(NotSettled::Unresolved));
     assert_eq!((i.rise_time, i.peak), (None, None));
     assert_eq!(i.steady_state, Some(1.0));
-    // A stable response cut short by a user horizon.
+    // A user horizon shorter than the settling time sets the trajectory only: the metrics
+    // are those of the continuous response (they used to be cut off at t_final).
     let g = tf(&[1.0], &[1.0, 0.1, 1.0]);
     let opts = StepOptions {
         t_final: Some(5.0),
         ..StepOptions::default()
     };
-    let i = step_response(&StateSpace::from_tf(&g).unwrap(), 0, 0, &g, &opts)
-        .unwrap()
-        .info;
-    assert_eq!(i.not_settled, Some(NotSettled::Horizon));
-    assert_eq!(i.settling_time, None);
-    assert!(i.rise_time.is_some());
+    let short = step_response(&StateSpace::from_tf(&g).unwrap(), 0, 0, &g, &opts).unwrap();
+    assert_eq!(short.trajectory.grid.t_final, 5.0);
+    assert_eq!(short.info, step(&g).info);
+    assert!(short.info.settling_time.unwrap() > 70.0);
 }
 
 #[test]

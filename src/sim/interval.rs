@@ -69,6 +69,11 @@ impl Model {
         }
     }
 
+    /// ‖A‖∞, the row-sum norm: the series converges to rounding for ‖A‖·length ≤ 4.
+    pub fn norm(&self) -> f64 {
+        self.norm_a
+    }
+
     /// The interval [t_k, t_k + h] from state `x` with constant input `u`.
     pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
         let n = self.n;

@@ -7,6 +7,7 @@ pub mod signal;
 pub mod simulate;
 pub mod ss;
 pub mod stepinfo;
+pub mod window;
 
 use crate::C64;
 use crate::error::{Error, Result};
@@ -14,11 +15,11 @@ use crate::tf::{DcGain, Tf};
 use signal::Signal;
 use simulate::{Grid, Trajectory, simulate};
 use ss::StateSpace;
-use stepinfo::{Nature, NotSettled, StepInfo, step_info};
+use stepinfo::{NotSettled, StepInfo, StepWorkspace, step_metrics};
 
-/// The most samples the step metrics use to resolve the fastest mode over the horizon
-/// (ω_max·h ≤ 0.25); beyond it a response is reported as unresolved.
-pub const RESOLVE_BUDGET: usize = 20_000_000;
+/// The most grid points the exact step metrics visit for one response (see
+/// [`stepinfo::METRIC_BUDGET`]); beyond it a response is reported as unresolved.
+pub const RESOLVE_BUDGET: usize = stepinfo::METRIC_BUDGET;
 
 /// The default settling band: 2 %.
 pub const DEFAULT_BAND: f64 = 0.02;
@@ -34,9 +35,10 @@ pub struct StepOptions {
     pub t_final: Option<f64>,
     /// Number of samples; `None`: chosen from the fastest pole.
     pub samples: Option<usize>,
-    /// The fastest frequency the metrics must resolve between samples, rad/s; `None`: the
-    /// fastest pole. A search may pass the fastest *oscillatory* mode, when fast real modes
-    /// (a derivative filter) cannot make the response turn.
+    /// `None` (reported metrics): exact metrics of the continuous response over [0, ∞)
+    /// ([`step_metrics`]), whatever the grid. `Some(ω)`: a search's windowed metrics over
+    /// [0, t_final] only (see [`window`]), resolving frequencies up to ω between samples —
+    /// cheaper, but cut off at the horizon: never report them.
     pub resolve: Option<f64>,
 }
 
@@ -195,16 +197,119 @@ pub fn unity_loop(plant: &Tf, controller: Option<&Tf>, at: ss::DisturbanceAt) ->
 /// A step response with its metrics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepResponse {
-    /// The simulated trajectory (outputs: the one asked for).
+    /// The simulated trajectory (outputs: the one asked for), for plots and CSV.
     pub trajectory: Trajectory,
-    /// The metrics.
+    /// The metrics: exact, from [`step_metrics`], whatever the trajectory's grid.
     pub info: StepInfo,
+}
+
+/// Largest |y| of a trajectory's first output.
+fn largest(t: &Trajectory) -> f64 {
+    t.y[0].iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The metrics of a step of `amplitude` from those of the unit step: times and percentages
+/// are amplitude-independent for a linear system, values scale (and swap for a negative
+/// amplitude).
+pub fn scale_info(unit: &StepInfo, amplitude: f64) -> StepInfo {
+    let s = |x: Option<f64>| x.map(|v| v * amplitude);
+    let (lo, hi) = if amplitude < 0.0 {
+        (s(unit.settling_max), s(unit.settling_min))
+    } else {
+        (s(unit.settling_min), s(unit.settling_max))
+    };
+    StepInfo {
+        settling_min: lo,
+        settling_max: hi,
+        peak: unit.peak.map(|p| p * amplitude.abs()),
+        steady_state: s(unit.steady_state),
+        ..unit.clone()
+    }
 }
 
 /// The step response of `sys` from input `input` to output `output` (other inputs zero).
 /// `channel` is the transfer function of that channel, used for the steady state (DC gain);
 /// the poles of the realisation decide stability, hidden modes included.
+///
+/// The metrics are exact ([`step_metrics`]) and do not depend on `t_final` or `samples`,
+/// which set the trajectory only. The automatic horizon shows the response until twice its
+/// settling time (and past its peak).
 pub fn step_response(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    channel: &Tf,
+    opts: &StepOptions,
+) -> Result<StepResponse> {
+    step_response_with(
+        sys,
+        input,
+        output,
+        channel,
+        opts,
+        &mut StepWorkspace::default(),
+    )
+}
+
+/// [`step_response`] with a reusable workspace for the metrics.
+pub fn step_response_with(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    channel: &Tf,
+    opts: &StepOptions,
+    ws: &mut StepWorkspace,
+) -> Result<StepResponse> {
+    opts.validate()?;
+    if opts.resolve.is_some() {
+        return windowed_step_response(sys, input, output, channel, opts);
+    }
+    let unit = step_metrics(sys, input, output, channel, opts.band, ws)?;
+    let modes = Modes::of(&sys.poles()?);
+    let (auto_t, _) = modes.horizon(opts.band);
+    let auto_t = match (unit.settling_time, unit.peak_time) {
+        (Some(ts), tp) if ts > 0.0 => (2.0 * ts).max(1.2 * tp.unwrap_or(0.0)),
+        _ => auto_t,
+    };
+    let t_final = opts.t_final.unwrap_or(auto_t);
+    let samples = opts.samples.unwrap_or_else(|| {
+        let w = modes.omega_max.max(1e-12);
+        let n = (t_final * w / 0.25).ceil() + 1.0;
+        if n.is_finite() {
+            (n as usize).clamp(1001, 1_000_001)
+        } else {
+            1_000_001
+        }
+    });
+    let mut inputs = vec![Signal::Zero; sys.inputs()];
+    inputs[input] = Signal::step(1.0);
+    let grid = Grid::new(t_final, samples)?;
+    let mut trajectory = simulate(sys, &inputs, grid, &[output])?;
+    // Overflow is refused, never printed: every value must stay finite once scaled.
+    let biggest = largest(&trajectory).max(unit.peak.unwrap_or(0.0)).max(
+        unit.steady_state
+            .map_or(0.0, |v| if v.is_finite() { v.abs() } else { 0.0 }),
+    );
+    if biggest > 0.0 && !(biggest * opts.amplitude.abs()).is_finite() {
+        return Err(Error::InvalidParameter {
+            name: "amplitude".into(),
+            value: format!("{:e}", opts.amplitude),
+            accepted: format!(
+                "|amplitude| <= {:.3e} (the unit response reaches {:.6e}; amplitude × response must stay within the f64 range)",
+                f64::MAX / biggest,
+                biggest
+            ),
+        });
+    }
+    trajectory.scale(input, opts.amplitude);
+    Ok(StepResponse {
+        trajectory,
+        info: scale_info(&unit, opts.amplitude),
+    })
+}
+
+/// The windowed metrics of a search ([`StepOptions::resolve`]): the earlier behaviour.
+fn windowed_step_response(
     sys: &StateSpace,
     input: usize,
     output: usize,
@@ -218,7 +323,7 @@ pub fn step_response(
         DcGain::Differentiating { .. } => (Some(0.0), None),
         DcGain::Integrating { gain, .. } => (None, Some((gain * opts.amplitude).signum())),
     };
-    let nature = Nature {
+    let nature = window::Nature {
         y_final,
         integrating,
         max_real: modes.max_real,
@@ -243,13 +348,13 @@ pub fn step_response(
         let fine = (t_final * omega / 0.25).ceil();
         let coarse = omega * grid.step() > 0.5;
         let info = if !coarse {
-            step_info(&trajectory, 0, output, nature, opts.band)
+            window::windowed_step_info(&trajectory, 0, output, nature, opts.band)
         } else if fine <= RESOLVE_BUDGET as f64 {
             let fine_grid = Grid::new(t_final, (fine as usize + 1).max(samples))?;
             let fine_traj = simulate(sys, &inputs, fine_grid, &[output])?;
-            step_info(&fine_traj, 0, output, nature, opts.band)
+            window::windowed_step_info(&fine_traj, 0, output, nature, opts.band)
         } else {
-            let i = step_info(&trajectory, 0, output, nature, opts.band);
+            let i = window::windowed_step_info(&trajectory, 0, output, nature, opts.band);
             match i.not_settled {
                 None | Some(NotSettled::Horizon) => {
                     StepInfo::unsettled(NotSettled::Unresolved, i.steady_state, opts.band)

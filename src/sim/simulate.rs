@@ -123,6 +123,24 @@ impl Trajectory {
         self.grid.time(k)
     }
 
+    /// The trajectory of the same system with input `input` (a step or zero) multiplied by
+    /// `a`: exact for a linear system from rest (outputs, states and inputs scale by `a`).
+    pub fn scale(&mut self, input: usize, a: f64) {
+        if a == 1.0 {
+            return;
+        }
+        for y in &mut self.y {
+            y.iter_mut().for_each(|v| *v *= a);
+        }
+        self.checkpoints.x.iter_mut().for_each(|v| *v *= a);
+        for u in &mut self.checkpoints.inputs {
+            u.iter_mut().for_each(|v| *v *= a);
+        }
+        if let Some(Signal::Step { amplitude, .. }) = self.inputs.get_mut(input) {
+            *amplitude *= a;
+        }
+    }
+
     /// The values of input `i` at the sample times, as held from each sample on (ramps as
     /// ramps).
     pub fn input_values(&self, i: usize) -> Vec<f64> {

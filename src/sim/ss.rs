@@ -8,7 +8,6 @@
 //! conditioning decides how accurately they are computed.
 
 use nalgebra::DMatrix;
-use nalgebra::linalg::balancing::balance_parlett_reinsch;
 
 use crate::error::{Error, Result};
 use crate::tf::Tf;
@@ -100,9 +99,8 @@ impl StateSpace {
         if self.states() == 0 {
             return self;
         }
-        let t = balance_parlett_reinsch(&mut self.a);
-        for i in 0..self.states() {
-            let ti = t[i];
+        let t = balance(&mut self.a);
+        for (i, &ti) in t.iter().enumerate() {
             for j in 0..self.inputs() {
                 self.b[(i, j)] /= ti;
             }
@@ -168,6 +166,49 @@ impl StateSpace {
             .ok_or(Error::RootsDidNotConverge { degree: n })?;
         Ok(schur.complex_eigenvalues().iter().copied().collect())
     }
+}
+
+/// Parlett–Reinsch balancing by powers of two: D⁻¹·A·D with the off-diagonal 1-norms of each
+/// row and column made about equal; returns the diagonal of D. Written out (instead of
+/// nalgebra's) because the norms here are taken without squaring, so entries near the ends
+/// of the f64 range neither overflow nor loop forever, and the sweeps are bounded.
+fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut d = vec![1.0; n];
+    for _ in 0..128 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0_f64, 0.0_f64);
+            for j in 0..n {
+                if j != i {
+                    c += a[(j, i)].abs();
+                    r += a[(i, j)].abs();
+                }
+            }
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            // f = 2^e with c·f ≈ r/f; applied only when it reduces c + r by 5 % or more.
+            let e = ((r.log2() - c.log2()) / 2.0).round().clamp(-256.0, 256.0) as i32;
+            if e == 0 {
+                continue;
+            }
+            let f = 2f64.powi(e);
+            if c * f + r / f >= 0.95 * (c + r) {
+                continue;
+            }
+            changed = true;
+            d[i] *= f;
+            for j in 0..n {
+                a[(j, i)] *= f;
+                a[(i, j)] /= f;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
 }
 
 /// Where a disturbance enters the loop.
