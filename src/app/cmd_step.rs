@@ -57,6 +57,17 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
 
     let mut cases = Vec::new();
+    // Refuse a run whose trajectories together exceed the sample budget, before allocating.
+    let budget = |count: usize| -> Result<(), InputError> {
+        let budget = pumpgrind::sim::simulate::RUN_SAMPLE_BUDGET;
+        match (samples, a.samples.as_deref()) {
+            (Some(n), Some(s)) if n.saturating_mul(count) > budget => Err(InputError(format!(
+                "--samples = {s}: {count} cases × {n} samples exceed the budget of {budget} samples per run (≈ 12 bytes each); accepted: --samples in [2, {}]",
+                budget / count
+            ))),
+            _ => Ok(()),
+        }
+    };
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
         let ss = StateSpace::from_tf(&g)?;
@@ -82,6 +93,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
                 .into());
             }
         };
+        budget(cylinders.len())?;
         for c in cylinders {
             let plant = Plant::build(&params, c, v)?;
             // Simulate the reduced transfer functions: the modes minreal removed cannot be
@@ -152,7 +164,7 @@ fn parse_samples(s: &str) -> Result<usize, InputError> {
     }
     if x > max {
         return Err(InputError(format!(
-            "--samples = {s}: more than {max:e} samples would exhaust memory; use a shorter --t-final or fewer samples"
+            "--samples = {s}: more than {max:e} samples (≈ 12 bytes each) is refused; accepted: [2, {max:e}]"
         )));
     }
     Ok(x as usize)

@@ -16,8 +16,13 @@ use super::signal::Signal;
 use super::ss::{Discrete, StateSpace};
 use crate::error::{Error, Result};
 
-/// Refuse grids above this many samples: the caller asked for something absurd.
-pub const MAX_SAMPLES: usize = 100_000_000;
+/// Refuse grids above this many samples (≈ 12 bytes each with the checkpoints of a
+/// five-state system: 240 MB): the caller asked for something absurd.
+pub const MAX_SAMPLES: usize = 20_000_000;
+
+/// The most samples of all the trajectories of one run together (e.g. `step --all`): the
+/// same 20,000,000 (≈ 240 MB), checked before anything is allocated.
+pub const RUN_SAMPLE_BUDGET: usize = MAX_SAMPLES;
 
 /// Samples computed per lifted block.
 const LIFT: usize = 8;
