@@ -448,7 +448,9 @@ enum Local<'a> {
 impl Evaluator<'_> {
     fn local(&self, x: &[f64], h: f64) -> Local<'_> {
         let model = self.model.get_or_init(|| Model::new(self.sys, self.output));
-        if model.norm() * h <= 64.0 {
+        // The series' coefficients grow like ‖A‖^j: outside a moderate range of ‖A‖ they
+        // would overflow (time constants of 1e-200 s), where the exponentials do not.
+        if model.norm() * h <= 64.0 && (1e-60..1e60).contains(&model.norm()) {
             Local::Series(model.interval(x, self.u, h))
         } else {
             Local::Expm(self, x.to_vec())
