@@ -262,3 +262,62 @@ fn loop_signals_error_and_valve_voltage() {
         &["--output"],
     );
 }
+
+#[test]
+fn extreme_inputs_answer_or_refuse_in_one_line() {
+    // Issue 9 §3: sample budgets, refused before anything is allocated.
+    bad(
+        &["step", "--all", "--samples", "1e8"],
+        &["--samples = 1e8", "accepted: [2, 2e7]"],
+    );
+    bad(
+        &["step", "--all", "--samples", "2e6"],
+        &["16 cases", "budget of 20000000", "[2, 1250000]"],
+    );
+    // amplitude × response overflows: refused with the range.
+    bad(
+        &["step", "--num", "2", "--den", "1 1", "--amplitude", "1e308"],
+        &["amplitude", "8.988e307"],
+    );
+    let cases: [&[&str]; 2] = [
+        &["step", "--all", "--samples", "1e8"],
+        &["step", "--num", "2", "--den", "1 1"],
+    ];
+    for args in cases {
+        let out = pumpgrind()
+            .args(args)
+            .args(["--amplitude", "1e308"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    }
+    // A time constant of 1e-200 s (hung > 10 min) and a stiff ζ = 5e5 loop both answer.
+    let v = json(&["step", "--num", "1", "--den", "1e-200 1"]);
+    let i = &v["cases"][0]["step_info"];
+    let rise = i["rise_time"].as_f64().unwrap();
+    assert!((rise / (9f64.ln() * 1e-200) - 1.0).abs() < 1e-9, "{i}");
+    let v = json(&["step", "--num", "1", "--den", "1 1e6 1"]);
+    let i = &v["cases"][0]["step_info"];
+    assert_eq!(i["settled"], true, "{i}");
+    assert_eq!(i["settling_max"].as_f64(), Some(1.0));
+}
+
+#[test]
+fn heavy_viscous_damping_settles_in_every_loop() {
+    // viscous_damping_n_s_per_m = 1e6: all 16 position loops said "too lightly damped".
+    let dir = dir();
+    let p = dir.join("visc.json");
+    std::fs::write(
+        &p,
+        r#"{"parameters": {"viscous_damping_n_s_per_m": {"value": 1e6}}}"#,
+    )
+    .unwrap();
+    let v = json(&["step", "--all", "--params", p.to_str().unwrap()]);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 16);
+    for c in cases {
+        assert_eq!(c["step_info"]["settled"], true, "{c}");
+        assert!(c["step_info"]["settling_time"].as_f64().unwrap() > 0.0);
+    }
+}

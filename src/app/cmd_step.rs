@@ -164,7 +164,7 @@ fn parse_samples(s: &str) -> Result<usize, InputError> {
     }
     if x > max {
         return Err(InputError(format!(
-            "--samples = {s}: more than {max:e} samples (≈ 12 bytes each) is refused; accepted: [2, {max:e}]"
+            "--samples = {s}: more than {max:e} samples (≈ 12 bytes each) would use too much memory; accepted: [2, {max:e}]"
         )));
     }
     Ok(x as usize)

@@ -1,14 +1,13 @@
-//! Step-response metrics with MATLAB's `stepinfo` definitions, every crossing and extremum
-//! refined on the continuous-time response between samples, so the times do not depend on
-//! the grid.
+//! Exact step-response metrics with MATLAB's `stepinfo` definitions over the continuous
+//! response on [0, ∞) ([`step_metrics`]): they depend on no grid and no horizon.
 //!
 //! Definitions (y_init = y(0), y_final = the steady state from the DC gain, Δ = y_final − y_init):
 //! - rise time: from the first time y reaches y_init + 0.1·Δ to the first time it reaches
 //!   y_init + 0.9·Δ;
 //! - settling time: the last time |y − y_final| equals band·|Δ| (2 % by default);
-//! - settling min/max: the extremes of y from the end of the rise on;
-//! - overshoot: 100·max((y − y_final)/Δ, 0) %, undershoot: 100·max((y_init − y)/Δ, 0) %;
-//! - peak: max |y| and the time it is reached.
+//! - settling min/max: inf/sup of y over [t_90, ∞), the limit y_final included;
+//! - overshoot: 100·max((sup y − y_final)/Δ, 0) %, undershoot: 100·max((y_init − inf y)/Δ, 0) %;
+//! - peak: sup |y| over [0, ∞) and the time it is reached (none when it is |y_final|).
 //!
 //! A response with no steady state (an integrator, an unstable or undamped mode) gets none
 //! of these numbers: it is reported as not settled, with the reason.
@@ -28,11 +27,13 @@ pub enum NotSettled {
     Undamped,
     /// A pole at the origin: the step response grows without bound.
     Integrating,
-    /// Stable, but still outside the band at the end of the simulated horizon.
+    /// Stable, but still outside the band at the end of the simulated horizon (the windowed
+    /// metrics of a search, [`crate::sim::window`]; or a DC gain that disagrees with the
+    /// realisation's limit).
     Horizon,
-    /// So lightly damped that resolving its fastest mode over the time it takes to settle
-    /// needs more samples than the budget ([`crate::sim::RESOLVE_BUDGET`]): no metric is
-    /// given rather than an aliased one.
+    /// So lightly damped that following it until every mode has decayed needs more grid
+    /// points than the budget ([`METRIC_BUDGET`]): no metric is given rather than an
+    /// aliased one.
     Unresolved,
 }
 
@@ -305,14 +306,18 @@ pub fn step_metrics(
                     dya
                 };
                 first = false;
-                tr.interval(
-                    &eval,
-                    &mut ws.exit_x,
-                    &ws.x,
-                    (ta, h, w),
-                    (ya, sa),
-                    (yb, dyb),
-                );
+                // Most intervals change nothing: no turn of y, no new extreme, the rise
+                // measured, the band status unchanged. Only the others are examined.
+                if !tr.quiet(sa, dyb, yb) {
+                    tr.interval(
+                        &eval,
+                        &mut ws.exit_x,
+                        &ws.x,
+                        (ta, h, w),
+                        (ya, sa),
+                        (yb, dyb),
+                    );
+                }
                 std::mem::swap(&mut ws.x, &mut ws.nx);
                 (ya, dya, ta) = (yb, dyb, tb);
             }
@@ -568,6 +573,21 @@ impl Tracker {
                     .max(y0.abs())
                     .max(if scale.is_finite() { scale } else { 0.0 }),
         }
+    }
+
+    /// Nothing can change over an interval ending at y_b with y' of one sign (and no
+    /// interior extremum): no new extreme, the rise measured, the band status the same.
+    #[inline]
+    fn quiet(&self, dya: f64, dyb: f64, yb: f64) -> bool {
+        (dya > 0.0) == (dyb > 0.0)
+            && dya != 0.0
+            && dyb != 0.0
+            && self.t90.is_some()
+            && yb <= self.smax.0
+            && yb >= self.smin.0
+            && yb <= self.gmax.0
+            && yb >= self.gmin.0
+            && ((yb - self.yf).abs() > self.limit) == self.out_last
     }
 
     fn above(&self, v: f64, level: f64) -> bool {
