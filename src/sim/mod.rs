@@ -162,7 +162,7 @@ impl Modes {
         } else {
             10.0
         };
-        let samples = ((t_final * w / 0.25).ceil() as usize + 1).clamp(1001, 1_000_001);
+        let samples = ((t_final * w / 0.25).ceil() + 1.0).clamp(1001.0, 1_000_001.0) as usize;
         (t_final, samples)
     }
 }
@@ -266,21 +266,29 @@ pub fn step_response_with(
     }
     let unit = step_metrics(sys, input, output, channel, opts.band, ws)?;
     let modes = Modes::of(&sys.poles()?);
-    let (auto_t, _) = modes.horizon(opts.band);
-    let auto_t = match (unit.settling_time, unit.peak_time) {
-        (Some(ts), tp) if ts > 0.0 => (2.0 * ts).max(1.2 * tp.unwrap_or(0.0)),
-        _ => auto_t,
-    };
-    let t_final = opts.t_final.unwrap_or(auto_t);
-    let samples = opts.samples.unwrap_or_else(|| {
-        let w = modes.omega_max.max(1e-12);
-        let n = (t_final * w / 0.25).ceil() + 1.0;
-        if n.is_finite() {
-            (n as usize).clamp(1001, 1_000_001)
-        } else {
-            1_000_001
+    // The automatic horizon from the poles, doubled (up to 6 times) until it passes the
+    // settling time, or twice the settling time when that is not enough (stiff systems).
+    let (mut auto_t, mut auto_n) = modes.horizon(opts.band);
+    let pole_n = auto_n;
+    if let Some(ts) = unit.settling_time {
+        let mut doublings = 0;
+        while ts >= auto_t && doublings < 6 {
+            auto_t *= 2.0;
+            auto_n = (auto_n * 2).min(2_000_001);
+            doublings += 1;
         }
-    });
+        if ts >= auto_t {
+            auto_t = 2.0 * ts;
+            auto_n = ((auto_t * modes.omega_max / 0.25).ceil() + 1.0).clamp(1001.0, 1_000_001.0)
+                as usize;
+        }
+    }
+    let t_final = opts.t_final.unwrap_or(auto_t);
+    let samples = match (opts.samples, opts.t_final) {
+        (Some(n), _) => n,
+        (None, None) => auto_n,
+        (None, Some(_)) => pole_n,
+    };
     let mut inputs = vec![Signal::Zero; sys.inputs()];
     inputs[input] = Signal::step(1.0);
     let grid = Grid::new(t_final, samples)?;
