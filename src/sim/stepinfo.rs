@@ -296,9 +296,8 @@ pub fn step_metrics(
             }
             let mut ta = start;
             for i in 0..count {
-                step(&ws.x_phi, &ws.g, &ws.x, &mut ws.nx);
-                let yb = du + dot(&ws.c, &ws.nx);
-                let dyb = cbu + dot(&ws.ca, &ws.nx);
+                let (cy, cdy) = advance(&ws.x_phi, &ws.g, &ws.c, &ws.ca, &ws.x, &mut ws.nx);
+                let (yb, dyb) = (du + cy, cbu + cdy);
                 let tb = start + (i + 1) as f64 * h;
                 let sa = if first && dya == 0.0 {
                     first_sign.signum() * f64::MIN_POSITIVE
@@ -339,13 +338,51 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// x' = Φ·x + g.
+/// x' = Φ·x + g; returns (C·x', (C·A)·x'). Unrolled for up to eight states.
 #[inline]
-fn step(phi: &[f64], g: &[f64], x: &[f64], nx: &mut [f64]) {
-    let n = x.len();
-    for (i, o) in nx.iter_mut().enumerate() {
-        *o = g[i] + dot(&phi[i * n..(i + 1) * n], x);
+fn advance(phi: &[f64], g: &[f64], c: &[f64], ca: &[f64], x: &[f64], nx: &mut [f64]) -> (f64, f64) {
+    macro_rules! fixed {
+        ($($n:literal),*) => {
+            match x.len() {
+                $($n => advance_n::<$n>(phi, g, c, ca, x, nx),)*
+                n => {
+                    for (i, o) in nx.iter_mut().enumerate() {
+                        *o = g[i] + dot(&phi[i * n..(i + 1) * n], x);
+                    }
+                    (dot(c, nx), dot(ca, nx))
+                }
+            }
+        };
     }
+    fixed!(1, 2, 3, 4, 5, 6, 7, 8)
+}
+
+#[inline(always)]
+fn advance_n<const N: usize>(
+    phi: &[f64],
+    g: &[f64],
+    c: &[f64],
+    ca: &[f64],
+    x: &[f64],
+    nx: &mut [f64],
+) -> (f64, f64) {
+    let x: &[f64; N] = x.try_into().expect("N states");
+    let mut out = [0.0; N];
+    for (i, o) in out.iter_mut().enumerate() {
+        let row: &[f64; N] = phi[i * N..(i + 1) * N].try_into().expect("row");
+        let mut s = g[i];
+        for j in 0..N {
+            s += row[j] * x[j];
+        }
+        *o = s;
+    }
+    nx[..N].copy_from_slice(&out);
+    let (mut y, mut dy) = (0.0, 0.0);
+    for i in 0..N {
+        y += c[i] * out[i];
+        dy += ca[i] * out[i];
+    }
+    (y, dy)
 }
 
 /// E ← 2E + E², g ← 2g + E·g: Φ = I + E and g = Γ·u for twice the step.
