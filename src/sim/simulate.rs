@@ -16,8 +16,13 @@ use super::signal::Signal;
 use super::ss::{Discrete, StateSpace};
 use crate::error::{Error, Result};
 
-/// Refuse grids above this many samples: the caller asked for something absurd.
-pub const MAX_SAMPLES: usize = 100_000_000;
+/// Refuse grids above this many samples (≈ 12 bytes each with the checkpoints of a
+/// five-state system: 240 MB): the caller asked for something absurd.
+pub const MAX_SAMPLES: usize = 20_000_000;
+
+/// The most samples of all the trajectories of one run together (e.g. `step --all`): the
+/// same 20,000,000 (≈ 240 MB), checked before anything is allocated.
+pub const RUN_SAMPLE_BUDGET: usize = MAX_SAMPLES;
 
 /// Samples computed per lifted block.
 const LIFT: usize = 8;
@@ -121,6 +126,24 @@ impl Trajectory {
     /// Time of sample k.
     pub fn time(&self, k: usize) -> f64 {
         self.grid.time(k)
+    }
+
+    /// The trajectory of the same system with input `input` (a step or zero) multiplied by
+    /// `a`: exact for a linear system from rest (outputs, states and inputs scale by `a`).
+    pub fn scale(&mut self, input: usize, a: f64) {
+        if a == 1.0 {
+            return;
+        }
+        for y in &mut self.y {
+            y.iter_mut().for_each(|v| *v *= a);
+        }
+        self.checkpoints.x.iter_mut().for_each(|v| *v *= a);
+        for u in &mut self.checkpoints.inputs {
+            u.iter_mut().for_each(|v| *v *= a);
+        }
+        if let Some(Signal::Step { amplitude, .. }) = self.inputs.get_mut(input) {
+            *amplitude *= a;
+        }
     }
 
     /// The values of input `i` at the sample times, as held from each sample on (ramps as
