@@ -73,7 +73,7 @@ pub fn normalize(p: &Poly) -> Result<Normalization> {
     if let Some(k) = lost {
         return Err(Error::OutOfRange {
             what: format!("polynomial coefficient of s^{k} ({:e})", c[k]),
-            reason: "its ratio to the leading coefficient, after the best power-of-two frequency scaling, leaves the f64 range (the roots span more than about 600 decades)".into(),
+            reason: "its ratio to the leading coefficient leaves the f64 range even after the best power-of-two frequency scaling (roots or root ratios beyond about 1e±600): not analysable in f64".into(),
         });
     }
     Ok(Normalization {
@@ -897,14 +897,13 @@ pub struct RootCheck {
 }
 
 /// Cross-check of `s`'s counts against the roots of its polynomial (companion matrix,
-/// Newton-polished). Costs a root computation, so [`analyze`] does not call it.
+/// Newton-polished), computed on the normalised polynomial (s = α·z with α > 0 keeps every
+/// root's side and makes the coefficients O(1)). Costs a root computation, so [`analyze`]
+/// does not call it.
 pub fn root_check(s: &Stability) -> Result<RootCheck> {
-    let n = s.characteristic.degree().unwrap_or(0);
-    let roots = if n == 0 {
-        Vec::new()
-    } else {
-        s.characteristic.roots()?
-    };
+    let p = &s.normalization.poly;
+    let n = p.degree().unwrap_or(0);
+    let roots = if n == 0 { Vec::new() } else { p.roots()? };
     let (mut rhp, mut lhp) = (0, 0);
     for z in &roots {
         let tol = ROOT_AXIS_REL * z.norm();

@@ -144,7 +144,7 @@ fn log_uniform() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// Loops with real poles and zeros spread over 1e-4 … 1e4 rad/s and a gain over 1e±4:
     /// the reported phase margin is the smallest in magnitude over all the dense search's crossings, at

@@ -154,7 +154,7 @@ fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
         )?,
         None => writeln!(
             o,
-            "  gain margin  none: the phase never crosses −180° (JSON: inf)"
+            "  gain margin  none: the phase never crosses −180° (JSON: \"inf\")"
         )?,
     }
     match m.gain_crossover {
@@ -164,12 +164,15 @@ fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
             f(m.phase_margin),
             sci(w)
         )?,
-        None => writeln!(o, "  phase margin none: |L| never crosses 1 (JSON: inf)")?,
+        None => writeln!(
+            o,
+            "  phase margin none: |L| never crosses 1 (JSON: \"inf\")"
+        )?,
     }
     if m.delay_margin.is_finite() {
         writeln!(o, "  delay margin {} s", f(m.delay_margin))
     } else {
-        writeln!(o, "  delay margin none: no gain crossover (JSON: inf)")
+        writeln!(o, "  delay margin none: no gain crossover (JSON: \"inf\")")
     }
 }
 

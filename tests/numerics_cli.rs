@@ -1,0 +1,103 @@
+//! Issue 9, section 3: numerical extremes through the CLI. Text and JSON agree on the
+//! verdict and the numbers, neither prints NaN or inf as a number, exit codes match.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn run(args: &[&str]) -> (i32, String) {
+    let out = Command::cargo_bin("pumpgrind")
+        .expect("binary builds")
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).expect("UTF-8") + &String::from_utf8_lossy(&out.stderr),
+    )
+}
+
+fn no_nan_or_inf_number(text: &str) {
+    for word in text.split(|c: char| c.is_whitespace() || c == ',' || c == '(' || c == ')') {
+        let w = word.trim_matches(|c: char| c == '°' || c == ':');
+        assert!(
+            !matches!(w, "NaN" | "nan" | "inf" | "-inf"),
+            "prints {w:?} as a number:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn hurwitz_tiny_and_huge_coefficients_text_and_json_agree() {
+    let poly = "1e-300 1 1e300";
+    let (code, text) = run(&["hurwitz", "--poly", poly]);
+    assert_eq!(code, 0, "{text}");
+    no_nan_or_inf_number(&text);
+    assert!(text.contains("verdict: STABLE"), "{text}");
+    let (code, json) = run(&["hurwitz", "--poly", poly, "--json"]);
+    assert_eq!(code, 0, "{json}");
+    let v: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["verdict"], "stable");
+    assert_eq!(v["rhp_roots"], 0);
+}
+
+#[test]
+fn hurwitz_degree_60_binomial_prints_finite_numbers() {
+    // (s+1)^60 expanded: coefficients up to 1.18e17, Δ60 ≈ 4e532.
+    let mut c = vec![1.0f64];
+    for _ in 0..60 {
+        let mut n = vec![0.0; c.len() + 1];
+        for (i, x) in c.iter().enumerate() {
+            n[i] += x;
+            n[i + 1] += x;
+        }
+        c = n;
+    }
+    let poly: Vec<String> = c.iter().map(|x| format!("{x:e}")).collect();
+    let poly = poly.join(" ");
+    let (code, text) = run(&["hurwitz", "--poly", &poly]);
+    assert_eq!(code, 0, "{text}");
+    no_nan_or_inf_number(&text);
+    assert!(text.contains("verdict: STABLE"));
+    let (code, json) = run(&["hurwitz", "--poly", &poly, "--json"]);
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["verdict"], "stable");
+    let last = v["minors"][59].as_str().expect("Δ60 beyond f64 is text");
+    assert!(last.contains("e53"), "{last}");
+}
+
+#[test]
+fn hurwitz_out_of_range_is_refused_in_one_line() {
+    let (code, text) = run(&["hurwitz", "--poly", "5e-324 1.7e308"]);
+    assert_eq!(code, 2, "{text}");
+    assert_eq!(text.trim().lines().count(), 1, "{text}");
+}
+
+#[test]
+fn bode_tiny_time_constant_has_no_nan_rows() {
+    let (code, text) = run(&["bode", "--num", "1", "--den", "1e-308 1"]);
+    assert_eq!(code, 0, "{text}");
+    no_nan_or_inf_number(&text);
+    let (code, json) = run(&["bode", "--num", "1", "--den", "1e-308 1", "--json"]);
+    assert_eq!(code, 0, "{json}");
+    let v: Value = serde_json::from_str(&json).unwrap();
+    assert!(v["frequency"].as_array().unwrap().len() > 10);
+}
+
+#[test]
+fn bode_json_of_poles_on_the_imaginary_axis() {
+    // 1/(s² + 1): PM 0° and GM 0 dB at √2 (was "internal error … NaN").
+    let (code, json) = run(&["bode", "--num", "1", "--den", "1 0 1", "--json"]);
+    assert_eq!(code, 0, "{json}");
+    let v: Value = serde_json::from_str(&json).unwrap();
+    let m = &v["margins"];
+    assert!((m["gain_crossover"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9);
+    assert!(m["phase_margin"].as_f64().unwrap().abs() < 1e-9);
+    let (code, text) = run(&["bode", "--num", "1", "--den", "1 0 1"]);
+    assert_eq!(code, 0);
+    no_nan_or_inf_number(&text);
+    assert!(
+        text.contains("phase margin 0.0000° at the gain crossover ω = 1.4142e0"),
+        "{text}"
+    );
+}
