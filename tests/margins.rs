@@ -139,6 +139,36 @@ fn dense_gain_crossings(l: &Tf) -> Vec<f64> {
     out
 }
 
+/// The same for the phase crossings: sign changes of Im L with Re L < 0; their GM in dB.
+fn dense_gain_margins(l: &Tf) -> Vec<f64> {
+    let f = |w: f64| at(l, w).im;
+    let n = 400 * 14;
+    let ws: Vec<f64> = (0..=n)
+        .map(|i| 10f64.powf(-7.0 + 14.0 * i as f64 / n as f64))
+        .collect();
+    let mut out = Vec::new();
+    for p in ws.windows(2) {
+        let (mut a, mut b) = (p[0], p[1]);
+        let fa = f(a);
+        if (fa > 0.0) == (f(b) > 0.0) {
+            continue;
+        }
+        for _ in 0..100 {
+            let m = (a * b).sqrt();
+            if (f(m) > 0.0) == (fa > 0.0) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        let v = at(l, a);
+        if v.re < 0.0 {
+            out.push(-20.0 * v.norm().log10());
+        }
+    }
+    out
+}
+
 fn log_uniform() -> impl Strategy<Value = f64> {
     (-4.0..4.0f64).prop_map(|e| 10f64.powf(e))
 }
@@ -187,6 +217,10 @@ proptest! {
                 .min_by(|a, b| a.abs().total_cmp(&b.abs()))
                 .unwrap();
             prop_assert!((m.phase_margin - best).abs() < 1e-5, "{} vs dense {best} ({dense:?})", m.phase_margin);
+        }
+        let gms = dense_gain_margins(&l);
+        if let Some(best) = gms.iter().copied().min_by(|a, b| a.abs().total_cmp(&b.abs())) {
+            prop_assert!((m.gain_margin_db - best).abs() < 1e-6, "GM {} vs dense {best} ({gms:?})", m.gain_margin_db);
         }
     }
 }
