@@ -15,15 +15,15 @@
 //! margin of a P loop is K_crit/K and at a 2 s target the 6 dB limit leaves a window of a few
 //! per cent in Kp; bisection on the exact settling time lands inside it.
 
+use crate::C64;
 use crate::control::{Form, Pid};
 use crate::error::{Error, Result};
 use crate::freq::{Margins, margins};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use crate::sim::stepinfo::StepInfo;
+use crate::sim::stepinfo::{NotSettled, StepInfo};
 use crate::sim::{Modes, StepOptions, step_response};
-use crate::stability::critical_gain;
 use crate::tf::Tf;
 
 /// What the engineer asks for.
@@ -199,10 +199,14 @@ pub struct Tuned {
     pub stop: StopReason,
     /// Designs evaluated.
     pub evaluations: usize,
+    /// Why the target is not met (when it is not and the tuner could tell).
+    pub infeasibility: Option<Infeasibility>,
 }
 
-/// The evaluator of controllers on one plant: fixed horizon (4·T) and grid (fine enough for
-/// the fastest plant or controller mode), so every candidate is judged alike.
+/// The evaluator of controllers on one plant: every candidate judged alike and exactly — the
+/// step simulated over 4·T on a grid fine enough for the fastest plant or controller mode,
+/// its tail beyond 4·T taken from the modal form of the closed loop (so no metric is cut off
+/// by the horizon).
 pub struct Evaluator<'a> {
     plant: &'a Tf,
     plant_ss: StateSpace,
@@ -213,6 +217,13 @@ pub struct Evaluator<'a> {
     /// always re-evaluated with every mode resolved.
     search: bool,
 }
+
+/// The precision of the metrics beyond the simulated horizon, relative to the step's change:
+/// the tail is followed until every mode is below it.
+pub const TAIL_TOLERANCE: f64 = 1e-10;
+
+/// The same during the search (the winner is re-evaluated with [`TAIL_TOLERANCE`]).
+const SEARCH_TOLERANCE: f64 = 1e-6;
 
 impl<'a> Evaluator<'a> {
     /// An evaluator for `plant` (proper) and `target`.
@@ -239,18 +250,18 @@ impl<'a> Evaluator<'a> {
         closed_loop(&self.plant_ss, Some(&c), None, DisturbanceAt::Output)
     }
 
-    /// Evaluate one controller.
-    pub fn evaluate(&self, pid: &Pid) -> Result<Evaluation> {
-        self.count.set(self.count.get() + 1);
+    /// Exact step metrics of the closed loop `cl` (poles `poles`, channel Y/R `channel`):
+    /// simulated over [0, 4·T] (longer when the 90 % level is reached later), the tail
+    /// beyond from the modal form.
+    fn step_metrics(
+        &self,
+        cl: &StateSpace,
+        channel: &Tf,
+        poles: &[C64],
+        modes: &Modes,
+        exact: bool,
+    ) -> Result<StepInfo> {
         let t = &self.target;
-        let cl = self.closed_loop(pid)?;
-        let l = pid.tf()?.series(self.plant);
-        let channel = l.unity_feedback()?;
-        let poles = cl.poles()?;
-        let modes = Modes::of(&poles);
-        let stable = modes.max_real < 0.0 && !modes.undamped;
-        let m = margins(&l)?;
-        let horizon = 4.0 * t.settling_time;
         let omega = if self.search {
             poles
                 .iter()
@@ -265,29 +276,149 @@ impl<'a> Evaluator<'a> {
         } else {
             modes.omega_max
         };
-        let samples = self.samples(omega);
-        let opts = StepOptions {
-            amplitude: 1.0,
-            band: t.band,
-            t_final: Some(horizon),
-            samples: Some(samples),
-            resolve: self.search.then_some(omega),
+        let run = |horizon: f64| -> Result<(StepInfo, f64)> {
+            let opts = StepOptions {
+                amplitude: 1.0,
+                band: t.band,
+                t_final: Some(horizon),
+                samples: Some(samples_for(horizon, omega)),
+                resolve: self.search.then_some(omega),
+            };
+            let r = step_response(cl, 0, 0, channel, &opts)?;
+            let last = r.trajectory.y[0].last().copied().unwrap_or(f64::NAN);
+            Ok((r.info, last))
         };
-        let step = if stable {
-            step_response(&cl, 0, 0, &channel, &opts)?.info
+        let horizon = 4.0 * t.settling_time;
+        // When the grid would need more than 2·10^4 samples: the modal form, if it reproduces
+        // the realisation's y(0+) = D and y'(0+) = C·B — the whole response, each mode
+        // resolved only while it lives.
+        let stiff = horizon * omega / 0.25 > 20_000.0;
+        if stiff && let Some(m) = Modal::of(channel, poles, 1.0) {
+            let delta = -m.dev(0.0);
+            let d = cl.d[(0, 0)];
+            let cb = (cl.c.rows(0, 1) * cl.b.columns(0, 1))[(0, 0)];
+            let slope_scale: f64 = m.terms.iter().map(|&(p, r)| (r * p).norm()).sum();
+            let consistent = (m.yf - delta - d).abs() <= 1e-7 * delta.abs()
+                && (m.slope(0.0) - cb).abs() <= 1e-7 * slope_scale.max(cb.abs());
+            if delta != 0.0 && consistent {
+                let dir = delta.signum();
+                let tol = if self.search {
+                    SEARCH_TOLERANCE
+                } else {
+                    TAIL_TOLERANCE
+                } * delta.abs();
+                if let Some(i) = m.whole(t.band * delta.abs(), dir, delta, tol, t.band) {
+                    return Ok(i);
+                }
+            }
+        }
+        if stiff && self.search {
+            // Not worth a fine simulation for steering the search.
+            return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
+        }
+        let (head, y_end) = run(horizon)?;
+        if head.not_settled == Some(NotSettled::Unresolved) || !exact {
+            return Ok(head);
+        }
+        let Some(modal) = Modal::of(channel, poles, 1.0) else {
+            return self.fallback(cl, channel, head);
+        };
+        let y0 = modal.yf + modal.dev(0.0);
+        let delta = modal.yf - y0;
+        let scale = if delta != 0.0 {
+            delta.abs()
         } else {
-            step_response(
-                &cl,
-                0,
-                0,
-                &channel,
-                &StepOptions {
-                    t_final: Some(horizon),
-                    samples: Some(2001),
-                    ..opts
-                },
-            )?
-            .info
+            modal.bound(0.0).max(f64::MIN_POSITIVE)
+        };
+        let tol = if self.search {
+            SEARCH_TOLERANCE
+        } else {
+            TAIL_TOLERANCE
+        } * scale;
+        // The modal form must reproduce the simulation where they meet, or it is not used.
+        let agrees = |y_end: f64, horizon: f64| {
+            (modal.yf + modal.dev(horizon) - y_end).abs() <= 1e-7 * scale + 1e-9 * modal.bound(0.0)
+        };
+        if !agrees(y_end, horizon) {
+            return self.fallback(cl, channel, head);
+        }
+        if modal.bound(horizon) <= tol && head.settled {
+            return Ok(head);
+        }
+        let dir = if delta < 0.0 { -1.0 } else { 1.0 };
+        let limit = t.band * scale;
+        // The head's extremes as deviations y − y_f (it starts at y0 = y_f − Δ).
+        let os = head.overshoot.unwrap_or(0.0) / 100.0 * delta.abs();
+        let known = if dir > 0.0 {
+            (os, -delta.abs())
+        } else {
+            (delta.abs(), -os)
+        };
+        let tail = modal.tail(horizon, limit, [f64::NEG_INFINITY; 2], dir, tol, known);
+        let Some(tail) = tail else {
+            return Ok(StepInfo::unsettled(
+                NotSettled::Unresolved,
+                Some(modal.yf),
+                t.band,
+            ));
+        };
+        if head.rise_time.is_none() && delta != 0.0 {
+            // The 90 % level is reached only in the tail: the whole response from the modal
+            // form.
+            return Ok(modal
+                .whole(limit, dir, delta, tol, t.band)
+                .unwrap_or_else(|| {
+                    StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
+                }));
+        }
+        Ok(merge(head, &tail, y0, modal.yf, true))
+    }
+
+    /// When the modal form is not usable (a repeated pole): the automatic horizon of
+    /// [`step_response`], which is extended until the response settles.
+    fn fallback(&self, cl: &StateSpace, channel: &Tf, head: StepInfo) -> Result<StepInfo> {
+        if self.search {
+            // Steering only: the head's metrics will do.
+            return Ok(head);
+        }
+        Ok(step_response(
+            cl,
+            0,
+            0,
+            channel,
+            &StepOptions {
+                band: self.target.band,
+                ..StepOptions::default()
+            },
+        )?
+        .info)
+    }
+
+    /// Evaluate one controller.
+    pub fn evaluate(&self, pid: &Pid) -> Result<Evaluation> {
+        self.count.set(self.count.get() + 1);
+        let t = &self.target;
+        let cl = self.closed_loop(pid)?;
+        let l = pid.tf()?.series(self.plant);
+        let channel = l.unity_feedback()?;
+        let poles = cl.poles()?;
+        let modes = Modes::of(&poles);
+        let stable = modes.max_real < 0.0 && !modes.undamped;
+        let m = margins(&l)?;
+        // A search candidate that fails a margin cannot be chosen as meeting the target: its
+        // metrics over the horizon only steer the search (the design returned is always
+        // re-evaluated exactly).
+        let exact = !self.search
+            || (m.phase_margin >= t.phase_margin && m.gain_margin_db >= t.gain_margin_db);
+        let step = if stable {
+            self.step_metrics(&cl, &channel, &poles, &modes, exact)?
+        } else {
+            let reason = if modes.max_real > 0.0 {
+                NotSettled::Unstable
+            } else {
+                NotSettled::Undamped
+            };
+            StepInfo::unsettled(reason, None, t.band)
         };
         let mut v = Vec::new();
         if !stable {
@@ -331,7 +462,7 @@ impl<'a> Evaluator<'a> {
         let cl = self.closed_loop(pid)?;
         let modes = Modes::of(&cl.poles()?);
         let horizon = 4.0 * self.target.settling_time;
-        let samples = self.samples(modes.omega_max);
+        let samples = samples_for(horizon, modes.omega_max);
         let tr = simulate(
             &cl,
             &[Signal::step(amplitude), Signal::Zero],
@@ -341,19 +472,495 @@ impl<'a> Evaluator<'a> {
         Ok(tr.y[0].iter().fold(0.0_f64, |m, v| m.max(v.abs())))
     }
 
-    /// Samples over the 4·T horizon that resolve frequency `omega` (ω·h ≤ 0.25).
-    fn samples(&self, omega: f64) -> usize {
-        let horizon = 4.0 * self.target.settling_time;
-        ((horizon * omega / 0.25).ceil() as usize + 1).clamp(2001, 400_001)
-    }
-
     /// Designs evaluated so far.
     pub fn evaluations(&self) -> usize {
         self.count.get()
     }
 }
 
-/// The controller of a shape (ω_i = Ki/Kp, T_d = Kd/Kp) with gain kp.
+/// Samples over `horizon` that resolve frequency `omega` (ω·h ≤ 0.25), between 2001 and
+/// 400,001 (a finer grid is chosen by the step metrics when needed).
+fn samples_for(horizon: f64, omega: f64) -> usize {
+    let n = (horizon * omega / 0.25).ceil();
+    if n.is_finite() {
+        (n as usize + 1).clamp(2001, 400_001)
+    } else {
+        400_001
+    }
+}
+
+/// The step response of a stable channel Y/R = N/D in modal form,
+/// y(t) = y_f + Σ r_i·e^{p_i·t} with r_i = a·N(p_i)/(p_i·D'(p_i)) (simple poles p_i ≠ 0, step
+/// amplitude a): the tail of a response beyond a simulated horizon, computed exactly.
+#[derive(Debug, Clone)]
+struct Modal {
+    yf: f64,
+    terms: Vec<(C64, C64)>,
+}
+
+/// Extremes of the tail of a response beyond a horizon, as deviations y − y_f.
+#[derive(Debug, Clone, Copy)]
+struct Tail {
+    /// The last time |y − y_f| leaves the band (reaching it from outside going in), if it is
+    /// outside the band somewhere in the tail.
+    last_exit: Option<f64>,
+    /// Supremum of y − y_f with the time it is reached (`None`: approached as t → ∞, value 0).
+    max: (f64, Option<f64>),
+    /// Infimum of y − y_f, likewise.
+    min: (f64, Option<f64>),
+    /// First times y − y_f reaches each level asked for (dir·(y − y_f) ≥ level).
+    first_level: [Option<f64>; 2],
+}
+
+/// Tail samples at most (beyond it the tail is reported as unresolved).
+const TAIL_BUDGET: usize = 2_000_000;
+
+impl Modal {
+    /// The modal form from the channel and its poles; `None` when a pole is repeated (to
+    /// rounding) or at the origin, or the residues are not finite.
+    fn of(channel: &Tf, poles: &[C64], amplitude: f64) -> Option<Modal> {
+        let (n, d) = (channel.num(), channel.den());
+        if d.degree() != Some(poles.len()) || d.coeff(0) == 0.0 {
+            return None;
+        }
+        let dd = d.derivative();
+        let yf = amplitude * n.coeff(0) / d.coeff(0);
+        let mut terms = Vec::with_capacity(poles.len());
+        for &p in poles {
+            let r = amplitude * n.eval_complex(p) / (p * dd.eval_complex(p));
+            if !(r.re.is_finite() && r.im.is_finite()) || p.norm() == 0.0 {
+                return None;
+            }
+            terms.push((p, r));
+        }
+        yf.is_finite().then_some(Modal { yf, terms })
+    }
+
+    /// y(t) − y_f.
+    fn dev(&self, t: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(p, r)| (r * (p * t).exp()).re)
+            .sum()
+    }
+
+    /// The metrics of the whole response [0, ∞) from the modal form (for a response that
+    /// rises beyond the simulated horizon).
+    fn whole(&self, limit: f64, dir: f64, delta: f64, tol: f64, band: f64) -> Option<StepInfo> {
+        let levels = [-0.9 * delta.abs(), -0.1 * delta.abs()];
+        let all = self.tail(0.0, limit, levels, dir, tol, (0.0, 0.0))?;
+        let (t10, t90) = (all.first_level[0]?, all.first_level[1]?);
+        let after = self.tail(t90, limit, [f64::NEG_INFINITY; 2], dir, tol, (0.0, 0.0))?;
+        let y0 = self.yf - delta;
+        let (toward, away) = if dir > 0.0 {
+            (all.max.0, all.min.0)
+        } else {
+            (all.min.0, all.max.0)
+        };
+        let cands = [all.max, all.min].map(|(d, t)| ((self.yf + d).abs(), t));
+        let peak = if cands[0].0 >= cands[1].0 {
+            cands[0]
+        } else {
+            cands[1]
+        };
+        let settling_time = Some(all.last_exit.unwrap_or(0.0));
+        Some(StepInfo {
+            rise_time: Some(t90 - t10),
+            settling_time,
+            settling_min: Some(self.yf + after.min.0),
+            settling_max: Some(self.yf + after.max.0),
+            overshoot: Some(100.0 * (dir * toward / delta.abs()).max(0.0)),
+            undershoot: Some(100.0 * (dir * (y0 - (self.yf + away)) / delta.abs()).max(0.0)),
+            peak: Some(peak.0),
+            peak_time: peak.1,
+            steady_state: Some(self.yf),
+            settled: true,
+            not_settled: None,
+            band,
+        })
+    }
+
+    /// d/dt y(t).
+    fn slope(&self, t: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(p, r)| (r * p * (p * t).exp()).re)
+            .sum()
+    }
+
+    /// d²/dt² y(t).
+    fn curvature(&self, t: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(p, r)| (r * p * p * (p * t).exp()).re)
+            .sum()
+    }
+
+    /// An upper bound of |y(t') − y_f| for every t' ≥ t: Σ |r_i|·e^{Re p_i·t}.
+    fn bound(&self, t: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(p, r)| r.norm() * (p.re * t).exp())
+            .sum()
+    }
+
+    /// The response over [t0, ∞) to within `tol` (absolute), in phases: each samples with a
+    /// step resolving the fastest mode still larger than `tol`, until those modes are below
+    /// it; crossings and extrema refined between samples. `levels`: deviations y − y_f whose
+    /// first reach (dir·(y − y_f) ≥ level) is reported. `None` beyond [`TAIL_BUDGET`] samples.
+    ///
+    /// `known` = (max, min) of y − y_f before t0: once no mode can pass them, nor leave the
+    /// band, the rest of the tail cannot change a metric and is not sampled.
+    fn tail(
+        &self,
+        t0: f64,
+        limit: f64,
+        levels: [f64; 2],
+        dir: f64,
+        tol: f64,
+        known: (f64, f64),
+    ) -> Option<Tail> {
+        let n = self.terms.len().max(1) as f64;
+        // When a mode falls below `floor` for good.
+        let death = |&(p, r): &(C64, C64), floor: f64| (r.norm() / floor).ln() / -p.re;
+        let v0 = self.dev(t0);
+        let mut tail = Tail {
+            last_exit: None,
+            max: (0.0, None),
+            min: (0.0, None),
+            first_level: [None, None],
+        };
+        let mut consider = |tail: &mut Tail, t: f64, x: f64| {
+            if x > tail.max.0 {
+                tail.max = (x, Some(t));
+            }
+            if x < tail.min.0 {
+                tail.min = (x, Some(t));
+            }
+        };
+        consider(&mut tail, t0, v0);
+        for (slot, &level) in tail.first_level.iter_mut().zip(&levels) {
+            if dir * v0 >= level {
+                *slot = Some(t0);
+            }
+        }
+        if self.terms.iter().any(|t| t.0.re >= 0.0 || t.0.re.is_nan()) {
+            return None;
+        }
+        let mut start = t0;
+        let mut budget = TAIL_BUDGET;
+        loop {
+            // What the rest may still change: modes above this size.
+            let pending = tail.first_level.iter().any(Option::is_none);
+            let top = tail.max.0.max(known.0);
+            let bottom = -(tail.min.0.min(known.1));
+            let stop_floor = if pending {
+                tol
+            } else {
+                tol.max(limit.min(top).min(bottom))
+            } / n;
+            // Beyond `stop` no mode is above it: the tail is done.
+            let stop = self
+                .terms
+                .iter()
+                .map(|m| death(m, stop_floor))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if stop <= start {
+                return Some(tail);
+            }
+            // Sampled: the modes above the tolerance.
+            let floor = tol / n;
+            let alive: Vec<(C64, C64)> = self
+                .terms
+                .iter()
+                .copied()
+                .filter(|m| death(m, floor) > start)
+                .collect();
+            if alive.is_empty() {
+                return Some(tail);
+            }
+            let omega = alive.iter().map(|t| t.0.norm()).fold(0.0, f64::max);
+            // This phase ends when the modes within a factor 2 of the fastest have died (or
+            // all of them, when they are all that fast), or at the stop.
+            let end = alive
+                .iter()
+                .filter(|t| t.0.norm() > 0.5 * omega)
+                .map(|m| death(m, floor))
+                .fold(start, f64::max)
+                .min(stop);
+            let part = Modal {
+                yf: self.yf,
+                terms: alive,
+            };
+            let h = 0.25 / omega;
+            let steps = ((end - start) / h).ceil().max(1.0);
+            if !(steps.is_finite() && steps <= budget as f64) {
+                return None;
+            }
+            budget -= steps as usize;
+            part.phase(
+                start,
+                end,
+                steps as usize,
+                limit,
+                levels,
+                dir,
+                &mut tail,
+                &mut consider,
+            );
+            start = end;
+        }
+    }
+
+    /// One phase of [`Modal::tail`]: `steps` equal steps over [a, b].
+    #[allow(clippy::too_many_arguments)]
+    fn phase(
+        &self,
+        a: f64,
+        b: f64,
+        steps: usize,
+        limit: f64,
+        levels: [f64; 2],
+        dir: f64,
+        tail: &mut Tail,
+        consider: &mut impl FnMut(&mut Tail, f64, f64),
+    ) {
+        let h = (b - a) / steps as f64;
+        let time = |k: usize| if k == steps { b } else { a + k as f64 * h };
+        // Samples by the modal recurrence z_i(t + h) = z_i(t)·e^{p_i·h}, re-anchored every
+        // 1024 steps so the rounding does not accumulate.
+        let mut v = Vec::with_capacity(steps + 1);
+        let mut s = Vec::with_capacity(steps + 1);
+        let q: Vec<C64> = self.terms.iter().map(|&(p, _)| (p * h).exp()).collect();
+        let mut z: Vec<C64> = Vec::new();
+        for k in 0..=steps {
+            if k % 1024 == 0 {
+                let t = time(k);
+                z = self.terms.iter().map(|&(p, r)| r * (p * t).exp()).collect();
+            }
+            let (mut dv, mut ds) = (0.0, 0.0);
+            for (zi, &(p, _)) in z.iter().zip(&self.terms) {
+                dv += zi.re;
+                ds += (zi * p).re;
+            }
+            v.push(dv);
+            s.push(ds);
+            for (zi, qi) in z.iter_mut().zip(&q) {
+                *zi *= qi;
+            }
+        }
+        // The extremum inside (t_k, t_{k+1}) where the slope changes sign: Newton on the slope
+        // kept inside the bracket, bisection when it steps out.
+        let refine = |k: usize| -> (f64, f64) {
+            let (mut lo, mut hi) = (time(k), time(k + 1));
+            let sa = s[k];
+            let mut t = 0.5 * (lo + hi);
+            for _ in 0..60 {
+                let st = self.slope(t);
+                if (st > 0.0) == (sa > 0.0) {
+                    lo = t;
+                } else {
+                    hi = t;
+                }
+                let c = self.curvature(t);
+                let nt = if c != 0.0 { t - st / c } else { f64::NAN };
+                let next = if nt > lo && nt < hi {
+                    nt
+                } else {
+                    0.5 * (lo + hi)
+                };
+                let done = (next - t).abs() <= 1e-12 * h || hi - lo <= 1e-12 * h;
+                t = next;
+                if done {
+                    break;
+                }
+            }
+            (t, self.dev(t))
+        };
+        let turn = |k: usize| s[k] != 0.0 && (s[k] > 0.0) != (s[k + 1] > 0.0);
+        // How far y can pass its samples inside (t_k, t_{k+1}): |f| ≤ h·max|f'| at the ends
+        // plus h²/2·max|f''| (Σ|r_i|·|p_i|²·e^{Re p_i·t_k} bounds |f''| over the interval).
+        let c0: Vec<f64> = self
+            .terms
+            .iter()
+            .map(|&(p, r)| r.norm() * p.norm_sqr())
+            .collect();
+        let excursion = |k: usize| {
+            let t = time(k);
+            let c: f64 = self
+                .terms
+                .iter()
+                .zip(&c0)
+                .map(|(&(p, _), c)| c * (p.re * t).exp())
+                .sum();
+            h * s[k].abs().max(s[k + 1].abs()) + 0.5 * h * h * c
+        };
+        // Interior extrema that can matter, refined: (interval, time, value). One can matter
+        // when it may pass the extremes of the samples, leave the band after the last sample
+        // outside it, or reach a level before the first sample that does.
+        for k in 0..steps {
+            consider(tail, time(k + 1), v[k + 1]);
+        }
+        let out = |x: f64| x.abs() > limit;
+        let last_out = (0..=steps).rev().find(|&k| out(v[k])).unwrap_or(0);
+        let first_reach = levels.map(|l| {
+            if tail
+                .first_level
+                .iter()
+                .zip(&levels)
+                .any(|(f, &m)| m == l && f.is_some())
+            {
+                0
+            } else {
+                (0..=steps).find(|&k| dir * v[k] >= l).unwrap_or(steps)
+            }
+        });
+        let mut turns: Vec<(usize, f64, f64)> = Vec::new();
+        for k in 0..steps {
+            if !turn(k) {
+                continue;
+            }
+            let (hi, lo) = (v[k].max(v[k + 1]), v[k].min(v[k + 1]));
+            let e = excursion(k);
+            let toward = if dir > 0.0 { hi } else { -lo };
+            let matters = hi + e > tail.max.0
+                || lo - e < tail.min.0
+                || (k >= last_out && hi.abs().max(lo.abs()) + e > limit)
+                || levels
+                    .iter()
+                    .zip(&first_reach)
+                    .any(|(&l, &f)| k < f && toward + e >= l);
+            if matters {
+                let (t, x) = refine(k);
+                consider(tail, t, x);
+                turns.push((k, t, x));
+            }
+        }
+        // First reach of each level.
+        for (slot, &level) in tail.first_level.iter_mut().zip(&levels) {
+            if slot.is_some() {
+                continue;
+            }
+            let reached = |x: f64| dir * x >= level;
+            let mut ti = turns.iter().peekable();
+            for k in 0..steps {
+                let mut upto = None;
+                while let Some(&&(kt, t, x)) = ti.peek() {
+                    if kt > k {
+                        break;
+                    }
+                    ti.next();
+                    if kt == k && reached(x) {
+                        upto = Some(t);
+                    }
+                }
+                let hi = upto.or_else(|| reached(v[k + 1]).then(|| time(k + 1)));
+                if let Some(hi) = hi {
+                    *slot = Some(bisect(|t| dir * self.dev(t) - level, time(k), hi).unwrap_or(hi));
+                    break;
+                }
+            }
+        }
+        // The last exit: the last point outside the band (a sample or an interior extremum),
+        // then the crossing of the band after it.
+        let mut ti = turns.iter().rev().peekable();
+        for k in (0..=steps).rev() {
+            let mut from = None;
+            while let Some(&&(kt, t, x)) = ti.peek() {
+                if kt < k {
+                    break;
+                }
+                ti.next();
+                if from.is_none() && out(x) {
+                    from = Some((t, kt + 1));
+                }
+            }
+            let from = from.or_else(|| out(v[k]).then_some((time(k), k + 1)));
+            if let Some((t_out, next)) = from {
+                if next > steps {
+                    // Outside at the end of the phase: a later phase has the exit.
+                    tail.last_exit = None;
+                    return;
+                }
+                let end = time(next);
+                let sign = if self.dev(t_out) > 0.0 { 1.0 } else { -1.0 };
+                tail.last_exit =
+                    Some(bisect(|t| sign * self.dev(t) - limit, t_out, end).unwrap_or(end));
+                return;
+            }
+        }
+    }
+}
+
+/// A root of `f` in [a, b] where f(a) and f(b) differ in sign (f(a) ≥ 0 ≥ f(b) or the
+/// reverse), by bisection to the last bit.
+fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> Option<f64> {
+    let fa = f(a);
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if (fa > 0.0) == (f(b) > 0.0) {
+        return None;
+    }
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        if (f(m) > 0.0) == (fa > 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    Some(0.5 * (a + b))
+}
+
+/// The step metrics over [0, ∞): those of the simulated horizon [0, t0] (`head`) merged with
+/// the exact tail beyond it. `y0` is y(0), `yf` the steady state.
+fn merge(head: StepInfo, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> StepInfo {
+    let delta = yf - y0;
+    let dir = if delta < 0.0 { -1.0 } else { 1.0 };
+    let mut i = head;
+    if let Some(t) = tail.last_exit {
+        i.settling_time = Some(t);
+    }
+    i.settled = i.settling_time.is_some();
+    i.not_settled = (!i.settled).then_some(NotSettled::Horizon);
+    if delta != 0.0 {
+        let (toward, away) = if dir > 0.0 {
+            (tail.max.0, tail.min.0)
+        } else {
+            (tail.min.0, tail.max.0)
+        };
+        let os = 100.0 * (dir * toward / delta.abs()).max(0.0);
+        let us = 100.0 * (dir * (y0 - (yf + away)) / delta.abs()).max(0.0);
+        i.overshoot = i.overshoot.map(|o| o.max(os));
+        i.undershoot = i.undershoot.map(|u| u.max(us));
+    }
+    if t90_in_head {
+        i.settling_max = i.settling_max.map(|m| m.max(yf + tail.max.0));
+        i.settling_min = i.settling_min.map(|m| m.min(yf + tail.min.0));
+    }
+    // The peak: the head's, unless the tail goes further (a head peak on its last sample is
+    // only the approach to the tail).
+    let cands = [tail.max, tail.min].map(|(d, t)| ((yf + d).abs(), t));
+    let best = if cands[0].0 >= cands[1].0 {
+        cands[0]
+    } else {
+        cands[1]
+    };
+    if let Some(p) = i.peak
+        && best.0 >= p
+    {
+        i.peak = Some(best.0);
+        i.peak_time = best.1;
+    }
+    i
+}
+
+/// The controller of a shape (ω_i = Ki/Kp, T_d = Kd/Kp) with gain kp (negative for a plant
+/// of negative gain: then every gain is negative).
 fn shaped(kp: f64, wi: f64, td: f64) -> Pid {
     Pid {
         kp,
@@ -363,9 +970,37 @@ fn shaped(kp: f64, wi: f64, td: f64) -> Pid {
     }
 }
 
-/// Tune a controller of `form` for `plant` to `target`.
-pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
-    let ev = Evaluator::new(plant, target)?.for_search();
+/// The sign of the plant's low-frequency gain (its lowest-order coefficients after the
+/// factors of s): a loop closed with gains of this sign has negative feedback at low
+/// frequency.
+fn plant_sign(plant: &Tf) -> Result<f64> {
+    let (_, n) = plant.num().deflate_zero_roots();
+    let (_, d) = plant.den().deflate_zero_roots();
+    let g = n.coeff(0) / d.coeff(0);
+    if g.is_finite() && g != 0.0 {
+        Ok(g.signum())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "plant".into(),
+            value: format!("{plant}"),
+            accepted: "a plant with a non-zero, finite gain (the tuner needs its sign)".into(),
+        })
+    }
+}
+
+/// What one search at one settling time found.
+struct Found {
+    /// The design meeting every limit with the largest phase margin.
+    best: Option<Evaluation>,
+    /// The design closest to meeting them (smallest summed violation).
+    closest: Option<Evaluation>,
+    /// The evaluation budget ran out.
+    exhausted: bool,
+}
+
+/// The search at the target of `ev`, shapes and aims scaled to its settling time.
+fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> Result<Found> {
+    let target = ev.target;
     let t = target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
@@ -393,26 +1028,26 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         }
     };
     let mut exhausted = false;
+    // An analytic start: a first-order closed loop of time constant T/4 from the plant's
+    // velocity gain (integrating plants) or DC gain.
+    let k0 = match plant.dc_gain() {
+        crate::tf::DcGain::Integrating { gain, .. } if gain != 0.0 => 4.0 / (t * gain.abs()),
+        crate::tf::DcGain::Finite(g) if g != 0.0 => 1.0 / g.abs(),
+        _ => 1.0,
+    };
     'shapes: for &wi_rel in wis {
         for &td_rel in tds {
-            if ev.evaluations() >= MAX_EVALUATIONS {
+            if ev.evaluations() >= budget {
                 exhausted = true;
                 break 'shapes;
             }
             let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
-            let k_crit = critical_gain(&shaped(1.0, wi, td).tf()?.series(plant))?.gain;
-            // An analytic start: a first-order closed loop of time constant T/4 from the plant's
-            // velocity gain (integrating plants) or DC gain; the bracket spans 8 decades round
-            // it, capped by the critical gain.
-            let k0 = match plant.dc_gain() {
-                crate::tf::DcGain::Integrating { gain, .. } if gain != 0.0 => {
-                    4.0 / (t * gain.abs())
-                }
-                crate::tf::DcGain::Finite(g) if g != 0.0 => 1.0 / g.abs(),
-                _ => 1.0,
-            };
-            let top = if k_crit.is_finite() {
-                k_crit.min(k0 * 1e4)
+            // The bracket spans 8 decades round k0, capped by the gain at which the loop
+            // crosses −1 (the gain margin of the unit-gain shape: the loop is linear in Kp).
+            let unit = shaped(sign, wi, td).tf()?.series(plant);
+            let k_gm = 10f64.powf(margins(&unit)?.gain_margin_db / 20.0);
+            let top = if k_gm.is_finite() && k_gm > 0.0 {
+                k_gm.min(k0 * 1e4)
             } else {
                 k0 * 1e4
             };
@@ -423,7 +1058,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
                 let mut in_window = false;
                 for _ in 0..60 {
                     let kp = (lo * hi).sqrt();
-                    let e = ev.evaluate(&shaped(kp, wi, td))?;
+                    let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
                     let faster = !e.stable || e.step.settling_time.is_some_and(|ts| ts < aim);
                     if faster {
                         hi = kp;
@@ -439,36 +1074,300 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
                         break;
                     }
                 }
-                consider(ev.evaluate(&shaped(lo, wi, td))?);
+                consider(ev.evaluate(&shaped(sign * lo, wi, td))?);
                 if in_window {
                     break;
                 }
             }
         }
     }
-    let evaluations = ev.evaluations();
-    // The chosen design, judged again with every mode resolved: what is reported.
-    let exact = Evaluator::new(plant, target)?;
-    let chosen = best.or(closest).ok_or_else(|| Error::InvalidParameter {
-        name: "plant".into(),
-        value: format!("{plant}"),
-        accepted: "a plant the tuner can evaluate".into(),
-    })?;
-    let e = exact.evaluate(&chosen.pid)?;
-    let stop = if exhausted {
-        StopReason::IterationLimit
-    } else if e.meets() {
-        StopReason::Met
-    } else {
-        StopReason::Infeasible {
-            binding: e.binding(),
-        }
-    };
-    Ok(Tuned {
-        best: e,
-        stop,
-        evaluations: evaluations + 1,
+    Ok(Found {
+        best,
+        closest,
+        exhausted,
     })
+}
+
+/// Why a target cannot be met, per cylinder: what the returned (closest) design misses and
+/// which limit stops a design of the form from getting closer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Infeasibility {
+    /// The limit the returned design misses most.
+    pub missed: Limit,
+    /// The limit that stops a faster (or slower) design, with the gain where it binds;
+    /// `None` when no design of the form meets the other limits at any settling time tried.
+    pub cause: Option<Cause>,
+    /// The settling time closest to the target that a design of the form reaches with every
+    /// other limit met, s (the returned design's); `None` when there is none.
+    pub achievable_settling_time: Option<f64>,
+}
+
+/// What stops the design from settling closer to the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cause {
+    /// A limit caps |Kp| (of the returned design's shape) at `kp_cap`: a higher gain (a
+    /// faster design) violates it.
+    Caps {
+        /// The capping limit (overshoot, phase margin, gain margin or stability).
+        limit: Limit,
+        /// Its value in the target (%, degrees or dB; 0 for stability).
+        value: f64,
+        /// The largest |Kp| of the shape that meets it.
+        kp_cap: f64,
+    },
+    /// Raising |Kp| no longer shortens the settling (the response turns oscillatory) while
+    /// every limit still holds: the form itself is not faster.
+    Form,
+    /// The target is slower than the slowest design found (gains down to the smallest tried).
+    Slowest,
+}
+
+impl Infeasibility {
+    /// One sentence, as printed (and in JSON beside the typed fields).
+    pub fn describe(&self, target: &Target) -> String {
+        let limits = format!(
+            "overshoot ≤ {} %, PM ≥ {}°, GM ≥ {} dB",
+            target.overshoot, target.phase_margin, target.gain_margin_db
+        );
+        let ach = match self.achievable_settling_time {
+            Some(ts) => sig(ts),
+            None => "—".into(),
+        };
+        match self.cause {
+            Some(Cause::Caps {
+                limit,
+                value,
+                kp_cap,
+            }) => {
+                let what = match limit {
+                    Limit::GainMargin => format!("GM ≥ {value} dB"),
+                    Limit::PhaseMargin => format!("PM ≥ {value}°"),
+                    Limit::Overshoot => format!("overshoot ≤ {value} %"),
+                    _ => "stability".to_string(),
+                };
+                format!(
+                    "{what} caps |Kp| at {}; the fastest settling with {limits} is {ach} s (target {} s)",
+                    sig(kp_cap),
+                    target.settling_time
+                )
+            }
+            Some(Cause::Form) => format!(
+                "a higher |Kp| no longer settles faster; the fastest settling of this form with {limits} is {ach} s (target {} s)",
+                target.settling_time
+            ),
+            Some(Cause::Slowest) => format!(
+                "the slowest settling found with {limits} is {ach} s (target {} s, window from {} s)",
+                target.settling_time,
+                sig(0.9 * target.settling_time)
+            ),
+            None => format!(
+                "no design of this form meets {limits} together at any settling time from {} to {} s",
+                sig(target.settling_time / SCAN_RANGE),
+                sig(target.settling_time * SCAN_RANGE)
+            ),
+        }
+    }
+}
+
+/// Four significant digits.
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let e = x.abs().log10().floor();
+    if (-3.0..6.0).contains(&e) {
+        let d = (3.0 - e).max(0.0) as usize;
+        format!("{x:.d$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// Designs evaluated at most while scanning the settling time of an infeasible target.
+pub const SCAN_BUDGET: usize = 4000;
+
+/// The factor the settling time is scanned up (or down) by when a target is infeasible.
+const SCAN_RANGE: f64 = 1e12;
+
+/// Tune a controller of `form` for `plant` to `target`.
+///
+/// A plant of negative gain (a reversed valve) is tuned with negative gains. When no design
+/// meets the target, the closest design of the form is returned: the one settling nearest the
+/// target with every other limit met (found by scanning the settling time), with the limit
+/// that stops it ([`Infeasibility`]).
+pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
+    target.validate()?;
+    let sign = plant_sign(plant)?;
+    let exact = Evaluator::new(plant, target)?;
+    let mut used = 0;
+    let ev = Evaluator::new(plant, target)?.for_search();
+    let found = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
+    used += ev.evaluations();
+    if let Some(b) = &found.best {
+        let e = exact.evaluate(&b.pid)?;
+        if e.meets() {
+            return Ok(Tuned {
+                best: e,
+                stop: StopReason::Met,
+                evaluations: used + 1,
+                infeasibility: None,
+            });
+        }
+    }
+    let closest = found
+        .best
+        .or(found.closest)
+        .ok_or_else(|| Error::InvalidParameter {
+            name: "plant".into(),
+            value: format!("{plant}"),
+            accepted: "a plant the tuner can evaluate".into(),
+        })?;
+    if found.exhausted {
+        let e = exact.evaluate(&closest.pid)?;
+        return Ok(Tuned {
+            best: e,
+            stop: StopReason::IterationLimit,
+            evaluations: used + 1,
+            infeasibility: None,
+        });
+    }
+    // Infeasible at T: scan the settling time away from T (up when the closest design is too
+    // slow or breaks a limit, down when it is too fast) for the nearest T' that is met.
+    let down = closest.binding() == Limit::TooFast;
+    let factor: f64 = if down { 1.0 / 8.0 } else { 8.0 };
+    let met_at = |ts: f64, used: &mut usize| -> Result<Option<Evaluation>> {
+        let t2 = Target {
+            settling_time: ts,
+            ..target
+        };
+        let ev = Evaluator::new(plant, t2)?.for_search();
+        let f = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
+        *used += ev.evaluations();
+        Ok(f.best)
+    };
+    let steps = (SCAN_RANGE.ln() / factor.abs().ln().abs()).ceil() as usize;
+    let mut near = target.settling_time; // not met
+    let mut far: Option<(f64, Evaluation)> = None;
+    let mut ts = target.settling_time;
+    for _ in 0..steps {
+        if used >= SCAN_BUDGET {
+            break;
+        }
+        ts *= factor;
+        if let Some(e) = met_at(ts, &mut used)? {
+            far = Some((ts, e));
+            break;
+        }
+        near = ts;
+    }
+    let Some((mut far_t, mut far_e)) = far else {
+        let e = exact.evaluate(&closest.pid)?;
+        let missed = e.binding();
+        return Ok(Tuned {
+            best: e,
+            stop: StopReason::Infeasible { binding: missed },
+            evaluations: used + 1,
+            infeasibility: Some(Infeasibility {
+                missed,
+                cause: None,
+                achievable_settling_time: None,
+            }),
+        });
+    };
+    // Bisect (in log T') between the last failing and the first met settling time.
+    for _ in 0..10 {
+        if used >= SCAN_BUDGET {
+            break;
+        }
+        let mid = (near * far_t).sqrt();
+        match met_at(mid, &mut used)? {
+            Some(e) => (far_t, far_e) = (mid, e),
+            None => near = mid,
+        }
+    }
+    let e = exact.evaluate(&far_e.pid)?;
+    used += 1;
+    let missed = e.binding();
+    let cause = cause_at(plant, &far_e, far_t, target, down, &mut used)?;
+    Ok(Tuned {
+        infeasibility: Some(Infeasibility {
+            missed,
+            cause: Some(cause),
+            achievable_settling_time: e.step.settling_time,
+        }),
+        best: e,
+        stop: StopReason::Infeasible { binding: missed },
+        evaluations: used,
+    })
+}
+
+/// What stops the design `d` (met at settling time `t_met`) from going faster (`down`:
+/// slower): the limit a slightly higher (lower) |Kp| of its shape breaks, and where.
+fn cause_at(
+    plant: &Tf,
+    d: &Evaluation,
+    t_met: f64,
+    target: Target,
+    down: bool,
+    used: &mut usize,
+) -> Result<Cause> {
+    if down {
+        return Ok(Cause::Slowest);
+    }
+    let t2 = Target {
+        settling_time: t_met,
+        ..target
+    };
+    let ev = Evaluator::new(plant, t2)?;
+    let at = |k: f64| {
+        let p = d.pid;
+        ev.evaluate(&Pid {
+            kp: p.kp * k,
+            ki: p.ki * k,
+            kd: p.kd * k,
+            tf: p.tf,
+        })
+    };
+    let robust = |e: &Evaluation| {
+        e.violations
+            .iter()
+            .find(|v| !matches!(v.0, Limit::TooSlow | Limit::TooFast))
+            .map(|v| v.0)
+    };
+    let kp = d.pid.kp.abs();
+    let up = at(1.02)?;
+    let result = match robust(&up) {
+        Some(Limit::GainMargin) => Cause::Caps {
+            limit: Limit::GainMargin,
+            value: target.gain_margin_db,
+            // The loop is linear in Kp: GM(k·Kp) = GM(Kp) − 20·log10(k).
+            kp_cap: kp * 10f64.powf((d.margins.gain_margin_db - target.gain_margin_db) / 20.0),
+        },
+        Some(limit) => {
+            // Bisect the factor where the limit starts to fail.
+            let (mut lo, mut hi) = (1.0, 1.02);
+            for _ in 0..20 {
+                let mid = 0.5 * (lo + hi);
+                if robust(&at(mid)?).is_some() {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            Cause::Caps {
+                limit,
+                value: match limit {
+                    Limit::Overshoot => target.overshoot,
+                    Limit::PhaseMargin => target.phase_margin,
+                    _ => 0.0,
+                },
+                kp_cap: kp * lo,
+            }
+        }
+        None => Cause::Form,
+    };
+    *used += ev.evaluations();
+    Ok(result)
 }
 
 #[cfg(test)]

@@ -287,6 +287,7 @@ fn paper_row(
             best: e,
             stop,
             evaluations: 1,
+            infeasibility: None,
         },
         paper: Some(paper),
     })
