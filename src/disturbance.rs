@@ -71,6 +71,9 @@ pub struct Outcome {
     pub peak_error_pct: f64,
     /// Recovery time of each pulse, s.
     pub recovery_times: Vec<Option<f64>>,
+    /// `false` when the closed loop is unstable (or undamped): then it has no steady state
+    /// and the error metrics describe only the simulated window, not the loop.
+    pub stable: bool,
 }
 
 impl Scenario {
@@ -105,6 +108,16 @@ impl Scenario {
         if !(self.band > 0.0 && self.band < 0.5) {
             return Err(bad("band", self.band, "must be in (0, 0.5)"));
         }
+        if self.delay >= self.t_final || self.delay.is_nan() {
+            return Err(Error::InvalidParameter {
+                name: "delay".into(),
+                value: format!("{} s", self.delay),
+                accepted: format!(
+                    "the first pulse must start before the end of the simulation, t_final = {} s",
+                    self.t_final
+                ),
+            });
+        }
         self.pulses().validate("disturbance")
     }
 
@@ -130,6 +143,8 @@ pub fn simulate_scenario(
     let c_tf = controller.map(Pid::tf).transpose()?;
     let lp = unity_loop(plant, c_tf.as_ref(), s.at)?;
     let (cl, channel) = (lp.system, lp.y_over_r);
+    let modes = crate::sim::Modes::of(&cl.poles()?);
+    let stable = modes.max_real < 0.0 && !modes.undamped;
     let undisturbed = step_response(
         &cl,
         0,
@@ -193,5 +208,6 @@ pub fn simulate_scenario(
         average_error_pct,
         peak_error_pct,
         recovery_times,
+        stable,
     })
 }

@@ -7,9 +7,13 @@
 //! bisection (in log Kp) on the *exact* settling time of the closed loop, aiming at 0.995·T
 //! (the slow end of the window [0.9·T, T], where the margins are largest) and, if that finds
 //! nothing inside the window, at 0.95·T. Every candidate is checked on the exact
-//! step metrics and the exact margins (`freq`); among those that meet every limit the one
-//! with the largest phase margin wins. When none does, the closest candidate (smallest summed
-//! relative violation) is returned with the limit that binds. Everything is deterministic.
+//! step metrics over [0, ∞) — simulated over 4·T, the tail beyond from the partial fractions
+//! of the closed loop, so no metric is cut off by a horizon — and the exact margins (`freq`);
+//! among those that meet every limit the one with the largest phase margin wins. A plant of
+//! negative gain is tuned with negative gains. When none meets the target, the settling time
+//! is scanned away from T for the nearest one a design of the form meets with every other
+//! limit; that design is returned with the limit that stops it ([`Infeasibility`]); if there
+//! is none, the candidate of smallest summed relative violation. Everything is deterministic.
 //!
 //! Why not a coarse grid in Kp: the plant's air-spring resonance is barely damped, so the gain
 //! margin of a P loop is K_crit/K and at a 2 s target the 6 dB limit leaves a window of a few

@@ -1,9 +1,14 @@
-//! `pumpgrind tune`: every tuned loop re-checked by an independent path — the closed loop
-//! C·G/(1 + C·G) multiplied out here from the reported gains and the plant of `tf --json`,
-//! simulated with `step --num/--den` (transfer-function realisation, not the tuner's
-//! state-space interconnection) and its margins taken with `bode`.
+//! `pumpgrind tune`: every tuned design re-checked by an independent path — the closed loop
+//! C·G/(1 + C·G) multiplied out here from the reported gains and the plant's coefficients,
+//! its poles found by this file's own Aberth iteration, the step response written as partial
+//! fractions y(t) = y_f + Σ r_i·e^{p_i·t} and evaluated densely until every mode is below
+//! 1e-12 (so the horizon provably covers the slowest mode). The tuner runs in-process (the
+//! library), so the suite does not pay for the debug binary.
 
 use assert_cmd::Command;
+use pumpgrind::control::{Form, Pid};
+use pumpgrind::tune::{Cause, Limit, StopReason, Target, tune};
+use pumpgrind::{C64, Cylinder, ParamSet, Params, Plant, Variant, pneumatic};
 use serde_json::Value;
 
 fn pumpgrind() -> Command {
@@ -21,10 +26,6 @@ fn json(args: &[&str]) -> (Value, i32) {
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{v} not a number"))
-}
-
-fn coeffs(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(f).collect()
 }
 
 /// Product of polynomials in descending powers.
@@ -62,82 +63,255 @@ fn pid(kp: f64, ki: f64, kd: f64, tf: f64) -> (Vec<f64>, Vec<f64>) {
     (num, mul(&integ, &filt))
 }
 
-fn join(p: &[f64]) -> String {
-    p.iter()
-        .map(|x| format!("{x:e}"))
-        .collect::<Vec<_>>()
-        .join(" ")
+fn horner(p: &[f64], z: C64) -> C64 {
+    p.iter().fold(C64::new(0.0, 0.0), |acc, &c| acc * z + c)
 }
 
-fn check_all(loop_: &str, form: &str) {
-    let (v, code) = json(&["tune", "--all", "--loop", loop_, "--form", form]);
-    let (plants, _) = json(&["tf", "--all"]);
-    let target = &v["target"];
-    let ts_max = f(&target["settling_time"]);
-    for (r, p) in v["results"]
-        .as_array()
-        .unwrap()
+fn deriv(p: &[f64]) -> Vec<f64> {
+    let n = p.len() - 1;
+    p[..n]
         .iter()
-        .zip(plants["cylinders"].as_array().unwrap())
-    {
-        assert_eq!(r["bore_mm"], p["cylinder"]["bore_mm"]);
-        let key = if loop_ == "force" {
-            "force"
-        } else {
-            "position"
-        };
-        let (gn, gd) = (coeffs(&p[key]["num"]), coeffs(&p[key]["den"]));
-        let g = &r["pid"];
-        let (cn, cd) = pid(f(&g["kp"]), f(&g["ki"]), f(&g["kd"]), f(&g["tf"]));
-        let (ln, ld) = (mul(&cn, &gn), mul(&cd, &gd));
-        let cl_den = add(&ld, &ln);
-        let (s, _) = json(&[
-            "step",
-            "--num",
-            &join(&ln),
-            "--den",
-            &join(&cl_den),
-            "--t-final",
-            &format!("{}s", 4.0 * ts_max),
-        ]);
-        let i = &s["cases"][0]["step_info"];
-        let (b, _) = json(&["bode", "--num", &join(&ln), "--den", &join(&ld)]);
-        let m = &b["margins"];
-        let met = r["met"].as_bool().unwrap();
-        // The tuner's own numbers agree with the independent path …
-        assert!((f(&m["phase_margin"]) - f(&r["margins"]["phase_margin"])).abs() < 1e-6);
-        if met {
-            let ts = f(&i["settling_time"]);
-            let os = f(&i["overshoot"]);
-            let own = f(&r["step_info"]["settling_time"]);
-            assert!((ts - own).abs() <= 1e-6 * ts, "{ts} vs {own}");
-            // … and the limits hold on it.
-            assert!(ts <= ts_max && ts >= 0.9 * ts_max, "ts {ts}");
-            assert!(os <= f(&target["overshoot"]) + 1e-9, "os {os}");
-            assert!(f(&m["phase_margin"]) >= f(&target["phase_margin"]));
-            let gm = &m["gain_margin_db"];
-            assert!(gm == "inf" || f(gm) >= f(&target["gain_margin_db"]));
-        } else {
-            assert!(r["stop_reason"].as_str().unwrap().starts_with("infeasible"));
+        .enumerate()
+        .map(|(i, c)| c * (n - i) as f64)
+        .collect()
+}
+
+/// Roots of a polynomial (descending), by the Aberth–Ehrlich iteration.
+fn roots(p: &[f64]) -> Vec<C64> {
+    let p: Vec<f64> = p.iter().map(|c| c / p[0]).collect();
+    let n = p.len() - 1;
+    let dp = deriv(&p);
+    // Start on a circle of the Cauchy bound's radius.
+    let r = 1.0 + p[1..].iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+    let mut z: Vec<C64> = (0..n)
+        .map(|k| C64::from_polar(r, 0.4 + 2.0 * std::f64::consts::PI * k as f64 / n as f64))
+        .collect();
+    for _ in 0..2000 {
+        let mut moved = 0.0_f64;
+        for i in 0..n {
+            let ratio = horner(&p, z[i]) / horner(&dp, z[i]);
+            let s: C64 = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| C64::new(1.0, 0.0) / (z[i] - z[j]))
+                .sum();
+            let w = ratio / (C64::new(1.0, 0.0) - ratio * s);
+            if w.re.is_finite() && w.im.is_finite() {
+                z[i] -= w;
+                moved = moved.max(w.norm() / z[i].norm().max(1e-300));
+            }
+        }
+        if moved < 1e-15 {
+            break;
         }
     }
-    let all_met = v["results"]
-        .as_array()
-        .unwrap()
+    z
+}
+
+/// Step metrics from the partial fractions of Y/R = n/d: (settling time, overshoot %).
+fn exact_metrics(n: &[f64], d: &[f64], band: f64) -> (f64, f64) {
+    let poles = roots(d);
+    assert!(poles.iter().all(|p| p.re < 0.0), "unstable: {poles:?}");
+    let dd = deriv(d);
+    let yf = n[n.len() - 1] / d[d.len() - 1];
+    let res: Vec<(C64, C64)> = poles
         .iter()
-        .all(|r| r["met"] == true);
-    assert_eq!(code, if all_met { 0 } else { 1 });
+        .map(|&p| (p, horner(n, p) / (p * horner(&dd, p))))
+        .collect();
+    let dev = |t: f64| -> f64 { res.iter().map(|&(p, r)| (r * (p * t).exp()).re).sum() };
+    let y0 = yf + dev(0.0);
+    let delta = yf - y0;
+    // Horizon: every mode below 1e-12·|Δ|.
+    let t_end = res
+        .iter()
+        .map(|&(p, r)| (r.norm() / (1e-12 * delta.abs())).ln().max(0.0) / -p.re)
+        .fold(0.0, f64::max);
+    let w = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    // Dense: steps of at most 0.02/ω_max (an excursion between samples is below 2e-4 of
+    // its amplitude), at most 4e6 of them; beyond 40 s coarser (only slow modes are left).
+    let limit = band * delta.abs();
+    let mut last_out = None;
+    let mut top = f64::NEG_INFINITY;
+    let mut scan = |a: f64, b: f64, h: f64| {
+        let n_pts = ((b - a) / h).ceil() as usize;
+        let h = (b - a) / n_pts.max(1) as f64;
+        for k in 0..=n_pts {
+            let t = a + k as f64 * h;
+            let e = dev(t);
+            if e.abs() > limit {
+                last_out = Some((t, h));
+            }
+            top = top.max(e * delta.signum());
+        }
+    };
+    let dense_end = t_end.min(40.0);
+    scan(0.0, dense_end, (0.02 / w).max(dense_end / 4e6));
+    if t_end > dense_end {
+        scan(dense_end, t_end, (t_end - dense_end) / 400_000.0);
+    }
+    // Refine the last exit by bisection on the exact expression.
+    let ts = match last_out {
+        None => 0.0,
+        Some((a, h)) => {
+            let s = dev(a).signum();
+            let (mut lo, mut hi) = (a, a + h);
+            for _ in 0..100 {
+                let m = 0.5 * (lo + hi);
+                if s * dev(m) > limit {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            0.5 * (lo + hi)
+        }
+    };
+    (ts, 100.0 * (top / delta.abs()).max(0.0))
+}
+
+/// The closed loop of `c` around `g` (descending coefficients): (num, den) of Y/R.
+fn closed(g: &pumpgrind::Tf, c: &Pid) -> (Vec<f64>, Vec<f64>) {
+    let (gn, gd) = (g.num().descending(), g.den().descending());
+    let (cn, cd) = pid(c.kp, c.ki, c.kd, c.tf);
+    let (ln, ld) = (mul(&cn, &gn), mul(&cd, &gd));
+    let den = add(&ld, &ln);
+    // Trim leading zeros.
+    let k = den.iter().position(|&x| x != 0.0).unwrap();
+    (ln, den[k..].to_vec())
+}
+
+/// The reported settling time and overshoot equal the independent ones.
+fn recheck(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str) {
+    let (n, d) = closed(g, &t.best.pid);
+    let (ts, os) = exact_metrics(&n, &d, band);
+    let own_ts = t.best.step.settling_time.expect("settles");
+    let own_os = t.best.step.overshoot.unwrap();
+    assert!(
+        (ts - own_ts).abs() <= 2e-4 * ts.max(1e-3),
+        "{what}: settling {own_ts} vs independent {ts}"
+    );
+    assert!(
+        (os - own_os).abs() <= 1e-4 * os.max(1.0),
+        "{what}: overshoot {own_os} vs independent {os}"
+    );
 }
 
 #[test]
-fn tuned_position_loops_hold_on_an_independent_path() {
-    check_all("position", "pi");
-    check_all("position", "p");
+fn pi_meets_every_cylinder_both_loops_both_variants_at_2s() {
+    // The README's claim, re-checked through the partial fractions.
+    let params = Params::defaults().unwrap();
+    let target = Target::default();
+    let mut designs = 0;
+    for v in [Variant::Paper, Variant::Corrected] {
+        for c in pneumatic::table2(&ParamSet::defaults()).unwrap() {
+            let plant = Plant::build(&params, c, v).unwrap();
+            for (name, g) in [("position", &plant.position.tf), ("force", &plant.force.tf)] {
+                let t = tune(g, Form::Pi, target).unwrap();
+                let what = format!("{name} {:?} {v:?}", c);
+                assert_eq!(t.stop, StopReason::Met, "{what}");
+                assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
+                let ts = t.best.step.settling_time.unwrap();
+                assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
+                recheck(g, &t, target.band, &what);
+                designs += 1;
+            }
+        }
+    }
+    assert_eq!(designs, 64);
 }
 
 #[test]
-fn tuned_force_loops_hold_on_an_independent_path() {
-    check_all("force", "pi");
+fn pid_and_p_designs_hold_on_the_independent_path() {
+    let params = Params::defaults().unwrap();
+    let set = ParamSet::defaults();
+    let cyl = pneumatic::table2(&set).unwrap();
+    for c in [cyl[0], cyl[7], cyl[15]] {
+        let plant = Plant::build(&params, c, Variant::Paper).unwrap();
+        for form in [Form::Pid, Form::P] {
+            let g = &plant.position.tf;
+            let t = tune(g, form, Target::default()).unwrap();
+            assert_eq!(t.best.pid.form(), form);
+            recheck(g, &t, 0.02, &format!("{form:?} {c:?}"));
+        }
+    }
+}
+
+#[test]
+fn metrics_beyond_the_4t_horizon_are_exact() {
+    // Issue 9: at a 0.5 s target the design's metrics were cut off by the 4·T horizon
+    // (1.71 s, 1.75 %, where the loop settles at 11.98 s with 7.8 %).
+    let params = Params::defaults().unwrap();
+    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    let g = Plant::build(&params, c, Variant::Paper)
+        .unwrap()
+        .position
+        .tf;
+    let target = Target {
+        settling_time: 0.5,
+        ..Target::default()
+    };
+    let ev = pumpgrind::tune::Evaluator::new(&g, target).unwrap();
+    let p = Pid {
+        kp: 7.0517183925648865,
+        ki: 1.1282749428103818,
+        kd: 0.0,
+        tf: 0.0,
+    };
+    let e = ev.evaluate(&p).unwrap();
+    let (n, d) = closed(&g, &p);
+    let (ts, os) = exact_metrics(&n, &d, 0.02);
+    assert!(
+        (ts - 11.98).abs() < 0.01 && (os - 7.8).abs() < 0.05,
+        "{ts} {os}"
+    );
+    assert!((e.step.settling_time.unwrap() - ts).abs() < 1e-4 * ts);
+    assert!((e.step.overshoot.unwrap() - os).abs() < 1e-4 * os);
+    // The tuner's unmet design at 0.5 s is exact too, and says why.
+    let t = tune(&g, Form::Pi, target).unwrap();
+    assert!(matches!(t.stop, StopReason::Infeasible { .. }));
+    recheck(&g, &t, 0.02, "0.5 s");
+    let i = t.infeasibility.expect("a reason");
+    assert_eq!(i.missed, Limit::TooSlow);
+    match i.cause {
+        Some(Cause::Caps { limit, kp_cap, .. }) => {
+            assert_eq!(limit, Limit::GainMargin);
+            // The cap is where GM = 6 dB: |L| = 1/2 at the phase crossover.
+            let kp = t.best.pid.kp;
+            let gm_at_cap = t.best.margins.gain_margin_db - 20.0 * (kp_cap / kp).log10();
+            assert!((gm_at_cap - 6.0).abs() < 1e-9, "{gm_at_cap}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(i.achievable_settling_time, t.best.step.settling_time);
+}
+
+#[test]
+fn impossible_or_reversed_plants_keep_the_requested_form() {
+    // Issue 9: "P: Kp = 0" for a 1e-9 s target and for a reversed valve gain.
+    let params = Params::defaults().unwrap();
+    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    let g = Plant::build(&params, c, Variant::Paper)
+        .unwrap()
+        .position
+        .tf;
+    let t = tune(
+        &g,
+        Form::Pi,
+        Target {
+            settling_time: 1e-9,
+            ..Target::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(t.best.pid.form(), Form::Pi);
+    assert!(t.best.pid.kp > 0.0);
+    assert!(t.infeasibility.is_some());
+    recheck(&g, &t, 0.02, "1e-9 s");
+    // A reversed plant is tuned with negative gains: the loop is the same.
+    let neg = g.neg();
+    let r = tune(&neg, Form::Pi, Target::default()).unwrap();
+    assert_eq!(r.stop, StopReason::Met);
+    assert!(r.best.pid.kp < 0.0 && r.best.pid.ki < 0.0);
+    recheck(&neg, &r, 0.02, "reversed");
 }
 
 #[test]
@@ -179,8 +353,16 @@ fn infeasible_target_reports_the_binding_limit() {
 fn paper_controllers_match_notes() {
     // NOTES.md: with Fig. 13's gains 5 / 3 / 0.9 / 0.9 at L = 100 our model settles in
     // 4.00 / 2.60 / 3.56 / 2.20 s.
+    // The paper's controllers miss the 2 s target: exit 1, as for any unmet target.
     let (v, code) = json(&["tune", "--paper"]);
-    assert_eq!(code, 0);
+    assert_eq!(code, 1);
+    assert!(
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["met"] == false)
+    );
     let want = [(80.0, 4.00), (50.0, 2.60), (32.0, 3.56), (25.0, 2.20)];
     for (d, ts) in want {
         let r = v["results"]
@@ -259,4 +441,103 @@ fn disturbance_scenario_of_fig_19() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
+}
+
+#[test]
+fn disturbance_errors_match_an_independent_quadrature() {
+    use pumpgrind::disturbance::{Scenario, simulate_scenario};
+    let params = Params::defaults().unwrap();
+    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    let g = Plant::build(&params, c, Variant::Paper).unwrap().force.tf;
+    let p = pumpgrind::paper::force_pid(80.0, 100.0);
+    let s = Scenario::default();
+    let (n, d) = closed(&g, &p);
+    let poles = roots(&d);
+    let dd = deriv(&d);
+    let yf = n[n.len() - 1] / d[d.len() - 1];
+    let res: Vec<(C64, C64)> = poles
+        .iter()
+        .map(|&q| (q, horner(&n, q) / (q * horner(&dd, q))))
+        .collect();
+    let y = |t: f64| {
+        yf + res
+            .iter()
+            .map(|&(q, r)| (r * (q * t).exp()).re)
+            .sum::<f64>()
+    };
+    // Without pulses: mean |r − y|/|r| over [t_s, t_final] by Simpson's rule on 2e6 panels.
+    let o = simulate_scenario(&g, Some(&p), &s, false).unwrap();
+    assert!(o.stable);
+    let (a, b) = (o.settle_from, s.t_final);
+    let m = 2_000_000;
+    let h = (b - a) / m as f64;
+    let mut sum = 0.0;
+    for k in 0..=m {
+        let w = if k == 0 || k == m {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        sum += w * (1.0 - y(a + k as f64 * h)).abs();
+    }
+    let avg = 100.0 * sum * h / 3.0 / (b - a);
+    assert!(
+        (o.average_error_pct - avg).abs() <= 1e-3 * avg + 1e-9,
+        "{} vs {avg}",
+        o.average_error_pct
+    );
+    // With pulses at the output: y = T·r + S·d, the pulse response a superposition of shifted
+    // steps of S = 1 − T; its peak error over the pulses' span, densely.
+    let od = simulate_scenario(&g, Some(&p), &s, true).unwrap();
+    let step_s = |t: f64| if t < 0.0 { 0.0 } else { 1.0 - y(t) };
+    let width = s.width * s.period;
+    let mut peak = 0.0_f64;
+    let mut t = s.delay;
+    while t < s.t_final {
+        let mut e = 1.0 - y(t);
+        let mut k0 = s.delay;
+        while k0 <= t {
+            e -= s.amplitude * (step_s(t - k0) - step_s(t - k0 - width));
+            k0 += s.period;
+        }
+        peak = peak.max(100.0 * e.abs());
+        t += 1e-4;
+    }
+    assert!(
+        (od.peak_error_pct - peak).abs() <= 1e-3 * peak,
+        "{} vs {peak}",
+        od.peak_error_pct
+    );
+}
+
+#[test]
+fn unstable_or_past_the_horizon_scenarios_are_flagged() {
+    // Issue 9: an unstable loop printed "average error inf %" with exit 0; a delay past the
+    // horizon reported 0 % peak error.
+    let out = pumpgrind()
+        .args(["disturb", "--pid", "-1,0,0,0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("UNSTABLE") && !text.contains("inf %"),
+        "{text}"
+    );
+    let (v, code) = json(&["disturb", "--pid", "-1,0,0,0"]);
+    assert_eq!(code, 1);
+    assert_eq!(v["cases"][1]["stable"], false);
+    assert!(v["cases"][1]["average_error_pct"].is_null());
+    let out = pumpgrind()
+        .args(["disturb", "--delay", "300s"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("300") && err.contains("200") && err.lines().count() == 1,
+        "{err}"
+    );
 }

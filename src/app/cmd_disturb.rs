@@ -88,6 +88,11 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         let fig = figure(&label, &cases);
         output::write_atomic(p, &super::plot::render(&fig, Format::from_path(p)?)?)?;
     }
+    let unstable: Vec<&str> = cases
+        .iter()
+        .filter(|(_, o)| !o.stable)
+        .map(|(l, _)| l.as_str())
+        .collect();
     let paper_applies = a.pid.is_none()
         && scenario
             == Scenario {
@@ -99,17 +104,20 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             .iter()
             .zip(PAPER)
             .map(|((l, o), p)| {
+                let num = |x: f64| if o.stable && x.is_finite() { json::num(x) } else { Value::Null };
                 json!({
                     "label": l,
-                    "average_error_pct": json::num(o.average_error_pct),
-                    "peak_error_pct": json::num(o.peak_error_pct),
+                    "stable": o.stable,
+                    "average_error_pct": num(o.average_error_pct),
+                    "peak_error_pct": num(o.peak_error_pct),
                     "recovery_times": o.recovery_times.iter().map(|r| r.map_or(Value::Null, json::num)).collect::<Vec<_>>(),
                     "averaged_from": json::num(o.settle_from),
                     "paper_average_error_pct": if paper_applies { json::num(p) } else { Value::Null },
                 })
             })
             .collect();
-        return json::to_string(&json!({"scenario": label, "cases": list}));
+        let out = json::to_string(&json!({"scenario": label, "cases": list}))?;
+        return unstable_error(out, &unstable);
     }
     let mut o = String::new();
     writeln!(o, "Disturbance rejection (Fig. 19): {label}")?;
@@ -121,6 +129,13 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     )?;
     for ((l, out), p) in cases.iter().zip(PAPER) {
         writeln!(o, "  {l}")?;
+        if !out.stable {
+            writeln!(
+                o,
+                "    UNSTABLE closed loop: no steady state, so no average, peak or recovery figures"
+            )?;
+            continue;
+        }
         let paper = if paper_applies {
             format!("   (paper: {p} %)")
         } else {
@@ -147,7 +162,19 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             "  Note: the paper's 5.95 % → 0.785 % come from its Simulink model, whose force loop shows impact and oscillation (Fig. 9–10); our linear F/U = b0/(V1·V2·s) (erratum 9) rejects the pulses differently, so only the trend is comparable."
         )?;
     }
-    Ok(o)
+    unstable_error(o, &unstable)
+}
+
+/// Exit 1 (after printing the output) when a loop of the scenario is unstable.
+fn unstable_error(out: String, unstable: &[&str]) -> anyhow::Result<String> {
+    if unstable.is_empty() {
+        return Ok(out);
+    }
+    Err(super::Unmet {
+        output: out,
+        summary: format!("unstable closed loop: {}", unstable.join("; ")),
+    }
+    .into())
 }
 
 fn figure(label: &str, cases: &[(String, Outcome)]) -> Figure {

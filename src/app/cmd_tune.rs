@@ -165,11 +165,11 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
                 "D={} L={}: {}",
                 mm(r.cylinder.bore()),
                 mm(r.cylinder.stroke()),
-                r.tuned.stop.describe()
+                reason(&r.tuned, target)
             )
         })
         .collect();
-    if !a.paper && !unmet.is_empty() {
+    if !unmet.is_empty() {
         return Err(Unmet {
             output: out,
             summary: format!(
@@ -293,6 +293,14 @@ fn paper_row(
     })
 }
 
+/// Why the tuner stopped, with the per-cylinder reason of an infeasible target.
+fn reason(t: &Tuned, target: Target) -> String {
+    match &t.infeasibility {
+        Some(i) => format!("{} ({})", t.stop.describe(), i.describe(&target)),
+        None => t.stop.describe(),
+    }
+}
+
 fn opt(x: Option<f64>) -> String {
     x.map_or("—".into(), |v| format!("{v:.4}"))
 }
@@ -327,7 +335,7 @@ fn text(
     )?;
     writeln!(
         o,
-        "{:>5} {:>4} {:>5}  {:<44} {:>9} {:>9} {:>8} {:>8} {:>10}  result",
+        "{:>5} {:>4} {:>5}  {:<44} {:>9} {:>9} {:>8} {:>8} {:>10}  {:<7}  result",
         "D mm",
         "d mm",
         "L mm",
@@ -336,7 +344,8 @@ fn text(
         "OS (%)",
         "PM (°)",
         "GM (dB)",
-        "peak u (V)"
+        "peak u (V)",
+        "verdict"
     )?;
     let unit = match l {
         Loop::Position => "m",
@@ -365,11 +374,16 @@ fn text(
                 (Some(s), None) => format!("paper ({}): ≈{s} s; ours does not settle", p.source),
                 (None, _) => format!("paper ({}): no time reported", p.source),
             },
-            None => r.tuned.stop.describe(),
+            None => reason(&r.tuned, t),
+        };
+        let verdict = if r.tuned.stop == StopReason::Met {
+            "met"
+        } else {
+            "NOT MET"
         };
         writeln!(
             o,
-            "{:>5} {:>4} {:>5}  {:<44} {:>9} {:>9} {:>8.2} {:>8.2} {:>10}  {}{}",
+            "{:>5} {:>4} {:>5}  {:<44} {:>9} {:>9} {:>8.2} {:>8.2} {:>10}  {:<7}  {}{}",
             mm(c.bore()),
             mm(c.rod()),
             mm(c.stroke()),
@@ -379,6 +393,7 @@ fn text(
             e.margins.phase_margin,
             e.margins.gain_margin_db,
             sci(r.peak_control),
+            verdict,
             result,
             sat
         )?;
@@ -412,6 +427,7 @@ fn json_out(rows: &[Row], t: Target, l: Loop, v: Variant, a: &TuneArgs) -> anyho
                 "met": r.tuned.stop == StopReason::Met,
                 "stop_reason": r.tuned.stop.describe(),
                 "evaluations": r.tuned.evaluations,
+                "infeasibility": r.tuned.infeasibility.as_ref().map_or(Value::Null, |i| infeasibility_json(i, t)),
             });
             if let Some(p) = r.paper {
                 v["paper"] = json!({"source": p.source, "settling_time": p.settling.map_or(Value::Null, json::num)});
@@ -430,6 +446,34 @@ fn json_out(rows: &[Row], t: Target, l: Loop, v: Variant, a: &TuneArgs) -> anyho
         "mode": if a.paper { "paper" } else { "tune" },
         "results": results,
     }))
+}
+
+fn infeasibility_json(i: &pumpgrind::tune::Infeasibility, t: Target) -> Value {
+    use pumpgrind::tune::Cause;
+    let (cause, limit, value, kp_cap) = match i.cause {
+        Some(Cause::Caps {
+            limit,
+            value,
+            kp_cap,
+        }) => (
+            "caps_kp",
+            Value::from(limit.name()),
+            json::num(value),
+            json::num(kp_cap),
+        ),
+        Some(Cause::Form) => ("form", Value::Null, Value::Null, Value::Null),
+        Some(Cause::Slowest) => ("slowest", Value::Null, Value::Null, Value::Null),
+        None => ("none_met", Value::Null, Value::Null, Value::Null),
+    };
+    json!({
+        "missed": i.missed.name(),
+        "cause": cause,
+        "binding_limit": limit,
+        "binding_value": value,
+        "kp_cap": kp_cap,
+        "achievable_settling_time": i.achievable_settling_time.map_or(Value::Null, json::num),
+        "text": i.describe(&t),
+    })
 }
 
 fn figure(rows: &[Row], params: &Params, v: Variant, l: Loop, t: Target) -> anyhow::Result<Figure> {
