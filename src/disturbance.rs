@@ -118,7 +118,9 @@ impl Scenario {
                 ),
             });
         }
-        self.pulses().validate("disturbance")
+        self.pulses().validate("disturbance")?;
+        // The pulse train must be simulable: bounded in count, each pulse resolvable.
+        self.pulses().breakpoints(self.t_final).map(|_| ())
     }
 
     fn pulses(&self) -> Signal {

@@ -1055,3 +1055,23 @@ fn core_errors_name_the_users_flags() {
         assert!(!stderr.contains("parameter `"), "{stderr}");
     }
 }
+
+/// `disturb --period 1e-300s` looped forever: a pulse train too dense to simulate (or with
+/// pulses shorter than the rounding of their start) is refused at once, naming the flag.
+#[test]
+fn disturb_pulse_trains_that_cannot_be_simulated_are_refused() {
+    bad(
+        &["disturb", "--period", "1e-300s"],
+        &["--period", "1e-300", "pulses"],
+    );
+    // 200 s − 100 s at 5e-5 s per period is 2e6 + 1 pulses: over the bound of 1e6.
+    bad(
+        &["disturb", "--period", "5e-5s"],
+        &["--period", "at most 1e6 pulses"],
+    );
+    // 1e-3 s period, 1e-12 width: a pulse of 1e-15 s at t ≈ 200 s is below its rounding.
+    bad(
+        &["disturb", "--period", "1e-3s", "--width", "1e-12"],
+        &["--width", "rounding"],
+    );
+}

@@ -40,6 +40,9 @@ pub enum Signal {
     Samples(Vec<f64>),
 }
 
+/// The most pulse periods a pulse train may have inside one simulation window.
+pub const MAX_PULSES: f64 = 1e6;
+
 impl Signal {
     /// A unit-free step of `amplitude` at t = 0.
     pub fn step(amplitude: f64) -> Signal {
@@ -170,26 +173,52 @@ impl Signal {
     }
 
     /// The times in [0, t_end] where the driving value jumps (grid-aligned `Samples` jumps
-    /// are not listed: they fall on grid points).
-    pub fn breakpoints(&self, t_end: f64) -> Vec<f64> {
+    /// are not listed: they fall on grid points). A pulse train with more than
+    /// [`MAX_PULSES`] periods in the window, or pulses too short to be told apart from their
+    /// start in floating point, is refused: each edge costs a split simulation step, so the
+    /// cost would grow without bound, and a silently truncated train would be a wrong answer.
+    pub fn breakpoints(&self, t_end: f64) -> Result<Vec<f64>> {
         match self {
-            Signal::Zero | Signal::Samples(_) => Vec::new(),
-            Signal::Step { delay, .. } | Signal::Ramp { delay, .. } => {
-                if *delay <= t_end {
-                    vec![*delay]
-                } else {
-                    Vec::new()
-                }
-            }
+            Signal::Zero | Signal::Samples(_) => Ok(Vec::new()),
+            Signal::Step { delay, .. } | Signal::Ramp { delay, .. } => Ok(if *delay <= t_end {
+                vec![*delay]
+            } else {
+                Vec::new()
+            }),
             Signal::Pulse {
                 period,
                 width,
                 delay,
                 ..
             } => {
-                let mut out = Vec::new();
-                let mut k = 0u64;
-                loop {
+                if *delay > t_end {
+                    return Ok(Vec::new());
+                }
+                let count = ((t_end - delay) / period).floor() + 1.0;
+                if !(count <= MAX_PULSES) {
+                    return Err(Error::InvalidParameter {
+                        name: "period".into(),
+                        value: format!("{} s", crate::error::number(*period)),
+                        accepted: format!(
+                            "at most {} pulses between the delay and the end of the simulation: period >= {} s",
+                            crate::error::number(MAX_PULSES),
+                            crate::error::number((t_end - delay) / (MAX_PULSES - 1.0))
+                        ),
+                    });
+                }
+                let last = delay + (count - 1.0) * period;
+                if !(last + width * period > last) {
+                    return Err(Error::InvalidParameter {
+                        name: "width".into(),
+                        value: format!("{} s", crate::error::number(width * period)),
+                        accepted: format!(
+                            "a pulse must be longer than the rounding of its start time ({} s)",
+                            crate::error::number(last)
+                        ),
+                    });
+                }
+                let mut out = Vec::with_capacity(2 * count as usize);
+                for k in 0..count as u64 {
                     let start = delay + k as f64 * period;
                     if start > t_end {
                         break;
@@ -199,13 +228,50 @@ impl Signal {
                     if stop <= t_end {
                         out.push(stop);
                     }
-                    k += 1;
-                    if k > 10_000_000 {
-                        break;
-                    }
                 }
-                out
+                Ok(out)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pulse(period: f64, width: f64, delay: f64) -> Signal {
+        Signal::Pulse {
+            amplitude: 1.0,
+            period,
+            width,
+            delay,
+        }
+    }
+
+    #[test]
+    fn pulse_edges_are_every_start_and_stop_inside_the_window() {
+        // Period 2 s, width 25 % (0.5 s), delay 1 s, window [0, 6]: starts 1, 3, 5; stops
+        // 1.5, 3.5, 5.5.
+        let b = pulse(2.0, 0.25, 1.0).breakpoints(6.0).unwrap();
+        assert_eq!(b, vec![1.0, 1.5, 3.0, 3.5, 5.0, 5.5]);
+        // A stop past the window is left out; a delay past it gives no edge.
+        assert_eq!(
+            pulse(2.0, 0.25, 1.0).breakpoints(5.2).unwrap(),
+            vec![1.0, 1.5, 3.0, 3.5, 5.0]
+        );
+        assert!(pulse(2.0, 0.25, 7.0).breakpoints(6.0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn pulse_trains_beyond_the_bound_are_refused_not_truncated() {
+        // Exactly MAX_PULSES periods fit: accepted, with every edge listed.
+        let n = MAX_PULSES;
+        let b = pulse(1.0, 0.5, 0.0).breakpoints(n - 1.0).unwrap();
+        assert_eq!(b.len(), 2 * n as usize - 1);
+        // One more period: refused (the old code stopped silently at 1e7 pulses).
+        assert!(pulse(1.0, 0.5, 0.0).breakpoints(n).is_err());
+        assert!(pulse(1e-300, 0.5, 0.0).breakpoints(200.0).is_err());
+        // A pulse shorter than the rounding of its start time.
+        assert!(pulse(1e-3, 1e-13, 0.0).breakpoints(200.0).is_err());
     }
 }

@@ -233,10 +233,10 @@ pub fn simulate(
     let disc = sys.discretize(h);
     let lifted = Lifted::new(&disc, outputs);
 
-    let mut breaks: Vec<f64> = inputs
-        .iter()
-        .flat_map(|s| s.breakpoints(grid.t_final))
-        .collect();
+    let mut breaks: Vec<f64> = Vec::new();
+    for s in inputs {
+        breaks.extend(s.breakpoints(grid.t_final)?);
+    }
     breaks.sort_by(f64::total_cmp);
     breaks.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * h.max(a.abs()));
 
