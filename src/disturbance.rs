@@ -108,6 +108,12 @@ impl Scenario {
         if !(self.band > 0.0 && self.band < 0.5) {
             return Err(bad("band", self.band, "must be in (0, 0.5)"));
         }
+        self.pulses().validate("disturbance")
+    }
+
+    /// Check that the first pulse starts inside the simulated horizon (needed when the
+    /// pulses are simulated; a pulse-free run may use a short horizon).
+    pub fn validate_pulses(&self) -> Result<()> {
         if self.delay >= self.t_final || self.delay.is_nan() {
             return Err(Error::InvalidParameter {
                 name: "delay".into(),
@@ -118,7 +124,7 @@ impl Scenario {
                 ),
             });
         }
-        self.pulses().validate("disturbance")
+        Ok(())
     }
 
     fn pulses(&self) -> Signal {
@@ -140,6 +146,9 @@ pub fn simulate_scenario(
     with_pulses: bool,
 ) -> Result<Outcome> {
     s.validate()?;
+    if with_pulses {
+        s.validate_pulses()?;
+    }
     let c_tf = controller.map(Pid::tf).transpose()?;
     let lp = unity_loop(plant, c_tf.as_ref(), s.at)?;
     let (cl, channel) = (lp.system, lp.y_over_r);

@@ -134,9 +134,18 @@ fn exact_metrics(n: &[f64], d: &[f64], band: f64) -> (f64, f64) {
     let mut scan = |a: f64, b: f64, h: f64| {
         let n_pts = ((b - a) / h).ceil() as usize;
         let h = (b - a) / n_pts.max(1) as f64;
+        // y(t_k) − y_f = Σ z_i with z_i ← z_i·e^{p_i·h}, re-anchored every 1000 steps.
+        let q: Vec<C64> = res.iter().map(|&(p, _)| (p * h).exp()).collect();
+        let mut z: Vec<C64> = Vec::new();
         for k in 0..=n_pts {
             let t = a + k as f64 * h;
-            let e = dev(t);
+            if k % 1000 == 0 {
+                z = res.iter().map(|&(p, r)| r * (p * t).exp()).collect();
+            }
+            let e: f64 = z.iter().map(|v| v.re).sum();
+            for (zi, qi) in z.iter_mut().zip(&q) {
+                *zi *= qi;
+            }
             if e.abs() > limit {
                 last_out = Some((t, h));
             }

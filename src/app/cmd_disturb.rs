@@ -39,6 +39,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         ..Scenario::default()
     };
     scenario.validate()?;
+    scenario.validate_pulses()?;
     if let Some(p) = &a.plot {
         output::check_writable("--plot", p)?;
         Format::from_path(p).map_err(|e| InputError(format!("--plot: {e}")))?;
