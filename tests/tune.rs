@@ -206,25 +206,37 @@ fn recheck(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str)
 
 #[test]
 fn pi_meets_every_cylinder_both_loops_both_variants_at_2s() {
-    // The README's claim, re-checked through the partial fractions.
+    // The README's claim, re-checked through the partial fractions (one thread per variant).
     let params = Params::defaults().unwrap();
     let target = Target::default();
-    let mut designs = 0;
-    for v in [Variant::Paper, Variant::Corrected] {
-        for c in pneumatic::table2(&ParamSet::defaults()).unwrap() {
-            let plant = Plant::build(&params, c, v).unwrap();
-            for (name, g) in [("position", &plant.position.tf), ("force", &plant.force.tf)] {
-                let t = tune(g, Form::Pi, target).unwrap();
-                let what = format!("{name} {:?} {v:?}", c);
-                assert_eq!(t.stop, StopReason::Met, "{what}");
-                assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
-                let ts = t.best.step.settling_time.unwrap();
-                assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
-                recheck(g, &t, target.band, &what);
-                designs += 1;
-            }
-        }
-    }
+    let designs: usize = std::thread::scope(|sc| {
+        let handles: Vec<_> = [Variant::Paper, Variant::Corrected]
+            .into_iter()
+            .map(|v| {
+                let params = &params;
+                sc.spawn(move || {
+                    let mut designs = 0;
+                    for c in pneumatic::table2(&ParamSet::defaults()).unwrap() {
+                        let plant = Plant::build(params, c, v).unwrap();
+                        for (name, g) in
+                            [("position", &plant.position.tf), ("force", &plant.force.tf)]
+                        {
+                            let t = tune(g, Form::Pi, target).unwrap();
+                            let what = format!("{name} {c:?} {v:?}");
+                            assert_eq!(t.stop, StopReason::Met, "{what}");
+                            assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
+                            let ts = t.best.step.settling_time.unwrap();
+                            assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
+                            recheck(g, &t, target.band, &what);
+                            designs += 1;
+                        }
+                    }
+                    designs
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).sum()
+    });
     assert_eq!(designs, 64);
 }
 
