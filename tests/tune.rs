@@ -134,9 +134,18 @@ fn exact_metrics(n: &[f64], d: &[f64], band: f64) -> (f64, f64) {
     let mut scan = |a: f64, b: f64, h: f64| {
         let n_pts = ((b - a) / h).ceil() as usize;
         let h = (b - a) / n_pts.max(1) as f64;
+        // y(t_k) − y_f = Σ z_i with z_i ← z_i·e^{p_i·h}, re-anchored every 1000 steps.
+        let q: Vec<C64> = res.iter().map(|&(p, _)| (p * h).exp()).collect();
+        let mut z: Vec<C64> = Vec::new();
         for k in 0..=n_pts {
             let t = a + k as f64 * h;
-            let e = dev(t);
+            if k % 1000 == 0 {
+                z = res.iter().map(|&(p, r)| r * (p * t).exp()).collect();
+            }
+            let e: f64 = z.iter().map(|v| v.re).sum();
+            for (zi, qi) in z.iter_mut().zip(&q) {
+                *zi *= qi;
+            }
             if e.abs() > limit {
                 last_out = Some((t, h));
             }
@@ -197,25 +206,37 @@ fn recheck(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str)
 
 #[test]
 fn pi_meets_every_cylinder_both_loops_both_variants_at_2s() {
-    // The README's claim, re-checked through the partial fractions.
+    // The README's claim, re-checked through the partial fractions (one thread per variant).
     let params = Params::defaults().unwrap();
     let target = Target::default();
-    let mut designs = 0;
-    for v in [Variant::Paper, Variant::Corrected] {
-        for c in pneumatic::table2(&ParamSet::defaults()).unwrap() {
-            let plant = Plant::build(&params, c, v).unwrap();
-            for (name, g) in [("position", &plant.position.tf), ("force", &plant.force.tf)] {
-                let t = tune(g, Form::Pi, target).unwrap();
-                let what = format!("{name} {:?} {v:?}", c);
-                assert_eq!(t.stop, StopReason::Met, "{what}");
-                assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
-                let ts = t.best.step.settling_time.unwrap();
-                assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
-                recheck(g, &t, target.band, &what);
-                designs += 1;
-            }
-        }
-    }
+    let designs: usize = std::thread::scope(|sc| {
+        let handles: Vec<_> = [Variant::Paper, Variant::Corrected]
+            .into_iter()
+            .map(|v| {
+                let params = &params;
+                sc.spawn(move || {
+                    let mut designs = 0;
+                    for c in pneumatic::table2(&ParamSet::defaults()).unwrap() {
+                        let plant = Plant::build(params, c, v).unwrap();
+                        for (name, g) in
+                            [("position", &plant.position.tf), ("force", &plant.force.tf)]
+                        {
+                            let t = tune(g, Form::Pi, target).unwrap();
+                            let what = format!("{name} {c:?} {v:?}");
+                            assert_eq!(t.stop, StopReason::Met, "{what}");
+                            assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
+                            let ts = t.best.step.settling_time.unwrap();
+                            assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
+                            recheck(g, &t, target.band, &what);
+                            designs += 1;
+                        }
+                    }
+                    designs
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).sum()
+    });
     assert_eq!(designs, 64);
 }
 

@@ -39,6 +39,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         ..Scenario::default()
     };
     scenario.validate()?;
+    scenario.validate_pulses()?;
     let plot_out = a
         .plot
         .as_deref()
