@@ -1075,3 +1075,22 @@ fn disturb_pulse_trains_that_cannot_be_simulated_are_refused() {
         &["--width", "rounding"],
     );
 }
+
+/// `pumpgrind params | head -0` panicked (exit 101) on the closed pipe: a reader that went
+/// away is not an error.
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pumpgrind"))
+        .args(["tf", "--all"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the child writes.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+}

@@ -29,8 +29,8 @@ struct Case {
 pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     if !a.amplitude.is_finite() || a.amplitude == 0.0 {
         return Err(InputError(format!(
-            "amplitude = {}: must be a finite non-zero number",
-            a.amplitude
+            "--amplitude = {}: must be a finite non-zero number",
+            super::fmt::num(a.amplitude)
         ))
         .into());
     }

@@ -141,7 +141,10 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     }
 
     if let Some(t) = &plot_out {
-        t.write(&super::plot::render(&figure(&cases, a), t.format())?)?;
+        t.write(&super::plot::render(
+            &figure(&cases, a, &super::fmt::cylinder_table(&set)),
+            t.format(),
+        )?)?;
     }
     if let Some(t) = &csv_out {
         t.write(csv(&cases).as_bytes())?;
@@ -298,7 +301,7 @@ fn band_lines(c: &Case) -> Vec<HLine> {
     }
 }
 
-fn figure(cases: &[Case], a: &StepArgs) -> Figure {
+fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
     let kind = if a.open { "open" } else { "closed" };
     if cases.len() == 1 {
         let c = &cases[0];
@@ -395,7 +398,7 @@ fn figure(cases: &[Case], a: &StepArgs) -> Figure {
         .map_or("position", |c| c.3.name());
     Figure {
         title: format!(
-            "Step responses of the {kind} {lp} loops (Table 2 cylinders): by bore (top), by stroke (bottom)"
+            "Step responses of the {kind} {lp} loops ({table}): by bore (top), by stroke (bottom)"
         ),
         columns: bores.len().max(1),
         panels,

@@ -26,11 +26,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
                 .collect::<anyhow::Result<_>>()?;
             json::to_string(&json!({ "cylinders": cyl }))
         } else {
-            let title = match &set.cylinders_origin {
-                pumpgrind::pneumatic::params::Origin::Default => "Table 2 cylinders".to_string(),
-                pumpgrind::pneumatic::params::Origin::Override(f) => format!("Cylinders of {f}"),
-            };
-            table(&plants, v, &title)
+            table(&plants, v, &super::fmt::cylinder_table(&set))
         };
     }
     let Some(c) = cylinder(&a.cyl, &set)? else {

@@ -210,3 +210,12 @@ mod tests {
         }
     }
 }
+
+/// What a list of cylinders is called: Table 2 for the built-in table, else the file it came
+/// from (a params file may replace the table).
+pub fn cylinder_table(set: &pumpgrind::ParamSet) -> String {
+    match &set.cylinders_origin {
+        pumpgrind::pneumatic::params::Origin::Default => "Table 2 cylinders".to_string(),
+        pumpgrind::pneumatic::params::Origin::Override(f) => format!("Cylinders of {f}"),
+    }
+}

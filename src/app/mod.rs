@@ -41,6 +41,20 @@ pub struct Unmet {
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// Print a command's output. With `-` as an output target stdout carries that file, so the
+/// summary goes to stderr. A reader that went away (`pumpgrind report | head -0`) is not an
+/// error of ours: `print!` would panic on the broken pipe, so the write error is ignored.
+fn emit(out: &str) {
+    use std::io::Write as _;
+    let text = fmt::readable_numbers(out);
+    let _ = if output::stdout_taken() {
+        std::io::stderr().lock().write_all(text.as_bytes())
+    } else {
+        let mut o = std::io::stdout().lock();
+        o.write_all(text.as_bytes()).and_then(|()| o.flush())
+    };
+}
+
 /// Parse the command line, run, print any error as one line on stderr, map it to an exit code.
 pub fn main() -> ExitCode {
     let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
@@ -62,21 +76,12 @@ pub fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(out) => {
-            // With `-` as an output target stdout carries that file; the summary goes aside.
-            if output::stdout_taken() {
-                eprint!("{}", fmt::readable_numbers(&out));
-            } else {
-                print!("{}", fmt::readable_numbers(&out));
-            }
+            emit(&out);
             ExitCode::SUCCESS
         }
         Err(e) => {
             if let Some(u) = e.downcast_ref::<Unmet>() {
-                if output::stdout_taken() {
-                    eprint!("{}", fmt::readable_numbers(&u.output));
-                } else {
-                    print!("{}", fmt::readable_numbers(&u.output));
-                }
+                emit(&u.output);
                 eprintln!("not met: {}", one_line(&u.summary));
                 return ExitCode::from(1);
             }

@@ -195,7 +195,7 @@ impl Signal {
                     return Ok(Vec::new());
                 }
                 let count = ((t_end - delay) / period).floor() + 1.0;
-                if !(count <= MAX_PULSES) {
+                if count.is_nan() || count > MAX_PULSES {
                     return Err(Error::InvalidParameter {
                         name: "period".into(),
                         value: format!("{} s", crate::error::number(*period)),
@@ -207,7 +207,7 @@ impl Signal {
                     });
                 }
                 let last = delay + (count - 1.0) * period;
-                if !(last + width * period > last) {
+                if last.is_nan() || last + width * period <= last {
                     return Err(Error::InvalidParameter {
                         name: "width".into(),
                         value: format!("{} s", crate::error::number(width * period)),
