@@ -1104,6 +1104,8 @@ pub struct Infeasibility {
     /// The settling time closest to the target that a design of the form reaches with every
     /// other limit met, s (the returned design's); `None` when there is none.
     pub achievable_settling_time: Option<f64>,
+    /// The settling times searched (the target and the farthest one the scan reached), s.
+    pub scanned: (f64, f64),
 }
 
 /// What stops the design from settling closer to the target.
@@ -1165,9 +1167,9 @@ impl Infeasibility {
                 sig(0.9 * target.settling_time)
             ),
             None => format!(
-                "no design of this form meets {limits} together at any settling time from {} to {} s",
-                sig(target.settling_time / SCAN_RANGE),
-                sig(target.settling_time * SCAN_RANGE)
+                "no design of this form meets {limits} together at any settling time tried, from {} to {} s",
+                sig(self.scanned.0.min(self.scanned.1)),
+                sig(self.scanned.0.max(self.scanned.1))
             ),
         }
     }
@@ -1275,6 +1277,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
                 missed,
                 cause: None,
                 achievable_settling_time: None,
+                scanned: (target.settling_time, near),
             }),
         });
     };
@@ -1298,6 +1301,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
             missed,
             cause: Some(cause),
             achievable_settling_time: e.step.settling_time,
+            scanned: (target.settling_time, far_t),
         }),
         best: e,
         stop: StopReason::Infeasible { binding: missed },

@@ -472,6 +472,7 @@ fn infeasibility_json(i: &pumpgrind::tune::Infeasibility, t: Target) -> Value {
         "binding_value": value,
         "kp_cap": kp_cap,
         "achievable_settling_time": i.achievable_settling_time.map_or(Value::Null, json::num),
+        "scanned_settling_times": [json::num(i.scanned.0), json::num(i.scanned.1)],
         "text": i.describe(&t),
     })
 }
