@@ -142,11 +142,13 @@ impl Interval {
     }
 
     fn piece(&self, tau: f64) -> (&[f64], f64) {
+        // The pieces are in increasing order of their start: a binary search, since a stiff
+        // interval holds many pieces and root finders evaluate it many times (a linear scan
+        // made `tune` with a 2e5 rad/s mode take minutes).
         let i = self
             .pieces
-            .iter()
-            .rposition(|(s, _, _)| *s <= tau)
-            .unwrap_or(0);
+            .partition_point(|(s, _, _)| *s <= tau)
+            .saturating_sub(1);
         let (s, _, c) = &self.pieces[i];
         (c, tau - s)
     }
