@@ -165,6 +165,15 @@ pub fn pct_diff(ours: f64, theirs: f64) -> String {
     }
 }
 
+/// What a list of cylinders is called: Table 2 for the built-in table, else the file it came
+/// from (a params file may replace the table).
+pub fn cylinder_table(set: &pumpgrind::ParamSet) -> String {
+    match &set.cylinders_origin {
+        pumpgrind::pneumatic::params::Origin::Default => "Table 2 cylinders".to_string(),
+        pumpgrind::pneumatic::params::Origin::Override(f) => format!("Cylinders of {f}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,14 +217,5 @@ mod tests {
             proptest::prop_assert_eq!(back, x);
             proptest::prop_assert!(r.len() <= 40, "{}", r);
         }
-    }
-}
-
-/// What a list of cylinders is called: Table 2 for the built-in table, else the file it came
-/// from (a params file may replace the table).
-pub fn cylinder_table(set: &pumpgrind::ParamSet) -> String {
-    match &set.cylinders_origin {
-        pumpgrind::pneumatic::params::Origin::Default => "Table 2 cylinders".to_string(),
-        pumpgrind::pneumatic::params::Origin::Override(f) => format!("Cylinders of {f}"),
     }
 }

@@ -300,7 +300,20 @@ mod tests;
 /// each bucket of consecutive samples, in order.
 pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
-    let bucket = (n / (max_points / 2).max(1)).max(1);
+    decimate_by(&|k| x[k], &y[..n], max_points)
+}
+
+/// [`decimate`] with the abscissa computed per sample, so that a full-length time vector need
+/// not be built.
+pub fn decimate_by(x: &dyn Fn(usize) -> f64, y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = y.len();
+    // A series that fits is kept whole; a longer one in buckets of two points each, rounded
+    // up so that the count stays within the budget.
+    let bucket = if n <= max_points {
+        1
+    } else {
+        n.div_ceil((max_points / 2).max(1))
+    };
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     for start in (0..n).step_by(bucket) {
         let stop = (start + bucket).min(n);
@@ -314,8 +327,9 @@ pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>)
             }
         }
         for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
-            if xs.last() != Some(&x[k]) {
-                xs.push(x[k]);
+            let xk = x(k);
+            if xs.last() != Some(&xk) {
+                xs.push(xk);
                 ys.push(y[k]);
             }
         }

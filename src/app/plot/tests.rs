@@ -350,3 +350,33 @@ fn clipping_segments() {
         vec![vec![(0.5, 0.5), (0.5, 1.0)], vec![(0.6, 1.0), (0.6, 0.5)]]
     );
 }
+
+/// The decimation keeps the envelope: every point is an input sample, in order, the count
+/// stays within the budget, and each bucket's minimum and maximum survive (so the global
+/// extremes are plotted), with the computed abscissa the same as the stored one.
+#[test]
+fn decimate_keeps_each_buckets_extremes_within_the_budget() {
+    for n in [0usize, 1, 2, 7, 1199, 1200, 1201, 5000, 123_457] {
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
+        let y: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1013) as f64).collect();
+        let (xs, ys) = super::decimate(&t, &y, 1200);
+        assert_eq!(
+            (xs.clone(), ys.clone()),
+            super::decimate_by(&|k| t[k], &y, 1200)
+        );
+        assert!(xs.len() <= 1200, "n = {n}: {} points", xs.len());
+        assert!(xs.windows(2).all(|w| w[0] < w[1]), "n = {n}: not in order");
+        for (x, v) in xs.iter().zip(&ys) {
+            let k = (x / 0.37).round() as usize;
+            assert_eq!(y[k], *v, "n = {n}: ({x}, {v}) is not a sample");
+        }
+        if n > 0 {
+            let top = y.iter().cloned().fold(f64::MIN, f64::max);
+            let bottom = y.iter().cloned().fold(f64::MAX, f64::min);
+            assert!(ys.contains(&top) && ys.contains(&bottom), "n = {n}");
+        }
+        if n <= 1200 {
+            assert_eq!(xs.len(), n, "short series are kept whole");
+        }
+    }
+}

@@ -7,9 +7,7 @@ use pumpgrind::sim::ss::DisturbanceAt;
 use pumpgrind::sim::stepinfo::StepInfo;
 use pumpgrind::sim::{StepOptions, step_response, unity_loop};
 
-#[cfg(test)]
-use crate::app::plot::decimate;
-use crate::app::plot::{Figure, Panel, Series, VLine};
+use crate::app::plot::{Figure, Panel, Series, VLine, decimate_by};
 
 pub(super) fn f4(x: f64) -> String {
     if x.is_infinite() {
@@ -82,33 +80,6 @@ pub(super) fn closed(
     Ok(Plotted { info: r.info, x, y })
 }
 
-/// [`decimate`] with the abscissa computed per sample, so the full-length time vector is never
-/// built (the same points as `decimate(&times, y, max_points)`).
-fn decimate_by(x: &dyn Fn(usize) -> f64, y: &[f64], max_points: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = y.len();
-    let bucket = (n / (max_points / 2).max(1)).max(1);
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for start in (0..n).step_by(bucket) {
-        let stop = (start + bucket).min(n);
-        let (mut lo, mut hi) = (start, start);
-        for k in start..stop {
-            if y[k] < y[lo] {
-                lo = k;
-            }
-            if y[k] > y[hi] {
-                hi = k;
-            }
-        }
-        for k in if lo <= hi { [lo, hi] } else { [hi, lo] } {
-            if xs.last() != Some(&x(k)) {
-                xs.push(x(k));
-                ys.push(y[k]);
-            }
-        }
-    }
-    (xs, ys)
-}
-
 pub(super) fn series_of(p: &Plotted, label: String) -> Series {
     Series {
         label,
@@ -149,20 +120,3 @@ pub(super) fn figure(title: String, panels: Vec<Panel>, columns: usize) -> Figur
 
 pub(super) const Y_POS: &str = "displacement y (m per m of reference)";
 pub(super) const Y_FORCE: &str = "force F (N per N of setpoint)";
-
-#[cfg(test)]
-mod tests {
-    /// The report's reduction plots exactly the points of the shared decimation.
-    #[test]
-    fn decimate_by_matches_decimate() {
-        for n in [0usize, 1, 2, 7, 1199, 1200, 1201, 5000, 123_457] {
-            let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.37).collect();
-            let y: Vec<f64> = (0..n).map(|k| ((k * 7919) % 1013) as f64).collect();
-            assert_eq!(
-                super::decimate_by(&|k| k as f64 * 0.37, &y, 1200),
-                super::decimate(&t, &y, 1200),
-                "n = {n}"
-            );
-        }
-    }
-}
