@@ -1094,3 +1094,57 @@ fn a_closed_stdout_pipe_is_not_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
 }
+
+/// `hurwitz` with a reversed valve gain (b0 < 0: P10 = 0.699 MPa leaves 1 kPa across the
+/// supply edge, so the K3 term outweighs the K1 term in the paper's b0) printed
+/// `f_min = … = inf` beside formula lines that contradicted the verdict. Now the text says the
+/// gain is reversed, prints no f_min/K_crit formula, and agrees with the JSON; the normal
+/// cylinder's formula lines match hand values from the reference plant.
+#[test]
+fn hurwitz_formula_lines_agree_with_the_verdict_for_a_reversed_valve_gain() {
+    let text = |args: &[&str]| {
+        let out = pumpgrind().args(args).assert().success();
+        String::from_utf8_lossy(&out.get_output().stdout).to_string()
+    };
+    let p = temp_file("reversed.json", r#"{"rodless_pressure_mpa": 0.699}"#);
+    let args = [
+        "hurwitz",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--params",
+        p.to_str().unwrap(),
+    ];
+    let s = text(&args);
+    assert!(s.contains("valve gain is reversed"), "{s}");
+    assert!(s.contains("UNSTABLE"), "{s}");
+    assert!(!s.contains("f_min  ="), "no f_min formula for b0 < 0:\n{s}");
+    assert!(!s.contains("= inf"), "{s}");
+    let v = run_json(&args);
+    let c = &v["cylinders"][0];
+    assert_eq!(c["verdict"], "unstable");
+    assert_eq!(c["rhp_roots"], 1);
+    assert_eq!(c["f_min"], "inf", "no damping stabilises a reversed gain");
+    // The normal cylinder: f_min = M·b0/(K_p·V1·V2) and K_crit = a1·a2/(a3·b0) with the
+    // reference plant (paper variant, D = 80, L = 100): M = 5 kg, b0 = 2.1341e-3,
+    // K_p = 1.9141e5 N/m, V1 = 2.5133e-4, V2 = 2.2678e-4 m³ → 0.978 N·s/m;
+    // a1 = 1.0910e-2, a2 = 1.1399e-6, a3 = 2.8498e-7 → K_crit = 20.45.
+    let v = run_json(&["hurwitz", "--bore", "80", "--stroke", "100"]);
+    let c = &v["cylinders"][0];
+    let f_min = 5.0 * 2.1341e-3 / (1.9141e5 * 2.5133e-4 * 2.2678e-4);
+    let k_crit = 1.0910e-2 * 1.1399e-6 / (2.8498e-7 * 2.1341e-3);
+    assert!(
+        close(f(&c["f_min"]), f_min, 2e-4),
+        "{} vs {f_min}",
+        c["f_min"]
+    );
+    assert!(
+        close(f(&c["k_crit"]), k_crit, 2e-4),
+        "{} vs {k_crit}",
+        c["k_crit"]
+    );
+    assert_eq!(c["verdict"], "stable");
+    let s = text(&["hurwitz", "--bore", "80", "--stroke", "100"]);
+    assert!(s.contains("> f_min: stable by the closed form"), "{s}");
+}
