@@ -18,8 +18,10 @@ const PIECE_NORM: f64 = 4.0;
 /// The output of one system over one sampling interval, as a few power series.
 #[derive(Debug, Clone)]
 pub struct Interval {
-    /// (start offset, length, coefficients y_0, y_1/1!, y_2/2!, … of the piece).
-    pieces: Vec<(f64, f64, Vec<f64>)>,
+    /// (start offset, length, range in `coef` of the coefficients y_0, y_1/1!, y_2/2!, … of
+    /// the piece). One flat coefficient buffer: a stiff interval holds up to 1e5 pieces.
+    pieces: Vec<(f64, f64, std::ops::Range<usize>)>,
+    coef: Vec<f64>,
 }
 
 /// The parts of a system one output's series needs, laid out once for many intervals.
@@ -95,10 +97,12 @@ impl Model {
         let mut v = vec![0.0; n];
         let mut w = vec![0.0; n];
         let mut pieces = Vec::with_capacity(count);
+        let mut coef: Vec<f64> = Vec::with_capacity(count.min(1024) * 24);
+        let mut next_x = vec![0.0; n];
         for p in 0..count {
             // v_j = A^{j−1}·(A·x + B·u); the state series x(τ) = x + Σ τ^j/j!·v_j is summed
             // alongside when another piece follows.
-            let mut coef = Vec::with_capacity(24);
+            let first = coef.len();
             coef.push(dot(&self.c, &xs) + du);
             matvec(&xs, &mut v);
             for (vi, bi) in v.iter_mut().zip(&bu) {
@@ -106,9 +110,11 @@ impl Model {
             }
             let mut term = 1.0; // len^j / j!
             let mut inv_fact = 1.0; // 1 / j!
-            let mut next_x = if count > 1 { xs.clone() } else { Vec::new() };
+            if count > 1 {
+                next_x.copy_from_slice(&xs);
+            }
             let x_scale = xs.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-            let scale = coef[0].abs().max(x_scale).max(f64::MIN_POSITIVE);
+            let scale = coef[first].abs().max(x_scale).max(f64::MIN_POSITIVE);
             for j in 1..=MAX_TERMS {
                 term *= len / j as f64;
                 inv_fact /= j as f64;
@@ -125,12 +131,12 @@ impl Model {
                 matvec(&v, &mut w);
                 std::mem::swap(&mut v, &mut w);
             }
-            pieces.push((p as f64 * len, len, coef));
+            pieces.push((p as f64 * len, len, first..coef.len()));
             if count > 1 {
-                xs = next_x;
+                std::mem::swap(&mut xs, &mut next_x);
             }
         }
-        Interval { pieces }
+        Interval { pieces, coef }
     }
 }
 
@@ -150,7 +156,7 @@ impl Interval {
             .partition_point(|(s, _, _)| *s <= tau)
             .saturating_sub(1);
         let (s, _, c) = &self.pieces[i];
-        (c, tau - s)
+        (&self.coef[c.clone()], tau - s)
     }
 
     /// y(t_k + τ).
