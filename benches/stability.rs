@@ -1,5 +1,6 @@
 //! Hurwitz minors + Routh array (`stability::analyze`) of a degree-10 polynomial and of the
-//! plant's closed position loop.
+//! plant's closed position loop; stability margins of the open position loop (counted in
+//! floating point) and of a loop whose count falls back to the exact path.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -49,6 +50,13 @@ fn bench(c: &mut Criterion) {
             .expect("finite coefficients");
     c.bench_function("margins_plant_position_loop", |b| {
         b.iter(|| pumpgrind::freq::margins(black_box(&l)))
+    });
+    // A gain polynomial with a double root (|L| touches 1): the float count cannot decide,
+    // the exact path counts.
+    let tangent =
+        pumpgrind::Tf::from_descending(&[2.0], &[1.0, 1.0, 4.25]).expect("finite coefficients");
+    c.bench_function("margins_tangent_exact_fallback", |b| {
+        b.iter(|| pumpgrind::freq::margins(black_box(&tangent)))
     });
 }
 

@@ -272,13 +272,33 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 ///
 /// Every reported crossover is verified on the exact response: |L(jω)| = 1 resp.
 /// Im L/|L| = 0 with Re L < 0 to [`CROSSING_VERIFY_REL`]. None is missed: the number of
-/// distinct positive roots of the crossing polynomials, counted exactly (Sturm sequences in
-/// integer arithmetic on the coefficients as stored), must equal the number found;
+/// distinct positive roots of the crossing polynomials, counted without error (certified in
+/// interval arithmetic by Descartes' rule of signs with bisection when that decides, else by
+/// Sturm sequences in integer arithmetic on the coefficients as stored), must equal the
+/// number found;
 /// otherwise the search is repeated on a denser grid, and a remaining difference is an
 /// [`Error::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
 /// imaginary axis is a singularity, not a crossing: the phase polynomial's roots there are
 /// not counted.
 pub fn margins(l: &Tf) -> Result<Margins> {
+    margins_counted(l).map(|(m, _)| m)
+}
+
+/// How the crossings found by [`margins`] were counted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Count {
+    /// Certified in floating point (interval arithmetic and Descartes' rule of signs); also a
+    /// zero loop, which has no crossing to count.
+    Float,
+    /// Exactly, Sturm sequences on big integers (the floating-point certification did not
+    /// decide).
+    Exact,
+    /// Not counted: the exact path was over its cost bound.
+    Unverified,
+}
+
+/// [`margins`] and how its crossings were counted.
+pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     let none = Margins {
         gain_margin_db: f64::INFINITY,
         phase_crossover: None,
@@ -287,7 +307,7 @@ pub fn margins(l: &Tf) -> Result<Margins> {
         delay_margin: f64::INFINITY,
     };
     if l.num().is_zero() {
-        return Ok(none);
+        return Ok((none, Count::Float));
     }
     let s = Scaled::new(l);
     let (n, d) = (&s.n, &s.d);
@@ -304,26 +324,47 @@ pub fn margins(l: &Tf) -> Result<Margins> {
         .into_iter()
         .map(to_w)
         .collect();
-    // Exact counts (None: over the cost bound; then the search stands unverified in count,
-    // every reported crossing still verified in value).
-    let exact = crate::poly::exact::crossing_polys(n.coeffs(), d.coeffs());
-    let want = exact.as_ref().map(|c| {
-        use crate::poly::exact::{distinct_positive, distinct_positive_not_in, is_zero};
-        let g = if is_zero(&c.gain) {
-            None
-        } else {
-            Some(distinct_positive(&c.gain))
-        };
-        let p = if is_zero(&c.phase) {
-            None
-        } else {
-            Some(distinct_positive_not_in(&c.phase, &c.singular))
-        };
-        (g, p)
-    });
+    // The counts of distinct positive roots: certified in floating point when that decides
+    // them, else exactly with big integers (None: over the exact cost bound; then the
+    // search stands unverified in count, every reported crossing still verified in value).
+    let fast = crate::poly::exact::float_crossing_counts(n.coeffs(), d.coeffs());
+    let exact = if fast.is_some() {
+        None
+    } else {
+        crate::poly::exact::crossing_polys(n.coeffs(), d.coeffs())
+    };
+    let (want, count) = match (&fast, &exact) {
+        (Some(f), _) => (Some((f.gain, f.phase)), Count::Float),
+        (None, Some(c)) => {
+            use crate::poly::exact::{distinct_positive, distinct_positive_not_in, is_zero};
+            let g = if is_zero(&c.gain) {
+                None
+            } else {
+                Some(distinct_positive(&c.gain))
+            };
+            let p = if is_zero(&c.phase) {
+                None
+            } else {
+                Some(distinct_positive_not_in(&c.phase, &c.singular))
+            };
+            (Some((g, p)), Count::Exact)
+        }
+        (None, None) => (None, Count::Unverified),
+    };
+    // With the counts known, the roots of the crossing polynomials alone are tried first:
+    // when they give every crossing the scan of the response is not needed.
+    let passes: &[usize] = if want.is_some() {
+        &[0, 40, 400, 4000]
+    } else {
+        &[40]
+    };
     let mut result = None;
-    for per_decade in [40, 400, 4000] {
-        let grid = scan_grid(&s, per_decade);
+    for &per_decade in passes {
+        let grid = if per_decade == 0 {
+            Vec::new()
+        } else {
+            scan_grid(&s, per_decade)
+        };
         let gains = crossings(&gf, &gain_cand, &grid);
         let phases = crossings(&pf, &phase_cand, &grid);
         let complete = match want {
@@ -375,9 +416,10 @@ pub fn margins(l: &Tf) -> Result<Margins> {
     // Phase crossovers on the negative real axis. With L real at every ω (phase
     // polynomial identically zero) the locus lies on the real axis and meets −1 exactly at
     // a gain crossover where L < 0: GM = 0 dB there.
-    let real_locus = match &exact {
-        Some(c) => crate::poly::exact::is_zero(&c.phase),
-        None => phase_eq.is_zero(),
+    let real_locus = match (&fast, &exact) {
+        (Some(f), _) => f.phase.is_none(),
+        (None, Some(c)) => crate::poly::exact::is_zero(&c.phase),
+        (None, None) => phase_eq.is_zero(),
     };
     let on_axis: Vec<f64> = if real_locus {
         m.gain_crossover.into_iter().collect()
@@ -394,7 +436,7 @@ pub fn margins(l: &Tf) -> Result<Margins> {
             }
         }
     }
-    Ok(m)
+    Ok((m, count))
 }
 
 /// The frequency response on `points` log-spaced frequencies over [w_min, w_max], plus 41

@@ -224,3 +224,128 @@ proptest! {
         }
     }
 }
+
+/// The counts of the exact path (big-integer Sturm sequences) for N/D (ascending).
+fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
+    use pumpgrind::poly::exact::{
+        crossing_polys, distinct_positive, distinct_positive_not_in, is_zero,
+    };
+    let c = crossing_polys(n, d).expect("within the exact budget");
+    let g = (!is_zero(&c.gain)).then(|| distinct_positive(&c.gain));
+    let p = (!is_zero(&c.phase)).then(|| distinct_positive_not_in(&c.phase, &c.singular));
+    (g, p)
+}
+
+/// The tuner's loops for the D=80/L=100 cylinder (PI and PID, both loops) are counted by
+/// the floating-point certification, not the big-integer path, and its counts are the
+/// exact ones.
+#[test]
+fn fast_count_is_taken_for_the_tuned_d80_l100_loops() {
+    use pumpgrind::control::Form;
+    use pumpgrind::freq::{Count, margins_counted};
+    use pumpgrind::poly::exact::float_crossing_counts;
+    use pumpgrind::tune::{Target, tune};
+    use pumpgrind::{Cylinder, Params, Plant, Variant};
+    let params = Params::defaults().unwrap();
+    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    let plant = Plant::build(&params, c, Variant::Paper).unwrap();
+    for g in [&plant.position.tf, &plant.force.tf] {
+        for form in [Form::Pi, Form::Pid] {
+            let t = tune(g, form, Target::default()).unwrap();
+            let l = t.best.pid.tf().unwrap().series(g);
+            let (m, count) = margins_counted(&l).unwrap();
+            assert_eq!(count, Count::Float, "{form:?} {l:?}");
+            assert_eq!(m, margins(&l).unwrap());
+            assert_verified(&l, &m);
+            let fast = float_crossing_counts(l.num().coeffs(), l.den().coeffs()).unwrap();
+            let exact = exact_counts(l.num().coeffs(), l.den().coeffs());
+            assert_eq!((fast.gain, fast.phase), exact, "{form:?} {l:?}");
+        }
+    }
+}
+
+/// Ill-conditioned counts fall back to the exact path: a gain polynomial with a double
+/// root (|L| touches 1 without crossing: |N|² − |D|² = −(ω² − 3.75)² for
+/// L = 2/(s² + s + 4.25)), and poles on the imaginary axis (|D(jω)|² has a double root
+/// there, which the phase count must exclude).
+#[test]
+fn ill_conditioned_counts_fall_back_to_the_exact_path() {
+    use pumpgrind::freq::{Count, margins_counted};
+    use pumpgrind::poly::exact::float_crossing_counts;
+    let tangent = tf(&[2.0], &[1.0, 1.0, 4.25]);
+    assert_eq!(
+        float_crossing_counts(tangent.num().coeffs(), tangent.den().coeffs()),
+        None
+    );
+    assert_eq!(
+        exact_counts(tangent.num().coeffs(), tangent.den().coeffs()).0,
+        Some(1)
+    );
+    let (m, count) = margins_counted(&tangent).unwrap();
+    assert_eq!(count, Count::Exact);
+    assert!(
+        (m.gain_crossover.unwrap() - 3.75f64.sqrt()).abs() < 1e-6,
+        "{m:?}"
+    );
+    let axis = tf(&[2.134e-3], &[2.850e-7, 0.0, 1.091e-2, 0.0]);
+    assert_eq!(
+        float_crossing_counts(axis.num().coeffs(), axis.den().coeffs()),
+        None
+    );
+    let (m, count) = margins_counted(&axis).unwrap();
+    assert_eq!(count, Count::Exact);
+    assert_eq!(m, margins(&axis).unwrap());
+}
+
+/// On a few thousand random well-conditioned loops (real poles and zeros and damped pairs
+/// over 0.05 … 20 rad/s, an integrator or not, gains over 1e±2) the floating-point counts,
+/// whenever they answer, equal the exact ones, and they answer on nearly all of them.
+#[test]
+fn fast_and_exact_counts_agree_on_well_conditioned_loops() {
+    use proptest::test_runner::{Config, TestRunner};
+    use pumpgrind::poly::exact::float_crossing_counts;
+    use std::cell::Cell;
+    let factor = (0.05..20.0f64, 0.3..1.5f64, any::<bool>()).prop_map(|(w, zeta, pair)| {
+        if pair {
+            // s²/w² + 2ζs/w + 1
+            vec![1.0, 2.0 * zeta / w, 1.0 / (w * w)]
+        } else {
+            vec![1.0, 1.0 / w]
+        }
+    });
+    let strategy = (
+        prop::collection::vec(factor.clone(), 0..3),
+        prop::collection::vec(factor, 1..5),
+        0usize..2,
+        -2.0..2.0f64,
+    );
+    let cases = 3000;
+    let (decided, total) = (Cell::new(0usize), Cell::new(0usize));
+    let mut runner = TestRunner::new(Config::with_cases(cases));
+    runner
+        .run(&strategy, |(zeros, poles, integrators, gain_exp)| {
+            let mut n = Poly::constant(10f64.powf(gain_exp));
+            for z in &zeros {
+                n = &n * &Poly::from_ascending(z.clone()).unwrap();
+            }
+            let mut d = Poly::monomial(1.0, integrators);
+            for p in &poles {
+                d = &d * &Poly::from_ascending(p.clone()).unwrap();
+            }
+            total.set(total.get() + 1);
+            if let Some(fast) = float_crossing_counts(n.coeffs(), d.coeffs()) {
+                decided.set(decided.get() + 1);
+                let exact = exact_counts(n.coeffs(), d.coeffs());
+                prop_assert_eq!((fast.gain, fast.phase), exact, "N {:?} D {:?}", n, d);
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(total.get(), cases as usize);
+    assert!(
+        decided.get() * 100 >= total.get() * 95,
+        "decided {} of {}",
+        decided.get(),
+        total.get()
+    );
+}

@@ -546,3 +546,300 @@ pub fn distinct_positive_not_in(p: &IPoly, q: &IPoly) -> usize {
 pub fn is_zero(p: &IPoly) -> bool {
     p.is_zero()
 }
+
+// ---------------------------------------------------------------------------------------
+// Certified floating-point counts: the fast path in front of the integer Sturm sequences.
+//
+// The crossing polynomials are formed in interval arithmetic (every operation rounded
+// outwards by one ulp each way, an exact zero kept exact), so each interval holds the exact
+// coefficient of the polynomial `crossing_polys` would form, up to the same positive power
+// of two. Their positive roots are then isolated by Descartes' rule of signs with bisection
+// (Vincent–Collins–Akritas): a sub-interval is decided only when every coefficient of its
+// transformed polynomial has a certain sign and the sign variations are 0 (no root) or 1
+// (exactly one, simple); a split point is used only where the sign of the polynomial is
+// certain. A multiple root, a root too close to a split point or coefficients lost to
+// rounding leave the count undecided (`None`), and the caller falls back to the exact path.
+// ---------------------------------------------------------------------------------------
+
+/// A closed interval [lo, hi] holding an exact real value; [−∞, ∞] when nothing is known.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Iv {
+    lo: f64,
+    hi: f64,
+}
+
+impl Iv {
+    const ZERO: Iv = Iv { lo: 0.0, hi: 0.0 };
+
+    fn point(x: f64) -> Iv {
+        if x.is_finite() {
+            Iv { lo: x, hi: x }
+        } else {
+            Iv::unknown()
+        }
+    }
+
+    fn unknown() -> Iv {
+        Iv {
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+        }
+    }
+
+    /// [lo, hi] computed in round-to-nearest, widened by one ulp each way (the rounding
+    /// error of one operation is at most half an ulp).
+    fn widened(lo: f64, hi: f64) -> Iv {
+        if lo.is_finite() && hi.is_finite() {
+            Iv {
+                lo: lo.next_down(),
+                hi: hi.next_up(),
+            }
+        } else {
+            Iv::unknown()
+        }
+    }
+
+    fn is_exact_zero(self) -> bool {
+        self.lo == 0.0 && self.hi == 0.0
+    }
+
+    fn add(self, o: Iv) -> Iv {
+        if o.is_exact_zero() {
+            self
+        } else if self.is_exact_zero() {
+            o
+        } else {
+            Iv::widened(self.lo + o.lo, self.hi + o.hi)
+        }
+    }
+
+    fn neg(self) -> Iv {
+        Iv {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+
+    fn mul(self, o: Iv) -> Iv {
+        if self.is_exact_zero() || o.is_exact_zero() {
+            return Iv::ZERO;
+        }
+        let c = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
+        if c.iter().any(|x| x.is_nan()) {
+            return Iv::unknown();
+        }
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Iv::widened(lo, hi)
+    }
+
+    /// The certain sign, `None` when the interval holds values of both signs.
+    fn sign(self) -> Option<i8> {
+        if self.lo > 0.0 {
+            Some(1)
+        } else if self.hi < 0.0 {
+            Some(-1)
+        } else if self.is_exact_zero() {
+            Some(0)
+        } else {
+            None
+        }
+    }
+}
+
+fn iv_mul(a: &[Iv], b: &[Iv]) -> Vec<Iv> {
+    if a.is_empty() || b.is_empty() {
+        return Vec::new();
+    }
+    let mut r = vec![Iv::ZERO; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            r[i + j] = r[i + j].add(x.mul(*y));
+        }
+    }
+    r
+}
+
+fn iv_mirror(p: &[Iv]) -> Vec<Iv> {
+    p.iter()
+        .enumerate()
+        .map(|(k, c)| if k % 2 == 1 { c.neg() } else { *c })
+        .collect()
+}
+
+/// p(s)·p(−s) on s = jω as a polynomial in x = ω², in intervals.
+fn iv_abs2(p: &[Iv]) -> Vec<Iv> {
+    iv_mul(p, &iv_mirror(p))
+        .into_iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(m, c)| if m % 2 == 1 { c.neg() } else { c })
+        .collect()
+}
+
+/// The coefficients of p(1 + x) (in place, Horner-like Taylor shift).
+fn iv_taylor_shift1(a: &mut [Iv]) {
+    let n = a.len();
+    for i in 0..n.saturating_sub(1) {
+        for j in (i..n - 1).rev() {
+            a[j] = a[j].add(a[j + 1]);
+        }
+    }
+}
+
+/// Multiplied by the power of two that brings the largest magnitude near 1 (exact, up to
+/// the outward rounding of `mul`), so that repeated halving neither underflows nor overflows.
+fn iv_normalise(a: &mut [Iv]) {
+    let big = a
+        .iter()
+        .fold(0.0_f64, |m, c| m.max(c.lo.abs()).max(c.hi.abs()));
+    if !(big.is_finite() && big > 0.0) {
+        return;
+    }
+    let e = -crate::poly::frexp(big).1;
+    if e == 0 {
+        return;
+    }
+    let f = Iv::point(crate::poly::ldexp(1.0, e.clamp(-1000, 1000)));
+    for c in a.iter_mut() {
+        *c = c.mul(f);
+    }
+}
+
+/// Sign variations of a sequence of interval coefficients; `None` if a sign is uncertain.
+fn iv_variations(a: &[Iv]) -> Option<i64> {
+    let mut signs = Vec::with_capacity(a.len());
+    for c in a {
+        signs.push(c.sign()?);
+    }
+    Some(variations(signs.into_iter()))
+}
+
+/// The Descartes bisection's limits: nodes per polynomial and bisection depth. Well-separated
+/// roots of a well-conditioned polynomial are isolated in a few dozen nodes.
+const VCA_NODES: usize = 2000;
+const VCA_DEPTH: u32 = 80;
+
+/// Distinct roots in (0, 1) of q (q(0) and q(1) of certain, non-zero sign); `None` when not
+/// certified within the budget.
+fn vca01(q: &[Iv], depth: u32, nodes: &mut usize) -> Option<usize> {
+    *nodes += 1;
+    if *nodes > VCA_NODES || depth > VCA_DEPTH {
+        return None;
+    }
+    // Descartes' test: (1 + x)^n q(1/(1 + x)) maps (0, 1) onto (0, ∞).
+    let mut t: Vec<Iv> = q.iter().rev().copied().collect();
+    iv_taylor_shift1(&mut t);
+    match iv_variations(&t) {
+        Some(0) => return Some(0),
+        Some(1) => return Some(1),
+        _ => {}
+    }
+    // Halves: q(x/2) on (0, 1) and q((1 + x)/2) on (0, 1).
+    let mut left: Vec<Iv> = q
+        .iter()
+        .enumerate()
+        .map(|(k, c)| c.mul(Iv::point(crate::poly::ldexp(1.0, -(k as i64)))))
+        .collect();
+    iv_normalise(&mut left);
+    let mut right = left.clone();
+    iv_taylor_shift1(&mut right);
+    // The midpoint q(1/2) is right's constant coefficient.
+    let mid = right.first().copied().unwrap_or(Iv::ZERO).sign()?;
+    if mid == 0 {
+        // A root at the midpoint; it may be the only root a Descartes test could not
+        // separate from its neighbours only exactly, so leave it to the exact path.
+        return None;
+    }
+    let a = vca01(&left, depth + 1, nodes)?;
+    let b = vca01(&right, depth + 1, nodes)?;
+    Some(a + b)
+}
+
+/// Distinct roots in (0, ∞) of the interval polynomial `p` (ascending), certified, or `None`.
+/// `Some(None)`: p is exactly the zero polynomial.
+fn certified_distinct_positive(p: &[Iv]) -> Option<Option<usize>> {
+    let mut p: Vec<Iv> = p.to_vec();
+    while p.last().is_some_and(|c| c.is_exact_zero()) {
+        p.pop();
+    }
+    if p.is_empty() {
+        return Some(None);
+    }
+    // Roots at x = 0 are not positive.
+    let z = p.iter().take_while(|c| c.is_exact_zero()).count();
+    let mut p = p.split_off(z);
+    if p.len() == 1 {
+        return p[0].sign().map(|_| Some(0));
+    }
+    iv_normalise(&mut p);
+    if p[0].sign()? == 0 || p.last().copied()?.sign()? == 0 {
+        return None;
+    }
+    // (0, ∞) = (0, 1) ∪ {1} ∪ (1, ∞); x ↦ 1/x maps (1, ∞) onto (0, 1).
+    let at_one = p.iter().fold(Iv::ZERO, |s, c| s.add(*c)).sign()?;
+    if at_one == 0 {
+        return None;
+    }
+    let mut nodes = 0;
+    let low = vca01(&p, 0, &mut nodes)?;
+    let rev: Vec<Iv> = p.iter().rev().copied().collect();
+    let high = vca01(&rev, 0, &mut nodes)?;
+    Some(Some(low + high))
+}
+
+/// Crossing counts certified in floating point (see [`float_crossing_counts`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FloatCounts {
+    /// Distinct positive roots of the gain polynomial; `None` when it is identically zero.
+    pub gain: Option<usize>,
+    /// Distinct positive roots of the phase polynomial that are not roots of the singular
+    /// one; `None` when the phase polynomial is identically zero.
+    pub phase: Option<usize>,
+}
+
+/// The counts [`distinct_positive`] (gain) and [`distinct_positive_not_in`] (phase, singular)
+/// give on [`crossing_polys`] of N/D, certified in interval arithmetic without big integers;
+/// `None` when the floating-point certification does not decide them (a multiple or nearly
+/// multiple root, a pole or zero on the imaginary axis, coefficients lost to rounding), and
+/// the exact path must be taken. Whenever it answers, it agrees with the exact counts.
+pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<FloatCounts> {
+    if n.iter().chain(d).any(|c| !c.is_finite()) {
+        return None;
+    }
+    let ni: Vec<Iv> = n.iter().map(|&c| Iv::point(c)).collect();
+    let di: Vec<Iv> = d.iter().map(|&c| Iv::point(c)).collect();
+    let (an, ad) = (iv_abs2(&ni), iv_abs2(&di));
+    let len = an.len().max(ad.len());
+    let gain: Vec<Iv> = (0..len)
+        .map(|k| {
+            let x = an.get(k).copied().unwrap_or(Iv::ZERO);
+            let y = ad.get(k).copied().unwrap_or(Iv::ZERO);
+            x.add(y.neg())
+        })
+        .collect();
+    let phase: Vec<Iv> = iv_mul(&ni, &iv_mirror(&di))
+        .into_iter()
+        .enumerate()
+        .skip(1)
+        .step_by(2)
+        .map(|(k, v)| if (k / 2) % 2 == 1 { v.neg() } else { v })
+        .collect();
+    let gain = certified_distinct_positive(&gain)?;
+    let phase = certified_distinct_positive(&phase)?;
+    if phase.is_some_and(|p| p > 0) {
+        // The singular roots (axis poles and zeros) would have to be excluded: certify
+        // there are none, i.e. neither |N|² nor |D|² has a positive root.
+        for a in [&an, &ad] {
+            if certified_distinct_positive(a)? != Some(0) {
+                return None;
+            }
+        }
+    }
+    Some(FloatCounts { gain, phase })
+}
