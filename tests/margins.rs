@@ -111,14 +111,23 @@ fn degree_60_loop_reports_true_crossings() {
     assert_verified(&l, &m);
 }
 
+/// The reference search's grid: 400 points a decade over [1e-10, 1e26] rad/s. The random loops
+/// below (gain 1e±4, corners in 1e-4 … 1e4, at most two zeros, relative degree ≥ 1) cross
+/// |L| = 1 below that top: the worst is 1e4·(ω/1e-4)²·(1e4/ω)³ = 1e24/ω, which is 1 at
+/// 1e24 rad/s. (A [1e-7, 1e7] grid missed a real crossing at 2.6e7 rad/s, whose PM of 0.01°
+/// the tool reports correctly; see margins.proptest-regressions.)
+fn dense_grid() -> Vec<f64> {
+    let n = 400 * 36;
+    (0..=n)
+        .map(|i| 10f64.powf(-10.0 + 36.0 * i as f64 / n as f64))
+        .collect()
+}
+
 /// Independent reference: crossings of |L| = 1 found on a dense log grid (400 points per
 /// decade over 1e-7 … 1e7) of the unscaled response, refined by bisection.
 fn dense_gain_crossings(l: &Tf) -> Vec<f64> {
     let f = |w: f64| at(l, w).norm().ln();
-    let n = 400 * 14;
-    let ws: Vec<f64> = (0..=n)
-        .map(|i| 10f64.powf(-7.0 + 14.0 * i as f64 / n as f64))
-        .collect();
+    let ws = dense_grid();
     let mut out = Vec::new();
     for p in ws.windows(2) {
         let (mut a, mut b) = (p[0], p[1]);
@@ -142,10 +151,7 @@ fn dense_gain_crossings(l: &Tf) -> Vec<f64> {
 /// The same for the phase crossings: sign changes of Im L with Re L < 0; their GM in dB.
 fn dense_gain_margins(l: &Tf) -> Vec<f64> {
     let f = |w: f64| at(l, w).im;
-    let n = 400 * 14;
-    let ws: Vec<f64> = (0..=n)
-        .map(|i| 10f64.powf(-7.0 + 14.0 * i as f64 / n as f64))
-        .collect();
+    let ws = dense_grid();
     let mut out = Vec::new();
     for p in ws.windows(2) {
         let (mut a, mut b) = (p[0], p[1]);
