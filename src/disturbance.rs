@@ -125,7 +125,7 @@ impl Scenario {
             });
         }
         // The pulse train must be simulable: bounded in count, each pulse resolvable.
-        self.pulses().breakpoints(self.t_final).map(|_| ())
+        self.pulses().pulse_count(self.t_final).map(|_| ())
     }
 
     fn pulses(&self) -> Signal {

@@ -36,17 +36,14 @@ pub fn max_rod_mm(bore_mm: f64) -> f64 {
 /// Check one cylinder dimension against its accepted range; `name` is the user's word for it
 /// (a params-file key or a flag).
 pub fn check_dimension(name: &str, x: f64, (lo, hi): (f64, f64)) -> Result<()> {
-    if x.is_finite() && x >= lo && x <= hi {
+    let range = params::Accepted::Closed(lo, hi);
+    if range.check(x) {
         Ok(())
     } else {
         Err(Error::InvalidParameter {
             name: name.into(),
             value: crate::error::number(x),
-            accepted: format!(
-                "out of range: must be in [{}, {}] mm",
-                crate::error::number(lo),
-                crate::error::number(hi)
-            ),
+            accepted: format!("out of range: {}", range.describe_in("mm")),
         })
     }
 }

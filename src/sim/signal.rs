@@ -172,11 +172,53 @@ impl Signal {
         }
     }
 
+    /// The number of pulse periods that start in [0, t_end] (0 for any other signal), after
+    /// checking that the train can be simulated: at most [`MAX_PULSES`] periods in the window,
+    /// each pulse longer than the rounding of its start time. Each edge costs a split
+    /// simulation step, so the cost would grow without bound, and a silently truncated train
+    /// would be a wrong answer. Allocates nothing, so a caller can check a scenario up front.
+    pub fn pulse_count(&self, t_end: f64) -> Result<u64> {
+        let Signal::Pulse {
+            period,
+            width,
+            delay,
+            ..
+        } = self
+        else {
+            return Ok(0);
+        };
+        if *delay > t_end {
+            return Ok(0);
+        }
+        let count = ((t_end - delay) / period).floor() + 1.0;
+        if count.is_nan() || count > MAX_PULSES {
+            return Err(Error::InvalidParameter {
+                name: "period".into(),
+                value: format!("{} s", crate::error::number(*period)),
+                accepted: format!(
+                    "at most {} pulses between the delay and the end of the simulation: period >= {} s",
+                    crate::error::number(MAX_PULSES),
+                    crate::error::number((t_end - delay) / (MAX_PULSES - 1.0))
+                ),
+            });
+        }
+        let last = delay + (count - 1.0) * period;
+        if last.is_nan() || last + width * period <= last {
+            return Err(Error::InvalidParameter {
+                name: "width".into(),
+                value: format!("{} s", crate::error::number(width * period)),
+                accepted: format!(
+                    "a pulse must be longer than the rounding of its start time ({} s)",
+                    crate::error::number(last)
+                ),
+            });
+        }
+        Ok(count as u64)
+    }
+
     /// The times in [0, t_end] where the driving value jumps (grid-aligned `Samples` jumps
-    /// are not listed: they fall on grid points). A pulse train with more than
-    /// [`MAX_PULSES`] periods in the window, or pulses too short to be told apart from their
-    /// start in floating point, is refused: each edge costs a split simulation step, so the
-    /// cost would grow without bound, and a silently truncated train would be a wrong answer.
+    /// are not listed: they fall on grid points). A pulse train is refused as
+    /// [`Signal::pulse_count`] says.
     pub fn breakpoints(&self, t_end: f64) -> Result<Vec<f64>> {
         match self {
             Signal::Zero | Signal::Samples(_) => Ok(Vec::new()),
@@ -191,34 +233,9 @@ impl Signal {
                 delay,
                 ..
             } => {
-                if *delay > t_end {
-                    return Ok(Vec::new());
-                }
-                let count = ((t_end - delay) / period).floor() + 1.0;
-                if count.is_nan() || count > MAX_PULSES {
-                    return Err(Error::InvalidParameter {
-                        name: "period".into(),
-                        value: format!("{} s", crate::error::number(*period)),
-                        accepted: format!(
-                            "at most {} pulses between the delay and the end of the simulation: period >= {} s",
-                            crate::error::number(MAX_PULSES),
-                            crate::error::number((t_end - delay) / (MAX_PULSES - 1.0))
-                        ),
-                    });
-                }
-                let last = delay + (count - 1.0) * period;
-                if last.is_nan() || last + width * period <= last {
-                    return Err(Error::InvalidParameter {
-                        name: "width".into(),
-                        value: format!("{} s", crate::error::number(width * period)),
-                        accepted: format!(
-                            "a pulse must be longer than the rounding of its start time ({} s)",
-                            crate::error::number(last)
-                        ),
-                    });
-                }
+                let count = self.pulse_count(t_end)?;
                 let mut out = Vec::with_capacity(2 * count as usize);
-                for k in 0..count as u64 {
+                for k in 0..count {
                     let start = delay + k as f64 * period;
                     if start > t_end {
                         break;
@@ -260,6 +277,10 @@ mod tests {
             vec![1.0, 1.5, 3.0, 3.5, 5.0]
         );
         assert!(pulse(2.0, 0.25, 7.0).breakpoints(6.0).unwrap().is_empty());
+        // The count behind them: starts 1, 3, 5 in [0, 6]; none after a late delay.
+        assert_eq!(pulse(2.0, 0.25, 1.0).pulse_count(6.0).unwrap(), 3);
+        assert_eq!(pulse(2.0, 0.25, 7.0).pulse_count(6.0).unwrap(), 0);
+        assert_eq!(Signal::step(1.0).pulse_count(6.0).unwrap(), 0);
     }
 
     #[test]
