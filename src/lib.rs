@@ -7,18 +7,14 @@
 //! force setpoint (Eq. 1). Units are SI inside; conventions are in `docs/conventions.md`.
 #![deny(missing_docs)]
 
-pub mod control;
 pub mod disturbance;
-pub mod error;
-pub mod freq;
 pub mod grinding;
 pub mod paper;
 pub mod pneumatic;
-pub mod poly;
-pub mod sim;
-pub mod stability;
-pub mod tf;
-pub mod tune;
+
+// The generic control core, re-exported under its own module names so `pumpgrind::tf`,
+// `pumpgrind::sim`, ... name the same items as `ctrlkit::tf`, `ctrlkit::sim`, ...
+pub use ctrlkit::{C64, control, error, freq, poly, sim, stability, tf, tune};
 
 pub use error::{Error, Result};
 pub use pneumatic::Cylinder;
@@ -26,6 +22,3 @@ pub use pneumatic::params::{ParamSet, Params};
 pub use pneumatic::plant::{Plant, Variant};
 pub use poly::Poly;
 pub use tf::Tf;
-
-/// Complex number type of roots and frequency responses.
-pub type C64 = nalgebra::Complex<f64>;

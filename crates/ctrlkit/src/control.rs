@@ -39,8 +39,8 @@ impl Form {
     }
 }
 
-/// Gains of a parallel PID, in the plant's SI units (the controller output is the valve
-/// voltage in V; its input the position error in m or the force error in N).
+/// Gains of a parallel PID, in the plant's units (the controller's input is the error of the
+/// controlled signal, its output the plant's input).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
     /// Proportional gain Kp.

@@ -1,9 +1,9 @@
-//! Stability (Section 5, Eq. 28–42): Hurwitz matrix and minors, the Routh array with its
+//! Stability: Hurwitz matrix and minors, the Routh array with its
 //! special cases, critical gains and minimum damping, and steady-state errors by the
 //! final-value theorem.
 //!
-//! This plant's coefficients are tiny (a3 ≈ 3e-7) and raw determinants of its Hurwitz matrix
-//! underflow into meaninglessness, so every test runs on a *normalised* polynomial: divided by
+//! Physical plants often have tiny coefficients (a cubic with a3 ≈ 3e-7, say), and raw
+//! determinants of their Hurwitz matrices underflow into meaninglessness, so every test runs on a *normalised* polynomial: divided by
 //! its leading coefficient and frequency-scaled s = α·z with α a power of two (exact in
 //! binary), chosen so the coefficients are O(1). Neither step moves a root across the
 //! imaginary axis, so the verdict is that of the original polynomial.
@@ -84,7 +84,7 @@ pub fn normalize(p: &Poly) -> Result<Normalization> {
     })
 }
 
-/// The Hurwitz matrix of Eq. 29 for a polynomial of degree n: H_ij = a_{n−2j+i} (1-based,
+/// The Hurwitz matrix for a polynomial of degree n: H_ij = a_{n−2j+i} (1-based,
 /// a_k the coefficient of s^k, zero outside 0..=n). Rows are returned top to bottom.
 pub fn hurwitz_matrix(p: &Poly) -> Vec<Vec<f64>> {
     let n = p.degree().unwrap_or(0);
@@ -516,9 +516,9 @@ pub struct Stability {
     pub characteristic: Poly,
     /// How it was normalised; the matrix, minors and array are of `normalization.poly`.
     pub normalization: Normalization,
-    /// Hurwitz matrix of the normalised polynomial (Eq. 29).
+    /// Hurwitz matrix of the normalised polynomial.
     pub hurwitz_matrix: Vec<Vec<f64>>,
-    /// Leading principal minors Δ1..Δn (Eq. 30), as f64 (±inf or 0 beyond the f64 range:
+    /// Leading principal minors Δ1..Δn, as f64 (±inf or 0 beyond the f64 range:
     /// see `minors_split`).
     pub minors: Vec<f64>,
     /// The same minors as m·2^e, exact in range at any degree.
@@ -780,7 +780,7 @@ fn crossing(g: &Tf, k: f64) -> Result<Option<f64>> {
         .map(|z: &C64| z.im.abs()))
 }
 
-/// Static error constants of the open loop L = G·H (Eq. 31–42 generalised).
+/// Static error constants of the open loop L = G·H.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ErrorConstants {
     /// System type: the number of poles of L at the origin.
@@ -823,8 +823,8 @@ fn limit(dc: DcGain) -> f64 {
     }
 }
 
-/// Steady-state error of the loop of Fig. 11: e_ss = lim s·U(s)/(H(s)·(1 + G(s)·H(s)))
-/// (Eq. 40–41 with the factor s of the final-value theorem, erratum 10), for U = A/s^(k+1).
+/// Steady-state error of the loop with G forward and H in the feedback path: e_ss = lim s·U(s)/(H(s)·(1 + G(s)·H(s)))
+/// (the final-value theorem, with its factor s), for U = A/s^(k+1).
 /// Only when the closed loop is stable; otherwise the theorem does not apply.
 pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
     let l = g.series(h);
@@ -861,7 +861,7 @@ pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
             parabola: None,
         });
     }
-    // Ge = 1/(H·(1 + G·H)) (Eq. 39).
+    // Ge = 1/(H·(1 + G·H)).
     let ge = h.series(&Tf::gain(1.0).parallel(&l)).inverse()?;
     let mut e = [0.0; 3];
     let mut shaped = ge;

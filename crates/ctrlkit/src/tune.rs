@@ -1,4 +1,4 @@
-//! PID tuning to a settling-time target (Section 6, Table 3) under overshoot and robustness
+//! PID tuning to a settling-time target under overshoot and robustness
 //! limits.
 //!
 //! The method: the controller's shape is fixed by two ratios — the integral corner
@@ -461,7 +461,7 @@ impl<'a> Evaluator<'a> {
         })
     }
 
-    /// The peak |u| (valve voltage) of the closed loop's unit step, on the evaluation grid.
+    /// The peak |u| (the plant's input) of the closed loop's unit step, on the evaluation grid.
     pub fn peak_control(&self, pid: &Pid, amplitude: f64) -> Result<f64> {
         let cl = self.closed_loop(pid)?;
         let modes = Modes::of(&cl.poles()?);
@@ -1092,7 +1092,7 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
     })
 }
 
-/// Why a target cannot be met, per cylinder: what the returned (closest) design misses and
+/// Why a target cannot be met for one plant: what the returned (closest) design misses and
 /// which limit stops a design of the form from getting closer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Infeasibility {
@@ -1197,7 +1197,7 @@ const SCAN_RANGE: f64 = 1e12;
 
 /// Tune a controller of `form` for `plant` to `target`.
 ///
-/// A plant of negative gain (a reversed valve) is tuned with negative gains. When no design
+/// A plant of negative gain (a reversed actuator) is tuned with negative gains. When no design
 /// meets the target, the closest design of the form is returned: the one settling nearest the
 /// target with every other limit met (found by scanning the settling time), with the limit
 /// that stops it ([`Infeasibility`]).

@@ -871,7 +871,7 @@ mod tests {
     }
 
     #[test]
-    fn roots_pneumatic_plant() {
+    fn roots_of_a_lightly_damped_type1_cubic() {
         // 2.8498e-7 s^3 + 1.1399e-6 s^2 + 1.0910e-2 s
         let q = p(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 0.0]);
         let r = q.roots().unwrap();

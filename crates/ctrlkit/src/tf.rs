@@ -578,7 +578,7 @@ mod tests {
     const B0: f64 = 2.1341e-3;
 
     /// `b0 (M s^2 + f s + Kp) / (s V1V2 (M s^2 + f s + Kp))`.
-    fn pneumatic() -> Tf {
+    fn type1_third_order() -> Tf {
         let q = Poly::from_descending(&[M, F, KP]).unwrap();
         Tf::new(q.scale(B0), &Poly::monomial(V1V2, 1) * &q).unwrap()
     }
@@ -741,8 +741,8 @@ mod tests {
     }
 
     #[test]
-    fn minreal_pneumatic() {
-        let m = pneumatic().minreal(MINREAL_REL_TOL).unwrap();
+    fn minreal_cancels_a_common_quadratic() {
+        let m = type1_third_order().minreal(MINREAL_REL_TOL).unwrap();
         assert_eq!(m.cancelled.len(), 2);
         let want = C64::new(-F / (2.0 * M), (KP / M - (F / (2.0 * M)).powi(2)).sqrt());
         assert!((m.cancelled[1] - want).norm() <= 1e-12 * want.norm());
@@ -764,7 +764,7 @@ mod tests {
 
     #[test]
     fn normalized_forms() {
-        let g = pneumatic();
+        let g = type1_third_order();
         let nf = g.normalized().unwrap();
         assert_eq!(nf.integrators, 1);
         assert_relative_eq!(nf.gain, B0 / V1V2, max_relative = 1e-14);
