@@ -9,6 +9,7 @@
 
 pub mod disturbance;
 pub mod grinding;
+pub mod num;
 pub mod paper;
 pub mod pneumatic;
 
