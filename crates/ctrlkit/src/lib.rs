@@ -1,4 +1,4 @@
-//! ctrlkit: the generic linear-control core under pumpgrind.
+//! ctrlkit: a generic linear-control core.
 //!
 //! Polynomials ([`poly`], with exact root counting in [`poly::exact`]), transfer functions
 //! ([`tf`]), state space, simulation and exact step metrics ([`sim`]), Hurwitz/Routh

@@ -216,7 +216,7 @@ fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
 pub enum DisturbanceAt {
     /// Added to the controller output, at the plant input.
     Input,
-    /// Added to the plant output (e.g. a force pulse on the measured force, Fig. 19).
+    /// Added to the plant output (e.g. a load pulse on the measured output).
     #[default]
     Output,
 }
