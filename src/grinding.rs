@@ -1,31 +1,58 @@
 //! The grinding-force setpoint (Eq. 1): the empirical tangential force of internal grinding and
 //! the normal force the cylinder must hold, F_n = ratio·F_t.
 
+use serde::Serialize;
+
 use crate::error::{Error, Result};
+use crate::num::Num;
 
 /// The paper's range of the grinding ratio F_n/F_t (§2).
 pub const RATIO_RANGE: (f64, f64) = (1.5, 3.0);
 
 /// Grinding conditions of Eq. 1, in the units the empirical formula is written in.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Conditions {
     /// Grinding (radial) depth f_r, mm.
+    #[serde(serialize_with = "crate::num::f64")]
     pub depth_mm: f64,
     /// Axial feed speed f_av, m/min.
+    #[serde(serialize_with = "crate::num::f64")]
     pub feed_m_min: f64,
     /// Linear speed of workpiece rotation v_w, m/min.
+    #[serde(serialize_with = "crate::num::f64")]
     pub speed_m_min: f64,
 }
 
-/// The force setpoint: F_t and F_n for one ratio or for the paper's ratio range.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The force setpoint: F_t and F_n for one ratio or for the paper's ratio range. Serialised
+/// as in `force --json` (docs/json.md), each (lo, hi) pair as `{"min", "max"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Setpoint {
     /// Tangential grinding force F_t, N (Eq. 1).
+    #[serde(serialize_with = "crate::num::f64")]
     pub tangential_n: f64,
     /// The grinding ratio(s) used: (lo, hi), equal when one ratio was given.
+    #[serde(serialize_with = "min_max")]
     pub ratio: (f64, f64),
     /// Normal grinding force F_n = ratio·F_t, N, for (lo, hi).
+    #[serde(serialize_with = "min_max")]
     pub normal_n: (f64, f64),
+}
+
+/// A (lo, hi) pair as `{"min": lo, "max": hi}`.
+fn min_max<S: serde::Serializer>(
+    &(lo, hi): &(f64, f64),
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct MinMax {
+        min: Num,
+        max: Num,
+    }
+    MinMax {
+        min: Num(lo),
+        max: Num(hi),
+    }
+    .serialize(s)
 }
 
 /// Accepted grinding depth f_r, mm: from polishing passes to heavy roughing.

@@ -5,8 +5,8 @@
 //! error, so a result that holds one cannot be serialised and nothing half-valid is printed.
 //! Use with `#[serde(serialize_with = "crate::num::f64")]` (or `opt_f64`, `vec_f64`).
 
-use serde::Serializer;
 use serde::ser::{Error as _, SerializeSeq};
+use serde::{Serialize as _, Serializer};
 
 /// Serialise one number by the rule above.
 pub fn f64<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
@@ -48,6 +48,53 @@ impl serde::Serialize for Num {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         f64(&self.0, s)
     }
+}
+
+/// A complex number as `{"re", "im"}`, each part by the rule above.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Complex {
+    /// Real part.
+    #[serde(serialize_with = "f64")]
+    pub re: f64,
+    /// Imaginary part.
+    #[serde(serialize_with = "f64")]
+    pub im: f64,
+}
+
+/// A list of complex numbers, each as [`Complex`] writes it.
+pub fn complexes<S: Serializer>(zs: &[crate::C64], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(zs.iter().map(|z| Complex { re: z.re, im: z.im }))
+}
+
+/// A polynomial as its coefficients in descending powers, each by the rule above.
+pub fn poly<S: Serializer>(p: &crate::Poly, s: S) -> Result<S::Ok, S::Error> {
+    vec_f64(&p.descending(), s)
+}
+
+/// The DC gain of a transfer function (docs/json.md): `{"kind": "finite", "value"}`,
+/// `{"kind": "integrating", "order", "gain"}` (gain = lim s^order·G(s)), or
+/// `{"kind": "differentiating", "order", "value": 0}`.
+pub fn dc_gain<S: Serializer>(g: &crate::tf::DcGain, s: S) -> Result<S::Ok, S::Error> {
+    use crate::tf::DcGain;
+    #[derive(serde::Serialize)]
+    #[serde(tag = "kind", rename_all = "lowercase")]
+    enum Shown {
+        Finite { value: Num },
+        Integrating { order: usize, gain: Num },
+        Differentiating { order: usize, value: Num },
+    }
+    match *g {
+        DcGain::Finite(v) => Shown::Finite { value: Num(v) },
+        DcGain::Integrating { order, gain } => Shown::Integrating {
+            order,
+            gain: Num(gain),
+        },
+        DcGain::Differentiating { order } => Shown::Differentiating {
+            order,
+            value: Num(0.0),
+        },
+    }
+    .serialize(s)
 }
 
 #[cfg(test)]

@@ -2,8 +2,9 @@
 
 use std::fmt::Write as _;
 
+use pumpgrind::grinding::Setpoint;
 use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
-use serde_json::json;
+use serde::Serialize;
 
 use super::cli::ForceArgs;
 use super::fmt::num;
@@ -20,16 +21,10 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
     };
     let s = setpoint(&c, a.ratio)?;
     if a.common.json {
-        return json::to_string(&json!({
-            "conditions": {
-                "depth_mm": json::num(c.depth_mm),
-                "feed_m_min": json::num(c.feed_m_min),
-                "speed_m_min": json::num(c.speed_m_min),
-            },
-            "tangential_n": json::num(s.tangential_n),
-            "ratio": {"min": json::num(s.ratio.0), "max": json::num(s.ratio.1)},
-            "normal_n": {"min": json::num(s.normal_n.0), "max": json::num(s.normal_n.1)},
-        }));
+        return json::typed(&Shown {
+            conditions: &c,
+            setpoint: &s,
+        });
     }
     let mut out = String::new();
     writeln!(
@@ -59,4 +54,12 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
         )?;
     }
     Ok(out)
+}
+
+/// `force --json`: the conditions, then the setpoint's fields (docs/json.md).
+#[derive(Serialize)]
+struct Shown<'a> {
+    conditions: &'a Conditions,
+    #[serde(flatten)]
+    setpoint: &'a Setpoint,
 }

@@ -2,9 +2,8 @@
 
 use std::fmt::Write as _;
 
-use serde_json::json;
-
-use pumpgrind::pneumatic::valve::linearize;
+use pumpgrind::pneumatic::valve::{Regime, linearize};
+use serde::Serialize;
 
 use super::cli::LinearizeArgs;
 use super::fmt::{num, sci};
@@ -14,32 +13,32 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     let (_, p) = params_file::load(a.common.params.as_deref())?;
     let l = linearize(&p);
     if a.common.json {
-        return json::to_string(&json!({
-            "critical_ratio": json::num(l.critical_ratio),
-            "balance": {
-                "supply_pressure_mpa": json::num(p.ps / 1e6),
-                "rodless_pressure_mpa": json::num(p.p10 / 1e6),
-                "rod_pressure_mpa": json::num(p.p20 / 1e6),
-                "atmospheric_pressure_mpa": json::num(p.pa / 1e6),
+        return json::typed(&Shown {
+            critical_ratio: l.critical_ratio,
+            balance: Balance {
+                supply_pressure_mpa: p.ps / 1e6,
+                rodless_pressure_mpa: p.p10 / 1e6,
+                rod_pressure_mpa: p.p20 / 1e6,
+                atmospheric_pressure_mpa: p.pa / 1e6,
             },
-            "supply_edge": {
-                "ratio": json::num(l.ratio_supply),
-                "phi": json::num(l.phi_supply),
-                "regime": l.regime_supply.name(),
-                "k1": json::num(l.k1),
-                "k2": json::num(l.k2),
-                "flow_at_voltage_limit_kg_s": json::num(l.q1_at_limit),
+            supply_edge: SupplyEdge {
+                ratio: l.ratio_supply,
+                phi: l.phi_supply,
+                regime: l.regime_supply,
+                k1: l.k1,
+                k2: l.k2,
+                flow_at_voltage_limit_kg_s: l.q1_at_limit,
             },
-            "exhaust_edge": {
-                "ratio": json::num(l.ratio_exhaust),
-                "phi": json::num(l.phi_exhaust),
-                "regime": l.regime_exhaust.name(),
-                "k3": json::num(l.k3),
-                "k4": json::num(l.k4),
-                "flow_at_voltage_limit_kg_s": json::num(l.q2_at_limit),
+            exhaust_edge: ExhaustEdge {
+                ratio: l.ratio_exhaust,
+                phi: l.phi_exhaust,
+                regime: l.regime_exhaust,
+                k3: l.k3,
+                k4: l.k4,
+                flow_at_voltage_limit_kg_s: l.q2_at_limit,
             },
-            "voltage_limit_v": json::num(p.voltage_limit),
-        }));
+            voltage_limit_v: p.voltage_limit,
+        });
     }
     let mut o = String::new();
     writeln!(o, "Valve linearisation at the balance point (Eq. 12–18)")?;
@@ -112,4 +111,62 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         "  At u = 0 both flows are zero: the balance point is the valve's null."
     )?;
     Ok(o)
+}
+
+/// `linearize --json` (docs/json.md): the linearisation laid out by metering edge, with the
+/// balance point it is taken at.
+#[derive(Serialize)]
+struct Shown {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    critical_ratio: f64,
+    balance: Balance,
+    supply_edge: SupplyEdge,
+    exhaust_edge: ExhaustEdge,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    voltage_limit_v: f64,
+}
+
+/// The balance pressures, MPa absolute.
+#[derive(Serialize)]
+struct Balance {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    supply_pressure_mpa: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    rodless_pressure_mpa: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    rod_pressure_mpa: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    atmospheric_pressure_mpa: f64,
+}
+
+/// Ps → chamber 1 (q_m1, Eq. 15).
+#[derive(Serialize)]
+struct SupplyEdge {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    ratio: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    phi: f64,
+    regime: Regime,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k1: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k2: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    flow_at_voltage_limit_kg_s: f64,
+}
+
+/// Chamber 2 → atmosphere (q_m2, Eq. 15).
+#[derive(Serialize)]
+struct ExhaustEdge {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    ratio: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    phi: f64,
+    regime: Regime,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k3: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k4: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    flow_at_voltage_limit_kg_s: f64,
 }

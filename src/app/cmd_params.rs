@@ -4,8 +4,8 @@
 use std::fmt::Write as _;
 
 use pumpgrind::ParamSet;
-use pumpgrind::pneumatic::params::{Entry, Origin};
-use serde_json::{Map, Value, json};
+use pumpgrind::pneumatic::params::{BoreRod, Entry, Origin};
+use serde::Serialize;
 
 use super::cli::ParamsArgs;
 use super::fmt::num;
@@ -21,7 +21,7 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
         }
     };
     if a.common.json {
-        return json::to_string(&to_json(&set, derived));
+        return json::typed(&shown(&set, derived));
     }
     let mut out = String::new();
     writeln!(
@@ -61,41 +61,73 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     Ok(out)
 }
 
-fn to_json(set: &ParamSet, derived: impl Fn(&Entry) -> Option<f64>) -> Value {
-    let mut params = Map::new();
-    for e in set.entries() {
-        let mut entry = Map::new();
-        entry.insert("value".into(), e.value.map_or(Value::Null, json::num));
-        if let Some(d) = derived(e) {
-            entry.insert("derived_value".into(), json::num(d));
-        }
-        entry.insert("unit".into(), json!(e.unit));
-        entry.insert("symbol".into(), json!(e.symbol));
-        entry.insert("source".into(), json!(e.source));
-        entry.insert("origin".into(), json!(origin(&e.origin)));
-        params.insert(e.key.into(), Value::Object(entry));
-    }
-    let bores: Vec<Value> = set
-        .bores
-        .iter()
-        .map(|b| json!({"bore_mm": json::num(b.bore_mm), "rod_mm": json::num(b.rod_mm)}))
-        .collect();
-    let strokes: Vec<Value> = set.strokes_mm.iter().map(|&s| json::num(s)).collect();
-    json!({
-        "about": "pumpgrind effective parameter set; edit any subset and pass it back with --params FILE",
-        "parameters": params,
-        "cylinders": {
-            "source": ParamSet::cylinders_source(),
-            "origin": origin(&set.cylinders_origin),
-            "bores": bores,
-            "strokes_mm": strokes,
-        }
-    })
+/// `params --json` (docs/json.md): the format of `data/default_params.json`.
+#[derive(Serialize)]
+struct Shown<'a> {
+    about: &'static str,
+    parameters: Parameters<'a>,
+    cylinders: Cylinders<'a>,
 }
 
-fn origin(o: &Origin) -> String {
-    match o {
-        Origin::Default => "default".into(),
-        Origin::Override(f) => format!("override: {f}"),
+/// The entries as one object keyed by parameter, in print order.
+struct Parameters<'a>(Vec<(&'static str, EntryShown<'a>)>);
+
+impl Serialize for Parameters<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.0.iter().map(|(k, v)| (k, v)))
+    }
+}
+
+#[derive(Serialize)]
+struct EntryShown<'a> {
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    value: Option<f64>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "pumpgrind::num::opt_f64"
+    )]
+    derived_value: Option<f64>,
+    unit: &'static str,
+    symbol: &'static str,
+    source: &'static str,
+    origin: &'a Origin,
+}
+
+#[derive(Serialize)]
+struct Cylinders<'a> {
+    source: &'static str,
+    origin: &'a Origin,
+    bores: &'a [BoreRod],
+    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
+    strokes_mm: &'a [f64],
+}
+
+fn shown(set: &ParamSet, derived: impl Fn(&Entry) -> Option<f64>) -> Shown<'_> {
+    let parameters = set
+        .entries()
+        .iter()
+        .map(|e| {
+            (
+                e.key,
+                EntryShown {
+                    value: e.value,
+                    derived_value: derived(e),
+                    unit: e.unit,
+                    symbol: e.symbol,
+                    source: e.source,
+                    origin: &e.origin,
+                },
+            )
+        })
+        .collect();
+    Shown {
+        about: "pumpgrind effective parameter set; edit any subset and pass it back with --params FILE",
+        parameters: Parameters(parameters),
+        cylinders: Cylinders {
+            source: ParamSet::cylinders_source(),
+            origin: &set.cylinders_origin,
+            bores: &set.bores,
+            strokes_mm: &set.strokes_mm,
+        },
     }
 }

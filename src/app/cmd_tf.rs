@@ -3,9 +3,11 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Reduced};
-use pumpgrind::{Params, Plant, Tf, Variant, pneumatic};
-use serde_json::{Value, json};
+use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Coefficients, Reduced};
+use pumpgrind::pneumatic::valve::Linearization;
+use pumpgrind::tf::DcGain;
+use pumpgrind::{C64, Cylinder, Params, Plant, Poly, Tf, Variant, pneumatic};
+use serde::Serialize;
 
 use super::cli::TfArgs;
 use super::fmt::{dc_gain, mm, num, roots, sci};
@@ -20,11 +22,12 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
             .map(|c| Plant::build(&params, c, v))
             .collect::<pumpgrind::Result<Vec<_>>>()?;
         return if a.common.json {
-            let cyl: Vec<Value> = plants
-                .iter()
-                .map(plant_json)
-                .collect::<anyhow::Result<_>>()?;
-            json::to_string(&json!({ "cylinders": cyl }))
+            #[derive(Serialize)]
+            struct All<'a> {
+                cylinders: Vec<Shown<'a>>,
+            }
+            let cylinders = plants.iter().map(shown).collect::<anyhow::Result<_>>()?;
+            json::typed(&All { cylinders })
         } else {
             table(&plants, v, &super::fmt::cylinder_table(&set))
         };
@@ -37,65 +40,73 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     };
     let plant = Plant::build(&params, c, v)?;
     if a.common.json {
-        json::to_string(&plant_json(&plant)?)
+        json::typed(&shown(&plant)?)
     } else {
         detail(&plant, &params, in_table(&c, &set))
     }
 }
 
-fn plant_json(p: &Plant) -> anyhow::Result<Value> {
-    let c = &p.cylinder;
-    Ok(json!({
-        "variant": p.variant.name(),
-        "deviations": p.variant.deviations(),
-        "cylinder": {
-            "bore_mm": json::num(mm(c.bore())),
-            "rod_mm": json::num(mm(c.rod())),
-            "stroke_mm": json::num(mm(c.stroke())),
-            "a1_m2": json::num(c.a1()),
-            "a2_m2": json::num(c.a2()),
-            "v1_m3": json::num(c.v1()),
-            "v2_m3": json::num(c.v2()),
-        },
-        "valve": {
-            "k1": json::num(p.valve.k1),
-            "k2": json::num(p.valve.k2),
-            "k3": json::num(p.valve.k3),
-            "k4": json::num(p.valve.k4),
-            "phi_supply": json::num(p.valve.phi_supply),
-            "phi_exhaust": json::num(p.valve.phi_exhaust),
-            "regime_supply": p.valve.regime_supply.name(),
-            "regime_exhaust": p.valve.regime_exhaust.name(),
-            "critical_ratio": json::num(p.valve.critical_ratio),
-        },
-        "coefficients": {
-            "b0": json::num(p.b0),
-            "a3": json::num(p.a3),
-            "a2": json::num(p.a2),
-            "a1": json::num(p.a1),
-            "air_spring_n_per_m": json::num(p.air_spring),
-        },
-        "position": {
-            "num": json::poly(p.position.tf.num()),
-            "den": json::poly(p.position.tf.den()),
-            "poles": json::complexes(&p.position.tf.poles()?),
-            "cancelled": json::complexes(&p.position.cancelled),
-            "dc_gain": json::dc_gain(p.position.tf.dc_gain()),
-        },
-        "load": {
-            "num": json::poly(p.load.num()),
-            "den": json::poly(p.load.den()),
-            "poles": json::complexes(&p.load.poles()?),
-            "dc_gain": json::dc_gain(p.load.dc_gain()),
-        },
-        "force": {
-            "num": json::poly(p.force.tf.num()),
-            "den": json::poly(p.force.tf.den()),
-            "poles": json::complexes(&p.force.tf.poles()?),
-            "cancelled": json::complexes(&p.force.cancelled),
-            "dc_gain": json::dc_gain(p.force.tf.dc_gain()),
-        },
-    }))
+/// `tf --json` for one plant (docs/json.md): the domain results (cylinder, valve gains,
+/// coefficients) with the three transfer functions analysed.
+#[derive(Serialize)]
+struct Shown<'a> {
+    variant: Variant,
+    deviations: Vec<&'static str>,
+    cylinder: &'a Cylinder,
+    valve: &'a Linearization,
+    coefficients: Coefficients,
+    position: TfShown<'a>,
+    load: TfShown<'a>,
+    force: TfShown<'a>,
+}
+
+/// A transfer function with its poles, what minreal cancelled (for the composed ones) and its
+/// DC gain.
+#[derive(Serialize)]
+struct TfShown<'a> {
+    #[serde(serialize_with = "pumpgrind::num::poly")]
+    num: &'a Poly,
+    #[serde(serialize_with = "pumpgrind::num::poly")]
+    den: &'a Poly,
+    #[serde(serialize_with = "pumpgrind::num::complexes")]
+    poles: Vec<C64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cancelled: Option<Cancelled<'a>>,
+    #[serde(serialize_with = "pumpgrind::num::dc_gain")]
+    dc_gain: DcGain,
+}
+
+#[derive(Serialize)]
+#[serde(transparent)]
+struct Cancelled<'a>(#[serde(serialize_with = "pumpgrind::num::complexes")] &'a [C64]);
+
+impl<'a> TfShown<'a> {
+    fn of(tf: &'a Tf, cancelled: Option<&'a [C64]>) -> anyhow::Result<TfShown<'a>> {
+        Ok(TfShown {
+            num: tf.num(),
+            den: tf.den(),
+            poles: tf.poles()?,
+            cancelled: cancelled.map(Cancelled),
+            dc_gain: tf.dc_gain(),
+        })
+    }
+
+    fn reduced(r: &'a Reduced) -> anyhow::Result<TfShown<'a>> {
+        Self::of(&r.tf, Some(&r.cancelled))
+    }
+}
+
+fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
+    Ok(Shown {
+        variant: p.variant,
+        deviations: p.variant.deviations(),
+        cylinder: &p.cylinder,
+        valve: &p.valve,
+        coefficients: p.coefficients(),
+        position: TfShown::reduced(&p.position)?,
+        load: TfShown::of(&p.load, None)?,
+        force: TfShown::reduced(&p.force)?,
+    })
 }
 
 fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> {

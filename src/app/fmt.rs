@@ -66,11 +66,7 @@ pub fn num(x: f64) -> String {
 /// Metres to millimetres, rounded to 12 significant digits so that 0.08 m prints as 80 mm,
 /// not 80.00000000000001, while a rod of 1e-10 mm stays 1e-10 mm (not 0).
 pub fn mm(x: f64) -> f64 {
-    let v = x * 1e3;
-    if !v.is_finite() || v == 0.0 {
-        return v;
-    }
-    format!("{v:.11e}").parse().unwrap_or(v)
+    pumpgrind::pneumatic::mm(x)
 }
 
 /// Rewrite every number of more than 25 digits in `text` (how Rust's `{}` prints a float

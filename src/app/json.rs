@@ -1,8 +1,7 @@
 //! JSON helpers: numbers that are never NaN (infinities become the strings "inf"/"-inf"),
-//! complex roots as {"re","im"}, polynomials in descending powers.
+//! polynomials in descending powers.
 
-use pumpgrind::tf::DcGain;
-use pumpgrind::{C64, Poly};
+use pumpgrind::Poly;
 use serde_json::{Value, json};
 
 /// A number as JSON: finite as is, ±∞ as "inf"/"-inf". NaN should never reach here; if it
@@ -20,16 +19,6 @@ pub fn num(x: f64) -> Value {
     }
 }
 
-/// A complex number as {"re","im"}.
-pub fn complex(z: C64) -> Value {
-    json!({"re": num(z.re), "im": num(z.im)})
-}
-
-/// A list of complex numbers.
-pub fn complexes(zs: &[C64]) -> Value {
-    Value::Array(zs.iter().map(|&z| complex(z)).collect())
-}
-
 /// Polynomial coefficients in descending powers.
 pub fn poly(p: &Poly) -> Value {
     Value::Array(p.descending().into_iter().map(num).collect())
@@ -45,25 +34,19 @@ pub fn to_string(v: &Value) -> anyhow::Result<String> {
     Ok(s)
 }
 
+/// A typed result as pretty-printed JSON with a trailing newline. Numbers go through
+/// `pumpgrind::num`, so a NaN anywhere is a serialisation error and nothing is printed.
+pub fn typed<T: serde::Serialize>(v: &T) -> anyhow::Result<String> {
+    let mut s = serde_json::to_string_pretty(v)?;
+    s.push('\n');
+    Ok(s)
+}
+
 fn contains_nan(v: &Value) -> bool {
     match v {
         Value::String(s) => s == "nan",
         Value::Array(a) => a.iter().any(contains_nan),
         Value::Object(o) => o.values().any(contains_nan),
         _ => false,
-    }
-}
-
-/// The DC gain: `{"kind": "finite", "value"}`, `{"kind": "integrating", "order", "gain"}`
-/// (gain = lim s^order·G(s)), or `{"kind": "differentiating", "order", "value": 0}`.
-pub fn dc_gain(g: DcGain) -> Value {
-    match g {
-        DcGain::Finite(v) => json!({"kind": "finite", "value": num(v)}),
-        DcGain::Integrating { order, gain } => {
-            json!({"kind": "integrating", "order": order, "gain": num(gain)})
-        }
-        DcGain::Differentiating { order } => {
-            json!({"kind": "differentiating", "order": order, "value": 0.0})
-        }
     }
 }

@@ -122,6 +122,34 @@ impl Cylinder {
     }
 }
 
+/// Metres to millimetres, rounded to 12 significant digits so that 0.08 m reads as 80 mm,
+/// not 80.00000000000001, while a rod of 1e-10 mm stays 1e-10 mm (not 0).
+pub fn mm(x: f64) -> f64 {
+    let v = x * 1e3;
+    if !v.is_finite() || v == 0.0 {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// Serialised as in `tf --json` (docs/json.md, `cylinder`): the dimensions in mm ([`mm`]), the
+/// areas and mid-stroke volumes in SI.
+impl serde::Serialize for Cylinder {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use crate::num::Num;
+        use serde::ser::SerializeStruct;
+        let mut m = s.serialize_struct("Cylinder", 7)?;
+        m.serialize_field("bore_mm", &Num(mm(self.bore)))?;
+        m.serialize_field("rod_mm", &Num(mm(self.rod)))?;
+        m.serialize_field("stroke_mm", &Num(mm(self.stroke)))?;
+        m.serialize_field("a1_m2", &Num(self.a1()))?;
+        m.serialize_field("a2_m2", &Num(self.a2()))?;
+        m.serialize_field("v1_m3", &Num(self.v1()))?;
+        m.serialize_field("v2_m3", &Num(self.v2()))?;
+        m.end()
+    }
+}
+
 /// The cylinders of a parameter set's table (Table 2 by default: 16), bores outermost (paper
 /// order), each once. [`params::ParamSet::set_cylinders`] already keeps each bore and stroke
 /// once; since the table's fields are public, a repeated bore or stroke is skipped here too,

@@ -214,12 +214,24 @@ pub struct Entry {
     pub origin: Origin,
 }
 
+/// Serialised as in `params --json`: `"default"` or `"override: <where>"`.
+impl serde::Serialize for Origin {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Origin::Default => s.serialize_str("default"),
+            Origin::Override(f) => s.collect_str(&format_args!("override: {f}")),
+        }
+    }
+}
+
 /// A bore with its piston rod, in mm (one row of Table 2).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BoreRod {
     /// Cylinder bore D, mm.
+    #[serde(serialize_with = "crate::num::f64")]
     pub bore_mm: f64,
     /// Piston-rod diameter d, mm.
+    #[serde(serialize_with = "crate::num::f64")]
     pub rod_mm: f64,
 }
 

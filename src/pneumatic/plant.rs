@@ -7,6 +7,8 @@
 //!   (`+` as printed, `Variant::Paper`; `−` physically, `Variant::Corrected`, erratum 6);
 //! - Eq. 23: F_p = A1·P1 − A2·P2 drives Y = (F_p − F_L)/(M·s² + f·s + K_p).
 
+use serde::Serialize;
+
 use super::Cylinder;
 use super::params::Params;
 use super::valve::{Linearization, linearize};
@@ -71,6 +73,33 @@ impl Variant {
             Variant::Corrected => "K_p = k·(P10·A1²/V1 + P20·A2²/V2)",
         }
     }
+}
+
+/// Serialised as its [`Variant::name`].
+impl Serialize for Variant {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// The coefficients of Eq. 24 and the air-spring stiffness, SI (`tf --json`, `coefficients`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Coefficients {
+    /// b0 of Eq. 24.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub b0: f64,
+    /// a3 = M·V1·V2.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub a3: f64,
+    /// a2 = f·V1·V2.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub a2: f64,
+    /// a1 = K_p·V1·V2.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub a1: f64,
+    /// Air-spring stiffness K_p, N/m.
+    #[serde(rename = "air_spring_n_per_m", serialize_with = "crate::num::f64")]
+    pub air_spring: f64,
 }
 
 /// The formulas of the remaining coefficients of Eq. 24 (same in both variants).
@@ -208,6 +237,17 @@ impl Plant {
             load,
             force,
         })
+    }
+
+    /// The coefficients of Eq. 24 with K_p.
+    pub fn coefficients(&self) -> Coefficients {
+        Coefficients {
+            b0: self.b0,
+            a3: self.a3,
+            a2: self.a2,
+            a1: self.a1,
+            air_spring: self.air_spring,
+        }
     }
 
     /// Y/U written with the coefficients of Eq. 24, b0/(a3·s³ + a2·s² + a1·s), for comparison

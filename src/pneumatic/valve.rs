@@ -6,7 +6,10 @@
 //! not taken as 0.528; K1 and K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18
 //! (erratum 3); the valve's area gradient uses the spool diameter, not the bore (erratum 4).
 
+use serde::ser::{Serialize, SerializeStruct, Serializer};
+
 use super::params::Params;
+use crate::num::Num;
 
 /// Critical pressure ratio b = (2/(k+1))^(k/(k−1)): below it the flow is choked.
 pub fn critical_ratio(k: f64) -> f64 {
@@ -38,6 +41,13 @@ impl Regime {
             Regime::Subsonic => "subsonic",
             Regime::Choked => "choked",
         }
+    }
+}
+
+/// Serialised as its [`Regime::name`].
+impl Serialize for Regime {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
 }
 
@@ -154,6 +164,25 @@ pub struct Linearization {
     pub q1_at_limit: f64,
     /// q_m2 at full valve opening (u = u_max) at the balance pressures, kg/s.
     pub q2_at_limit: f64,
+}
+
+/// Serialised as the valve gains of `tf --json` (docs/json.md, `valve`): K1..K4, Φ and the
+/// regime of each edge, the critical ratio. The edge pressure ratios and the flows at the
+/// voltage limit belong to `linearize --json`, which lays the edges out with the balance point.
+impl Serialize for Linearization {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_struct("Linearization", 9)?;
+        m.serialize_field("k1", &Num(self.k1))?;
+        m.serialize_field("k2", &Num(self.k2))?;
+        m.serialize_field("k3", &Num(self.k3))?;
+        m.serialize_field("k4", &Num(self.k4))?;
+        m.serialize_field("phi_supply", &Num(self.phi_supply))?;
+        m.serialize_field("phi_exhaust", &Num(self.phi_exhaust))?;
+        m.serialize_field("regime_supply", &self.regime_supply)?;
+        m.serialize_field("regime_exhaust", &self.regime_exhaust)?;
+        m.serialize_field("critical_ratio", &Num(self.critical_ratio))?;
+        m.end()
+    }
 }
 
 /// Linearise both metering edges about u = 0, P1 = P10, P2 = P20 (Eq. 18).
