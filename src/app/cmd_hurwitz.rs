@@ -3,13 +3,14 @@
 
 use std::fmt::Write as _;
 
+use pumpgrind::num::Num;
 use pumpgrind::pneumatic::loops::{self, Loop, Margins};
 use pumpgrind::stability::{
     RootCheck, RouthSpecial, Split, Stability, SteadyState, Verdict, analyze, root_check,
     steady_state,
 };
-use pumpgrind::{Plant, Poly, Tf, pneumatic};
-use serde_json::{Map, Value, json};
+use pumpgrind::{Plant, Poly, Tf, Variant, pneumatic};
+use serde::Serialize;
 
 use super::cli::HurwitzArgs;
 use super::fmt::{mm, sci};
@@ -92,11 +93,17 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
 
 fn output(a: &HurwitzArgs, cases: &[Case], table: bool) -> anyhow::Result<String> {
     if a.common.json {
-        let list: Vec<Value> = cases.iter().map(|c| case_json(c, a.amplitude)).collect();
+        let mut list: Vec<Shown> = cases.iter().map(|c| shown(c, a.amplitude)).collect();
         return if cases.iter().any(|c| c.cylinder.is_some()) {
-            json::to_string(&json!({ "cylinders": list }))
+            #[derive(Serialize)]
+            struct Cylinders<'a> {
+                cylinders: Vec<Shown<'a>>,
+            }
+            json::typed(&Cylinders { cylinders: list })
+        } else if list.len() == 1 {
+            json::typed(&list.remove(0))
         } else {
-            json::to_string(&list[0])
+            anyhow::bail!("internal error: {} cases without a cylinder", list.len())
         };
     }
     if table {
@@ -109,98 +116,210 @@ fn output(a: &HurwitzArgs, cases: &[Case], table: bool) -> anyhow::Result<String
     Ok(o)
 }
 
-fn poly_json(p: &Poly) -> Value {
-    json::poly(p)
+/// One case of `hurwitz --json` (docs/json.md).
+#[derive(Serialize)]
+struct Shown<'a> {
+    label: &'a str,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    cylinder: Option<CylinderShown>,
+    #[serde(serialize_with = "pumpgrind::num::poly")]
+    characteristic: &'a Poly,
+    #[serde(serialize_with = "pumpgrind::num::poly")]
+    normalized: &'a Poly,
+    scaling: Scaling,
+    #[serde(serialize_with = "rows")]
+    hurwitz_matrix: &'a [Vec<f64>],
+    #[serde(serialize_with = "minors")]
+    minors: &'a [Split],
+    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
+    relative_minors: &'a [f64],
+    stable: bool,
+    marginal: bool,
+    verdict: &'static str,
+    reason: String,
+    #[serde(serialize_with = "count")]
+    rhp_roots: Option<usize>,
+    #[serde(serialize_with = "count")]
+    imag_roots: Option<usize>,
+    count_method: &'static str,
+    root_check: Option<RootCheckShown>,
+    #[serde(serialize_with = "rows")]
+    routh: &'a [Vec<f64>],
+    routh_special: Vec<Special<'a>>,
+    steady_state: Option<SteadyShown>,
 }
 
-fn case_json(c: &Case, amplitude: f64) -> Value {
-    let s = &c.stability;
-    let mut m = Map::new();
-    m.insert("label".into(), json!(c.label));
-    if let Some((plant, l, mg)) = &c.cylinder {
-        let cy = plant.cylinder;
-        m.insert("bore_mm".into(), json::num(mm(cy.bore())));
-        m.insert("rod_mm".into(), json::num(mm(cy.rod())));
-        m.insert("stroke_mm".into(), json::num(mm(cy.stroke())));
-        m.insert("loop".into(), json!(l.name()));
-        m.insert("variant".into(), json!(plant.variant.name()));
-        m.insert("f_min".into(), json::num(mg.f_min));
-        m.insert("k_crit".into(), json::num(mg.k_crit));
-        m.insert("w_crit".into(), mg.w_crit.map_or(Value::Null, json::num));
+/// The keys a cylinder's loop adds to its case.
+#[derive(Serialize)]
+struct CylinderShown {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    bore_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    rod_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    stroke_mm: f64,
+    #[serde(rename = "loop")]
+    loop_: &'static str,
+    variant: Variant,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    f_min: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k_crit: f64,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    w_crit: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct Scaling {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    alpha: f64,
+    exponent: i64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    leading: f64,
+    note: &'static str,
+}
+
+#[derive(Serialize)]
+struct RootCheckShown {
+    rhp: usize,
+    lhp: usize,
+    near_axis: usize,
+    agrees: bool,
+}
+
+#[derive(Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum Special<'a> {
+    Epsilon {
+        power: usize,
+        #[serde(serialize_with = "pumpgrind::num::f64")]
+        epsilon: f64,
+    },
+    ZeroRow {
+        power: usize,
+        #[serde(serialize_with = "pumpgrind::num::poly")]
+        auxiliary: &'a Poly,
+    },
+}
+
+#[derive(Serialize)]
+struct SteadyShown {
+    #[serde(rename = "type")]
+    system_type: usize,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    kp: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    kv: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    ka: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    amplitude: f64,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    step: Option<f64>,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    ramp: Option<f64>,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    parabola: Option<f64>,
+    final_value_theorem: String,
+}
+
+/// Rows of numbers (the Hurwitz matrix, the Routh array).
+fn rows<S: serde::Serializer>(rows: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(
+        rows.iter()
+            .map(|r| r.iter().map(|&x| Num(x)).collect::<Vec<_>>()),
+    )
+}
+
+/// A root count, or `"undecided"`.
+fn count<S: serde::Serializer>(c: &Option<usize>, s: S) -> Result<S::Ok, S::Error> {
+    match c {
+        Some(n) => s.serialize_u64(*n as u64),
+        None => s.serialize_str("undecided"),
     }
-    m.insert("characteristic".into(), poly_json(&s.characteristic));
-    m.insert("normalized".into(), poly_json(&s.normalization.poly));
-    m.insert(
-        "scaling".into(),
-        json!({
-            "alpha": json::num(s.normalization.alpha),
-            "exponent": s.normalization.exponent,
-            "leading": json::num(s.normalization.leading),
-            "note": "normalized(z) = characteristic(alpha·z) / (leading·alpha^n); matrix, minors and Routh array are of the normalized polynomial",
-        }),
-    );
-    let matrix: Vec<Value> = s
-        .hurwitz_matrix
-        .iter()
-        .map(|r| Value::Array(r.iter().map(|&x| json::num(x)).collect()))
-        .collect();
-    m.insert("hurwitz_matrix".into(), Value::Array(matrix));
-    m.insert(
-        "minors".into(),
-        Value::Array(s.minors_split.iter().map(|&x| minor_json(x)).collect()),
-    );
-    m.insert(
-        "relative_minors".into(),
-        Value::Array(s.relative_minors.iter().map(|&x| json::num(x)).collect()),
-    );
-    m.insert("stable".into(), json!(s.verdict == Verdict::Stable));
-    m.insert("marginal".into(), json!(s.verdict == Verdict::Marginal));
-    m.insert("verdict".into(), json!(s.verdict.name()));
-    m.insert("reason".into(), json!(s.reason()));
-    let count = |c: Option<usize>| c.map_or(json!("undecided"), |n| json!(n));
-    m.insert("rhp_roots".into(), count(s.rhp_roots));
-    m.insert("imag_roots".into(), count(s.imag_roots));
-    m.insert("count_method".into(), json!(s.method.name()));
-    m.insert(
-        "root_check".into(),
-        c.check.map_or(
-            Value::Null,
-            |k| json!({"rhp": k.rhp, "lhp": k.lhp, "near_axis": k.near_axis, "agrees": k.agrees}),
-        ),
-    );
-    let routh: Vec<Value> = s
-        .routh
-        .rows
-        .iter()
-        .map(|r| Value::Array(r.iter().map(|&x| json::num(x)).collect()))
-        .collect();
-    m.insert("routh".into(), Value::Array(routh));
-    let specials: Vec<Value> = s
-        .routh
-        .specials
-        .iter()
-        .map(|sp| match sp {
-            RouthSpecial::Epsilon { power, epsilon } => {
-                json!({"kind": "epsilon", "power": power, "epsilon": json::num(*epsilon)})
-            }
-            RouthSpecial::ZeroRow { power, auxiliary } => {
-                json!({"kind": "zero_row", "power": power, "auxiliary": poly_json(auxiliary)})
-            }
-        })
-        .collect();
-    m.insert("routh_special".into(), Value::Array(specials));
-    m.insert(
-        "steady_state".into(),
-        c.steady
-            .as_ref()
-            .map_or(Value::Null, |e| steady_json(e, amplitude)),
-    );
-    Value::Object(m)
 }
 
-fn steady_json(e: &SteadyState, amplitude: f64) -> Value {
-    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
-    let fvt = if e.step.is_some() {
+/// The Hurwitz minors: a number in the f64 range, else its decimal text (documented in
+/// docs/json.md), never inf or 0 for a minor that is neither.
+fn minors<S: serde::Serializer>(ms: &[Split], s: S) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    #[serde(untagged)]
+    enum Minor {
+        Number(Num),
+        Text(String),
+    }
+    s.collect_seq(ms.iter().map(|&m| {
+        if m.in_range() {
+            Minor::Number(Num(m.value()))
+        } else {
+            Minor::Text(minor_text(m))
+        }
+    }))
+}
+
+fn shown(c: &Case, amplitude: f64) -> Shown<'_> {
+    let s = &c.stability;
+    Shown {
+        label: &c.label,
+        cylinder: c.cylinder.as_ref().map(|(plant, l, mg)| {
+            let cy = plant.cylinder;
+            CylinderShown {
+                bore_mm: mm(cy.bore()),
+                rod_mm: mm(cy.rod()),
+                stroke_mm: mm(cy.stroke()),
+                loop_: l.name(),
+                variant: plant.variant,
+                f_min: mg.f_min,
+                k_crit: mg.k_crit,
+                w_crit: mg.w_crit,
+            }
+        }),
+        characteristic: &s.characteristic,
+        normalized: &s.normalization.poly,
+        scaling: Scaling {
+            alpha: s.normalization.alpha,
+            exponent: s.normalization.exponent,
+            leading: s.normalization.leading,
+            note: "normalized(z) = characteristic(alpha·z) / (leading·alpha^n); matrix, minors and Routh array are of the normalized polynomial",
+        },
+        hurwitz_matrix: &s.hurwitz_matrix,
+        minors: &s.minors_split,
+        relative_minors: &s.relative_minors,
+        stable: s.verdict == Verdict::Stable,
+        marginal: s.verdict == Verdict::Marginal,
+        verdict: s.verdict.name(),
+        reason: s.reason(),
+        rhp_roots: s.rhp_roots,
+        imag_roots: s.imag_roots,
+        count_method: s.method.name(),
+        root_check: c.check.map(|k| RootCheckShown {
+            rhp: k.rhp,
+            lhp: k.lhp,
+            near_axis: k.near_axis,
+            agrees: k.agrees,
+        }),
+        routh: &s.routh.rows,
+        routh_special: s
+            .routh
+            .specials
+            .iter()
+            .map(|sp| match sp {
+                RouthSpecial::Epsilon { power, epsilon } => Special::Epsilon {
+                    power: *power,
+                    epsilon: *epsilon,
+                },
+                RouthSpecial::ZeroRow { power, auxiliary } => Special::ZeroRow {
+                    power: *power,
+                    auxiliary,
+                },
+            })
+            .collect(),
+        steady_state: c.steady.as_ref().map(|e| steady(e, amplitude)),
+    }
+}
+
+fn steady(e: &SteadyState, amplitude: f64) -> SteadyShown {
+    let final_value_theorem = if e.step.is_some() {
         "applies: closed loop stable".to_string()
     } else {
         format!(
@@ -208,17 +327,17 @@ fn steady_json(e: &SteadyState, amplitude: f64) -> Value {
             e.closed_loop.name()
         )
     };
-    json!({
-        "type": e.constants.system_type,
-        "kp": json::num(e.constants.kp),
-        "kv": json::num(e.constants.kv),
-        "ka": json::num(e.constants.ka),
-        "amplitude": json::num(amplitude),
-        "step": opt(e.step),
-        "ramp": opt(e.ramp),
-        "parabola": opt(e.parabola),
-        "final_value_theorem": fvt,
-    })
+    SteadyShown {
+        system_type: e.constants.system_type,
+        kp: e.constants.kp,
+        kv: e.constants.kv,
+        ka: e.constants.ka,
+        amplitude,
+        step: e.step,
+        ramp: e.ramp,
+        parabola: e.parabola,
+        final_value_theorem,
+    }
 }
 
 /// A Hurwitz minor as text: [`sci`] in the f64 range, the same notation from its split form
@@ -229,16 +348,6 @@ fn minor_text(m: Split) -> String {
     } else {
         let (d, k) = m.decimal();
         format!("{d:.4}e{k}")
-    }
-}
-
-/// A Hurwitz minor in JSON: a number in the f64 range, else its decimal text (documented in
-/// docs/json.md), never inf or 0 for a minor that is neither.
-fn minor_json(m: Split) -> Value {
-    if m.in_range() {
-        json::num(m.value())
-    } else {
-        json!(minor_text(m))
     }
 }
 
