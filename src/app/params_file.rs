@@ -1,6 +1,11 @@
 //! Reading `--params FILE`: any subset of the parameters, as bare numbers or as the entry
 //! objects that `pumpgrind params --json` prints, on top of the built-in defaults.
 //!
+//! The file is read with serde in two passes: a [`Strict`] JSON value (syntax errors with their
+//! position, duplicate keys refused), then the typed structure of the file ([`Document`]:
+//! parameters as numbers or entry objects with a checked unit, the cylinder table) deserialised
+//! from it onto the defaults in document order.
+//!
 //! Every error is one line that starts with the file name (`p.json: …`, with `:LINE:COLUMN`
 //! for a syntax error), names the key as written in the file and, for a value out of range,
 //! the accepted range.
@@ -10,7 +15,7 @@ use std::path::Path;
 
 use pumpgrind::pneumatic::params::{BoreRod, Origin, ParamSpec, SPECS};
 use pumpgrind::{ParamSet, Params};
-use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::{self, Deserialize, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde_json::{Map, Value};
 
 use super::InputError;
@@ -40,7 +45,12 @@ pub fn load_bytes(name: &str, bytes: &[u8]) -> Result<(ParamSet, Params), String
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let doc = parse_json(text)?;
     let mut set = ParamSet::defaults();
-    apply(&mut set, &doc, name).map_err(|e| format!(": {e}"))?;
+    Document {
+        set: &mut set,
+        origin: name,
+    }
+    .deserialize(&doc)
+    .map_err(|e| format!(": {e}"))?;
     let params = set
         .resolve()
         .map_err(|e| format!(": {}", core_message(&e)))?;
@@ -200,47 +210,194 @@ fn core_message(e: &pumpgrind::Error) -> String {
     }
 }
 
-/// Apply the overrides of one JSON document.
-fn apply(set: &mut ParamSet, doc: &Value, origin: &str) -> Result<(), String> {
-    let obj = doc.as_object().ok_or_else(|| {
-        format!(
-            "the top level must be a JSON object {{\"key\": value, …}}, not {}",
-            kind(doc)
-        )
-    })?;
-    // A key given both at the top level and under "parameters" is given twice.
-    let mut seen: HashSet<&str> = HashSet::new();
-    let mut once = |key: &'static str| -> Result<(), String> {
-        if seen.insert(key) {
-            Ok(())
-        } else {
-            Err(format!(
-                "parameter {key} is given twice (at the top level and under \"parameters\"): give it once"
-            ))
-        }
-    };
-    for (key, value) in obj {
-        match key.as_str() {
-            "about" => {}
-            "parameters" => {
-                let params = value.as_object().ok_or_else(|| {
-                    format!("\"parameters\" must be an object, not {}", kind(value))
-                })?;
-                for (k, v) in params {
-                    let spec = spec_of(k)?;
-                    once(spec.key)?;
-                    apply_scalar(set, spec, v, origin)?;
-                }
-            }
-            "cylinders" => apply_cylinders(set, value, origin)?,
-            _ => {
-                let spec = spec_of(key)?;
-                once(spec.key)?;
-                apply_scalar(set, spec, value, origin)?;
-            }
+// ---------------------------------------------------------------------------------------------
+// The file's structure, deserialised onto the defaults.
+//
+// The document is first read as a [`Strict`] value (syntax errors and duplicate keys, with
+// their position); then the typed structure below is deserialised from it with serde, in
+// document order, each key applied to the set as it comes ([`DeserializeSeed`] over the
+// set), so the first problem in the file is the one reported. Every message says what was
+// expected and what the file has ("…, not an array").
+
+/// What a JSON value is, in words ("a number", "an object").
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Null,
+    Bool,
+    Number,
+    Str,
+    Array,
+    Object,
+}
+
+impl Kind {
+    fn words(self) -> &'static str {
+        match self {
+            Kind::Null => "null",
+            Kind::Bool => "a boolean",
+            Kind::Number => "a number",
+            Kind::Str => "a string",
+            Kind::Array => "an array",
+            Kind::Object => "an object",
         }
     }
-    Ok(())
+}
+
+/// A visitor that refuses the JSON kinds it does not list, each with its own message.
+trait Refuse {
+    /// The message for a value of the wrong kind.
+    fn wrong(&self, kind: Kind) -> String;
+}
+
+/// `visit_*` methods that refuse the given kinds through [`Refuse::wrong`].
+macro_rules! refuse {
+    ($($kind:ident)*) => { $( refuse!(@ $kind); )* };
+    (@ null) => {
+        fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Null)))
+        }
+    };
+    (@ bool) => {
+        fn visit_bool<E: de::Error>(self, _: bool) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Bool)))
+        }
+    };
+    (@ number) => {
+        fn visit_u64<E: de::Error>(self, _: u64) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Number)))
+        }
+        fn visit_i64<E: de::Error>(self, _: i64) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Number)))
+        }
+        fn visit_f64<E: de::Error>(self, _: f64) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Number)))
+        }
+    };
+    (@ str) => {
+        fn visit_str<E: de::Error>(self, _: &str) -> Result<Self::Value, E> {
+            Err(E::custom(self.wrong(Kind::Str)))
+        }
+    };
+    (@ array) => {
+        fn visit_seq<A: SeqAccess<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
+            Err(de::Error::custom(self.wrong(Kind::Array)))
+        }
+    };
+    (@ object) => {
+        fn visit_map<A: MapAccess<'de>>(self, _: A) -> Result<Self::Value, A::Error> {
+            Err(de::Error::custom(self.wrong(Kind::Object)))
+        }
+    };
+}
+
+/// The whole file, applied onto `set`: `{"about"?, "parameters"?: {key: entry}, "cylinders"?,
+/// key: entry, …}`.
+struct Document<'a> {
+    set: &'a mut ParamSet,
+    origin: &'a str,
+}
+
+/// The keys given so far: a key given both at the top level and under "parameters" is given
+/// twice.
+type Seen = HashSet<&'static str>;
+
+fn once(seen: &mut Seen, key: &'static str) -> Result<(), String> {
+    if seen.insert(key) {
+        Ok(())
+    } else {
+        Err(format!(
+            "parameter {key} is given twice (at the top level and under \"parameters\"): give it once"
+        ))
+    }
+}
+
+impl<'de> DeserializeSeed<'de> for Document<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl Refuse for Document<'_> {
+    fn wrong(&self, kind: Kind) -> String {
+        format!(
+            "the top level must be a JSON object {{\"key\": value, …}}, not {}",
+            kind.words()
+        )
+    }
+}
+
+impl<'de> Visitor<'de> for Document<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON object")
+    }
+    refuse!(null bool number str array);
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = Seen::new();
+        while let Some(key) = map.next_key::<String>()? {
+            match key.as_str() {
+                "about" => {
+                    map.next_value::<de::IgnoredAny>()?;
+                }
+                "parameters" => map.next_value_seed(Parameters {
+                    set: &mut *self.set,
+                    origin: self.origin,
+                    seen: &mut seen,
+                })?,
+                "cylinders" => {
+                    let c: CylindersFile = map.next_value()?;
+                    self.set
+                        .set_cylinders(c.bores, c.strokes_mm, Origin::Override(self.origin.into()))
+                        .map_err(|e| de::Error::custom(core_message(&e)))?;
+                }
+                _ => {
+                    let spec = spec_of(&key).map_err(de::Error::custom)?;
+                    once(&mut seen, spec.key).map_err(de::Error::custom)?;
+                    let value = map.next_value_seed(Scalar::entry(spec))?;
+                    apply(self.set, spec, value, self.origin).map_err(de::Error::custom)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `"parameters": {key: entry, …}`.
+struct Parameters<'a> {
+    set: &'a mut ParamSet,
+    origin: &'a str,
+    seen: &'a mut Seen,
+}
+
+impl<'de> DeserializeSeed<'de> for Parameters<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl Refuse for Parameters<'_> {
+    fn wrong(&self, kind: Kind) -> String {
+        format!("\"parameters\" must be an object, not {}", kind.words())
+    }
+}
+
+impl<'de> Visitor<'de> for Parameters<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("an object of parameters")
+    }
+    refuse!(null bool number str array);
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        while let Some(key) = map.next_key::<String>()? {
+            let spec = spec_of(&key).map_err(de::Error::custom)?;
+            once(self.seen, spec.key).map_err(de::Error::custom)?;
+            let value = map.next_value_seed(Scalar::entry(spec))?;
+            apply(self.set, spec, value, self.origin).map_err(de::Error::custom)?;
+        }
+        Ok(())
+    }
 }
 
 /// The schema of a key, or the core's unknown-key error with the nearest valid key.
@@ -253,74 +410,173 @@ fn spec_of(key: &str) -> Result<&'static ParamSpec, String> {
     })
 }
 
-fn apply_scalar(
+fn apply(
     set: &mut ParamSet,
     spec: &ParamSpec,
-    v: &Value,
+    value: Result<Option<f64>, String>,
     origin: &str,
 ) -> Result<(), String> {
-    let key = spec.key;
-    let value = match v {
-        Value::Object(entry) => {
-            for field in entry.keys() {
-                if ![
-                    "value",
-                    "unit",
-                    "symbol",
-                    "source",
-                    "origin",
-                    "derived_value",
-                ]
-                .contains(&field.as_str())
-                {
-                    return Err(format!(
-                        "parameter {key}: unknown field {} (an entry has \"value\" and optionally \"unit\", \"symbol\", \"source\")",
-                        quoted(field)
-                    ));
-                }
-            }
-            if let Some(unit) = entry.get("unit") {
-                check_unit(key, spec.unit, unit)?;
-            }
-            let inner = entry
-                .get("value")
-                .ok_or_else(|| format!("parameter {key}: the entry has no \"value\""))?;
-            scalar(key, inner)?
-        }
-        other => scalar(key, other)?,
-    };
-    set.set(key, value, Origin::Override(origin.into()))
+    set.set(spec.key, value?, Origin::Override(origin.into()))
         .map_err(|e| core_message(&e))
 }
 
-fn scalar(key: &str, v: &Value) -> Result<Option<f64>, String> {
-    match v {
-        Value::Null => Ok(None),
-        // Without serde_json's arbitrary precision every number is an f64 (u64/i64 convert).
-        Value::Number(n) => n
-            .as_f64()
-            .map(Some)
-            .ok_or_else(|| format!("{key} = {n}: not a number")),
-        Value::String(s) if s.trim().parse::<f64>().is_ok() => Err(format!(
-            "{key} = {}: a string; write the number without quotes",
-            quoted(s)
-        )),
-        Value::String(s) => Err(format!(
-            "{key} = {}: expected a number, got a string",
-            quoted(s)
-        )),
-        other => Err(format!("{key}: expected a number, got {}", kind(other))),
+/// One number (or `null`) named `name`; with `entry`, also an entry object
+/// `{"value", "unit"?, "symbol"?, "source"?, "origin"?, "derived_value"?}` whose unit is
+/// checked against `spec`. Its value is the number or the message for what the file has
+/// instead, so that the caller decides which problem of an object comes first.
+struct Scalar<'a> {
+    name: &'a str,
+    entry: Option<&'a ParamSpec>,
+}
+
+impl<'a> Scalar<'a> {
+    fn entry(spec: &'a ParamSpec) -> Scalar<'a> {
+        Scalar {
+            name: spec.key,
+            entry: Some(spec),
+        }
+    }
+    fn number(name: &'a str) -> Scalar<'a> {
+        Scalar { name, entry: None }
+    }
+    fn got(&self, kind: Kind) -> String {
+        format!("{}: expected a number, got {}", self.name, kind.words())
     }
 }
 
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
+impl<'de> DeserializeSeed<'de> for Scalar<'_> {
+    type Value = Result<Option<f64>, String>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Scalar<'_> {
+    type Value = Result<Option<f64>, String>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(Ok(None))
+    }
+    // Without serde_json's arbitrary precision every number is an f64 (u64/i64 convert).
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(Ok(Some(v as f64)))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(Ok(Some(v as f64)))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(Ok(Some(v)))
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<Self::Value, E> {
+        Ok(Err(self.got(Kind::Bool)))
+    }
+    fn visit_str<E>(self, s: &str) -> Result<Self::Value, E> {
+        Ok(Err(if s.trim().parse::<f64>().is_ok() {
+            format!(
+                "{} = {}: a string; write the number without quotes",
+                self.name,
+                quoted(s)
+            )
+        } else {
+            format!(
+                "{} = {}: expected a number, got a string",
+                self.name,
+                quoted(s)
+            )
+        }))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        while seq.next_element::<de::IgnoredAny>()?.is_some() {}
+        Ok(Err(self.got(Kind::Array)))
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let Some(spec) = self.entry else {
+            while map
+                .next_entry::<de::IgnoredAny, de::IgnoredAny>()?
+                .is_some()
+            {}
+            return Ok(Err(self.got(Kind::Object)));
+        };
+        let key = spec.key;
+        // Read the whole entry, then report in order: an unknown field, the unit, the value.
+        let mut unknown: Option<String> = None;
+        let mut unit: Option<UnitField> = None;
+        let mut value: Option<Result<Option<f64>, String>> = None;
+        while let Some(field) = map.next_key::<String>()? {
+            match field.as_str() {
+                "value" => value = Some(map.next_value_seed(Scalar::number(key))?),
+                "unit" => unit = Some(map.next_value()?),
+                "symbol" | "source" | "origin" | "derived_value" => {
+                    map.next_value::<de::IgnoredAny>()?;
+                }
+                _ => {
+                    map.next_value::<de::IgnoredAny>()?;
+                    unknown.get_or_insert(field);
+                }
+            }
+        }
+        if let Some(field) = unknown {
+            return Ok(Err(format!(
+                "parameter {key}: unknown field {} (an entry has \"value\" and optionally \"unit\", \"symbol\", \"source\")",
+                quoted(&field)
+            )));
+        }
+        if let Some(unit) = unit
+            && let Err(e) = check_unit(key, spec.unit, unit)
+        {
+            return Ok(Err(e));
+        }
+        Ok(value.unwrap_or_else(|| Err(format!("parameter {key}: the entry has no \"value\""))))
+    }
+}
+
+/// An entry's `"unit"`: the text, or the kind of value given instead.
+enum UnitField {
+    Text(String),
+    Not(Kind),
+}
+
+impl<'de> Deserialize<'de> for UnitField {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = UnitField;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a unit")
+            }
+            fn visit_str<E>(self, s: &str) -> Result<UnitField, E> {
+                Ok(UnitField::Text(s.to_string()))
+            }
+            fn visit_unit<E>(self) -> Result<UnitField, E> {
+                Ok(UnitField::Not(Kind::Null))
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<UnitField, E> {
+                Ok(UnitField::Not(Kind::Bool))
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<UnitField, E> {
+                Ok(UnitField::Not(Kind::Number))
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<UnitField, E> {
+                Ok(UnitField::Not(Kind::Number))
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<UnitField, E> {
+                Ok(UnitField::Not(Kind::Number))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<UnitField, A::Error> {
+                while seq.next_element::<de::IgnoredAny>()?.is_some() {}
+                Ok(UnitField::Not(Kind::Array))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<UnitField, A::Error> {
+                while map
+                    .next_entry::<de::IgnoredAny, de::IgnoredAny>()?
+                    .is_some()
+                {}
+                Ok(UnitField::Not(Kind::Object))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
@@ -380,13 +636,17 @@ fn unit_spellings(unit: &str) -> &'static [&'static str] {
 /// A `unit` field must name the unit of its key, spelled any common way: `MPa` for a
 /// `…_mpa` key, `J/(kg*K)` for `J/(kg·K)`, upper or lower case. A gauge pressure is refused,
 /// since the pressures are absolute.
-fn check_unit(key: &str, want: &'static str, given: &Value) -> Result<(), String> {
-    let Some(text) = given.as_str() else {
-        return Err(format!(
-            "parameter {key}: \"unit\" must be a string such as \"{want}\", not {}",
-            kind(given)
-        ));
+fn check_unit(key: &str, want: &'static str, given: UnitField) -> Result<(), String> {
+    let text = match given {
+        UnitField::Text(t) => t,
+        UnitField::Not(kind) => {
+            return Err(format!(
+                "parameter {key}: \"unit\" must be a string such as \"{want}\", not {}",
+                kind.words()
+            ));
+        }
     };
+    let text = text.as_str();
     let c = canonical_unit(text);
     if want.contains("absolute") && (c.contains("gauge") || c.ends_with("(g)") || c == "mpag") {
         return Err(format!(
@@ -403,77 +663,191 @@ fn check_unit(key: &str, want: &'static str, given: &Value) -> Result<(), String
     ))
 }
 
-fn apply_cylinders(set: &mut ParamSet, v: &Value, origin: &str) -> Result<(), String> {
-    let obj = v.as_object().ok_or_else(|| {
+/// `"cylinders": {"bores"?: [{"bore_mm", "rod_mm"}, …], "strokes_mm"?: [L, …],
+/// "source"?, "origin"?}`: replaces Table 2 (validated by [`ParamSet::set_cylinders`]).
+struct CylindersFile {
+    bores: Option<Vec<BoreRod>>,
+    strokes_mm: Option<Vec<f64>>,
+}
+
+impl<'de> Deserialize<'de> for CylindersFile {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(CylindersVisitor)
+    }
+}
+
+struct CylindersVisitor;
+
+impl Refuse for CylindersVisitor {
+    fn wrong(&self, kind: Kind) -> String {
         format!(
             "\"cylinders\" must be an object with \"bores\" and/or \"strokes_mm\", not {}",
-            kind(v)
+            kind.words()
         )
-    })?;
-    let mut bores = None;
-    let mut strokes = None;
-    for (key, value) in obj {
-        match key.as_str() {
-            "source" | "origin" => {}
-            "bores" => {
-                let list = value.as_array().ok_or_else(|| {
-                    format!(
-                        "cylinders.bores must be an array of {{\"bore_mm\": …, \"rod_mm\": …}}, not {}",
-                        kind(value)
-                    )
-                })?;
-                let mut out = Vec::with_capacity(list.len());
-                for (i, b) in list.iter().enumerate() {
-                    let entry = b.as_object().ok_or_else(|| {
-                        format!(
-                            "cylinders.bores[{i}] must be an object {{\"bore_mm\": …, \"rod_mm\": …}}, not {}",
-                            kind(b)
-                        )
-                    })?;
-                    if let Some(field) = entry.keys().find(|k| *k != "bore_mm" && *k != "rod_mm") {
-                        return Err(format!(
-                            "cylinders.bores[{i}]: unknown field {} (an entry has \"bore_mm\" and \"rod_mm\")",
-                            quoted(field)
-                        ));
-                    }
-                    let field = |name: &str| -> Result<f64, String> {
-                        let path = format!("cylinders.bores[{i}].{name}");
-                        let x = entry
-                            .get(name)
-                            .ok_or_else(|| format!("cylinders.bores[{i}] has no \"{name}\""))?;
-                        scalar(&path, x)?.ok_or_else(|| format!("{path} = null: expected a number"))
-                    };
-                    out.push(BoreRod {
-                        bore_mm: field("bore_mm")?,
-                        rod_mm: field("rod_mm")?,
-                    });
+    }
+}
+
+impl<'de> Visitor<'de> for CylindersVisitor {
+    type Value = CylindersFile;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a cylinder table")
+    }
+    refuse!(null bool number str array);
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<CylindersFile, A::Error> {
+        let mut out = CylindersFile {
+            bores: None,
+            strokes_mm: None,
+        };
+        while let Some(key) = map.next_key::<String>()? {
+            match key.as_str() {
+                "source" | "origin" => {
+                    map.next_value::<de::IgnoredAny>()?;
                 }
-                bores = Some(out);
-            }
-            "strokes_mm" => {
-                let list = value.as_array().ok_or_else(|| {
-                    format!(
-                        "cylinders.strokes_mm must be an array of numbers, not {}",
-                        kind(value)
-                    )
-                })?;
-                let mut out = Vec::with_capacity(list.len());
-                for (i, s) in list.iter().enumerate() {
-                    let path = format!("cylinders.strokes_mm[{i}]");
-                    out.push(
-                        scalar(&path, s)?
-                            .ok_or_else(|| format!("{path} = null: expected a number"))?,
-                    );
+                "bores" => out.bores = Some(map.next_value_seed(Bores)?),
+                "strokes_mm" => out.strokes_mm = Some(map.next_value_seed(Strokes)?),
+                other => {
+                    return Err(de::Error::custom(
+                        ParamSet::unknown_key(&format!("cylinders.{other}")).to_string(),
+                    ));
                 }
-                strokes = Some(out);
-            }
-            other => {
-                return Err(ParamSet::unknown_key(&format!("cylinders.{other}")).to_string());
             }
         }
+        Ok(out)
     }
-    set.set_cylinders(bores, strokes, Origin::Override(origin.into()))
-        .map_err(|e| core_message(&e))
+}
+
+/// `"bores": [{"bore_mm", "rod_mm"}, …]`.
+struct Bores;
+
+impl<'de> DeserializeSeed<'de> for Bores {
+    type Value = Vec<BoreRod>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl Refuse for Bores {
+    fn wrong(&self, kind: Kind) -> String {
+        format!(
+            "cylinders.bores must be an array of {{\"bore_mm\": …, \"rod_mm\": …}}, not {}",
+            kind.words()
+        )
+    }
+}
+
+impl<'de> Visitor<'de> for Bores {
+    type Value = Vec<BoreRod>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a list of bores")
+    }
+    refuse!(null bool number str object);
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        while let Some(b) = seq.next_element_seed(Bore(out.len()))? {
+            out.push(b);
+        }
+        Ok(out)
+    }
+}
+
+/// `cylinders.bores[i]`.
+struct Bore(usize);
+
+impl<'de> DeserializeSeed<'de> for Bore {
+    type Value = BoreRod;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl Refuse for Bore {
+    fn wrong(&self, kind: Kind) -> String {
+        format!(
+            "cylinders.bores[{}] must be an object {{\"bore_mm\": …, \"rod_mm\": …}}, not {}",
+            self.0,
+            kind.words()
+        )
+    }
+}
+
+impl<'de> Visitor<'de> for Bore {
+    type Value = BoreRod;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a bore with its rod")
+    }
+    refuse!(null bool number str array);
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<BoreRod, A::Error> {
+        let i = self.0;
+        let path = |name: &str| format!("cylinders.bores[{i}].{name}");
+        let (bore_path, rod_path) = (path("bore_mm"), path("rod_mm"));
+        // Read the whole entry, then report in order: an unknown field, bore_mm, rod_mm.
+        let mut unknown: Option<String> = None;
+        let (mut bore, mut rod) = (None, None);
+        while let Some(field) = map.next_key::<String>()? {
+            match field.as_str() {
+                "bore_mm" => bore = Some(map.next_value_seed(Scalar::number(&bore_path))?),
+                "rod_mm" => rod = Some(map.next_value_seed(Scalar::number(&rod_path))?),
+                _ => {
+                    map.next_value::<de::IgnoredAny>()?;
+                    unknown.get_or_insert(field);
+                }
+            }
+        }
+        if let Some(field) = unknown {
+            return Err(de::Error::custom(format!(
+                "cylinders.bores[{i}]: unknown field {} (an entry has \"bore_mm\" and \"rod_mm\")",
+                quoted(&field)
+            )));
+        }
+        let number = |x: Option<Result<Option<f64>, String>>, name: &str, path: &str| {
+            x.ok_or_else(|| format!("cylinders.bores[{i}] has no \"{name}\""))??
+                .ok_or_else(|| format!("{path} = null: expected a number"))
+        };
+        Ok(BoreRod {
+            bore_mm: number(bore, "bore_mm", &bore_path).map_err(de::Error::custom)?,
+            rod_mm: number(rod, "rod_mm", &rod_path).map_err(de::Error::custom)?,
+        })
+    }
+}
+
+/// `"strokes_mm": [L, …]`.
+struct Strokes;
+
+impl<'de> DeserializeSeed<'de> for Strokes {
+    type Value = Vec<f64>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl Refuse for Strokes {
+    fn wrong(&self, kind: Kind) -> String {
+        format!(
+            "cylinders.strokes_mm must be an array of numbers, not {}",
+            kind.words()
+        )
+    }
+}
+
+impl<'de> Visitor<'de> for Strokes {
+    type Value = Vec<f64>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a list of strokes")
+    }
+    refuse!(null bool number str object);
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        loop {
+            let path = format!("cylinders.strokes_mm[{}]", out.len());
+            let Some(x) = seq.next_element_seed(Scalar::number(&path))? else {
+                return Ok(out);
+            };
+            let x = x
+                .and_then(|x| x.ok_or_else(|| format!("{path} = null: expected a number")))
+                .map_err(de::Error::custom)?;
+            out.push(x);
+        }
+    }
 }
 
 #[cfg(test)]
