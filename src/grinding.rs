@@ -125,6 +125,29 @@ pub fn setpoint(c: &Conditions, ratio: Option<f64>) -> Result<Setpoint> {
 mod tests {
     use super::*;
 
+    /// The setpoint serialises as `force --json` documents it, and a NaN cannot be printed.
+    #[test]
+    fn setpoint_serialises_as_documented_and_refuses_nan() {
+        let s = Setpoint {
+            tangential_n: 100.5,
+            ratio: (1.5, 3.0),
+            normal_n: (150.75, 301.5),
+        };
+        assert_eq!(
+            serde_json::to_string(&s).unwrap(),
+            r#"{"tangential_n":100.5,"ratio":{"min":1.5,"max":3.0},"normal_n":{"min":150.75,"max":301.5}}"#
+        );
+        let bad = Setpoint {
+            normal_n: (f64::NAN, 301.5),
+            ..s
+        };
+        let e = serde_json::to_string(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("NaN") && e.contains("nothing was printed"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn hand_calculation() {
         // 0.02^0.62 = exp(0.62·ln 0.02) = exp(−2.425460) = 0.0884379
