@@ -10,10 +10,10 @@ use serde_json::{Value, json};
 
 use super::cli::BodeArgs;
 use super::fmt::sci;
-use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{
     InputError, cylinder, json, loop_kind, output, params_file, parse_pid, polyarg, variant,
 };
+use ctrlkit::plot::{Figure, HLine, Panel, Series, VLine};
 
 pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     if !(2..=100_000).contains(&a.points) {

@@ -10,8 +10,8 @@ use serde_json::{Value, json};
 
 use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
-use super::plot::{Figure, Panel, Series};
 use super::{InputError, cylinder_mm, json, output, params_file, parse_pid, units, variant};
+use ctrlkit::plot::{Figure, Panel, Series};
 
 /// The paper's average steady-state errors (Fig. 19), %.
 const PAPER: [f64; 3] = pumpgrind::paper::FIG19_AVERAGE_ERROR;

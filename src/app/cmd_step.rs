@@ -12,8 +12,8 @@ use serde_json::{Map, Value, json};
 
 use super::cli::{OutputArg, StepArgs};
 use super::fmt::{mm, sci};
-use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{InputError, cylinder, json, loop_kind, output, params_file, polyarg, units, variant};
+use ctrlkit::plot::{Figure, HLine, Panel, Series, VLine};
 
 /// Points per plotted series at most (min/max decimation keeps the envelope).
 const PLOT_POINTS: usize = 4000;

@@ -14,8 +14,8 @@ use serde_json::{Value, json};
 use super::cli::{FormArg, TuneArgs};
 use super::cmd_bode::margins_json;
 use super::fmt::{mm, pid as pid_text, sci};
-use super::plot::{Figure, Panel, Series};
 use super::{InputError, Unmet, cylinder, json, loop_kind, output, params_file, units, variant};
+use ctrlkit::plot::{Figure, Panel, Series};
 
 use pumpgrind::paper::{self, ASSUMED_TF as PAPER_TF};
 

@@ -17,7 +17,9 @@ mod input_props;
 mod json;
 mod output;
 mod params_file;
-mod plot;
+// The figure model and its rendering live in the core (feature `plot`); `super::plot` in the
+// commands names it.
+use ctrlkit::plot;
 mod polyarg;
 mod report;
 mod units;

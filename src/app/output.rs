@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, Once};
 
 use super::InputError;
-use super::plot::Format;
+use ctrlkit::plot::Format;
 
 /// Set once a target is stdout: the command's own text then goes to stderr (see [`stdout_taken`]).
 static STDOUT_TAKEN: AtomicBool = AtomicBool::new(false);

@@ -11,6 +11,8 @@
 pub mod control;
 pub mod error;
 pub mod freq;
+#[cfg(feature = "plot")]
+pub mod plot;
 pub mod poly;
 pub mod sim;
 pub mod stability;

@@ -7,7 +7,7 @@ use pumpgrind::sim::ss::DisturbanceAt;
 use pumpgrind::sim::stepinfo::StepInfo;
 use pumpgrind::sim::{StepOptions, step_response, unity_loop};
 
-use crate::app::plot::{Figure, Panel, Series, VLine, decimate_by};
+use ctrlkit::plot::{Figure, Panel, Series, VLine, decimate_by};
 
 pub(super) fn f4(x: f64) -> String {
     if x.is_infinite() {

@@ -14,8 +14,8 @@ use serde_json::json;
 
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
-use super::plot::{Figure, Format, render};
 use super::{InputError, json, params_file, units, variant};
+use ctrlkit::plot::{Figure, Format, render};
 use doc::Block;
 
 /// The marker file that identifies a folder as a pumpgrind report.

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use super::Report;
 use super::common::{Plotted, Y_FORCE, Y_POS, closed, csv, f4, figure, opt4, panel, series_of};
 use crate::app::fmt::{mm, pct_diff, pid as pid_text, sci};
-use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
+use ctrlkit::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
 /// Progress ticks `build` makes.
 pub const STEPS: u64 = 9;

@@ -1,15 +1,35 @@
-//! Rendering of line plots (step responses, Bode plots, disturbance
-//! responses) to SVG or PNG, entirely in memory.
+//! Line plots (step responses, Bode plots, any sampled curves) rendered to SVG or PNG,
+//! entirely in memory (enabled by the `plot` feature).
 //!
 //! A [`Figure`] holds a title and a grid of [`Panel`]s; each panel has its own
 //! axes, title, legend, data [`Series`] and reference lines ([`HLine`],
 //! [`VLine`]). [`render_svg`], [`render_png`] and [`render`] turn a figure
-//! into bytes; writing them to disk is left to the caller.
+//! into bytes; writing them to disk is left to the caller. [`bode()`] and [`step()`]
+//! build the figure of a transfer function in one call.
 //!
-//! Text is rasterised with the DejaVu Sans font embedded in the binary, so
-//! PNG output does not depend on any font installed on the machine.
+//! Two things plotters 0.3.7 does not do are done here: polylines are clipped to the plot
+//! area before they are drawn (plotters draws them past the axes, its issues #429 and
+//! #622), and PNG text is placed on a common baseline (plotters aligns each glyph by its
+//! own bounding box, which lifts '.' and ',' to mid-height).
+//!
+//! Text is rasterised with the DejaVu Sans font embedded in the library (`fonts/` of this
+//! crate, its licence beside it), so PNG output does not depend on any font installed on
+//! the machine.
+//!
+//! ```
+//! use ctrlkit::{Tf, freq, plot};
+//!
+//! // 1/(s + 1)³: its Bode plot in one call, then as SVG text.
+//! let g = Tf::from_descending(&[1.0], &[1.0, 3.0, 3.0, 1.0])?;
+//! let fig = plot::bode(&g, &plot::BodeOptions::default())?;
+//! let svg = plot::render_svg(&fig)?;
+//! assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod axis;
+mod error;
+mod figures;
 mod legend;
 mod panel;
 mod series;
@@ -17,7 +37,10 @@ mod text;
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+pub use error::{Error, Result};
+pub use figures::{BodeOptions, StepPlotOptions, bode, bode_figure, step};
+
+use error::Context;
 use plotters::backend::RGBPixel;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -121,10 +144,9 @@ impl Format {
         match ext.as_deref() {
             Some("svg") => Ok(Format::Svg),
             Some("png") => Ok(Format::Png),
-            _ => bail!(
-                "cannot tell the image format of {}: use .svg or .png",
-                p.display()
-            ),
+            _ => Err(Error::UnknownFormat {
+                path: p.to_path_buf(),
+            }),
         }
     }
 }
@@ -225,10 +247,14 @@ const LIGHT_MESH: RGBColor = RGBColor(242, 242, 242);
 
 fn grid(fig: &Figure) -> Result<(usize, usize)> {
     if fig.panels.is_empty() {
-        bail!("figure {:?} has no panels", fig.title);
+        return Err(Error::NoPanels {
+            title: fig.title.clone(),
+        });
     }
     if fig.columns == 0 {
-        bail!("figure {:?}: columns must be at least 1", fig.title);
+        return Err(Error::NoColumns {
+            title: fig.title.clone(),
+        });
     }
     let cols = fig.columns.min(fig.panels.len());
     let rows = fig.panels.len().div_ceil(cols);
@@ -246,17 +272,19 @@ fn title_height(title: &str) -> Result<u32> {
 fn figure_size(fig: &Figure) -> Result<(u32, u32)> {
     let (rows, cols) = grid(fig)?;
     if fig.panel_width < 200 || fig.panel_height < 150 {
-        bail!(
-            "panel size {}x{} px is too small (minimum 200x150)",
-            fig.panel_width,
-            fig.panel_height
-        );
+        return Err(Error::PanelTooSmall {
+            width: fig.panel_width,
+            height: fig.panel_height,
+        });
     }
     ensure_font()?;
     let w = cols as u64 * u64::from(fig.panel_width);
     let h = rows as u64 * u64::from(fig.panel_height) + u64::from(title_height(&fig.title)?);
     if w > u64::from(MAX_SIDE) || h > u64::from(MAX_SIDE) || w * h > MAX_PIXELS {
-        bail!("figure of {w}x{h} px is too large");
+        return Err(Error::FigureTooLarge {
+            width: w,
+            height: h,
+        });
     }
     // Both fit in u32 thanks to the MAX_SIDE check.
     Ok((w as u32, h as u32))
@@ -288,7 +316,11 @@ where
     };
     let cells = body.split_evenly((rows, cols));
     for (i, (panel, cell)) in fig.panels.iter().zip(cells.iter()).enumerate() {
-        draw_panel(cell, panel).with_context(|| format!("panel {} ({:?})", i + 1, panel.title))?;
+        draw_panel(cell, panel).map_err(|e| Error::Panel {
+            index: i + 1,
+            title: panel.title.clone(),
+            source: Box::new(e),
+        })?;
     }
     Ok(())
 }

@@ -5,7 +5,7 @@ use super::axis::{Axis, auto_linear, auto_log};
 use super::series::clip_polyline;
 use super::*;
 
-fn step(zeta: f64, wn: f64, n: usize, t_end: f64) -> (Vec<f64>, Vec<f64>) {
+fn step_data(zeta: f64, wn: f64, n: usize, t_end: f64) -> (Vec<f64>, Vec<f64>) {
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let t: Vec<f64> = (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect();
     let y = t
@@ -18,7 +18,7 @@ fn step(zeta: f64, wn: f64, n: usize, t_end: f64) -> (Vec<f64>, Vec<f64>) {
     (t, y)
 }
 
-fn bode(zeta: f64) -> (Vec<f64>, Vec<f64>) {
+fn bode_data(zeta: f64) -> (Vec<f64>, Vec<f64>) {
     let w: Vec<f64> = (0..400)
         .map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / 399.0))
         .collect();
@@ -48,8 +48,8 @@ fn two_panel() -> Figure {
         x_label: "time t (s)".into(),
         y_label: "output y (m)".into(),
         series: vec![
-            series("PI, Kp = 2.0", step(0.3, 2.0, 2000, 10.0), false),
-            series("PID, Kp = 3.5", step(0.7, 3.0, 2000, 10.0), false),
+            series("PI, Kp = 2.0", step_data(0.3, 2.0, 2000, 10.0), false),
+            series("PID, Kp = 3.5", step_data(0.7, 3.0, 2000, 10.0), false),
             series("reference", (vec![0.0, 10.0], vec![1.0, 1.0]), true),
         ],
         hlines: vec![
@@ -75,8 +75,8 @@ fn two_panel() -> Figure {
         x_label: "angular frequency ω (rad/s)".into(),
         y_label: "magnitude |G| (dB)".into(),
         series: vec![
-            series("ζ = 0.3", bode(0.3), false),
-            series("ζ = 0.7", bode(0.7), false),
+            series("ζ = 0.3", bode_data(0.3), false),
+            series("ζ = 0.7", bode_data(0.7), false),
         ],
         hlines: vec![HLine {
             y: -3.0,
@@ -88,7 +88,7 @@ fn two_panel() -> Figure {
         y_range: None,
     };
     Figure {
-        title: "pumpgrind: controller comparison".into(),
+        title: "controller comparison".into(),
         panels: vec![step_panel, bode_panel],
         columns: 2,
         panel_width: 640,
@@ -120,6 +120,17 @@ fn count_color(buf: &[u8], w: u32, rect: (u32, u32, u32, u32), c: RGBColor) -> u
     n
 }
 
+/// The error and its causes, joined as `anyhow`'s `{:#}` joins them.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
+}
+
 #[test]
 fn svg_contains_text_and_is_deterministic() {
     let fig = two_panel();
@@ -129,7 +140,7 @@ fn svg_contains_text_and_is_deterministic() {
     let start = a.trim_start();
     assert!(start.starts_with("<svg"), "starts with {:?}", &start[..40]);
     assert!(a.trim_end().ends_with("</svg>"));
-    assert!(a.contains("pumpgrind: controller comparison"));
+    assert!(a.contains("controller comparison"));
     for label in [
         "PI, Kp = 2.0",
         "PID, Kp = 3.5",
@@ -300,24 +311,56 @@ fn errors_instead_of_panics() {
 
     let mut fig = two_panel();
     fig.panels[0].series[0].y.pop();
-    let e = format!("{:#}", render_svg(&fig).unwrap_err());
-    assert!(e.contains("PI, Kp = 2.0"), "{e}");
+    let e = render_svg(&fig).unwrap_err();
+    assert!(e.is_bad_input());
+    let e = chain(&e);
+    assert_eq!(
+        e,
+        "panel 1 (\"Closed-loop step response\"): series \"PI, Kp = 2.0\" has 2000 x values but 1999 y values"
+    );
 
+    let inner = |e: Error| match e {
+        Error::Panel { index, source, .. } => (index, *source),
+        e => panic!("not a panel error: {e}"),
+    };
     let mut fig = two_panel();
     fig.panels[1].x_range = Some((0.0, 10.0));
-    assert!(render_png(&fig).is_err());
+    let (index, e) = inner(render_png(&fig).unwrap_err());
+    assert_eq!(index, 2);
+    assert!(
+        matches!(e, Error::NonPositiveLogRange { axis: "x", .. }),
+        "{e}"
+    );
     let mut fig = two_panel();
     fig.panels[0].y_range = Some((1.0, 1.0));
-    assert!(render_png(&fig).is_err());
+    let (index, e) = inner(render_png(&fig).unwrap_err());
+    assert_eq!(index, 1);
+    assert_eq!(
+        e.to_string(),
+        "y range (1, 1) must be finite with min < max"
+    );
     let mut fig = two_panel();
     fig.columns = 0;
-    assert!(render_svg(&fig).is_err());
+    assert!(matches!(render_svg(&fig), Err(Error::NoColumns { .. })));
     let mut fig = two_panel();
     fig.panels.clear();
-    assert!(render_svg(&fig).is_err());
+    assert!(matches!(render_svg(&fig), Err(Error::NoPanels { .. })));
     let mut fig = two_panel();
     fig.panel_width = u32::MAX;
-    assert!(render_png(&fig).is_err());
+    let e = render_png(&fig).unwrap_err();
+    assert!(
+        matches!(e, Error::FigureTooLarge { .. }) && e.is_bad_input(),
+        "{e}"
+    );
+    let mut fig = two_panel();
+    fig.panel_height = 100;
+    assert!(matches!(
+        render_svg(&fig),
+        Err(Error::PanelTooSmall {
+            width: 640,
+            height: 100
+        })
+    ));
 }
 
 #[test]
@@ -379,4 +422,224 @@ fn decimate_keeps_each_buckets_extremes_within_the_budget() {
             assert_eq!(xs.len(), n, "short series are kept whole");
         }
     }
+}
+
+fn tf(num: &[f64], den: &[f64]) -> crate::Tf {
+    crate::Tf::from_descending(num, den).unwrap()
+}
+
+/// The one-call Bode plot of 2/(s + 1)³ carries freq::bode's values, and its marks sit at
+/// the crossovers known in closed form: phase −180° at ω = √3 where |L| = 2/8 (GM =
+/// 20·log10 4 = 12.0412 dB); |L| = 1 at ω = √(2^(2/3) − 1) = 0.766421 (PM = 180° − 3·atan ω
+/// = 67.5981°).
+#[test]
+fn bode_figure_of_a_third_order_lag() {
+    let g = tf(&[2.0], &[1.0, 3.0, 3.0, 1.0]);
+    let fig = bode(&g, &BodeOptions::default()).unwrap();
+    assert_eq!(fig.title, "Bode plot");
+    assert_eq!(fig.panels.len(), 2);
+    let m = crate::freq::margins(&g).unwrap();
+    let (w0, w1) = crate::freq::default_range(&g, &m).unwrap();
+    let points = crate::freq::bode(&g, w0, w1, 400).unwrap();
+    let (mag, phase) = (&fig.panels[0], &fig.panels[1]);
+    assert_eq!(
+        mag.series[0].x,
+        points.iter().map(|p| p.w).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        phase.series[0].y,
+        points.iter().map(|p| p.phase_deg).collect::<Vec<_>>()
+    );
+    assert_eq!(mag.series[0].label, "L(jω)");
+    assert_eq!(mag.y_label, "|L(jω)| (dB)");
+    assert_eq!(phase.y_label, "∠L(jω) (deg)");
+    // The curve itself against the closed form |L| = 2/(1 + ω²)^(3/2).
+    for (w, db) in mag.series[0].x.iter().zip(&mag.series[0].y) {
+        let exact = 20.0 * (2.0 / (1.0 + w * w).powf(1.5)).log10();
+        assert!((db - exact).abs() < 1e-9, "ω = {w}: {db} vs {exact}");
+    }
+    let wgc = (2f64.powf(2.0 / 3.0) - 1.0).sqrt();
+    let marks: Vec<f64> = mag.vlines.iter().map(|v| v.x).collect();
+    assert!((marks[0] - wgc).abs() < 1e-9 && (marks[1] - 3f64.sqrt()).abs() < 1e-9);
+    assert_eq!(
+        mag.vlines[0].label.as_deref(),
+        Some("ω_gc = 0.7664 rad/s, PM = 67.6°")
+    );
+    assert_eq!(
+        mag.vlines[1].label.as_deref(),
+        Some("ω_pc = 1.7321 rad/s, GM = 12.04 dB")
+    );
+    // The phase panel marks the same frequencies, unlabelled.
+    assert_eq!(phase.vlines.iter().map(|v| v.x).collect::<Vec<_>>(), marks);
+    assert!(phase.vlines.iter().all(|v| v.label.is_none()));
+    assert_eq!((mag.hlines[0].y, phase.hlines[0].y), (0.0, -180.0));
+
+    // An explicit range without marks, another name.
+    let opts = BodeOptions {
+        title: String::new(),
+        name: "G".into(),
+        range: Some((0.1, 10.0)),
+        points: 50,
+        margins: false,
+        ..BodeOptions::default()
+    };
+    let fig = bode(&g, &opts).unwrap();
+    let x = &fig.panels[0].series[0].x;
+    assert_eq!(x.len(), 50);
+    assert!((x[0] - 0.1).abs() < 1e-12 && (x[49] - 10.0).abs() < 1e-12);
+    assert!(fig.panels.iter().all(|p| p.vlines.is_empty()));
+    assert_eq!(fig.panels[1].series[0].label, "G(jω)");
+    let svg = render_svg(&fig).unwrap();
+    assert!(svg.contains("|G(jω)| (dB)") && !svg.contains("Bode plot"));
+}
+
+/// Options out of range are refused by name; no transfer function makes the one-call
+/// plots panic, and what they cannot compute comes back as the core's error.
+#[test]
+fn bode_and_step_refuse_bad_options_and_odd_systems() {
+    let g = tf(&[1.0], &[1.0, 1.0]);
+    for (points, range) in [
+        (1, None),
+        (100_001, None),
+        (400, Some((0.0, 1.0))),
+        (400, Some((2.0, 1.0))),
+        (400, Some((f64::NAN, 1.0))),
+        (400, Some((1.0, f64::INFINITY))),
+    ] {
+        let opts = BodeOptions {
+            points,
+            range,
+            ..BodeOptions::default()
+        };
+        let e = bode(&g, &opts).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::InvalidOption {
+                    name: "points" | "range",
+                    ..
+                }
+            ) && e.is_bad_input(),
+            "{points} {range:?}: {e}"
+        );
+    }
+    let opts = StepPlotOptions {
+        max_points: 1,
+        ..StepPlotOptions::default()
+    };
+    assert!(matches!(
+        step(&g, &opts),
+        Err(Error::InvalidOption {
+            name: "max_points",
+            ..
+        })
+    ));
+    // A settling band outside (0, 0.5) is the core's refusal, kept as the source.
+    let opts = StepPlotOptions {
+        step: crate::sim::StepOptions {
+            band: 0.7,
+            ..crate::sim::StepOptions::default()
+        },
+        ..StepPlotOptions::default()
+    };
+    let e = step(&g, &opts).unwrap_err();
+    assert!(matches!(e, Error::Core(_)) && e.is_bad_input(), "{e}");
+    // An improper system has a Bode plot but no step response.
+    let improper = tf(&[1.0, 0.0, 1.0], &[1.0]);
+    assert!(render_svg(&bode(&improper, &BodeOptions::default()).unwrap()).is_ok());
+    assert!(matches!(
+        step(&improper, &StepPlotOptions::default()),
+        Err(Error::Core(crate::Error::Improper { .. }))
+    ));
+    // Zero, integrating, undamped and unstable systems: a figure or an error, never a panic,
+    // and every figure renders.
+    for (num, den) in [
+        (&[0.0][..], &[1.0, 1.0][..]),
+        (&[1.0], &[1.0, 0.0]),
+        (&[1.0], &[1.0, 0.0, 1.0]),
+        (&[1.0], &[1.0, -1.0]),
+        (&[1.0, 0.0], &[1.0, 2.0, 1.0]),
+        (&[5.0], &[1.0]),
+    ] {
+        let g = tf(num, den);
+        if let Ok(fig) = bode(&g, &BodeOptions::default()) {
+            render_svg(&fig).unwrap();
+        }
+        if let Ok(fig) = step(&g, &StepPlotOptions::default()) {
+            render_svg(&fig).unwrap();
+        }
+    }
+}
+
+/// The one-call step plot of 4/(s² + 2·0.3·2·s + 4) follows the closed form
+/// y = 1 − e^(−ζω t)(cos ω_d t + ζ/√(1−ζ²) sin ω_d t); its band is 1 ± 0.02 and its settling
+/// time the last entry into it (checked against the closed form on the plotted samples).
+#[test]
+fn step_figure_of_an_underdamped_second_order() {
+    let (zeta, wn) = (0.3, 2.0);
+    let g = tf(&[wn * wn], &[1.0, 2.0 * zeta * wn, wn * wn]);
+    let fig = step(&g, &StepPlotOptions::default()).unwrap();
+    let p = &fig.panels[0];
+    let s = &p.series[0];
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let exact = |t: f64| {
+        1.0 - (-zeta * wn * t).exp()
+            * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin())
+    };
+    for (t, y) in s.x.iter().zip(&s.y) {
+        assert!((y - exact(*t)).abs() < 1e-9, "t = {t}: {y}");
+    }
+    assert_eq!(s.label, "y(t)");
+    assert_eq!(
+        (p.x_label.as_str(), p.y_label.as_str()),
+        ("time t (s)", "output y")
+    );
+    let band: Vec<f64> = p.hlines.iter().map(|h| h.y).collect();
+    assert!((band[0] - 1.02).abs() < 1e-12 && (band[1] - 0.98).abs() < 1e-12);
+    assert_eq!(p.hlines[0].label.as_deref(), Some("±2% band"));
+    let ts = p.vlines[0].x;
+    // Past t_s the closed form stays in the band; just before it, it is outside.
+    let outside = |t: f64| (exact(t) - 1.0).abs() > 0.02;
+    assert!(outside(ts - 1e-6) && !outside(ts + 1e-6), "t_s = {ts}");
+    assert!((0..2000).all(|k| !outside(ts + 1e-6 + k as f64 * 0.01)));
+    // The automatic horizon is cut at twice the settling time.
+    let last = *s.x.last().unwrap();
+    assert!(last <= 2.0 * ts && last > 1.9 * ts, "{last} vs {ts}");
+
+    // Without the band, on a given horizon, amplitude 2: the whole horizon, twice the curve.
+    let opts = StepPlotOptions {
+        step: crate::sim::StepOptions {
+            amplitude: 2.0,
+            t_final: Some(20.0),
+            ..crate::sim::StepOptions::default()
+        },
+        band: false,
+        label: String::new(),
+        ..StepPlotOptions::default()
+    };
+    let fig = step(&g, &opts).unwrap();
+    let p = &fig.panels[0];
+    assert!(p.hlines.is_empty() && p.vlines.is_empty());
+    let s = &p.series[0];
+    assert!((s.x.last().unwrap() - 20.0).abs() < 1e-12);
+    for (t, y) in s.x.iter().zip(&s.y) {
+        assert!((y - 2.0 * exact(*t)).abs() < 1e-9);
+    }
+    let (w, h, _) = decode(&render_png(&fig).unwrap());
+    assert_eq!((w, h), (1100, 560 + title_height("Step response").unwrap()));
+}
+
+/// An unstable response has no band and no settling time, and still plots.
+#[test]
+fn step_figure_of_an_unstable_system_has_no_band() {
+    let g = tf(&[1.0], &[1.0, -1.0]);
+    let fig = step(&g, &StepPlotOptions::default()).unwrap();
+    let p = &fig.panels[0];
+    assert!(p.hlines.is_empty() && p.vlines.is_empty());
+    let s = &p.series[0];
+    for (t, y) in s.x.iter().zip(&s.y) {
+        // y = e^t − 1.
+        assert!((y - t.exp_m1()).abs() <= 1e-9 * t.exp(), "t = {t}");
+    }
+    assert!(render_svg(&fig).unwrap().contains("Step response"));
 }

@@ -2,11 +2,11 @@
 //! map of the plot area, the legend's candidate corners and size, and the
 //! choice of label positions that cover the fewest curves.
 
-use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::{Axis, axis_x};
+use super::error::{Error, Result};
 use super::series::{Prepared, clip_polyline};
 use super::text::{font, text_size};
 use super::{LEGEND_INSET, LEGEND_MARGIN, LEGEND_PX, LEGEND_SAMPLE, Panel, REF_LABEL_PX};
@@ -128,9 +128,10 @@ pub(super) fn legend_size(labels: &[&str]) -> Result<(f64, f64)> {
     for l in labels {
         text.push_line(*l);
     }
-    let (w, h) = text
-        .estimate_dimension()
-        .map_err(|e| anyhow!("measuring legend: {e}"))?;
+    let (w, h) = text.estimate_dimension().map_err(|e| Error::Measure {
+        what: "legend".into(),
+        message: e.to_string(),
+    })?;
     let m = f64::from(LEGEND_MARGIN);
     Ok((
         f64::from(w) + f64::from(LEGEND_SAMPLE) + 2.0 * m,

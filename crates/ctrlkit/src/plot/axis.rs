@@ -2,7 +2,7 @@
 //! labels, range checks, automatic ranges, and [`TickCoord`], the plotters
 //! coordinate type that uses our ticks.
 
-use anyhow::{Result, bail};
+use super::error::{Error, Result};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 
@@ -214,14 +214,14 @@ fn format_log_tick(v: f64) -> String {
     }
 }
 
-pub(super) fn check_range(r: (f64, f64), log: bool, what: &str) -> Result<(f64, f64)> {
+pub(super) fn check_range(r: (f64, f64), log: bool, axis: &'static str) -> Result<(f64, f64)> {
     let (lo, hi) = r;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        bail!("{what} range ({lo}, {hi}) must be finite with min < max");
+        return Err(Error::InvalidRange { axis, lo, hi });
     }
     if log {
         if lo <= 0.0 {
-            bail!("{what} range ({lo}, {hi}) must be positive on a logarithmic axis");
+            return Err(Error::NonPositiveLogRange { axis, lo, hi });
         }
         Ok((lo.log10(), hi.log10()))
     } else {
@@ -241,7 +241,7 @@ pub(super) fn auto_linear(values: impl Iterator<Item = f64>) -> Result<(f64, f64
     }
     let span = hi - lo;
     if !span.is_finite() {
-        bail!("data range ({lo}, {hi}) is too large to plot");
+        return Err(Error::DataRangeTooLarge { lo, hi });
     }
     let big = lo.abs().max(hi.abs());
     if span <= big * 1e-12 {

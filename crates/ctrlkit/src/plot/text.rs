@@ -5,7 +5,6 @@
 use std::sync::OnceLock;
 
 use ab_glyph::{Font, FontRef, ScaleFont, point};
-use anyhow::{Result, anyhow};
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -13,18 +12,24 @@ use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
 };
 
+use super::error::{Error, Result};
+
 const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../../../data/fonts/DejaVuSans.ttf");
-static FONT_STATE: OnceLock<Result<(), String>> = OnceLock::new();
+// The crate carries its font (one copy, in `fonts/` beside this crate's Cargo.toml), so it
+// builds from the workspace and from a packaged crate alike.
+static FONT_BYTES: &[u8] =
+    include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/fonts/DejaVuSans.ttf"));
+static FONT_STATE: OnceLock<bool> = OnceLock::new();
 
 pub(super) fn ensure_font() -> Result<()> {
-    FONT_STATE
-        .get_or_init(|| {
-            plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES)
-                .map_err(|_| "the embedded DejaVu Sans font could not be loaded".to_string())
-        })
-        .clone()
-        .map_err(|e| anyhow!(e))
+    let loaded = *FONT_STATE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
+    });
+    if loaded {
+        Ok(())
+    } else {
+        Err(Error::Font("loaded"))
+    }
 }
 
 pub(super) fn font(size: u32) -> FontDesc<'static> {
@@ -32,9 +37,10 @@ pub(super) fn font(size: u32) -> FontDesc<'static> {
 }
 
 pub(super) fn text_size(text: &str, size: u32) -> Result<(u32, u32)> {
-    font(size)
-        .box_size(text)
-        .map_err(|e| anyhow!("measuring text {text:?}: {e}"))
+    font(size).box_size(text).map_err(|e| Error::Measure {
+        what: format!("text {text:?}"),
+        message: e.to_string(),
+    })
 }
 
 /// The embedded font, parsed once.
@@ -43,7 +49,7 @@ fn embedded_font() -> Result<&'static FontRef<'static>> {
     PARSED
         .get_or_init(|| FontRef::try_from_slice(FONT_BYTES).ok())
         .as_ref()
-        .ok_or_else(|| anyhow!("the embedded DejaVu Sans font could not be parsed"))
+        .ok_or(Error::Font("parsed"))
 }
 
 /// Bitmap backend whose text rendering places glyphs on a common baseline.

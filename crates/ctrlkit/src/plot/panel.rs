@@ -1,12 +1,12 @@
 //! Drawing of one [`Panel`]: axis ranges and ticks, mesh, reference lines
 //! and their labels, the clipped series and the legend.
 
-use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::axis::{Axis, TickCoord, auto_linear, auto_log, axis_x, check_range};
+use super::error::{Context, Result};
 use super::legend::{Corner, Occupancy, RefLabel, base_occupancy, legend_size, place_ref_labels};
 use super::series::{clip_polyline, prepare};
 use super::text::{font, text_size};

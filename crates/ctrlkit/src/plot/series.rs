@@ -2,9 +2,8 @@
 //! non-finite (and, on a logarithmic axis, non-positive) points, and clipping
 //! polylines to the plot rectangle.
 
-use anyhow::{Result, bail};
-
 use super::Series;
+use super::error::{Error, Result};
 
 /// A series converted to axis space and split into runs of consecutive
 /// drawable points.
@@ -14,12 +13,11 @@ pub(super) struct Prepared {
 
 pub(super) fn prepare(s: &Series, log_x: bool) -> Result<Prepared> {
     if s.x.len() != s.y.len() {
-        bail!(
-            "series {:?} has {} x values but {} y values",
-            s.label,
-            s.x.len(),
-            s.y.len()
-        );
+        return Err(Error::SeriesLength {
+            label: s.label.clone(),
+            x: s.x.len(),
+            y: s.y.len(),
+        });
     }
     let mut runs = Vec::new();
     let mut cur: Vec<(f64, f64)> = Vec::new();
