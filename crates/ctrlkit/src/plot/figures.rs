@@ -142,24 +142,19 @@ pub fn bode(g: &Tf, opts: &BodeOptions) -> Result<Figure> {
             "must be finite with 0 < min < max",
         ));
     }
-    let margins = if opts.margins || opts.range.is_none() {
-        Some(freq::margins(g).map_err(Error::Core)?)
-    } else {
-        None
-    };
-    let (w0, w1) = match (opts.range, &margins) {
-        (Some(r), _) => r,
-        (None, Some(m)) => freq::default_range(g, m).map_err(Error::Core)?,
-        (None, None) => {
-            freq::default_range(g, &freq::margins(g).map_err(Error::Core)?).map_err(Error::Core)?
+    let (w0, w1, margins) = match opts.range {
+        Some((lo, hi)) => {
+            let m = opts.margins.then(|| freq::margins(g)).transpose();
+            (lo, hi, m.map_err(Error::Core)?)
+        }
+        None => {
+            let m = freq::margins(g).map_err(Error::Core)?;
+            let (lo, hi) = freq::default_range(g, &m).map_err(Error::Core)?;
+            (lo, hi, opts.margins.then_some(m))
         }
     };
     let points = freq::bode(g, w0, w1, opts.points).map_err(Error::Core)?;
-    Ok(bode_figure(
-        &points,
-        margins.as_ref().filter(|_| opts.margins),
-        opts,
-    ))
+    Ok(bode_figure(&points, margins.as_ref(), opts))
 }
 
 /// The Bode figure of computed points: a magnitude panel (0 dB line) above a phase panel
