@@ -15,7 +15,7 @@ pub mod pneumatic;
 
 // The generic control core, re-exported under its own module names so `pumpgrind::tf`,
 // `pumpgrind::sim`, ... name the same items as `ctrlkit::tf`, `ctrlkit::sim`, ...
-pub use ctrlkit::{C64, control, error, freq, poly, sim, stability, tf, tune};
+pub use ctrlkit::{C64, control, error, freq, plot, poly, sim, stability, tf, tune};
 
 pub use error::{Error, Result};
 pub use pneumatic::Cylinder;
