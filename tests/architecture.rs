@@ -35,7 +35,13 @@ fn hits(files: &[PathBuf], words: &[&str]) -> Vec<String> {
     for f in files {
         let text = fs::read_to_string(f).unwrap();
         for (i, line) in text.lines().enumerate() {
-            let l = line.to_lowercase();
+            // SVG's `stroke=`/`stroke_width` and an in-memory `std::io::Cursor` are neither a
+            // piston's stroke nor I/O.
+            let l = line
+                .to_lowercase()
+                .replace("stroke=", "")
+                .replace("stroke_", "")
+                .replace("std::io::cursor", "");
             if words.iter().any(|w| l.contains(w)) {
                 out.push(format!("{}:{}: {}", f.display(), i + 1, line.trim()));
             }
