@@ -56,24 +56,40 @@ impl Default for Scenario {
     }
 }
 
-/// The response of one loop to the scenario.
-#[derive(Debug, Clone, PartialEq)]
+/// The response of one loop to the scenario (serialised without its samples).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Outcome {
     /// Sample times.
+    #[serde(skip)]
     pub t: Vec<f64>,
     /// The loop output y.
+    #[serde(skip)]
     pub y: Vec<f64>,
     /// The settling time of the loop without disturbance (start of the averaging window).
+    #[serde(serialize_with = "crate::num::f64")]
     pub settle_from: f64,
     /// Average steady-state error, %.
+    #[serde(serialize_with = "crate::num::f64")]
     pub average_error_pct: f64,
     /// Largest error after the first pulse (or after settling, without pulses), %.
+    #[serde(serialize_with = "crate::num::f64")]
     pub peak_error_pct: f64,
     /// Recovery time of each pulse, s.
+    #[serde(serialize_with = "opt_f64s")]
     pub recovery_times: Vec<Option<f64>>,
     /// `false` when the closed loop is unstable (or undamped): then it has no steady state
     /// and the error metrics describe only the simulated window, not the loop.
     pub stable: bool,
+}
+
+/// Recovery times: `null` for a pulse the error never left the band for.
+fn opt_f64s<S: serde::Serializer>(xs: &[Option<f64>], s: S) -> std::result::Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(xs.len()))?;
+    for x in xs {
+        seq.serialize_element(&x.map(crate::num::Num))?;
+    }
+    seq.end()
 }
 
 impl Scenario {

@@ -12,6 +12,7 @@ pub mod grinding;
 pub mod num;
 pub mod paper;
 pub mod pneumatic;
+pub mod study;
 
 // The generic control core, re-exported under its own module names so `pumpgrind::tf`,
 // `pumpgrind::sim`, ... name the same items as `ctrlkit::tf`, `ctrlkit::sim`, ...

@@ -18,7 +18,8 @@ pub fn position_pid(kp: f64) -> Pid {
     }
 }
 
-/// Table 3's proportional gain for a cylinder; only the L = 100 and L = 80 mm rows survive.
+/// Table 3's proportional gain for a cylinder; only the L = 100 and L = 80 mm rows survive, so
+/// any other cylinder has no paper value (`None`).
 pub fn table3_kp(bore_mm: f64, stroke_mm: f64) -> Option<f64> {
     match (bore_mm.round() as i64, stroke_mm.round() as i64) {
         (80, 100) => Some(10.0),
@@ -30,13 +31,46 @@ pub fn table3_kp(bore_mm: f64, stroke_mm: f64) -> Option<f64> {
     }
 }
 
+/// One bore of Fig. 13 (L = 100 mm): the caption's proportional gain and the transition
+/// time the paper reads off the figure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fig13 {
+    /// Bore D, mm.
+    pub bore_mm: f64,
+    /// The caption's Kp (with Ki = 1e-9, Kd = 1e-6: [`position_pid`]).
+    pub kp: f64,
+    /// The transition time, s.
+    pub settling_time: f64,
+}
+
 /// Fig. 13's caption gains per bore and the transition times the paper reads off it, s.
-pub const FIG13: [(f64, f64, f64); 4] = [
-    (80.0, 5.0, 4.0),
-    (50.0, 3.0, 2.5),
-    (32.0, 0.9, 3.5),
-    (25.0, 0.9, 2.0),
+pub const FIG13: [Fig13; 4] = [
+    Fig13 {
+        bore_mm: 80.0,
+        kp: 5.0,
+        settling_time: 4.0,
+    },
+    Fig13 {
+        bore_mm: 50.0,
+        kp: 3.0,
+        settling_time: 2.5,
+    },
+    Fig13 {
+        bore_mm: 32.0,
+        kp: 0.9,
+        settling_time: 3.5,
+    },
+    Fig13 {
+        bore_mm: 25.0,
+        kp: 0.9,
+        settling_time: 2.0,
+    },
 ];
+
+/// Fig. 13's entry for a bore, mm (`None`: the figure has no curve for it, no paper value).
+pub fn fig13(bore_mm: f64) -> Option<Fig13> {
+    FIG13.iter().copied().find(|f| f.bore_mm == bore_mm)
+}
 
 /// The paper's force controller (Fig. 16–17): Kp = 1e-4, Ki = 1e-6, Kd = 1e-6, and for
 /// D = 80 mm at L = 50 and 25 mm Kp = 2e-4, Kd = 1e-5.

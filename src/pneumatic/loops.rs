@@ -1,9 +1,25 @@
 //! The paper's two feedback loops around the plant (Fig. 6, 11): position (Y/U with
 //! displacement feedback) and force (F/U with force feedback), both closed with unity
 //! feedback, and how far each is from instability.
+//!
+//! This module is the one place that decides which transfer function a loop uses:
+//!
+//! | use | position loop | force loop |
+//! |---|---|---|
+//! | simulation, frequency response, tuning ([`Loop::simulated`]) | Y/U (Eq. 24) | F/U after minreal, b0/(V1·V2·s) |
+//! | stability: Hurwitz, Routh, critical gain ([`Loop::open_loop`]) | Y/U (Eq. 24) | F/U as composed (Eq. 27) |
+//!
+//! The modes minreal removes from F/U cannot be excited from the reference, so a simulation
+//! need not carry them, but they remain modes of the physical loop, so stability is judged
+//! with them. The model variant (paper or corrected) is fixed when the [`Plant`] is built; a
+//! controller C (P, PI, PID, or none: a unit gain) is put in series with the simulated
+//! transfer function by [`open_with`] and closed with unity feedback by [`closed_with`].
 
 use super::plant::Plant;
+use crate::control::Pid;
 use crate::error::Result;
+use crate::sim::ss::DisturbanceAt;
+use crate::sim::{UnityLoop, unity_loop};
 use crate::poly::Poly;
 use crate::stability::{CriticalGain, critical_gain};
 use crate::tf::Tf;
@@ -27,7 +43,16 @@ impl Loop {
         }
     }
 
-    /// The open loop G of this loop. For the force loop it is Eq. 27 *as composed*, before
+    /// The transfer function G this loop simulates (steps, disturbances, frequency response,
+    /// tuning): the reduced one, whose removed modes the reference cannot excite.
+    pub fn simulated(self, plant: &Plant) -> &Tf {
+        match self {
+            Loop::Position => &plant.position.tf,
+            Loop::Force => &plant.force.tf,
+        }
+    }
+
+    /// The open loop G this loop is judged stable with. For the force loop it is Eq. 27 *as composed*, before
     /// minreal: the cancelled air-spring resonance is still a mode of the physical loop, so
     /// stability must be judged with it.
     pub fn open_loop(self, plant: &Plant) -> &Tf {
@@ -36,6 +61,28 @@ impl Loop {
             Loop::Force => &plant.force.raw,
         }
     }
+}
+
+/// The open loop C·G of loop `l` with controller `c` (G alone without one): the transfer
+/// function of its frequency response and margins.
+pub fn open_with(plant: &Plant, l: Loop, c: Option<&Pid>) -> Result<Tf> {
+    let g = l.simulated(plant);
+    match c {
+        Some(pid) => Ok(pid.tf()?.series(g)),
+        None => Ok(g.clone()),
+    }
+}
+
+/// Loop `l` closed with unity feedback around C·G (C = 1 without a controller), the
+/// disturbance entering `at`: what every step and disturbance simulation of a cylinder runs.
+pub fn closed_with(
+    plant: &Plant,
+    l: Loop,
+    c: Option<&Pid>,
+    at: DisturbanceAt,
+) -> Result<UnityLoop> {
+    let c_tf = c.map(Pid::tf).transpose()?;
+    unity_loop(l.simulated(plant), c_tf.as_ref(), at)
 }
 
 /// How far one loop of one cylinder is from instability.

@@ -1,0 +1,75 @@
+//! Disturbance rejection of the force loop (Section 6.3, Fig. 19): the three cases of the
+//! figure beside the paper's average errors.
+
+use serde::Serialize;
+
+use super::CylinderPlant;
+use super::metrics::Gains;
+use crate::control::Pid;
+use crate::disturbance::{Outcome, Scenario, simulate_scenario};
+use crate::error::Result;
+use crate::paper;
+use crate::pneumatic::loops::Loop;
+
+/// One curve of Fig. 19.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig19Case {
+    /// The controller (`None`: a unit gain, the loop without PID).
+    pub controller: Option<Gains>,
+    /// `true` with the pulse train.
+    pub disturbed: bool,
+    /// The simulated response and its metrics.
+    pub outcome: Outcome,
+    /// The paper's average steady-state error of this case, % (`None` when the scenario or
+    /// the controller is not the paper's).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub paper_average_error_pct: Option<f64>,
+}
+
+/// Fig. 19's three cases, in the paper's order.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig19 {
+    /// The controller of the PID cases.
+    pub pid: Gains,
+    /// Without PID with pulses; with PID with pulses; with PID without pulses.
+    pub cases: Vec<Fig19Case>,
+}
+
+impl Fig19 {
+    /// The cases whose closed loop is unstable.
+    pub fn unstable(&self) -> impl Iterator<Item = (usize, &Fig19Case)> {
+        self.cases.iter().enumerate().filter(|(_, c)| !c.outcome.stable)
+    }
+}
+
+/// Fig. 19: the force loop of `c` (its simulated transfer function, [`Loop::simulated`])
+/// under `scenario`, without PID and with the pulses, with PID and the pulses, and with PID
+/// without them. `pid` is the controller (`None`: the paper's, [`paper::force_pid`]); the
+/// paper's numbers ([`paper::FIG19_AVERAGE_ERROR`]) apply when both the controller and the
+/// scenario (up to its horizon) are the paper's.
+pub fn fig19(c: &CylinderPlant, pid: Option<&Pid>, scenario: &Scenario) -> Result<Fig19> {
+    let paper_applies = pid.is_none()
+        && *scenario
+            == Scenario {
+                t_final: scenario.t_final,
+                ..Scenario::default()
+            };
+    let pid = pid
+        .copied()
+        .unwrap_or_else(|| paper::force_pid(c.bore_mm, c.stroke_mm));
+    let g = Loop::Force.simulated(&c.plant);
+    let specs = [(None, true), (Some(pid), true), (Some(pid), false)];
+    let mut cases = Vec::new();
+    for ((ctrl, disturbed), p) in specs.into_iter().zip(paper::FIG19_AVERAGE_ERROR) {
+        cases.push(Fig19Case {
+            controller: ctrl.as_ref().map(Gains::from),
+            disturbed,
+            outcome: simulate_scenario(g, ctrl.as_ref(), scenario, disturbed)?,
+            paper_average_error_pct: paper_applies.then_some(p),
+        });
+    }
+    Ok(Fig19 {
+        pid: Gains::from(&pid),
+        cases,
+    })
+}

@@ -1,0 +1,76 @@
+//! The plants of a cylinder set: Table 2's cylinders, each with its transfer functions
+//! (Eq. 20–27) for one model variant.
+
+use serde::Serialize;
+
+use super::mm;
+use crate::error::Result;
+use crate::pneumatic::{self, Cylinder};
+use crate::{ParamSet, Params, Plant, Variant};
+
+/// One cylinder and its plant.
+#[derive(Debug, Clone, Serialize)]
+pub struct CylinderPlant {
+    /// Bore D, mm.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub bore_mm: f64,
+    /// Rod diameter d, mm.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub rod_mm: f64,
+    /// Stroke L, mm.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub stroke_mm: f64,
+    /// The cylinder (SI).
+    #[serde(skip)]
+    pub cylinder: Cylinder,
+    /// Its plant (Eq. 20–27).
+    #[serde(skip)]
+    pub plant: Plant,
+}
+
+impl CylinderPlant {
+    /// The plant of one cylinder (Eq. 20–27 for variant `v`).
+    pub fn build(params: &Params, c: Cylinder, v: Variant) -> Result<CylinderPlant> {
+        Ok(CylinderPlant {
+            bore_mm: mm(c.bore()),
+            rod_mm: mm(c.rod()),
+            stroke_mm: mm(c.stroke()),
+            cylinder: c,
+            plant: Plant::build(params, c, v)?,
+        })
+    }
+
+    /// `true` for the cylinder of bore `d` and stroke `l`, mm.
+    pub fn is(&self, d: f64, l: f64) -> bool {
+        self.bore_mm == d && self.stroke_mm == l
+    }
+}
+
+/// The plants of every cylinder of Table 2 (each bore with each stroke, each built once).
+///
+/// ```
+/// use pumpgrind::{ParamSet, Params, Variant};
+/// let set = ParamSet::defaults();
+/// let plants = pumpgrind::study::plants(&set, &Params::defaults()?, Variant::Paper)?;
+/// // Table 2: four bores by five strokes.
+/// assert_eq!(plants.len(), 20);
+/// assert_eq!((plants[0].bore_mm, plants[0].rod_mm), (80.0, 25.0));
+/// # Ok::<(), pumpgrind::Error>(())
+/// ```
+pub fn plants(set: &ParamSet, params: &Params, v: Variant) -> Result<Vec<CylinderPlant>> {
+    pneumatic::table2(set)?
+        .into_iter()
+        .map(|c| CylinderPlant::build(params, c, v))
+        .collect()
+}
+
+/// The distinct bores of `plants`, in order of first appearance, mm.
+pub fn bores(plants: &[CylinderPlant]) -> Vec<f64> {
+    let mut b: Vec<f64> = Vec::new();
+    for p in plants {
+        if !b.contains(&p.bore_mm) {
+            b.push(p.bore_mm);
+        }
+    }
+    b
+}
