@@ -83,7 +83,10 @@ pub struct Outcome {
 }
 
 /// Recovery times: `null` for a pulse the error never left the band for.
-fn opt_f64s<S: serde::Serializer>(xs: &[Option<f64>], s: S) -> std::result::Result<S::Ok, S::Error> {
+fn opt_f64s<S: serde::Serializer>(
+    xs: &[Option<f64>],
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;
     let mut seq = s.serialize_seq(Some(xs.len()))?;
     for x in xs {

@@ -3,16 +3,17 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::Plant;
-use pumpgrind::freq::{self, Margins};
-use pumpgrind::pneumatic::loops::Loop;
-use serde_json::{Value, json};
+use pumpgrind::freq::Margins;
+use pumpgrind::stability::Verdict;
+use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::frequency::{FrequencyResponse, frequency_response, loop_response};
+use serde::Serialize;
 
 use super::cli::BodeArgs;
 use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{
-    InputError, cylinder, json, loop_kind, output, params_file, parse_pid, polyarg, variant,
+    InputError, cylinder, loop_kind, output, params_file, parse_pid, polyarg, render, variant,
 };
 
 pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
@@ -26,10 +27,14 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         .transpose()?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
-    let (plant_tf, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
+    let (fr, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
         let label = format!("L(s) = {g}");
-        (g, label)
+        let l = match &controller {
+            Some(pid) => pid.tf()?.series(&g),
+            None => g,
+        };
+        (frequency_response(&l, a.points, None)?, label)
     } else {
         let Some(c) = cylinder(&a.cyl, &set)? else {
             return Err(InputError(
@@ -40,65 +45,49 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         };
         let v = variant(a.model.variant);
         let l = loop_kind(a.loop_);
-        let plant = Plant::build(&params, c, v)?;
-        let g = match l {
-            Loop::Position => plant.position.tf.clone(),
-            Loop::Force => plant.force.tf.clone(),
-        };
+        let plant = CylinderPlant::build(&params, c, v)?;
         let label = format!(
             "{} loop, {}, variant {}",
             l.name(),
             super::fmt::cylinder(&c),
             v.name()
         );
-        (g, label)
+        (
+            loop_response(&plant, l, controller.as_ref(), a.points, None)?,
+            label,
+        )
     };
-    let (open_loop, label) = match controller {
-        Some(pid) => (
-            pid.tf()?.series(&plant_tf),
-            format!("{label}, {}", super::fmt::pid(&pid)),
-        ),
-        None => (plant_tf, label),
+    let label = match controller {
+        Some(pid) => format!("{label}, {}", super::fmt::pid(&pid)),
+        None => label,
     };
-    let m = freq::margins(&open_loop)?;
-    // Margins describe a loop that is stable when closed; say when it is not.
-    let closed = pumpgrind::stability::analyze(&pumpgrind::stability::characteristic(
-        &open_loop,
-        &pumpgrind::Tf::gain(1.0),
-    ))?;
-    let (w0, w1) = freq::default_range(&open_loop, &m)?;
-    let points = freq::bode(&open_loop, w0, w1, a.points)?;
     if let Some(t) = &plot_out {
-        t.write(&super::plot::render(
-            &figure(&label, &points, &m),
-            t.format(),
-        )?)?;
+        t.write(&super::plot::render(&figure(&label, &fr), t.format())?)?;
     }
     if a.common.json {
-        let freq: Vec<Value> = points
-            .iter()
-            .map(|p| {
-                json!({"w": json::num(p.w), "magnitude_db": json::num(p.magnitude_db), "phase_deg": json::num(p.phase_deg)})
-            })
-            .collect();
-        return json::to_string(&json!({
-            "label": label,
-            "num": json::poly(open_loop.num()),
-            "den": json::poly(open_loop.den()),
-            "margins": margins_json(&m),
-            "closed_loop": closed.verdict.name(),
-            "frequency": freq,
-        }));
+        return render::json(&BodeJson { label, fr: &fr });
     }
+    text(&label, &fr)
+}
+
+/// The JSON of `bode` (docs/json.md).
+#[derive(Serialize)]
+struct BodeJson<'a> {
+    label: String,
+    #[serde(flatten)]
+    fr: &'a FrequencyResponse,
+}
+
+fn text(label: &str, fr: &FrequencyResponse) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(o, "Open loop: {label}")?;
-    writeln!(o, "  L(s) = {open_loop}")?;
-    write_margins(&mut o, &m)?;
+    writeln!(o, "  L(s) = {}", fr.open_loop)?;
+    write_margins(&mut o, &fr.raw_margins)?;
     writeln!(
         o,
         "  closed loop (unity feedback): {}{}",
-        closed.verdict.name(),
-        if closed.verdict == pumpgrind::stability::Verdict::Stable {
+        fr.closed_loop,
+        if fr.closed_loop == Verdict::Stable.name() {
             ""
         } else {
             " — the margins above do not describe a stable loop"
@@ -109,6 +98,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         "  {:>12} {:>12} {:>12}",
         "ω (rad/s)", "|L| (dB)", "∠L (deg)"
     )?;
+    let points = &fr.frequency;
     let stride = (points.len() / 24).max(1);
     for p in points.iter().step_by(stride) {
         writeln!(
@@ -120,18 +110,6 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         )?;
     }
     Ok(o)
-}
-
-/// The margins as JSON (shared with `tune`).
-pub fn margins_json(m: &Margins) -> Value {
-    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
-    json!({
-        "gain_margin_db": json::num(m.gain_margin_db),
-        "phase_crossover": opt(m.phase_crossover),
-        "phase_margin": json::num(m.phase_margin),
-        "gain_crossover": opt(m.gain_crossover),
-        "delay_margin": json::num(m.delay_margin),
-    })
 }
 
 fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
@@ -178,7 +156,8 @@ fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
     }
 }
 
-fn figure(label: &str, points: &[freq::Point], m: &Margins) -> Figure {
+fn figure(label: &str, fr: &FrequencyResponse) -> Figure {
+    let (points, m) = (&fr.frequency, &fr.raw_margins);
     let w: Vec<f64> = points.iter().map(|p| p.w).collect();
     let marks = |unit_label: bool| -> Vec<VLine> {
         let mut v = Vec::new();

@@ -3,18 +3,17 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::Plant;
-use pumpgrind::disturbance::{Outcome, Scenario, simulate_scenario};
+use pumpgrind::disturbance::{Outcome, Scenario};
+use pumpgrind::num::Num;
 use pumpgrind::sim::ss::DisturbanceAt;
-use serde_json::{Value, json};
+use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::fig19::{Fig19Case, fig19};
+use serde::Serialize;
 
 use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
 use super::plot::{Figure, Panel, Series};
-use super::{InputError, cylinder_mm, json, output, params_file, parse_pid, units, variant};
-
-/// The paper's average steady-state errors (Fig. 19), %.
-const PAPER: [f64; 3] = pumpgrind::paper::FIG19_AVERAGE_ERROR;
+use super::{InputError, cylinder_mm, output, params_file, parse_pid, render, units, variant};
 
 pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let dur = |flag: &str, v: &str| units::duration(flag, v).map_err(InputError);
@@ -49,28 +48,22 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let c = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
         .ok_or_else(|| InputError("give --bore and --stroke".into()))?;
     let v = variant(a.model.variant);
-    let plant = Plant::build(&params, c, v)?;
-    let g = plant.force.tf.clone();
-    let pid = a
-        .pid
-        .as_deref()
-        .map(parse_pid)
-        .transpose()?
-        .unwrap_or_else(|| pumpgrind::paper::force_pid(a.bore, a.stroke));
-    let cases: Vec<(String, Outcome)> = vec![
-        (
-            "without PID (unit-gain loop), with disturbance".into(),
-            simulate_scenario(&g, None, &scenario, true)?,
-        ),
-        (
-            format!("with PID ({}), with disturbance", pid_text(&pid)),
-            simulate_scenario(&g, Some(&pid), &scenario, true)?,
-        ),
-        (
-            format!("with PID ({}), without disturbance", pid_text(&pid)),
-            simulate_scenario(&g, Some(&pid), &scenario, false)?,
-        ),
-    ];
+    let plant = CylinderPlant::build(&params, c, v)?;
+    let pid = a.pid.as_deref().map(parse_pid).transpose()?;
+    let study = fig19(&plant, pid.as_ref(), &scenario)?;
+    let pid_label = pid_text(&pid.unwrap_or_else(|| pumpgrind::paper::force_pid(a.bore, a.stroke)));
+    let cases: Vec<(String, &Fig19Case)> = study
+        .cases
+        .iter()
+        .map(|k| {
+            let what = match k.controller {
+                None => "without PID (unit-gain loop)".to_string(),
+                Some(_) => format!("with PID ({pid_label})"),
+            };
+            let dist = if k.disturbed { "with" } else { "without" };
+            (format!("{what}, {dist} disturbance"), k)
+        })
+        .collect();
     let label = format!(
         "force loop, D = {} mm, d = {} mm, L = {} mm, variant {}; pulses {} every {} s, width {} %, from {} s, at the plant {}",
         mm(c.bore()),
@@ -91,33 +84,14 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     }
     let unstable: Vec<&str> = cases
         .iter()
-        .filter(|(_, o)| !o.stable)
+        .filter(|(_, k)| !k.outcome.stable)
         .map(|(l, _)| l.as_str())
         .collect();
-    let paper_applies = a.pid.is_none()
-        && scenario
-            == Scenario {
-                t_final: scenario.t_final,
-                ..Scenario::default()
-            };
     if a.common.json {
-        let list: Vec<Value> = cases
-            .iter()
-            .zip(PAPER)
-            .map(|((l, o), p)| {
-                let num = |x: f64| if o.stable && x.is_finite() { json::num(x) } else { Value::Null };
-                json!({
-                    "label": l,
-                    "stable": o.stable,
-                    "average_error_pct": num(o.average_error_pct),
-                    "peak_error_pct": num(o.peak_error_pct),
-                    "recovery_times": o.recovery_times.iter().map(|r| r.map_or(Value::Null, json::num)).collect::<Vec<_>>(),
-                    "averaged_from": json::num(o.settle_from),
-                    "paper_average_error_pct": if paper_applies { json::num(p) } else { Value::Null },
-                })
-            })
-            .collect();
-        let out = json::to_string(&json!({"scenario": label, "cases": list}))?;
+        let out = render::json(&DisturbJson {
+            scenario: &label,
+            cases: cases.iter().map(|(l, k)| CaseJson::of(l, k)).collect(),
+        })?;
         return unstable_error(out, &unstable);
     }
     let mut o = String::new();
@@ -128,7 +102,12 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         scenario.t_final,
         scenario.band * 100.0
     )?;
-    for ((l, out), p) in cases.iter().zip(PAPER) {
+    let paper_applies = study
+        .cases
+        .iter()
+        .any(|k| k.paper_average_error_pct.is_some());
+    for (l, k) in &cases {
+        let out = &k.outcome;
         writeln!(o, "  {l}")?;
         if !out.stable {
             writeln!(
@@ -137,11 +116,9 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             )?;
             continue;
         }
-        let paper = if paper_applies {
-            format!("   (paper: {p} %)")
-        } else {
-            String::new()
-        };
+        let paper = k
+            .paper_average_error_pct
+            .map_or(String::new(), |p| format!("   (paper: {p} %)"));
         writeln!(
             o,
             "    average error {:.4} % (from t = {:.4} s){paper}",
@@ -166,6 +143,45 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     unstable_error(o, &unstable)
 }
 
+/// The JSON of `disturb` (docs/json.md).
+#[derive(Serialize)]
+struct DisturbJson<'a> {
+    scenario: &'a str,
+    cases: Vec<CaseJson<'a>>,
+}
+
+/// One case; the error metrics are `null` for an unstable loop (no steady state).
+#[derive(Serialize)]
+struct CaseJson<'a> {
+    label: &'a str,
+    stable: bool,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    average_error_pct: Option<f64>,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    peak_error_pct: Option<f64>,
+    recovery_times: Vec<Option<Num>>,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    averaged_from: f64,
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    paper_average_error_pct: Option<f64>,
+}
+
+impl<'a> CaseJson<'a> {
+    fn of(label: &'a str, k: &Fig19Case) -> Self {
+        let o = &k.outcome;
+        let num = |x: f64| (o.stable && x.is_finite()).then_some(x);
+        CaseJson {
+            label,
+            stable: o.stable,
+            average_error_pct: num(o.average_error_pct),
+            peak_error_pct: num(o.peak_error_pct),
+            recovery_times: o.recovery_times.iter().map(|r| r.map(Num)).collect(),
+            averaged_from: o.settle_from,
+            paper_average_error_pct: k.paper_average_error_pct,
+        }
+    }
+}
+
 /// Exit 1 (after printing the output) when a loop of the scenario is unstable.
 fn unstable_error(out: String, unstable: &[&str]) -> anyhow::Result<String> {
     if unstable.is_empty() {
@@ -178,12 +194,12 @@ fn unstable_error(out: String, unstable: &[&str]) -> anyhow::Result<String> {
     .into())
 }
 
-fn figure(label: &str, cases: &[(String, Outcome)]) -> Figure {
+fn figure(label: &str, cases: &[(String, &Fig19Case)]) -> Figure {
     let decimate = |o: &Outcome| super::plot::decimate(&o.t, &o.y, 8000);
     let series: Vec<Series> = cases
         .iter()
-        .map(|(l, o)| {
-            let (x, y) = decimate(o);
+        .map(|(l, k)| {
+            let (x, y) = decimate(&k.outcome);
             Series {
                 label: l.clone(),
                 x,

@@ -4,16 +4,19 @@
 use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::loops::Loop;
-use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use pumpgrind::sim::stepinfo::StepInfo;
-use pumpgrind::sim::{StepOptions, StepResponse, step_response};
-use pumpgrind::{Plant, Tf, pneumatic};
-use serde_json::{Map, Value, json};
+use pumpgrind::sim::{StepOptions, StepResponse};
+use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::metrics::StepMetrics;
+use pumpgrind::study::steps::{Channel, step_case, tf_step};
+use pumpgrind::{Tf, pneumatic};
+use serde::Serialize;
 
 use super::cli::{OutputArg, StepArgs};
-use super::fmt::{mm, sci};
+use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series, VLine};
-use super::{InputError, cylinder, json, loop_kind, output, params_file, polyarg, units, variant};
+use super::{
+    InputError, cylinder, loop_kind, output, params_file, polyarg, render, units, variant,
+};
 
 /// Points per plotted series at most (min/max decimation keeps the envelope).
 const PLOT_POINTS: usize = 4000;
@@ -74,13 +77,12 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     };
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
-        let ss = StateSpace::from_tf(&g)?;
-        let response = step_response(&ss, 0, 0, &g, &opts)?;
+        let case = tf_step(&g, &opts)?;
         cases.push(Case {
             label: format!("G(s) = {g}"),
             short: "G(s)".into(),
-            channel: g,
-            response,
+            channel: case.channel,
+            response: case.response,
             cylinder: None,
         });
     } else {
@@ -98,29 +100,16 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
             }
         };
         budget(cylinders.len())?;
+        let channel = match a.output {
+            OutputArg::Y => Channel::Y,
+            OutputArg::E => Channel::E,
+            OutputArg::U => Channel::U,
+        };
+        let kind = if a.open { "open" } else { "closed" };
         for c in cylinders {
-            let plant = Plant::build(&params, c, v)?;
-            // Simulate the reduced transfer functions: the modes minreal removed cannot be
-            // excited from the reference (see `hurwitz` for their stability).
-            let g = match l {
-                Loop::Position => plant.position.tf.clone(),
-                Loop::Force => plant.force.tf.clone(),
-            };
-            let plant_ss = StateSpace::from_tf(&g)?;
-            let (ss, channel, kind, out) = if a.open {
-                (plant_ss, g.clone(), "open", 0)
-            } else {
-                let cl = closed_loop(&plant_ss, None, None, DisturbanceAt::Output)?;
-                // Y/R = G/(1 + G), E/R = 1/(1 + G), U/R = 1/(1 + G) with a unit controller.
-                let (channel, out) = match a.output {
-                    OutputArg::Y => (g.unity_feedback()?, 0),
-                    OutputArg::E => (Tf::gain(1.0).feedback(&g)?, 1),
-                    OutputArg::U => (Tf::gain(1.0).feedback(&g)?, 2),
-                };
-                (cl, channel, "closed", out)
-            };
-            let response = step_response(&ss, 0, out, &channel, &opts)?;
-            let (d, rod, stroke) = (mm(c.bore()), mm(c.rod()), mm(c.stroke()));
+            let p = CylinderPlant::build(&params, c, v)?;
+            let case = step_case(&p, l, a.open, channel, &opts)?;
+            let (d, rod, stroke) = (p.bore_mm, p.rod_mm, p.stroke_mm);
             cases.push(Case {
                 label: format!(
                     "{kind} {} loop{}, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
@@ -133,8 +122,8 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
                     v.name()
                 ),
                 short: format!("D={d} L={stroke}"),
-                channel,
-                response,
+                channel: case.channel,
+                response: case.response,
                 cylinder: Some((d, rod, stroke, l)),
             });
         }
@@ -150,8 +139,8 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         t.write(csv(&cases).as_bytes())?;
     }
     if a.common.json {
-        let list: Vec<Value> = cases.iter().map(case_json).collect();
-        return json::to_string(&json!({ "cases": list }));
+        let cases: Vec<CaseJson> = cases.iter().map(CaseJson::of).collect();
+        return render::json(&StepJson { cases });
     }
     text(&cases, band)
 }
@@ -175,40 +164,59 @@ fn parse_samples(s: &str) -> Result<usize, InputError> {
     Ok(x as usize)
 }
 
-pub fn info_json(i: &StepInfo) -> Value {
-    let opt = |x: Option<f64>| x.map_or(Value::Null, json::num);
-    json!({
-        "rise_time": opt(i.rise_time),
-        "settling_time": opt(i.settling_time),
-        "settling_min": opt(i.settling_min),
-        "settling_max": opt(i.settling_max),
-        "overshoot": opt(i.overshoot),
-        "undershoot": opt(i.undershoot),
-        "peak": opt(i.peak),
-        "peak_time": opt(i.peak_time),
-        "steady_state": opt(i.steady_state),
-        "settled": i.settled,
-        "not_settled": i.not_settled.map(|n| n.name()),
-        "band": json::num(i.band),
-    })
+/// The JSON of `step` (docs/json.md).
+#[derive(Serialize)]
+struct StepJson<'a> {
+    cases: Vec<CaseJson<'a>>,
 }
 
-fn case_json(c: &Case) -> Value {
-    let mut m = Map::new();
-    m.insert("label".into(), json!(c.label));
-    m.insert("num".into(), json::poly(c.channel.num()));
-    m.insert("den".into(), json::poly(c.channel.den()));
-    if let Some((d, rod, l, lp)) = c.cylinder {
-        m.insert("bore_mm".into(), json::num(d));
-        m.insert("rod_mm".into(), json::num(rod));
-        m.insert("stroke_mm".into(), json::num(l));
-        m.insert("loop".into(), json!(lp.name()));
+#[derive(Serialize)]
+struct CaseJson<'a> {
+    label: &'a str,
+    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
+    num: Vec<f64>,
+    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
+    den: Vec<f64>,
+    #[serde(flatten)]
+    cylinder: Option<CylinderJson>,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    t_final: f64,
+    samples: usize,
+    step_info: StepMetrics,
+}
+
+#[derive(Serialize)]
+struct CylinderJson {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    bore_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    rod_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    stroke_mm: f64,
+    #[serde(rename = "loop")]
+    loop_name: &'static str,
+}
+
+impl<'a> CaseJson<'a> {
+    fn of(c: &'a Case) -> Self {
+        let g = c.response.trajectory.grid;
+        CaseJson {
+            label: &c.label,
+            num: c.channel.num().descending(),
+            den: c.channel.den().descending(),
+            cylinder: c
+                .cylinder
+                .map(|(bore_mm, rod_mm, stroke_mm, l)| CylinderJson {
+                    bore_mm,
+                    rod_mm,
+                    stroke_mm,
+                    loop_name: l.name(),
+                }),
+            t_final: g.t_final,
+            samples: g.samples,
+            step_info: StepMetrics::from(&c.response.info),
+        }
     }
-    let g = c.response.trajectory.grid;
-    m.insert("t_final".into(), json::num(g.t_final));
-    m.insert("samples".into(), json!(g.samples));
-    m.insert("step_info".into(), info_json(&c.response.info));
-    Value::Object(m)
 }
 
 fn opt(x: Option<f64>, unit: &str) -> String {

@@ -19,6 +19,7 @@ mod output;
 mod params_file;
 mod plot;
 mod polyarg;
+mod render;
 mod report;
 mod units;
 

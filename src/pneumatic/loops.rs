@@ -18,9 +18,9 @@
 use super::plant::Plant;
 use crate::control::Pid;
 use crate::error::Result;
+use crate::poly::Poly;
 use crate::sim::ss::DisturbanceAt;
 use crate::sim::{UnityLoop, unity_loop};
-use crate::poly::Poly;
 use crate::stability::{CriticalGain, critical_gain};
 use crate::tf::Tf;
 

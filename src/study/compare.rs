@@ -64,7 +64,10 @@ pub fn paper_vs_ours(
     PaperVsOurs {
         position_without_pid: pairs(position, &mut paper::POSITION_WITHOUT_PID.into_iter()),
         force_without_pid: pairs(force, &mut paper::FORCE_WITHOUT_PID.into_iter()),
-        fig13: pairs(fig13, &mut paper::FIG13.iter().map(|f| (f.bore_mm, f.settling_time))),
+        fig13: pairs(
+            fig13,
+            &mut paper::FIG13.iter().map(|f| (f.bore_mm, f.settling_time)),
+        ),
         fig19: fig19.map_or_else(Vec::new, |f| {
             f.cases
                 .iter()

@@ -38,7 +38,10 @@ pub struct Fig19 {
 impl Fig19 {
     /// The cases whose closed loop is unstable.
     pub fn unstable(&self) -> impl Iterator<Item = (usize, &Fig19Case)> {
-        self.cases.iter().enumerate().filter(|(_, c)| !c.outcome.stable)
+        self.cases
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| !c.outcome.stable)
     }
 }
 

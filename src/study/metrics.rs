@@ -115,6 +115,18 @@ pub struct Gains {
     pub tf: f64,
 }
 
+impl Gains {
+    /// The controller with these gains.
+    pub fn pid(&self) -> Pid {
+        Pid {
+            kp: self.kp,
+            ki: self.ki,
+            kd: self.kd,
+            tf: self.tf,
+        }
+    }
+}
+
 impl From<&Pid> for Gains {
     fn from(p: &Pid) -> Self {
         Gains {

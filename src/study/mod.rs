@@ -14,11 +14,13 @@
 //! | [`tuning`] | Table 3, Fig. 13–14 | [`tuning::paper_rows`], [`tuning::tuned_rows`], [`tuning::table3`] |
 //! | [`force`] | Fig. 16–18, Table 4 | [`force::force_loops`], [`force::table4`] |
 //! | [`fig19`] | Fig. 19 | [`fig19::fig19`] |
+//! | [`frequency`] | margins of the loops | [`frequency::loop_response`] |
 //! | [`compare`] | the paper's numbers vs ours | [`compare::paper_vs_ours`] |
 
 pub mod compare;
 pub mod fig19;
 pub mod force;
+pub mod frequency;
 pub mod metrics;
 pub mod plants;
 pub mod stability;

@@ -6,10 +6,12 @@ use serde::Serialize;
 
 use super::CylinderPlant;
 use super::metrics::{Gains, InfeasibilitySummary, MarginSummary, StepMetrics};
+use super::steps::closed_step;
 use crate::control::{Form, Pid};
 use crate::error::Result;
 use crate::paper;
 use crate::pneumatic::loops::Loop;
+use crate::sim::{StepOptions, StepResponse};
 use crate::tune::{Evaluation, Evaluator, StopReason, Target, Tuned, tune};
 
 /// Where a controller of the paper comes from, and the settling time the paper reads off it.
@@ -173,9 +175,7 @@ pub fn paper_rows(
                 infeasibility: None,
             };
             let mut row = TuningRow::new(c, l, &target, tuned);
-            row.peak_control = amplitude
-                .map(|a| ev.peak_control(&pid, a))
-                .transpose()?;
+            row.peak_control = amplitude.map(|a| ev.peak_control(&pid, a)).transpose()?;
             row.paper = Some(source);
             rows.push(row);
         }
@@ -206,6 +206,27 @@ pub fn tuned_rows(
             row.peak_control = peak;
             done();
             Ok(row)
+        })
+        .collect()
+}
+
+/// Fig. 13: the position loop of every plant with Fig. 13's caption gain for its bore
+/// ([`paper::fig13`], with [`paper::position_pid`]), each step reduced by `keep`; `None` for
+/// a bore Fig. 13 has no curve for (no paper value).
+pub fn fig13_responses<T: Send>(
+    plants: &[CylinderPlant],
+    opts: &StepOptions,
+    keep: &(dyn Fn(StepResponse) -> T + Sync),
+) -> Result<Vec<Option<T>>> {
+    plants
+        .par_iter()
+        .map(|p| {
+            paper::fig13(p.bore_mm)
+                .map(|f| {
+                    let pid = paper::position_pid(f.kp);
+                    Ok(keep(closed_step(p, Loop::Position, Some(&pid), opts)?))
+                })
+                .transpose()
         })
         .collect()
 }

@@ -1,11 +1,8 @@
 //! Helpers shared by the report's sections: number formatting, CSV, closed-loop step
 //! responses and figure building blocks.
 
-use pumpgrind::Tf;
-use pumpgrind::control::Pid;
-use pumpgrind::sim::ss::DisturbanceAt;
+use pumpgrind::sim::StepResponse;
 use pumpgrind::sim::stepinfo::StepInfo;
-use pumpgrind::sim::{StepOptions, step_response, unity_loop};
 
 use crate::app::plot::{Figure, Panel, Series, VLine, decimate_by};
 
@@ -50,17 +47,9 @@ pub(super) struct Plotted {
     y: Vec<f64>,
 }
 
-/// The step response of C·G under unity feedback (C = 1 without a controller), plotted up to
-/// `until(metrics)` (the whole horizon for `None`).
-pub(super) fn closed(
-    g: &Tf,
-    c: Option<&Pid>,
-    opts: &StepOptions,
-    until: &(dyn Fn(&StepInfo) -> Option<f64> + Sync),
-) -> anyhow::Result<Plotted> {
-    let c_tf = c.map(Pid::tf).transpose()?;
-    let lp = unity_loop(g, c_tf.as_ref(), DisturbanceAt::Output)?;
-    let r = step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?;
+/// A step response reduced to its metrics and its points up to `until(metrics)` (the whole
+/// horizon for `None`); the trajectory is dropped here.
+pub(super) fn plotted(r: StepResponse, until: &dyn Fn(&StepInfo) -> Option<f64>) -> Plotted {
     let tr = &r.trajectory;
     let n = tr.grid.samples;
     let end = until(&r.info).map_or(n, |u| {
@@ -77,7 +66,7 @@ pub(super) fn closed(
         lo.max(2).min(n)
     });
     let (x, y) = decimate_by(&|k| tr.time(k), &tr.y[0][..end], 1200);
-    Ok(Plotted { info: r.info, x, y })
+    Plotted { info: r.info, x, y }
 }
 
 pub(super) fn series_of(p: &Plotted, label: String) -> Series {
