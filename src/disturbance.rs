@@ -196,6 +196,28 @@ pub fn simulate_scenario(
     let tr = simulate(&cl, &[Signal::step(s.reference), d], grid, &[0])?;
     let t = tr.times();
     let y = tr.y[0].clone();
+    let (average_error_pct, peak_error_pct, recovery_times) =
+        error_metrics(s, &t, &y, settle_from, with_pulses);
+    Ok(Outcome {
+        t,
+        y,
+        settle_from,
+        average_error_pct,
+        peak_error_pct,
+        recovery_times,
+        stable,
+    })
+}
+
+/// The error metrics of the module doc over the samples `t`, `y`: the average from
+/// `settle_from`, the peak, and the recovery time of each pulse (none without pulses).
+fn error_metrics(
+    s: &Scenario,
+    t: &[f64],
+    y: &[f64],
+    settle_from: f64,
+    with_pulses: bool,
+) -> (f64, f64, Vec<Option<f64>>) {
     let rel = |k: usize| 100.0 * (s.reference - y[k]).abs() / s.reference.abs();
     let from = t.partition_point(|&x| x < settle_from);
     let average_error_pct = if from < t.len() {
@@ -230,13 +252,5 @@ pub fn simulate_scenario(
             start += s.period;
         }
     }
-    Ok(Outcome {
-        t,
-        y,
-        settle_from,
-        average_error_pct,
-        peak_error_pct,
-        recovery_times,
-        stable,
-    })
+    (average_error_pct, peak_error_pct, recovery_times)
 }

@@ -15,7 +15,8 @@ use super::fmt::{mm, pid as pid_text};
 use super::plot::{Figure, Panel, Series};
 use super::{InputError, cylinder_mm, output, params_file, parse_pid, render, units, variant};
 
-pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
+/// The scenario of the flags (Fig. 19's by default), checked.
+fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
     let dur = |flag: &str, v: &str| units::duration(flag, v).map_err(InputError);
     let scenario = Scenario {
         reference: a.reference,
@@ -39,6 +40,11 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     };
     scenario.validate()?;
     scenario.validate_pulses()?;
+    Ok(scenario)
+}
+
+pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
+    let scenario = scenario(a)?;
     let plot_out = a
         .plot
         .as_deref()
@@ -94,6 +100,16 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         })?;
         return unstable_error(out, &unstable);
     }
+    let o = text(&label, &scenario, &cases)?;
+    unstable_error(o, &unstable)
+}
+
+/// The text of `disturb`: each case's metrics beside the paper's.
+fn text(
+    label: &str,
+    scenario: &Scenario,
+    cases: &[(String, &Fig19Case)],
+) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(o, "Disturbance rejection (Fig. 19): {label}")?;
     writeln!(
@@ -102,11 +118,10 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         scenario.t_final,
         scenario.band * 100.0
     )?;
-    let paper_applies = study
-        .cases
+    let paper_applies = cases
         .iter()
-        .any(|k| k.paper_average_error_pct.is_some());
-    for (l, k) in &cases {
+        .any(|(_, k)| k.paper_average_error_pct.is_some());
+    for (l, k) in cases {
         let out = &k.outcome;
         writeln!(o, "  {l}")?;
         if !out.stable {
@@ -140,7 +155,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             "  Note: the paper's 5.95 % → 0.785 % come from its Simulink model, whose force loop shows impact and oscillation (Fig. 9–10); our linear F/U = b0/(V1·V2·s) (erratum 9) rejects the pulses differently, so only the trend is comparable."
         )?;
     }
-    unstable_error(o, &unstable)
+    Ok(o)
 }
 
 /// The JSON of `disturb` (docs/json.md).

@@ -8,7 +8,7 @@ use pumpgrind::sim::{StepOptions, StepResponse};
 use pumpgrind::study::CylinderPlant;
 use pumpgrind::study::metrics::StepMetrics;
 use pumpgrind::study::steps::{Channel, step_case, tf_step};
-use pumpgrind::{Tf, pneumatic};
+use pumpgrind::{ParamSet, Params, Tf, pneumatic};
 use serde::Serialize;
 
 use super::cli::{OutputArg, StepArgs};
@@ -33,7 +33,7 @@ struct Case {
 /// A cylinder case: bore, rod and stroke in mm, and the loop.
 type CylKey = (f64, f64, f64, Loop);
 
-pub fn run(a: &StepArgs) -> anyhow::Result<String> {
+fn options(a: &StepArgs) -> anyhow::Result<StepOptions> {
     let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
     let t_final = a
         .t_final
@@ -50,6 +50,11 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         resolve: None,
     };
     opts.validate()?;
+    Ok(opts)
+}
+
+pub fn run(a: &StepArgs) -> anyhow::Result<String> {
+    let opts = options(a)?;
     let plot_out = a
         .plot
         .as_deref()
@@ -62,73 +67,19 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         .transpose()?;
     output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
-
-    let mut cases = Vec::new();
-    // Refuse a run whose trajectories together exceed the sample budget, before allocating.
-    let budget = |count: usize| -> Result<(), InputError> {
-        let budget = pumpgrind::sim::simulate::RUN_SAMPLE_BUDGET;
-        match (samples, a.samples.as_deref()) {
-            (Some(n), Some(s)) if n.saturating_mul(count) > budget => Err(InputError(format!(
-                "--samples = {s}: {count} cases × {n} samples exceed the budget of {budget} samples per run (≈ 12 bytes each); accepted: --samples in [2, {}]",
-                budget / count
-            ))),
-            _ => Ok(()),
-        }
-    };
-    if let (Some(n), Some(d)) = (&a.num, &a.den) {
+    let cases = if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
         let case = tf_step(&g, &opts)?;
-        cases.push(Case {
+        vec![Case {
             label: format!("G(s) = {g}"),
             short: "G(s)".into(),
             channel: case.channel,
             response: case.response,
             cylinder: None,
-        });
+        }]
     } else {
-        let v = variant(a.model.variant);
-        let l = loop_kind(a.loop_);
-        let cylinders = match cylinder(&a.cyl, &set)? {
-            Some(c) => vec![c],
-            None if a.all => pneumatic::table2(&set)?,
-            None => {
-                return Err(InputError(
-                    "give a cylinder with --bore MM --stroke MM, --all for Table 2, or --num/--den"
-                        .into(),
-                )
-                .into());
-            }
-        };
-        budget(cylinders.len())?;
-        let channel = match a.output {
-            OutputArg::Y => Channel::Y,
-            OutputArg::E => Channel::E,
-            OutputArg::U => Channel::U,
-        };
-        let kind = if a.open { "open" } else { "closed" };
-        for c in cylinders {
-            let p = CylinderPlant::build(&params, c, v)?;
-            let case = step_case(&p, l, a.open, channel, &opts)?;
-            let (d, rod, stroke) = (p.bore_mm, p.rod_mm, p.stroke_mm);
-            cases.push(Case {
-                label: format!(
-                    "{kind} {} loop{}, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
-                    l.name(),
-                    match (a.open, a.output) {
-                        (false, OutputArg::E) => " (error e = r − y)",
-                        (false, OutputArg::U) => " (valve voltage u)",
-                        _ => "",
-                    },
-                    v.name()
-                ),
-                short: format!("D={d} L={stroke}"),
-                channel: case.channel,
-                response: case.response,
-                cylinder: Some((d, rod, stroke, l)),
-            });
-        }
-    }
-
+        cylinder_cases(a, &set, &params, &opts)?
+    };
     if let Some(t) = &plot_out {
         t.write(&super::plot::render(
             &figure(&cases, a, &super::fmt::cylinder_table(&set)),
@@ -142,7 +93,71 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         let cases: Vec<CaseJson> = cases.iter().map(CaseJson::of).collect();
         return render::json(&StepJson { cases });
     }
-    text(&cases, band)
+    text(&cases, opts.band)
+}
+
+/// Refuse a run whose trajectories together exceed the sample budget, before allocating.
+fn budget(a: &StepArgs, samples: Option<usize>, count: usize) -> Result<(), InputError> {
+    let budget = pumpgrind::sim::simulate::RUN_SAMPLE_BUDGET;
+    match (samples, a.samples.as_deref()) {
+        (Some(n), Some(s)) if n.saturating_mul(count) > budget => Err(InputError(format!(
+            "--samples = {s}: {count} cases × {n} samples exceed the budget of {budget} samples per run (≈ 12 bytes each); accepted: --samples in [2, {}]",
+            budget / count
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The steps of the cylinders named by the flags (one, or `--all`).
+fn cylinder_cases(
+    a: &StepArgs,
+    set: &ParamSet,
+    params: &Params,
+    opts: &StepOptions,
+) -> anyhow::Result<Vec<Case>> {
+    let v = variant(a.model.variant);
+    let l = loop_kind(a.loop_);
+    let cylinders = match cylinder(&a.cyl, set)? {
+        Some(c) => vec![c],
+        None if a.all => pneumatic::table2(set)?,
+        None => {
+            return Err(InputError(
+                "give a cylinder with --bore MM --stroke MM, --all for Table 2, or --num/--den"
+                    .into(),
+            )
+            .into());
+        }
+    };
+    budget(a, opts.samples, cylinders.len())?;
+    let channel = match a.output {
+        OutputArg::Y => Channel::Y,
+        OutputArg::E => Channel::E,
+        OutputArg::U => Channel::U,
+    };
+    let kind = if a.open { "open" } else { "closed" };
+    let mut cases = Vec::new();
+    for c in cylinders {
+        let p = CylinderPlant::build(params, c, v)?;
+        let case = step_case(&p, l, a.open, channel, opts)?;
+        let (d, rod, stroke) = (p.bore_mm, p.rod_mm, p.stroke_mm);
+        cases.push(Case {
+            label: format!(
+                "{kind} {} loop{}, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
+                l.name(),
+                match (a.open, a.output) {
+                    (false, OutputArg::E) => " (error e = r − y)",
+                    (false, OutputArg::U) => " (valve voltage u)",
+                    _ => "",
+                },
+                v.name()
+            ),
+            short: format!("D={d} L={stroke}"),
+            channel: case.channel,
+            response: case.response,
+            cylinder: Some((d, rod, stroke, l)),
+        });
+    }
+    Ok(cases)
 }
 
 fn parse_samples(s: &str) -> Result<usize, InputError> {
@@ -309,40 +324,44 @@ fn band_lines(c: &Case) -> Vec<HLine> {
     }
 }
 
+/// The figure of a single case, its band and settling time marked.
+fn single(c: &Case) -> Figure {
+    let i = &c.response.info;
+    let vlines = i
+        .settling_time
+        .map(|ts| VLine {
+            x: ts,
+            label: Some(format!("t_s = {:.4} s", ts)),
+        })
+        .into_iter()
+        .collect();
+    let label = match i.settling_time {
+        Some(ts) => format!("{} (t_s = {ts:.4} s)", c.short),
+        None => format!("{} (does not settle)", c.short),
+    };
+    Figure {
+        title: format!("Step response, {}", c.label),
+        panels: vec![Panel {
+            title: c.short.clone(),
+            x_label: "time t (s)".into(),
+            y_label: y_label(c),
+            series: vec![series(c, label)],
+            hlines: band_lines(c),
+            vlines,
+            log_x: false,
+            x_range: None,
+            y_range: None,
+        }],
+        columns: 1,
+        panel_width: 1100,
+        panel_height: 560,
+    }
+}
+
 fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
     let kind = if a.open { "open" } else { "closed" };
-    if cases.len() == 1 {
-        let c = &cases[0];
-        let i = &c.response.info;
-        let vlines = i
-            .settling_time
-            .map(|ts| VLine {
-                x: ts,
-                label: Some(format!("t_s = {:.4} s", ts)),
-            })
-            .into_iter()
-            .collect();
-        let label = match i.settling_time {
-            Some(ts) => format!("{} (t_s = {ts:.4} s)", c.short),
-            None => format!("{} (does not settle)", c.short),
-        };
-        return Figure {
-            title: format!("Step response, {}", c.label),
-            panels: vec![Panel {
-                title: c.short.clone(),
-                x_label: "time t (s)".into(),
-                y_label: y_label(c),
-                series: vec![series(c, label)],
-                hlines: band_lines(c),
-                vlines,
-                log_x: false,
-                x_range: None,
-                y_range: None,
-            }],
-            columns: 1,
-            panel_width: 1100,
-            panel_height: 560,
-        };
+    if let [c] = cases {
+        return single(c);
     }
     // The paper's layout: one panel per bore (its strokes), then one per stroke (its bores).
     let mut bores: Vec<f64> = Vec::new();

@@ -52,8 +52,8 @@ impl CylinderPlant {
 /// use pumpgrind::{ParamSet, Params, Variant};
 /// let set = ParamSet::defaults();
 /// let plants = pumpgrind::study::plants(&set, &Params::defaults()?, Variant::Paper)?;
-/// // Table 2: four bores by five strokes.
-/// assert_eq!(plants.len(), 20);
+/// // Table 2: four bores by four strokes.
+/// assert_eq!(plants.len(), 16);
 /// assert_eq!((plants[0].bore_mm, plants[0].rod_mm), (80.0, 25.0));
 /// # Ok::<(), pumpgrind::Error>(())
 /// ```

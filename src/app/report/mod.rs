@@ -10,12 +10,11 @@ use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
-use serde_json::json;
 
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
-use super::{InputError, json, params_file, units, variant};
+use super::{InputError, params_file, render, units, variant};
 use doc::Block;
 
 /// The marker file that identifies a folder as a pumpgrind report.
@@ -81,17 +80,48 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         .context("cannot start the report's worker threads")?;
     let report = pool.install(|| sections::build(&set, &params, v, target, &tick))?;
 
-    // Each file goes into the working folder as soon as it exists, so only the plotted points
-    // (and the PNGs the HTML embeds) stay in memory.
-    let mut files = Files::new(&out);
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",
         v.name()
     );
-    files.put(
-        "report.md",
-        doc::markdown(&title, &report.blocks).as_bytes(),
-    )?;
+    let names = write_files(&out, &report, &title, &tick)?;
+    let n_figures = report.figures.len();
+    out.commit()?;
+    tick();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if a.json {
+        #[derive(serde::Serialize)]
+        struct Written {
+            out: String,
+            files: Vec<String>,
+        }
+        return render::json(&Written {
+            out: a.out.display().to_string(),
+            files: names,
+        });
+    }
+    Ok(format!(
+        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} tables and {} figures' data as CSV, and the marker {MARKER})\n",
+        a.out.display(),
+        names.len(),
+        n_figures,
+        report.data.len(),
+        n_figures
+    ))
+}
+
+/// Write every file of `report` into the working folder of `out`, each as soon as it exists
+/// (so only the plotted points and the PNGs the HTML embeds stay in memory); their names.
+fn write_files(
+    out: &OutFolder,
+    report: &Report,
+    title: &str,
+    tick: &dyn Fn(),
+) -> anyhow::Result<Vec<String>> {
+    let mut files = Files::new(out);
+    files.put("report.md", doc::markdown(title, &report.blocks).as_bytes())?;
     let mut pngs: Vec<(String, Vec<u8>)> = Vec::new();
     for (stem, fig) in &report.figures {
         let png = render(fig, Format::Png)?;
@@ -105,7 +135,7 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     let png_of = |stem: &str| pngs.iter().find(|(s, _)| s == stem).map(|(_, p)| p.clone());
     files.put(
         "report.html",
-        doc::html(&title, &report.blocks, &png_of).as_bytes(),
+        doc::html(title, &report.blocks, &png_of).as_bytes(),
     )?;
     drop(pngs);
     for (name, content) in &report.data {
@@ -115,27 +145,7 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         MARKER,
         b"pumpgrind report folder: replaced whole by `pumpgrind report`\n",
     )?;
-    let n_figures = report.figures.len();
-    let names = files.names;
-    out.commit()?;
-    tick();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    if a.json {
-        return json::to_string(&json!({
-            "out": a.out.display().to_string(),
-            "files": names,
-        }));
-    }
-    Ok(format!(
-        "report written to {}/ ({} files: report.md, report.html, {} figures as PNG and SVG, {} tables and {} figures' data as CSV, and the marker {MARKER})\n",
-        a.out.display(),
-        names.len(),
-        n_figures,
-        report.data.len(),
-        n_figures
-    ))
+    Ok(files.names)
 }
 
 /// The report's files, written into the working folder one by one; a path given twice is an
