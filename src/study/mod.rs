@@ -38,3 +38,86 @@ pub fn mm(x: f64) -> f64 {
     }
     format!("{v:.11e}").parse().unwrap_or(v)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::tuning::{paper_controllers, table3};
+    use super::*;
+    use crate::pneumatic::loops::Loop;
+    use crate::tune::Target;
+    use crate::{Cylinder, Params, Variant};
+
+    fn plant(d: f64, rod: f64, l: f64) -> CylinderPlant {
+        let c = Cylinder::from_mm(d, rod, l).unwrap();
+        CylinderPlant::build(&Params::defaults().unwrap(), c, Variant::Paper).unwrap()
+    }
+
+    #[test]
+    fn paper_controllers_follow_table3_fig13_and_fig16_17() {
+        // D = 80, L = 100: Table 3's Kp = 10 and Fig. 13's Kp = 5 read at ≈4 s.
+        let c = paper_controllers(80.0, 100.0, Loop::Position);
+        let got: Vec<_> = c
+            .iter()
+            .map(|(p, r)| (p.kp, r.source, r.settling_time))
+            .collect();
+        assert_eq!(got, [(10.0, "Table 3", None), (5.0, "Fig. 13", Some(4.0))]);
+        // L = 80 keeps its Table 3 row but has no Fig. 13 curve; L = 50 is lost.
+        assert_eq!(paper_controllers(80.0, 80.0, Loop::Position).len(), 1);
+        assert!(paper_controllers(80.0, 50.0, Loop::Position).is_empty());
+        // Fig. 16–17: Kp = 2e-4, Kd = 1e-5 only for D = 80 at L = 50 and 25.
+        let f = |d, l| paper_controllers(d, l, Loop::Force)[0].0;
+        assert_eq!((f(80.0, 50.0).kp, f(80.0, 50.0).kd), (2e-4, 1e-5));
+        assert_eq!((f(50.0, 50.0).kp, f(50.0, 50.0).kd), (1e-4, 1e-6));
+    }
+
+    #[test]
+    fn a_bore_without_a_paper_gain_has_no_paper_value() {
+        // D = 40 mm is in neither Table 3 nor Fig. 13: no paper row, no default gain.
+        assert_eq!(crate::paper::fig13(40.0), None);
+        let p = vec![plant(40.0, 16.0, 100.0)];
+        let t = table3(&p, Target::default()).unwrap();
+        assert!(t.paper.is_empty());
+        assert_eq!(t.rows.len(), 1);
+        assert_eq!(t.rows[0].paper, None);
+        let json = serde_json::to_value(&t.rows[0]).unwrap();
+        assert!(json["paper"].is_null());
+    }
+
+    #[test]
+    fn simulation_uses_the_reduced_force_loop_stability_the_composed_one() {
+        let p = plant(80.0, 25.0, 100.0);
+        // F/U after minreal is b0/(V1·V2·s), first order; as composed (Eq. 27) it is third
+        // order over second; the position loop is the same transfer function for both.
+        let sim = Loop::Force.simulated(&p.plant);
+        let raw = Loop::Force.open_loop(&p.plant);
+        assert_eq!((sim.num().degree(), sim.den().degree()), (Some(0), Some(1)));
+        assert_eq!((raw.num().degree(), raw.den().degree()), (Some(2), Some(3)));
+        assert_eq!(
+            Loop::Position.simulated(&p.plant),
+            Loop::Position.open_loop(&p.plant)
+        );
+        let k = p.plant.b0 / (p.cylinder.v1() * p.cylinder.v2());
+        assert!((sim.num().descending()[0] / sim.den().descending()[0] / k - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn stability_row_matches_the_closed_forms() {
+        let p = plant(50.0, 20.0, 80.0);
+        let s = &stability::stability(std::slice::from_ref(&p), Loop::Position).unwrap()[0];
+        let pl = &p.plant;
+        // K_crit = a1·a2/(a3·b0) and ω_crit = √(a1/a3), written out again here.
+        assert!((s.k_crit / (pl.a1 * pl.a2 / (pl.a3 * pl.b0)) - 1.0).abs() < 1e-12);
+        assert!((s.w_crit.unwrap() / (pl.a1 / pl.a3).sqrt() - 1.0).abs() < 1e-12);
+        assert_eq!(
+            s.verdict,
+            if s.k_crit > 1.0 { "stable" } else { "unstable" }
+        );
+    }
+
+    #[test]
+    fn mm_rounds_away_binary_noise() {
+        assert_eq!(mm(0.025), 25.0);
+        assert_eq!(mm(0.0125), 12.5);
+        assert_eq!(mm(f64::INFINITY), f64::INFINITY);
+    }
+}
