@@ -68,7 +68,11 @@ fn the_control_core_knows_no_domain_word() {
         "sanville",
     ];
     let found = hits(&core, &words);
-    assert!(found.is_empty(), "domain words in the core:\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "domain words in the core:\n{}",
+        found.join("\n")
+    );
     // The check itself can fail: the domain library does contain these words.
     assert!(!hits(&rust_files(&root().join("src/pneumatic")), &words).is_empty());
 }

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::cli::ForceArgs;
 use super::fmt::num;
-use super::{json, params_file};
+use super::{params_file, render};
 
 pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
     // The setpoint does not depend on the parameter set, but a bad --params file is still an
@@ -21,7 +21,7 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
     };
     let s = setpoint(&c, a.ratio)?;
     if a.common.json {
-        return json::typed(&Shown {
+        return render::json(&Shown {
             conditions: &c,
             setpoint: &s,
         });

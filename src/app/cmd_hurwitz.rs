@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::cli::HurwitzArgs;
 use super::fmt::{mm, sci};
-use super::{InputError, cylinder, json, loop_kind, params_file, polyarg, variant};
+use super::{InputError, cylinder, loop_kind, params_file, polyarg, render, variant};
 
 /// One analysed case: the polynomial's stability, and for loops the steady state.
 struct Case {
@@ -99,9 +99,9 @@ fn output(a: &HurwitzArgs, cases: &[Case], table: bool) -> anyhow::Result<String
             struct Cylinders<'a> {
                 cylinders: Vec<Shown<'a>>,
             }
-            json::typed(&Cylinders { cylinders: list })
+            render::json(&Cylinders { cylinders: list })
         } else if list.len() == 1 {
-            json::typed(&list.remove(0))
+            render::json(&list.remove(0))
         } else {
             anyhow::bail!("internal error: {} cases without a cylinder", list.len())
         };

@@ -7,13 +7,13 @@ use serde::Serialize;
 
 use super::cli::LinearizeArgs;
 use super::fmt::{num, sci};
-use super::{json, params_file};
+use super::{params_file, render};
 
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     let (_, p) = params_file::load(a.common.params.as_deref())?;
     let l = linearize(&p);
     if a.common.json {
-        return json::typed(&Shown {
+        return render::json(&Shown {
             critical_ratio: l.critical_ratio,
             balance: Balance {
                 supply_pressure_mpa: p.ps / 1e6,

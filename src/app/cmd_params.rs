@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::cli::ParamsArgs;
 use super::fmt::num;
-use super::{json, params_file};
+use super::{params_file, render};
 
 pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
@@ -21,7 +21,7 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
         }
     };
     if a.common.json {
-        return json::typed(&shown(&set, derived));
+        return render::json(&shown(&set, derived));
     }
     let mut out = String::new();
     writeln!(

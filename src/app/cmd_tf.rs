@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::cli::TfArgs;
 use super::fmt::{dc_gain, mm, num, roots, sci};
-use super::{InputError, cylinder, in_table, json, params_file, variant};
+use super::{InputError, cylinder, in_table, params_file, render, variant};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
@@ -27,7 +27,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
                 cylinders: Vec<Shown<'a>>,
             }
             let cylinders = plants.iter().map(shown).collect::<anyhow::Result<_>>()?;
-            json::typed(&All { cylinders })
+            render::json(&All { cylinders })
         } else {
             table(&plants, v, &super::fmt::cylinder_table(&set))
         };
@@ -40,7 +40,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     };
     let plant = Plant::build(&params, c, v)?;
     if a.common.json {
-        json::typed(&shown(&plant)?)
+        render::json(&shown(&plant)?)
     } else {
         detail(&plant, &params, in_table(&c, &set))
     }

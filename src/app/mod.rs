@@ -14,13 +14,13 @@ mod cmd_tune;
 mod fmt;
 #[cfg(test)]
 mod input_props;
-mod json;
 mod output;
 mod params_file;
 // The figure model and its rendering live in the core (feature `plot`); `super::plot` in the
 // commands names it.
 use ctrlkit::plot;
 mod polyarg;
+mod render;
 mod report;
 mod units;
 
