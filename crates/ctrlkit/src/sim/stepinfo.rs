@@ -15,6 +15,7 @@
 use super::Modes;
 use super::interval::{Interval, Model, bracketed_root};
 use super::ss::StateSpace;
+use crate::C64;
 use crate::error::{Error, Result};
 use crate::tf::{DcGain, Tf};
 
@@ -131,22 +132,41 @@ pub struct StepWorkspace {
     ca: Vec<f64>,
     segments: Vec<(f64, f64)>,
     modes: Vec<(f64, f64)>,
+    plan: Vec<Segment>,
+    /// The modal form of the response, (pole, residue) pairs ([`Envelope`]).
+    modal: Vec<(C64, C64)>,
+}
+
+/// One uniform piece of the metrics' grid: step h = h0·2^k, `count` steps from `start`, `w`
+/// the fastest |pole| still alive there.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    k: u32,
+    h: f64,
+    count: usize,
+    start: f64,
+    w: f64,
 }
 
 /// The exact step metrics of output `output` of `sys` for a unit step into input `input`
 /// from rest (other inputs zero). `channel` is that channel's transfer function, for the
-/// steady state (its DC gain); the poles of the realisation decide stability, hidden modes
-/// included.
+/// steady state (its DC gain) and the modal form; the poles of the realisation decide
+/// stability, hidden modes included.
 ///
 /// The metrics do not depend on any user grid: the response is followed on a grid of its
 /// own, piecewise uniform, whose step resolves the fastest mode still alive (ω·h ≤ 1/4) and
-/// grows as fast modes die, until every mode has decayed by e⁻⁴⁸, so a time-scale separation
-/// of 1e12 costs a few hundred points per decade of poles, not 1e12. At each grid point y and
-/// y' = C·(A·x + B·u) are known exactly; every interval where y' changes sign (the first
-/// included, with the sign of the first non-zero derivative at t = 0) holds an extremum,
-/// refined as the root of y' in continuous time whenever it could change a metric. Beyond
-/// the last point the response is within rounding of y_final, so suprema over [t, ∞) are
-/// max(found, y_final) — exact, not read at a horizon.
+/// grows as fast modes die. At each grid point y and y' = C·(A·x + B·u) are known exactly;
+/// every interval where y' changes sign (the first included, with the sign of the first
+/// non-zero derivative at t = 0) holds an extremum, refined as the root of y' in continuous
+/// time whenever it could change a metric.
+///
+/// Where the grid stops: as soon as the modal form y(t) = y_f + Σ r_i·e^{p_i·t} (partial
+/// fractions of `channel`, checked against the grid) bounds |y − y_f| beyond the current
+/// point below the band and below the extremes found so far ([`Envelope::done`]): nothing
+/// after it can change a metric, so the metrics are those of the whole [0, ∞) — bit for bit
+/// those the grid would give if followed further. Without a usable modal form (a repeated
+/// pole, a hidden mode) the grid runs until every mode has decayed by e⁻⁴⁸, beyond which the
+/// response is within rounding of y_final, so suprema over [t, ∞) are max(found, y_final).
 pub fn step_metrics(
     sys: &StateSpace,
     input: usize,
@@ -155,7 +175,6 @@ pub fn step_metrics(
     band: f64,
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
-    let empty = |reason, steady| StepInfo::unsettled(reason, steady, band);
     if input >= sys.inputs() || output >= sys.outputs() {
         return Err(Error::InvalidParameter {
             name: "channel".into(),
@@ -168,29 +187,95 @@ pub fn step_metrics(
         });
     }
     let poles = sys.poles()?;
-    let modes = Modes::of(&poles);
+    let yf = match steady_state(&poles, channel, band) {
+        Ok(yf) => yf,
+        Err(info) => return Ok(info),
+    };
+    if !plan_grid(&poles, ws) {
+        return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
+    }
+    let n = sys.states();
+    let mut u = vec![0.0; sys.inputs()];
+    u[input] = 1.0;
+    ws.c.clear();
+    ws.c.extend((0..n).map(|j| sys.c[(output, j)]));
+    let ca = sys.c.row(output) * &sys.a;
+    ws.ca.clear();
+    ws.ca.extend(ca.iter().copied());
+    let bu: Vec<f64> = (0..n).map(|i| sys.b[(i, input)]).collect();
+    let a: Vec<f64> = (0..n * n).map(|e| sys.a[(e / n, e % n)]).collect();
+    let du = sys.d[(output, input)];
+    let cbu = dot(&ws.c, &bu);
+    let eval = Evaluator {
+        sys,
+        u: &u,
+        output,
+        model: std::cell::OnceCell::new(),
+        a: &a,
+        bu: &bu,
+        c: ws.c.clone(),
+        du,
+    };
+    let start = Start {
+        y0: du,
+        yf,
+        dy0: cbu,
+        first_sign: first_markov_sign(&eval, cbu),
+        band,
+    };
+    let delta = yf - du;
+    let mut modal = std::mem::take(&mut ws.modal);
+    let envelope = if delta != 0.0 {
+        Envelope::of(channel, &poles, &start, &mut modal)
+    } else {
+        None
+    };
+    let scale = if delta != 0.0 {
+        delta.abs()
+    } else {
+        // No net change: the band is relative to the largest excursion, found first.
+        let tr = follow(ws, &eval, &start, f64::INFINITY, None);
+        (tr.gmax.0 - yf).max(yf - tr.gmin.0)
+    };
+    let tr = follow(ws, &eval, &start, scale, envelope.as_ref());
+    drop(envelope);
+    ws.modal = modal;
+    Ok(tr.finish(&eval, &ws.exit_x, band))
+}
+
+/// y_final of a response that settles, or the metrics of one that does not (unstable,
+/// integrating, undamped).
+fn steady_state(poles: &[C64], channel: &Tf, band: f64) -> std::result::Result<f64, StepInfo> {
+    let empty = |reason, steady| StepInfo::unsettled(reason, steady, band);
+    let modes = Modes::of(poles);
     if modes.max_real > 0.0 {
-        return Ok(empty(NotSettled::Unstable, None));
+        return Err(empty(NotSettled::Unstable, None));
     }
     let yf = match channel.dc_gain() {
         DcGain::Finite(g) => g,
         DcGain::Differentiating { .. } => 0.0,
         DcGain::Integrating { gain, .. } => {
-            return Ok(empty(
+            return Err(empty(
                 NotSettled::Integrating,
                 Some(gain.signum() * f64::INFINITY),
             ));
         }
     };
     if modes.undamped {
-        return Ok(empty(NotSettled::Undamped, None));
+        return Err(empty(NotSettled::Undamped, None));
     }
     if !yf.is_finite() {
-        return Ok(empty(NotSettled::Unstable, None));
+        return Err(empty(NotSettled::Unstable, None));
     }
-    // The grid: (end time, fastest alive |pole|) per segment. Every decaying pole counts,
-    // however slow next to the fastest (a separation of 1e12 is a real slow mode when the DC
-    // gain is finite).
+    Ok(yf)
+}
+
+/// The grid's segments into `ws.plan`: per segment the fastest alive |pole| sets the step
+/// (powers of two of the first step, so each segment's Φ is doubled from the previous
+/// one's), until every mode has decayed by e⁻⁴⁸. Every decaying pole counts, however slow
+/// next to the fastest (a separation of 1e12 is a real slow mode when the DC gain is
+/// finite). `false` when the grid would exceed [`METRIC_BUDGET`].
+fn plan_grid(poles: &[C64], ws: &mut StepWorkspace) -> bool {
     ws.modes.clear();
     ws.modes.extend(
         poles
@@ -218,120 +303,225 @@ pub fn step_metrics(
     let h0 = 2f64.powi((RESOLUTION / ws.segments[0].1).log2().floor() as i32);
     let mut total = 1.0;
     let mut start = 0.0;
-    let mut plan = Vec::with_capacity(ws.segments.len());
+    ws.plan.clear();
     for &(end, w) in &ws.segments {
         let k = ((RESOLUTION / w / h0).log2().floor().max(0.0)) as u32;
         let h = h0 * 2f64.powi(k as i32);
         let count = ((end - start) / h).ceil().max(1.0);
         total += count;
-        plan.push((k, h, count as usize, start, w));
+        ws.plan.push(Segment {
+            k,
+            h,
+            count: count as usize,
+            start,
+            w,
+        });
         start += count * h;
     }
-    if !(total <= METRIC_BUDGET as f64 && h0.is_finite() && h0 > 0.0 && start.is_finite()) {
-        return Ok(empty(NotSettled::Unresolved, Some(yf)));
-    }
+    total <= METRIC_BUDGET as f64 && h0.is_finite() && h0 > 0.0 && start.is_finite()
+}
 
-    let n = sys.states();
-    let mut u = vec![0.0; sys.inputs()];
-    u[input] = 1.0;
-    ws.c.clear();
-    ws.c.extend((0..n).map(|j| sys.c[(output, j)]));
-    let ca = sys.c.row(output) * &sys.a;
-    ws.ca.clear();
-    ws.ca.extend(ca.iter().copied());
-    let bu: Vec<f64> = (0..n).map(|i| sys.b[(i, input)]).collect();
-    let a: Vec<f64> = (0..n * n).map(|e| sys.a[(e / n, e % n)]).collect();
-    let du = sys.d[(output, input)];
-    let cbu: f64 = ws.c.iter().zip(&bu).map(|(a, b)| a * b).sum();
-    let y0 = du;
-    // The sign of y' just after 0: that of the first non-zero Markov parameter C·A^j·B·u.
+/// The sign of y' just after 0: that of the first non-zero Markov parameter C·A^j·B·u.
+fn first_markov_sign(ev: &Evaluator<'_>, cbu: f64) -> f64 {
+    let n = ev.bu.len();
     let mut first_sign = cbu;
-    let mut v = bu.clone();
+    let mut v = ev.bu.to_vec();
+    let mut av = vec![0.0; n];
     for _ in 0..n {
         if first_sign != 0.0 {
             break;
         }
-        let av: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| sys.a[(i, j)] * v[j]).sum())
-            .collect();
-        first_sign = ws.c.iter().zip(&av).map(|(a, b)| a * b).sum();
-        v = av;
+        for (i, o) in av.iter_mut().enumerate() {
+            *o = dot(&ev.a[i * n..(i + 1) * n], &v);
+        }
+        first_sign = dot(&ev.c, &av);
+        std::mem::swap(&mut v, &mut av);
     }
-    let eval = Evaluator {
-        sys,
-        u: &u,
-        output,
-        model: std::cell::OnceCell::new(),
-        a: &a,
-        bu: &bu,
-        c: ws.c.clone(),
-        du,
-    };
-    let delta = yf - y0;
-    let run = |ws: &mut StepWorkspace, scale: f64, rise: bool| -> Tracker {
-        let mut tr = Tracker::new(y0, yf, delta, band * scale, rise, scale);
-        ws.x.clear();
-        ws.x.resize(n, 0.0);
-        ws.nx.clear();
-        ws.nx.resize(n, 0.0);
-        let (mut ya, mut dya) = (y0, cbu);
-        let mut first = true;
-        let mut level = None;
-        for &(k, h, count, start, w) in &plan {
-            // E = Φ(h) − I and g = Γ(h)·u, doubled from the previous segment's (E ← 2E + E²,
-            // g ← 2g + E·g): kept as Φ − I, the slow modes' 1 − e^{−σ·h} keep their digits.
-            match level {
-                Some(l) => {
-                    for _ in l..k {
-                        double(&mut ws.phi, &mut ws.g, &mut ws.tmp, n);
-                    }
+    first_sign
+}
+
+/// The start of the response: y(0) = D·u, y_final, y'(0+) = C·B·u and the sign of the first
+/// non-zero derivative at 0.
+struct Start {
+    y0: f64,
+    yf: f64,
+    dy0: f64,
+    first_sign: f64,
+    band: f64,
+}
+
+/// How often (grid points) the grid asks the modal bound whether it may stop.
+const STOP_CHECK: usize = 64;
+
+/// One pass over the grid, the band relative to `scale`; with an envelope it stops as soon as
+/// the rest cannot change a metric.
+fn follow(
+    ws: &mut StepWorkspace,
+    eval: &Evaluator<'_>,
+    s: &Start,
+    scale: f64,
+    envelope: Option<&Envelope<'_>>,
+) -> Tracker {
+    let n = eval.bu.len();
+    let (y0, yf, delta) = (s.y0, s.yf, s.yf - s.y0);
+    let mut tr = Tracker::new(y0, yf, delta, s.band * scale, delta != 0.0, scale);
+    ws.x.clear();
+    ws.x.resize(n, 0.0);
+    ws.nx.clear();
+    ws.nx.resize(n, 0.0);
+    let (mut ya, mut dya) = (y0, s.dy0);
+    let mut first = true;
+    let mut level = None;
+    for si in 0..ws.plan.len() {
+        let Segment {
+            k,
+            h,
+            count,
+            start,
+            w,
+        } = ws.plan[si];
+        // E = Φ(h) − I and g = Γ(h)·u, doubled from the previous segment's (E ← 2E + E²,
+        // g ← 2g + E·g): kept as Φ − I, the slow modes' 1 − e^{−σ·h} keep their digits.
+        match level {
+            Some(l) => {
+                for _ in l..k {
+                    double(&mut ws.phi, &mut ws.g, &mut ws.tmp, n);
                 }
-                None => expm1(&a, &bu, n, h, &mut ws.phi, &mut ws.g, &mut ws.tmp),
             }
-            level = Some(k);
-            ws.x_phi.clear();
-            ws.x_phi.extend_from_slice(&ws.phi);
-            for i in 0..n {
-                ws.x_phi[i * n + i] += 1.0;
+            None => expm1(eval.a, eval.bu, n, h, &mut ws.phi, &mut ws.g, &mut ws.tmp),
+        }
+        level = Some(k);
+        ws.x_phi.clear();
+        ws.x_phi.extend_from_slice(&ws.phi);
+        for i in 0..n {
+            ws.x_phi[i * n + i] += 1.0;
+        }
+        let mut ta = start;
+        for i in 0..count {
+            let (cy, cdy) = advance(&ws.x_phi, &ws.g, &ws.c, &ws.ca, &ws.x, &mut ws.nx);
+            let (yb, dyb) = (eval.du + cy, s.dy0 + cdy);
+            let tb = start + (i + 1) as f64 * h;
+            let sa = if first && dya == 0.0 {
+                s.first_sign.signum() * f64::MIN_POSITIVE
+            } else {
+                dya
+            };
+            first = false;
+            // Most intervals change nothing: no turn of y, no new extreme, the rise
+            // measured, the band status unchanged. Only the others are examined.
+            if !tr.monotone(sa, dyb, yb, tb) {
+                tr.interval(eval, &mut ws.exit_x, &ws.x, (ta, h, w), (ya, sa), (yb, dyb));
             }
-            let mut ta = start;
-            for i in 0..count {
-                let (cy, cdy) = advance(&ws.x_phi, &ws.g, &ws.c, &ws.ca, &ws.x, &mut ws.nx);
-                let (yb, dyb) = (du + cy, cbu + cdy);
-                let tb = start + (i + 1) as f64 * h;
-                let sa = if first && dya == 0.0 {
-                    first_sign.signum() * f64::MIN_POSITIVE
-                } else {
-                    dya
-                };
-                first = false;
-                // Most intervals change nothing: no turn of y, no new extreme, the rise
-                // measured, the band status unchanged. Only the others are examined.
-                if !tr.quiet(sa, dyb, yb) {
-                    tr.interval(
-                        &eval,
-                        &mut ws.exit_x,
-                        &ws.x,
-                        (ta, h, w),
-                        (ya, sa),
-                        (yb, dyb),
-                    );
-                }
-                std::mem::swap(&mut ws.x, &mut ws.nx);
-                (ya, dya, ta) = (yb, dyb, tb);
+            std::mem::swap(&mut ws.x, &mut ws.nx);
+            (ya, dya, ta) = (yb, dyb, tb);
+            if i % STOP_CHECK == STOP_CHECK - 1 && envelope.is_some_and(|e| e.done(tb, yb, &tr)) {
+                return tr;
             }
         }
-        tr
-    };
-    let scale = if delta != 0.0 {
-        delta.abs()
-    } else {
-        // No net change: the band is relative to the largest excursion, found first.
-        let tr = run(ws, f64::INFINITY, false);
-        (tr.gmax.0 - yf).max(yf - tr.gmin.0)
-    };
-    let tr = run(ws, scale, delta != 0.0);
-    Ok(tr.finish(&eval, &ws.exit_x, band))
+    }
+    tr
+}
+
+/// The modal form of a step response, y(t) = y_f + Σ r_i·e^{p_i·t} with
+/// r_i = N(p_i)/(p_i·D'(p_i)) (partial fractions of the channel N/D over its simple poles):
+/// its envelope Σ |r_i|·e^{Re p_i·t} bounds |y(t') − y_f| for every t' ≥ t, which tells the
+/// grid when the rest of the response can no longer change a metric.
+struct Envelope<'a> {
+    terms: &'a [(C64, C64)],
+    yf: f64,
+    /// The slowest mode, when it is real and strictly slower than every other: once it
+    /// dominates the envelope of the others, y − y_f keeps its sign for good.
+    dominant: Option<usize>,
+    /// Rounding of y, below which the grid and the modal form need not agree.
+    noise: f64,
+}
+
+/// The envelope is trusted to this relative margin (the residues carry the rounding of the
+/// poles; the modal form is checked against the grid to 1e-6 of the envelope at each use).
+const ENVELOPE_MARGIN: f64 = 1e-3;
+
+impl<'a> Envelope<'a> {
+    /// The modal form of `channel` at the realisation's `poles`, if every pole is simple (a
+    /// finite residue), the channel has them all (no hidden mode) and the form reproduces
+    /// the realisation's y(0) and y'(0+).
+    fn of(
+        channel: &Tf,
+        poles: &[C64],
+        s: &Start,
+        terms: &'a mut Vec<(C64, C64)>,
+    ) -> Option<Envelope<'a>> {
+        let (num, den) = (channel.num(), channel.den());
+        if den.degree() != Some(poles.len()) || den.coeff(0) == 0.0 || poles.is_empty() {
+            return None;
+        }
+        let dd = den.derivative();
+        terms.clear();
+        for &p in poles {
+            let r = num.eval_complex(p) / (p * dd.eval_complex(p));
+            if !(r.re.is_finite() && r.im.is_finite() && p.re < 0.0) {
+                return None;
+            }
+            terms.push((p, r));
+        }
+        let size: f64 = terms.iter().map(|(_, r)| r.norm()).sum();
+        let slope: f64 = terms.iter().map(|(p, r)| (p * r).norm()).sum();
+        let f0: f64 = terms.iter().map(|(_, r)| r.re).sum();
+        let d0: f64 = terms.iter().map(|(p, r)| (p * r).re).sum();
+        let delta = s.yf - s.y0;
+        let consistent = (f0 + delta).abs() <= 1e-9 * size.max(delta.abs())
+            && (d0 - s.dy0).abs() <= 1e-9 * slope.max(s.dy0.abs());
+        if !consistent {
+            return None;
+        }
+        let slowest = (0..terms.len()).max_by(|&i, &j| terms[i].0.re.total_cmp(&terms[j].0.re))?;
+        let sigma = terms[slowest].0.re;
+        let alone = terms
+            .iter()
+            .enumerate()
+            .all(|(i, (p, _))| i == slowest || p.re < sigma - 1e-9 * sigma.abs());
+        Some(Envelope {
+            terms,
+            yf: s.yf,
+            dominant: (terms[slowest].0.im == 0.0 && alone).then_some(slowest),
+            noise: 64.0 * f64::EPSILON * s.yf.abs().max(s.y0.abs()).max(delta.abs()),
+        })
+    }
+
+    /// Whether nothing after grid point t (where y = `y`) can change a metric of the
+    /// tracker: the rise measured, inside the band, and no later value beyond the extremes
+    /// found (a bounded excursion, or y − y_f of one sign for good on the side where the
+    /// extreme is y_final itself).
+    fn done(&self, t: f64, y: f64, tr: &Tracker) -> bool {
+        if tr.t90.is_none() || tr.out_last {
+            return false;
+        }
+        let (mut env, mut dev) = (0.0, 0.0);
+        let mut lead = 0.0;
+        for (i, &(p, r)) in self.terms.iter().enumerate() {
+            let a = r.norm() * (p.re * t).exp();
+            env += a;
+            if Some(i) == self.dominant {
+                lead = a;
+            }
+            dev += (r * (p * t).exp()).re;
+        }
+        // The modal form must reproduce the grid where it is used.
+        if (dev - (y - self.yf)).abs() > 1e-6 * env + self.noise {
+            return false;
+        }
+        let bound = (1.0 + ENVELOPE_MARGIN) * env + self.noise;
+        // The sign of y − y_f for good: the slowest mode outweighs all the others (their
+        // ratio to it only falls).
+        let sign = match self.dominant {
+            Some(d) if lead > (1.0 + ENVELOPE_MARGIN) * (env - lead) + self.noise => {
+                self.terms[d].1.re.signum()
+            }
+            _ => 0.0,
+        };
+        let up = sign < 0.0 || bound < tr.smax.0 - self.yf;
+        let down = sign > 0.0 || bound < self.yf - tr.smin.0;
+        bound < tr.limit && up && down
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -612,19 +802,31 @@ impl Tracker {
         }
     }
 
-    /// Nothing can change over an interval ending at y_b with y' of one sign (and no
-    /// interior extremum): no new extreme, the rise measured, the band status the same.
+    /// An interval with y' of one sign (no interior extremum), the rise measured and the
+    /// band status unchanged: all it can change is the extremes, to y_b — what
+    /// [`Tracker::interval`] does with it, without its searches. `false` for any other.
     #[inline]
-    fn quiet(&self, dya: f64, dyb: f64, yb: f64) -> bool {
-        (dya > 0.0) == (dyb > 0.0)
+    fn monotone(&mut self, dya: f64, dyb: f64, yb: f64, tb: f64) -> bool {
+        let plain = (dya > 0.0) == (dyb > 0.0)
             && dya != 0.0
             && dyb != 0.0
             && self.t90.is_some()
-            && yb <= self.smax.0
-            && yb >= self.smin.0
-            && yb <= self.gmax.0
-            && yb >= self.gmin.0
-            && ((yb - self.yf).abs() > self.limit) == self.out_last
+            && ((yb - self.yf).abs() > self.limit) == self.out_last;
+        if plain {
+            if yb > self.gmax.0 {
+                self.gmax = (yb, tb);
+            }
+            if yb < self.gmin.0 {
+                self.gmin = (yb, tb);
+            }
+            if yb > self.smax.0 {
+                self.smax = (yb, tb);
+            }
+            if yb < self.smin.0 {
+                self.smin = (yb, tb);
+            }
+        }
+        plain
     }
 
     fn above(&self, v: f64, level: f64) -> bool {
