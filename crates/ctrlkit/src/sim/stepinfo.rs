@@ -187,9 +187,9 @@ pub fn step_metrics(
         });
     }
     let poles = sys.poles()?;
-    let yf = match steady_state(&poles, channel, band) {
+    let yf = match steady_state(&poles, channel) {
         Ok(yf) => yf,
-        Err(info) => return Ok(info),
+        Err((reason, steady)) => return Ok(StepInfo::unsettled(reason, steady, band)),
     };
     if !plan_grid(&poles, ws) {
         return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
@@ -238,34 +238,32 @@ pub fn step_metrics(
         (tr.gmax.0 - yf).max(yf - tr.gmin.0)
     };
     let tr = follow(ws, &eval, &start, scale, envelope.as_ref());
-    drop(envelope);
     ws.modal = modal;
     Ok(tr.finish(&eval, &ws.exit_x, band))
 }
 
-/// y_final of a response that settles, or the metrics of one that does not (unstable,
-/// integrating, undamped).
-fn steady_state(poles: &[C64], channel: &Tf, band: f64) -> std::result::Result<f64, StepInfo> {
-    let empty = |reason, steady| StepInfo::unsettled(reason, steady, band);
+/// y_final of a response that settles, or why it does not (unstable, integrating, undamped)
+/// with the steady state it has, if any.
+fn steady_state(
+    poles: &[C64],
+    channel: &Tf,
+) -> std::result::Result<f64, (NotSettled, Option<f64>)> {
     let modes = Modes::of(poles);
     if modes.max_real > 0.0 {
-        return Err(empty(NotSettled::Unstable, None));
+        return Err((NotSettled::Unstable, None));
     }
     let yf = match channel.dc_gain() {
         DcGain::Finite(g) => g,
         DcGain::Differentiating { .. } => 0.0,
         DcGain::Integrating { gain, .. } => {
-            return Err(empty(
-                NotSettled::Integrating,
-                Some(gain.signum() * f64::INFINITY),
-            ));
+            return Err((NotSettled::Integrating, Some(gain.signum() * f64::INFINITY)));
         }
     };
     if modes.undamped {
-        return Err(empty(NotSettled::Undamped, None));
+        return Err((NotSettled::Undamped, None));
     }
     if !yf.is_finite() {
-        return Err(empty(NotSettled::Unstable, None));
+        return Err((NotSettled::Unstable, None));
     }
     Ok(yf)
 }
