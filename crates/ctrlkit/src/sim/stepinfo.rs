@@ -750,6 +750,94 @@ impl Local<'_> {
     }
 }
 
+/// One grid interval under examination: its ends, whether y' turns inside (+1 a maximum, −1
+/// a minimum, 0 none) and how far y can go beyond its end values; the continuous response
+/// and the interior extremum are computed once, on demand.
+struct Probe<'e, 'x> {
+    ev: &'e Evaluator<'e>,
+    x: &'x [f64],
+    ta: f64,
+    h: f64,
+    dya: f64,
+    yb: f64,
+    tb: f64,
+    kind: f64,
+    hi: f64,
+    lo: f64,
+    ext: Option<(f64, f64)>,
+    local: Option<Local<'e>>,
+}
+
+impl<'e, 'x> Probe<'e, 'x> {
+    fn new(
+        ev: &'e Evaluator<'e>,
+        x: &'x [f64],
+        (ta, h, w): (f64, f64, f64),
+        (ya, dya): (f64, f64),
+        (yb, dyb): (f64, f64),
+        yf: f64,
+    ) -> Self {
+        let kind = if dya > 0.0 && dyb < 0.0 {
+            1.0
+        } else if dya < 0.0 && dyb > 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        // How far y can go beyond its end values inside: the triangle of y' (≤ h·max|y'|/2)
+        // plus a margin for the curvature of y' at ω·h ≤ 1/4, relative to the local
+        // amplitude |y − y_f| + |y'|/ω (a sine's amplitude).
+        let (hi, lo) = if kind == 0.0 {
+            (ya.max(yb), ya.min(yb))
+        } else {
+            let amp = ((ya - yf).abs() + dya.abs() / w).max((yb - yf).abs() + dyb.abs() / w);
+            let exc = 0.5 * h * dya.abs().max(dyb.abs()) + 0.02 * amp;
+            if kind > 0.0 {
+                (ya.max(yb) + exc, ya.min(yb))
+            } else {
+                (ya.max(yb), ya.min(yb) - exc)
+            }
+        };
+        Probe {
+            ev,
+            x,
+            ta,
+            h,
+            dya,
+            yb,
+            tb: ta + h,
+            kind,
+            hi,
+            lo,
+            ext: None,
+            local: None,
+        }
+    }
+
+    fn local(&mut self) -> &Local<'e> {
+        let (ev, x, h) = (self.ev, self.x, self.h);
+        self.local.get_or_insert_with(|| ev.local(x, h))
+    }
+
+    /// The interior extremum (time, value).
+    fn refine(&mut self) -> (f64, f64) {
+        if let Some(e) = self.ext {
+            return e;
+        }
+        let (h, dya, ta) = (self.h, self.dya, self.ta);
+        let (tau, v) = self.local().turn(h, dya);
+        let e = (ta + tau, v);
+        self.ext = Some(e);
+        e
+    }
+
+    /// The crossing of `level` in [a, b] (offsets), s·(y − level) positive at a.
+    fn crossing(&mut self, level: f64, s: f64, a: f64, b: f64) -> f64 {
+        let h = self.h;
+        self.local().crossing(level, s, a, b, h)
+    }
+}
+
 /// The running facts of one pass over the grid.
 struct Tracker {
     y0: f64,
@@ -832,9 +920,8 @@ impl Tracker {
     }
 
     /// One grid interval [t_a, t_a + h] from state `x`: `w` the fastest alive |pole|, y and
-    /// y' at both ends.
-    // The memo of the refined extremum is written by its last use too.
-    #[allow(clippy::too_many_arguments, unused_assignments)]
+    /// y' at both ends. Its extremes, the rise, the extremes after the rise and the band, in
+    /// that order (each may use the interior extremum, refined once).
     fn interval(
         &mut self,
         ev: &Evaluator<'_>,
@@ -844,167 +931,146 @@ impl Tracker {
         (ya, dya): (f64, f64),
         (yb, dyb): (f64, f64),
     ) {
-        let tb = ta + h;
-        // +1: an interior maximum, −1: an interior minimum.
-        let kind = if dya > 0.0 && dyb < 0.0 {
-            1.0
-        } else if dya < 0.0 && dyb > 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        // How far y can go beyond its end values inside: the triangle of y' (≤ h·max|y'|/2)
-        // plus a margin for the curvature of y' at ω·h ≤ 1/4, relative to the local
-        // amplitude |y − y_f| + |y'|/ω (a sine's amplitude).
-        let (hi, lo) = if kind == 0.0 {
-            (ya.max(yb), ya.min(yb))
-        } else {
-            let amp =
-                ((ya - self.yf).abs() + dya.abs() / w).max((yb - self.yf).abs() + dyb.abs() / w);
-            let exc = 0.5 * h * dya.abs().max(dyb.abs()) + 0.02 * amp;
-            if kind > 0.0 {
-                (ya.max(yb) + exc, ya.min(yb))
-            } else {
-                (ya.max(yb), ya.min(yb) - exc)
-            }
-        };
-        let mut ext: Option<(f64, f64)> = None;
-        let mut local: Option<Local<'_>> = None;
-        // The interior extremum (time, value), refined once per interval on demand.
-        macro_rules! refine {
-            () => {
-                match ext {
-                    Some(e) => e,
-                    None => {
-                        let l = local.get_or_insert_with(|| ev.local(x, h));
-                        let (tau, v) = l.turn(h, dya);
-                        let e = (ta + tau, v);
-                        ext = Some(e);
-                        e
-                    }
-                }
-            };
+        let mut p = Probe::new(ev, x, (ta, h, w), (ya, dya), (yb, dyb), self.yf);
+        self.extremes(&mut p);
+        let fresh90 = self.rise(&mut p);
+        if self.t90.is_some() && !fresh90 {
+            self.late_extremes(&mut p);
         }
-        // Extremes over [0, ∞).
-        if yb > self.gmax.0 {
-            self.gmax = (yb, tb);
+        self.band(&mut p, exit_x);
+    }
+
+    /// Extremes over [0, ∞).
+    fn extremes(&mut self, p: &mut Probe<'_, '_>) {
+        if p.yb > self.gmax.0 {
+            self.gmax = (p.yb, p.tb);
         }
-        if yb < self.gmin.0 {
-            self.gmin = (yb, tb);
+        if p.yb < self.gmin.0 {
+            self.gmin = (p.yb, p.tb);
         }
-        if kind > 0.0 && hi > self.gmax.0 + self.eps {
-            let (t, v) = refine!();
+        if p.kind > 0.0 && p.hi > self.gmax.0 + self.eps {
+            let (t, v) = p.refine();
             if v > self.gmax.0 {
                 self.gmax = (v, t);
             }
         }
-        if kind < 0.0 && lo < self.gmin.0 - self.eps {
-            let (t, v) = refine!();
+        if p.kind < 0.0 && p.lo < self.gmin.0 - self.eps {
+            let (t, v) = p.refine();
             if v < self.gmin.0 {
                 self.gmin = (v, t);
             }
         }
-        // Rise: the first crossings of the 10 % and 90 % levels.
+    }
+
+    /// Rise: the first crossings of the 10 % and 90 % levels. `true` when the 90 % level is
+    /// crossed in this interval (the extremes after it are then set here).
+    fn rise(&mut self, p: &mut Probe<'_, '_>) -> bool {
         let mut fresh90 = false;
-        if let Some((l10, l90)) = self.levels {
-            for (which, level) in [(0, l10), (1, l90)] {
-                if (which == 0 && self.t10.is_some()) || (which == 1 && self.t90.is_some()) {
-                    continue;
-                }
-                let toward = kind * self.dir > 0.0;
-                let reach = if toward {
-                    self.above(if self.dir > 0.0 { hi } else { lo }, level)
+        let Some((l10, l90)) = self.levels else {
+            return false;
+        };
+        let (ta, h, yb, tb, kind) = (p.ta, p.h, p.yb, p.tb, p.kind);
+        for (which, level) in [(0, l10), (1, l90)] {
+            if (which == 0 && self.t10.is_some()) || (which == 1 && self.t90.is_some()) {
+                continue;
+            }
+            let toward = kind * self.dir > 0.0;
+            let reach = if toward {
+                self.above(if self.dir > 0.0 { p.hi } else { p.lo }, level)
+            } else {
+                false
+            };
+            let t = if self.above(yb, level) || reach {
+                let (a, b) = if kind == 0.0 {
+                    (0.0, h)
                 } else {
-                    false
-                };
-                let t = if self.above(yb, level) || reach {
-                    let (a, b) = if kind == 0.0 {
-                        (0.0, h)
+                    let (te, ve) = p.refine();
+                    if toward && self.above(ve, level) {
+                        (0.0, te - ta)
+                    } else if self.above(yb, level) {
+                        if toward { (0.0, te - ta) } else { (te - ta, h) }
                     } else {
-                        let (te, ve) = refine!();
-                        if toward && self.above(ve, level) {
-                            (0.0, te - ta)
-                        } else if self.above(yb, level) {
-                            if toward { (0.0, te - ta) } else { (te - ta, h) }
-                        } else {
-                            (f64::NAN, f64::NAN)
-                        }
-                    };
-                    if a.is_nan() {
-                        None
-                    } else {
-                        let l = local.get_or_insert_with(|| ev.local(x, h));
-                        Some(ta + l.crossing(level, -self.dir, a, b, h))
+                        (f64::NAN, f64::NAN)
                     }
-                } else {
+                };
+                if a.is_nan() {
                     None
-                };
-                if let Some(t) = t {
-                    if which == 0 {
-                        self.t10 = Some(t);
-                    } else {
-                        self.t90 = Some(t);
-                        fresh90 = true;
-                        // [t90, t_b]: y(t90), y_b and an extremum after t90.
-                        self.smax = if yb > level { (yb, tb) } else { (level, t) };
-                        self.smin = if yb < level { (yb, tb) } else { (level, t) };
-                        if kind != 0.0 {
-                            let (te, ve) = refine!();
-                            if te > t {
-                                if ve > self.smax.0 {
-                                    self.smax = (ve, te);
-                                }
-                                if ve < self.smin.0 {
-                                    self.smin = (ve, te);
-                                }
-                            }
-                        }
-                    }
+                } else {
+                    Some(ta + p.crossing(level, -self.dir, a, b))
                 }
-            }
-        }
-        // Extremes over [t90, ∞).
-        if self.t90.is_some() && !fresh90 {
-            if yb > self.smax.0 {
-                self.smax = (yb, tb);
-            }
-            if yb < self.smin.0 {
-                self.smin = (yb, tb);
-            }
-            if kind > 0.0 && hi > self.smax.0 + self.eps {
-                let (t, v) = refine!();
-                if v > self.smax.0 {
-                    self.smax = (v, t);
-                }
-            }
-            if kind < 0.0 && lo < self.smin.0 - self.eps {
-                let (t, v) = refine!();
-                if v < self.smin.0 {
-                    self.smin = (v, t);
-                }
-            }
-        }
-        // Settling: the interval of the last exit from the band.
-        let dev = |v: f64| (v - self.yf).abs();
-        if dev(yb) > self.limit {
-            self.out_last = true;
-            self.exit = None;
-        } else {
-            let from = if self.out_last {
-                Some(0.0)
-            } else if kind != 0.0 && (hi - self.yf).max(self.yf - lo) > self.limit {
-                let (t, v) = refine!();
-                (dev(v) > self.limit).then_some(t - ta)
             } else {
                 None
             };
-            if let Some(from) = from {
-                self.exit = Some((ta, h, from, dya));
-                exit_x.clear();
-                exit_x.extend_from_slice(x);
+            let Some(t) = t else { continue };
+            if which == 0 {
+                self.t10 = Some(t);
+                continue;
             }
-            self.out_last = false;
+            self.t90 = Some(t);
+            fresh90 = true;
+            // [t90, t_b]: y(t90), y_b and an extremum after t90.
+            self.smax = if yb > level { (yb, tb) } else { (level, t) };
+            self.smin = if yb < level { (yb, tb) } else { (level, t) };
+            if kind != 0.0 {
+                let (te, ve) = p.refine();
+                if te > t {
+                    if ve > self.smax.0 {
+                        self.smax = (ve, te);
+                    }
+                    if ve < self.smin.0 {
+                        self.smin = (ve, te);
+                    }
+                }
+            }
         }
+        fresh90
+    }
+
+    /// Extremes over [t90, ∞).
+    fn late_extremes(&mut self, p: &mut Probe<'_, '_>) {
+        if p.yb > self.smax.0 {
+            self.smax = (p.yb, p.tb);
+        }
+        if p.yb < self.smin.0 {
+            self.smin = (p.yb, p.tb);
+        }
+        if p.kind > 0.0 && p.hi > self.smax.0 + self.eps {
+            let (t, v) = p.refine();
+            if v > self.smax.0 {
+                self.smax = (v, t);
+            }
+        }
+        if p.kind < 0.0 && p.lo < self.smin.0 - self.eps {
+            let (t, v) = p.refine();
+            if v < self.smin.0 {
+                self.smin = (v, t);
+            }
+        }
+    }
+
+    /// Settling: the interval of the last exit from the band.
+    fn band(&mut self, p: &mut Probe<'_, '_>, exit_x: &mut Vec<f64>) {
+        let yf = self.yf;
+        let dev = |v: f64| (v - yf).abs();
+        if dev(p.yb) > self.limit {
+            self.out_last = true;
+            self.exit = None;
+            return;
+        }
+        let from = if self.out_last {
+            Some(0.0)
+        } else if p.kind != 0.0 && (p.hi - yf).max(yf - p.lo) > self.limit {
+            let (t, v) = p.refine();
+            (dev(v) > self.limit).then_some(t - p.ta)
+        } else {
+            None
+        };
+        if let Some(from) = from {
+            self.exit = Some((p.ta, p.h, from, p.dya));
+            exit_x.clear();
+            exit_x.extend_from_slice(p.x);
+        }
+        self.out_last = false;
     }
 
     fn finish(self, ev: &Evaluator<'_>, exit_x: &[f64], band: f64) -> StepInfo {
