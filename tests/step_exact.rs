@@ -443,3 +443,37 @@ proptest! {
         prop_assert!(close_v(i.settling_max, m[6]), "smax {:?} vs {}", i.settling_max, m[6]);
     }
 }
+
+/// A slow real mode approaching y_f from above after a late peak: the grid stops where the
+/// modal envelope shows the rest cannot pass the peak (the slow mode outweighs the fast one,
+/// so y − y_f keeps its sign), and every metric still equals the closed form of
+/// y(t) = 1 − 1.01·e^{−t} + 0.01·e^{−0.01·t}, G = (1.0099 s + 0.01)/(s² + 1.01 s + 0.01)
+/// (G = s·Y: 1 − 1.01·s/(s + 1) + 0.01·s/(s + 0.01) over the common denominator).
+#[test]
+fn a_slow_mode_approaching_from_above_after_a_late_peak_matches_its_closed_form() {
+    let g = tf(&[1.0099, 0.01], &[1.0, 1.01, 0.01]);
+    let y = |t: f64| 1.0 - 1.01 * (-t).exp() + 0.01 * (-0.01 * t).exp();
+    // y' = 1.01·e^{−t} − 1e-4·e^{−0.01·t} = 0 at e^{−0.99·t} = 1e-4/1.01.
+    let t_peak = (1.01e4_f64).ln() / 0.99;
+    let peak = y(t_peak);
+    let t10 = bisect(|t| y(t) - 0.1, 0.0, 5.0);
+    let t90 = bisect(|t| y(t) - 0.9, 0.0, 5.0);
+    // After the rise y stays below 1 + 0.01 < 1.02: the last band crossing is y = 0.98.
+    let ts = bisect(|t| y(t) - 0.98, 0.0, t_peak);
+    let i = default_info(&g);
+    assert!(i.settled, "{i:?}");
+    assert!(rel(i.rise_time.unwrap(), t90 - t10) < 1e-9, "{i:?}");
+    assert!(rel(i.settling_time.unwrap(), ts) < 1e-9, "{i:?} vs {ts}");
+    assert!(rel(i.peak.unwrap(), peak) < 1e-12, "{i:?} vs {peak}");
+    assert!(
+        rel(i.peak_time.unwrap(), t_peak) < 1e-6,
+        "{i:?} vs {t_peak}"
+    );
+    assert!(rel(i.settling_max.unwrap(), peak) < 1e-12, "{i:?}");
+    assert!(rel(i.settling_min.unwrap(), 0.9) < 1e-12, "{i:?}");
+    assert!(
+        rel(i.overshoot.unwrap(), 100.0 * (peak - 1.0)) < 1e-9,
+        "{i:?}"
+    );
+    assert_eq!(i.undershoot, Some(0.0));
+}
