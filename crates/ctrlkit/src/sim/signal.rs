@@ -1,4 +1,4 @@
-//! Input signals: piecewise-constant in time (steps, the pulse train of Fig. 19, held
+//! Input signals: piecewise-constant in time (steps, pulse trains, held
 //! samples) plus ramps, which the simulator turns into steps through an integrator so that
 //! every response stays exact.
 
@@ -17,7 +17,7 @@ pub enum Signal {
         delay: f64,
     },
     /// A pulse train: amplitude during the first `width`·period of every period, starting at
-    /// `delay` (Fig. 19: amplitude 1, period 20 s, width 5 %, delay 100 s).
+    /// `delay` (e.g. amplitude 1, period 20 s, width 5 %, delay 100 s).
     Pulse {
         /// Pulse height.
         amplitude: f64,

@@ -216,7 +216,7 @@ fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
 pub enum DisturbanceAt {
     /// Added to the controller output, at the plant input.
     Input,
-    /// Added to the plant output (e.g. a force pulse on the measured force, Fig. 19).
+    /// Added to the plant output (e.g. a load pulse on the measured output).
     #[default]
     Output,
 }
@@ -224,8 +224,8 @@ pub enum DisturbanceAt {
 /// Outputs of a closed-loop realisation, in this order.
 pub const LOOP_OUTPUTS: [&str; 3] = ["y", "e", "u"];
 
-/// The closed loop of Fig. 11/12/15 as one state-space system with inputs [r, d] and
-/// outputs [y, e, u]: e = r − H·y, u = C·e (controller output), the plant driven by u (+ d
+/// The feedback loop r → e → C → u → G → y (H in the feedback path) as one state-space
+/// system with inputs [r, d] and outputs [y, e, u]: e = r − H·y, u = C·e (controller output), the plant driven by u (+ d
 /// at the input) and y = plant output (+ d at the output). `controller = None` is a unit
 /// gain, `feedback = None` unity feedback. Hidden modes of the parts are kept (the
 /// interconnection is done on realisations, not on transfer functions).

@@ -5,12 +5,12 @@
 //! exactly are kept only when no root lies on the axis, where rounding cannot move a root
 //! across it).
 
+use ctrlkit::Poly;
+use ctrlkit::poly::exact;
+use ctrlkit::stability::{CountMethod, Verdict, analyze, root_check};
 use num_bigint::BigInt;
 use num_traits::{FromPrimitive, ToPrimitive, Zero};
 use proptest::prelude::*;
-use pumpgrind::Poly;
-use pumpgrind::poly::exact;
-use pumpgrind::stability::{CountMethod, Verdict, analyze, root_check};
 
 /// A factor with integer coefficients (ascending) and what it contributes.
 #[derive(Debug, Clone)]
@@ -187,7 +187,7 @@ fn coefficients_spanning_the_f64_range_are_scaled_without_overflow() {
     let p = Poly::from_descending(&[5e-324, 1.7e308]).unwrap();
     assert!(matches!(
         analyze(&p),
-        Err(pumpgrind::Error::OutOfRange { .. })
+        Err(ctrlkit::Error::OutOfRange { .. })
     ));
 }
 

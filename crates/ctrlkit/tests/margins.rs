@@ -2,9 +2,9 @@
 //! poles on the imaginary axis, high-order loops, and random loops whose poles and zeros
 //! spread over 1e-4 … 1e4 rad/s against an independent refined dense search.
 
+use ctrlkit::freq::{CROSSING_VERIFY_REL, margins};
+use ctrlkit::{C64, Poly, Tf};
 use proptest::prelude::*;
-use pumpgrind::freq::{CROSSING_VERIFY_REL, margins};
-use pumpgrind::{C64, Poly, Tf};
 
 fn tf(n: &[f64], d: &[f64]) -> Tf {
     Tf::from_descending(n, d).unwrap()
@@ -16,7 +16,7 @@ fn at(l: &Tf, w: f64) -> C64 {
 
 /// Every reported crossing is a true one: |L| = 1 at the gain crossover, Im L = 0 with
 /// Re L < 0 at the phase crossover, to 1e-9 relative.
-fn assert_verified(l: &Tf, m: &pumpgrind::freq::Margins) {
+fn assert_verified(l: &Tf, m: &ctrlkit::freq::Margins) {
     if let Some(w) = m.gain_crossover {
         let v = at(l, w);
         assert!(
@@ -73,7 +73,7 @@ fn poles_on_the_imaginary_axis_have_margins() {
     assert!((m.gain_crossover.unwrap() - 2f64.sqrt()).abs() < 1e-12);
     assert!(m.phase_margin.abs() < 1e-9);
     assert!(m.gain_margin_db.abs() < 1e-9);
-    // Undamped cylinder-like loop K/(s(a·s² + b)): L = −jK/(ω(b − aω²)) is imaginary: no
+    // Undamped loop K/(s(a·s² + b)) with tiny coefficients: L = −jK/(ω(b − aω²)) is imaginary: no
     // phase crossover (the root of the phase polynomial at √(b/a) is the pole). |L| = 1 at
     // three frequencies: ω³a − ωb = ±K; PM = −90° above the resonance.
     let (k, a, b) = (2.134e-3, 2.850e-7, 1.091e-2);
@@ -233,7 +233,7 @@ proptest! {
 
 /// The counts of the exact path (big-integer Sturm sequences) for N/D (ascending).
 fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
-    use pumpgrind::poly::exact::{
+    use ctrlkit::poly::exact::{
         crossing_polys, distinct_positive, distinct_positive_not_in, is_zero,
     };
     let c = crossing_polys(n, d).expect("within the exact budget");
@@ -242,42 +242,14 @@ fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
     (g, p)
 }
 
-/// The tuner's loops for the D=80/L=100 cylinder (PI and PID, both loops) are counted by
-/// the floating-point certification, not the big-integer path, and its counts are the
-/// exact ones.
-#[test]
-fn fast_count_is_taken_for_the_tuned_d80_l100_loops() {
-    use pumpgrind::control::Form;
-    use pumpgrind::freq::{Count, margins_counted};
-    use pumpgrind::poly::exact::float_crossing_counts;
-    use pumpgrind::tune::{Target, tune};
-    use pumpgrind::{Cylinder, Params, Plant, Variant};
-    let params = Params::defaults().unwrap();
-    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
-    let plant = Plant::build(&params, c, Variant::Paper).unwrap();
-    for g in [&plant.position.tf, &plant.force.tf] {
-        for form in [Form::Pi, Form::Pid] {
-            let t = tune(g, form, Target::default()).unwrap();
-            let l = t.best.pid.tf().unwrap().series(g);
-            let (m, count) = margins_counted(&l).unwrap();
-            assert_eq!(count, Count::Float, "{form:?} {l:?}");
-            assert_eq!(m, margins(&l).unwrap());
-            assert_verified(&l, &m);
-            let fast = float_crossing_counts(l.num().coeffs(), l.den().coeffs()).unwrap();
-            let exact = exact_counts(l.num().coeffs(), l.den().coeffs());
-            assert_eq!((fast.gain, fast.phase), exact, "{form:?} {l:?}");
-        }
-    }
-}
-
 /// Ill-conditioned counts fall back to the exact path: a gain polynomial with a double
 /// root (|L| touches 1 without crossing: |N|² − |D|² = −(ω² − 3.75)² for
 /// L = 2/(s² + s + 4.25)), and poles on the imaginary axis (|D(jω)|² has a double root
 /// there, which the phase count must exclude).
 #[test]
 fn ill_conditioned_counts_fall_back_to_the_exact_path() {
-    use pumpgrind::freq::{Count, margins_counted};
-    use pumpgrind::poly::exact::float_crossing_counts;
+    use ctrlkit::freq::{Count, margins_counted};
+    use ctrlkit::poly::exact::float_crossing_counts;
     let tangent = tf(&[2.0], &[1.0, 1.0, 4.25]);
     assert_eq!(
         float_crossing_counts(tangent.num().coeffs(), tangent.den().coeffs()),
@@ -308,8 +280,8 @@ fn ill_conditioned_counts_fall_back_to_the_exact_path() {
 /// whenever they answer, equal the exact ones, and they answer on nearly all of them.
 #[test]
 fn fast_and_exact_counts_agree_on_well_conditioned_loops() {
+    use ctrlkit::poly::exact::float_crossing_counts;
     use proptest::test_runner::{Config, TestRunner};
-    use pumpgrind::poly::exact::float_crossing_counts;
     use std::cell::Cell;
     let factor = (0.05..20.0f64, 0.3..1.5f64, any::<bool>()).prop_map(|(w, zeta, pair)| {
         if pair {

@@ -1,8 +1,8 @@
 //! Property tests of the polynomial core.
 
+use ctrlkit::C64;
+use ctrlkit::poly::Poly;
 use proptest::prelude::*;
-use pumpgrind::C64;
-use pumpgrind::poly::Poly;
 
 /// Minimum pairwise distance between chosen roots, relative to the larger modulus.
 const MIN_REL_SEP: f64 = 0.05;

@@ -1,9 +1,9 @@
 //! Hurwitz, Routh and steady-state error against textbook cases written out by hand, and
 //! the Routh verdict against the roots (property test).
 
+use ctrlkit::stability::{RouthSpecial, Verdict, analyze, routh, steady_state};
+use ctrlkit::{C64, Poly, Tf};
 use proptest::prelude::*;
-use pumpgrind::stability::{RouthSpecial, Verdict, analyze, routh, steady_state};
-use pumpgrind::{C64, Poly, Tf};
 
 fn poly(desc: &[f64]) -> Poly {
     Poly::from_descending(desc).unwrap()
@@ -164,8 +164,8 @@ fn constant_and_first_order() {
 }
 
 #[test]
-fn badly_scaled_plant_polynomial() {
-    // Closed position loop of the reference cylinder: a3 s³ + a2 s² + a1 s + b0.
+fn badly_scaled_polynomial() {
+    // A cubic a3 s³ + a2 s² + a1 s + b0 with coefficients spread over five decades.
     let p = poly(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 2.1341e-3]);
     let s = analyze(&p).unwrap();
     assert_ne!(s.normalization.exponent, 0, "spread 1e4 is rescaled");
@@ -207,7 +207,7 @@ fn steady_state_types_0_1_2() {
     let e = steady_state(&g, &one, 1.0).unwrap();
     assert_eq!(e.closed_loop, Verdict::Unstable);
     assert_eq!(e.step, None);
-    // Non-unity feedback H = 2: e = U/H − Y (Eq. 32–35); G = 10/(s + 2):
+    // Non-unity feedback H = 2: e = U/H − Y (the reference U scaled by 1/H); G = 10/(s + 2):
     // Ge = 1/(H(1 + GH)) → e_step = 1/(2·(1 + 10)) = 1/22.
     let e = steady_state(
         &Tf::from_descending(&[10.0], &[1.0, 2.0]).unwrap(),
@@ -268,7 +268,7 @@ proptest! {
 }
 
 /// The fast path stays the common path: the benchmark's well-conditioned degree-10
-/// polynomial and the plant's loop are certified in floating point (no exact arithmetic).
+/// polynomial and a badly scaled cubic are certified in floating point (no exact arithmetic).
 #[test]
 fn well_conditioned_polynomials_take_the_float_path() {
     let roots: Vec<C64> = [
@@ -287,7 +287,7 @@ fn well_conditioned_polynomials_take_the_float_path() {
     .map(|&(re, im)| C64::new(re, im))
     .collect();
     let s = analyze(&Poly::from_roots(&roots, 1.0)).unwrap();
-    assert_eq!(s.method, pumpgrind::stability::CountMethod::Float);
+    assert_eq!(s.method, ctrlkit::stability::CountMethod::Float);
     let s = analyze(&poly(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 2.1341e-3])).unwrap();
-    assert_eq!(s.method, pumpgrind::stability::CountMethod::Float);
+    assert_eq!(s.method, ctrlkit::stability::CountMethod::Float);
 }
