@@ -83,26 +83,18 @@ impl Pid {
             ("tf", self.tf),
         ] {
             if !v.is_finite() {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value: format!("{v}"),
-                    accepted: "must be finite".into(),
-                });
+                return Err(Error::invalid(name, v, "must be finite"));
             }
         }
         if self.kd != 0.0 && self.tf <= 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "tf".into(),
-                value: format!("{}", self.tf),
-                accepted: "the derivative filter time constant must be > 0 when kd ≠ 0".into(),
-            });
+            return Err(Error::invalid(
+                "tf",
+                self.tf,
+                "the derivative filter time constant must be > 0 when kd ≠ 0",
+            ));
         }
         if self.tf < 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "tf".into(),
-                value: format!("{}", self.tf),
-                accepted: "must be >= 0".into(),
-            });
+            return Err(Error::invalid("tf", self.tf, "must be >= 0"));
         }
         Ok(())
     }

@@ -80,6 +80,21 @@ pub enum Error {
 }
 
 impl Error {
+    /// [`Error::InvalidParameter`]: parameter `name` = `value` (formatted with `Display`, as
+    /// `format!("{value}")` would) is refused, `accepted` saying what is accepted. The one
+    /// way the core and its users build this error.
+    pub fn invalid(
+        name: impl Into<String>,
+        value: impl std::fmt::Display,
+        accepted: impl Into<String>,
+    ) -> Error {
+        Error::InvalidParameter {
+            name: name.into(),
+            value: value.to_string(),
+            accepted: accepted.into(),
+        }
+    }
+
     /// `true` when the error is caused by the input (exit code 2), `false` when a computation
     /// could not be completed on valid input (exit code 1).
     pub fn is_bad_input(&self) -> bool {

@@ -420,11 +420,7 @@ impl Tf {
     /// Refuses a negative or non-finite `rel_tol` ([`Error::InvalidParameter`]).
     pub fn minreal(&self, rel_tol: f64) -> Result<Minreal> {
         if !(rel_tol.is_finite() && rel_tol >= 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "rel_tol".to_string(),
-                value: rel_tol.to_string(),
-                accepted: "finite and >= 0".to_string(),
-            });
+            return Err(Error::invalid("rel_tol", rel_tol, "finite and >= 0"));
         }
         if self.num.is_zero() {
             return Ok(Minreal {
@@ -517,11 +513,8 @@ impl Tf {
         }
         let (zn, n) = self.num.deflate_zero_roots();
         let (zd, d) = self.den.deflate_zero_roots();
-        let too_many = |_| Error::InvalidParameter {
-            name: "degree".to_string(),
-            value: format!("{}", zn.max(zd)),
-            accepted: "at most i32::MAX roots at the origin".to_string(),
-        };
+        let too_many =
+            |_| Error::invalid("degree", zn.max(zd), "at most i32::MAX roots at the origin");
         let integrators =
             i32::try_from(zd).map_err(too_many)? - i32::try_from(zn).map_err(too_many)?;
         Ok(Normalized {

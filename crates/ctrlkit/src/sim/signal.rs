@@ -54,10 +54,8 @@ impl Signal {
 
     /// Check the signal's parameters; `name` is used in the error.
     pub fn validate(&self, name: &str) -> Result<()> {
-        let bad = |field: &str, x: f64, accepted: &str| Error::InvalidParameter {
-            name: format!("{name}.{field}"),
-            value: format!("{x}"),
-            accepted: accepted.into(),
+        let bad = |field: &str, x: f64, accepted: &str| {
+            Error::invalid(format!("{name}.{field}"), x, accepted)
         };
         let finite = |field: &str, x: f64| {
             if x.is_finite() {
@@ -192,26 +190,26 @@ impl Signal {
         }
         let count = ((t_end - delay) / period).floor() + 1.0;
         if count.is_nan() || count > MAX_PULSES {
-            return Err(Error::InvalidParameter {
-                name: "period".into(),
-                value: format!("{} s", crate::error::number(*period)),
-                accepted: format!(
+            return Err(Error::invalid(
+                "period",
+                format!("{} s", crate::error::number(*period)),
+                format!(
                     "at most {} pulses between the delay and the end of the simulation: period >= {} s",
                     crate::error::number(MAX_PULSES),
                     crate::error::number((t_end - delay) / (MAX_PULSES - 1.0))
                 ),
-            });
+            ));
         }
         let last = delay + (count - 1.0) * period;
         if last.is_nan() || last + width * period <= last {
-            return Err(Error::InvalidParameter {
-                name: "width".into(),
-                value: format!("{} s", crate::error::number(width * period)),
-                accepted: format!(
+            return Err(Error::invalid(
+                "width",
+                format!("{} s", crate::error::number(width * period)),
+                format!(
                     "a pulse must be longer than the rounding of its start time ({} s)",
                     crate::error::number(last)
                 ),
-            });
+            ));
         }
         Ok(count as u64)
     }

@@ -43,18 +43,18 @@ impl Grid {
     /// A validated grid.
     pub fn new(t_final: f64, samples: usize) -> Result<Grid> {
         if !(t_final.is_finite() && t_final > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "t_final".into(),
-                value: format!("{t_final}"),
-                accepted: "must be a finite duration > 0".into(),
-            });
+            return Err(Error::invalid(
+                "t_final",
+                t_final,
+                "must be a finite duration > 0",
+            ));
         }
         if !(2..=MAX_SAMPLES).contains(&samples) {
-            return Err(Error::InvalidParameter {
-                name: "samples".into(),
-                value: format!("{samples}"),
-                accepted: format!("must be in [2, {MAX_SAMPLES}]"),
-            });
+            return Err(Error::invalid(
+                "samples",
+                samples,
+                format!("must be in [2, {MAX_SAMPLES}]"),
+            ));
         }
         Ok(Grid { t_final, samples })
     }
@@ -204,18 +204,18 @@ pub fn simulate(
     outputs: &[usize],
 ) -> Result<Trajectory> {
     if inputs.len() != ss.inputs() {
-        return Err(Error::InvalidParameter {
-            name: "inputs".into(),
-            value: format!("{}", inputs.len()),
-            accepted: format!("the system has {} input(s)", ss.inputs()),
-        });
+        return Err(Error::invalid(
+            "inputs",
+            inputs.len(),
+            format!("the system has {} input(s)", ss.inputs()),
+        ));
     }
     if let Some(&o) = outputs.iter().find(|&&o| o >= ss.outputs()) {
-        return Err(Error::InvalidParameter {
-            name: "output".into(),
-            value: format!("{o}"),
-            accepted: format!("the system has {} output(s)", ss.outputs()),
-        });
+        return Err(Error::invalid(
+            "output",
+            o,
+            format!("the system has {} output(s)", ss.outputs()),
+        ));
     }
     for (i, s) in inputs.iter().enumerate() {
         s.validate(&format!("input {i}"))?;

@@ -78,11 +78,11 @@ impl StateSpace {
         let d = DMatrix::from_element(1, 1, d0);
         let ss = StateSpace { a, b, c, d };
         if !ss.is_finite() {
-            return Err(Error::InvalidParameter {
-                name: "transfer function".into(),
-                value: format!("{g}"),
-                accepted: "coefficients whose scaled realisation stays within the f64 range".into(),
-            });
+            return Err(Error::invalid(
+                "transfer function",
+                g,
+                "coefficients whose scaled realisation stays within the f64 range",
+            ));
         }
         Ok(ss.balanced())
     }
