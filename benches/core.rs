@@ -29,7 +29,7 @@ fn benches(c: &mut Criterion) {
 
     let (m, f, kp, v1v2, b0) = (5.0, 20.0, 1.9141e5, 5.6997e-8, 2.1341e-3);
     let q = Poly::from_descending(&[m, f, kp]).unwrap_or_else(|_| Poly::zero());
-    let g = Tf::new(q.scale(b0), &Poly::monomial(v1v2, 1) * &q).unwrap_or_else(|_| Tf::gain(1.0));
+    let g = Tf::new(q.scale(b0), &Poly::monomial(v1v2, 1) * &q).unwrap_or_else(|_| Tf::one());
     c.bench_function("minreal_pneumatic", |b| {
         b.iter(|| black_box(&g).minreal(MINREAL_REL_TOL))
     });

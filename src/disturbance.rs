@@ -176,7 +176,7 @@ pub fn simulate_scenario(
     };
     let tr = simulate(&cl, &[Signal::step(s.reference), d], grid, &[0])?;
     let t = tr.times();
-    let y = tr.y[0].clone();
+    let y = tr.y()[0].clone();
     let rel = |k: usize| 100.0 * (s.reference - y[k]).abs() / s.reference.abs();
     let from = t.partition_point(|&x| x < settle_from);
     let average_error_pct = if from < t.len() {

@@ -237,8 +237,8 @@ fn simulation_matches_the_exact_response() {
     .unwrap();
     let grid = Grid::new(4.0, 40_001).unwrap();
     let tr = simulate(&ss, &[Signal::step(1.0), Signal::Zero], grid, &[0]).unwrap();
-    let worst = (0..grid.samples)
-        .map(|k| (tr.y[0][k] - exact.y(grid.time(k))).abs())
+    let worst = (0..grid.samples())
+        .map(|k| (tr.y()[0][k] - exact.y(grid.time(k))).abs())
         .fold(0.0, f64::max);
     assert!(worst < 1e-10, "worst error {worst:e}");
 }
@@ -313,7 +313,7 @@ fn responses_that_do_not_settle() {
         ..StepOptions::default()
     };
     let short = step_response(&StateSpace::from_tf(&g).unwrap(), 0, 0, &g, &opts).unwrap();
-    assert_eq!(short.trajectory.grid.t_final, 5.0);
+    assert_eq!(short.trajectory.grid().t_final(), 5.0);
     assert_eq!(short.info, step(&g).info);
     assert!(short.info.settling_time.unwrap() > 70.0);
 }
@@ -352,7 +352,7 @@ fn pulse_edges_between_samples_are_exact() {
             0.0
         }
     };
-    for k in 0..grid.samples {
+    for k in 0..grid.samples() {
         let t = grid.time(k);
         let mut want = 0.0;
         for p in 0..5 {
@@ -360,12 +360,12 @@ fn pulse_edges_between_samples_are_exact() {
             want += 2.0 * (step_at(t, on) - step_at(t, on + 0.3));
         }
         assert!(
-            (tr.y[0][k] - want).abs() < 1e-12,
+            (tr.y()[0][k] - want).abs() < 1e-12,
             "t={t}: {} vs {want}",
-            tr.y[0][k]
+            tr.y()[0][k]
         );
     }
-    assert_eq!(tr.input_values(0)[3], 2.0); // t = 0.3 lies inside the first pulse
+    assert_eq!(tr.input_values(0).unwrap()[3], 2.0); // t = 0.3 lies inside the first pulse
 }
 
 #[test]
@@ -379,10 +379,10 @@ fn ramp_response_is_exact() {
         delay: 0.0,
     };
     let tr = simulate(&ss, &[ramp], grid, &[0]).unwrap();
-    for k in 0..grid.samples {
+    for k in 0..grid.samples() {
         let t = grid.time(k);
         let want = 3.0 * (t / 2.0 - 0.25 + (-2.0 * t).exp() / 4.0);
-        assert!((tr.y[0][k] - want).abs() < 1e-12);
+        assert!((tr.y()[0][k] - want).abs() < 1e-12);
     }
 }
 
@@ -396,15 +396,15 @@ fn loop_outputs_and_disturbances() {
         let cl = closed_loop(&g, Some(&c), None, at).unwrap();
         let grid = Grid::new(10.0, 1001).unwrap();
         let tr = simulate(&cl, &[Signal::step(1.0), Signal::Zero], grid, &[0, 1, 2]).unwrap();
-        let last = grid.samples - 1;
-        assert!((tr.y[0][last] - 0.8).abs() < 1e-12);
-        assert!((tr.y[1][last] - 0.2).abs() < 1e-12);
-        assert!((tr.y[2][last] - 0.8).abs() < 1e-12);
+        let last = grid.samples() - 1;
+        assert!((tr.y()[0][last] - 0.8).abs() < 1e-12);
+        assert!((tr.y()[1][last] - 0.2).abs() < 1e-12);
+        assert!((tr.y()[2][last] - 0.8).abs() < 1e-12);
         // A unit disturbance alone: at the output, Y/D = 1/(1 + L) → (s+1)/(s+5) → 0.2;
         // at the input, Y/D = G/(1 + L) → 1/(s + 5) → 0.2 as well, but starting from 0.
         let tr = simulate(&cl, &[Signal::Zero, Signal::step(1.0)], grid, &[0]).unwrap();
-        assert!((tr.y[0][last] - 0.2).abs() < 1e-12);
-        let y0 = tr.y[0][0];
+        assert!((tr.y()[0][last] - 0.2).abs() < 1e-12);
+        let y0 = tr.y()[0][0];
         match at {
             DisturbanceAt::Output => assert!((y0 - 1.0).abs() < 1e-12),
             DisturbanceAt::Input => assert!(y0.abs() < 1e-12),

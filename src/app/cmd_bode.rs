@@ -64,7 +64,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     // Margins describe a loop that is stable when closed; say when it is not.
     let closed = pumpgrind::stability::analyze(&pumpgrind::stability::characteristic(
         &open_loop,
-        &pumpgrind::Tf::gain(1.0),
+        &pumpgrind::Tf::one(),
     ))?;
     let (w0, w1) = freq::default_range(&open_loop, &m)?;
     let points = freq::bode(&open_loop, w0, w1, a.points)?;

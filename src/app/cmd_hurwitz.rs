@@ -49,7 +49,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     }
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
-        let one = Tf::gain(1.0);
+        let one = Tf::one();
         let stability = analyze(&pumpgrind::stability::characteristic(&g, &one))?;
         let case = Case {
             label: format!("unity feedback of G = {g}"),
@@ -83,7 +83,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
                 v.name()
             ),
             stability,
-            steady: Some(steady_state(&g, &Tf::gain(1.0), a.amplitude)?),
+            steady: Some(steady_state(&g, &Tf::one(), a.amplitude)?),
             cylinder: Some((plant, l, m)),
         });
     }

@@ -114,8 +114,8 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
                 // Y/R = G/(1 + G), E/R = 1/(1 + G), U/R = 1/(1 + G) with a unit controller.
                 let (channel, out) = match a.output {
                     OutputArg::Y => (g.unity_feedback()?, 0),
-                    OutputArg::E => (Tf::gain(1.0).feedback(&g)?, 1),
-                    OutputArg::U => (Tf::gain(1.0).feedback(&g)?, 2),
+                    OutputArg::E => (Tf::one().feedback(&g)?, 1),
+                    OutputArg::U => (Tf::one().feedback(&g)?, 2),
                 };
                 (cl, channel, "closed", out)
             };
@@ -204,9 +204,9 @@ fn case_json(c: &Case) -> Value {
         m.insert("stroke_mm".into(), json::num(l));
         m.insert("loop".into(), json!(lp.name()));
     }
-    let g = c.response.trajectory.grid;
-    m.insert("t_final".into(), json::num(g.t_final));
-    m.insert("samples".into(), json!(g.samples));
+    let g = c.response.trajectory.grid();
+    m.insert("t_final".into(), json::num(g.t_final()));
+    m.insert("samples".into(), json!(g.samples()));
     m.insert("step_info".into(), info_json(&c.response.info));
     Value::Object(m)
 }
@@ -259,7 +259,7 @@ fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
 fn series(c: &Case, label: String) -> Series {
     let tr = &c.response.trajectory;
     let t = tr.times();
-    let y = &tr.y[0];
+    let y = &tr.y()[0];
     let end = match c.response.info.settling_time {
         Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
         _ => t.len(),
@@ -285,7 +285,7 @@ fn band_lines(c: &Case) -> Vec<HLine> {
     let i = &c.response.info;
     match i.steady_state {
         Some(yf) if yf.is_finite() && i.settled => {
-            let w = i.band * (yf - c.response.trajectory.y[0][0]).abs();
+            let w = i.band * (yf - c.response.trajectory.y()[0][0]).abs();
             vec![
                 HLine {
                     y: yf + w,
@@ -417,12 +417,12 @@ fn csv(cases: &[Case]) -> String {
     }
     for c in cases {
         let tr = &c.response.trajectory;
-        let u = tr.input_values(0);
-        for (k, (t, y)) in tr.times().iter().zip(&tr.y[0]).enumerate() {
+        let u = tr.input_values(0).unwrap_or_default(); // input 0: the step
+        for (k, (t, y)) in tr.times().iter().zip(&tr.y()[0]).enumerate() {
             if multi {
                 let _ = write!(o, "\"{}\",", c.short);
             }
-            let _ = writeln!(o, "{t:e},{y:e},{:e}", u[k]);
+            let _ = writeln!(o, "{t:e},{y:e},{:e}", u.get(k).copied().unwrap_or(f64::NAN));
         }
     }
     o

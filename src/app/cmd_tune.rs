@@ -510,7 +510,7 @@ fn figure(rows: &[Row], params: &Params, v: Variant, l: Loop, t: Target) -> anyh
                     pid_text(&r.tuned.best.pid)
                 ),
                 x: resp.trajectory.times(),
-                y: resp.trajectory.y[0].clone(),
+                y: resp.trajectory.y()[0].clone(),
                 dashed: r.paper.is_some_and(|p| p.settling.is_some()),
             });
         }

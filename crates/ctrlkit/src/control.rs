@@ -142,7 +142,7 @@ mod tests {
             assert!((g.eval(s) - want).norm() < 1e-12 * want.norm());
         }
         assert_eq!(g.den().degree(), Some(2));
-        assert_eq!(Pid::p(3.0).tf().unwrap(), Tf::gain(3.0));
+        assert_eq!(Pid::p(3.0).tf().unwrap(), Tf::gain(3.0).unwrap());
         let pi = Pid {
             kd: 0.0,
             tf: 0.0,

@@ -862,7 +862,7 @@ pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
         });
     }
     // Ge = 1/(H·(1 + G·H)).
-    let ge = h.series(&Tf::gain(1.0).parallel(&l)).inverse()?;
+    let ge = h.series(&Tf::one().parallel(&l)).inverse()?;
     let mut e = [0.0; 3];
     let mut shaped = ge;
     for slot in &mut e {

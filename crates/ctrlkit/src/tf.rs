@@ -233,10 +233,23 @@ impl Tf {
         Tf::new(Poly::from_descending(num)?, Poly::from_descending(den)?)
     }
 
-    /// The static gain `k / 1`.
-    pub fn gain(k: f64) -> Tf {
+    /// The static gain `k / 1`; refuses a NaN or infinite `k`
+    /// ([`Error::NonFiniteCoefficient`]), like every other constructor.
+    ///
+    /// ```
+    /// use ctrlkit::Tf;
+    /// assert_eq!(Tf::gain(2.5).unwrap(), Tf::from_descending(&[2.5], &[1.0]).unwrap());
+    /// assert!(Tf::gain(f64::NAN).is_err());
+    /// assert!(Tf::gain(f64::INFINITY).is_err());
+    /// ```
+    pub fn gain(k: f64) -> Result<Tf> {
+        Tf::new(Poly::constant(k), Poly::constant(1.0))
+    }
+
+    /// The unit gain `1 / 1` (unity feedback, a missing controller).
+    pub fn one() -> Tf {
         Tf {
-            num: Poly::constant(k),
+            num: Poly::constant(1.0),
             den: Poly::constant(1.0),
         }
     }
@@ -306,7 +319,7 @@ impl Tf {
 
     /// Unity negative feedback `G / (1 + G)`.
     pub fn unity_feedback(&self) -> Result<Tf> {
-        self.feedback(&Tf::gain(1.0))
+        self.feedback(&Tf::one())
     }
 
     /// `1 / G`; refuses a zero numerator ([`Error::ZeroDenominator`]).
@@ -424,7 +437,7 @@ impl Tf {
         }
         if self.num.is_zero() {
             return Ok(Minreal {
-                tf: Tf::gain(0.0),
+                tf: Tf::new(Poly::zero(), Poly::constant(1.0))?,
                 cancelled: Vec::new(),
                 rel_tol,
             });
@@ -591,7 +604,7 @@ mod tests {
             Err(Error::NonFiniteCoefficient { index: 1, .. })
         ));
         assert_eq!(Tf::integrator(), tf(&[1.0], &[1.0, 0.0]));
-        assert_eq!(Tf::gain(3.0), tf(&[3.0], &[1.0]));
+        assert_eq!(Tf::gain(3.0).unwrap(), tf(&[3.0], &[1.0]));
         let g = tf(&[1.0, 2.0], &[1.0, 3.0]);
         assert_eq!(g.num(), &Poly::from_descending(&[1.0, 2.0]).unwrap());
         assert_eq!(g.den(), &Poly::from_descending(&[1.0, 3.0]).unwrap());
@@ -613,11 +626,14 @@ mod tests {
         let fb = Tf::integrator().feedback(&tf(&[1.0], &[1.0, 2.0])).unwrap();
         assert_eq!(fb, tf(&[1.0, 2.0], &[1.0, 2.0, 1.0]));
         assert_eq!(
-            Tf::gain(-1.0).unity_feedback(),
+            Tf::gain(-1.0).unwrap().unity_feedback(),
             Err(Error::IllPosedFeedback)
         );
         assert_eq!(a.inverse().unwrap(), tf(&[1.0, 1.0], &[1.0]));
-        assert_eq!(Tf::gain(0.0).inverse(), Err(Error::ZeroDenominator));
+        assert_eq!(
+            Tf::gain(0.0).unwrap().inverse(),
+            Err(Error::ZeroDenominator)
+        );
         assert_eq!(a.neg(), tf(&[-1.0], &[1.0, 1.0]));
         assert_eq!(a.scale(4.0), tf(&[4.0], &[1.0, 1.0]));
         assert_eq!(
@@ -643,7 +659,7 @@ mod tests {
         assert_relative_eq!(p[1].re, -1.0, max_relative = 1e-14);
         assert_eq!(p[2], C64::new(0.0, 0.0));
         assert_eq!(g.zeros().unwrap(), vec![C64::new(-2.0, 0.0)]);
-        assert!(Tf::gain(0.0).zeros().unwrap().is_empty());
+        assert!(Tf::gain(0.0).unwrap().zeros().unwrap().is_empty());
         assert_eq!(g.eval(C64::new(1.0, 0.0)), C64::new(0.5, 0.0));
         assert_eq!(g.relative_degree(), 2);
         assert!(g.is_proper() && g.is_strictly_proper());
@@ -653,7 +669,7 @@ mod tests {
         assert!(tf(&[1.0, 0.0], &[1.0, 1.0]).is_proper());
         assert!(!tf(&[1.0, 0.0], &[1.0, 1.0]).is_strictly_proper());
         assert_eq!(tf(&[0.0], &[1.0, 1.0]).relative_degree(), 1);
-        assert!(Tf::gain(0.0).is_strictly_proper());
+        assert!(Tf::gain(0.0).unwrap().is_strictly_proper());
     }
 
     #[test]
@@ -676,7 +692,7 @@ mod tests {
         assert_eq!(d, DcGain::Differentiating { order: 1 });
         assert_eq!(d.value(), Some(0.0));
         assert_eq!(tf(&[2.0], &[1.0, 4.0]).dc_gain(), DcGain::Finite(0.5));
-        assert_eq!(Tf::gain(0.0).dc_gain(), DcGain::Finite(0.0));
+        assert_eq!(Tf::gain(0.0).unwrap().dc_gain(), DcGain::Finite(0.0));
         // Common s cancels: s/(s(s+2)) = 1/(s+2).
         assert_eq!(
             tf(&[1.0, 0.0], &[1.0, 2.0, 0.0]).dc_gain(),
@@ -730,7 +746,7 @@ mod tests {
             .unwrap()
             .minreal(1e-6)
             .unwrap();
-        assert_eq!(z.tf, Tf::gain(0.0));
+        assert_eq!(z.tf, Tf::gain(0.0).unwrap());
     }
 
     #[test]
@@ -794,7 +810,10 @@ mod tests {
         let k = tf(&[1.0, 0.0, 0.0], &[1.0, -3.0]).normalized().unwrap();
         assert_eq!(k.integrators, -2);
         assert_eq!(k.to_string(), "-3.333e-1 · s^2 / (1 - s/3.000e0)");
-        assert_eq!(Tf::gain(2.0).normalized().unwrap().to_string(), "2.000e0");
+        assert_eq!(
+            Tf::gain(2.0).unwrap().normalized().unwrap().to_string(),
+            "2.000e0"
+        );
         let neg = Factor::Pair {
             wn: 2.0,
             zeta: -0.5,
@@ -818,6 +837,6 @@ mod tests {
             h.to_string(),
             "(1.000e0 s + 2.000e0) / (1.000e0 s^2 + 3.000e0 s + 2.000e0)"
         );
-        assert_eq!(Tf::gain(0.0).to_string(), "0 / (1.000e0)");
+        assert_eq!(Tf::gain(0.0).unwrap().to_string(), "0 / (1.000e0)");
     }
 }

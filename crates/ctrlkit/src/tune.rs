@@ -289,7 +289,7 @@ impl<'a> Evaluator<'a> {
                 resolve: self.search.then_some(omega),
             };
             let r = step_response(cl, 0, 0, channel, &opts)?;
-            let last = r.trajectory.y[0].last().copied().unwrap_or(f64::NAN);
+            let last = r.trajectory.y()[0].last().copied().unwrap_or(f64::NAN);
             Ok((r.info, last))
         };
         let horizon = 4.0 * t.settling_time;
@@ -299,8 +299,8 @@ impl<'a> Evaluator<'a> {
         let stiff = horizon * omega / 0.25 > 20_000.0;
         if stiff && let Some(m) = Modal::of(channel, poles, 1.0) {
             let delta = -m.dev(0.0);
-            let d = cl.d[(0, 0)];
-            let cb = (cl.c.rows(0, 1) * cl.b.columns(0, 1))[(0, 0)];
+            let d = cl.d()[(0, 0)];
+            let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
             let slope_scale: f64 = m.terms.iter().map(|&(p, r)| (r * p).norm()).sum();
             let consistent = (m.yf - delta - d).abs() <= 1e-7 * delta.abs()
                 && (m.slope(0.0) - cb).abs() <= 1e-7 * slope_scale.max(cb.abs());
@@ -473,7 +473,7 @@ impl<'a> Evaluator<'a> {
             Grid::new(horizon, samples)?,
             &[2],
         )?;
-        Ok(tr.y[0].iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+        Ok(tr.y()[0].iter().fold(0.0_f64, |m, v| m.max(v.abs())))
     }
 
     /// Designs evaluated so far.

@@ -177,7 +177,7 @@ fn badly_scaled_polynomial() {
 
 #[test]
 fn steady_state_types_0_1_2() {
-    let one = Tf::gain(1.0);
+    let one = Tf::one();
     // Type 0: G = 10/(s + 2): Kp = 5, e_step = 1/(1 + 5) = 1/6, ramp and parabola infinite.
     let g = Tf::from_descending(&[10.0], &[1.0, 2.0]).unwrap();
     let e = steady_state(&g, &one, 1.0).unwrap();
@@ -211,7 +211,7 @@ fn steady_state_types_0_1_2() {
     // Ge = 1/(H(1 + GH)) → e_step = 1/(2·(1 + 10)) = 1/22.
     let e = steady_state(
         &Tf::from_descending(&[10.0], &[1.0, 2.0]).unwrap(),
-        &Tf::gain(2.0),
+        &Tf::gain(2.0).unwrap(),
         1.0,
     )
     .unwrap();

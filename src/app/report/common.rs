@@ -62,7 +62,7 @@ pub(super) fn closed(
     let lp = unity_loop(g, c_tf.as_ref(), DisturbanceAt::Output)?;
     let r = step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?;
     let tr = &r.trajectory;
-    let n = tr.grid.samples;
+    let n = tr.grid().samples();
     let end = until(&r.info).map_or(n, |u| {
         // The first sample after `u` (samples are in time order).
         let (mut lo, mut hi) = (0, n);
@@ -76,7 +76,7 @@ pub(super) fn closed(
         }
         lo.max(2).min(n)
     });
-    let (x, y) = decimate_by(&|k| tr.time(k), &tr.y[0][..end], 1200);
+    let (x, y) = decimate_by(&|k| tr.time(k), &tr.y()[0][..end], 1200);
     Ok(Plotted { info: r.info, x, y })
 }
 

@@ -47,13 +47,13 @@ impl Model {
         let mut a = Vec::with_capacity(n * n);
         for i in 0..n {
             for j in 0..n {
-                a.push(sys.a[(i, j)]);
+                a.push(sys.a()[(i, j)]);
             }
         }
         let mut b = Vec::with_capacity(n * m);
         for i in 0..n {
             for j in 0..m {
-                b.push(sys.b[(i, j)]);
+                b.push(sys.b()[(i, j)]);
             }
         }
         let norm_a = a
@@ -65,8 +65,8 @@ impl Model {
             a,
             b,
             m,
-            c: (0..n).map(|j| sys.c[(out, j)]).collect(),
-            d: (0..m).map(|j| sys.d[(out, j)]).collect(),
+            c: (0..n).map(|j| sys.c()[(out, j)]).collect(),
+            d: (0..m).map(|j| sys.d()[(out, j)]).collect(),
             norm_a,
         }
     }

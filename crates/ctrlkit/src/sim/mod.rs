@@ -180,7 +180,7 @@ pub struct UnityLoop {
 /// The unity-feedback loop around `plant` with `controller` (a unit gain when `None`) and a
 /// disturbance entering `at`.
 pub fn unity_loop(plant: &Tf, controller: Option<&Tf>, at: ss::DisturbanceAt) -> Result<UnityLoop> {
-    let unit = Tf::gain(1.0);
+    let unit = Tf::one();
     let c = controller.unwrap_or(&unit);
     let system = ss::closed_loop(
         &StateSpace::from_tf(plant)?,
@@ -205,7 +205,7 @@ pub struct StepResponse {
 
 /// Largest |y| of a trajectory's first output.
 fn largest(t: &Trajectory) -> f64 {
-    t.y[0].iter().fold(0.0, |m, v| m.max(v.abs()))
+    t.y()[0].iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// The metrics of a step of `amplitude` from those of the unit step: times and percentages

@@ -30,13 +30,12 @@ const LIFT: usize = 8;
 /// Blocks between two checkpoints of the state.
 const CHECK_EVERY: usize = 2;
 
-/// A uniform time grid t_k = k·h, k = 0..samples−1, h = t_final/(samples − 1).
+/// A uniform time grid t_k = k·h, k = 0..samples−1, h = t_final/(samples − 1), with
+/// t_final finite and > 0 and 2 ≤ samples ≤ [`MAX_SAMPLES`] (built only by [`Grid::new`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
-    /// Last time, s.
-    pub t_final: f64,
-    /// Number of samples (≥ 2).
-    pub samples: usize,
+    t_final: f64,
+    samples: usize,
 }
 
 impl Grid {
@@ -57,6 +56,16 @@ impl Grid {
             ));
         }
         Ok(Grid { t_final, samples })
+    }
+
+    /// Last time, s.
+    pub fn t_final(&self) -> f64 {
+        self.t_final
+    }
+
+    /// Number of samples (≥ 2).
+    pub fn samples(&self) -> usize {
+        self.samples
     }
 
     /// The step h.
@@ -101,23 +110,41 @@ impl Checkpoints {
     }
 }
 
-/// A simulated trajectory.
+/// A simulated trajectory (built only by [`simulate`], so its grid, outputs, inputs and
+/// states always agree).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
-    /// The grid.
-    pub grid: Grid,
-    /// The requested outputs, one vector per output, each `samples` long.
-    pub y: Vec<Vec<f64>>,
-    /// The input signals.
-    pub inputs: Vec<Signal>,
-    /// The realisation that was simulated (ramp integrators added), for continuous-time
-    /// evaluation between samples.
-    pub system: StateSpace,
+    grid: Grid,
+    y: Vec<Vec<f64>>,
+    inputs: Vec<Signal>,
+    system: StateSpace,
     discrete: Discrete,
     checkpoints: Checkpoints,
 }
 
 impl Trajectory {
+    /// The grid.
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// The requested outputs, one vector per output (in the order asked), each
+    /// `grid().samples()` long.
+    pub fn y(&self) -> &[Vec<f64>] {
+        &self.y
+    }
+
+    /// The input signals.
+    pub fn inputs(&self) -> &[Signal] {
+        &self.inputs
+    }
+
+    /// The realisation that was simulated (ramp integrators added), for continuous-time
+    /// evaluation between samples.
+    pub fn system(&self) -> &StateSpace {
+        &self.system
+    }
+
     /// Sample times.
     pub fn times(&self) -> Vec<f64> {
         (0..self.grid.samples).map(|k| self.grid.time(k)).collect()
@@ -147,11 +174,17 @@ impl Trajectory {
     }
 
     /// The values of input `i` at the sample times, as held from each sample on (ramps as
-    /// ramps).
-    pub fn input_values(&self, i: usize) -> Vec<f64> {
+    /// ramps). Refuses an input the system does not have.
+    pub fn input_values(&self, i: usize) -> Result<Vec<f64>> {
         let h = self.grid.step();
-        let s = &self.inputs[i];
-        (0..self.grid.samples)
+        let Some(s) = self.inputs.get(i) else {
+            return Err(Error::invalid(
+                "input",
+                i,
+                format!("the system has {} input(s)", self.inputs.len()),
+            ));
+        };
+        Ok((0..self.grid.samples)
             .map(|k| {
                 let t = self.grid.time(k);
                 if s.is_ramp() {
@@ -160,12 +193,14 @@ impl Trajectory {
                     s.value(t + 0.5 * h, h)
                 }
             })
-            .collect()
+            .collect())
     }
 
     /// The state x_k and the (driving) input held over [t_k, t_{k+1}) (for a step with an
-    /// input edge inside, the input held at its midpoint).
+    /// input edge inside, the input held at its midpoint). A `k` past the last sample is
+    /// read as the last sample (the trajectory holds no state beyond its grid).
     pub fn state(&self, k: usize) -> (Vec<f64>, Vec<f64>) {
+        let k = k.min(self.grid.samples - 1);
         let cp = &self.checkpoints;
         let i = cp.k.partition_point(|&c| c <= k).saturating_sub(1);
         let n = cp.n;
@@ -224,7 +259,7 @@ pub fn simulate(
     let mut sys = ss.clone();
     for (j, s) in inputs.iter().enumerate() {
         if s.is_ramp() {
-            sys = sys.with_input_integrator(j);
+            sys = sys.with_input_integrator(j)?;
         }
     }
     let n = sys.states();

@@ -13,19 +13,93 @@ use crate::error::{Error, Result};
 use crate::tf::Tf;
 
 /// A continuous-time LTI system ẋ = A·x + B·u, y = C·x + D·u (n states, m inputs, p outputs).
+///
+/// Every value is consistent: A is n×n, B n×m, C p×n, D p×m and every entry is finite
+/// (checked by [`StateSpace::new`]; the fields are private so that no later code indexes a
+/// matrix of the wrong shape).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
-    /// n×n.
-    pub a: DMatrix<f64>,
-    /// n×m.
-    pub b: DMatrix<f64>,
-    /// p×n.
-    pub c: DMatrix<f64>,
-    /// p×m.
-    pub d: DMatrix<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
 }
 
 impl StateSpace {
+    /// The system ẋ = A·x + B·u, y = C·x + D·u, after checking that A is square (n×n), B has
+    /// n rows, C has n columns, D is (rows of C)×(columns of B), and every entry is finite.
+    ///
+    /// ```
+    /// use ctrlkit::sim::ss::StateSpace;
+    /// use nalgebra::DMatrix;
+    /// // ẋ = −x + u, y = 2x: the transfer function 2/(s + 1).
+    /// let one = |v: f64| DMatrix::from_element(1, 1, v);
+    /// let g = StateSpace::new(one(-1.0), one(1.0), one(2.0), one(0.0)).unwrap();
+    /// assert_eq!((g.states(), g.inputs(), g.outputs()), (1, 1, 1));
+    /// // A 1×1 A with a 2-row B is refused, not indexed out of bounds later.
+    /// assert!(StateSpace::new(one(-1.0), DMatrix::zeros(2, 1), one(2.0), one(0.0)).is_err());
+    /// ```
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+    ) -> Result<StateSpace> {
+        let shape = |m: &DMatrix<f64>| format!("{}×{}", m.nrows(), m.ncols());
+        let n = a.nrows();
+        if a.ncols() != n {
+            return Err(Error::invalid("A", shape(&a), "must be square (n×n)"));
+        }
+        if b.nrows() != n {
+            return Err(Error::invalid(
+                "B",
+                shape(&b),
+                format!("must have {n} row(s), the order of A"),
+            ));
+        }
+        if c.ncols() != n {
+            return Err(Error::invalid(
+                "C",
+                shape(&c),
+                format!("must have {n} column(s), the order of A"),
+            ));
+        }
+        if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
+            return Err(Error::invalid(
+                "D",
+                shape(&d),
+                format!(
+                    "must be {}×{} (rows of C × columns of B)",
+                    c.nrows(),
+                    b.ncols()
+                ),
+            ));
+        }
+        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            if let Some(x) = m.iter().find(|x| !x.is_finite()) {
+                return Err(Error::invalid(name, x, "every entry must be finite"));
+            }
+        }
+        Ok(StateSpace { a, b, c, d })
+    }
+
+    /// A (n×n).
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// B (n×m).
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+    /// C (p×n).
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+    /// D (p×m).
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+
     /// Number of states.
     pub fn states(&self) -> usize {
         self.a.nrows()
@@ -129,9 +203,17 @@ impl StateSpace {
     }
 
     /// The same system with an integrator in front of input `j`: a step into the new input
-    /// is a ramp into the old one (exact ramp responses with a zero-order hold).
-    pub fn with_input_integrator(&self, j: usize) -> StateSpace {
+    /// is a ramp into the old one (exact ramp responses with a zero-order hold). Refuses an
+    /// input the system does not have.
+    pub fn with_input_integrator(&self, j: usize) -> Result<StateSpace> {
         let (n, m, p) = (self.states(), self.inputs(), self.outputs());
+        if j >= m {
+            return Err(Error::invalid(
+                "input",
+                j,
+                format!("the system has {m} input(s)"),
+            ));
+        }
         let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
         a.view_mut((0, 0), (n, n)).copy_from(&self.a);
         let mut b = DMatrix::<f64>::zeros(n + 1, m);
@@ -153,7 +235,7 @@ impl StateSpace {
             c[(r, n)] = self.d[(r, j)];
             d[(r, j)] = 0.0;
         }
-        StateSpace { a, b, c, d }
+        Ok(StateSpace { a, b, c, d })
     }
 
     /// Eigenvalues of A (the poles of the realisation, hidden modes included).
@@ -246,6 +328,15 @@ pub fn closed_loop(
         controller.unwrap_or(&unit),
         feedback.unwrap_or(&unit),
     );
+    for (name, part) in [("plant", p), ("controller", c), ("feedback", h)] {
+        if (part.inputs(), part.outputs()) != (1, 1) {
+            return Err(Error::invalid(
+                name,
+                format!("{} input(s), {} output(s)", part.inputs(), part.outputs()),
+                "a loop part must have one input and one output",
+            ));
+        }
+    }
     let (np, nc, nh) = (p.states(), c.states(), h.states());
     let n = np + nc + nh;
     let (dp, dc, dh) = (p.d[(0, 0)], c.d[(0, 0)], h.d[(0, 0)]);
@@ -317,7 +408,14 @@ pub fn closed_loop(
     cm.row_mut(1).copy_from(&e_x);
     cm.row_mut(2).copy_from(&u_x);
     let d = DMatrix::from_row_slice(3, 2, &[y_w[0], y_w[1], e_w[0], e_w[1], u_w[0], u_w[1]]);
-    Ok(StateSpace { a, b, c: cm, d }.balanced())
+    let cl = StateSpace { a, b, c: cm, d }.balanced();
+    if !cl.is_finite() {
+        return Err(Error::OutOfRange {
+            what: "closed loop".into(),
+            reason: "the interconnected realisation leaves the f64 range".into(),
+        });
+    }
+    Ok(cl)
 }
 
 /// A discretised system x_{k+1} = Φ·x_k + Γ·u_k, y_k = C·x_k + D·u_k with step h.

@@ -235,13 +235,13 @@ pub fn step_metrics(
     let mut u = vec![0.0; sys.inputs()];
     u[input] = 1.0;
     ws.c.clear();
-    ws.c.extend((0..n).map(|j| sys.c[(output, j)]));
-    let ca = sys.c.row(output) * &sys.a;
+    ws.c.extend((0..n).map(|j| sys.c()[(output, j)]));
+    let ca = sys.c().row(output) * sys.a();
     ws.ca.clear();
     ws.ca.extend(ca.iter().copied());
-    let bu: Vec<f64> = (0..n).map(|i| sys.b[(i, input)]).collect();
-    let a: Vec<f64> = (0..n * n).map(|e| sys.a[(e / n, e % n)]).collect();
-    let du = sys.d[(output, input)];
+    let bu: Vec<f64> = (0..n).map(|i| sys.b()[(i, input)]).collect();
+    let a: Vec<f64> = (0..n * n).map(|e| sys.a()[(e / n, e % n)]).collect();
+    let du = sys.d()[(output, input)];
     let cbu: f64 = ws.c.iter().zip(&bu).map(|(a, b)| a * b).sum();
     let y0 = du;
     // The sign of y' just after 0: that of the first non-zero Markov parameter C·A^j·B·u.
@@ -252,7 +252,7 @@ pub fn step_metrics(
             break;
         }
         let av: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| sys.a[(i, j)] * v[j]).sum())
+            .map(|i| (0..n).map(|j| sys.a()[(i, j)] * v[j]).sum())
             .collect();
         first_sign = ws.c.iter().zip(&av).map(|(a, b)| a * b).sum();
         v = av;

@@ -50,11 +50,11 @@ pub fn windowed_step_info(
     let Some(yf) = nature.y_final else {
         return empty(NotSettled::Unstable, None);
     };
-    let y = &traj.y[slot];
-    let h = traj.grid.step();
+    let y = &traj.y()[slot];
+    let h = traj.grid().step();
     let samples = y.len();
     // The continuous response over `steps` grid steps from sample k.
-    let model = Model::new(&traj.system, out);
+    let model = Model::new(traj.system(), out);
     let interval_n = |k: usize, steps: usize| {
         let (x, u) = traj.state(k);
         model.interval(&x, &u, steps as f64 * h)
