@@ -280,6 +280,25 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 /// [`Error::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
 /// imaginary axis is a singularity, not a crossing: the phase polynomial's roots there are
 /// not counted.
+///
+/// ```
+/// use ctrlkit::Tf;
+/// use ctrlkit::freq::margins;
+/// // L = 2/(s + 1)³. Phase −180° at 3·atan ω = 180°: ω = √3, |L| = 2/4^(3/2) = 1/4, GM = 4.
+/// // |L| = 1 at (1 + ω²)^(3/2) = 2: ω = √(2^(2/3) − 1), PM = 180° − 3·atan ω.
+/// let m = margins(&Tf::from_descending(&[2.0], &[1.0, 3.0, 3.0, 1.0])?)?;
+/// let wc = (2f64.powf(2.0 / 3.0) - 1.0).sqrt();
+/// assert!((m.phase_crossover.unwrap() - 3f64.sqrt()).abs() < 1e-9);
+/// assert!((m.gain_margin_db - 20.0 * 4f64.log10()).abs() < 1e-9);
+/// assert!((m.gain_crossover.unwrap() - wc).abs() < 1e-9);
+/// assert!((m.phase_margin - (180.0 - 3.0 * wc.atan().to_degrees())).abs() < 1e-7);
+/// // L = 1/s: |L| = 1 at ω = 1 with phase −90°: PM = 90°; the phase never reaches −180°.
+/// let m = margins(&Tf::integrator())?;
+/// assert!((m.gain_crossover.unwrap() - 1.0).abs() < 1e-12);
+/// assert!((m.phase_margin - 90.0).abs() < 1e-9);
+/// assert_eq!(m.gain_margin_db, f64::INFINITY);
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 pub fn margins(l: &Tf) -> Result<Margins> {
     margins_counted(l).map(|(m, _)| m)
 }
@@ -439,11 +458,21 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     Ok((m, count))
 }
 
+/// The most frequencies [`bode`] evaluates (each costs a response and a phase sum).
+pub const MAX_BODE_POINTS: usize = 10_000_000;
+
 /// The frequency response on `points` log-spaced frequencies over [w_min, w_max], plus 41
 /// points across each lightly damped pole or zero pair (ζ < 0.2: ω_n·(1 ± 5ζ)) so that sharp
 /// resonances are drawn with their true height; the phase continuous in ω (summed over the
 /// poles and zeros, each angle continuous).
 pub fn bode(l: &Tf, w_min: f64, w_max: f64, points: usize) -> Result<Vec<Point>> {
+    if points > MAX_BODE_POINTS {
+        return Err(Error::invalid(
+            "points",
+            points,
+            format!("must be at most {MAX_BODE_POINTS}"),
+        ));
+    }
     let zeros = l.zeros()?;
     let poles = l.poles()?;
     let gain_sign = {

@@ -386,7 +386,9 @@ impl Poly {
             (0..=n)
                 .map(|k| {
                     let (m, ek) = frexp(self.c[k]);
-                    ldexp(m / mn, ek - en + (k as i64 - n as i64) * e)
+                    // Saturating: an absurd e gives 0 or inf, never an overflow panic.
+                    let shift = (k as i64 - n as i64).saturating_mul(e);
+                    ldexp(m / mn, shift.saturating_add(ek - en))
                 })
                 .collect(),
         )
@@ -429,7 +431,10 @@ pub(crate) fn frexp(x: f64) -> (f64, i64) {
 }
 
 /// `x · 2^e` without intermediate overflow for the exponents used here.
-pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
+pub(crate) fn ldexp(mut x: f64, e: i64) -> f64 {
+    // |x|·2^e of a finite x is 0 or ±inf beyond |e| = 2300 (2^1024 · 2^-2300 < 2^-1074): the
+    // clamp changes no result and bounds the loops (e = i64::MAX would run 1.8e16 times).
+    let mut e = e.clamp(-2300, 2300);
     // Chunks keep each factor a normal, exactly representable power of two.
     while e > 500 {
         x *= 2f64.powi(500);
@@ -501,7 +506,14 @@ fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
     for (i, bi) in b.iter().enumerate() {
         m[(i, n - 1)] = -bi;
     }
-    balance_parlett_reinsch(&mut m);
+    // nalgebra's balancing squares the norms: with entries beyond ~1e150 they overflow and
+    // it never stops. Such matrices take the bounded, unsquared balancing of the
+    // realisations; every other keeps nalgebra's (and its digits).
+    if b.iter().any(|v| v.abs() > 1e100) {
+        crate::sim::ss::balance(&mut m);
+    } else {
+        balance_parlett_reinsch(&mut m);
+    }
     let schur = Schur::try_new(m, f64::EPSILON, 100 * n + 100).ok_or(fail.clone())?;
     let (_, t) = schur.unpack();
     let alpha = ldexp(1.0, e);

@@ -171,7 +171,11 @@ pub fn leading_minors(h: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
 /// "stable").
 pub fn leading_minors_split(h: &[Vec<f64>]) -> (Vec<Split>, Vec<f64>) {
     let n = h.len();
-    let mut a: Vec<f64> = h.iter().flat_map(|r| r.iter().copied()).collect();
+    // Row-major n×n; a ragged row reads as padded with zeros (never out of bounds).
+    let mut a: Vec<f64> = h
+        .iter()
+        .flat_map(|r| (0..n).map(|j| r.get(j).copied().unwrap_or(0.0)))
+        .collect();
     let mut mag: Vec<f64> = a.iter().map(|x| x.abs()).collect();
     let mut minors = Vec::with_capacity(n);
     let mut rel = Vec::with_capacity(n);
@@ -209,8 +213,11 @@ pub fn leading_minors_split(h: &[Vec<f64>]) -> (Vec<Split>, Vec<f64>) {
         block.resize(k * k, 0.0);
         let mut bound = Split::new(1.0);
         for (i, row) in h.iter().take(k).enumerate() {
-            block[i * k..i * k + k].copy_from_slice(&row[..k]);
-            bound = bound.mul(row[..k].iter().map(|x| x * x).sum::<f64>().sqrt());
+            for (j, v) in block[i * k..i * k + k].iter_mut().enumerate() {
+                *v = row.get(j).copied().unwrap_or(0.0);
+            }
+            let norm = block[i * k..i * k + k].iter().map(|x| x * x).sum::<f64>();
+            bound = bound.mul(norm.sqrt());
         }
         let d = det_in_place(&mut block[..k * k], k);
         rel.push(if bound.m == 0.0 {
@@ -302,6 +309,20 @@ pub const CERTIFY_FACTOR: f64 = 64.0;
 
 /// The Routh array of `p`, whose constant coefficient must be non-zero (strip roots at the
 /// origin first, see [`analyze`]).
+///
+/// ```
+/// use ctrlkit::Poly;
+/// use ctrlkit::stability::routh;
+/// let first_column = |d: &[f64]| -> ctrlkit::Result<(Vec<f64>, usize)> {
+///     let r = routh(&Poly::from_descending(d)?)?;
+///     Ok((r.rows.iter().map(|row| row[0]).collect(), r.rhp_roots))
+/// };
+/// // s³ + 2s² + 3s + 4: 1, 2, (2·3 − 1·4)/2 = 1, 4: no sign change, no root in the RHP.
+/// assert_eq!(first_column(&[1.0, 2.0, 3.0, 4.0])?, (vec![1.0, 2.0, 1.0, 4.0], 0));
+/// // s³ + s² + 2s + 8: 1, 1, (1·2 − 1·8)/1 = −6, 8: two sign changes, two roots in the RHP.
+/// assert_eq!(first_column(&[1.0, 1.0, 2.0, 8.0])?, (vec![1.0, 1.0, -6.0, 8.0], 2));
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 pub fn routh(p: &Poly) -> Result<Routh> {
     let n = p.degree().ok_or(Error::ZeroPolynomial {
         what: "Routh array",
@@ -572,6 +593,23 @@ impl Stability {
 }
 
 /// Hurwitz minors and Routh array of `p`, with a verdict and its reason.
+///
+/// ```
+/// use ctrlkit::Poly;
+/// use ctrlkit::stability::{Verdict, analyze, hurwitz_matrix, leading_minors};
+/// // s³ + 2s² + 3s + 4: Δ1 = 2, Δ2 = 2·3 − 1·4 = 2, Δ3 = 4·Δ2 = 8, all > 0: stable.
+/// let p = Poly::from_descending(&[1.0, 2.0, 3.0, 4.0])?;
+/// assert_eq!(leading_minors(&hurwitz_matrix(&p)).0, [2.0, 2.0, 8.0]);
+/// let s = analyze(&p)?;
+/// assert_eq!((s.verdict, s.rhp_roots), (Verdict::Stable, Some(0)));
+/// // s³ + s² + 2s + 8: Δ2 = 1·2 − 1·8 = −6 < 0: unstable, two roots in the RHP.
+/// let s = analyze(&Poly::from_descending(&[1.0, 1.0, 2.0, 8.0])?)?;
+/// assert_eq!((s.verdict, s.rhp_roots), (Verdict::Unstable, Some(2)));
+/// // s² + 1 (roots ±j): marginal.
+/// let s = analyze(&Poly::from_descending(&[1.0, 0.0, 1.0])?)?;
+/// assert_eq!(s.verdict, Verdict::Marginal);
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 pub fn analyze(p: &Poly) -> Result<Stability> {
     let normalization = normalize(p)?;
     let q = &normalization.poly;

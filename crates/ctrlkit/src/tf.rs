@@ -13,6 +13,23 @@ use crate::{C64, Error, Result};
 pub const MINREAL_REL_TOL: f64 = 1e-6;
 
 /// A SISO transfer function `num(s) / den(s)` with a non-zero denominator.
+///
+/// ```
+/// use ctrlkit::tf::DcGain;
+/// use ctrlkit::{C64, Tf};
+/// // G(s) = 1/(s + 1): G(j) = 1/(1 + j) = (1 − j)/2, G(0) = 1, one pole at −1.
+/// let g = Tf::from_descending(&[1.0], &[1.0, 1.0])?;
+/// assert!((g.eval(C64::new(0.0, 1.0)) - C64::new(0.5, -0.5)).norm() < 1e-15);
+/// assert_eq!(g.dc_gain(), DcGain::Finite(1.0));
+/// assert!((g.poles()?[0] - C64::new(-1.0, 0.0)).norm() < 1e-12);
+/// // Unity feedback: G/(1 + G) = 1/(s + 2); in series with 1/s: 1/(s² + s).
+/// assert_eq!(g.unity_feedback()?.den().descending(), [1.0, 2.0]);
+/// assert_eq!(g.series(&Tf::integrator()).den().descending(), [1.0, 1.0, 0.0]);
+/// // A zero denominator or a NaN coefficient is refused.
+/// assert!(Tf::from_descending(&[1.0], &[0.0]).is_err());
+/// assert!(Tf::from_descending(&[f64::NAN], &[1.0]).is_err());
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tf {
     num: Poly,

@@ -75,7 +75,8 @@ impl Grid {
 
     /// Time of sample k.
     pub fn time(&self, k: usize) -> f64 {
-        if k + 1 == self.samples {
+        // samples ≥ 2 (Grid::new): no overflow, unlike k + 1 at k = usize::MAX.
+        if k == self.samples - 1 {
             self.t_final
         } else {
             k as f64 * self.step()

@@ -254,7 +254,7 @@ impl StateSpace {
 /// row and column made about equal; returns the diagonal of D. Written out (instead of
 /// nalgebra's) because the norms here are taken without squaring, so entries near the ends
 /// of the f64 range neither overflow nor loop forever, and the sweeps are bounded.
-fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
+pub(crate) fn balance(a: &mut DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0; n];
     for _ in 0..128 {
