@@ -95,14 +95,37 @@ impl Error {
         }
     }
 
+    /// What caused the error. The match lists every variant (no wildcard), so a new variant
+    /// cannot be added without deciding whether it is bad input or a numerical failure.
+    pub fn cause(&self) -> Cause {
+        match self {
+            Error::InvalidParameter { .. }
+            | Error::UnknownParameter { .. }
+            | Error::ZeroDenominator
+            | Error::NonFiniteCoefficient { .. }
+            | Error::ZeroPolynomial { .. }
+            | Error::IllPosedFeedback
+            | Error::Improper { .. }
+            | Error::OutOfRange { .. } => Cause::Input,
+            Error::RootsDidNotConverge { .. } | Error::Unresolved { .. } => Cause::Numerical,
+        }
+    }
+
     /// `true` when the error is caused by the input (exit code 2), `false` when a computation
     /// could not be completed on valid input (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        !matches!(
-            self,
-            Error::RootsDidNotConverge { .. } | Error::Unresolved { .. }
-        )
+        self.cause() == Cause::Input
     }
+}
+
+/// The two causes of a core error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cause {
+    /// The input is refused: out of range, not finite, of the wrong shape, ill-posed.
+    Input,
+    /// The input is valid but a computation could not be completed to its stated accuracy
+    /// (the root finder did not converge, a response could not be resolved).
+    Numerical,
 }
 
 fn suggestion_text(s: &Option<String>) -> String {
@@ -138,6 +161,17 @@ pub fn number(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::number;
+
+    #[test]
+    fn causes_split_input_from_numerical_failures() {
+        use super::{Cause, Error};
+        assert_eq!(Error::invalid("k", 1.0, "x").cause(), Cause::Input);
+        assert!(Error::ZeroDenominator.is_bad_input());
+        let e = Error::RootsDidNotConverge { degree: 3 };
+        assert_eq!(e.cause(), Cause::Numerical);
+        assert!(!e.is_bad_input());
+        assert!(!Error::Unresolved { what: "x".into() }.is_bad_input());
+    }
 
     #[test]
     fn numbers_are_readable_at_any_magnitude() {
