@@ -195,7 +195,7 @@ pub fn simulate_scenario(
     };
     let tr = simulate(&cl, &[Signal::step(s.reference), d], grid, &[0])?;
     let t = tr.times();
-    let y = tr.y[0].clone();
+    let y = tr.y()[0].clone();
     let (average_error_pct, peak_error_pct, recovery_times) =
         error_metrics(s, &t, &y, settle_from, with_pulses);
     Ok(Outcome {

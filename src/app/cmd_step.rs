@@ -214,7 +214,7 @@ struct CylinderJson {
 
 impl<'a> CaseJson<'a> {
     fn of(c: &'a Case) -> Self {
-        let g = c.response.trajectory.grid;
+        let g = c.response.trajectory.grid();
         CaseJson {
             label: &c.label,
             num: c.channel.num().descending(),
@@ -227,8 +227,8 @@ impl<'a> CaseJson<'a> {
                     stroke_mm,
                     loop_name: l.name(),
                 }),
-            t_final: g.t_final,
-            samples: g.samples,
+            t_final: g.t_final(),
+            samples: g.samples(),
             step_info: StepMetrics::from(&c.response.info),
         }
     }
@@ -282,7 +282,7 @@ fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
 fn series(c: &Case, label: String) -> Series {
     let tr = &c.response.trajectory;
     let t = tr.times();
-    let y = &tr.y[0];
+    let y = &tr.y()[0];
     let end = match c.response.info.settling_time {
         Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
         _ => t.len(),
@@ -308,7 +308,7 @@ fn band_lines(c: &Case) -> Vec<HLine> {
     let i = &c.response.info;
     match i.steady_state {
         Some(yf) if yf.is_finite() && i.settled => {
-            let w = i.band * (yf - c.response.trajectory.y[0][0]).abs();
+            let w = i.band * (yf - c.response.trajectory.y()[0][0]).abs();
             vec![
                 HLine {
                     y: yf + w,
@@ -444,12 +444,12 @@ fn csv(cases: &[Case]) -> String {
     }
     for c in cases {
         let tr = &c.response.trajectory;
-        let u = tr.input_values(0);
-        for (k, (t, y)) in tr.times().iter().zip(&tr.y[0]).enumerate() {
+        let u = tr.input_values(0).unwrap_or_default(); // input 0: the step
+        for (k, (t, y)) in tr.times().iter().zip(&tr.y()[0]).enumerate() {
             if multi {
                 let _ = write!(o, "\"{}\",", c.short);
             }
-            let _ = writeln!(o, "{t:e},{y:e},{:e}", u[k]);
+            let _ = writeln!(o, "{t:e},{y:e},{:e}", u.get(k).copied().unwrap_or(f64::NAN));
         }
     }
     o

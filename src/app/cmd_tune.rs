@@ -329,7 +329,7 @@ fn figure(
             series.push(Series {
                 label: format!("L = {} mm, {}", r.stroke_mm, pid_text(r.controller())),
                 x: resp.trajectory.times(),
-                y: resp.trajectory.y[0].clone(),
+                y: resp.trajectory.y()[0].clone(),
                 dashed: r.paper.is_some_and(|p| p.settling_time.is_some()),
             });
         }

@@ -60,8 +60,8 @@ pub fn step_case(
         let cl = closed_loop(&plant_ss, None, None, DisturbanceAt::Output)?;
         let (channel, out) = match channel {
             Channel::Y => (g.unity_feedback()?, 0),
-            Channel::E => (Tf::gain(1.0).feedback(g)?, 1),
-            Channel::U => (Tf::gain(1.0).feedback(g)?, 2),
+            Channel::E => (Tf::one().feedback(g)?, 1),
+            Channel::U => (Tf::one().feedback(g)?, 2),
         };
         (cl, channel, out)
     };

@@ -83,26 +83,18 @@ impl Pid {
             ("tf", self.tf),
         ] {
             if !v.is_finite() {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value: format!("{v}"),
-                    accepted: "must be finite".into(),
-                });
+                return Err(Error::invalid(name, v, "must be finite"));
             }
         }
         if self.kd != 0.0 && self.tf <= 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "tf".into(),
-                value: format!("{}", self.tf),
-                accepted: "the derivative filter time constant must be > 0 when kd ≠ 0".into(),
-            });
+            return Err(Error::invalid(
+                "tf",
+                self.tf,
+                "the derivative filter time constant must be > 0 when kd ≠ 0",
+            ));
         }
         if self.tf < 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "tf".into(),
-                value: format!("{}", self.tf),
-                accepted: "must be >= 0".into(),
-            });
+            return Err(Error::invalid("tf", self.tf, "must be >= 0"));
         }
         Ok(())
     }
@@ -150,7 +142,7 @@ mod tests {
             assert!((g.eval(s) - want).norm() < 1e-12 * want.norm());
         }
         assert_eq!(g.den().degree(), Some(2));
-        assert_eq!(Pid::p(3.0).tf().unwrap(), Tf::gain(3.0));
+        assert_eq!(Pid::p(3.0).tf().unwrap(), Tf::gain(3.0).unwrap());
         let pi = Pid {
             kd: 0.0,
             tf: 0.0,

@@ -13,6 +13,23 @@ use crate::{C64, Error, Result};
 pub const MINREAL_REL_TOL: f64 = 1e-6;
 
 /// A SISO transfer function `num(s) / den(s)` with a non-zero denominator.
+///
+/// ```
+/// use ctrlkit::tf::DcGain;
+/// use ctrlkit::{C64, Tf};
+/// // G(s) = 1/(s + 1): G(j) = 1/(1 + j) = (1 − j)/2, G(0) = 1, one pole at −1.
+/// let g = Tf::from_descending(&[1.0], &[1.0, 1.0])?;
+/// assert!((g.eval(C64::new(0.0, 1.0)) - C64::new(0.5, -0.5)).norm() < 1e-15);
+/// assert_eq!(g.dc_gain(), DcGain::Finite(1.0));
+/// assert!((g.poles()?[0] - C64::new(-1.0, 0.0)).norm() < 1e-12);
+/// // Unity feedback: G/(1 + G) = 1/(s + 2); in series with 1/s: 1/(s² + s).
+/// assert_eq!(g.unity_feedback()?.den().descending(), [1.0, 2.0]);
+/// assert_eq!(g.series(&Tf::integrator()).den().descending(), [1.0, 1.0, 0.0]);
+/// // A zero denominator or a NaN coefficient is refused.
+/// assert!(Tf::from_descending(&[1.0], &[0.0]).is_err());
+/// assert!(Tf::from_descending(&[f64::NAN], &[1.0]).is_err());
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tf {
     num: Poly,
@@ -233,10 +250,23 @@ impl Tf {
         Tf::new(Poly::from_descending(num)?, Poly::from_descending(den)?)
     }
 
-    /// The static gain `k / 1`.
-    pub fn gain(k: f64) -> Tf {
+    /// The static gain `k / 1`; refuses a NaN or infinite `k`
+    /// ([`Error::NonFiniteCoefficient`]), like every other constructor.
+    ///
+    /// ```
+    /// use ctrlkit::Tf;
+    /// assert_eq!(Tf::gain(2.5).unwrap(), Tf::from_descending(&[2.5], &[1.0]).unwrap());
+    /// assert!(Tf::gain(f64::NAN).is_err());
+    /// assert!(Tf::gain(f64::INFINITY).is_err());
+    /// ```
+    pub fn gain(k: f64) -> Result<Tf> {
+        Tf::new(Poly::constant(k), Poly::constant(1.0))
+    }
+
+    /// The unit gain `1 / 1` (unity feedback, a missing controller).
+    pub fn one() -> Tf {
         Tf {
-            num: Poly::constant(k),
+            num: Poly::constant(1.0),
             den: Poly::constant(1.0),
         }
     }
@@ -306,7 +336,7 @@ impl Tf {
 
     /// Unity negative feedback `G / (1 + G)`.
     pub fn unity_feedback(&self) -> Result<Tf> {
-        self.feedback(&Tf::gain(1.0))
+        self.feedback(&Tf::one())
     }
 
     /// `1 / G`; refuses a zero numerator ([`Error::ZeroDenominator`]).
@@ -420,15 +450,11 @@ impl Tf {
     /// Refuses a negative or non-finite `rel_tol` ([`Error::InvalidParameter`]).
     pub fn minreal(&self, rel_tol: f64) -> Result<Minreal> {
         if !(rel_tol.is_finite() && rel_tol >= 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "rel_tol".to_string(),
-                value: rel_tol.to_string(),
-                accepted: "finite and >= 0".to_string(),
-            });
+            return Err(Error::invalid("rel_tol", rel_tol, "finite and >= 0"));
         }
         if self.num.is_zero() {
             return Ok(Minreal {
-                tf: Tf::gain(0.0),
+                tf: Tf::new(Poly::zero(), Poly::constant(1.0))?,
                 cancelled: Vec::new(),
                 rel_tol,
             });
@@ -517,11 +543,8 @@ impl Tf {
         }
         let (zn, n) = self.num.deflate_zero_roots();
         let (zd, d) = self.den.deflate_zero_roots();
-        let too_many = |_| Error::InvalidParameter {
-            name: "degree".to_string(),
-            value: format!("{}", zn.max(zd)),
-            accepted: "at most i32::MAX roots at the origin".to_string(),
-        };
+        let too_many =
+            |_| Error::invalid("degree", zn.max(zd), "at most i32::MAX roots at the origin");
         let integrators =
             i32::try_from(zd).map_err(too_many)? - i32::try_from(zn).map_err(too_many)?;
         Ok(Normalized {
@@ -598,7 +621,7 @@ mod tests {
             Err(Error::NonFiniteCoefficient { index: 1, .. })
         ));
         assert_eq!(Tf::integrator(), tf(&[1.0], &[1.0, 0.0]));
-        assert_eq!(Tf::gain(3.0), tf(&[3.0], &[1.0]));
+        assert_eq!(Tf::gain(3.0).unwrap(), tf(&[3.0], &[1.0]));
         let g = tf(&[1.0, 2.0], &[1.0, 3.0]);
         assert_eq!(g.num(), &Poly::from_descending(&[1.0, 2.0]).unwrap());
         assert_eq!(g.den(), &Poly::from_descending(&[1.0, 3.0]).unwrap());
@@ -620,11 +643,14 @@ mod tests {
         let fb = Tf::integrator().feedback(&tf(&[1.0], &[1.0, 2.0])).unwrap();
         assert_eq!(fb, tf(&[1.0, 2.0], &[1.0, 2.0, 1.0]));
         assert_eq!(
-            Tf::gain(-1.0).unity_feedback(),
+            Tf::gain(-1.0).unwrap().unity_feedback(),
             Err(Error::IllPosedFeedback)
         );
         assert_eq!(a.inverse().unwrap(), tf(&[1.0, 1.0], &[1.0]));
-        assert_eq!(Tf::gain(0.0).inverse(), Err(Error::ZeroDenominator));
+        assert_eq!(
+            Tf::gain(0.0).unwrap().inverse(),
+            Err(Error::ZeroDenominator)
+        );
         assert_eq!(a.neg(), tf(&[-1.0], &[1.0, 1.0]));
         assert_eq!(a.scale(4.0), tf(&[4.0], &[1.0, 1.0]));
         assert_eq!(
@@ -650,7 +676,7 @@ mod tests {
         assert_relative_eq!(p[1].re, -1.0, max_relative = 1e-14);
         assert_eq!(p[2], C64::new(0.0, 0.0));
         assert_eq!(g.zeros().unwrap(), vec![C64::new(-2.0, 0.0)]);
-        assert!(Tf::gain(0.0).zeros().unwrap().is_empty());
+        assert!(Tf::gain(0.0).unwrap().zeros().unwrap().is_empty());
         assert_eq!(g.eval(C64::new(1.0, 0.0)), C64::new(0.5, 0.0));
         assert_eq!(g.relative_degree(), 2);
         assert!(g.is_proper() && g.is_strictly_proper());
@@ -660,7 +686,7 @@ mod tests {
         assert!(tf(&[1.0, 0.0], &[1.0, 1.0]).is_proper());
         assert!(!tf(&[1.0, 0.0], &[1.0, 1.0]).is_strictly_proper());
         assert_eq!(tf(&[0.0], &[1.0, 1.0]).relative_degree(), 1);
-        assert!(Tf::gain(0.0).is_strictly_proper());
+        assert!(Tf::gain(0.0).unwrap().is_strictly_proper());
     }
 
     #[test]
@@ -683,7 +709,7 @@ mod tests {
         assert_eq!(d, DcGain::Differentiating { order: 1 });
         assert_eq!(d.value(), Some(0.0));
         assert_eq!(tf(&[2.0], &[1.0, 4.0]).dc_gain(), DcGain::Finite(0.5));
-        assert_eq!(Tf::gain(0.0).dc_gain(), DcGain::Finite(0.0));
+        assert_eq!(Tf::gain(0.0).unwrap().dc_gain(), DcGain::Finite(0.0));
         // Common s cancels: s/(s(s+2)) = 1/(s+2).
         assert_eq!(
             tf(&[1.0, 0.0], &[1.0, 2.0, 0.0]).dc_gain(),
@@ -737,7 +763,7 @@ mod tests {
             .unwrap()
             .minreal(1e-6)
             .unwrap();
-        assert_eq!(z.tf, Tf::gain(0.0));
+        assert_eq!(z.tf, Tf::gain(0.0).unwrap());
     }
 
     #[test]
@@ -801,7 +827,10 @@ mod tests {
         let k = tf(&[1.0, 0.0, 0.0], &[1.0, -3.0]).normalized().unwrap();
         assert_eq!(k.integrators, -2);
         assert_eq!(k.to_string(), "-3.333e-1 · s^2 / (1 - s/3.000e0)");
-        assert_eq!(Tf::gain(2.0).normalized().unwrap().to_string(), "2.000e0");
+        assert_eq!(
+            Tf::gain(2.0).unwrap().normalized().unwrap().to_string(),
+            "2.000e0"
+        );
         let neg = Factor::Pair {
             wn: 2.0,
             zeta: -0.5,
@@ -825,6 +854,6 @@ mod tests {
             h.to_string(),
             "(1.000e0 s + 2.000e0) / (1.000e0 s^2 + 3.000e0 s + 2.000e0)"
         );
-        assert_eq!(Tf::gain(0.0).to_string(), "0 / (1.000e0)");
+        assert_eq!(Tf::gain(0.0).unwrap().to_string(), "0 / (1.000e0)");
     }
 }

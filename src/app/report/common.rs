@@ -51,7 +51,7 @@ pub(super) struct Plotted {
 /// horizon for `None`); the trajectory is dropped here.
 pub(super) fn plotted(r: StepResponse, until: &dyn Fn(&StepInfo) -> Option<f64>) -> Plotted {
     let tr = &r.trajectory;
-    let n = tr.grid.samples;
+    let n = tr.grid().samples();
     let end = until(&r.info).map_or(n, |u| {
         // The first sample after `u` (samples are in time order).
         let (mut lo, mut hi) = (0, n);
@@ -65,7 +65,7 @@ pub(super) fn plotted(r: StepResponse, until: &dyn Fn(&StepInfo) -> Option<f64>)
         }
         lo.max(2).min(n)
     });
-    let (x, y) = decimate_by(&|k| tr.time(k), &tr.y[0][..end], 1200);
+    let (x, y) = decimate_by(&|k| tr.time(k), &tr.y()[0][..end], 1200);
     Plotted { info: r.info, x, y }
 }
 

@@ -271,7 +271,7 @@ pub fn step(g: &Tf, opts: &StepPlotOptions) -> Result<Figure> {
     let sys = StateSpace::from_tf(g).map_err(Error::Core)?;
     let response = sim::step_response(&sys, 0, 0, g, &sim_opts).map_err(Error::Core)?;
     let t = response.trajectory.times();
-    let y = &response.trajectory.y[0];
+    let y = &response.trajectory.y()[0];
     let (hlines, vlines, t_s) = if opts.band {
         band_marks(&response.info, y.first().copied().unwrap_or(0.0))
     } else {

@@ -198,13 +198,13 @@ pub fn step_metrics(
     let mut u = vec![0.0; sys.inputs()];
     u[input] = 1.0;
     ws.c.clear();
-    ws.c.extend((0..n).map(|j| sys.c[(output, j)]));
-    let ca = sys.c.row(output) * &sys.a;
+    ws.c.extend((0..n).map(|j| sys.c()[(output, j)]));
+    let ca = sys.c().row(output) * sys.a();
     ws.ca.clear();
     ws.ca.extend(ca.iter().copied());
-    let bu: Vec<f64> = (0..n).map(|i| sys.b[(i, input)]).collect();
-    let a: Vec<f64> = (0..n * n).map(|e| sys.a[(e / n, e % n)]).collect();
-    let du = sys.d[(output, input)];
+    let bu: Vec<f64> = (0..n).map(|i| sys.b()[(i, input)]).collect();
+    let a: Vec<f64> = (0..n * n).map(|e| sys.a()[(e / n, e % n)]).collect();
+    let du = sys.d()[(output, input)];
     let cbu = dot(&ws.c, &bu);
     let eval = Evaluator {
         sys,
