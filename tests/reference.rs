@@ -76,7 +76,7 @@ fn minimum_damping_of_notes() {
             for l in [100.0, 80.0, 50.0, 25.0] {
                 let c = Cylinder::from_mm(d, rod, l).unwrap();
                 let p = Plant::build(&params, c, variant).unwrap();
-                let fmin = params.mass * p.b0 / (p.air_spring * c.v1() * c.v2());
+                let fmin = params.mass() * p.b0 / (p.air_spring * c.v1() * c.v2());
                 assert!(
                     (fmin - want).abs() < 0.006,
                     "{variant:?} D={d} L={l}: {fmin}"

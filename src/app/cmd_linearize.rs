@@ -16,10 +16,10 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         return json::typed(&Shown {
             critical_ratio: l.critical_ratio,
             balance: Balance {
-                supply_pressure_mpa: p.ps / 1e6,
-                rodless_pressure_mpa: p.p10 / 1e6,
-                rod_pressure_mpa: p.p20 / 1e6,
-                atmospheric_pressure_mpa: p.pa / 1e6,
+                supply_pressure_mpa: p.ps() / 1e6,
+                rodless_pressure_mpa: p.p10() / 1e6,
+                rod_pressure_mpa: p.p20() / 1e6,
+                atmospheric_pressure_mpa: p.pa() / 1e6,
             },
             supply_edge: SupplyEdge {
                 ratio: l.ratio_supply,
@@ -37,7 +37,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
                 k4: l.k4,
                 flow_at_voltage_limit_kg_s: l.q2_at_limit,
             },
-            voltage_limit_v: p.voltage_limit,
+            voltage_limit_v: p.voltage_limit(),
         });
     }
     let mut o = String::new();
@@ -45,18 +45,18 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "  balance: Ps = {} MPa, P10 = {} MPa{}, P20 = {} MPa{}, Pa = {} MPa",
-        num(p.ps / 1e6),
-        num(p.p10 / 1e6),
-        if p.p10_derived { " (Ps − Δp)" } else { "" },
-        num(p.p20 / 1e6),
-        if p.p20_derived { " (Pa + Δp)" } else { "" },
-        num(p.pa / 1e6)
+        num(p.ps() / 1e6),
+        num(p.p10() / 1e6),
+        if p.p10_derived() { " (Ps − Δp)" } else { "" },
+        num(p.p20() / 1e6),
+        if p.p20_derived() { " (Pa + Δp)" } else { "" },
+        num(p.pa() / 1e6)
     )?;
     writeln!(
         o,
         "  critical ratio b = (2/(k+1))^(k/(k−1)) = {:.6}   (k = {})",
         l.critical_ratio,
-        num(p.k)
+        num(p.k())
     )?;
     writeln!(o, "  supply edge, Ps → chamber 1 (q_m1, Eq. 15):")?;
     writeln!(
@@ -79,7 +79,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "    q_m1 at u = {} V: {} kg/s",
-        num(p.voltage_limit),
+        num(p.voltage_limit()),
         sci(l.q1_at_limit)
     )?;
     writeln!(o, "  exhaust edge, chamber 2 → atmosphere (q_m2, Eq. 15):")?;
@@ -103,7 +103,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     writeln!(
         o,
         "    q_m2 at u = {} V: {} kg/s",
-        num(p.voltage_limit),
+        num(p.voltage_limit()),
         sci(l.q2_at_limit)
     )?;
     writeln!(

@@ -15,8 +15,8 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let derived = |e: &Entry| -> Option<f64> {
         match (e.key, e.value) {
-            ("rodless_pressure_mpa", None) => Some(params.p10 / 1e6),
-            ("rod_pressure_mpa", None) => Some(params.p20 / 1e6),
+            ("rodless_pressure_mpa", None) => Some(params.p10() / 1e6),
+            ("rod_pressure_mpa", None) => Some(params.p20() / 1e6),
             _ => None,
         }
     };

@@ -158,11 +158,11 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
     writeln!(
         o,
         "Coefficients (Eq. 24; R = {} J/(kg·K), T0 = {} K, k = {}, M = {} kg, f = {} N·s/m)",
-        num(params.gas_constant),
-        num(params.t0),
-        num(params.k),
-        num(params.mass),
-        num(params.damping)
+        num(params.gas_constant()),
+        num(params.t0()),
+        num(params.k()),
+        num(params.mass()),
+        num(params.damping())
     )?;
     writeln!(
         o,

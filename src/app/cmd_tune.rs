@@ -154,7 +154,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
             l,
             v,
             a.paper,
-            params.voltage_limit,
+            params.voltage_limit(),
             amplitude,
         )?
     };

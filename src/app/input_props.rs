@@ -463,7 +463,7 @@ fn params_files_are_loaded_or_refused_in_one_line() {
                 Ok((set, params)) => {
                     // An accepted file gives a valid set: the plant of its first cylinder
                     // builds (coefficients finite) or is refused as bad input.
-                    assert!(params.ps > params.p10 && params.p10 > params.p20);
+                    assert!(params.ps() > params.p10() && params.p10() > params.p20());
                     let c = pumpgrind::pneumatic::table2(&set).unwrap()[0];
                     if let Err(e) = Plant::build(&params, c, pumpgrind::Variant::Paper) {
                         assert!(e.is_bad_input(), "{e}");

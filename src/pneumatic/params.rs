@@ -594,47 +594,134 @@ fn invalid(name: &str, value: impl std::fmt::Display, accepted: &str) -> Error {
     }
 }
 
-/// The validated parameter set in SI units (Table 1). Obtained only from [`ParamSet::resolve`].
+/// The validated parameter set in SI units (Table 1). Obtained only from [`ParamSet::resolve`]
+/// (and [`Params::with_damping`]); its fields are private and read through the accessors of the
+/// same names, so every `Params` in the program has passed validation.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Params {
     /// Gas constant R, J/(kg·K) (Eq. 3).
-    pub gas_constant: f64,
+    gas_constant: f64,
     /// Isentropic index k (Eq. 6).
-    pub k: f64,
+    k: f64,
     /// Temperature T0, K (Eq. 9).
-    pub t0: f64,
+    t0: f64,
     /// Supply pressure Ps (the paper's P_p), Pa absolute.
-    pub ps: f64,
+    ps: f64,
     /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
-    pub pa: f64,
+    pa: f64,
     /// Pressure drop across the valve port at balance, Pa.
-    pub dp: f64,
+    dp: f64,
     /// Rodless-chamber pressure at balance P10, Pa absolute.
-    pub p10: f64,
+    p10: f64,
     /// Rod-chamber pressure at balance P20, Pa absolute.
-    pub p20: f64,
+    p20: f64,
     /// `true` when P10 was derived as Ps − Δp.
-    pub p10_derived: bool,
+    p10_derived: bool,
     /// `true` when P20 was derived as Pa + Δp.
-    pub p20_derived: bool,
+    p20_derived: bool,
     /// Moving mass M, kg (Eq. 19).
-    pub mass: f64,
+    mass: f64,
     /// Flow coefficient μ (Eq. 12).
-    pub flow_coefficient: f64,
+    flow_coefficient: f64,
     /// Valve spool diameter d_v, m (ω = π·d_v, Eq. 13; erratum 4).
-    pub spool_diameter: f64,
+    spool_diameter: f64,
     /// Valve gain K_u, m/V (x_v = K_u·u, Eq. 16).
-    pub valve_gain: f64,
+    valve_gain: f64,
     /// Viscous damping f, N·s/m (Eq. 19).
-    pub damping: f64,
+    damping: f64,
     /// Coulomb friction F_f, N (Eq. 19; dropped in the transfer functions).
-    pub friction: f64,
+    friction: f64,
     /// Valve voltage range ±u_max, V.
-    pub voltage_limit: f64,
+    voltage_limit: f64,
 }
 
 impl Params {
+    /// Gas constant R, J/(kg·K) (Eq. 3).
+    pub fn gas_constant(&self) -> f64 {
+        self.gas_constant
+    }
+
+    /// Isentropic index k (Eq. 6).
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+
+    /// Temperature T0, K (Eq. 9).
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+
+    /// Supply pressure Ps (the paper's P_p), Pa absolute.
+    pub fn ps(&self) -> f64 {
+        self.ps
+    }
+
+    /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
+    pub fn pa(&self) -> f64 {
+        self.pa
+    }
+
+    /// Pressure drop across the valve port at balance, Pa.
+    pub fn dp(&self) -> f64 {
+        self.dp
+    }
+
+    /// Rodless-chamber pressure at balance P10, Pa absolute.
+    pub fn p10(&self) -> f64 {
+        self.p10
+    }
+
+    /// Rod-chamber pressure at balance P20, Pa absolute.
+    pub fn p20(&self) -> f64 {
+        self.p20
+    }
+
+    /// `true` when P10 was derived as Ps − Δp.
+    pub fn p10_derived(&self) -> bool {
+        self.p10_derived
+    }
+
+    /// `true` when P20 was derived as Pa + Δp.
+    pub fn p20_derived(&self) -> bool {
+        self.p20_derived
+    }
+
+    /// Moving mass M, kg (Eq. 19).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// Flow coefficient μ (Eq. 12).
+    pub fn flow_coefficient(&self) -> f64 {
+        self.flow_coefficient
+    }
+
+    /// Valve spool diameter d_v, m (ω = π·d_v, Eq. 13; erratum 4).
+    pub fn spool_diameter(&self) -> f64 {
+        self.spool_diameter
+    }
+
+    /// Valve gain K_u, m/V (x_v = K_u·u, Eq. 16).
+    pub fn valve_gain(&self) -> f64 {
+        self.valve_gain
+    }
+
+    /// Viscous damping f, N·s/m (Eq. 19).
+    pub fn damping(&self) -> f64 {
+        self.damping
+    }
+
+    /// Coulomb friction F_f, N (Eq. 19; dropped in the transfer functions).
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+
+    /// Valve voltage range ±u_max, V.
+    pub fn voltage_limit(&self) -> f64 {
+        self.voltage_limit
+    }
+
     /// The default set, validated.
     pub fn defaults() -> Result<Params> {
         ParamSet::defaults().resolve()

@@ -159,12 +159,12 @@ impl Plant {
         let c = cylinder;
         let (a1_area, a2_area, v1, v2) = (c.a1(), c.a2(), c.v1(), c.v2());
         let valve = linearize(p);
-        let rtk = p.gas_constant * p.t0 * p.k;
+        let rtk = p.gas_constant() * p.t0() * p.k();
 
         let air_spring = match variant {
-            Variant::Paper => 4.0 * p.k * p.p10 * a1_area / c.stroke(),
+            Variant::Paper => 4.0 * p.k() * p.p10() * a1_area / c.stroke(),
             Variant::Corrected => {
-                p.k * (p.p10 * a1_area * a1_area / v1 + p.p20 * a2_area * a2_area / v2)
+                p.k() * (p.p10() * a1_area * a1_area / v1 + p.p20() * a2_area * a2_area / v2)
             }
         };
         let k3_sign = match variant {
@@ -180,7 +180,7 @@ impl Plant {
         for (name, x, may_vanish) in [
             ("K_p", air_spring, false),
             ("b0", b0, true),
-            ("a3 = M·V1·V2", p.mass * vv, false),
+            ("a3 = M·V1·V2", p.mass() * vv, false),
             ("a1 = K_p·V1·V2", air_spring * vv, false),
         ] {
             if !(x.is_finite() && (may_vanish || x != 0.0)) {
@@ -200,7 +200,7 @@ impl Plant {
         )?;
         // Eq. 23: net pneumatic force A1·P1 − A2·P2 into the mass–damper–air-spring.
         let fp_u = p1_u.scale(a1_area).parallel(&p2_u.scale(-a2_area));
-        let mech_poly = Poly::from_ascending(vec![air_spring, p.damping, p.mass])?;
+        let mech_poly = Poly::from_ascending(vec![air_spring, p.damping(), p.mass()])?;
         let mech = Tf::new(Poly::constant(1.0), mech_poly.clone())?;
 
         let raw_position = fp_u.series(&mech);
@@ -228,8 +228,8 @@ impl Plant {
             valve,
             air_spring,
             b0,
-            a3: p.mass * vv,
-            a2: p.damping * vv,
+            a3: p.mass() * vv,
+            a2: p.damping() * vv,
             a1: air_spring * vv,
             p1_u,
             p2_u,

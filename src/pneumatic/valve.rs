@@ -101,13 +101,13 @@ pub struct FlowJacobian {
 impl Orifice {
     /// The orifice of the parameter set's valve (area gradient ω = π·d_v).
     pub fn of(p: &Params) -> Orifice {
-        let omega = std::f64::consts::PI * p.spool_diameter;
+        let omega = std::f64::consts::PI * p.spool_diameter();
         Orifice {
-            coefficient: p.flow_coefficient
+            coefficient: p.flow_coefficient()
                 * omega
-                * p.valve_gain
-                * (2.0 / (p.gas_constant * p.t0)).sqrt(),
-            k: p.k,
+                * p.valve_gain()
+                * (2.0 / (p.gas_constant() * p.t0())).sqrt(),
+            k: p.k(),
         }
     }
 
@@ -190,26 +190,26 @@ impl Serialize for Linearization {
 /// atmosphere (Eq. 15).
 pub fn linearize(p: &Params) -> Linearization {
     let o = Orifice::of(p);
-    let j1 = o.jacobian(0.0, p.ps, p.p10);
-    let j2 = o.jacobian(0.0, p.p20, p.pa);
-    let ratio_supply = p.p10 / p.ps;
-    let ratio_exhaust = p.pa / p.p20;
+    let j1 = o.jacobian(0.0, p.ps(), p.p10());
+    let j2 = o.jacobian(0.0, p.p20(), p.pa());
+    let ratio_supply = p.p10() / p.ps();
+    let ratio_exhaust = p.pa() / p.p20();
     Linearization {
-        critical_ratio: critical_ratio(p.k),
+        critical_ratio: critical_ratio(p.k()),
         ratio_supply,
         ratio_exhaust,
-        phi_supply: phi(ratio_supply, p.k),
-        phi_exhaust: phi(ratio_exhaust, p.k),
-        regime_supply: Regime::at(ratio_supply, p.k),
-        regime_exhaust: Regime::at(ratio_exhaust, p.k),
+        phi_supply: phi(ratio_supply, p.k()),
+        phi_exhaust: phi(ratio_exhaust, p.k()),
+        regime_supply: Regime::at(ratio_supply, p.k()),
+        regime_exhaust: Regime::at(ratio_exhaust, p.k()),
         k1: j1.du,
         // Eq. 18 writes q_m1 = K1·Δu − K2·Δp1, so K2 is minus the partial derivative;
         // `+ 0.0` keeps an exact zero from printing as −0.
         k2: -j1.dp_down + 0.0,
         k3: j2.du,
         k4: j2.dp_up + 0.0,
-        q1_at_limit: o.mass_flow(p.voltage_limit, p.ps, p.p10),
-        q2_at_limit: o.mass_flow(p.voltage_limit, p.p20, p.pa),
+        q1_at_limit: o.mass_flow(p.voltage_limit(), p.ps(), p.p10()),
+        q2_at_limit: o.mass_flow(p.voltage_limit(), p.p20(), p.pa()),
     }
 }
 

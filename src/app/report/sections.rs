@@ -68,8 +68,8 @@ pub fn build(
     for e in set.entries() {
         let value = match (e.value, e.key) {
             (Some(x), _) => format!("{x}"),
-            (None, "rodless_pressure_mpa") => format!("{} (derived)", params.p10 / 1e6),
-            (None, "rod_pressure_mpa") => format!("{} (derived)", params.p20 / 1e6),
+            (None, "rodless_pressure_mpa") => format!("{} (derived)", params.p10() / 1e6),
+            (None, "rod_pressure_mpa") => format!("{} (derived)", params.p20() / 1e6),
             (None, _) => "derived".into(),
         };
         let source = match &e.origin {
@@ -201,7 +201,7 @@ pub fn build(
     r.data("stability.csv", csv(&head, &rows));
     r.p(format!(
         "With f = {} N·s/m the force loop's characteristic polynomial (M·s² + f·s + K_p)·(V1·V2·s + K·b0) is stable for every K > 0: the cancelled air-spring mode remains a (stable) mode of the loop.",
-        params.damping
+        params.damping()
     ));
     tick();
 
