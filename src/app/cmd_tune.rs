@@ -148,11 +148,11 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
             l,
             v,
             a.paper,
-            params.voltage_limit,
+            params.voltage_limit(),
             amplitude,
         )?;
         for r in &rows {
-            row_line(&mut o, r, params.voltage_limit)?;
+            row_line(&mut o, r, params.voltage_limit())?;
         }
         if a.paper {
             writeln!(
