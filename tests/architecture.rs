@@ -42,7 +42,7 @@ fn hits(files: &[PathBuf], words: &[&str]) -> Vec<String> {
                 .replace("stroke=", "")
                 .replace("stroke_", "")
                 .replace("std::io::cursor", "");
-            if words.iter().any(|w| l.contains(w)) {
+            if words.iter().any(|w| contains_word(&l, w)) {
                 out.push(format!("{}:{}: {}", f.display(), i + 1, line.trim()));
             }
         }
@@ -50,9 +50,20 @@ fn hits(files: &[PathBuf], words: &[&str]) -> Vec<String> {
     out
 }
 
+/// `w` occurs in `line` at the start of a word ("table " in "Table 3", not in "stable ").
+fn contains_word(line: &str, w: &str) -> bool {
+    line.match_indices(w).any(|(i, _)| {
+        !line[..i]
+            .chars()
+            .next_back()
+            .is_some_and(|c| c.is_alphanumeric())
+    })
+}
+
 #[test]
 fn the_control_core_knows_no_domain_word() {
-    let core = rust_files(&root().join("crates/ctrlkit/src"));
+    let mut core = rust_files(&root().join("crates/ctrlkit/src"));
+    core.extend(rust_files(&root().join("crates/ctrlkit/tests")));
     let words = [
         "pneumatic",
         "cylinder",
@@ -63,9 +74,13 @@ fn the_control_core_knows_no_domain_word() {
         "stroke",
         "pumpgrind",
         "paper",
-        "table 3",
-        "fig. 19",
         "sanville",
+        "table ",
+        "fig. ",
+        "eq. ",
+        "section ",
+        "erratum",
+        "errata",
     ];
     let found = hits(&core, &words);
     assert!(

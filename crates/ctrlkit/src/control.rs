@@ -1,4 +1,4 @@
-//! Controllers of Section 6: P, PI, PD and PID in parallel form
+//! Controllers: P, PI, PD and PID in parallel form
 //! C(s) = Kp + Ki/s + Kd·s/(Tf·s + 1), the derivative always filtered.
 
 use crate::error::{Error, Result};

@@ -487,7 +487,8 @@ impl<'a> Evaluator<'a> {
 fn samples_for(horizon: f64, omega: f64) -> usize {
     let n = (horizon * omega / 0.25).ceil();
     if n.is_finite() {
-        (n as usize + 1).clamp(2001, 400_001)
+        // Clamped before the cast and the +1, so a huge finite product cannot overflow.
+        (n.min(400_000.0) as usize + 1).clamp(2001, 400_001)
     } else {
         400_001
     }

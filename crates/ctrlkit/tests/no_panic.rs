@@ -661,6 +661,15 @@ fn step_functions_never_panic() {
             format!("step_response(input {input}, output {output})"),
             || step_response(&ss, input, output, &g, &StepOptions::default()),
         );
+        // The windowed path (`resolve`) reads the trajectory by index too.
+        let windowed = StepOptions {
+            resolve: Some(1.0),
+            ..StepOptions::default()
+        };
+        f.run(
+            format!("step_response(input {input}, output {output}, resolve 1)"),
+            || step_response(&ss, input, output, &g, &windowed),
+        );
         f.run(
             format!("step_metrics(input {input}, output {output})"),
             || step_metrics(&ss, input, output, &g, 0.02, &mut StepWorkspace::default()),
@@ -743,11 +752,10 @@ fn tuner_functions_never_panic() {
     f.assert_none();
 }
 
-/// Known panic in `tune.rs` (`samples_for`: `n as usize + 1` overflows when the horizon
-/// times the fastest mode is huge but finite, e.g. Kp = −1e300 or NaN): reported, owned by
-/// the tuner's maintainer; run with `--ignored` once fixed.
+/// Pins a panic found by this file: the tuner's sample count (`samples_for`) overflowed
+/// `n as usize + 1` when the horizon times the fastest mode was huge but finite
+/// (Kp = −1e300).
 #[test]
-#[ignore = "tune.rs samples_for overflows on huge gains; reported, not yet fixed"]
 fn evaluator_with_huge_or_nan_gains_does_not_panic() {
     let f = Failures::new();
     let g = Tf::from_descending(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();

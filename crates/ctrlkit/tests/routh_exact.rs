@@ -1,4 +1,4 @@
-//! Routh counts equal exact root counts (issue 9, section 3b): polynomials built from chosen
+//! Routh counts equal exact root counts: polynomials built from chosen
 //! roots — exact imaginary pairs, roots at the origin, clustered roots, coefficients spread
 //! over many decades — with the product formed exactly in integers, so the chosen roots are
 //! the roots of the polynomial as stored (cases whose coefficients do not fit in an f64

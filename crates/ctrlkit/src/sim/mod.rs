@@ -167,7 +167,7 @@ impl Modes {
     }
 }
 
-/// The unity-feedback loop C·G of Fig. 12/15 as one realisation (inputs [r, d], outputs
+/// The unity-feedback loop C·G as one realisation (inputs [r, d], outputs
 /// [y, e, u], see [`ss::closed_loop`]) with its transfer function Y/R.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnityLoop {
@@ -261,6 +261,17 @@ pub fn step_response_with(
     ws: &mut StepWorkspace,
 ) -> Result<StepResponse> {
     opts.validate()?;
+    if input >= sys.inputs() || output >= sys.outputs() {
+        return Err(Error::invalid(
+            "channel",
+            format!("input {input}, output {output}"),
+            format!(
+                "the system has {} input(s) and {} output(s)",
+                sys.inputs(),
+                sys.outputs()
+            ),
+        ));
+    }
     if opts.resolve.is_some() {
         return windowed_step_response(sys, input, output, channel, opts);
     }
