@@ -116,3 +116,31 @@ fn nothing_below_the_app_does_io() {
     assert!(found.is_empty(), "I/O below the app:\n{}", found.join("\n"));
     assert!(!hits(&rust_files(&root().join("src/app")), &io).is_empty());
 }
+
+#[test]
+fn no_command_imports_another() {
+    let app = rust_files(&root().join("src/app"));
+    let commands: Vec<&PathBuf> = app
+        .iter()
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("cmd_"))
+        })
+        .collect();
+    assert!(commands.len() >= 9, "{commands:?}");
+    let mut found = Vec::new();
+    for p in &app {
+        let text = fs::read_to_string(p).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            // `mod.rs` dispatches to the commands; nothing else names one.
+            if !p.ends_with("app/mod.rs") && line.contains("cmd_") && line.contains("::") {
+                found.push(format!("{}:{}: {}", p.display(), i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "a command used outside mod.rs:\n{}",
+        found.join("\n")
+    );
+}
