@@ -30,9 +30,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         println!(
             "{:>4} {:>4} {:>5} | {kp:>8} {ts:>10} | {:>9.4} {:>11.4e} {:>9} {:>8}  {}",
-            t.bore_mm,
-            t.rod_mm,
-            t.stroke_mm,
+            t.dims.bore_mm,
+            t.dims.rod_mm,
+            t.dims.stroke_mm,
             t.pid.kp,
             t.pid.ki,
             opt(t.step_info.settling_time),

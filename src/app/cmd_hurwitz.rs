@@ -9,6 +9,7 @@ use pumpgrind::stability::{
     RootCheck, RouthSpecial, Split, Stability, SteadyState, Verdict, analyze, root_check,
     steady_state,
 };
+use pumpgrind::study::Dimensions;
 use pumpgrind::{Plant, Poly, Tf, Variant, pneumatic};
 use serde::Serialize;
 
@@ -152,12 +153,8 @@ struct Shown<'a> {
 /// The keys a cylinder's loop adds to its case.
 #[derive(Serialize)]
 struct CylinderShown {
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    bore_mm: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    rod_mm: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    stroke_mm: f64,
+    #[serde(flatten)]
+    dims: Dimensions,
     #[serde(rename = "loop")]
     loop_: &'static str,
     variant: Variant,
@@ -264,9 +261,7 @@ fn shown(c: &Case, amplitude: f64) -> Shown<'_> {
         cylinder: c.cylinder.as_ref().map(|(plant, l, mg)| {
             let cy = plant.cylinder;
             CylinderShown {
-                bore_mm: mm(cy.bore()),
-                rod_mm: mm(cy.rod()),
-                stroke_mm: mm(cy.stroke()),
+                dims: Dimensions::of(&cy),
                 loop_: l.name(),
                 variant: plant.variant,
                 f_min: mg.f_min,

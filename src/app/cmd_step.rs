@@ -5,9 +5,9 @@ use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::loops::Loop;
 use pumpgrind::sim::{StepOptions, StepResponse};
-use pumpgrind::study::CylinderPlant;
 use pumpgrind::study::metrics::StepMetrics;
 use pumpgrind::study::steps::{Channel, step_case, tf_step};
+use pumpgrind::study::{CylinderPlant, Dimensions};
 use pumpgrind::{ParamSet, Params, Tf, pneumatic};
 use serde::Serialize;
 
@@ -139,7 +139,7 @@ fn cylinder_cases(
     for c in cylinders {
         let p = CylinderPlant::build(params, c, v)?;
         let case = step_case(&p, l, a.open, channel, opts)?;
-        let (d, rod, stroke) = (p.bore_mm, p.rod_mm, p.stroke_mm);
+        let (d, rod, stroke) = (p.dims.bore_mm, p.dims.rod_mm, p.dims.stroke_mm);
         cases.push(Case {
             label: format!(
                 "{kind} {} loop{}, D = {d} mm, d = {rod} mm, L = {stroke} mm, variant {}",
@@ -202,12 +202,8 @@ struct CaseJson<'a> {
 
 #[derive(Serialize)]
 struct CylinderJson {
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    bore_mm: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    rod_mm: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    stroke_mm: f64,
+    #[serde(flatten)]
+    dims: Dimensions,
     #[serde(rename = "loop")]
     loop_name: &'static str,
 }
@@ -222,9 +218,11 @@ impl<'a> CaseJson<'a> {
             cylinder: c
                 .cylinder
                 .map(|(bore_mm, rod_mm, stroke_mm, l)| CylinderJson {
-                    bore_mm,
-                    rod_mm,
-                    stroke_mm,
+                    dims: Dimensions {
+                        bore_mm,
+                        rod_mm,
+                        stroke_mm,
+                    },
                     loop_name: l.name(),
                 }),
             t_final: g.t_final(),

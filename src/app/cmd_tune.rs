@@ -178,7 +178,14 @@ fn unmet(out: String, rows: &[TuningRow]) -> anyhow::Result<String> {
     let unmet: Vec<String> = rows
         .iter()
         .filter(|r| !r.met)
-        .map(|r| format!("D={} L={}: {}", r.bore_mm, r.stroke_mm, r.reason()))
+        .map(|r| {
+            format!(
+                "D={} L={}: {}",
+                r.dims.bore_mm,
+                r.dims.stroke_mm,
+                r.reason()
+            )
+        })
         .collect();
     if unmet.is_empty() {
         return Ok(out);
@@ -284,9 +291,9 @@ fn row_line(o: &mut String, r: &TuningRow, u_max: f64) -> std::fmt::Result {
     writeln!(
         o,
         "{:>5} {:>4} {:>5}  {:<44} {:>9} {:>9} {:>8.2} {:>8.2} {:>10}  {:<7}  {}{}",
-        r.bore_mm,
-        r.rod_mm,
-        r.stroke_mm,
+        r.dims.bore_mm,
+        r.dims.rod_mm,
+        r.dims.stroke_mm,
         pid_text(r.controller()),
         opt(r.step_info.settling_time),
         opt(r.step_info.overshoot),
@@ -308,8 +315,8 @@ fn figure(
 ) -> anyhow::Result<Figure> {
     let mut bores: Vec<f64> = Vec::new();
     for r in rows {
-        if !bores.contains(&r.bore_mm) {
-            bores.push(r.bore_mm);
+        if !bores.contains(&r.dims.bore_mm) {
+            bores.push(r.dims.bore_mm);
         }
     }
     let opts = pumpgrind::sim::StepOptions {
@@ -321,13 +328,16 @@ fn figure(
     let mut panels: Vec<Panel> = Vec::new();
     for &d in &bores {
         let mut series = Vec::new();
-        for r in rows.iter().filter(|r| r.bore_mm == d) {
-            let Some(p) = plants.iter().find(|p| p.is(r.bore_mm, r.stroke_mm)) else {
+        for r in rows.iter().filter(|r| r.dims.bore_mm == d) {
+            let Some(p) = plants
+                .iter()
+                .find(|p| p.is(r.dims.bore_mm, r.dims.stroke_mm))
+            else {
                 continue;
             };
             let resp = closed_step(p, l, Some(r.controller()), &opts)?;
             series.push(Series {
-                label: format!("L = {} mm, {}", r.stroke_mm, pid_text(r.controller())),
+                label: format!("L = {} mm, {}", r.dims.stroke_mm, pid_text(r.controller())),
                 x: resp.trajectory.times(),
                 y: resp.trajectory.y()[0].clone(),
                 dashed: r.paper.is_some_and(|p| p.settling_time.is_some()),

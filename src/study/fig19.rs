@@ -59,7 +59,7 @@ pub fn fig19(c: &CylinderPlant, pid: Option<&Pid>, scenario: &Scenario) -> Resul
             };
     let pid = pid
         .copied()
-        .unwrap_or_else(|| paper::force_pid(c.bore_mm, c.stroke_mm));
+        .unwrap_or_else(|| paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm));
     let g = Loop::Force.simulated(&c.plant);
     let specs = [(None, true), (Some(pid), true), (Some(pid), false)];
     let mut cases = Vec::new();

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::steps::closed_responses;
 use super::tuning::{TuningRow, tuned_rows};
-use super::{CylinderPlant, metrics::Gains};
+use super::{CylinderPlant, Dimensions, metrics::Gains};
 use crate::control::{Form, Pid};
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
 use crate::error::Result;
@@ -33,7 +33,7 @@ pub fn force_loops<T: Send>(
     opts: &StepOptions,
     keep: &(dyn Fn(StepResponse) -> T + Sync),
 ) -> Result<ForceLoops<T>> {
-    let pid = |p: &CylinderPlant| paper::force_pid(p.bore_mm, p.stroke_mm);
+    let pid = |p: &CylinderPlant| paper::force_pid(p.dims.bore_mm, p.dims.stroke_mm);
     let paper = closed_responses(plants, Loop::Force, &|_, p| Some(pid(p)), opts, keep)?;
     let tuned = tuned_rows(plants, Loop::Force, Form::Pi, target, None, &|| {})?;
     Ok(ForceLoops {
@@ -50,15 +50,9 @@ pub const FIG18_CYLINDERS: [(f64, f64); 2] = [(80.0, 100.0), (25.0, 25.0)];
 /// PID (a unit gain) and after (the paper's controller).
 #[derive(Debug, Clone, Serialize)]
 pub struct ErrorCase {
-    /// Bore D, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub bore_mm: f64,
-    /// Rod diameter d, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub rod_mm: f64,
-    /// Stroke L, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub stroke_mm: f64,
+    /// The cylinder's dimensions, mm (serialised as `bore_mm`, `rod_mm`, `stroke_mm`).
+    #[serde(flatten)]
+    pub dims: Dimensions,
     /// Without PID.
     pub before: Outcome,
     /// With the paper's force PID.
@@ -79,11 +73,9 @@ pub fn table4(plants: &[CylinderPlant]) -> Result<Vec<ErrorCase>> {
             continue;
         };
         let g = Loop::Force.simulated(&c.plant);
-        let pid: Pid = paper::force_pid(c.bore_mm, c.stroke_mm);
+        let pid: Pid = paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm);
         out.push(ErrorCase {
-            bore_mm: c.bore_mm,
-            rod_mm: c.rod_mm,
-            stroke_mm: c.stroke_mm,
+            dims: c.dims,
             before: simulate_scenario(g, None, &scen, false)?,
             after: simulate_scenario(g, Some(&pid), &scen, false)?,
         });

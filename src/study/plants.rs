@@ -8,9 +8,9 @@ use crate::error::Result;
 use crate::pneumatic::{self, Cylinder};
 use crate::{ParamSet, Params, Plant, Variant};
 
-/// One cylinder and its plant.
-#[derive(Debug, Clone, Serialize)]
-pub struct CylinderPlant {
+/// A cylinder's dimensions as the paper writes them (Table 2), mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Dimensions {
     /// Bore D, mm.
     #[serde(serialize_with = "crate::num::f64")]
     pub bore_mm: f64,
@@ -20,6 +20,25 @@ pub struct CylinderPlant {
     /// Stroke L, mm.
     #[serde(serialize_with = "crate::num::f64")]
     pub stroke_mm: f64,
+}
+
+impl Dimensions {
+    /// The dimensions of `c` in mm ([`mm`]: 25 mm, not 25.000000000000004).
+    pub fn of(c: &Cylinder) -> Dimensions {
+        Dimensions {
+            bore_mm: mm(c.bore()),
+            rod_mm: mm(c.rod()),
+            stroke_mm: mm(c.stroke()),
+        }
+    }
+}
+
+/// One cylinder and its plant.
+#[derive(Debug, Clone, Serialize)]
+pub struct CylinderPlant {
+    /// The cylinder's dimensions, mm (serialised as `bore_mm`, `rod_mm`, `stroke_mm`).
+    #[serde(flatten)]
+    pub dims: Dimensions,
     /// The cylinder (SI).
     #[serde(skip)]
     pub cylinder: Cylinder,
@@ -32,9 +51,7 @@ impl CylinderPlant {
     /// The plant of one cylinder (Eq. 20–27 for variant `v`).
     pub fn build(params: &Params, c: Cylinder, v: Variant) -> Result<CylinderPlant> {
         Ok(CylinderPlant {
-            bore_mm: mm(c.bore()),
-            rod_mm: mm(c.rod()),
-            stroke_mm: mm(c.stroke()),
+            dims: Dimensions::of(&c),
             cylinder: c,
             plant: Plant::build(params, c, v)?,
         })
@@ -42,7 +59,7 @@ impl CylinderPlant {
 
     /// `true` for the cylinder of bore `d` and stroke `l`, mm.
     pub fn is(&self, d: f64, l: f64) -> bool {
-        self.bore_mm == d && self.stroke_mm == l
+        self.dims.bore_mm == d && self.dims.stroke_mm == l
     }
 }
 
@@ -68,8 +85,8 @@ pub fn plants(set: &ParamSet, params: &Params, v: Variant) -> Result<Vec<Cylinde
 pub fn bores(plants: &[CylinderPlant]) -> Vec<f64> {
     let mut b: Vec<f64> = Vec::new();
     for p in plants {
-        if !b.contains(&p.bore_mm) {
-            b.push(p.bore_mm);
+        if !b.contains(&p.dims.bore_mm) {
+            b.push(p.dims.bore_mm);
         }
     }
     b

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::CylinderPlant;
+use super::{CylinderPlant, Dimensions};
 use crate::error::Result;
 use crate::pneumatic::loops::{self, Loop};
 use crate::stability::analyze;
@@ -11,15 +11,9 @@ use crate::stability::analyze;
 /// The stability of one cylinder's unity-feedback loop.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StabilityRow {
-    /// Bore D, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub bore_mm: f64,
-    /// Rod diameter d, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub rod_mm: f64,
-    /// Stroke L, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub stroke_mm: f64,
+    /// The cylinder's dimensions, mm (serialised as `bore_mm`, `rod_mm`, `stroke_mm`).
+    #[serde(flatten)]
+    pub dims: Dimensions,
     /// The Hurwitz minors Δ1, Δ2, … of the normalised characteristic polynomial (Eq. 29–30).
     #[serde(serialize_with = "crate::num::vec_f64")]
     pub minors: Vec<f64>,
@@ -46,9 +40,7 @@ pub fn stability(plants: &[CylinderPlant], l: Loop) -> Result<Vec<StabilityRow>>
             let s = analyze(&loops::characteristic(&c.plant, l, 1.0))?;
             let m = loops::margins(&c.plant, l);
             Ok(StabilityRow {
-                bore_mm: c.bore_mm,
-                rod_mm: c.rod_mm,
-                stroke_mm: c.stroke_mm,
+                dims: c.dims,
                 minors: s.minors.clone(),
                 verdict: s.verdict.name(),
                 f_min: m.f_min,

@@ -4,9 +4,9 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::CylinderPlant;
 use super::metrics::{Gains, InfeasibilitySummary, MarginSummary, StepMetrics};
 use super::steps::closed_step;
+use super::{CylinderPlant, Dimensions};
 use crate::control::{Form, Pid};
 use crate::error::Result;
 use crate::paper;
@@ -27,15 +27,9 @@ pub struct PaperRef {
 /// One controller on one cylinder's loop: tuned, or the paper's evaluated.
 #[derive(Debug, Clone, Serialize)]
 pub struct TuningRow {
-    /// Bore D, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub bore_mm: f64,
-    /// Rod diameter d, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub rod_mm: f64,
-    /// Stroke L, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub stroke_mm: f64,
+    /// The cylinder's dimensions, mm (serialised as `bore_mm`, `rod_mm`, `stroke_mm`).
+    #[serde(flatten)]
+    pub dims: Dimensions,
     /// The loop (`position`, `force`).
     #[serde(rename = "loop")]
     pub loop_name: &'static str,
@@ -72,9 +66,7 @@ impl TuningRow {
     fn new(c: &CylinderPlant, l: Loop, target: &Target, tuned: Tuned) -> TuningRow {
         let e = &tuned.best;
         TuningRow {
-            bore_mm: c.bore_mm,
-            rod_mm: c.rod_mm,
-            stroke_mm: c.stroke_mm,
+            dims: c.dims,
             loop_name: l.name(),
             variant: c.plant.variant.name(),
             form: e.pid.form().name(),
@@ -154,7 +146,7 @@ pub fn paper_rows(
 ) -> Result<Vec<TuningRow>> {
     let mut rows = Vec::new();
     for c in plants {
-        let controllers = paper_controllers(c.bore_mm, c.stroke_mm, l);
+        let controllers = paper_controllers(c.dims.bore_mm, c.dims.stroke_mm, l);
         if controllers.is_empty() {
             continue;
         }
@@ -221,7 +213,7 @@ pub fn fig13_responses<T: Send>(
     plants
         .par_iter()
         .map(|p| {
-            paper::fig13(p.bore_mm)
+            paper::fig13(p.dims.bore_mm)
                 .map(|f| {
                     let pid = paper::position_pid(f.kp);
                     Ok(keep(closed_step(p, Loop::Position, Some(&pid), opts)?))
@@ -278,8 +270,8 @@ pub fn table3(plants: &[CylinderPlant], target: Target) -> Result<Table3> {
             paper: paper
                 .iter()
                 .find(|p| {
-                    p.bore_mm == t.bore_mm
-                        && p.stroke_mm == t.stroke_mm
+                    p.dims.bore_mm == t.dims.bore_mm
+                        && p.dims.stroke_mm == t.dims.stroke_mm
                         && p.paper.is_some_and(|r| r.source == "Table 3")
                 })
                 .map(|p| PaperGain {

@@ -69,9 +69,9 @@ fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) 
 /// D, d and L of a cylinder as table cells.
 fn dims(c: &CylinderPlant) -> Vec<String> {
     vec![
-        format!("{}", c.bore_mm),
-        format!("{}", c.rod_mm),
-        format!("{}", c.stroke_mm),
+        format!("{}", c.dims.bore_mm),
+        format!("{}", c.dims.rod_mm),
+        format!("{}", c.dims.stroke_mm),
     ]
 }
 
@@ -239,9 +239,9 @@ fn stability_section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Resul
         .map(|s| {
             let minor = |k: usize| s.minors.get(k).map_or("—".to_string(), |&x| sci(x));
             vec![
-                format!("{}", s.bore_mm),
-                format!("{}", s.rod_mm),
-                format!("{}", s.stroke_mm),
+                format!("{}", s.dims.bore_mm),
+                format!("{}", s.dims.rod_mm),
+                format!("{}", s.dims.stroke_mm),
                 minor(0),
                 minor(1),
                 minor(2),
@@ -295,14 +295,14 @@ fn by_layout(cx: &Ctx, resps: &[Plotted], y_label: &str) -> Vec<Panel> {
         .bores
         .iter()
         .map(|&d| {
-            group(format!("D = {d} mm"), &|c| c.bore_mm == d, &|c| {
-                format!("L = {} mm", c.stroke_mm)
+            group(format!("D = {d} mm"), &|c| c.dims.bore_mm == d, &|c| {
+                format!("L = {} mm", c.dims.stroke_mm)
             })
         })
         .collect();
     panels.extend(cx.strokes.iter().map(|&l| {
-        group(format!("L = {l} mm"), &|c| c.stroke_mm == l, &|c| {
-            format!("D = {} mm", c.bore_mm)
+        group(format!("L = {l} mm"), &|c| c.dims.stroke_mm == l, &|c| {
+            format!("D = {} mm", c.dims.bore_mm)
         })
     }));
     panels
@@ -370,7 +370,7 @@ fn per_bore(
                 .plants
                 .iter()
                 .zip(resps)
-                .filter(|(c, _)| c.bore_mm == d)
+                .filter(|(c, _)| c.dims.bore_mm == d)
                 .filter_map(|(c, s)| {
                     s.map(|s| {
                         let ts = opt4(s.info.settling_time);
@@ -395,8 +395,9 @@ fn position_pid_figures(r: &mut Report, cx: &Ctx) -> anyhow::Result<Vec<Option<P
     r.h(1, "Position PID (Fig. 13–14, Table 3)");
     let until = cx.pid_until();
     let fig13 = fig13_responses(cx.plants, &cx.opts, &|resp| plotted(resp, &until))?;
-    let kp = |c: &CylinderPlant| paper::fig13(c.bore_mm).map_or("—".into(), |f| f.kp.to_string());
-    let label = |c: &CylinderPlant| format!("L = {} mm, Kp = {}", c.stroke_mm, kp(c));
+    let kp =
+        |c: &CylinderPlant| paper::fig13(c.dims.bore_mm).map_or("—".into(), |f| f.kp.to_string());
+    let label = |c: &CylinderPlant| format!("L = {} mm, Kp = {}", c.dims.stroke_mm, kp(c));
     let resps: Vec<Option<&Plotted>> = fig13.iter().map(Option::as_ref).collect();
     r.figure(
         "fig13_position_pid_paper",
@@ -417,7 +418,7 @@ fn fig14(r: &mut Report, cx: &Ctx, t3: &Table3) -> anyhow::Result<()> {
     r.figure(
         "fig14_position_pid_tuned",
         format!("Fig. 14 regenerated with tuned PI controllers: settling target {ts} s (window [{:.3}, {ts}] s), overshoot ≤ 2 %, PM ≥ 45°, GM ≥ 6 dB.", 0.9 * ts),
-        figure("Position loops with tuned PI controllers".into(), per_bore(cx, &resps, Y_POS, &|c| format!("L = {} mm", c.stroke_mm), Some(ts)), 2),
+        figure("Position loops with tuned PI controllers".into(), per_bore(cx, &resps, Y_POS, &|c| format!("L = {} mm", c.dims.stroke_mm), Some(ts)), 2),
     );
     Ok(())
 }
@@ -431,9 +432,9 @@ fn table3_section(r: &mut Report, t3: &Table3) {
             let t = &row.tuned;
             let s = &t.step_info;
             vec![
-                format!("{}", t.bore_mm),
-                format!("{}", t.rod_mm),
-                format!("{}", t.stroke_mm),
+                format!("{}", t.dims.bore_mm),
+                format!("{}", t.dims.rod_mm),
+                format!("{}", t.dims.stroke_mm),
                 row.paper.map_or("(lost)".into(), |p| format!("{}", p.kp)),
                 row.paper.map_or("—".into(), |p| opt4(p.settling_time)),
                 pid_text(t.controller()),
@@ -473,7 +474,7 @@ fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
     r.figure(
         "fig16_17_force_pid_paper",
         "Fig. 16–17: force loops with the paper's gains (Kp = 1e-4, Ki = 1e-6, Kd = 1e-6; D = 80 at L = 50 and 25: Kp = 2e-4, Kd = 1e-5; Tf = 0.01 s assumed). F/U = b0/(V1·V2·s) does not depend on the bore, so the bores coincide, and the larger the stroke the slower the loop, as the paper observes.",
-        figure("Force loops with the paper's PID gains (Fig. 16–17)".into(), per_bore(cx, &resps, Y_FORCE, &|c| format!("L = {} mm", c.stroke_mm), None), 2),
+        figure("Force loops with the paper's PID gains (Fig. 16–17)".into(), per_bore(cx, &resps, Y_FORCE, &|c| format!("L = {} mm", c.dims.stroke_mm), None), 2),
     );
     let rows = cx
         .plants
@@ -481,8 +482,8 @@ fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
         .zip(f.paper.iter().zip(&f.tuned).zip(&f.paper_pid))
         .map(|(c, ((p, t), pid))| {
             vec![
-                format!("{}", c.bore_mm),
-                format!("{}", c.stroke_mm),
+                format!("{}", c.dims.bore_mm),
+                format!("{}", c.dims.stroke_mm),
                 pid_text(&pid.pid()),
                 opt4(p.info.settling_time),
                 opt4(p.info.overshoot),
@@ -529,7 +530,7 @@ fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
             panel(
                 format!(
                     "D = {} mm, d = {} mm, L = {} mm",
-                    c.bore_mm, c.rod_mm, c.stroke_mm
+                    c.dims.bore_mm, c.dims.rod_mm, c.dims.stroke_mm
                 ),
                 "force error r − F (N per N of setpoint)",
                 vec![
@@ -544,7 +545,7 @@ fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
         .iter()
         .map(|c| {
             vec![
-                format!("D = {}, L = {}", c.bore_mm, c.stroke_mm),
+                format!("D = {}, L = {}", c.dims.bore_mm, c.dims.stroke_mm),
                 format!("{:.4}", c.before.average_error_pct),
                 format!("{:.4}", c.after.average_error_pct),
             ]
@@ -659,13 +660,13 @@ fn bode(r: &mut Report, cx: &Ctx, t3: &Table3) -> anyhow::Result<()> {
     let first = cx.first_stroke();
     for (c, t) in cx.plants.iter().zip(&t3.rows) {
         let pid = t.tuned.controller();
-        let m = if c.stroke_mm == first {
+        let m = if c.dims.stroke_mm == first {
             let fr = loop_response(c, Loop::Position, Some(pid), 300, Some(1e-3))?;
             let m = fr.raw_margins;
             let w: Vec<f64> = fr.frequency.iter().map(|p| p.w).collect();
             let label = format!(
                 "D = {} mm (PM {:.1}°, GM {:.2} dB)",
-                c.bore_mm, m.phase_margin, m.gain_margin_db
+                c.dims.bore_mm, m.phase_margin, m.gain_margin_db
             );
             let line = |y: Vec<f64>, label: String| Series {
                 label,
@@ -687,8 +688,8 @@ fn bode(r: &mut Report, cx: &Ctx, t3: &Table3) -> anyhow::Result<()> {
             loop_margins(c, Loop::Position, Some(pid))?
         };
         rows.push(vec![
-            format!("{}", c.bore_mm),
-            format!("{}", c.stroke_mm),
+            format!("{}", c.dims.bore_mm),
+            format!("{}", c.dims.stroke_mm),
             pid_text(pid),
             f4(m.gain_margin_db),
             opt4(m.phase_crossover),
