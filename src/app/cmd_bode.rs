@@ -20,11 +20,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     if !(2..=100_000).contains(&a.points) {
         return Err(InputError(format!("--points = {}: must be in [2, 100000]", a.points)).into());
     }
-    let plot_out = a
-        .plot
-        .as_deref()
-        .map(|p| output::OutputTarget::plot("--plot", p))
-        .transpose()?;
+    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
     let (fr, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {

@@ -45,11 +45,7 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
 
 pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let scenario = scenario(a)?;
-    let plot_out = a
-        .plot
-        .as_deref()
-        .map(|p| output::OutputTarget::plot("--plot", p))
-        .transpose()?;
+    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let c = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
         .ok_or_else(|| InputError("give --bore and --stroke".into()))?;

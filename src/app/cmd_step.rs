@@ -55,11 +55,7 @@ fn options(a: &StepArgs) -> anyhow::Result<StepOptions> {
 
 pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     let opts = options(a)?;
-    let plot_out = a
-        .plot
-        .as_deref()
-        .map(|p| output::OutputTarget::plot("--plot", p))
-        .transpose()?;
+    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let csv_out = a
         .csv
         .as_deref()

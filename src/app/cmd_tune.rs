@@ -98,11 +98,7 @@ fn amplitude(a: &TuneArgs, l: Loop) -> anyhow::Result<f64> {
 
 pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     let target = target(a)?;
-    let plot_out = a
-        .plot
-        .as_deref()
-        .map(|p| output::OutputTarget::plot("--plot", p))
-        .transpose()?;
+    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
     let l = loop_kind(a.loop_);

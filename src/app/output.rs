@@ -81,6 +81,11 @@ impl OutputTarget {
         })
     }
 
+    /// The `--plot` target of a command, when one was given ([`OutputTarget::plot`]).
+    pub fn plot_flag(path: Option<&Path>) -> Result<Option<Self>, InputError> {
+        path.map(|p| Self::plot("--plot", p)).transpose()
+    }
+
     /// A plot target: `.svg` or `.png` by the extension, or `-` for SVG on stdout (PNG is
     /// binary and is only written to a file).
     pub fn plot(flag: &'static str, path: &Path) -> Result<Self, InputError> {
