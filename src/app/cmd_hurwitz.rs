@@ -358,11 +358,29 @@ fn num_text(x: f64) -> String {
     opt_sci(Some(x))
 }
 
+/// The text block of one case: polynomial, Hurwitz minors, Routh array, root counts,
+/// verdict, and for cylinders the margins and steady state, then a blank line.
 fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
     let s = &c.stability;
-    let nz = &s.normalization;
     writeln!(o, "{}", c.label)?;
     writeln!(o, "  characteristic polynomial: {}", s.characteristic)?;
+    normalised_text(o, s)?;
+    hurwitz_text(o, s)?;
+    routh_text(o, s)?;
+    verdict_text(o, c)?;
+    if let Some((plant, l, m)) = &c.cylinder {
+        margins_text(o, plant, *l, m, s.verdict)?;
+    }
+    if let Some(e) = &c.steady {
+        steady_text(o, e, amplitude)?;
+    }
+    writeln!(o)?;
+    Ok(())
+}
+
+/// The normalised polynomial and how it was scaled (s = α·z, divided by the leading term).
+fn normalised_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
+    let nz = &s.normalization;
     if nz.exponent == 0 {
         writeln!(
             o,
@@ -380,6 +398,11 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
         )?;
         writeln!(o, "    {}", nz.poly.format_with("z"))?;
     }
+    Ok(())
+}
+
+/// The Hurwitz matrix (Eq. 29) and its leading minors with their scale-relative values.
+fn hurwitz_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
     writeln!(o, "  Hurwitz matrix of the normalised polynomial (Eq. 29):")?;
     for row in &s.hurwitz_matrix {
         let cells: Vec<String> = row.iter().map(|&x| format!("{:>11}", sci(x))).collect();
@@ -395,6 +418,11 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
             r
         )?;
     }
+    Ok(())
+}
+
+/// The Routh array, the roots removed at the origin, and the special cases met.
+fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
     writeln!(o, "  Routh array of the normalised polynomial:")?;
     let n = s.routh.rows.len();
     for (i, row) in s.routh.rows.iter().enumerate() {
@@ -427,6 +455,13 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
             )?,
         }
     }
+    Ok(())
+}
+
+/// The root counts and how they were obtained, the cross-check against the computed
+/// roots, and the verdict.
+fn verdict_text(o: &mut String, c: &Case) -> anyhow::Result<()> {
+    let s = &c.stability;
     let count = |c: Option<usize>| c.map_or("undecided".to_string(), |n| n.to_string());
     writeln!(
         o,
@@ -462,96 +497,121 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
         s.verdict.name().to_uppercase(),
         s.reason()
     )?;
-    if let Some((plant, l, m)) = &c.cylinder {
-        writeln!(o, "  margins ({} loop, unity feedback):", l.name())?;
-        let fnow = plant.a2 / (plant.cylinder.v1() * plant.cylinder.v2());
-        if plant.b0 <= 0.0 {
-            // f_min and K_crit have no finite value: say why instead of printing "= inf".
+    Ok(())
+}
+
+/// The margins of a cylinder's loop: why none exist when b0 ≤ 0, else the position
+/// loop's closed forms or the force loop's unconditional stability.
+fn margins_text(
+    o: &mut String,
+    plant: &Plant,
+    l: Loop,
+    m: &Margins,
+    verdict: Verdict,
+) -> anyhow::Result<()> {
+    writeln!(o, "  margins ({} loop, unity feedback):", l.name())?;
+    let fnow = plant.a2 / (plant.cylinder.v1() * plant.cylinder.v2());
+    if plant.b0 <= 0.0 {
+        return no_margins_text(o, plant.b0);
+    }
+    match l {
+        Loop::Position => position_margins_text(o, m, fnow, verdict)?,
+        Loop::Force => {
             writeln!(
                 o,
-                "    b0 = {} {}: the constant term of the characteristic polynomial is K·b0, so no K > 0 and no damping f stabilise this loop{}",
-                sci(plant.b0),
-                if plant.b0 < 0.0 {
-                    "< 0: the valve gain is reversed (opening the valve drives the force the wrong way)"
-                } else {
-                    "= 0: the valve has no effect on the force"
-                },
-                if plant.b0 < 0.0 {
-                    "; a negative gain K < 0 is needed"
-                } else {
-                    ""
-                }
+                "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0 (f = {} N·s/m)",
+                sci(fnow)
             )?;
-        } else {
-            match l {
-                Loop::Position => {
-                    let closed_form_stable = fnow > m.f_min;
-                    writeln!(
-                        o,
-                        "    f_min  = M·b0/(K_p·V1·V2) = {} N·s/m; f = {} N·s/m {} f_min: {} by the closed form{}",
-                        num_text(m.f_min),
-                        sci(fnow),
-                        if closed_form_stable { ">" } else { "≤" },
-                        if closed_form_stable {
-                            "stable"
-                        } else {
-                            "not stable"
-                        },
-                        match (closed_form_stable, s.verdict) {
-                            (true, Verdict::Stable)
-                            | (false, Verdict::Unstable | Verdict::Marginal) => "",
-                            _ =>
-                                " (the Routh verdict differs: f is at the boundary within rounding)",
-                        }
-                    )?;
-                    writeln!(
-                        o,
-                        "    K_crit = a1·a2/(a3·b0)     = {}   crossing at ω = √(a1/a3) = {} rad/s",
-                        num_text(m.k_crit),
-                        opt_sci(m.w_crit)
-                    )?;
-                }
-                Loop::Force => {
-                    writeln!(
-                        o,
-                        "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0 (f = {} N·s/m)",
-                        sci(fnow)
-                    )?;
-                    writeln!(o, "    f_min = 0 (any f > 0), K_crit: none (every K > 0)")?;
-                }
-            }
+            writeln!(o, "    f_min = 0 (any f > 0), K_crit: none (every K > 0)")?;
         }
     }
-    if let Some(e) = &c.steady {
-        writeln!(
-            o,
-            "  steady state (Eq. 31–42, unity feedback, amplitude {amplitude}):"
-        )?;
-        writeln!(
-            o,
-            "    type {}, K_p = {}, K_v = {}, K_a = {}",
-            e.constants.system_type,
-            num_text(e.constants.kp),
-            num_text(e.constants.kv),
-            num_text(e.constants.ka)
-        )?;
-        if e.step.is_some() {
-            writeln!(
-                o,
-                "    e_ss: step {}, ramp {}, parabola {}   (final-value theorem with its factor s, erratum 10)",
-                opt_sci(e.step),
-                opt_sci(e.ramp),
-                opt_sci(e.parabola)
-            )?;
+    Ok(())
+}
+
+/// Why f_min and K_crit have no finite value when b0 ≤ 0 (instead of printing "= inf").
+fn no_margins_text(o: &mut String, b0: f64) -> anyhow::Result<()> {
+    writeln!(
+        o,
+        "    b0 = {} {}: the constant term of the characteristic polynomial is K·b0, so no K > 0 and no damping f stabilise this loop{}",
+        sci(b0),
+        if b0 < 0.0 {
+            "< 0: the valve gain is reversed (opening the valve drives the force the wrong way)"
         } else {
-            writeln!(
-                o,
-                "    e_ss: the final-value theorem does not apply: the closed loop is {}",
-                e.closed_loop.name()
-            )?;
+            "= 0: the valve has no effect on the force"
+        },
+        if b0 < 0.0 {
+            "; a negative gain K < 0 is needed"
+        } else {
+            ""
         }
+    )?;
+    Ok(())
+}
+
+/// The position loop's f_min and K_crit closed forms, compared with the damping f now
+/// and with the Routh verdict.
+fn position_margins_text(
+    o: &mut String,
+    m: &Margins,
+    fnow: f64,
+    verdict: Verdict,
+) -> anyhow::Result<()> {
+    let closed_form_stable = fnow > m.f_min;
+    writeln!(
+        o,
+        "    f_min  = M·b0/(K_p·V1·V2) = {} N·s/m; f = {} N·s/m {} f_min: {} by the closed form{}",
+        num_text(m.f_min),
+        sci(fnow),
+        if closed_form_stable { ">" } else { "≤" },
+        if closed_form_stable {
+            "stable"
+        } else {
+            "not stable"
+        },
+        match (closed_form_stable, verdict) {
+            (true, Verdict::Stable) | (false, Verdict::Unstable | Verdict::Marginal) => "",
+            _ => " (the Routh verdict differs: f is at the boundary within rounding)",
+        }
+    )?;
+    writeln!(
+        o,
+        "    K_crit = a1·a2/(a3·b0)     = {}   crossing at ω = √(a1/a3) = {} rad/s",
+        num_text(m.k_crit),
+        opt_sci(m.w_crit)
+    )?;
+    Ok(())
+}
+
+/// The steady state (Eq. 31–42): error constants and the final-value errors, or why the
+/// final-value theorem does not apply.
+fn steady_text(o: &mut String, e: &SteadyState, amplitude: f64) -> anyhow::Result<()> {
+    writeln!(
+        o,
+        "  steady state (Eq. 31–42, unity feedback, amplitude {amplitude}):"
+    )?;
+    writeln!(
+        o,
+        "    type {}, K_p = {}, K_v = {}, K_a = {}",
+        e.constants.system_type,
+        num_text(e.constants.kp),
+        num_text(e.constants.kv),
+        num_text(e.constants.ka)
+    )?;
+    if e.step.is_some() {
+        writeln!(
+            o,
+            "    e_ss: step {}, ramp {}, parabola {}   (final-value theorem with its factor s, erratum 10)",
+            opt_sci(e.step),
+            opt_sci(e.ramp),
+            opt_sci(e.parabola)
+        )?;
+    } else {
+        writeln!(
+            o,
+            "    e_ss: the final-value theorem does not apply: the closed loop is {}",
+            e.closed_loop.name()
+        )?;
     }
-    writeln!(o)?;
     Ok(())
 }
 
