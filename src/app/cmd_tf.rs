@@ -109,6 +109,8 @@ fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
     })
 }
 
+/// The text report of one cylinder's plant: geometry, valve balance, coefficients,
+/// transfer functions and the deviations from the printed paper.
 fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> {
     let c = &p.cylinder;
     let v = p.variant;
@@ -122,6 +124,19 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         v.name()
     )?;
     writeln!(o)?;
+    geometry_text(&mut o, c, in_table)?;
+    valve_text(&mut o, &p.valve)?;
+    coefficients_text(&mut o, p, params)?;
+    transfer_text(&mut o, p)?;
+    writeln!(o, "Deviations from the printed paper in force:")?;
+    for d in v.deviations() {
+        writeln!(o, "  - {d}")?;
+    }
+    Ok(o)
+}
+
+/// The cylinder's areas and mid-stroke volumes.
+fn geometry_text(o: &mut String, c: &Cylinder, in_table: bool) -> anyhow::Result<()> {
     if in_table {
         writeln!(o, "Geometry (a Table 2 cylinder; mid-stroke volumes)")?;
     } else {
@@ -135,7 +150,11 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
     writeln!(o, "  V1 = A1·L/2       = {} m³", sci(c.v1()))?;
     writeln!(o, "  V2 = A2·L/2       = {} m³", sci(c.v2()))?;
     writeln!(o)?;
-    let l = &p.valve;
+    Ok(())
+}
+
+/// The valve's flow functions and gains at balance (Eq. 12–18).
+fn valve_text(o: &mut String, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "Valve at balance (Eq. 12–18; see `pumpgrind linearize`)")?;
     writeln!(
         o,
@@ -155,6 +174,12 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         sci(l.k3)
     )?;
     writeln!(o)?;
+    Ok(())
+}
+
+/// The plant's coefficients (Eq. 24) with their formulas and the constants used.
+fn coefficients_text(o: &mut String, p: &Plant, params: &Params) -> anyhow::Result<()> {
+    let v = p.variant;
     writeln!(
         o,
         "Coefficients (Eq. 24; R = {} J/(kg·K), T0 = {} K, k = {}, M = {} kg, f = {} N·s/m)",
@@ -180,11 +205,16 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         writeln!(o, "  {formula:<40} = {}", sci(value))?;
     }
     writeln!(o)?;
+    Ok(())
+}
+
+/// The three transfer functions Y/U, Y/F_L and F/U (Eq. 24–27) with their notes.
+fn transfer_text(o: &mut String, p: &Plant) -> anyhow::Result<()> {
     writeln!(
         o,
         "Transfer functions (coefficients SI, descending powers of s)"
     )?;
-    reduced(&mut o, "Y/U   (Eq. 24), m/V", "m/V", &p.position)?;
+    reduced(o, "Y/U   (Eq. 24), m/V", "m/V", &p.position)?;
     if !p.position.cancelled.is_empty() {
         writeln!(
             o,
@@ -200,7 +230,7 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         o,
         "    (Eq. 26 is the same with the opposite sign: displacement per unit grinding force F_n = −F_L)"
     )?;
-    reduced(&mut o, "F/U   (Eq. 27), N/V", "N/V", &p.force)?;
+    reduced(o, "F/U   (Eq. 27), N/V", "N/V", &p.force)?;
     if p.force.cancelled.len() == 2 {
         writeln!(
             o,
@@ -216,11 +246,7 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         )?;
     }
     writeln!(o)?;
-    writeln!(o, "Deviations from the printed paper in force:")?;
-    for d in v.deviations() {
-        writeln!(o, "  - {d}")?;
-    }
-    Ok(o)
+    Ok(())
 }
 
 fn reduced(o: &mut String, title: &str, unit: &str, r: &Reduced) -> anyhow::Result<()> {
