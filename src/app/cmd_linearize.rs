@@ -2,43 +2,20 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::pneumatic::valve::{Regime, linearize};
+use pumpgrind::Params;
+use pumpgrind::pneumatic::valve::{Linearization, Regime, linearize};
 use serde::Serialize;
 
 use super::cli::LinearizeArgs;
 use super::fmt::{num, sci};
 use super::{params_file, render};
 
+/// Runs `pumpgrind linearize`: the valve linearisation at the balance point, as JSON or text.
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     let (_, p) = params_file::load(a.common.params.as_deref())?;
     let l = linearize(&p);
     if a.common.json {
-        return render::json(&Shown {
-            critical_ratio: l.critical_ratio,
-            balance: Balance {
-                supply_pressure_mpa: p.ps() / 1e6,
-                rodless_pressure_mpa: p.p10() / 1e6,
-                rod_pressure_mpa: p.p20() / 1e6,
-                atmospheric_pressure_mpa: p.pa() / 1e6,
-            },
-            supply_edge: SupplyEdge {
-                ratio: l.ratio_supply,
-                phi: l.phi_supply,
-                regime: l.regime_supply,
-                k1: l.k1,
-                k2: l.k2,
-                flow_at_voltage_limit_kg_s: l.q1_at_limit,
-            },
-            exhaust_edge: ExhaustEdge {
-                ratio: l.ratio_exhaust,
-                phi: l.phi_exhaust,
-                regime: l.regime_exhaust,
-                k3: l.k3,
-                k4: l.k4,
-                flow_at_voltage_limit_kg_s: l.q2_at_limit,
-            },
-            voltage_limit_v: p.voltage_limit(),
-        });
+        return render::json(&shown(&p, &l));
     }
     let mut o = String::new();
     writeln!(o, "Valve linearisation at the balance point (Eq. 12–18)")?;
@@ -58,6 +35,47 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         l.critical_ratio,
         num(p.k())
     )?;
+    supply_text(&mut o, &p, &l)?;
+    exhaust_text(&mut o, &p, &l)?;
+    writeln!(
+        o,
+        "  At u = 0 both flows are zero: the balance point is the valve's null."
+    )?;
+    Ok(o)
+}
+
+/// The `--json` layout of the linearisation (docs/json.md).
+fn shown(p: &Params, l: &Linearization) -> Shown {
+    Shown {
+        critical_ratio: l.critical_ratio,
+        balance: Balance {
+            supply_pressure_mpa: p.ps() / 1e6,
+            rodless_pressure_mpa: p.p10() / 1e6,
+            rod_pressure_mpa: p.p20() / 1e6,
+            atmospheric_pressure_mpa: p.pa() / 1e6,
+        },
+        supply_edge: SupplyEdge {
+            ratio: l.ratio_supply,
+            phi: l.phi_supply,
+            regime: l.regime_supply,
+            k1: l.k1,
+            k2: l.k2,
+            flow_at_voltage_limit_kg_s: l.q1_at_limit,
+        },
+        exhaust_edge: ExhaustEdge {
+            ratio: l.ratio_exhaust,
+            phi: l.phi_exhaust,
+            regime: l.regime_exhaust,
+            k3: l.k3,
+            k4: l.k4,
+            flow_at_voltage_limit_kg_s: l.q2_at_limit,
+        },
+        voltage_limit_v: p.voltage_limit(),
+    }
+}
+
+/// The supply edge Ps → chamber 1: ratio, Φ, regime, K1, K2 and the flow at the voltage limit.
+fn supply_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "  supply edge, Ps → chamber 1 (q_m1, Eq. 15):")?;
     writeln!(
         o,
@@ -82,6 +100,12 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         num(p.voltage_limit()),
         sci(l.q1_at_limit)
     )?;
+    Ok(())
+}
+
+/// The exhaust edge chamber 2 → atmosphere: ratio, Φ, regime, K3, K4 and the flow at the
+/// voltage limit.
+fn exhaust_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "  exhaust edge, chamber 2 → atmosphere (q_m2, Eq. 15):")?;
     writeln!(
         o,
@@ -106,11 +130,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         num(p.voltage_limit()),
         sci(l.q2_at_limit)
     )?;
-    writeln!(
-        o,
-        "  At u = 0 both flows are zero: the balance point is the valve's null."
-    )?;
-    Ok(o)
+    Ok(())
 }
 
 /// `linearize --json` (docs/json.md): the linearisation laid out by metering edge, with the
