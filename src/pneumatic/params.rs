@@ -413,18 +413,51 @@ impl ParamSet {
 
     /// Validate the whole set once and convert it to SI.
     pub fn resolve(&self) -> Result<Params> {
-        let si = |key: &str| -> Result<Option<f64>> {
-            let spec = SPECS
-                .iter()
-                .find(|s| s.key == key)
-                .ok_or_else(|| unknown_key(key))?;
-            Ok(self.get(key)?.map(|v| v * spec.to_si))
-        };
-        let req = |key: &str| -> Result<f64> {
-            si(key)?.ok_or_else(|| invalid(key, "null", "a value is required"))
-        };
-        // Every scalar was range-checked on entry, but a default could have been edited in the
-        // data file: check again here so that resolve() alone guarantees validity.
+        self.check_ranges()?;
+        let b = self.balance()?;
+        b.check_order()?;
+        b.check_edges()?;
+        Ok(Params {
+            gas_constant: self.req("gas_constant_j_per_kg_k")?,
+            k: self.req("isentropic_index")?,
+            t0: self.req("temperature_k")?,
+            ps: b.ps,
+            pa: b.pa,
+            dp: b.dp,
+            p10: b.p10,
+            p20: b.p20,
+            p10_derived: b.p10_derived,
+            p20_derived: b.p20_derived,
+            mass: self.req("load_mass_kg")?,
+            flow_coefficient: self.req("flow_coefficient")?,
+            spool_diameter: self.req("spool_diameter_mm")?,
+            valve_gain: self.req("valve_gain_m_per_v")?,
+            damping: self.req("viscous_damping_n_s_per_m")?,
+            friction: self.req("friction_n")?,
+            voltage_limit: self.req("valve_voltage_limit_v")?,
+        })
+    }
+
+    /// A parameter's value in SI (`None` when it is null); an error for an unknown key.
+    fn si(&self, key: &str) -> Result<Option<f64>> {
+        let spec = SPECS
+            .iter()
+            .find(|s| s.key == key)
+            .ok_or_else(|| unknown_key(key))?;
+        Ok(self.get(key)?.map(|v| v * spec.to_si))
+    }
+
+    /// A parameter's value in SI, an error when it is null.
+    fn req(&self, key: &str) -> Result<f64> {
+        self.si(key)?
+            .ok_or_else(|| invalid(key, "null", "a value is required"))
+    }
+
+    /// Every scalar against its accepted range.
+    ///
+    /// Every scalar was range-checked on entry, but a default could have been edited in the
+    /// data file: check again here so that resolve() alone guarantees validity.
+    fn check_ranges(&self) -> Result<()> {
         for e in &self.entries {
             if let (Some(spec), Some(v)) = (SPECS.iter().find(|s| s.key == e.key), e.value)
                 && !spec.accepted.check(v)
@@ -436,10 +469,15 @@ impl ParamSet {
                 ));
             }
         }
-        let ps = req("supply_pressure_mpa")?;
-        let pa = req("atmospheric_pressure_mpa")?;
-        let dp = req("balance_pressure_drop_mpa")?;
-        let mpa = |x: f64| crate::error::number(x / 1e6);
+        Ok(())
+    }
+
+    /// The balance pressures in Pa, P10 and P20 derived from Ps, Pa and Δp when not given;
+    /// an error when the supply does not exceed the atmosphere.
+    fn balance(&self) -> Result<Balance> {
+        let ps = self.req("supply_pressure_mpa")?;
+        let pa = self.req("atmospheric_pressure_mpa")?;
+        let dp = self.req("balance_pressure_drop_mpa")?;
         if ps <= pa {
             return Err(invalid(
                 "supply_pressure_mpa",
@@ -447,93 +485,15 @@ impl ParamSet {
                 &format!("must exceed atmospheric_pressure_mpa = {} MPa", mpa(pa)),
             ));
         }
-        let (p10, p10_derived) = match si("rodless_pressure_mpa")? {
+        let (p10, p10_derived) = match self.si("rodless_pressure_mpa")? {
             Some(p) => (p, false),
             None => (ps - dp, true),
         };
-        let (p20, p20_derived) = match si("rod_pressure_mpa")? {
+        let (p20, p20_derived) = match self.si("rod_pressure_mpa")? {
             Some(p) => (p, false),
             None => (pa + dp, true),
         };
-        let name10 = if p10_derived {
-            "rodless_pressure_mpa (derived as supply_pressure_mpa − balance_pressure_drop_mpa)"
-        } else {
-            "rodless_pressure_mpa"
-        };
-        let name20 = if p20_derived {
-            "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)"
-        } else {
-            "rod_pressure_mpa"
-        };
-        let order = format!(
-            "the balance pressures must satisfy Pa < P20 < P10 < Ps (Pa = {} MPa, Ps = {} MPa)",
-            mpa(pa),
-            mpa(ps)
-        );
-        if p20 <= pa {
-            return Err(invalid(name20, mpa(p20), &order));
-        }
-        if p10 >= ps {
-            return Err(invalid(name10, mpa(p10), &order));
-        }
-        if p10 <= p20 {
-            let culprit = if p10_derived && p20_derived {
-                "balance_pressure_drop_mpa"
-            } else {
-                name10
-            };
-            let value = if culprit == "balance_pressure_drop_mpa" {
-                mpa(dp)
-            } else {
-                mpa(p10)
-            };
-            return Err(invalid(
-                culprit,
-                value,
-                &format!(
-                    "{order}; here P10 = {} MPa is not above P20 = {} MPa",
-                    mpa(p10),
-                    mpa(p20)
-                ),
-            ));
-        }
-        // Each metering edge needs a pressure drop that f64 resolves: as P_d/P_u → 1, Φ → 0
-        // and dΦ/dr → −∞, and a ratio that rounds to 1 would give K1 = 0 and a NaN K2.
-        let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
-        if !edge(ps - p10, ps) {
-            let (name, value) = if p10_derived {
-                ("balance_pressure_drop_mpa", mpa(dp))
-            } else {
-                (name10, mpa(p10))
-            };
-            return Err(invalid(
-                name,
-                value,
-                &format!(
-                    "the supply edge needs P10 below Ps = {} MPa by at least 1 ppm of Ps",
-                    mpa(ps)
-                ),
-            ));
-        }
-        if !edge(p20 - pa, p20) {
-            let (name, value) = if p20_derived {
-                ("balance_pressure_drop_mpa", mpa(dp))
-            } else {
-                (name20, mpa(p20))
-            };
-            return Err(invalid(
-                name,
-                value,
-                &format!(
-                    "the exhaust edge needs P20 above Pa = {} MPa by at least 1 ppm of P20",
-                    mpa(pa)
-                ),
-            ));
-        }
-        Ok(Params {
-            gas_constant: req("gas_constant_j_per_kg_k")?,
-            k: req("isentropic_index")?,
-            t0: req("temperature_k")?,
+        Ok(Balance {
             ps,
             pa,
             dp,
@@ -541,13 +501,6 @@ impl ParamSet {
             p20,
             p10_derived,
             p20_derived,
-            mass: req("load_mass_kg")?,
-            flow_coefficient: req("flow_coefficient")?,
-            spool_diameter: req("spool_diameter_mm")?,
-            valve_gain: req("valve_gain_m_per_v")?,
-            damping: req("viscous_damping_n_s_per_m")?,
-            friction: req("friction_n")?,
-            voltage_limit: req("valve_voltage_limit_v")?,
         })
     }
 
@@ -571,6 +524,119 @@ impl ParamSet {
             .filter(|&(d, k)| d <= (k.len() / 3).max(2) || k.contains(key) && key.len() >= 3)
             .min_by_key(|&(d, _)| d)
             .map(|(_, k)| k.to_string())
+    }
+}
+
+/// A pressure in Pa as the number of MPa the user wrote, for error messages.
+fn mpa(x: f64) -> String {
+    crate::error::number(x / 1e6)
+}
+
+/// The balance pressures of a parameter set, SI, before their order is checked.
+struct Balance {
+    ps: f64,
+    pa: f64,
+    dp: f64,
+    p10: f64,
+    p20: f64,
+    p10_derived: bool,
+    p20_derived: bool,
+}
+
+impl Balance {
+    /// The name an error about P10 gives: the key, and how it was derived if it was.
+    fn name10(&self) -> &'static str {
+        if self.p10_derived {
+            "rodless_pressure_mpa (derived as supply_pressure_mpa − balance_pressure_drop_mpa)"
+        } else {
+            "rodless_pressure_mpa"
+        }
+    }
+
+    /// The name an error about P20 gives: the key, and how it was derived if it was.
+    fn name20(&self) -> &'static str {
+        if self.p20_derived {
+            "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)"
+        } else {
+            "rod_pressure_mpa"
+        }
+    }
+
+    /// Pa < P20 < P10 < Ps, the error naming the key that breaks it.
+    fn check_order(&self) -> Result<()> {
+        let (ps, pa, dp, p10, p20) = (self.ps, self.pa, self.dp, self.p10, self.p20);
+        let (name10, name20) = (self.name10(), self.name20());
+        let order = format!(
+            "the balance pressures must satisfy Pa < P20 < P10 < Ps (Pa = {} MPa, Ps = {} MPa)",
+            mpa(pa),
+            mpa(ps)
+        );
+        if p20 <= pa {
+            return Err(invalid(name20, mpa(p20), &order));
+        }
+        if p10 >= ps {
+            return Err(invalid(name10, mpa(p10), &order));
+        }
+        if p10 <= p20 {
+            let culprit = if self.p10_derived && self.p20_derived {
+                "balance_pressure_drop_mpa"
+            } else {
+                name10
+            };
+            let value = if culprit == "balance_pressure_drop_mpa" {
+                mpa(dp)
+            } else {
+                mpa(p10)
+            };
+            return Err(invalid(
+                culprit,
+                value,
+                &format!(
+                    "{order}; here P10 = {} MPa is not above P20 = {} MPa",
+                    mpa(p10),
+                    mpa(p20)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Each metering edge needs a pressure drop that f64 resolves: as P_d/P_u → 1, Φ → 0
+    /// and dΦ/dr → −∞, and a ratio that rounds to 1 would give K1 = 0 and a NaN K2.
+    fn check_edges(&self) -> Result<()> {
+        let (ps, pa, dp, p10, p20) = (self.ps, self.pa, self.dp, self.p10, self.p20);
+        let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
+        if !edge(ps - p10, ps) {
+            let (name, value) = if self.p10_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (self.name10(), mpa(p10))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the supply edge needs P10 below Ps = {} MPa by at least 1 ppm of Ps",
+                    mpa(ps)
+                ),
+            ));
+        }
+        if !edge(p20 - pa, p20) {
+            let (name, value) = if self.p20_derived {
+                ("balance_pressure_drop_mpa", mpa(dp))
+            } else {
+                (self.name20(), mpa(p20))
+            };
+            return Err(invalid(
+                name,
+                value,
+                &format!(
+                    "the exhaust edge needs P20 above Pa = {} MPa by at least 1 ppm of P20",
+                    mpa(pa)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
