@@ -161,36 +161,11 @@ impl Plant {
         let valve = linearize(p);
         let rtk = p.gas_constant() * p.t0() * p.k();
 
-        let air_spring = match variant {
-            Variant::Paper => 4.0 * p.k() * p.p10() * a1_area / c.stroke(),
-            Variant::Corrected => {
-                p.k() * (p.p10() * a1_area * a1_area / v1 + p.p20() * a2_area * a2_area / v2)
-            }
-        };
-        let k3_sign = match variant {
-            Variant::Paper => 1.0,
-            Variant::Corrected => -1.0,
-        };
-        // The accepted ranges of the parameters and of the cylinder keep every coefficient
-        // finite and non-zero; this guards the composition below against a range that was
-        // widened without re-checking that bound.
+        let air_spring = air_spring(p, &c, variant);
+        let k3_sign = k3_sign(variant);
         let b0 = rtk * (valve.k1 * a1_area * v2 - k3_sign * valve.k3 * a2_area * v1);
         let vv = v1 * v2;
-        // (b0 = 0 exactly is a valve that does not move the piston, refused below by name.)
-        for (name, x, may_vanish) in [
-            ("K_p", air_spring, false),
-            ("b0", b0, true),
-            ("a3 = M·V1·V2", p.mass() * vv, false),
-            ("a1 = K_p·V1·V2", air_spring * vv, false),
-        ] {
-            if !(x.is_finite() && (may_vanish || x != 0.0)) {
-                return Err(Error::InvalidParameter {
-                    name: "cylinder and parameter set".into(),
-                    value: format!("{name} = {}", crate::error::number(x)),
-                    accepted: "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges".into(),
-                });
-            }
-        }
+        check_coefficients(air_spring, b0, p.mass() * vv, air_spring * vv)?;
 
         // Eq. 20–22: each chamber is an integrator of its valve flow.
         let p1_u = Tf::new(Poly::constant(rtk * valve.k1), Poly::monomial(v1, 1))?;
@@ -258,6 +233,49 @@ impl Plant {
             Poly::from_ascending(vec![0.0, self.a1, self.a2, self.a3])?,
         )
     }
+}
+
+/// K_p, the air spring of the two chambers at mid-stroke: the paper's 4·k·P10·A1/L or the
+/// corrected k·(P10·A1²/V1 + P20·A2²/V2) (see [`Variant`]).
+fn air_spring(p: &Params, c: &Cylinder, variant: Variant) -> f64 {
+    let (a1_area, a2_area, v1, v2) = (c.a1(), c.a2(), c.v1(), c.v2());
+    match variant {
+        Variant::Paper => 4.0 * p.k() * p.p10() * a1_area / c.stroke(),
+        Variant::Corrected => {
+            p.k() * (p.p10() * a1_area * a1_area / v1 + p.p20() * a2_area * a2_area / v2)
+        }
+    }
+}
+
+/// The sign of the K3 term in P2/U: + as printed in the paper, − corrected.
+fn k3_sign(variant: Variant) -> f64 {
+    match variant {
+        Variant::Paper => 1.0,
+        Variant::Corrected => -1.0,
+    }
+}
+
+/// The accepted ranges of the parameters and of the cylinder keep every coefficient
+/// finite and non-zero; this guards `build`'s composition against a range that was
+/// widened without re-checking that bound.
+///
+/// (b0 = 0 exactly is a valve that does not move the piston, refused by `build` by name.)
+fn check_coefficients(air_spring: f64, b0: f64, a3: f64, a1: f64) -> Result<()> {
+    for (name, x, may_vanish) in [
+        ("K_p", air_spring, false),
+        ("b0", b0, true),
+        ("a3 = M·V1·V2", a3, false),
+        ("a1 = K_p·V1·V2", a1, false),
+    ] {
+        if !(x.is_finite() && (may_vanish || x != 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "cylinder and parameter set".into(),
+                value: format!("{name} = {}", crate::error::number(x)),
+                accepted: "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges".into(),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn reduce(raw: Tf) -> Result<Reduced> {
