@@ -71,7 +71,7 @@ impl CylinderPlant {
 /// let plants = pumpgrind::study::plants(&set, &Params::defaults()?, Variant::Paper)?;
 /// // Table 2: four bores by four strokes.
 /// assert_eq!(plants.len(), 16);
-/// assert_eq!((plants[0].bore_mm, plants[0].rod_mm), (80.0, 25.0));
+/// assert_eq!((plants[0].dims.bore_mm, plants[0].dims.rod_mm), (80.0, 25.0));
 /// # Ok::<(), pumpgrind::Error>(())
 /// ```
 pub fn plants(set: &ParamSet, params: &Params, v: Variant) -> Result<Vec<CylinderPlant>> {
