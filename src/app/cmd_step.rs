@@ -83,7 +83,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         )?)?;
     }
     if let Some(t) = &csv_out {
-        t.write(csv(&cases).as_bytes())?;
+        t.write(csv(&cases)?.as_bytes())?;
     }
     if a.common.json {
         let cases: Vec<CaseJson> = cases.iter().map(CaseJson::of).collect();
@@ -428,7 +428,8 @@ fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
     }
 }
 
-fn csv(cases: &[Case]) -> String {
+/// The trajectories as CSV: `t,y,u` (with a quoted `case` column first for several cases).
+fn csv(cases: &[Case]) -> anyhow::Result<String> {
     let mut o = String::new();
     let multi = cases.len() > 1;
     if multi {
@@ -438,13 +439,13 @@ fn csv(cases: &[Case]) -> String {
     }
     for c in cases {
         let tr = &c.response.trajectory;
-        let u = tr.input_values(0).unwrap_or_default(); // input 0: the step
-        for (k, (t, y)) in tr.times().iter().zip(&tr.y()[0]).enumerate() {
+        let u = tr.input_values(0)?; // input 0: the step
+        for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
             if multi {
                 let _ = write!(o, "\"{}\",", c.short);
             }
-            let _ = writeln!(o, "{t:e},{y:e},{:e}", u.get(k).copied().unwrap_or(f64::NAN));
+            let _ = writeln!(o, "{t:e},{y:e},{u:e}");
         }
     }
-    o
+    Ok(o)
 }
