@@ -98,11 +98,8 @@ fn opt_f64s<S: serde::Serializer>(
 impl Scenario {
     /// Check the scenario.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, v: f64, accepted: &str| Error::InvalidParameter {
-            name: name.into(),
-            value: format!("{v}"),
-            accepted: accepted.into(),
-        };
+        let bad =
+            |name: &str, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
         if !(self.reference.is_finite() && self.reference != 0.0) {
             return Err(bad(
                 "reference",
@@ -134,14 +131,14 @@ impl Scenario {
     /// pulses are simulated; a pulse-free run may use a short horizon).
     pub fn validate_pulses(&self) -> Result<()> {
         if self.delay >= self.t_final || self.delay.is_nan() {
-            return Err(Error::InvalidParameter {
-                name: "delay".into(),
-                value: format!("{} s", self.delay),
-                accepted: format!(
+            return Err(Error::invalid(
+                "delay",
+                format!("{} s", self.delay),
+                format!(
                     "the first pulse must start before the end of the simulation, t_final = {} s",
                     self.t_final
                 ),
-            });
+            ));
         }
         // The pulse train must be simulable: bounded in count, each pulse resolvable.
         self.pulses().pulse_count(self.t_final).map(|_| ())

@@ -67,15 +67,15 @@ fn in_range(name: &str, x: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64>
         Ok(x)
     } else {
         let n = crate::error::number;
-        Err(Error::InvalidParameter {
-            name: name.into(),
-            value: n(x),
-            accepted: format!(
+        Err(Error::invalid(
+            name,
+            n(x),
+            format!(
                 "out of range: must be in [{}, {}] {unit} (the range of Eq. 1's inputs)",
                 n(lo),
                 n(hi)
             ),
-        })
+        ))
     }
 }
 
@@ -88,11 +88,11 @@ pub fn tangential_force(c: &Conditions) -> Result<f64> {
     let vw = in_range("speed_m_min", c.speed_m_min, SPEED_RANGE_M_MIN, "m/min")?;
     let ft = 169.0 * fr.powf(0.62) * fav.powf(0.44) * vw.powf(0.69);
     if !(ft.is_finite() && ft > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "tangential force F_t".into(),
-            value: crate::error::number(ft),
-            accepted: "Eq. 1 gave no finite positive force for these conditions".into(),
-        });
+        return Err(Error::invalid(
+            "tangential force F_t",
+            crate::error::number(ft),
+            "Eq. 1 gave no finite positive force for these conditions",
+        ));
     }
     Ok(ft)
 }
@@ -104,14 +104,14 @@ pub fn setpoint(c: &Conditions, ratio: Option<f64>) -> Result<Setpoint> {
         None => RATIO_RANGE,
         Some(r) if r.is_finite() && (RATIO_RANGE.0..=RATIO_RANGE.1).contains(&r) => (r, r),
         Some(r) => {
-            return Err(Error::InvalidParameter {
-                name: "ratio".into(),
-                value: crate::error::number(r),
-                accepted: format!(
+            return Err(Error::invalid(
+                "ratio",
+                crate::error::number(r),
+                format!(
                     "must be in [{}, {}] (the grinding ratio F_n/F_t of §2)",
                     RATIO_RANGE.0, RATIO_RANGE.1
                 ),
-            });
+            ));
         }
     };
     Ok(Setpoint {

@@ -40,11 +40,11 @@ pub fn check_dimension(name: &str, x: f64, (lo, hi): (f64, f64)) -> Result<()> {
     if range.check(x) {
         Ok(())
     } else {
-        Err(Error::InvalidParameter {
-            name: name.into(),
-            value: crate::error::number(x),
-            accepted: format!("out of range: {}", range.describe_in("mm")),
-        })
+        Err(Error::invalid(
+            name,
+            crate::error::number(x),
+            format!("out of range: {}", range.describe_in("mm")),
+        ))
     }
 }
 
@@ -73,17 +73,17 @@ impl Cylinder {
         let max_rod = max_rod_mm(bore_mm);
         if !(rod_mm.is_finite() && rod_mm >= ROD_MIN_MM && rod_mm <= max_rod) {
             let n = crate::error::number;
-            return Err(Error::InvalidParameter {
-                name: names[1].into(),
-                value: n(rod_mm),
-                accepted: format!(
+            return Err(Error::invalid(
+                names[1],
+                n(rod_mm),
+                format!(
                     "out of range: must be in [{}, {}] mm, smaller than the bore {} = {} mm (the rod chamber keeps at least 1 % of the piston area)",
                     n(ROD_MIN_MM),
                     n((max_rod * 1e4).floor() / 1e4),
                     names[0],
                     n(bore_mm)
                 ),
-            });
+            ));
         }
         Ok(Cylinder {
             bore: bore_mm * 1e-3,

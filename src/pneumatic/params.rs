@@ -311,21 +311,21 @@ impl ParamSet {
             .ok_or_else(|| unknown_key(key))?;
         match value {
             None if !spec.optional => {
-                return Err(Error::InvalidParameter {
-                    name: key.into(),
-                    value: "null".into(),
-                    accepted: format!(
+                return Err(Error::invalid(
+                    key,
+                    "null",
+                    format!(
                         "a value is required: {}",
                         spec.accepted.describe_in(spec.unit)
                     ),
-                });
+                ));
             }
             Some(x) if !spec.accepted.check(x) => {
-                return Err(Error::InvalidParameter {
-                    name: key.into(),
-                    value: crate::error::number(x),
-                    accepted: format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
-                });
+                return Err(Error::invalid(
+                    key,
+                    crate::error::number(x),
+                    format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
+                ));
             }
             _ => {}
         }
@@ -653,11 +653,7 @@ fn same_mm(a: f64, b: f64) -> bool {
 }
 
 fn invalid(name: &str, value: impl std::fmt::Display, accepted: &str) -> Error {
-    Error::InvalidParameter {
-        name: name.into(),
-        value: value.to_string(),
-        accepted: accepted.into(),
-    }
+    Error::invalid(name, value.to_string(), accepted)
 }
 
 /// The validated parameter set in SI units (Table 1). Obtained only from [`ParamSet::resolve`]

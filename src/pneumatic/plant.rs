@@ -181,11 +181,11 @@ impl Plant {
         let raw_position = fp_u.series(&mech);
         let position = reduce(raw_position)?;
         if position.tf.num().is_zero() {
-            return Err(Error::InvalidParameter {
-                name: "valve".into(),
-                value: "b0 = 0".into(),
-                accepted: "K1·A1·V2 and K3·A2·V1 must not balance exactly: the valve would not move the piston".into(),
-            });
+            return Err(Error::invalid(
+                "valve",
+                "b0 = 0",
+                "K1·A1·V2 and K3·A2·V1 must not balance exactly: the valve would not move the piston",
+            ));
         }
 
         // Eq. 25: Y/F_L with U = 0.
@@ -268,11 +268,11 @@ fn check_coefficients(air_spring: f64, b0: f64, a3: f64, a1: f64) -> Result<()> 
         ("a1 = K_p·V1·V2", a1, false),
     ] {
         if !(x.is_finite() && (may_vanish || x != 0.0)) {
-            return Err(Error::InvalidParameter {
-                name: "cylinder and parameter set".into(),
-                value: format!("{name} = {}", crate::error::number(x)),
-                accepted: "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges".into(),
-            });
+            return Err(Error::invalid(
+                "cylinder and parameter set",
+                format!("{name} = {}", crate::error::number(x)),
+                "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges",
+            ));
         }
     }
     Ok(())

@@ -60,11 +60,8 @@ impl Default for Target {
 impl Target {
     /// Check the target.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, v: f64, accepted: &str| Error::InvalidParameter {
-            name: name.into(),
-            value: format!("{v}"),
-            accepted: accepted.into(),
-        };
+        let bad =
+            |name: &str, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
         if !(self.settling_time.is_finite() && self.settling_time > 0.0) {
             return Err(bad(
                 "target_settle",
@@ -985,11 +982,11 @@ fn plant_sign(plant: &Tf) -> Result<f64> {
     if g.is_finite() && g != 0.0 {
         Ok(g.signum())
     } else {
-        Err(Error::InvalidParameter {
-            name: "plant".into(),
-            value: format!("{plant}"),
-            accepted: "a plant with a non-zero, finite gain (the tuner needs its sign)".into(),
-        })
+        Err(Error::invalid(
+            "plant",
+            format!("{plant}"),
+            "a plant with a non-zero, finite gain (the tuner needs its sign)",
+        ))
     }
 }
 
@@ -1221,14 +1218,13 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
             });
         }
     }
-    let closest = found
-        .best
-        .or(found.closest)
-        .ok_or_else(|| Error::InvalidParameter {
-            name: "plant".into(),
-            value: format!("{plant}"),
-            accepted: "a plant the tuner can evaluate".into(),
-        })?;
+    let closest = found.best.or(found.closest).ok_or_else(|| {
+        Error::invalid(
+            "plant",
+            format!("{plant}"),
+            "a plant the tuner can evaluate",
+        )
+    })?;
     if found.exhausted {
         let e = exact.evaluate(&closest.pid)?;
         return Ok(Tuned {

@@ -57,11 +57,7 @@ impl Default for StepOptions {
 impl StepOptions {
     /// Check the options.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, value: String, accepted: &str| Error::InvalidParameter {
-            name: name.into(),
-            value,
-            accepted: accepted.into(),
-        };
+        let bad = |name: &str, value: String, accepted: &str| Error::invalid(name, value, accepted);
         if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
             return Err(bad(
                 "settle_band",
@@ -310,15 +306,15 @@ pub fn step_response_with(
             .map_or(0.0, |v| if v.is_finite() { v.abs() } else { 0.0 }),
     );
     if biggest > 0.0 && !(biggest * opts.amplitude.abs()).is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "amplitude".into(),
-            value: format!("{:e}", opts.amplitude),
-            accepted: format!(
+        return Err(Error::invalid(
+            "amplitude",
+            format!("{:e}", opts.amplitude),
+            format!(
                 "|amplitude| <= {:.3e} (the unit response reaches {:.6e}; amplitude × response must stay within the f64 range)",
                 f64::MAX / biggest,
                 biggest
             ),
-        });
+        ));
     }
     trajectory.scale(input, opts.amplitude);
     Ok(StepResponse {

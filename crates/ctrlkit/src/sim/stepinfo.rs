@@ -176,15 +176,15 @@ pub fn step_metrics(
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
     if input >= sys.inputs() || output >= sys.outputs() {
-        return Err(Error::InvalidParameter {
-            name: "channel".into(),
-            value: format!("input {input}, output {output}"),
-            accepted: format!(
+        return Err(Error::invalid(
+            "channel",
+            format!("input {input}, output {output}"),
+            format!(
                 "the system has {} input(s) and {} output(s)",
                 sys.inputs(),
                 sys.outputs()
             ),
-        });
+        ));
     }
     let poles = sys.poles()?;
     let yf = match steady_state(&poles, channel) {
