@@ -257,17 +257,7 @@ pub fn step_response_with(
     ws: &mut StepWorkspace,
 ) -> Result<StepResponse> {
     opts.validate()?;
-    if input >= sys.inputs() || output >= sys.outputs() {
-        return Err(Error::invalid(
-            "channel",
-            format!("input {input}, output {output}"),
-            format!(
-                "the system has {} input(s) and {} output(s)",
-                sys.inputs(),
-                sys.outputs()
-            ),
-        ));
-    }
+    sys.check_channel(input, output)?;
     if opts.resolve.is_some() {
         return windowed_step_response(sys, input, output, channel, opts);
     }
@@ -331,7 +321,6 @@ fn windowed_step_response(
     channel: &Tf,
     opts: &StepOptions,
 ) -> Result<StepResponse> {
-    opts.validate()?;
     let modes = Modes::of(&sys.poles()?);
     let (y_final, integrating) = match channel.dc_gain() {
         DcGain::Finite(g) => (Some(opts.amplitude * g), None),

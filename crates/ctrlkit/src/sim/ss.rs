@@ -113,6 +113,23 @@ impl StateSpace {
         self.c.nrows()
     }
 
+    /// `Ok` when `input` and `output` are a channel of this system, an input error naming
+    /// both otherwise (so no caller indexes past B or C).
+    pub fn check_channel(&self, input: usize, output: usize) -> Result<()> {
+        if input < self.inputs() && output < self.outputs() {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            "channel",
+            format!("input {input}, output {output}"),
+            format!(
+                "the system has {} input(s) and {} output(s)",
+                self.inputs(),
+                self.outputs()
+            ),
+        ))
+    }
+
     /// A balanced, frequency-scaled controllable-canonical realisation of a proper SISO
     /// transfer function. Improper transfer functions are refused.
     pub fn from_tf(g: &Tf) -> Result<StateSpace> {

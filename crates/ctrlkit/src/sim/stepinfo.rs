@@ -16,7 +16,7 @@ use super::Modes;
 use super::interval::{Interval, Model, bracketed_root};
 use super::ss::StateSpace;
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::tf::{DcGain, Tf};
 
 /// Why a response has no settling time.
@@ -175,17 +175,7 @@ pub fn step_metrics(
     band: f64,
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
-    if input >= sys.inputs() || output >= sys.outputs() {
-        return Err(Error::invalid(
-            "channel",
-            format!("input {input}, output {output}"),
-            format!(
-                "the system has {} input(s) and {} output(s)",
-                sys.inputs(),
-                sys.outputs()
-            ),
-        ));
-    }
+    sys.check_channel(input, output)?;
     let poles = sys.poles()?;
     let yf = match steady_state(&poles, channel) {
         Ok(yf) => yf,
