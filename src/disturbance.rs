@@ -183,6 +183,18 @@ pub fn simulate_scenario(
         },
     )?;
     let settle_from = undisturbed.info.settling_time.unwrap_or(s.t_final);
+    if settle_from > s.t_final {
+        // The error is averaged from the undisturbed settling time: a horizon that ends
+        // before it has no window to average over (no number would be true).
+        return Err(Error::invalid(
+            "t_final",
+            format!("{} s", crate::error::number(s.t_final)),
+            format!(
+                "must be at least the undisturbed loop's settling time, {} s (the error is averaged from then)",
+                crate::error::number(settle_from)
+            ),
+        ));
+    }
     let samples = (s.t_final / s.step).round() as usize + 1;
     let grid = Grid::new(s.t_final, samples.max(2))?;
     let d = if with_pulses {
@@ -195,6 +207,19 @@ pub fn simulate_scenario(
     let y = tr.y()[0].clone();
     let (average_error_pct, peak_error_pct, recovery_times) =
         error_metrics(s, &t, &y, settle_from, with_pulses);
+    if !(y.iter().all(|v| v.is_finite())
+        && average_error_pct.is_finite()
+        && peak_error_pct.is_finite())
+    {
+        return Err(Error::OutOfRange {
+            what: "the disturbance response".into(),
+            reason: format!(
+                "the output or its error relative to the reference {} exceeds the f64 range: reduce the pulse amplitude {} or raise the reference",
+                crate::error::number(s.reference),
+                crate::error::number(s.amplitude)
+            ),
+        });
+    }
     Ok(Outcome {
         t,
         y,
@@ -216,18 +241,18 @@ fn error_metrics(
     with_pulses: bool,
 ) -> (f64, f64, Vec<Option<f64>>) {
     let rel = |k: usize| 100.0 * (s.reference - y[k]).abs() / s.reference.abs();
-    let from = t.partition_point(|&x| x < settle_from);
-    let average_error_pct = if from < t.len() {
-        // Trapezoidal mean over [t_s, t_final].
-        let mut area = 0.0;
-        for k in from..t.len() - 1 {
-            area += 0.5 * (rel(k) + rel(k + 1)) * (t[k + 1] - t[k]);
-        }
-        let span = t[t.len() - 1] - t[from];
-        if span > 0.0 { area / span } else { rel(from) }
-    } else {
-        f64::INFINITY
-    };
+    // settle_from ≤ t_final (checked by the caller): the window holds at least the last
+    // sample, even where rounding puts the last grid time a hair before t_final.
+    let from = t
+        .partition_point(|&x| x < settle_from)
+        .min(t.len().saturating_sub(1));
+    // Trapezoidal mean over [t_s, t_final].
+    let mut area = 0.0;
+    for k in from..t.len().saturating_sub(1) {
+        area += 0.5 * (rel(k) + rel(k + 1)) * (t[k + 1] - t[k]);
+    }
+    let span = t[t.len() - 1] - t[from];
+    let average_error_pct = if span > 0.0 { area / span } else { rel(from) };
     let band_pct = 100.0 * s.band;
     let mut recovery_times = Vec::new();
     let peak_from = if with_pulses {

@@ -1076,6 +1076,27 @@ fn disturb_pulse_trains_that_cannot_be_simulated_are_refused() {
     );
 }
 
+/// A horizon shorter than the loop's own settling time left no window to average the error
+/// over: the average was printed as "inf %" and the peak as "0.000 %" (no sample), both
+/// untrue. A pulse or a reference that drives the relative error past the f64 range printed
+/// 1e300-sized percentages or inf. Both are refused, naming what to change.
+#[test]
+fn disturb_without_an_error_window_or_beyond_f64_is_refused() {
+    // The paper's PID loop on D = 80/L = 100 settles at ≈ 1.04 s without disturbance.
+    bad(
+        &["disturb", "--t-final", "1s", "--delay", "0.5s"],
+        &["--t-final = 1 s", "settling time, 1.04"],
+    );
+    bad(
+        &["disturb", "--amplitude", "1e308"],
+        &["f64 range", "amplitude 1e308"],
+    );
+    bad(
+        &["disturb", "--reference", "1e-307"],
+        &["f64 range", "reference 1e-307"],
+    );
+}
+
 /// `pumpgrind params | head -0` panicked (exit 101) on the closed pipe: a reader that went
 /// away is not an error.
 #[test]
