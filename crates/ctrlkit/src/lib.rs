@@ -54,6 +54,7 @@ pub mod freq;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod poly;
+pub mod runtime;
 pub mod sim;
 pub mod stability;
 pub mod tf;
