@@ -17,6 +17,7 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
         match (e.key, e.value) {
             ("rodless_pressure_mpa", None) => Some(params.p10() / 1e6),
             ("rod_pressure_mpa", None) => Some(params.p20() / 1e6),
+            ("polytropic_index", None) => Some(params.polytropic_index()),
             _ => None,
         }
     };

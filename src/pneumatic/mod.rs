@@ -1,7 +1,8 @@
-//! The paper's physics: parameters (Tables 1–2), the valve (Eq. 12–18) and the linear plant
-//! (Eq. 19–27).
+//! The paper's physics: parameters (Tables 1–2), the valve (Eq. 12–18), the linear plant
+//! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19).
 
 pub mod loops;
+pub mod nonlinear;
 pub mod params;
 pub mod plant;
 pub mod valve;

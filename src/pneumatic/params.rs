@@ -169,6 +169,19 @@ pub const SPECS: &[ParamSpec] = &[
         1.0,
         Accepted::Closed(1e-3, 1e3),
     ),
+    // A dead volume of zero would let a chamber vanish at the end of the stroke (the
+    // nonlinear model divides by the volume), so the range starts at 1 µm.
+    spec("dead_length_mm", "mm", 1e-3, Accepted::Closed(1e-3, 1e4)),
+    ParamSpec {
+        optional: true,
+        // From isothermal (1) to the largest isentropic index accepted for k.
+        ..spec(
+            "polytropic_index",
+            "1",
+            1.0,
+            Accepted::Closed(1.0, 5.0 / 3.0),
+        )
+    },
 ];
 
 const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
@@ -435,6 +448,8 @@ impl ParamSet {
             damping: self.req("viscous_damping_n_s_per_m")?,
             friction: self.req("friction_n")?,
             voltage_limit: self.req("valve_voltage_limit_v")?,
+            dead_length: self.req("dead_length_mm")?,
+            polytropic_index: self.si("polytropic_index")?,
         })
     }
 
@@ -696,6 +711,10 @@ pub struct Params {
     friction: f64,
     /// Valve voltage range ±u_max, V.
     voltage_limit: f64,
+    /// Dead length l0, m: each chamber's dead volume is V0i = Ai·l0.
+    dead_length: f64,
+    /// Polytropic index n of the volume term; `None` means n = k.
+    polytropic_index: Option<f64>,
 }
 
 impl Params {
@@ -782,6 +801,23 @@ impl Params {
     /// Valve voltage range ±u_max, V.
     pub fn voltage_limit(&self) -> f64 {
         self.voltage_limit
+    }
+
+    /// Dead length l0, m: the dead volume of each chamber (ports, fittings, end-cap pocket) as
+    /// a length of stroke, V01 = A1·l0 and V02 = A2·l0 (docs/model.md, "Dead volume").
+    pub fn dead_length(&self) -> f64 {
+        self.dead_length
+    }
+
+    /// Polytropic index n of the volume term dPi/dt ∓ (n·Pi/Vi)·dVi/dt (docs/model.md,
+    /// "The nonlinear plant"): the parameter if given, else k (adiabatic, Eq. 6–10).
+    pub fn polytropic_index(&self) -> f64 {
+        self.polytropic_index.unwrap_or(self.k)
+    }
+
+    /// `true` when the polytropic index was derived as n = k.
+    pub fn polytropic_derived(&self) -> bool {
+        self.polytropic_index.is_none()
     }
 
     /// The default set, validated.

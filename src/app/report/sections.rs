@@ -140,6 +140,9 @@ fn parameters(r: &mut Report, set: &ParamSet, params: &Params) {
                 (Some(x), _) => format!("{x}"),
                 (None, "rodless_pressure_mpa") => format!("{} (derived)", params.p10() / 1e6),
                 (None, "rod_pressure_mpa") => format!("{} (derived)", params.p20() / 1e6),
+                (None, "polytropic_index") => {
+                    format!("{} (derived)", params.polytropic_index())
+                }
                 (None, _) => "derived".into(),
             };
             let source = match &e.origin {
