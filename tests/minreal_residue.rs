@@ -64,7 +64,7 @@ fn force_loop_is_an_integrator_for_random_parameter_sets() {
             matches!(f.dc_gain(), DcGain::Integrating { order: 1, .. }),
             "{f}"
         );
-        let want = plant.b0 / (c.v1() * c.v2());
+        let want = plant.b0 / (plant.v1 * plant.v2);
         let got = f.num().coeff(0) / f.den().coeff(1);
         assert!((got / want - 1.0).abs() < 1e-9, "{got} vs {want}");
     }

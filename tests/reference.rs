@@ -12,6 +12,8 @@ fn value_of(plant: &Plant, key: &str) -> f64 {
         "a2_m2" => c.a2(),
         "v1_m3" => c.v1(),
         "v2_m3" => c.v2(),
+        "plant_v1_m3" => plant.v1,
+        "plant_v2_m3" => plant.v2,
         "air_spring_n_per_m" => plant.air_spring,
         "b0" => plant.b0,
         "a3" => plant.a3,
@@ -76,7 +78,9 @@ fn minimum_damping_of_notes() {
             for l in [100.0, 80.0, 50.0, 25.0] {
                 let c = Cylinder::from_mm(d, rod, l).unwrap();
                 let p = Plant::build(&params, c, variant).unwrap();
-                let fmin = params.mass() * p.b0 / (p.air_spring * c.v1() * c.v2());
+                // The volumes the variant uses (the corrected ones include the dead volume,
+                // the same length l0 for both chambers, so f_min is unchanged by it).
+                let fmin = params.mass() * p.b0 / (p.air_spring * p.v1 * p.v2);
                 assert!(
                     (fmin - want).abs() < 0.006,
                     "{variant:?} D={d} L={l}: {fmin}"

@@ -73,6 +73,9 @@ struct Hand {
     area2: f64,
     v1: f64,
     v2: f64,
+    /// The volumes the model uses: V1, V2 (paper), Ai·(L/2 + l0) with the dead length (corrected).
+    m1: f64,
+    m2: f64,
     k1: f64,
     k3: f64,
     phi_supply: f64,
@@ -101,6 +104,13 @@ fn hand(d_mm: f64, rod_mm: f64, l_mm: f64, corrected: bool) -> Hand {
     let area1 = PI * d * d / 4.0;
     let area2 = PI * (d * d - rod * rod) / 4.0;
     let (v1, v2) = (area1 * l / 2.0, area2 * l / 2.0);
+    // The corrected variant is the linearisation of the nonlinear model, whose chambers keep
+    // a dead volume Ai·l0 (l0 = dead_length_mm = 3 mm by default).
+    let (m1, m2) = if corrected {
+        (area1 * (l / 2.0 + 3e-3), area2 * (l / 2.0 + 3e-3))
+    } else {
+        (v1, v2)
+    };
     // Eq. 16 at u = 0: ∂q/∂u = μ·π·d_v·K_u·P_up·√(2/(R·T0))·Φ(P_down/P_up).
     let gain = P.mu * PI * P.dv * P.ku * (2.0 / (P.r * P.t0)).sqrt();
     let phi_supply = phi_subsonic(p10 / P.ps);
@@ -110,8 +120,8 @@ fn hand(d_mm: f64, rod_mm: f64, l_mm: f64, corrected: bool) -> Hand {
     let rtk = P.r * P.t0 * P.k;
     let (spring, b0) = if corrected {
         (
-            P.k * (p10 * area1 * area1 / v1 + p20 * area2 * area2 / v2),
-            rtk * (k1 * area1 * v2 + k3 * area2 * v1),
+            P.k * (p10 * area1 * area1 / m1 + p20 * area2 * area2 / m2),
+            rtk * (k1 * area1 * m2 + k3 * area2 * m1),
         )
     } else {
         (
@@ -119,12 +129,14 @@ fn hand(d_mm: f64, rod_mm: f64, l_mm: f64, corrected: bool) -> Hand {
             rtk * (k1 * area1 * v2 - k3 * area2 * v1),
         )
     };
-    let vv = v1 * v2;
+    let vv = m1 * m2;
     Hand {
         area1,
         area2,
         v1,
         v2,
+        m1,
+        m2,
         k1,
         k3,
         phi_supply,
@@ -158,7 +170,7 @@ fn check_plant(v: &Value, h: &Hand) {
     // F/U after minreal is b0/(V1·V2·s) (erratum 9).
     let num = f(&v["force"]["num"][0]);
     let den = f(&v["force"]["den"][0]);
-    assert_rel(num / den, h.b0 / (h.v1 * h.v2), 1e-10, "F/U = b0/(V1·V2·s)");
+    assert_rel(num / den, h.b0 / (h.m1 * h.m2), 1e-10, "F/U = b0/(V1·V2·s)");
 }
 
 #[test]
@@ -205,8 +217,9 @@ fn tf_corrected_json() {
     ]);
     insta::assert_json_snapshot!("tf_25_10_25_corrected_json", v);
     check_plant(&v, &hand(25.0, 10.0, 25.0, true));
-    // The corrected variant at the reference cylinder (docs/paper.md): b0 = 4.7628e-3.
-    assert_rel(hand(80.0, 25.0, 100.0, true).b0, 4.7628e-3, 5e-5, "b0");
+    // The corrected variant at the reference cylinder (docs/paper.md), with the 3 mm dead
+    // length: b0 = 5.0486e-3.
+    assert_rel(hand(80.0, 25.0, 100.0, true).b0, 5.0486e-3, 5e-5, "b0");
 }
 
 #[test]
@@ -236,7 +249,7 @@ fn tf_all_text() {
             let want_zeta = P.f / (2.0 * (h.spring * P.m).sqrt());
             assert!((zeta - want_zeta).abs() <= 5e-6, "ζ {zeta} vs {want_zeta}");
             let kf: f64 = t[14].parse().unwrap();
-            assert_rel(kf, h.b0 / (h.v1 * h.v2), 5e-5, "K_F = b0/(V1·V2)");
+            assert_rel(kf, h.b0 / (h.m1 * h.m2), 5e-5, "K_F = b0/(V1·V2)");
             i += 1;
         }
     }
@@ -366,7 +379,7 @@ fn check_hurwitz(c: &Value, h: &Hand) {
     }
     assert_rel(
         f(&c["f_min"]),
-        P.m * h.b0 / (h.spring * h.v1 * h.v2),
+        P.m * h.b0 / (h.spring * h.m1 * h.m2),
         1e-10,
         "f_min",
     );
@@ -392,7 +405,7 @@ fn check_hurwitz(c: &Value, h: &Hand) {
     assert_rel(f(&minors[1]), d2, 1e-10, "Δ2");
     assert_rel(f(&minors[2]), n[3] * d2, 1e-10, "Δ3");
     // Stable iff all minors are positive, i.e. f > f_min at K = 1.
-    assert_eq!(c["stable"], P.f > P.m * h.b0 / (h.spring * h.v1 * h.v2));
+    assert_eq!(c["stable"], P.f > P.m * h.b0 / (h.spring * h.m1 * h.m2));
 }
 
 #[test]
@@ -410,7 +423,7 @@ fn hurwitz_all_text() {
     // f_min of docs/paper.md: 0.98 / 2.50 / 6.11 / 10.02 N·s/m for D = 80 / 50 / 32 / 25.
     for ((d, rod), want) in BORES.iter().zip([0.98, 2.50, 6.11, 10.02]) {
         let h = hand(*d, *rod, 100.0, false);
-        let fmin = P.m * h.b0 / (h.spring * h.v1 * h.v2);
+        let fmin = P.m * h.b0 / (h.spring * h.m1 * h.m2);
         assert!((fmin - want).abs() < 0.005, "D = {d}: {fmin}");
     }
 }
@@ -465,7 +478,7 @@ fn step_force_json() {
     // The closed force loop is first order (erratum 9): b0/(V1·V2·s + b0), pole
     // p = b0/(V1·V2). Its 10–90 % rise time is ln(9)/p and its 2 % settling time ln(50)/p.
     let h = hand(80.0, 25.0, 100.0, false);
-    let p = h.b0 / (h.v1 * h.v2);
+    let p = h.b0 / (h.m1 * h.m2);
     let i = &v["cases"][0]["step_info"];
     assert_rel(f(&i["rise_time"]), 9f64.ln() / p, 1e-6, "rise time");
     assert_rel(

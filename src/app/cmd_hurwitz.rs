@@ -510,7 +510,7 @@ fn margins_text(
     verdict: Verdict,
 ) -> anyhow::Result<()> {
     writeln!(o, "  margins ({} loop, unity feedback):", l.name())?;
-    let fnow = plant.a2 / (plant.cylinder.v1() * plant.cylinder.v2());
+    let fnow = plant.a2 / (plant.v1 * plant.v2);
     if plant.b0 <= 0.0 {
         return no_margins_text(o, plant.b0);
     }

@@ -3,7 +3,9 @@
 use std::fmt::Write as _;
 
 use pumpgrind::Params;
-use pumpgrind::pneumatic::valve::{Linearization, Regime, linearize};
+use pumpgrind::pneumatic::valve::{
+    Linearization, OneSided, Regime, SideGains, linearize, one_sided_gains,
+};
 use serde::Serialize;
 
 use super::cli::LinearizeArgs;
@@ -14,8 +16,9 @@ use super::{params_file, render};
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     let (_, p) = params_file::load(a.common.params.as_deref())?;
     let l = linearize(&p);
+    let g = one_sided_gains(&p);
     if a.common.json {
-        return render::json(&shown(&p, &l));
+        return render::json(&shown(&p, &l, &g));
     }
     let mut o = String::new();
     writeln!(o, "Valve linearisation at the balance point (Eq. 12–18)")?;
@@ -41,11 +44,55 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         o,
         "  At u = 0 both flows are zero: the balance point is the valve's null."
     )?;
+    one_sided_text(&mut o, &g)?;
     Ok(o)
 }
 
+/// Both directions' small-signal gains: the flow is not differentiable at u = 0.
+fn one_sided_text(o: &mut String, g: &OneSided) -> anyhow::Result<()> {
+    writeln!(
+        o,
+        "  One-sided gains (a different metering edge feeds each chamber for u > 0 and u < 0):"
+    )?;
+    let side = |s: &SideGains| {
+        format!(
+            "K1 = {} kg/(s·V) ({}), K3 = {} kg/(s·V) ({})",
+            sci(s.k1),
+            s.regime_1.name(),
+            sci(s.k3),
+            s.regime_2.name()
+        )
+    };
+    writeln!(
+        o,
+        "    u → 0⁺ (Ps → 1, 2 → Pa; the paper's): {}",
+        side(&g.positive)
+    )?;
+    writeln!(
+        o,
+        "    u → 0⁻ (1 → Pa, Ps → 2):              {}",
+        side(&g.negative)
+    )?;
+    let (r1, r3, rs) = g.ratios();
+    writeln!(
+        o,
+        "    u < 0 over u > 0: K1 ×{:.4}, K3 ×{:.4}, K1 + K3 ×{:.4} (the position gain b0 at mid-stroke)",
+        r1, r3, rs
+    )?;
+    Ok(())
+}
+
 /// The `--json` layout of the linearisation (docs/json.md).
-fn shown(p: &Params, l: &Linearization) -> Shown {
+fn shown(p: &Params, l: &Linearization, g: &OneSided) -> Shown {
+    let side = |s: &SideGains| Side {
+        k1: s.k1,
+        k3: s.k3,
+        ratio_1: s.ratio_1,
+        ratio_2: s.ratio_2,
+        regime_1: s.regime_1,
+        regime_2: s.regime_2,
+    };
+    let (k1, k3, sum) = g.ratios();
     Shown {
         critical_ratio: l.critical_ratio,
         balance: Balance {
@@ -71,6 +118,11 @@ fn shown(p: &Params, l: &Linearization) -> Shown {
             flow_at_voltage_limit_kg_s: l.q2_at_limit,
         },
         voltage_limit_v: p.voltage_limit(),
+        one_sided: OneSidedShown {
+            positive: side(&g.positive),
+            negative: side(&g.negative),
+            ratio: Ratios { k1, k3, sum },
+        },
     }
 }
 
@@ -144,6 +196,41 @@ struct Shown {
     exhaust_edge: ExhaustEdge,
     #[serde(serialize_with = "pumpgrind::num::f64")]
     voltage_limit_v: f64,
+    one_sided: OneSidedShown,
+}
+
+/// Both directions' gains at u = 0 (`valve::one_sided_gains`).
+#[derive(Serialize)]
+struct OneSidedShown {
+    positive: Side,
+    negative: Side,
+    ratio: Ratios,
+}
+
+/// One direction: K1, K3 and the edges chamber 1 and chamber 2 flow through.
+#[derive(Serialize)]
+struct Side {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k1: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k3: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    ratio_1: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    ratio_2: f64,
+    regime_1: Regime,
+    regime_2: Regime,
+}
+
+/// negative over positive.
+#[derive(Serialize)]
+struct Ratios {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k1: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    k3: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    sum: f64,
 }
 
 /// The balance pressures, MPa absolute.

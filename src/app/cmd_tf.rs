@@ -124,7 +124,7 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
         v.name()
     )?;
     writeln!(o)?;
-    geometry_text(&mut o, c, in_table)?;
+    geometry_text(&mut o, p, params, in_table)?;
     valve_text(&mut o, &p.valve)?;
     coefficients_text(&mut o, p, params)?;
     transfer_text(&mut o, p)?;
@@ -136,7 +136,8 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
 }
 
 /// The cylinder's areas and mid-stroke volumes.
-fn geometry_text(o: &mut String, c: &Cylinder, in_table: bool) -> anyhow::Result<()> {
+fn geometry_text(o: &mut String, p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<()> {
+    let c = &p.cylinder;
     if in_table {
         writeln!(o, "Geometry (a Table 2 cylinder; mid-stroke volumes)")?;
     } else {
@@ -149,6 +150,17 @@ fn geometry_text(o: &mut String, c: &Cylinder, in_table: bool) -> anyhow::Result
     writeln!(o, "  A2 = π·(D²−d²)/4  = {} m²", sci(c.a2()))?;
     writeln!(o, "  V1 = A1·L/2       = {} m³", sci(c.v1()))?;
     writeln!(o, "  V2 = A2·L/2       = {} m³", sci(c.v2()))?;
+    if p.variant == Variant::Corrected {
+        // The corrected variant linearises the nonlinear model, whose chambers keep a dead
+        // volume: its coefficients use these volumes.
+        writeln!(
+            o,
+            "  with the dead length l0 = {} mm (variant corrected):",
+            num(mm(params.dead_length()))
+        )?;
+        writeln!(o, "  V1 = A1·(L/2 + l0) = {} m³", sci(p.v1))?;
+        writeln!(o, "  V2 = A2·(L/2 + l0) = {} m³", sci(p.v2))?;
+    }
     writeln!(o)?;
     Ok(())
 }
@@ -303,8 +315,8 @@ fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
             num(mm(c.stroke())),
             sci(c.a1()),
             sci(c.a2()),
-            sci(c.v1()),
-            sci(c.v2()),
+            sci(p.v1),
+            sci(p.v2),
             sci(p.air_spring),
             sci(p.b0),
             sci(p.a3),

@@ -108,8 +108,7 @@ pub struct Margins {
 /// Force loop: den + K·num of Eq. 27 = (M·s² + f·s + K_p)·(V1·V2·s + K·b0), stable for every
 /// K > 0 when b0 > 0 and f > 0: f_min = 0 and K_crit = +∞.
 pub fn margins(plant: &Plant, l: Loop) -> Margins {
-    let c = plant.cylinder;
-    let vv = c.v1() * c.v2();
+    let vv = plant.v1 * plant.v2;
     if plant.b0 <= 0.0 {
         return Margins {
             f_min: f64::INFINITY,

@@ -24,7 +24,9 @@ pub enum Variant {
     #[default]
     Paper,
     /// Errata 6 and 7 (docs/paper.md) applied: the sign of the K3 term in b0 and the asymmetric
-    /// air-spring stiffness.
+    /// air-spring stiffness; and the chambers' dead volumes in V1, V2. This is exactly the
+    /// linearisation of the nonlinear plant (`super::nonlinear`) at mid-stroke for u → 0⁺
+    /// (tests/nonlinear_linearisation.rs).
     Corrected,
 }
 
@@ -52,7 +54,8 @@ impl Variant {
             ),
             Variant::Corrected => {
                 d.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)");
-                d.push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)");
+                d.push("erratum 7: K_p = n·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring; n = k unless polytropic_index is set)");
+                d.push("dead volume: V1 = A1·(L/2 + l0), V2 = A2·(L/2 + l0) (dead_length_mm), as in the nonlinear model this variant linearises");
             }
         }
         d
@@ -70,7 +73,7 @@ impl Variant {
     pub fn air_spring_formula(self) -> &'static str {
         match self {
             Variant::Paper => "K_p = 4·k·P10·A1/L",
-            Variant::Corrected => "K_p = k·(P10·A1²/V1 + P20·A2²/V2)",
+            Variant::Corrected => "K_p = n·(P10·A1²/V1 + P20·A2²/V2)",
         }
     }
 }
@@ -129,6 +132,11 @@ pub struct Plant {
     pub variant: Variant,
     /// The linearised valve.
     pub valve: Linearization,
+    /// Rodless-chamber volume at mid-stroke used by this variant, m³: A1·L/2 (paper) or
+    /// A1·(L/2 + l0) with the dead volume (corrected).
+    pub v1: f64,
+    /// Rod-chamber volume at mid-stroke used by this variant, m³: A2·L/2 or A2·(L/2 + l0).
+    pub v2: f64,
     /// Air-spring stiffness K_p, N/m.
     pub air_spring: f64,
     /// b0 of Eq. 24 (from the formula).
@@ -157,7 +165,8 @@ impl Plant {
     pub fn build(params: &Params, cylinder: Cylinder, variant: Variant) -> Result<Plant> {
         let p = params;
         let c = cylinder;
-        let (a1_area, a2_area, v1, v2) = (c.a1(), c.a2(), c.v1(), c.v2());
+        let (a1_area, a2_area) = (c.a1(), c.a2());
+        let (v1, v2) = chamber_volumes(p, &c, variant);
         let valve = linearize(p);
         let rtk = p.gas_constant() * p.t0() * p.k();
 
@@ -201,6 +210,8 @@ impl Plant {
             cylinder,
             variant,
             valve,
+            v1,
+            v2,
             air_spring,
             b0,
             a3: p.mass() * vv,
@@ -235,14 +246,29 @@ impl Plant {
     }
 }
 
+/// The chamber volumes at mid-stroke, m³: the paper's A1·L/2 and A2·L/2 (no dead volume), or
+/// with the dead volume V0i = Ai·l0 of the nonlinear model, Ai·(L/2 + l0) (corrected).
+pub fn chamber_volumes(p: &Params, c: &Cylinder, variant: Variant) -> (f64, f64) {
+    match variant {
+        Variant::Paper => (c.v1(), c.v2()),
+        Variant::Corrected => {
+            let l = c.stroke() / 2.0 + p.dead_length();
+            (c.a1() * l, c.a2() * l)
+        }
+    }
+}
+
 /// K_p, the air spring of the two chambers at mid-stroke: the paper's 4·k·P10·A1/L or the
-/// corrected k·(P10·A1²/V1 + P20·A2²/V2) (see [`Variant`]).
+/// corrected n·(P10·A1²/V1 + P20·A2²/V2) with the volumes of [`chamber_volumes`] and the
+/// polytropic index n of the nonlinear model's volume term (= k by default; see [`Variant`]).
 fn air_spring(p: &Params, c: &Cylinder, variant: Variant) -> f64 {
-    let (a1_area, a2_area, v1, v2) = (c.a1(), c.a2(), c.v1(), c.v2());
+    let (a1_area, a2_area) = (c.a1(), c.a2());
+    let (v1, v2) = chamber_volumes(p, c, variant);
     match variant {
         Variant::Paper => 4.0 * p.k() * p.p10() * a1_area / c.stroke(),
         Variant::Corrected => {
-            p.k() * (p.p10() * a1_area * a1_area / v1 + p.p20() * a2_area * a2_area / v2)
+            p.polytropic_index()
+                * (p.p10() * a1_area * a1_area / v1 + p.p20() * a2_area * a2_area / v2)
         }
     }
 }
@@ -341,8 +367,7 @@ mod tests {
         assert_eq!(pl.force.cancelled.len(), 2);
         assert_eq!(pl.force.tf.den().degree(), Some(1));
         assert_eq!(pl.force.tf.num().degree(), Some(0));
-        let c = pl.cylinder;
-        let expect = pl.b0 / (c.v1() * c.v2());
+        let expect = pl.b0 / (pl.v1 * pl.v2);
         let got = pl.force.tf.num().coeff(0) / pl.force.tf.den().coeff(1);
         assert!(rel(got, expect) < 1e-10, "{got} vs {expect}");
         assert_eq!(pl.force.tf.den().coeff(0), 0.0);

@@ -213,6 +213,68 @@ pub fn linearize(p: &Params) -> Linearization {
     }
 }
 
+/// The small-signal valve gains on one side of the null u = 0 (see [`one_sided_gains`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SideGains {
+    /// ∂q1/∂u, the flow into the rodless chamber per volt, kg/(s·V).
+    pub k1: f64,
+    /// −∂q2/∂u, the flow out of the rod chamber per volt (Eq. 15's sign of q_m2), kg/(s·V).
+    pub k3: f64,
+    /// Pressure ratio P_d/P_u of the edge that chamber 1 flows through.
+    pub ratio_1: f64,
+    /// Pressure ratio P_d/P_u of the edge that chamber 2 flows through.
+    pub ratio_2: f64,
+    /// Regime of chamber 1's edge.
+    pub regime_1: Regime,
+    /// Regime of chamber 2's edge.
+    pub regime_2: Regime,
+}
+
+/// The one-sided small-signal gains of both directions at the balance pressures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneSided {
+    /// u → 0⁺ (the paper's direction, Eq. 18): supply → chamber 1 (K1 = c·Ps·Φ(P10/Ps)) and
+    /// chamber 2 → exhaust (K3 = c·P20·Φ(Pa/P20)): the paper's K1, K3.
+    pub positive: SideGains,
+    /// u → 0⁻: chamber 1 → exhaust (K1 = c·P10·Φ(Pa/P10)) and supply → chamber 2
+    /// (K3 = c·Ps·Φ(P20/Ps)).
+    pub negative: SideGains,
+}
+
+impl OneSided {
+    /// (K1⁻/K1⁺, K3⁻/K3⁺, (K1⁻ + K3⁻)/(K1⁺ + K3⁺)). The last is the ratio of b0 (Eq. 24) of the
+    /// two directions when V1/A1 = V2/A2 (mid-stroke, equal dead lengths), b0 ∝ K1·A1·V2 +
+    /// K3·A2·V1: the asymmetry of the position loop's gain.
+    pub fn ratios(&self) -> (f64, f64, f64) {
+        let (p, n) = (self.positive, self.negative);
+        (n.k1 / p.k1, n.k3 / p.k3, (n.k1 + n.k3) / (p.k1 + p.k3))
+    }
+}
+
+/// The flow of Eq. 12–16 is not differentiable at u = 0: a different metering edge feeds
+/// each chamber for u > 0 and for u < 0. The one-sided derivatives at u = 0, P1 = P10,
+/// P2 = P20, with the nonlinear model's valve (`super::nonlinear`): for u > 0 the paper's
+/// K1, K3 (both edges subsonic at the default 0.02 MPa drop); for u < 0 chamber 1 vents to
+/// atmosphere and the supply fills chamber 2, both across a large pressure ratio (choked at
+/// the defaults), so the gains are larger (K1 ×2.83, K3 ×7.63, their sum ×4.15).
+pub fn one_sided_gains(p: &Params) -> OneSided {
+    let o = Orifice::of(p);
+    let k = p.k();
+    let (ps, pa, p10, p20) = (p.ps(), p.pa(), p.p10(), p.p20());
+    let side = |(up1, down1): (f64, f64), (up2, down2): (f64, f64)| SideGains {
+        k1: o.jacobian(0.0, up1, down1).du,
+        k3: o.jacobian(0.0, up2, down2).du,
+        ratio_1: down1 / up1,
+        ratio_2: down2 / up2,
+        regime_1: Regime::at(down1 / up1, k),
+        regime_2: Regime::at(down2 / up2, k),
+    };
+    OneSided {
+        positive: side((ps, p10), (p20, pa)),
+        negative: side((p10, pa), (ps, p20)),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,6 +323,37 @@ mod tests {
             * (2.0_f64 / (287.1 * 293.15)).sqrt()
             * l.phi_supply;
         assert!((l.k1 - by_hand).abs() < 1e-15);
+    }
+
+    #[test]
+    fn one_sided_gains_by_hand() {
+        let p = Params::defaults().unwrap();
+        let g = one_sided_gains(&p);
+        let l = linearize(&p);
+        // u → 0⁺ is the paper's linearisation.
+        assert_eq!((g.positive.k1, g.positive.k3), (l.k1, l.k3));
+        // By hand, c = μ·π·d_v·K_u·√(2/(R·T0)) and Φ of Eq. 12:
+        // u > 0: K1 = c·0.7e6·Φ(0.971429) = c·0.7e6·0.166424, K3 = c·0.12e6·Φ(0.833333)
+        //        = c·0.12e6·0.370024 (both subsonic);
+        // u < 0: K1 = c·0.68e6·Φ(0.1/0.68 = 0.147) and K3 = c·0.7e6·Φ(0.12/0.7 = 0.171), both
+        //        below b = 0.528 so choked: Φ = 0.484178.
+        // K1⁻/K1⁺ = 0.68·0.484178/(0.7·0.166424) = 0.329241/0.116497 = 2.82619,
+        // K3⁻/K3⁺ = 0.7·0.484178/(0.12·0.370024) = 0.338925/0.044403 = 7.63295,
+        // (K1⁻ + K3⁻)/(K1⁺ + K3⁺) = 0.668166/0.160900 = 4.15270: the ≈4.2× of issue 11.
+        let choked = (1.4_f64 / 2.4 * (2.0_f64 / 2.4).powi(5)).sqrt();
+        let (s1, s3) = (0.7 * 0.166_424, 0.12 * 0.370_024);
+        let (n1, n3) = (0.68 * choked, 0.7 * choked);
+        let (r1, r3, rs) = g.ratios();
+        assert!((r1 - n1 / s1).abs() < 1e-5 && (r1 - 2.826_19).abs() < 1e-5, "{r1}");
+        assert!((r3 - n3 / s3).abs() < 1e-4 && (r3 - 7.632_95).abs() < 1e-4, "{r3}");
+        let by_hand = (n1 + n3) / (s1 + s3);
+        assert!((rs - by_hand).abs() < 1e-5 && (rs - 4.152_70).abs() < 1e-5, "{rs}");
+        assert_eq!(g.negative.regime_1, Regime::Choked);
+        assert_eq!(g.negative.regime_2, Regime::Choked);
+        assert_eq!(g.positive.regime_1, Regime::Subsonic);
+        // Absolute: K1⁻ = 2.82619·2.5674e-2 = 7.2559e-2 kg/(s·V).
+        assert!((g.negative.k1 / 7.2559e-2 - 1.0).abs() < 5e-5, "{}", g.negative.k1);
+        assert!((g.negative.k3 / 7.4693e-2 - 1.0).abs() < 5e-5, "{}", g.negative.k3);
     }
 
     #[test]

@@ -96,7 +96,7 @@ mod tests {
             Loop::Position.simulated(&p.plant),
             Loop::Position.open_loop(&p.plant)
         );
-        let k = p.plant.b0 / (p.cylinder.v1() * p.cylinder.v2());
+        let k = p.plant.b0 / (p.plant.v1 * p.plant.v2);
         assert!((sim.num().descending()[0] / sim.den().descending()[0] / k - 1.0).abs() < 1e-9);
     }
 
