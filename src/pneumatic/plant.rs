@@ -339,10 +339,32 @@ mod tests {
 
     #[test]
     fn notes_reference_point_corrected() {
+        // With the default dead length l0 = 3 mm: V1 = A1·(0.05 + 0.003) = 2.6641e-4 m³,
+        // V2 = A2·0.053 = 2.4039e-4 m³ (docs/paper.md, Table 2).
         let pl = reference(Variant::Corrected);
-        assert!(rel(pl.b0, 4.7628e-3) < 5e-5, "b0 {}", pl.b0);
-        assert!(rel(pl.air_spring, 1.1095e5) < 5e-5, "Kp {}", pl.air_spring);
-        assert!(rel(pl.a1, 6.3235e-3) < 5e-5, "a1 {}", pl.a1);
+        assert!(rel(pl.v1, 2.6641e-4) < 5e-5, "V1 {}", pl.v1);
+        assert!(rel(pl.v2, 2.4039e-4) < 5e-5, "V2 {}", pl.v2);
+        assert!(rel(pl.b0, 5.0486e-3) < 5e-5, "b0 {}", pl.b0);
+        assert!(rel(pl.air_spring, 1.0467e5) < 5e-5, "Kp {}", pl.air_spring);
+        assert!(rel(pl.a1, 6.7030e-3) < 5e-5, "a1 {}", pl.a1);
+        // Without the dead volume it is the corrected variant of docs/paper.md before the
+        // dead volume entered: b0 = 4.7628e-3, K_p = 1.1095e5 N/m, a1 = 6.3235e-3.
+        let mut set = crate::ParamSet::defaults();
+        set.set(
+            "dead_length_mm",
+            Some(1e-3),
+            crate::pneumatic::params::Origin::Default,
+        )
+        .unwrap();
+        let p = set.resolve().unwrap();
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let pl = Plant::build(&p, c, Variant::Corrected).unwrap();
+        // l0 = 1 µm changes the volumes by 2e-5 relative.
+        assert!(rel(pl.b0, 4.7628e-3) < 1e-4, "b0 {}", pl.b0);
+        assert!(rel(pl.air_spring, 1.1095e5) < 1e-4, "Kp {}", pl.air_spring);
+        assert!(rel(pl.a1, 6.3235e-3) < 1e-4, "a1 {}", pl.a1);
+        // The paper variant ignores the dead volume.
+        assert_eq!(reference(Variant::Paper).v1, c.v1());
     }
 
     #[test]
