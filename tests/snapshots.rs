@@ -291,6 +291,25 @@ fn linearize_text() {
     );
     assert_rel(f(&v["supply_edge"]["k1"]), h.k1, 1e-12, "K1");
     assert_rel(f(&v["exhaust_edge"]["k3"]), h.k3, 1e-12, "K3");
+    // One-sided gains: u → 0⁺ is the paper's K1, K3; u → 0⁻ vents chamber 1 and fills
+    // chamber 2 across choked edges: K1⁻ = c·P10·Φ*, K3⁻ = c·Ps·Φ* with the choked
+    // Φ* = √(k/(k+1)·(2/(k+1))^(2/(k−1))) = 0.484178 and c = K1/(Ps·Φ(P10/Ps)).
+    let os = &v["one_sided"];
+    assert_rel(f(&os["positive"]["k1"]), h.k1, 1e-12, "K1+");
+    assert_rel(f(&os["positive"]["k3"]), h.k3, 1e-12, "K3+");
+    let choked = (P.k / (P.k + 1.0) * (2.0 / (P.k + 1.0)).powf(2.0 / (P.k - 1.0))).sqrt();
+    let c = h.k1 / (P.ps * h.phi_supply);
+    let (k1n, k3n) = (c * (P.ps - P.dp) * choked, c * P.ps * choked);
+    assert_rel(f(&os["negative"]["k1"]), k1n, 1e-12, "K1-");
+    assert_rel(f(&os["negative"]["k3"]), k3n, 1e-12, "K3-");
+    assert_eq!(os["negative"]["regime_1"], "choked");
+    assert_rel(
+        f(&os["ratio"]["sum"]),
+        (k1n + k3n) / (h.k1 + h.k3),
+        1e-12,
+        "(K1 + K3)-/(K1 + K3)+",
+    );
+    assert!(text.contains("K1 + K3 ×4.1527"), "{text}");
     // Eq. 16 is linear in u: the flow at the voltage limit is u_max·K1 (resp. K3).
     assert_rel(
         f(&v["supply_edge"]["flow_at_voltage_limit_kg_s"]),
