@@ -8,7 +8,8 @@
 //! The states differ — the linearised pressures carry the air spring that the paper puts
 //! into Eq. 19 as K_p·y — but the transfer functions must agree.
 
-use pumpgrind::pneumatic::nonlinear::{NonlinearPlant, State, held_force};
+use pumpgrind::pneumatic::nonlinear::{NonlinearPlant, State};
+use pumpgrind::pneumatic::operating::held_force;
 use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::pneumatic::plant::Plant;
 use pumpgrind::pneumatic::table2;

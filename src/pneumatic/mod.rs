@@ -3,6 +3,7 @@
 
 pub mod loops;
 pub mod nonlinear;
+pub mod operating;
 pub mod params;
 pub mod plant;
 pub mod valve;

@@ -1,0 +1,110 @@
+//! The operating point from the load (issue 11, item 2): the static force the paper's balance
+//! pressures hold, and the balance pressure drop that holds a given load.
+//!
+//! The paper (§4.5) sets P10 = Ps − Δp and P20 = Pa + Δp, equal drops across both metering
+//! edges (docs/paper.md, Table 1). At rest at mid-stroke with u = 0, Eq. 19 then balances one
+//! static load only.
+
+use super::Cylinder;
+use super::params::Params;
+use crate::error::{Error, Result};
+
+/// The static force the balance pressures hold (§4.5's operating point): at rest at
+/// mid-stroke with u = 0, Eq. 19 balances F_L = P10·A1 − P20·A2 − Pa·(A1 − A2), N. With the
+/// paper's P10 = Ps − Δp and P20 = Pa + Δp this is (Ps − Pa)·A1 − Δp·(A1 + A2).
+pub fn held_force(params: &Params, c: &Cylinder) -> f64 {
+    params.p10() * c.a1() - params.p20() * c.a2() - params.pa() * (c.a1() - c.a2())
+}
+
+/// The forces a cylinder can hold at balance with the paper's equal drops (P10 = Ps − Δp,
+/// P20 = Pa + Δp), N: (smallest, largest). The largest has the drop at its smallest accepted
+/// value (1 ppm of Ps, at least 1 Pa); the smallest has P10 = P20 (Δp = (Ps − Pa)/2),
+/// (Ps − Pa)·(A1 − A2)/2, which is not itself accepted (P20 < P10 is required).
+pub fn load_range(params: &Params, c: &Cylinder) -> (f64, f64) {
+    let (ps, pa) = (params.ps(), params.pa());
+    let dp_min = min_drop(ps);
+    (
+        (ps - pa) * (c.a1() - c.a2()) / 2.0,
+        (ps - pa) * c.a1() - dp_min * (c.a1() + c.a2()),
+    )
+}
+
+/// The smallest balance drop accepted: 1 ppm of the supply (the edges' resolution,
+/// `MIN_EDGE_DROP`) and at least 1 Pa (the smallest `balance_pressure_drop_mpa`).
+fn min_drop(ps: f64) -> f64 {
+    (super::params::MIN_EDGE_DROP * ps).max(1.0)
+}
+
+/// The balance drop Δp (Pa) that holds a static load `load_n` (N, positive opposing
+/// extension) with the paper's equal-drop convention: from (Ps − Pa)·A1 − Δp·(A1 + A2) = F,
+/// Δp = ((Ps − Pa)·A1 − F)/(A1 + A2). Refuses a force outside [`load_range`], naming the
+/// largest (and smallest) force the cylinder can hold.
+pub fn balance_drop_for_load(params: &Params, c: &Cylinder, load_n: f64) -> Result<f64> {
+    let (ps, pa) = (params.ps(), params.pa());
+    let (lo, hi) = load_range(params, c);
+    let n = crate::error::number;
+    let bounds = || {
+        format!(
+            "the cylinder D = {} mm, d = {} mm holds at balance (equal drops Ps − P10 = P20 − Pa) only a load above {} N and at most {} N",
+            n(super::mm(c.bore())),
+            n(super::mm(c.rod())),
+            n((lo * 1e3).ceil() / 1e3),
+            n((hi * 1e3).floor() / 1e3)
+        )
+    };
+    if !load_n.is_finite() || load_n > hi || load_n <= lo {
+        return Err(Error::invalid("load (N)", n(load_n), bounds()));
+    }
+    let dp = ((ps - pa) * c.a1() - load_n) / (c.a1() + c.a2());
+    // The bounds above are exactly dp ≥ min_drop and dp < (Ps − Pa)/2, up to rounding.
+    if !(dp >= min_drop(ps) * (1.0 - 1e-12) && pa + dp < ps - dp) {
+        return Err(Error::invalid("load (N)", n(load_n), bounds()));
+    }
+    Ok(dp.max(min_drop(ps)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant(bore: f64, rod: f64, stroke: f64) -> (Params, Cylinder) {
+        let p = Params::defaults().unwrap();
+        (p, Cylinder::from_mm(bore, rod, stroke).unwrap())
+    }
+
+    #[test]
+    fn held_force_of_the_paper_balance_d80() {
+        let (p, c) = plant(80.0, 25.0, 100.0);
+        // By hand: A1 = π·0.08²/4 = 5.026548e-3 m², A2 = π·(0.08² − 0.025²)/4 = 4.535674e-3 m²;
+        // 0.68e6·A1 − 0.12e6·A2 − 0.1e6·(A1 − A2) = 3418.053 − 544.281 − 49.087 = 2824.685 N.
+        let a1 = std::f64::consts::PI * 0.08 * 0.08 / 4.0;
+        let a2 = std::f64::consts::PI * (0.08 * 0.08 - 0.025 * 0.025) / 4.0;
+        let by_hand = 0.68e6 * a1 - 0.12e6 * a2 - 0.1e6 * (a1 - a2);
+        let f = held_force(&p, &c);
+        assert!((f - by_hand).abs() < 1e-9, "{f} vs {by_hand}");
+        assert!((f - 2824.685).abs() < 1e-3, "{f}");
+        // The same by the equal-drop form (Ps − Pa)·A1 − Δp·(A1 + A2).
+        assert!((f - (0.6e6 * a1 - 0.02e6 * (a1 + a2))).abs() < 1e-9);
+    }
+
+    #[test]
+    fn balance_drop_inverts_the_held_force() {
+        let (p, c) = plant(80.0, 25.0, 100.0);
+        // The paper's own point: 2824.685 N gives back Δp = 0.02 MPa.
+        let dp = balance_drop_for_load(&p, &c, held_force(&p, &c)).unwrap();
+        assert!((dp - 0.02e6).abs() < 1e-6, "{dp}");
+        // 373 N: Δp = (0.6e6·A1 − 373)/(A1 + A2) = (3015.929 − 373)/9.562222e-3 = 276 393 Pa.
+        let dp = balance_drop_for_load(&p, &c, 373.0).unwrap();
+        let by_hand = (0.6e6 * c.a1() - 373.0) / (c.a1() + c.a2());
+        assert!((dp - by_hand).abs() < 1e-6 && (dp / 276_393.0 - 1.0).abs() < 1e-5, "{dp}");
+        // The largest force is just below (Ps − Pa)·A1 = 3015.93 N; beyond it, refused by name.
+        let (lo, hi) = load_range(&p, &c);
+        assert!((hi - 3015.92).abs() < 0.01, "{hi}");
+        // The smallest: (Ps − Pa)·(A1 − A2)/2 = 0.6e6·4.90874e-4/2 = 147.262 N.
+        assert!((lo - 147.262).abs() < 1e-3, "{lo}");
+        for bad in [3100.0, 100.0, -5.0, f64::NAN, f64::INFINITY] {
+            let e = balance_drop_for_load(&p, &c, bad).unwrap_err().to_string();
+            assert!(e.contains("at most 3015.919 N") && e.contains("above 147.263 N"), "{e}");
+        }
+    }
+}
