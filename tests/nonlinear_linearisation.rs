@@ -107,10 +107,7 @@ fn ss_to_tf(a: &Matrix, b: &[f64], c: &[f64]) -> Tf {
 
 /// Minimal, monic-denominator form: the comparable coefficients.
 fn canonical(g: &Tf) -> Tf {
-    g.minreal(MINREAL_REL_TOL)
-        .unwrap()
-        .tf
-        .normalize_monic_den()
+    g.minreal(MINREAL_REL_TOL).unwrap().tf.normalize_monic_den()
 }
 
 /// The largest relative coefficient difference of two transfer functions of the same
@@ -173,7 +170,12 @@ fn corrected_variant_is_the_linearisation_of_the_nonlinear_plant() {
         let (y, f) = linearised(nl, *x0, *load, 1.0);
         let dy = disagreement(&y, &canonical(&lin.position.tf));
         let df = disagreement(&f, &canonical(&lin.force.tf));
-        assert!(dy < 1e-6, "{:?}: Y/U {y} vs {}", lin.cylinder, lin.position.tf);
+        assert!(
+            dy < 1e-6,
+            "{:?}: Y/U {y} vs {}",
+            lin.cylinder,
+            lin.position.tf
+        );
         assert!(df < 1e-6, "{:?}: F/U {f} vs {}", lin.cylinder, lin.force.tf);
         // Y/U is third order with a pole at the origin, F/U the integrator b0/(V1·V2·s).
         assert_eq!(y.den().degree(), Some(3));

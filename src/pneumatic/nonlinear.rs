@@ -341,7 +341,7 @@ impl NonlinearPlant {
 mod tests {
     use super::*;
     use crate::pneumatic::operating::held_force;
-use crate::pneumatic::params::{Origin, ParamSet};
+    use crate::pneumatic::params::{Origin, ParamSet};
     use crate::pneumatic::valve::critical_ratio;
 
     fn plant(bore: f64, rod: f64, stroke: f64) -> (Params, NonlinearPlant) {
@@ -443,7 +443,10 @@ use crate::pneumatic::params::{Origin, ParamSet};
             State { p1: 0.0, ..x },
             State { p2: -1.0, ..x },
             State { y: f64::NAN, ..x },
-            State { v: f64::INFINITY, ..x },
+            State {
+                v: f64::INFINITY,
+                ..x
+            },
             // 12.5 mm half-stroke + 3 mm dead length: V1 = 0 at y = −15.5 mm.
             State { y: -0.0156, ..x },
             State { y: 0.016, ..x },
@@ -527,10 +530,16 @@ use crate::pneumatic::params::{Origin, ParamSet};
             let bound = v_max / (omega * std::f64::consts::E)
                 + p.ps() * pl.cylinder.a1() / pl.stop_stiffness;
             assert!(reach > h, "u {u}: never reached the stop ({reach})");
-            assert!(reach - h <= bound, "u {u}: {reach} past ±L/2 = {h}, bound {bound}");
+            assert!(
+                reach - h <= bound,
+                "u {u}: {reach} past ±L/2 = {h}, bound {bound}"
+            );
             assert!(reach - h < 1e-3, "u {u}: {reach}");
             // It comes to rest against the stop, pressed in by the static force / k_s < 35 µm.
-            assert!(last.v.abs() < 1e-3 && (last.y.abs() - h).abs() < 3.5e-5, "{last:?}");
+            assert!(
+                last.v.abs() < 1e-3 && (last.y.abs() - h).abs() < 3.5e-5,
+                "{last:?}"
+            );
             for x in &xs {
                 assert!(x.p1 > 0.0 && x.p2 > 0.0, "{x:?}");
             }
@@ -557,7 +566,10 @@ use crate::pneumatic::params::{Origin, ParamSet};
             let (v1, v2) = pl.volumes(last.y);
             let inv1 = last.p1 * v1.powf(pl.n) / (x0.p1 * v10.powf(pl.n));
             let inv2 = last.p2 * v2.powf(pl.n) / (x0.p2 * v20.powf(pl.n));
-            assert!((inv1 - 1.0).abs() < 1e-9 && (inv2 - 1.0).abs() < 1e-9, "{inv1} {inv2}");
+            assert!(
+                (inv1 - 1.0).abs() < 1e-9 && (inv2 - 1.0).abs() < 1e-9,
+                "{inv1} {inv2}"
+            );
         }
     }
 

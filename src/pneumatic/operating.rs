@@ -96,7 +96,10 @@ mod tests {
         // 373 N: Δp = (0.6e6·A1 − 373)/(A1 + A2) = (3015.929 − 373)/9.562222e-3 = 276 393 Pa.
         let dp = balance_drop_for_load(&p, &c, 373.0).unwrap();
         let by_hand = (0.6e6 * c.a1() - 373.0) / (c.a1() + c.a2());
-        assert!((dp - by_hand).abs() < 1e-6 && (dp / 276_393.0 - 1.0).abs() < 1e-5, "{dp}");
+        assert!(
+            (dp - by_hand).abs() < 1e-6 && (dp / 276_393.0 - 1.0).abs() < 1e-5,
+            "{dp}"
+        );
         // The largest force is just below (Ps − Pa)·A1 = 3015.93 N; beyond it, refused by name.
         let (lo, hi) = load_range(&p, &c);
         assert!((hi - 3015.92).abs() < 0.01, "{hi}");
@@ -104,7 +107,10 @@ mod tests {
         assert!((lo - 147.262).abs() < 1e-3, "{lo}");
         for bad in [3100.0, 100.0, -5.0, f64::NAN, f64::INFINITY] {
             let e = balance_drop_for_load(&p, &c, bad).unwrap_err().to_string();
-            assert!(e.contains("at most 3015.919 N") && e.contains("above 147.263 N"), "{e}");
+            assert!(
+                e.contains("at most 3015.919 N") && e.contains("above 147.263 N"),
+                "{e}"
+            );
         }
     }
 }

@@ -344,16 +344,33 @@ mod tests {
         let (s1, s3) = (0.7 * 0.166_424, 0.12 * 0.370_024);
         let (n1, n3) = (0.68 * choked, 0.7 * choked);
         let (r1, r3, rs) = g.ratios();
-        assert!((r1 - n1 / s1).abs() < 1e-5 && (r1 - 2.826_19).abs() < 1e-5, "{r1}");
-        assert!((r3 - n3 / s3).abs() < 1e-4 && (r3 - 7.632_95).abs() < 1e-4, "{r3}");
+        assert!(
+            (r1 - n1 / s1).abs() < 1e-5 && (r1 - 2.826_19).abs() < 1e-5,
+            "{r1}"
+        );
+        assert!(
+            (r3 - n3 / s3).abs() < 1e-4 && (r3 - 7.632_95).abs() < 1e-4,
+            "{r3}"
+        );
         let by_hand = (n1 + n3) / (s1 + s3);
-        assert!((rs - by_hand).abs() < 1e-5 && (rs - 4.152_70).abs() < 1e-5, "{rs}");
+        assert!(
+            (rs - by_hand).abs() < 1e-5 && (rs - 4.152_70).abs() < 1e-5,
+            "{rs}"
+        );
         assert_eq!(g.negative.regime_1, Regime::Choked);
         assert_eq!(g.negative.regime_2, Regime::Choked);
         assert_eq!(g.positive.regime_1, Regime::Subsonic);
         // Absolute: K1⁻ = 2.82619·2.5674e-2 = 7.2559e-2 kg/(s·V).
-        assert!((g.negative.k1 / 7.2559e-2 - 1.0).abs() < 5e-5, "{}", g.negative.k1);
-        assert!((g.negative.k3 / 7.4693e-2 - 1.0).abs() < 5e-5, "{}", g.negative.k3);
+        assert!(
+            (g.negative.k1 / 7.2559e-2 - 1.0).abs() < 5e-5,
+            "{}",
+            g.negative.k1
+        );
+        assert!(
+            (g.negative.k3 / 7.4693e-2 - 1.0).abs() < 5e-5,
+            "{}",
+            g.negative.k3
+        );
     }
 
     #[test]
