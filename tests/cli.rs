@@ -138,14 +138,15 @@ fn tf_corrected_variant() {
         "corrected",
     ]);
     assert_eq!(v["variant"], "corrected");
-    assert!(close(f(&v["coefficients"]["b0"]), 4.7628e-3, 5e-5));
+    // docs/paper.md, Table 2: with the 3 mm dead volume of the nonlinear model it linearises.
+    assert!(close(f(&v["coefficients"]["b0"]), 5.0486e-3, 5e-5));
     assert!(close(
         f(&v["coefficients"]["air_spring_n_per_m"]),
-        1.1095e5,
+        1.0467e5,
         5e-5
     ));
     let dev = v["deviations"].to_string();
-    assert!(dev.contains("erratum 6") && dev.contains("erratum 7"));
+    assert!(dev.contains("erratum 6") && dev.contains("erratum 7") && dev.contains("dead volume"));
 }
 
 #[test]

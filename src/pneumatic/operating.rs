@@ -6,7 +6,7 @@
 //! static load only.
 
 use super::Cylinder;
-use super::params::Params;
+use super::params::{Origin, ParamSet, Params};
 use crate::error::{Error, Result};
 
 /// The static force the balance pressures hold (§4.5's operating point): at rest at
@@ -63,6 +63,32 @@ pub fn balance_drop_for_load(params: &Params, c: &Cylinder, load_n: f64) -> Resu
     Ok(dp.max(min_drop(ps)))
 }
 
+/// The parameter set with its balance point moved to hold the static load `load_n` (N):
+/// `balance_pressure_drop_mpa` set to [`balance_drop_for_load`] for cylinder `c`, P10 and P20
+/// derived from it (equal drops). Refuses a set that gives P10 or P20 explicitly (the load
+/// decides them) and a load the cylinder cannot hold. `origin` says where the load came from
+/// (e.g. "--load"). The linear models built from the result are linearised at that point.
+pub fn params_for_load(set: &ParamSet, c: &Cylinder, load_n: f64, origin: &str) -> Result<Params> {
+    for key in ["rodless_pressure_mpa", "rod_pressure_mpa"] {
+        if let Some(v) = set.get(key)? {
+            return Err(Error::invalid(
+                key,
+                crate::error::number(v),
+                "must be null (derived) when the operating point is set from a load: the load decides P10 and P20",
+            ));
+        }
+    }
+    let p = set.resolve()?;
+    let dp = balance_drop_for_load(&p, c, load_n)?;
+    let mut moved = set.clone();
+    moved.set(
+        "balance_pressure_drop_mpa",
+        Some(dp / 1e6),
+        Origin::Override(origin.to_string()),
+    )?;
+    moved.resolve()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,5 +138,35 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn params_for_a_grinding_load() {
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let set = ParamSet::defaults();
+        let p = params_for_load(&set, &c, 373.0, "--load").unwrap();
+        // Δp = (0.6e6·A1 − 373)/(A1 + A2) = 276 393 Pa: P10 = 0.423607 MPa, P20 = 0.376393 MPa.
+        assert!((p.dp() / 276_393.0 - 1.0).abs() < 1e-5, "{}", p.dp());
+        assert!(
+            (p.p10() - (0.7e6 - p.dp())).abs() < 1e-6 && (p.p20() - (0.1e6 + p.dp())).abs() < 1e-6
+        );
+        assert!(
+            (held_force(&p, &c) - 373.0).abs() < 1e-6,
+            "{}",
+            held_force(&p, &c)
+        );
+        // A load it cannot hold, and explicit balance pressures, are refused.
+        assert!(params_for_load(&set, &c, 5000.0, "--load").is_err());
+        let mut explicit = ParamSet::defaults();
+        explicit
+            .set("rodless_pressure_mpa", Some(0.6), Origin::Default)
+            .unwrap();
+        let e = params_for_load(&explicit, &c, 373.0, "--load")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("rodless_pressure_mpa") && e.contains("null"),
+            "{e}"
+        );
     }
 }
