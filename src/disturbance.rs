@@ -207,9 +207,12 @@ pub fn simulate_scenario(
     let y = tr.y()[0].clone();
     let (average_error_pct, peak_error_pct, recovery_times) =
         error_metrics(s, &t, &y, settle_from, with_pulses);
-    if !(y.iter().all(|v| v.is_finite())
-        && average_error_pct.is_finite()
-        && peak_error_pct.is_finite())
+    // An unstable loop's output may leave f64: it is reported as unstable, without error
+    // metrics. A stable loop's must not.
+    if stable
+        && !(y.iter().all(|v| v.is_finite())
+            && average_error_pct.is_finite()
+            && peak_error_pct.is_finite())
     {
         return Err(Error::OutOfRange {
             what: "the disturbance response".into(),

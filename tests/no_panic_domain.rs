@@ -377,7 +377,9 @@ fn grinding_force_and_scenario_answer_without_panic() {
                 }) {
                     f.check(
                         &format!("scenario field {i} = {x}: outcome"),
-                        o.y.iter().all(|y| y.is_finite()) && o.average_error_pct.is_finite(),
+                        !o.stable
+                            || (o.y.iter().all(|y| y.is_finite())
+                                && o.average_error_pct.is_finite()),
                     );
                 }
             }
