@@ -10,7 +10,7 @@
 //!   error never leaves the band.
 
 use crate::control::Pid;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result, ScenarioField};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
@@ -99,32 +99,32 @@ impl Scenario {
     /// Check the scenario.
     pub fn validate(&self) -> Result<()> {
         let bad =
-            |name: &str, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
+            |field, v: f64, accepted: &str| Error::invalid(Param::Scenario(field), format!("{v}"), accepted);
         if !(self.reference.is_finite() && self.reference != 0.0) {
             return Err(bad(
-                "reference",
+                ScenarioField::Reference,
                 self.reference,
                 "must be finite and non-zero",
             ));
         }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
             return Err(bad(
-                "t_final",
+                ScenarioField::TFinal,
                 self.t_final,
                 "must be a finite duration > 0",
             ));
         }
         if !(self.step.is_finite() && self.step > 0.0 && self.t_final / self.step <= 5e7) {
             return Err(bad(
-                "step",
+                ScenarioField::Step,
                 self.step,
                 "must be > 0 with at most 5e7 samples",
             ));
         }
         if !(self.band > 0.0 && self.band < 0.5) {
-            return Err(bad("band", self.band, "must be in (0, 0.5)"));
+            return Err(bad(ScenarioField::Band, self.band, "must be in (0, 0.5)"));
         }
-        self.pulses().validate("disturbance")
+        Ok(self.pulses().validate("disturbance")?)
     }
 
     /// Check that the first pulse starts inside the simulated horizon (needed when the
@@ -132,7 +132,7 @@ impl Scenario {
     pub fn validate_pulses(&self) -> Result<()> {
         if self.delay >= self.t_final || self.delay.is_nan() {
             return Err(Error::invalid(
-                "delay",
+                Param::Scenario(ScenarioField::Delay),
                 format!("{} s", self.delay),
                 format!(
                     "the first pulse must start before the end of the simulation, t_final = {} s",
@@ -141,7 +141,8 @@ impl Scenario {
             ));
         }
         // The pulse train must be simulable: bounded in count, each pulse resolvable.
-        self.pulses().pulse_count(self.t_final).map(|_| ())
+        self.pulses().pulse_count(self.t_final)?;
+        Ok(())
     }
 
     fn pulses(&self) -> Signal {

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, GrindingField, Param, Result};
 use crate::num::Num;
 
 /// The paper's range of the grinding ratio F_n/F_t (§2).
@@ -62,13 +62,13 @@ pub const FEED_RANGE_M_MIN: (f64, f64) = (1e-3, 100.0);
 /// Accepted workpiece speed v_w, m/min.
 pub const SPEED_RANGE_M_MIN: (f64, f64) = (1e-2, 1e4);
 
-fn in_range(name: &str, x: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64> {
+fn in_range(field: GrindingField, x: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64> {
     if x.is_finite() && x >= lo && x <= hi {
         Ok(x)
     } else {
         let n = crate::error::number;
         Err(Error::invalid(
-            name,
+            Param::Grinding(field),
             n(x),
             format!(
                 "out of range: must be in [{}, {}] {unit} (the range of Eq. 1's inputs)",
@@ -83,13 +83,13 @@ fn in_range(name: &str, x: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64>
 /// range ([`DEPTH_RANGE_MM`], [`FEED_RANGE_M_MIN`], [`SPEED_RANGE_M_MIN`]); inside them
 /// F_t is at most ≈ 3.1e6 N, and the result is checked to be finite all the same.
 pub fn tangential_force(c: &Conditions) -> Result<f64> {
-    let fr = in_range("depth_mm", c.depth_mm, DEPTH_RANGE_MM, "mm")?;
-    let fav = in_range("feed_m_min", c.feed_m_min, FEED_RANGE_M_MIN, "m/min")?;
-    let vw = in_range("speed_m_min", c.speed_m_min, SPEED_RANGE_M_MIN, "m/min")?;
+    let fr = in_range(GrindingField::Depth, c.depth_mm, DEPTH_RANGE_MM, "mm")?;
+    let fav = in_range(GrindingField::Feed, c.feed_m_min, FEED_RANGE_M_MIN, "m/min")?;
+    let vw = in_range(GrindingField::Speed, c.speed_m_min, SPEED_RANGE_M_MIN, "m/min")?;
     let ft = 169.0 * fr.powf(0.62) * fav.powf(0.44) * vw.powf(0.69);
     if !(ft.is_finite() && ft > 0.0) {
         return Err(Error::invalid(
-            "tangential force F_t",
+            Param::Grinding(GrindingField::TangentialForce),
             crate::error::number(ft),
             "Eq. 1 gave no finite positive force for these conditions",
         ));
@@ -105,7 +105,7 @@ pub fn setpoint(c: &Conditions, ratio: Option<f64>) -> Result<Setpoint> {
         Some(r) if r.is_finite() && (RATIO_RANGE.0..=RATIO_RANGE.1).contains(&r) => (r, r),
         Some(r) => {
             return Err(Error::invalid(
-                "ratio",
+                Param::Grinding(GrindingField::Ratio),
                 crate::error::number(r),
                 format!(
                     "must be in [{}, {}] (the grinding ratio F_n/F_t of §2)",

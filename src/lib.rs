@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod disturbance;
+pub mod error;
 pub mod grinding;
 pub mod num;
 pub mod paper;
@@ -15,10 +16,11 @@ pub mod pneumatic;
 pub mod study;
 
 // The generic control core, re-exported under its own module names so `pumpgrind::tf`,
-// `pumpgrind::sim`, ... name the same items as `ctrlkit::tf`, `ctrlkit::sim`, ...
-pub use ctrlkit::{C64, control, error, freq, plot, poly, sim, stability, tf, tune};
+// `pumpgrind::sim`, ... name the same items as `ctrlkit::tf`, `ctrlkit::sim`, ... (`error` is
+// the domain's own: its `Error` wraps the core's and adds the domain's typed keys.)
+pub use ctrlkit::{C64, control, freq, plot, poly, sim, stability, tf, tune};
 
-pub use error::{Error, Result};
+pub use error::{Error, Param, Result};
 pub use pneumatic::Cylinder;
 pub use pneumatic::params::{ParamSet, Params};
 pub use pneumatic::plant::{Plant, Variant};

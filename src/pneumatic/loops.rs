@@ -82,7 +82,7 @@ pub fn closed_with(
     at: DisturbanceAt,
 ) -> Result<UnityLoop> {
     let c_tf = c.map(Pid::tf).transpose()?;
-    unity_loop(l.simulated(plant), c_tf.as_ref(), at)
+    Ok(unity_loop(l.simulated(plant), c_tf.as_ref(), at)?)
 }
 
 /// How far one loop of one cylinder is from instability.
@@ -134,7 +134,7 @@ pub fn margins(plant: &Plant, l: Loop) -> Margins {
 /// The same margins found numerically (bisection on the Routh verdict), as a cross-check of
 /// [`margins`] and for loops without a closed form.
 pub fn numeric_critical_gain(plant: &Plant, l: Loop) -> Result<CriticalGain> {
-    critical_gain(l.open_loop(plant))
+    Ok(critical_gain(l.open_loop(plant))?)
 }
 
 /// The characteristic polynomial of the unity-feedback loop with gain K: den(G) + K·num(G).

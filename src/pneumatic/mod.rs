@@ -6,7 +6,7 @@ pub mod params;
 pub mod plant;
 pub mod valve;
 
-use crate::error::{Error, Result};
+use crate::error::{Dimension, Error, InputError, Param, Result};
 
 /// A cylinder of Table 2: bore D, piston-rod diameter d and stroke L, stored in metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,15 +33,15 @@ pub fn max_rod_mm(bore_mm: f64) -> f64 {
     bore_mm * (1.0 - MIN_ANNULUS_FRACTION).sqrt()
 }
 
-/// Check one cylinder dimension against its accepted range; `name` is the user's word for it
-/// (a params-file key or a flag).
-pub fn check_dimension(name: &str, x: f64, (lo, hi): (f64, f64)) -> Result<()> {
+/// Check one cylinder dimension against its accepted range; `param` names it in the error
+/// (a dimension of one cylinder, or an entry of the cylinder table).
+pub fn check_dimension(param: Param, x: f64, (lo, hi): (f64, f64)) -> Result<()> {
     let range = params::Accepted::Closed(lo, hi);
     if range.check(x) {
         Ok(())
     } else {
         Err(Error::invalid(
-            name,
+            param,
             crate::error::number(x),
             format!("out of range: {}", range.describe_in("mm")),
         ))
@@ -56,34 +56,29 @@ impl Cylinder {
             bore_mm,
             rod_mm,
             stroke_mm,
-            ["bore_mm", "rod_mm", "stroke_mm"],
+            [Dimension::Bore, Dimension::Rod, Dimension::Stroke].map(Param::Cylinder),
         )
     }
 
-    /// [`Cylinder::from_mm`] with the names the user gave the three dimensions (e.g.
-    /// `["--bore", "--rod", "--stroke"]`), used in the error.
+    /// [`Cylinder::from_mm`] with the keys that name the three dimensions (bore, rod, stroke)
+    /// in the error, e.g. an entry of the cylinder table ([`Param::TableBore`]).
     pub fn from_mm_named(
         bore_mm: f64,
         rod_mm: f64,
         stroke_mm: f64,
-        names: [&str; 3],
+        names: [Param; 3],
     ) -> Result<Cylinder> {
         check_dimension(names[0], bore_mm, BORE_RANGE_MM)?;
         check_dimension(names[2], stroke_mm, STROKE_RANGE_MM)?;
         let max_rod = max_rod_mm(bore_mm);
         if !(rod_mm.is_finite() && rod_mm >= ROD_MIN_MM && rod_mm <= max_rod) {
-            let n = crate::error::number;
-            return Err(Error::invalid(
-                names[1],
-                n(rod_mm),
-                format!(
-                    "out of range: must be in [{}, {}] mm, smaller than the bore {} = {} mm (the rod chamber keeps at least 1 % of the piston area)",
-                    n(ROD_MIN_MM),
-                    n((max_rod * 1e4).floor() / 1e4),
-                    names[0],
-                    n(bore_mm)
-                ),
-            ));
+            return Err(InputError::RodOutOfRange {
+                rod: names[1],
+                bore: names[0],
+                rod_mm,
+                bore_mm,
+            }
+            .into());
         }
         Ok(Cylinder {
             bore: bore_mm * 1e-3,

@@ -7,7 +7,7 @@
 //! - [`Params`]: the validated, SI-unit values the model computes with. The only way to get one
 //!   is [`ParamSet::resolve`], so every `Params` in the program has passed validation once.
 
-use crate::error::{Error, Result};
+use crate::error::{Dimension, Error, InputError, Param, Result};
 
 /// One default entry, as compiled from `data/default_params.json`.
 #[derive(Debug, Clone, Copy)]
@@ -312,7 +312,7 @@ impl ParamSet {
         match value {
             None if !spec.optional => {
                 return Err(Error::invalid(
-                    key,
+                    Param::Scalar(spec.key),
                     "null",
                     format!(
                         "a value is required: {}",
@@ -322,7 +322,7 @@ impl ParamSet {
             }
             Some(x) if !spec.accepted.check(x) => {
                 return Err(Error::invalid(
-                    key,
+                    Param::Scalar(spec.key),
                     crate::error::number(x),
                     format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 ));
@@ -349,7 +349,7 @@ impl ParamSet {
     ) -> Result<()> {
         if let Some(b) = bores {
             if b.is_empty() {
-                return Err(invalid("bores", "[]", "must list at least one bore"));
+                return Err(invalid(Param::Bores, "[]", "must list at least one bore"));
             }
             let mut unique: Vec<BoreRod> = Vec::with_capacity(b.len());
             for (i, br) in b.iter().enumerate() {
@@ -358,16 +358,16 @@ impl ParamSet {
                     br.rod_mm,
                     crate::pneumatic::STROKE_RANGE_MM.0,
                     [
-                        &format!("cylinders.bores[{i}].bore_mm"),
-                        &format!("cylinders.bores[{i}].rod_mm"),
-                        "stroke_mm",
+                        Param::TableBore(i),
+                        Param::TableRod(i),
+                        Param::Cylinder(Dimension::Stroke),
                     ],
                 )?;
                 match unique.iter().find(|u| same_mm(u.bore_mm, br.bore_mm)) {
                     Some(u) if same_mm(u.rod_mm, br.rod_mm) => {}
                     Some(u) => {
                         return Err(invalid(
-                            &format!("cylinders.bores[{i}].rod_mm"),
+                            Param::TableRod(i),
                             crate::error::number(br.rod_mm),
                             &format!(
                                 "bore_mm = {} is listed twice, with rods {} and {} mm: list each bore once",
@@ -384,12 +384,12 @@ impl ParamSet {
         }
         if let Some(s) = strokes_mm {
             if s.is_empty() {
-                return Err(invalid("strokes_mm", "[]", "must list at least one stroke"));
+                return Err(invalid(Param::Strokes, "[]", "must list at least one stroke"));
             }
             let mut unique: Vec<f64> = Vec::with_capacity(s.len());
             for (i, &l) in s.iter().enumerate() {
                 crate::pneumatic::check_dimension(
-                    &format!("cylinders.strokes_mm[{i}]"),
+                    Param::TableStroke(i),
                     l,
                     crate::pneumatic::STROKE_RANGE_MM,
                 )?;
@@ -448,9 +448,9 @@ impl ParamSet {
     }
 
     /// A parameter's value in SI, an error when it is null.
-    fn req(&self, key: &str) -> Result<f64> {
+    fn req(&self, key: &'static str) -> Result<f64> {
         self.si(key)?
-            .ok_or_else(|| invalid(key, "null", "a value is required"))
+            .ok_or_else(|| invalid(Param::Scalar(key), "null", "a value is required"))
     }
 
     /// Every scalar against its accepted range.
@@ -463,7 +463,7 @@ impl ParamSet {
                 && !spec.accepted.check(v)
             {
                 return Err(invalid(
-                    e.key,
+                    Param::Scalar(e.key),
                     crate::error::number(v),
                     &format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 ));
@@ -480,7 +480,7 @@ impl ParamSet {
         let dp = self.req("balance_pressure_drop_mpa")?;
         if ps <= pa {
             return Err(invalid(
-                "supply_pressure_mpa",
+                Param::Scalar("supply_pressure_mpa"),
                 mpa(ps),
                 &format!("must exceed atmospheric_pressure_mpa = {} MPa", mpa(pa)),
             ));
@@ -545,20 +545,26 @@ struct Balance {
 
 impl Balance {
     /// The name an error about P10 gives: the key, and how it was derived if it was.
-    fn name10(&self) -> &'static str {
+    fn name10(&self) -> Param {
         if self.p10_derived {
-            "rodless_pressure_mpa (derived as supply_pressure_mpa − balance_pressure_drop_mpa)"
+            Param::Derived {
+                key: "rodless_pressure_mpa",
+                from: "supply_pressure_mpa − balance_pressure_drop_mpa",
+            }
         } else {
-            "rodless_pressure_mpa"
+            Param::Scalar("rodless_pressure_mpa")
         }
     }
 
     /// The name an error about P20 gives: the key, and how it was derived if it was.
-    fn name20(&self) -> &'static str {
+    fn name20(&self) -> Param {
         if self.p20_derived {
-            "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)"
+            Param::Derived {
+                key: "rod_pressure_mpa",
+                from: "atmospheric_pressure_mpa + balance_pressure_drop_mpa",
+            }
         } else {
-            "rod_pressure_mpa"
+            Param::Scalar("rod_pressure_mpa")
         }
     }
 
@@ -578,15 +584,10 @@ impl Balance {
             return Err(invalid(name10, mpa(p10), &order));
         }
         if p10 <= p20 {
-            let culprit = if self.p10_derived && self.p20_derived {
-                "balance_pressure_drop_mpa"
+            let (culprit, value) = if self.p10_derived && self.p20_derived {
+                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
             } else {
-                name10
-            };
-            let value = if culprit == "balance_pressure_drop_mpa" {
-                mpa(dp)
-            } else {
-                mpa(p10)
+                (name10, mpa(p10))
             };
             return Err(invalid(
                 culprit,
@@ -608,7 +609,7 @@ impl Balance {
         let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
         if !edge(ps - p10, ps) {
             let (name, value) = if self.p10_derived {
-                ("balance_pressure_drop_mpa", mpa(dp))
+                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
             } else {
                 (self.name10(), mpa(p10))
             };
@@ -623,7 +624,7 @@ impl Balance {
         }
         if !edge(p20 - pa, p20) {
             let (name, value) = if self.p20_derived {
-                ("balance_pressure_drop_mpa", mpa(dp))
+                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
             } else {
                 (self.name20(), mpa(p20))
             };
@@ -641,10 +642,11 @@ impl Balance {
 }
 
 fn unknown_key(key: &str) -> Error {
-    Error::UnknownParameter {
+    InputError::UnknownParameter {
         key: key.into(),
         suggestion: ParamSet::suggest(key),
     }
+    .into()
 }
 
 /// Two lengths in mm that name the same size (as [`ParamSet::rod_for_bore`] compares).
@@ -652,8 +654,8 @@ fn same_mm(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-fn invalid(name: &str, value: impl std::fmt::Display, accepted: &str) -> Error {
-    Error::invalid(name, value.to_string(), accepted)
+fn invalid(param: Param, value: impl std::fmt::Display, accepted: &str) -> Error {
+    Error::invalid(param, value.to_string(), accepted)
 }
 
 /// The validated parameter set in SI units (Table 1). Obtained only from [`ParamSet::resolve`]
@@ -793,7 +795,7 @@ impl Params {
     pub fn with_damping(&self, damping: f64) -> Result<Params> {
         if !Accepted::NonNegative.check(damping) {
             return Err(invalid(
-                "viscous_damping_n_s_per_m",
+                Param::Scalar("viscous_damping_n_s_per_m"),
                 crate::error::number(damping),
                 &Accepted::NonNegative.describe(),
             ));
@@ -850,10 +852,10 @@ mod tests {
             .unwrap_err();
         assert_eq!(
             e,
-            Error::UnknownParameter {
+            Error::Input(InputError::UnknownParameter {
                 key: "suply_pressure_mpa".into(),
                 suggestion: Some("supply_pressure_mpa".into())
-            }
+            })
         );
         assert_eq!(ParamSet::suggest("zzzz"), None);
     }

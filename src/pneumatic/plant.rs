@@ -13,7 +13,7 @@ use super::Cylinder;
 use super::params::Params;
 use super::valve::{Linearization, linearize};
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::poly::Poly;
 use crate::tf::{MINREAL_REL_TOL, Tf};
 
@@ -182,7 +182,7 @@ impl Plant {
         let position = reduce(raw_position)?;
         if position.tf.num().is_zero() {
             return Err(Error::invalid(
-                "valve",
+                Param::Valve,
                 "b0 = 0",
                 "K1·A1·V2 and K3·A2·V1 must not balance exactly: the valve would not move the piston",
             ));
@@ -228,10 +228,10 @@ impl Plant {
     /// Y/U written with the coefficients of Eq. 24, b0/(a3·s³ + a2·s² + a1·s), for comparison
     /// with the composed [`Plant::position`].
     pub fn eq24(&self) -> Result<Tf> {
-        Tf::new(
+        Ok(Tf::new(
             Poly::constant(self.b0),
             Poly::from_ascending(vec![0.0, self.a1, self.a2, self.a3])?,
-        )
+        )?)
     }
 }
 
@@ -269,7 +269,7 @@ fn check_coefficients(air_spring: f64, b0: f64, a3: f64, a1: f64) -> Result<()> 
     ] {
         if !(x.is_finite() && (may_vanish || x != 0.0)) {
             return Err(Error::invalid(
-                "cylinder and parameter set",
+                Param::CylinderAndSet,
                 format!("{name} = {}", crate::error::number(x)),
                 "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges",
             ));

@@ -93,5 +93,5 @@ pub fn loop_response(
 
 /// The margins of loop `l` of one cylinder with controller `c`, without the response.
 pub fn loop_margins(p: &CylinderPlant, l: Loop, c: Option<&Pid>) -> Result<Margins> {
-    freq::margins(&open_with(&p.plant, l, c)?)
+    Ok(freq::margins(&open_with(&p.plant, l, c)?)?)
 }

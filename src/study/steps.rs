@@ -77,7 +77,7 @@ pub fn closed_step(
     opts: &StepOptions,
 ) -> Result<StepResponse> {
     let lp = closed_with(&p.plant, l, c, DisturbanceAt::Output)?;
-    step_response(&lp.system, 0, 0, &lp.y_over_r, opts)
+    Ok(step_response(&lp.system, 0, 0, &lp.y_over_r, opts)?)
 }
 
 /// The unity-feedback steps of loop `l` of every plant, with the controller `controller`

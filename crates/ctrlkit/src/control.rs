@@ -1,7 +1,7 @@
 //! Controllers: P, PI, PD and PID in parallel form
 //! C(s) = Kp + Ki/s + Kd·s/(Tf·s + 1), the derivative always filtered.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
 
@@ -77,10 +77,10 @@ impl Pid {
     /// Check the gains: finite; Tf > 0 when Kd ≠ 0.
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [
-            ("kp", self.kp),
-            ("ki", self.ki),
-            ("kd", self.kd),
-            ("tf", self.tf),
+            (Param::Kp, self.kp),
+            (Param::Ki, self.ki),
+            (Param::Kd, self.kd),
+            (Param::Tf, self.tf),
         ] {
             if !v.is_finite() {
                 return Err(Error::invalid(name, v, "must be finite"));
@@ -88,13 +88,13 @@ impl Pid {
         }
         if self.kd != 0.0 && self.tf <= 0.0 {
             return Err(Error::invalid(
-                "tf",
+                Param::Tf,
                 self.tf,
                 "the derivative filter time constant must be > 0 when kd ≠ 0",
             ));
         }
         if self.tf < 0.0 {
-            return Err(Error::invalid("tf", self.tf, "must be >= 0"));
+            return Err(Error::invalid(Param::Tf, self.tf, "must be >= 0"));
         }
         Ok(())
     }

@@ -1,28 +1,34 @@
-//! The core's typed errors. The binary maps every variant to exit code 2 (bad input)
-//! or 1 (a computation that could not be completed), see `app`.
+//! The core's typed errors, by cause: [`InputError`] (the input is refused) and
+//! [`NumericalError`] (valid input, but a computation could not be completed). A refused
+//! parameter is named by a typed [`Param`], the core's own key; whoever shows the error to
+//! a user (the binary maps keys to its flags) may name it in the user's words with
+//! [`Error::message_with`]. The binary maps the causes to exit codes 2 and 1, see `app`.
 
 use thiserror::Error;
 
-/// Everything the numerical core can refuse or fail at.
+/// Everything the numerical core can refuse or fail at, by cause.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
+    /// The input is refused: out of range, not finite, of the wrong shape, ill-posed.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The input is valid but a computation could not be completed to its stated accuracy.
+    #[error(transparent)]
+    Numerical(#[from] NumericalError),
+}
+
+/// A refused input.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum InputError {
     /// A parameter is outside its accepted range (or not finite).
-    #[error("parameter `{name}` = {value}: {accepted}")]
-    InvalidParameter {
-        /// The parameter's key, as written in the params file or on the command line.
-        name: String,
+    #[error("parameter `{param}` = {value}: {accepted}")]
+    Invalid {
+        /// The parameter, by the core's key.
+        param: Param,
         /// The offending value, formatted for the user.
         value: String,
         /// The accepted range, or the relation that was violated.
         accepted: String,
-    },
-    /// A parameter key that the tool does not know.
-    #[error("unknown parameter `{key}`{}", suggestion_text(.suggestion))]
-    UnknownParameter {
-        /// The unknown key.
-        key: String,
-        /// The nearest valid key, if one is close.
-        suggestion: Option<String>,
     },
     /// A transfer function whose denominator is the zero polynomial.
     #[error("transfer function with a zero denominator")]
@@ -41,12 +47,6 @@ pub enum Error {
         /// What was being attempted.
         what: &'static str,
     },
-    /// The eigenvalue iteration behind the root finder did not converge.
-    #[error("root finder did not converge for a degree-{degree} polynomial")]
-    RootsDidNotConverge {
-        /// Degree of the polynomial.
-        degree: usize,
-    },
     /// A negative feedback loop whose closed-loop denominator `1 + G·H` (times the
     /// denominators) is identically zero, so the loop has no transfer function.
     #[error("ill-posed feedback loop: the closed-loop denominator is identically zero")]
@@ -61,8 +61,9 @@ pub enum Error {
         /// Degree of the denominator.
         den_degree: usize,
     },
-    /// A value whose computation would leave the f64 range (overflow or underflow): refused
-    /// rather than answered with inf, NaN or a rounded-away zero.
+    /// A value whose computation would leave the f64 range (overflow or underflow) whatever
+    /// the method: refused rather than answered with inf, NaN or a rounded-away zero (a
+    /// polynomial whose root ratios lie beyond about 1e±600 cannot be analysed in f64).
     #[error("{what}: {reason}")]
     OutOfRange {
         /// The quantity, as the user gave it.
@@ -70,8 +71,33 @@ pub enum Error {
         /// Why it cannot be represented, and the accepted range.
         reason: String,
     },
-    /// A computation on valid input that could not be completed to its stated accuracy
-    /// (said instead of answering with a number that may be wrong).
+}
+
+/// A computation on valid input that could not be completed: said instead of answering with
+/// a number that may be wrong.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NumericalError {
+    /// The eigenvalue iteration behind the root finder did not converge.
+    #[error("root finder did not converge for a degree-{degree} polynomial")]
+    RootsDidNotConverge {
+        /// Degree of the polynomial.
+        degree: usize,
+    },
+    /// A transfer function's state-space realisation (companion form, scaled) whose entries
+    /// leave the f64 range although every coefficient is finite.
+    #[error(
+        "parameter `transfer function` = {tf}: coefficients whose scaled realisation stays within the f64 range"
+    )]
+    RealisationOverflow {
+        /// The transfer function, as printed.
+        tf: String,
+    },
+    /// A closed loop whose interconnected realisation leaves the f64 range although every
+    /// part is finite.
+    #[error("closed loop: the interconnected realisation leaves the f64 range")]
+    LoopRealisationOverflow,
+    /// A result that could not be resolved to its stated accuracy (e.g. a margin whose
+    /// crossing the certified search cannot isolate).
     #[error("{what}")]
     Unresolved {
         /// What could not be resolved, and why.
@@ -79,35 +105,214 @@ pub enum Error {
     },
 }
 
+/// A parameter of the core, by its own key (printed by `Display` as the core names it, e.g.
+/// `settle_band`, `disturbance.amplitude`, `A`): the core does not know how a program names
+/// it to its user (a flag, a file key); the program maps these keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Param {
+    /// PID proportional gain `kp`.
+    Kp,
+    /// PID integral gain `ki`.
+    Ki,
+    /// PID derivative gain `kd`.
+    Kd,
+    /// PID derivative filter time constant `tf`.
+    Tf,
+    /// Tuning target: settling time `target_settle`.
+    TargetSettle,
+    /// Tuning target: overshoot limit `overshoot`.
+    Overshoot,
+    /// Tuning target: phase margin `phase_margin`.
+    PhaseMargin,
+    /// Tuning target: gain margin `gain_margin`.
+    GainMargin,
+    /// Settling band `settle_band` (step metrics and tuning targets).
+    SettleBand,
+    /// The plant of a loop or of the tuner, `plant`.
+    Plant,
+    /// The controller of a loop, `controller`.
+    Controller,
+    /// The feedback path of a loop, `feedback`.
+    Feedback,
+    /// Number of frequency-response points `points`.
+    Points,
+    /// A field of a named input signal, `<signal>.<field>` (e.g. `u.delay`).
+    Signal {
+        /// The signal's name, as the caller of
+        /// [`Signal::validate`](crate::sim::Signal::validate) gave it.
+        signal: SignalName,
+        /// The field.
+        field: SignalField,
+    },
+    /// Period of a pulse train `period` (its count and resolution in a window).
+    Period,
+    /// Width of a pulse `width`, s.
+    Width,
+    /// A matrix of a state-space model.
+    Matrix(Matrix),
+    /// A (input, output) channel of a state-space model `channel`.
+    Channel,
+    /// A transfer function to realise `transfer function`.
+    TransferFunction,
+    /// An input index `input`.
+    Input,
+    /// The list of input signals `inputs`.
+    Inputs,
+    /// An output index `output`.
+    Output,
+    /// Step amplitude `amplitude`.
+    Amplitude,
+    /// Simulated duration `t_final`.
+    TFinal,
+    /// Number of samples `samples`.
+    Samples,
+    /// Relative tolerance `rel_tol` (pole–zero cancellation).
+    RelTol,
+    /// A polynomial degree `degree`.
+    Degree,
+}
+
+/// The name of an input signal ([`Param::Signal`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SignalName {
+    /// A name the caller chose (e.g. `u`, `disturbance`).
+    Named(&'static str),
+    /// Input `i` of a simulated system, `input i`.
+    Input(usize),
+}
+
+impl From<&'static str> for SignalName {
+    fn from(name: &'static str) -> SignalName {
+        SignalName::Named(name)
+    }
+}
+
+impl std::fmt::Display for SignalName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SignalName::Named(n) => f.write_str(n),
+            SignalName::Input(i) => write!(f, "input {i}"),
+        }
+    }
+}
+
+/// A field of an input signal ([`Param::Signal`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SignalField {
+    /// `amplitude`.
+    Amplitude,
+    /// `delay`.
+    Delay,
+    /// `slope`.
+    Slope,
+    /// `period`.
+    Period,
+    /// `width`.
+    Width,
+    /// `sample[i]`, a held sample.
+    Sample(usize),
+}
+
+/// A matrix of a state-space model x' = A·x + B·u, y = C·x + D·u.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Matrix {
+    /// `A`.
+    A,
+    /// `B`.
+    B,
+    /// `C`.
+    C,
+    /// `D`.
+    D,
+}
+
+impl std::fmt::Display for SignalField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SignalField::Amplitude => f.write_str("amplitude"),
+            SignalField::Delay => f.write_str("delay"),
+            SignalField::Slope => f.write_str("slope"),
+            SignalField::Period => f.write_str("period"),
+            SignalField::Width => f.write_str("width"),
+            SignalField::Sample(i) => write!(f, "sample[{i}]"),
+        }
+    }
+}
+
+impl std::fmt::Display for Matrix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Matrix::A => "A",
+            Matrix::B => "B",
+            Matrix::C => "C",
+            Matrix::D => "D",
+        })
+    }
+}
+
+impl Param {
+    /// The key as the core prints it (the same text as `Display`).
+    pub fn key(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl std::fmt::Display for Param {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let key = match self {
+            Param::Signal { signal, field } => return write!(f, "{signal}.{field}"),
+            Param::Matrix(m) => return write!(f, "{m}"),
+            Param::Kp => "kp",
+            Param::Ki => "ki",
+            Param::Kd => "kd",
+            Param::Tf => "tf",
+            Param::TargetSettle => "target_settle",
+            Param::Overshoot => "overshoot",
+            Param::PhaseMargin => "phase_margin",
+            Param::GainMargin => "gain_margin",
+            Param::SettleBand => "settle_band",
+            Param::Plant => "plant",
+            Param::Controller => "controller",
+            Param::Feedback => "feedback",
+            Param::Points => "points",
+            Param::Period => "period",
+            Param::Width => "width",
+            Param::Channel => "channel",
+            Param::TransferFunction => "transfer function",
+            Param::Input => "input",
+            Param::Inputs => "inputs",
+            Param::Output => "output",
+            Param::Amplitude => "amplitude",
+            Param::TFinal => "t_final",
+            Param::Samples => "samples",
+            Param::RelTol => "rel_tol",
+            Param::Degree => "degree",
+        };
+        f.write_str(key)
+    }
+}
+
 impl Error {
-    /// [`Error::InvalidParameter`]: parameter `name` = `value` (formatted with `Display`, as
+    /// [`InputError::Invalid`]: parameter `param` = `value` (formatted with `Display`, as
     /// `format!("{value}")` would) is refused, `accepted` saying what is accepted. The one
     /// way the core and its users build this error.
     pub fn invalid(
-        name: impl Into<String>,
+        param: Param,
         value: impl std::fmt::Display,
         accepted: impl Into<String>,
     ) -> Error {
-        Error::InvalidParameter {
-            name: name.into(),
+        Error::Input(InputError::Invalid {
+            param,
             value: value.to_string(),
             accepted: accepted.into(),
-        }
+        })
     }
 
-    /// What caused the error. The match lists every variant (no wildcard), so a new variant
-    /// cannot be added without deciding whether it is bad input or a numerical failure.
+    /// What caused the error.
     pub fn cause(&self) -> Cause {
         match self {
-            Error::InvalidParameter { .. }
-            | Error::UnknownParameter { .. }
-            | Error::ZeroDenominator
-            | Error::NonFiniteCoefficient { .. }
-            | Error::ZeroPolynomial { .. }
-            | Error::IllPosedFeedback
-            | Error::Improper { .. }
-            | Error::OutOfRange { .. } => Cause::Input,
-            Error::RootsDidNotConverge { .. } | Error::Unresolved { .. } => Cause::Numerical,
+            Error::Input(_) => Cause::Input,
+            Error::Numerical(_) => Cause::Numerical,
         }
     }
 
@@ -116,7 +321,33 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         self.cause() == Cause::Input
     }
+
+    /// The refused parameter, for an [`InputError::Invalid`].
+    pub fn param(&self) -> Option<Param> {
+        match self {
+            Error::Input(InputError::Invalid { param, .. }) => Some(*param),
+            _ => None,
+        }
+    }
+
+    /// The message with a refused parameter named by `name` (e.g. the flag a user typed:
+    /// `--settle-band = 3: must be in (0, 0.5)`) when it gives a name, else as `Display`
+    /// prints it (`` parameter `settle_band` = 3: … ``).
+    pub fn message_with(&self, name: &dyn Fn(Param) -> Option<String>) -> String {
+        match self {
+            Error::Input(InputError::Invalid {
+                param,
+                value,
+                accepted,
+            }) => match name(*param) {
+                Some(n) => format!("{n} = {value}: {accepted}"),
+                None => self.to_string(),
+            },
+            other => other.to_string(),
+        }
+    }
 }
+
 
 /// The two causes of a core error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,13 +357,6 @@ pub enum Cause {
     /// The input is valid but a computation could not be completed to its stated accuracy
     /// (the root finder did not converge, a response could not be resolved).
     Numerical,
-}
-
-fn suggestion_text(s: &Option<String>) -> String {
-    match s {
-        Some(k) => format!(" (did you mean `{k}`?)"),
-        None => String::new(),
-    }
 }
 
 /// Result alias of the core.
@@ -163,14 +387,88 @@ mod tests {
     use super::number;
 
     #[test]
-    fn causes_split_input_from_numerical_failures() {
-        use super::{Cause, Error};
-        assert_eq!(Error::invalid("k", 1.0, "x").cause(), Cause::Input);
-        assert!(Error::ZeroDenominator.is_bad_input());
-        let e = Error::RootsDidNotConverge { degree: 3 };
-        assert_eq!(e.cause(), Cause::Numerical);
-        assert!(!e.is_bad_input());
-        assert!(!Error::Unresolved { what: "x".into() }.is_bad_input());
+    fn input_errors_are_bad_input() {
+        use super::{Cause, Error, InputError, Param};
+        let all = [
+            Error::invalid(Param::Kp, 1.0, "x"),
+            InputError::ZeroDenominator.into(),
+            InputError::NonFiniteCoefficient {
+                index: 0,
+                value: f64::NAN,
+            }
+            .into(),
+            InputError::ZeroPolynomial { what: "roots" }.into(),
+            InputError::IllPosedFeedback.into(),
+            InputError::Improper {
+                num_degree: 2,
+                den_degree: 1,
+            }
+            .into(),
+            InputError::OutOfRange {
+                what: "x".into(),
+                reason: "y".into(),
+            }
+            .into(),
+        ];
+        for e in all {
+            assert_eq!(e.cause(), Cause::Input, "{e}");
+            assert!(e.is_bad_input(), "{e}");
+            assert!(matches!(e, Error::Input(_)), "{e}");
+        }
+    }
+
+    #[test]
+    fn numerical_errors_are_not_bad_input() {
+        use super::{Cause, Error, NumericalError};
+        let all: [Error; 4] = [
+            NumericalError::RootsDidNotConverge { degree: 3 }.into(),
+            NumericalError::RealisationOverflow { tf: "1/s".into() }.into(),
+            NumericalError::LoopRealisationOverflow.into(),
+            NumericalError::Unresolved { what: "x".into() }.into(),
+        ];
+        for e in all {
+            assert_eq!(e.cause(), Cause::Numerical, "{e}");
+            assert!(!e.is_bad_input(), "{e}");
+            assert_eq!(e.param(), None);
+        }
+    }
+
+    #[test]
+    fn a_refused_parameter_reads_as_before_and_can_be_renamed() {
+        use super::{Error, Matrix, Param, SignalField, SignalName};
+        let e = Error::invalid(Param::SettleBand, 3, "must be in (0, 0.5)");
+        assert_eq!(
+            e.to_string(),
+            "parameter `settle_band` = 3: must be in (0, 0.5)"
+        );
+        assert_eq!(e.param(), Some(Param::SettleBand));
+        let flag = |p: Param| (p == Param::SettleBand).then(|| "--settle-band".to_string());
+        assert_eq!(e.message_with(&flag), "--settle-band = 3: must be in (0, 0.5)");
+        assert_eq!(e.message_with(&|_| None), e.to_string());
+        // Keys as the core printed them before they were typed.
+        for (p, key) in [
+            (Param::Kp, "kp"),
+            (Param::Tf, "tf"),
+            (Param::TFinal, "t_final"),
+            (Param::TransferFunction, "transfer function"),
+            (Param::Matrix(Matrix::D), "D"),
+            (
+                Param::Signal {
+                    signal: "disturbance".into(),
+                    field: SignalField::Amplitude,
+                },
+                "disturbance.amplitude",
+            ),
+            (
+                Param::Signal {
+                    signal: SignalName::Input(3),
+                    field: SignalField::Sample(7),
+                },
+                "input 3.sample[7]",
+            ),
+        ] {
+            assert_eq!(p.key(), key);
+        }
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! polished on the exact frequency response.
 
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, NumericalError, Param, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
 
@@ -277,7 +277,7 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 /// Sturm sequences in integer arithmetic on the coefficients as stored), must equal the
 /// number found;
 /// otherwise the search is repeated on a denser grid, and a remaining difference is an
-/// [`Error::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
+/// [`NumericalError::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
 /// imaginary axis is a singularity, not a crossing: the phase polynomial's roots there are
 /// not counted.
 ///
@@ -400,7 +400,7 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     let (gains, phases, complete) = result.expect("at least one pass");
     if !complete {
         let (g, p) = want.expect("incomplete only with exact counts");
-        return Err(Error::Unresolved {
+        return Err(Error::Numerical(NumericalError::Unresolved {
             what: format!(
                 "stability margins: {} gain and {} phase crossing(s) found, the exact count is {} and {}: the crossings are too close to be separated in floating point",
                 gains.len(),
@@ -408,7 +408,7 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
                 g.map_or("any".into(), |g| g.to_string()),
                 p.map_or("any".into(), |p| p.to_string()),
             ),
-        });
+        }));
     }
     let mut m = none;
     for w in gains {
@@ -468,7 +468,7 @@ pub const MAX_BODE_POINTS: usize = 10_000_000;
 pub fn bode(l: &Tf, w_min: f64, w_max: f64, points: usize) -> Result<Vec<Point>> {
     if points > MAX_BODE_POINTS {
         return Err(Error::invalid(
-            "points",
+            Param::Points,
             points,
             format!("must be at most {MAX_BODE_POINTS}"),
         ));

@@ -59,7 +59,7 @@ pub mod stability;
 pub mod tf;
 pub mod tune;
 
-pub use error::{Error, Result};
+pub use error::{Error, Param, Result};
 pub use poly::Poly;
 pub use tf::Tf;
 

@@ -13,6 +13,7 @@ use nalgebra::DMatrix;
 use nalgebra::linalg::Schur;
 use nalgebra::linalg::balancing::balance_parlett_reinsch;
 
+use crate::error::{InputError, NumericalError};
 use crate::{C64, Error, Result};
 
 pub mod exact;
@@ -53,11 +54,11 @@ impl Poly {
     /// Polynomial from coefficients in ascending powers (`c[i]` multiplies `s^i`).
     ///
     /// High zero coefficients are trimmed. A NaN or infinite coefficient is refused
-    /// with [`Error::NonFiniteCoefficient`], whose `index` is then the ASCENDING
+    /// with [`InputError::NonFiniteCoefficient`], whose `index` is then the ASCENDING
     /// index (the power) of the offending coefficient.
     pub fn from_ascending(c: Vec<f64>) -> Result<Poly> {
         if let Some((index, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::NonFiniteCoefficient { index, value });
+            return Err(Error::Input(InputError::NonFiniteCoefficient { index, value }));
         }
         Ok(Poly::trimmed(c))
     }
@@ -66,11 +67,11 @@ impl Poly {
     /// highest power), the usual way plant models are written down.
     ///
     /// Leading zeros are trimmed. A NaN or infinite coefficient is refused with
-    /// [`Error::NonFiniteCoefficient`], whose `index` is the position in `c`
+    /// [`InputError::NonFiniteCoefficient`], whose `index` is the position in `c`
     /// (descending order, 0 = highest power).
     pub fn from_descending(c: &[f64]) -> Result<Poly> {
         if let Some((index, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::NonFiniteCoefficient { index, value });
+            return Err(Error::Input(InputError::NonFiniteCoefficient { index, value }));
         }
         Ok(Poly::trimmed(c.iter().rev().copied().collect()))
     }
@@ -185,11 +186,11 @@ impl Poly {
 
     /// Euclidean division: `(q, r)` with `self = q·d + r` and `deg r < deg d`.
     ///
-    /// Refuses a zero divisor with [`Error::ZeroPolynomial`].
+    /// Refuses a zero divisor with [`InputError::ZeroPolynomial`].
     pub fn div_rem(&self, d: &Poly) -> Result<(Poly, Poly)> {
-        let dd = d.degree().ok_or(Error::ZeroPolynomial {
+        let dd = d.degree().ok_or(Error::Input(InputError::ZeroPolynomial {
             what: "polynomial division",
-        })?;
+        }))?;
         let lead = d.leading();
         let Some(ns) = self.degree() else {
             return Ok((Poly::zero(), Poly::zero()));
@@ -293,19 +294,19 @@ impl Poly {
     /// Order: ascending real part, then ascending `|im|`, then the member with
     /// `im < 0` before its conjugate; so conjugate pairs are adjacent.
     ///
-    /// Errors: [`Error::ZeroPolynomial`] for the zero polynomial,
-    /// [`Error::NonFiniteCoefficient`] (descending index) if a coefficient is not
-    /// finite, [`Error::RootsDidNotConverge`] if the Schur iteration fails or the
+    /// Errors: [`InputError::ZeroPolynomial`] for the zero polynomial,
+    /// [`InputError::NonFiniteCoefficient`] (descending index) if a coefficient is not
+    /// finite, [`NumericalError::RootsDidNotConverge`] if the Schur iteration fails or the
     /// scaled coefficients leave the f64 range. A constant has no roots.
     pub fn roots(&self) -> Result<Vec<C64>> {
-        let n_total = self.degree().ok_or(Error::ZeroPolynomial {
+        let n_total = self.degree().ok_or(Error::Input(InputError::ZeroPolynomial {
             what: "polynomial roots",
-        })?;
+        }))?;
         if let Some((i, &value)) = self.c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::NonFiniteCoefficient {
+            return Err(Error::Input(InputError::NonFiniteCoefficient {
                 index: n_total - i,
                 value,
-            });
+            }));
         }
         let (nz, q) = self.deflate_zero_roots();
         let mut out = vec![C64::new(0.0, 0.0); nz];
@@ -489,7 +490,7 @@ fn scale_exponent(a: &[f64], n: usize) -> i64 {
 
 /// Root estimates of `a` (degree `n >= 2`, `a[0] != 0`) from the companion matrix.
 fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
-    let fail = Error::RootsDidNotConverge { degree: n };
+    let fail = Error::Numerical(NumericalError::RootsDidNotConverge { degree: n });
     let e = scale_exponent(a, n);
     let an = a[n];
     // b_k = a_k α^k / (a_n α^n): monic and O(1) in the scaled variable z = s/α.
@@ -753,25 +754,25 @@ mod tests {
             Poly::from_descending(&[1.0, f64::NAN, 2.0])
                 .unwrap_err()
                 .to_string(),
-            Error::NonFiniteCoefficient {
+            Error::Input(InputError::NonFiniteCoefficient {
                 index: 1,
                 value: f64::NAN
-            }
+            })
             .to_string()
         );
         assert_eq!(
             Poly::from_ascending(vec![1.0, 2.0, f64::INFINITY]),
-            Err(Error::NonFiniteCoefficient {
+            Err(Error::Input(InputError::NonFiniteCoefficient {
                 index: 2,
                 value: f64::INFINITY
-            })
+            }))
         );
         assert_eq!(
             Poly::from_descending(&[f64::NEG_INFINITY, 1.0, 1.0]),
-            Err(Error::NonFiniteCoefficient {
+            Err(Error::Input(InputError::NonFiniteCoefficient {
                 index: 0,
                 value: f64::NEG_INFINITY
-            })
+            }))
         );
         assert!(Poly::constant(0.0).is_zero());
         assert_eq!(Poly::monomial(3.0, 2).coeffs(), &[0.0, 0.0, 3.0]);
@@ -826,9 +827,9 @@ mod tests {
         assert_eq!(r, p(&[1.0, 1.0]));
         assert_eq!(
             p(&[1.0]).div_rem(&Poly::zero()),
-            Err(Error::ZeroPolynomial {
+            Err(Error::Input(InputError::ZeroPolynomial {
                 what: "polynomial division"
-            })
+            }))
         );
         let exact = p(&[1.0, 3.0, 2.0]).exact_quotient(&p(&[1.0, 1.0])).unwrap();
         assert_eq!(exact, p(&[1.0, 2.0]));
@@ -849,9 +850,9 @@ mod tests {
     fn roots_simple() {
         assert_eq!(
             Poly::zero().roots(),
-            Err(Error::ZeroPolynomial {
+            Err(Error::Input(InputError::ZeroPolynomial {
                 what: "polynomial roots"
-            })
+            }))
         );
         assert!(Poly::constant(3.0).roots().unwrap().is_empty());
         assert_eq!(p(&[2.0, 4.0]).roots().unwrap(), vec![C64::new(-2.0, 0.0)]);
@@ -915,7 +916,7 @@ mod tests {
         let q = &Poly::monomial(1e200, 2) * &Poly::monomial(1e200, 1);
         assert!(matches!(
             q.roots(),
-            Err(Error::NonFiniteCoefficient { index: 0, .. })
+            Err(Error::Input(InputError::NonFiniteCoefficient { index: 0, .. }))
         ));
     }
 

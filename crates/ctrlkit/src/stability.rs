@@ -9,7 +9,7 @@
 //! imaginary axis, so the verdict is that of the original polynomial.
 
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, InputError, Result};
 use crate::poly::Poly;
 use crate::tf::{DcGain, Tf};
 
@@ -44,9 +44,9 @@ pub struct Normalization {
 /// makes the first and last coefficients O(1).
 pub fn normalize(p: &Poly) -> Result<Normalization> {
     let Some(n) = p.degree() else {
-        return Err(Error::ZeroPolynomial {
+        return Err(Error::Input(InputError::ZeroPolynomial {
             what: "stability analysis",
-        });
+        }));
     };
     let leading = p.leading();
     let c = p.coeffs();
@@ -71,10 +71,10 @@ pub fn normalize(p: &Poly) -> Result<Normalization> {
         .zip(poly.coeffs())
         .position(|(a, b)| !b.is_finite() || (*a != 0.0 && *b == 0.0));
     if let Some(k) = lost {
-        return Err(Error::OutOfRange {
+        return Err(Error::Input(InputError::OutOfRange {
             what: format!("polynomial coefficient of s^{k} ({:e})", c[k]),
             reason: "its ratio to the leading coefficient leaves the f64 range even after the best power-of-two frequency scaling (roots or root ratios beyond about 1e±600): not analysable in f64".into(),
-        });
+        }));
     }
     Ok(Normalization {
         poly,
@@ -324,9 +324,9 @@ pub const CERTIFY_FACTOR: f64 = 64.0;
 /// # Ok::<(), ctrlkit::Error>(())
 /// ```
 pub fn routh(p: &Poly) -> Result<Routh> {
-    let n = p.degree().ok_or(Error::ZeroPolynomial {
+    let n = p.degree().ok_or(Error::Input(InputError::ZeroPolynomial {
         what: "Routh array",
-    })?;
+    }))?;
     let width = n / 2 + 1;
     let row_of = |start: usize| -> Vec<f64> {
         (0..width)

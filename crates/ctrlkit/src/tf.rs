@@ -7,6 +7,7 @@
 use std::fmt;
 
 use crate::poly::Poly;
+use crate::error::{InputError, Param};
 use crate::{C64, Error, Result};
 
 /// Default relative tolerance of [`Tf::minreal`].
@@ -215,10 +216,10 @@ impl fmt::Display for Normalized {
 fn check_finite(p: &Poly) -> Result<()> {
     let n = p.coeffs().len();
     match p.coeffs().iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        Some((i, &value)) => Err(Error::NonFiniteCoefficient {
+        Some((i, &value)) => Err(Error::Input(InputError::NonFiniteCoefficient {
             index: n - 1 - i,
             value,
-        }),
+        })),
         None => Ok(()),
     }
 }
@@ -234,11 +235,11 @@ fn factors(roots: &[C64]) -> Vec<Factor> {
 }
 
 impl Tf {
-    /// `num / den`; refuses a zero denominator ([`Error::ZeroDenominator`]) and
-    /// non-finite coefficients ([`Error::NonFiniteCoefficient`], descending index).
+    /// `num / den`; refuses a zero denominator ([`InputError::ZeroDenominator`]) and
+    /// non-finite coefficients ([`InputError::NonFiniteCoefficient`], descending index).
     pub fn new(num: Poly, den: Poly) -> Result<Tf> {
         if den.is_zero() {
-            return Err(Error::ZeroDenominator);
+            return Err(Error::Input(InputError::ZeroDenominator));
         }
         check_finite(&num)?;
         check_finite(&den)?;
@@ -251,7 +252,7 @@ impl Tf {
     }
 
     /// The static gain `k / 1`; refuses a NaN or infinite `k`
-    /// ([`Error::NonFiniteCoefficient`]), like every other constructor.
+    /// ([`InputError::NonFiniteCoefficient`]), like every other constructor.
     ///
     /// ```
     /// use ctrlkit::Tf;
@@ -324,12 +325,12 @@ impl Tf {
 
     /// Negative feedback `G / (1 + G H)` with `G = self`:
     /// `nG dH / (dG dH + nG nH)`. Refuses an ill-posed loop whose closed-loop
-    /// denominator is identically zero ([`Error::IllPosedFeedback`]).
+    /// denominator is identically zero ([`InputError::IllPosedFeedback`]).
     pub fn feedback(&self, h: &Tf) -> Result<Tf> {
         let op = |g: &Tf, h: &Tf| (&g.num * &h.den, &(&g.den * &h.den) + &(&g.num * &h.num));
         let (num, den) = self.combine(h, op);
         if den.is_zero() {
-            return Err(Error::IllPosedFeedback);
+            return Err(Error::Input(InputError::IllPosedFeedback));
         }
         Ok(Tf { num, den })
     }
@@ -339,10 +340,10 @@ impl Tf {
         self.feedback(&Tf::one())
     }
 
-    /// `1 / G`; refuses a zero numerator ([`Error::ZeroDenominator`]).
+    /// `1 / G`; refuses a zero numerator ([`InputError::ZeroDenominator`]).
     pub fn inverse(&self) -> Result<Tf> {
         if self.num.is_zero() {
-            return Err(Error::ZeroDenominator);
+            return Err(Error::Input(InputError::ZeroDenominator));
         }
         Ok(Tf {
             num: self.den.clone(),
@@ -447,10 +448,10 @@ impl Tf {
     /// low-order division, the tiny remainder discarded). A zero numerator gives
     /// `0 / 1` with nothing reported cancelled.
     ///
-    /// Refuses a negative or non-finite `rel_tol` ([`Error::InvalidParameter`]).
+    /// Refuses a negative or non-finite `rel_tol` ([`InputError::Invalid`]).
     pub fn minreal(&self, rel_tol: f64) -> Result<Minreal> {
         if !(rel_tol.is_finite() && rel_tol >= 0.0) {
-            return Err(Error::invalid("rel_tol", rel_tol, "finite and >= 0"));
+            return Err(Error::invalid(Param::RelTol, rel_tol, "finite and >= 0"));
         }
         if self.num.is_zero() {
             return Ok(Minreal {
@@ -544,7 +545,7 @@ impl Tf {
         let (zn, n) = self.num.deflate_zero_roots();
         let (zd, d) = self.den.deflate_zero_roots();
         let too_many =
-            |_| Error::invalid("degree", zn.max(zd), "at most i32::MAX roots at the origin");
+            |_| Error::invalid(Param::Degree, zn.max(zd), "at most i32::MAX roots at the origin");
         let integrators =
             i32::try_from(zd).map_err(too_many)? - i32::try_from(zn).map_err(too_many)?;
         Ok(Normalized {
@@ -610,15 +611,15 @@ mod tests {
     fn construction() {
         assert_eq!(
             Tf::new(Poly::constant(1.0), Poly::zero()),
-            Err(Error::ZeroDenominator)
+            Err(Error::Input(InputError::ZeroDenominator))
         );
         assert_eq!(
             Tf::from_descending(&[1.0], &[0.0, 0.0]),
-            Err(Error::ZeroDenominator)
+            Err(Error::Input(InputError::ZeroDenominator))
         );
         assert!(matches!(
             Tf::from_descending(&[1.0], &[1.0, f64::NAN]),
-            Err(Error::NonFiniteCoefficient { index: 1, .. })
+            Err(Error::Input(InputError::NonFiniteCoefficient { index: 1, .. }))
         ));
         assert_eq!(Tf::integrator(), tf(&[1.0], &[1.0, 0.0]));
         assert_eq!(Tf::gain(3.0).unwrap(), tf(&[3.0], &[1.0]));
@@ -644,12 +645,12 @@ mod tests {
         assert_eq!(fb, tf(&[1.0, 2.0], &[1.0, 2.0, 1.0]));
         assert_eq!(
             Tf::gain(-1.0).unwrap().unity_feedback(),
-            Err(Error::IllPosedFeedback)
+            Err(Error::Input(InputError::IllPosedFeedback))
         );
         assert_eq!(a.inverse().unwrap(), tf(&[1.0, 1.0], &[1.0]));
         assert_eq!(
             Tf::gain(0.0).unwrap().inverse(),
-            Err(Error::ZeroDenominator)
+            Err(Error::Input(InputError::ZeroDenominator))
         );
         assert_eq!(a.neg(), tf(&[-1.0], &[1.0, 1.0]));
         assert_eq!(a.scale(4.0), tf(&[4.0], &[1.0, 1.0]));
@@ -751,14 +752,11 @@ mod tests {
             .unwrap();
         assert_eq!(m.cancelled, vec![C64::new(0.0, 0.0)]);
         assert_eq!(m.tf, tf(&[1.0, 1.0], &[1.0, 2.0, 0.0]));
-        assert!(matches!(
-            g.minreal(-1.0),
-            Err(Error::InvalidParameter { .. })
-        ));
-        assert!(matches!(
-            g.minreal(f64::NAN),
-            Err(Error::InvalidParameter { .. })
-        ));
+        for tol in [-1.0, f64::NAN] {
+            let e = g.minreal(tol).unwrap_err();
+            assert_eq!(e.param(), Some(Param::RelTol), "{e}");
+            assert!(e.is_bad_input());
+        }
         let z = Tf::from_descending(&[0.0], &[1.0, 5.0])
             .unwrap()
             .minreal(1e-6)

@@ -21,7 +21,7 @@
 
 use crate::C64;
 use crate::control::{Form, Pid};
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::freq::{Margins, margins};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
@@ -61,33 +61,33 @@ impl Target {
     /// Check the target.
     pub fn validate(&self) -> Result<()> {
         let bad =
-            |name: &str, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
+            |name: Param, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
         if !(self.settling_time.is_finite() && self.settling_time > 0.0) {
             return Err(bad(
-                "target_settle",
+                Param::TargetSettle,
                 self.settling_time,
                 "must be a finite duration > 0",
             ));
         }
         if !(self.overshoot.is_finite() && (0.0..100.0).contains(&self.overshoot)) {
-            return Err(bad("overshoot", self.overshoot, "must be in [0, 100) %"));
+            return Err(bad(Param::Overshoot, self.overshoot, "must be in [0, 100) %"));
         }
         if !(self.phase_margin.is_finite() && (0.0..180.0).contains(&self.phase_margin)) {
             return Err(bad(
-                "phase_margin",
+                Param::PhaseMargin,
                 self.phase_margin,
                 "must be in [0, 180) degrees",
             ));
         }
         if !(self.gain_margin_db.is_finite() && self.gain_margin_db >= 0.0) {
             return Err(bad(
-                "gain_margin",
+                Param::GainMargin,
                 self.gain_margin_db,
                 "must be a finite number >= 0 dB",
             ));
         }
         if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
-            return Err(bad("settle_band", self.band, "must be in (0, 0.5)"));
+            return Err(bad(Param::SettleBand, self.band, "must be in (0, 0.5)"));
         }
         Ok(())
     }
@@ -983,7 +983,7 @@ fn plant_sign(plant: &Tf) -> Result<f64> {
         Ok(g.signum())
     } else {
         Err(Error::invalid(
-            "plant",
+            Param::Plant,
             format!("{plant}"),
             "a plant with a non-zero, finite gain (the tuner needs its sign)",
         ))
@@ -1220,7 +1220,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     }
     let closest = found.best.or(found.closest).ok_or_else(|| {
         Error::invalid(
-            "plant",
+            Param::Plant,
             format!("{plant}"),
             "a plant the tuner can evaluate",
         )

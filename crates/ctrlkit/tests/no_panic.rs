@@ -777,7 +777,7 @@ fn error_functions_never_panic() {
     for &x in &EDGE {
         f.run(format!("number({x})"), || number(x));
         f.run(format!("Error::invalid({x})"), || {
-            let e = Error::invalid("k", x, "finite");
+            let e = Error::invalid(ctrlkit::Param::Kp, x, "finite");
             (e.to_string(), e.is_bad_input())
         });
     }

@@ -549,7 +549,9 @@ fn bode_and_step_refuse_bad_options_and_odd_systems() {
     assert!(render_svg(&bode(&improper, &BodeOptions::default()).unwrap()).is_ok());
     assert!(matches!(
         step(&improper, &StepPlotOptions::default()),
-        Err(Error::Core(crate::Error::Improper { .. }))
+        Err(Error::Core(crate::Error::Input(
+            crate::error::InputError::Improper { .. }
+        )))
     ));
     // Zero, integrating, undamped and unstable systems: a figure or an error, never a panic,
     // and every figure renders.

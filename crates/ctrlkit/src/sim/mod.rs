@@ -10,7 +10,7 @@ pub mod stepinfo;
 pub mod window;
 
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::tf::{DcGain, Tf};
 use signal::Signal;
 use simulate::{Grid, Trajectory, simulate};
@@ -57,17 +57,17 @@ impl Default for StepOptions {
 impl StepOptions {
     /// Check the options.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: &str, value: String, accepted: &str| Error::invalid(name, value, accepted);
+        let bad = |name: Param, value: String, accepted: &str| Error::invalid(name, value, accepted);
         if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
             return Err(bad(
-                "settle_band",
+                Param::SettleBand,
                 format!("{}", self.band),
                 "must be in (0, 0.5)",
             ));
         }
         if !(self.amplitude.is_finite() && self.amplitude != 0.0) {
             return Err(bad(
-                "amplitude",
+                Param::Amplitude,
                 format!("{}", self.amplitude),
                 "must be a finite non-zero number",
             ));
@@ -76,7 +76,7 @@ impl StepOptions {
             && !(t.is_finite() && t > 0.0)
         {
             return Err(bad(
-                "t_final",
+                Param::TFinal,
                 format!("{t}"),
                 "must be a finite duration > 0",
             ));
@@ -85,7 +85,7 @@ impl StepOptions {
             && !(2..=simulate::MAX_SAMPLES).contains(&n)
         {
             return Err(bad(
-                "samples",
+                Param::Samples,
                 format!("{n}"),
                 &format!("must be in [2, {}]", simulate::MAX_SAMPLES),
             ));
@@ -297,7 +297,7 @@ pub fn step_response_with(
     );
     if biggest > 0.0 && !(biggest * opts.amplitude.abs()).is_finite() {
         return Err(Error::invalid(
-            "amplitude",
+            Param::Amplitude,
             format!("{:e}", opts.amplitude),
             format!(
                 "|amplitude| <= {:.3e} (the unit response reaches {:.6e}; amplitude × response must stay within the f64 range)",

@@ -2,7 +2,7 @@
 //! samples) plus ramps, which the simulator turns into steps through an integrator so that
 //! every response stays exact.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result, SignalField, SignalName};
 
 /// An input signal u(t), right-continuous.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,19 +52,25 @@ impl Signal {
         }
     }
 
-    /// Check the signal's parameters; `name` is used in the error.
-    pub fn validate(&self, name: &str) -> Result<()> {
-        let bad = |field: &str, x: f64, accepted: &str| {
-            Error::invalid(format!("{name}.{field}"), x, accepted)
+    /// Check the signal's parameters; `name` (a `&'static str` or a [`SignalName`]) names the
+    /// signal in the error.
+    pub fn validate(&self, name: impl Into<SignalName>) -> Result<()> {
+        let name = name.into();
+        let bad = |field: SignalField, x: f64, accepted: &str| {
+            let param = Param::Signal {
+                signal: name,
+                field,
+            };
+            Error::invalid(param, x, accepted)
         };
-        let finite = |field: &str, x: f64| {
+        let finite = |field: SignalField, x: f64| {
             if x.is_finite() {
                 Ok(())
             } else {
                 Err(bad(field, x, "must be finite"))
             }
         };
-        let non_negative = |field: &str, x: f64| {
+        let non_negative = |field: SignalField, x: f64| {
             if x.is_finite() && x >= 0.0 {
                 Ok(())
             } else {
@@ -74,12 +80,12 @@ impl Signal {
         match self {
             Signal::Zero => Ok(()),
             Signal::Step { amplitude, delay } => {
-                finite("amplitude", *amplitude)?;
-                non_negative("delay", *delay)
+                finite(SignalField::Amplitude, *amplitude)?;
+                non_negative(SignalField::Delay, *delay)
             }
             Signal::Ramp { slope, delay } => {
-                finite("slope", *slope)?;
-                non_negative("delay", *delay)
+                finite(SignalField::Slope, *slope)?;
+                non_negative(SignalField::Delay, *delay)
             }
             Signal::Pulse {
                 amplitude,
@@ -87,19 +93,19 @@ impl Signal {
                 width,
                 delay,
             } => {
-                finite("amplitude", *amplitude)?;
-                non_negative("delay", *delay)?;
+                finite(SignalField::Amplitude, *amplitude)?;
+                non_negative(SignalField::Delay, *delay)?;
                 if !(period.is_finite() && *period > 0.0) {
-                    return Err(bad("period", *period, "must be a finite number > 0"));
+                    return Err(bad(SignalField::Period, *period, "must be a finite number > 0"));
                 }
                 if !(width.is_finite() && *width > 0.0 && *width < 1.0) {
-                    return Err(bad("width", *width, "must be a fraction in (0, 1)"));
+                    return Err(bad(SignalField::Width, *width, "must be a fraction in (0, 1)"));
                 }
                 Ok(())
             }
             Signal::Samples(v) => {
                 if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                    return Err(bad(&format!("sample[{i}]"), *x, "must be finite"));
+                    return Err(bad(SignalField::Sample(i), *x, "must be finite"));
                 }
                 Ok(())
             }
@@ -191,7 +197,7 @@ impl Signal {
         let count = ((t_end - delay) / period).floor() + 1.0;
         if count.is_nan() || count > MAX_PULSES {
             return Err(Error::invalid(
-                "period",
+                Param::Period,
                 format!("{} s", crate::error::number(*period)),
                 format!(
                     "at most {} pulses between the delay and the end of the simulation: period >= {} s",
@@ -203,7 +209,7 @@ impl Signal {
         let last = delay + (count - 1.0) * period;
         if last.is_nan() || last + width * period <= last {
             return Err(Error::invalid(
-                "width",
+                Param::Width,
                 format!("{} s", crate::error::number(width * period)),
                 format!(
                     "a pulse must be longer than the rounding of its start time ({} s)",

@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 
 use super::signal::Signal;
 use super::ss::{Discrete, StateSpace};
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result, SignalName};
 
 /// Refuse grids above this many samples (≈ 12 bytes each with the checkpoints of a
 /// five-state system: 240 MB): the caller asked for something absurd.
@@ -43,14 +43,14 @@ impl Grid {
     pub fn new(t_final: f64, samples: usize) -> Result<Grid> {
         if !(t_final.is_finite() && t_final > 0.0) {
             return Err(Error::invalid(
-                "t_final",
+                Param::TFinal,
                 t_final,
                 "must be a finite duration > 0",
             ));
         }
         if !(2..=MAX_SAMPLES).contains(&samples) {
             return Err(Error::invalid(
-                "samples",
+                Param::Samples,
                 samples,
                 format!("must be in [2, {MAX_SAMPLES}]"),
             ));
@@ -180,7 +180,7 @@ impl Trajectory {
         let h = self.grid.step();
         let Some(s) = self.inputs.get(i) else {
             return Err(Error::invalid(
-                "input",
+                Param::Input,
                 i,
                 format!("the system has {} input(s)", self.inputs.len()),
             ));
@@ -241,20 +241,20 @@ pub fn simulate(
 ) -> Result<Trajectory> {
     if inputs.len() != ss.inputs() {
         return Err(Error::invalid(
-            "inputs",
+            Param::Inputs,
             inputs.len(),
             format!("the system has {} input(s)", ss.inputs()),
         ));
     }
     if let Some(&o) = outputs.iter().find(|&&o| o >= ss.outputs()) {
         return Err(Error::invalid(
-            "output",
+            Param::Output,
             o,
             format!("the system has {} output(s)", ss.outputs()),
         ));
     }
     for (i, s) in inputs.iter().enumerate() {
-        s.validate(&format!("input {i}"))?;
+        s.validate(SignalName::Input(i))?;
     }
     // Ramps enter through integrators: a step of the slope into the integrator is exact.
     let mut sys = ss.clone();

@@ -9,7 +9,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, InputError, Matrix, NumericalError, Param, Result};
 use crate::tf::Tf;
 
 /// A continuous-time LTI system ẋ = A·x + B·u, y = C·x + D·u (n states, m inputs, p outputs).
@@ -48,25 +48,25 @@ impl StateSpace {
         let shape = |m: &DMatrix<f64>| format!("{}×{}", m.nrows(), m.ncols());
         let n = a.nrows();
         if a.ncols() != n {
-            return Err(Error::invalid("A", shape(&a), "must be square (n×n)"));
+            return Err(Error::invalid(Param::Matrix(Matrix::A), shape(&a), "must be square (n×n)"));
         }
         if b.nrows() != n {
             return Err(Error::invalid(
-                "B",
+                Param::Matrix(Matrix::B),
                 shape(&b),
                 format!("must have {n} row(s), the order of A"),
             ));
         }
         if c.ncols() != n {
             return Err(Error::invalid(
-                "C",
+                Param::Matrix(Matrix::C),
                 shape(&c),
                 format!("must have {n} column(s), the order of A"),
             ));
         }
         if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
             return Err(Error::invalid(
-                "D",
+                Param::Matrix(Matrix::D),
                 shape(&d),
                 format!(
                     "must be {}×{} (rows of C × columns of B)",
@@ -75,9 +75,9 @@ impl StateSpace {
                 ),
             ));
         }
-        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+        for (name, m) in [(Matrix::A, &a), (Matrix::B, &b), (Matrix::C, &c), (Matrix::D, &d)] {
             if let Some(x) = m.iter().find(|x| !x.is_finite()) {
-                return Err(Error::invalid(name, x, "every entry must be finite"));
+                return Err(Error::invalid(Param::Matrix(name), x, "every entry must be finite"));
             }
         }
         Ok(StateSpace { a, b, c, d })
@@ -120,7 +120,7 @@ impl StateSpace {
             return Ok(());
         }
         Err(Error::invalid(
-            "channel",
+            Param::Channel,
             format!("input {input}, output {output}"),
             format!(
                 "the system has {} input(s) and {} output(s)",
@@ -137,10 +137,10 @@ impl StateSpace {
         if let Some(m) = g.num().degree()
             && m > n
         {
-            return Err(Error::Improper {
+            return Err(Error::Input(InputError::Improper {
                 num_degree: m,
                 den_degree: n,
-            });
+            }));
         }
         let e = g.den().balancing_exponent().clamp(-1000, 1000);
         let alpha = 2f64.powi(e as i32);
@@ -169,11 +169,7 @@ impl StateSpace {
         let d = DMatrix::from_element(1, 1, d0);
         let ss = StateSpace { a, b, c, d };
         if !ss.is_finite() {
-            return Err(Error::invalid(
-                "transfer function",
-                g,
-                "coefficients whose scaled realisation stays within the f64 range",
-            ));
+            return Err(NumericalError::RealisationOverflow { tf: g.to_string() }.into());
         }
         Ok(ss.balanced())
     }
@@ -226,7 +222,7 @@ impl StateSpace {
         let (n, m, p) = (self.states(), self.inputs(), self.outputs());
         if j >= m {
             return Err(Error::invalid(
-                "input",
+                Param::Input,
                 j,
                 format!("the system has {m} input(s)"),
             ));
@@ -262,7 +258,7 @@ impl StateSpace {
             return Ok(Vec::new());
         }
         let schur = nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, 100 * n + 100)
-            .ok_or(Error::RootsDidNotConverge { degree: n })?;
+            .ok_or(Error::Numerical(NumericalError::RootsDidNotConverge { degree: n }))?;
         Ok(schur.complex_eigenvalues().iter().copied().collect())
     }
 }
@@ -345,7 +341,11 @@ pub fn closed_loop(
         controller.unwrap_or(&unit),
         feedback.unwrap_or(&unit),
     );
-    for (name, part) in [("plant", p), ("controller", c), ("feedback", h)] {
+    for (name, part) in [
+        (Param::Plant, p),
+        (Param::Controller, c),
+        (Param::Feedback, h),
+    ] {
         if (part.inputs(), part.outputs()) != (1, 1) {
             return Err(Error::invalid(
                 name,
@@ -359,7 +359,7 @@ pub fn closed_loop(
     let (dp, dc, dh) = (p.d[(0, 0)], c.d[(0, 0)], h.d[(0, 0)]);
     let den = 1.0 + dh * dp * dc;
     if den.abs() <= 1e-12 * (1.0 + (dh * dp * dc).abs()) {
-        return Err(Error::IllPosedFeedback);
+        return Err(Error::Input(InputError::IllPosedFeedback));
     }
     let k = 1.0 / den;
     let (d_in, d_out) = match at {
@@ -427,10 +427,7 @@ pub fn closed_loop(
     let d = DMatrix::from_row_slice(3, 2, &[y_w[0], y_w[1], e_w[0], e_w[1], u_w[0], u_w[1]]);
     let cl = StateSpace { a, b, c: cm, d }.balanced();
     if !cl.is_finite() {
-        return Err(Error::OutOfRange {
-            what: "closed loop".into(),
-            reason: "the interconnected realisation leaves the f64 range".into(),
-        });
+        return Err(NumericalError::LoopRealisationOverflow.into());
     }
     Ok(cl)
 }
