@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use pumpgrind::sim::ss::StateSpace;
 use pumpgrind::sim::stepinfo::{NotSettled, StepInfo, StepWorkspace, step_metrics};
 use pumpgrind::sim::{StepOptions, step_response};
-use pumpgrind::{C64, Cylinder, Error, Params, Plant, Tf, Variant};
+use pumpgrind::{C64, Cylinder, Params, Plant, Tf, Variant};
 
 fn tf(num: &[f64], den: &[f64]) -> Tf {
     Tf::from_descending(num, den).unwrap()
@@ -193,7 +193,8 @@ fn amplitude_scales_values_and_overflow_is_refused() {
         },
     )
     .unwrap_err();
-    assert!(matches!(err, Error::InvalidParameter { ref name, .. } if name == "amplitude"));
+    assert_eq!(err.param(), Some(pumpgrind::error::CoreParam::Amplitude), "{err}");
+    assert!(err.is_bad_input());
 }
 
 #[test]

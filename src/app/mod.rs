@@ -43,6 +43,15 @@ pub struct Unmet {
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// A write that failed after the work was done (a full disk, a target that changed during
+/// the run): not bad input, exit code 1.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct WriteError(pub String);
+
+use pumpgrind::Param as DomainParam;
+use pumpgrind::error::CoreParam;
+
 /// Print a command's output. With `-` as an output target stdout carries that file, so the
 /// summary goes to stderr. A reader that went away (`pumpgrind report | head -0`) is not an
 /// error of ours: `print!` would panic on the broken pipe, so the write error is ignored.
@@ -240,53 +249,142 @@ fn one_line(text: &str) -> String {
     out
 }
 
-/// Core quantities the user did not give directly, per subcommand, in the user's words.
-const INTERNAL_NAMES: &[(&str, &str, &str)] = &[
-    (
-        "disturb",
-        "step",
-        "the sample step that --t-final and the pulse width imply",
-    ),
-    ("disturb", "band", "the settling band"),
-];
+/// The flag that sets a core parameter, for the commands that have one: `None` for a
+/// quantity no flag sets (a matrix, a loop part, ...). PID gains are parts of `--pid`.
+pub(crate) fn core_flag(p: CoreParam) -> Option<&'static str> {
+    use pumpgrind::error::SignalField as F;
+    match p {
+        CoreParam::TargetSettle => Some("--target-settle"),
+        CoreParam::Overshoot => Some("--overshoot"),
+        CoreParam::PhaseMargin => Some("--phase-margin"),
+        CoreParam::GainMargin => Some("--gain-margin"),
+        CoreParam::SettleBand => Some("--settle-band"),
+        CoreParam::Points => Some("--points"),
+        CoreParam::Period | CoreParam::Signal { field: F::Period, .. } => Some("--period"),
+        CoreParam::Width | CoreParam::Signal { field: F::Width, .. } => Some("--width"),
+        CoreParam::Amplitude
+        | CoreParam::Signal {
+            field: F::Amplitude,
+            ..
+        } => Some("--amplitude"),
+        CoreParam::Signal {
+            field: F::Delay, ..
+        } => Some("--delay"),
+        CoreParam::Output => Some("--output"),
+        CoreParam::TFinal => Some("--t-final"),
+        CoreParam::Samples => Some("--samples"),
+        CoreParam::Kp
+        | CoreParam::Ki
+        | CoreParam::Kd
+        | CoreParam::Tf
+        | CoreParam::Plant
+        | CoreParam::Controller
+        | CoreParam::Feedback
+        | CoreParam::Signal {
+            field: F::Slope | F::Sample(_),
+            ..
+        }
+        | CoreParam::Matrix(_)
+        | CoreParam::Channel
+        | CoreParam::TransferFunction
+        | CoreParam::Input
+        | CoreParam::Inputs
+        | CoreParam::RelTol
+        | CoreParam::Degree => None,
+    }
+}
 
-/// The error as the one line printed after `error: `, in the user's words: a core parameter
-/// the user gave as a flag (`amplitude`, `settle_band`, `t_final`, `kp` of `--pid`) is
-/// named by that flag, and every number is readable.
+/// The part of `--pid KP,KI,KD,TF` that sets a PID gain (`KP`, ...).
+pub(crate) fn pid_part(p: CoreParam) -> Option<&'static str> {
+    match p {
+        CoreParam::Kp => Some("KP"),
+        CoreParam::Ki => Some("KI"),
+        CoreParam::Kd => Some("KD"),
+        CoreParam::Tf => Some("TF"),
+        _ => None,
+    }
+}
+
+/// The flag that sets a domain parameter: a cylinder dimension, a field of the disturbance
+/// scenario or of the grinding conditions. Params-file keys have no flag.
+pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
+    use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S};
+    match p {
+        DomainParam::Cylinder(Dimension::Bore) => Some("--bore"),
+        DomainParam::Cylinder(Dimension::Rod) => Some("--rod"),
+        DomainParam::Cylinder(Dimension::Stroke) => Some("--stroke"),
+        DomainParam::Scenario(S::Reference) => Some("--reference"),
+        DomainParam::Scenario(S::TFinal) => Some("--t-final"),
+        DomainParam::Scenario(S::Delay) => Some("--delay"),
+        DomainParam::Grinding(G::Depth) => Some("--depth-mm"),
+        DomainParam::Grinding(G::Feed) => Some("--feed-m-min"),
+        DomainParam::Grinding(G::Speed) => Some("--speed-m-min"),
+        DomainParam::Grinding(G::Ratio) => Some("--ratio"),
+        DomainParam::Scenario(S::Step | S::Band)
+        | DomainParam::Grinding(G::TangentialForce)
+        | DomainParam::Scalar(_)
+        | DomainParam::Derived { .. }
+        | DomainParam::Bores
+        | DomainParam::Strokes
+        | DomainParam::TableBore(_)
+        | DomainParam::TableRod(_)
+        | DomainParam::TableStroke(_)
+        | DomainParam::Valve
+        | DomainParam::CylinderAndSet => None,
+    }
+}
+
+/// Domain quantities the user did not give directly, per subcommand, in the user's words.
+fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
+    use pumpgrind::error::ScenarioField as S;
+    match (sub, p) {
+        ("disturb", DomainParam::Scenario(S::Step)) => {
+            Some("the sample step that --t-final and the pulse width imply")
+        }
+        ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
+        _ => None,
+    }
+}
+
+/// The error as the one line printed after `error: `, in the user's words: a parameter the
+/// user gave as a flag (`--settle-band`, `--t-final`, `--pid KP`, `--bore`) is named by that
+/// flag, a quantity derived from flags by what it is, and every number is readable.
 pub(crate) fn error_line(e: &anyhow::Error, argv: &[String]) -> String {
+    let given = |flag: &str| {
+        argv.iter()
+            .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
+    };
+    let sub = argv.get(1).map_or("", String::as_str);
+    let core = |p: CoreParam| {
+        if let Some(part) = pid_part(p)
+            && given("--pid")
+        {
+            return Some(format!("--pid {part}"));
+        }
+        core_flag(p).filter(|f| given(f)).map(str::to_string)
+    };
+    let domain = |p: DomainParam| {
+        domain_flag(p)
+            .filter(|f| given(f))
+            .or_else(|| internal_name(sub, p))
+            .map(str::to_string)
+    };
+    let names = pumpgrind::error::Names {
+        core: &core,
+        domain: &domain,
+    };
     let mut text = format!("{e:#}");
     for cause in e.chain() {
-        let Some(pumpgrind::Error::InvalidParameter { name, .. }) =
-            cause.downcast_ref::<pumpgrind::Error>()
-        else {
+        let (plain, named) = if let Some(d) = cause.downcast_ref::<pumpgrind::Error>() {
+            (d.to_string(), d.message_with(&names))
+        } else if let Some(c) = cause.downcast_ref::<ctrlkit::Error>() {
+            (c.to_string(), c.message_with(&core))
+        } else {
             continue;
         };
-        // `disturbance.amplitude` is the flag `--amplitude`: the last segment is the field.
-        let field = name.rsplit('.').next().unwrap_or(name);
-        let flag = format!("--{}", field.replace('_', "-"));
-        let given = |flag: &str| {
-            argv.iter()
-                .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
-        };
-        let pid_part = ["kp", "ki", "kd", "tf"].contains(&field) && given("--pid");
-        let user = if pid_part {
-            Some(format!("--pid {}", field.to_uppercase()))
-        } else if given(&flag) {
-            Some(flag)
-        } else {
-            // Internal quantities derived from what the user gave, named by it.
-            let sub = argv.get(1).map_or("", String::as_str);
-            INTERNAL_NAMES
-                .iter()
-                .find(|(s, n, _)| *s == sub && n == name)
-                .map(|(_, _, words)| words.to_string())
-        };
-        if let Some(user) = user {
-            text = text.replace(&format!("parameter `{name}`"), &user);
-        }
+        text = text.replacen(&plain, &named, 1);
     }
-    // A core parameter already named by its flag needs no "parameter" before it.
-    text = text.replace("parameter `--", "`--");
+    // A flag quoted in a message (`--x`) reads as the flag itself.
     while let Some(i) = text.find("`--") {
         let Some(len) = text[i + 1..].find('`') else {
             break;
@@ -314,16 +412,23 @@ fn run(cli: Cli) -> anyhow::Result<String> {
     }
 }
 
+/// The exit code of a failed command, by cause: 2 for bad input (a refused argument,
+/// parameter or params file, an output target refused before any work), 1 for everything
+/// else: a numerical failure on valid input, a failed write ([`WriteError`]: a full disk, a
+/// target that changed during the run) or any other I/O failure.
 fn exit_code(e: &anyhow::Error) -> u8 {
     for cause in e.chain() {
-        if let Some(core) = cause.downcast_ref::<pumpgrind::Error>() {
-            return if core.is_bad_input() { 2 } else { 1 };
+        if let Some(d) = cause.downcast_ref::<pumpgrind::Error>() {
+            return if d.is_bad_input() { 2 } else { 1 };
         }
-        if cause.is::<InputError>()
-            || cause.is::<serde_json::Error>()
-            || cause.is::<std::io::Error>()
-        {
+        if let Some(c) = cause.downcast_ref::<ctrlkit::Error>() {
+            return if c.is_bad_input() { 2 } else { 1 };
+        }
+        if cause.is::<InputError>() {
             return 2;
+        }
+        if cause.is::<WriteError>() || cause.is::<std::io::Error>() {
+            return 1;
         }
     }
     1
@@ -364,7 +469,11 @@ fn cylinder_mm(
         return Ok(None);
     };
     use pumpgrind::pneumatic::{BORE_RANGE_MM, check_dimension};
-    check_dimension("--bore", bore, BORE_RANGE_MM)?;
+    check_dimension(
+        DomainParam::Cylinder(pumpgrind::error::Dimension::Bore),
+        bore,
+        BORE_RANGE_MM,
+    )?;
     let rod = match rod.or_else(|| set.rod_for_bore(bore)) {
         Some(r) => r,
         None => {
@@ -377,12 +486,7 @@ fn cylinder_mm(
             .into());
         }
     };
-    Ok(Some(pumpgrind::Cylinder::from_mm_named(
-        bore,
-        rod,
-        stroke,
-        ["--bore", "--rod", "--stroke"],
-    )?))
+    Ok(Some(pumpgrind::Cylinder::from_mm(bore, rod, stroke)?))
 }
 
 /// `true` when the cylinder is one of the parameter set's cylinder table (Table 2 by
@@ -424,16 +528,12 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
         kd: v[2],
         tf: v[3],
     };
-    pid.validate().map_err(|e| match e {
-        pumpgrind::Error::InvalidParameter {
-            name,
-            value,
-            accepted,
-        } => InputError(format!(
-            "--pid {} = {value}: {accepted}",
-            name.to_uppercase()
-        )),
-        other => InputError(format!("--pid: {other}")),
+    pid.validate().map_err(|e| {
+        let part = |p| pid_part(p).map(|part| format!("--pid {part}"));
+        match e.param().and_then(pid_part) {
+            Some(_) => InputError(e.message_with(&part)),
+            None => InputError(format!("--pid: {e}")),
+        }
     })?;
     Ok(pid)
 }

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, Once};
 
-use super::InputError;
+use super::{InputError, WriteError};
 use ctrlkit::plot::Format;
 
 /// Set once a target is stdout: the command's own text then goes to stderr (see [`stdout_taken`]).
@@ -123,10 +123,11 @@ impl OutputTarget {
         }
     }
 
-    /// Write `bytes` whole: to stdout, or atomically into the file.
+    /// Write `bytes` whole: to stdout, or atomically into the file. The target was accepted
+    /// before the work, so a failure here is a failed write ([`WriteError`], exit 1).
     pub fn write(&self, bytes: &[u8]) -> anyhow::Result<()> {
         let say =
-            |what: String| InputError(format!("{} {}: {what}", self.flag, self.user.display()));
+            |what: String| WriteError(format!("{} {}: {what}", self.flag, self.user.display()));
         match &self.dest {
             Dest::Stdout => {
                 let mut out = std::io::stdout().lock();

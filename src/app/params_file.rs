@@ -200,14 +200,10 @@ fn quoted(s: &str) -> String {
 
 /// A core error in the file's words: `key = value: accepted`.
 fn core_message(e: &pumpgrind::Error) -> String {
-    match e {
-        pumpgrind::Error::InvalidParameter {
-            name,
-            value,
-            accepted,
-        } => format!("{name} = {value}: {accepted}"),
-        other => other.to_string(),
-    }
+    e.message_with(&pumpgrind::error::Names {
+        core: &|p| Some(p.key()),
+        domain: &|p| Some(p.key()),
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

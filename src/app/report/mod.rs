@@ -14,7 +14,7 @@ use anyhow::Context as _;
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
-use super::{InputError, params_file, render, units, variant};
+use super::{InputError, WriteError, params_file, render, units, variant};
 use doc::Block;
 
 /// The marker file that identifies a folder as a pumpgrind report.
@@ -169,7 +169,8 @@ impl Files {
         if self.names.iter().any(|r| r == rel) {
             anyhow::bail!("internal error: the report names {rel} twice");
         }
-        let say = |what: String| InputError(format!("--out {}: {what}", self.user.display()));
+        // The folder was accepted before the work: a failure now is a failed write.
+        let say = |what: String| WriteError(format!("--out {}: {what}", self.user.display()));
         let p = self.dir.join(rel);
         // Under the lock: the signal handler removes the folder only between two files.
         let _lock = output::critical();
@@ -278,7 +279,7 @@ impl OutFolder {
     fn commit(self) -> anyhow::Result<()> {
         let _lock = output::critical();
         replace_dir(self.tmp.path(), &self.real)
-            .map_err(|e| InputError(format!("--out {}: {e}", self.user.display())))?;
+            .map_err(|e| WriteError(format!("--out {}: {e}", self.user.display())))?;
         Ok(())
     }
 }
