@@ -40,6 +40,12 @@ pub fn vec_f64<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
     seq.end()
 }
 
+/// A value whose `Display` text is its serialised form (a typed reason, a stop reason):
+/// `#[serde(serialize_with = "crate::num::display")]`.
+pub fn display<T: std::fmt::Display, S: Serializer>(x: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(x)
+}
+
 /// A number that serialises by the rule above (for use inside other containers).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Num(pub f64);

@@ -137,7 +137,8 @@ struct Shown<'a> {
     stable: bool,
     marginal: bool,
     verdict: &'static str,
-    reason: String,
+    #[serde(serialize_with = "pumpgrind::num::display")]
+    reason: pumpgrind::stability::Reason,
     #[serde(serialize_with = "count")]
     rhp_roots: Option<usize>,
     #[serde(serialize_with = "count")]

@@ -51,7 +51,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
 #[derive(Serialize)]
 struct Shown<'a> {
     variant: Variant,
-    deviations: Vec<&'static str>,
+    deviations: Vec<pumpgrind::pneumatic::plant::Deviation>,
     cylinder: &'a Cylinder,
     valve: &'a Linearization,
     coefficients: Coefficients,

@@ -37,22 +37,23 @@ impl Variant {
         }
     }
 
-    /// The deviations from the printed paper that are in force for this variant.
-    pub fn deviations(self) -> Vec<&'static str> {
-        let mut d = vec![
-            "erratum 1: Eq. 10 second line uses q_m2 (printed q_m1)",
-            "erratum 2: Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k",
-            "erratum 3: K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18",
-            "erratum 4: valve area gradient ω = π·d_v uses the spool diameter, not the bore",
-            "erratum 8: K2 = K4 = 0 (flow proportional to u); all damping is f",
-        ];
+    /// The deviations from the printed paper that are in force for this variant: the errata
+    /// every variant applies, then the two that only [`Variant::Corrected`] applies (or, for
+    /// [`Variant::Paper`], the statement that they are not applied).
+    pub fn deviations(self) -> Vec<Deviation> {
+        use Erratum::*;
+        let mut d: Vec<Deviation> = [FlowIndex, FlowFunction, ValveGains, AreaGradient, LinearFlow]
+            .into_iter()
+            .map(Deviation::Applied)
+            .collect();
         match self {
-            Variant::Paper => d.push(
-                "not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)",
-            ),
+            Variant::Paper => d.push(Deviation::NotApplied {
+                variant: self,
+                errata: [B0Sign, AirSpring],
+            }),
             Variant::Corrected => {
-                d.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)");
-                d.push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)");
+                d.push(Deviation::Applied(B0Sign));
+                d.push(Deviation::Applied(AirSpring));
             }
         }
         d
@@ -72,6 +73,126 @@ impl Variant {
             Variant::Paper => "K_p = 4·k·P10·A1/L",
             Variant::Corrected => "K_p = k·(P10·A1²/V1 + P20·A2²/V2)",
         }
+    }
+}
+
+/// An erratum of the printed paper that the model corrects (docs/paper.md, "Errata"), by
+/// its number there. `Display` gives the number and the correction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Erratum {
+    /// 1: Eq. 10's second line uses q_m2.
+    FlowIndex,
+    /// 2: Φ of Eq. 12 with the square root over the whole bracket.
+    FlowFunction,
+    /// 3: K1, K3 use Eq. 12's √(k/(k−1)).
+    ValveGains,
+    /// 4: the valve area gradient uses the spool diameter.
+    AreaGradient,
+    /// 6: the sign of the K3 term in b0 (Eq. 24).
+    B0Sign,
+    /// 7: the asymmetric air-spring stiffness K_p.
+    AirSpring,
+    /// 8: K2 = K4 = 0 (flow proportional to u).
+    LinearFlow,
+}
+
+impl Erratum {
+    /// Its number in docs/paper.md.
+    pub fn number(self) -> u8 {
+        match self {
+            Erratum::FlowIndex => 1,
+            Erratum::FlowFunction => 2,
+            Erratum::ValveGains => 3,
+            Erratum::AreaGradient => 4,
+            Erratum::B0Sign => 6,
+            Erratum::AirSpring => 7,
+            Erratum::LinearFlow => 8,
+        }
+    }
+
+    /// What the model does instead of the printed equation.
+    pub fn correction(self) -> &'static str {
+        match self {
+            Erratum::FlowIndex => "Eq. 10 second line uses q_m2 (printed q_m1)",
+            Erratum::FlowFunction => {
+                "Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k"
+            }
+            Erratum::ValveGains => {
+                "K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18"
+            }
+            Erratum::AreaGradient => {
+                "valve area gradient ω = π·d_v uses the spool diameter, not the bore"
+            }
+            Erratum::B0Sign => {
+                "P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)"
+            }
+            Erratum::AirSpring => {
+                "K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)"
+            }
+            Erratum::LinearFlow => "K2 = K4 = 0 (flow proportional to u); all damping is f",
+        }
+    }
+
+    /// The erratum in a few words, for a list of errata not applied.
+    pub fn topic(self) -> &'static str {
+        match self {
+            Erratum::FlowIndex => "q_m2 in Eq. 10",
+            Erratum::FlowFunction => "Φ of Eq. 12",
+            Erratum::ValveGains => "√(k/(k−1)) in K1, K3",
+            Erratum::AreaGradient => "area gradient from the spool",
+            Erratum::B0Sign => "sign of the K3 term in b0",
+            Erratum::AirSpring => "asymmetric air spring",
+            Erratum::LinearFlow => "K2 = K4 = 0",
+        }
+    }
+}
+
+/// `erratum N: correction`.
+impl std::fmt::Display for Erratum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "erratum {}: {}", self.number(), self.correction())
+    }
+}
+
+/// A deviation from the printed paper in force for a [`Variant`] ([`Variant::deviations`]).
+/// `Display` gives the sentence printed and written in JSON (`deviations`, docs/json.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Deviation {
+    /// The erratum is corrected.
+    Applied(Erratum),
+    /// The variant follows the printed equations for these errata.
+    NotApplied {
+        /// The variant.
+        variant: Variant,
+        /// The errata it does not correct.
+        errata: [Erratum; 2],
+    },
+}
+
+impl std::fmt::Display for Deviation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Deviation::Applied(e) => write!(f, "{e}"),
+            Deviation::NotApplied {
+                variant,
+                errata: [a, b],
+            } => write!(
+                f,
+                "not applied (variant {}): errata {} ({}) and {} ({})",
+                variant.name(),
+                a.number(),
+                a.topic(),
+                b.number(),
+                b.topic()
+            ),
+        }
+    }
+}
+
+/// Serialised as its `Display` text.
+impl Serialize for Deviation {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(self)
     }
 }
 

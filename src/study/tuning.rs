@@ -48,8 +48,9 @@ pub struct TuningRow {
     pub peak_control: Option<f64>,
     /// `true` when every limit of the target is met.
     pub met: bool,
-    /// Why the tuner stopped.
-    pub stop_reason: String,
+    /// Why the tuner stopped (serialised as its `Display` text).
+    #[serde(serialize_with = "crate::num::display")]
+    pub stop_reason: StopReason,
     /// Designs evaluated.
     pub evaluations: usize,
     /// Why the target is not met, when the tuner could tell.
@@ -75,7 +76,7 @@ impl TuningRow {
             margins: MarginSummary::from(&e.margins),
             peak_control: None,
             met: tuned.stop == StopReason::Met,
-            stop_reason: tuned.stop.describe(),
+            stop_reason: tuned.stop,
             evaluations: tuned.evaluations,
             infeasibility: tuned
                 .infeasibility
@@ -95,7 +96,7 @@ impl TuningRow {
     pub fn reason(&self) -> String {
         match &self.infeasibility {
             Some(i) => format!("{} ({})", self.stop_reason, i.text),
-            None => self.stop_reason.clone(),
+            None => self.stop_reason.to_string(),
         }
     }
 }

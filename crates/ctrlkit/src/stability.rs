@@ -566,10 +566,10 @@ pub struct Stability {
 }
 
 impl Stability {
-    /// Why the verdict is what it is, in one sentence (formatted on demand: number formatting
-    /// costs more than the analysis itself).
-    pub fn reason(&self) -> String {
-        let text = reason(
+    /// Why the verdict is what it is, as a typed value whose `Display` is one sentence
+    /// (formatted on demand: number formatting costs more than the analysis itself).
+    pub fn reason(&self) -> Reason {
+        let basis = reason(
             self.verdict,
             &self.relative_minors,
             self.rhp_roots.unwrap_or(0),
@@ -577,18 +577,169 @@ impl Stability {
             self.repeated_imaginary,
             self.normalization.poly.degree(),
         );
-        match self.method {
-            CountMethod::Float => text,
-            CountMethod::Exact => format!(
-                "{text} (counts by exact integer arithmetic on the coefficients: the floating-point Routh array {})",
-                if self.routh.specials.is_empty() {
-                    "could not be certified against rounding"
-                } else {
-                    "met a zero"
-                }
+        let exact = match self.method {
+            CountMethod::Exact => Some(if self.routh.specials.is_empty() {
+                FloatRouth::NotCertified
+            } else {
+                FloatRouth::MetZero
+            }),
+            CountMethod::Float | CountMethod::Undecided => None,
+        };
+        Reason { basis, exact }
+    }
+}
+
+/// Why a [`Stability`] verdict is what it is ([`Stability::reason`]). `Display` gives the
+/// sentence printed and written in JSON (`reason`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reason {
+    /// What decided the verdict.
+    pub basis: Basis,
+    /// `Some` when the counts come from exact integer arithmetic, with why the
+    /// floating-point Routh array was not used.
+    pub exact: Option<FloatRouth>,
+}
+
+/// What decided a verdict.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Basis {
+    /// A constant polynomial: no roots.
+    Constant,
+    /// Floating point cannot decide and the exact count is over its cost bound
+    /// ([`EXACT_BUDGET`](crate::poly::exact::EXACT_BUDGET)).
+    OverBudget,
+    /// The Hurwitz minors and the Routh root counts.
+    Decided {
+        /// What the minors say.
+        minors: Minors,
+        /// Where the roots are.
+        roots: Roots,
+    },
+}
+
+/// What the Hurwitz minors Δk (relative to their scale) say.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Minors {
+    /// Every Δk/scale > [`ZERO_REL_TOL`]; the smallest ratio.
+    AllPositive {
+        /// The smallest Δk/scale.
+        smallest: f64,
+    },
+    /// |Δk|/scale ≤ [`ZERO_REL_TOL`] for this k (1-based), the first one.
+    Zero {
+        /// k, 1-based.
+        k: usize,
+        /// |Δk|/scale.
+        relative: f64,
+    },
+    /// Δk < 0 for this k (1-based), the first one.
+    Negative {
+        /// k, 1-based.
+        k: usize,
+        /// Δk/scale.
+        relative: f64,
+    },
+}
+
+/// Where the roots are, by the Routh counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Roots {
+    /// All in the open left half-plane.
+    LeftHalfPlane,
+    /// None in the right half-plane, `imaginary` simple ones on the imaginary axis.
+    Marginal {
+        /// Roots on the imaginary axis.
+        imaginary: usize,
+    },
+    /// Repeated roots on the imaginary axis (and none in the right half-plane).
+    RepeatedImaginary {
+        /// Roots on the imaginary axis.
+        imaginary: usize,
+    },
+    /// Some in the right half-plane.
+    RightHalfPlane {
+        /// Roots in the right half-plane.
+        rhp: usize,
+        /// Roots on the imaginary axis.
+        imaginary: usize,
+    },
+    /// The verdict is undecided: the minors alone are reported.
+    Undecided,
+}
+
+/// Why the floating-point Routh array was not used for the counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FloatRouth {
+    /// It could not be certified against rounding.
+    NotCertified,
+    /// It met a zero.
+    MetZero,
+}
+
+impl std::fmt::Display for Minors {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Minors::AllPositive { smallest } => write!(
+                f,
+                "all Hurwitz minors are positive (smallest Δk/scale = {smallest:.3e})"
             ),
-            CountMethod::Undecided => text,
+            Minors::Zero { k, relative } => {
+                write!(f, "Δ{k} ≈ 0 (|Δ{k}|/scale = {relative:.1e} ≤ {ZERO_REL_TOL:e})")
+            }
+            Minors::Negative { k, relative } => write!(f, "Δ{k} < 0 (Δ{k}/scale = {relative:.3e})"),
         }
+    }
+}
+
+impl std::fmt::Display for Basis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (minors, roots) = match self {
+            Basis::Constant => return f.write_str("a constant polynomial has no roots"),
+            Basis::OverBudget => {
+                return write!(
+                    f,
+                    "floating point cannot decide the signs of the Routh array and the exact count is over its cost bound (degree³ × coefficient bits^1.5 > {:e})",
+                    crate::poly::exact::EXACT_BUDGET
+                );
+            }
+            Basis::Decided { minors, roots } => (minors, roots),
+        };
+        match *roots {
+            Roots::Undecided => write!(f, "{minors}"),
+            Roots::LeftHalfPlane => write!(f, "{minors}: all roots in the open left half-plane"),
+            Roots::Marginal { imaginary } => write!(
+                f,
+                "{minors}; Routh: no root in the right half-plane, {imaginary} simple root(s) on the imaginary axis"
+            ),
+            Roots::RepeatedImaginary { imaginary } => write!(
+                f,
+                "{minors}; Routh: repeated roots on the imaginary axis ({imaginary} in all): the response grows"
+            ),
+            Roots::RightHalfPlane { rhp, imaginary } => {
+                write!(f, "{minors}; Routh: {rhp} root(s) in the right half-plane")?;
+                if imaginary > 0 {
+                    write!(f, ", {imaginary} on the imaginary axis")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.basis)?;
+        if let Some(why) = self.exact {
+            write!(
+                f,
+                " (counts by exact integer arithmetic on the coefficients: the floating-point Routh array {})",
+                match why {
+                    FloatRouth::NotCertified => "could not be certified against rounding",
+                    FloatRouth::MetZero => "met a zero",
+                }
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -694,48 +845,38 @@ fn reason(
     imag: usize,
     repeated: bool,
     degree: Option<usize>,
-) -> String {
+) -> Basis {
     if degree == Some(0) {
-        return "a constant polynomial has no roots".into();
+        return Basis::Constant;
     }
     if verdict == Verdict::Undecided {
-        return format!(
-            "floating point cannot decide the signs of the Routh array and the exact count is over its cost bound (degree³ × coefficient bits^1.5 > {:e})",
-            crate::poly::exact::EXACT_BUDGET
-        );
+        return Basis::OverBudget;
     }
     let first_bad = rel.iter().position(|&r| r <= ZERO_REL_TOL);
-    let minor_text = match first_bad {
-        None => {
-            let smallest = rel.iter().copied().fold(f64::INFINITY, f64::min);
-            format!("all Hurwitz minors are positive (smallest Δk/scale = {smallest:.3e})")
-        }
-        Some(k) if rel[k].abs() <= ZERO_REL_TOL => format!(
-            "Δ{} ≈ 0 (|Δ{}|/scale = {:.1e} ≤ {ZERO_REL_TOL:e})",
-            k + 1,
-            k + 1,
-            rel[k].abs()
-        ),
-        Some(k) => format!("Δ{} < 0 (Δ{}/scale = {:.3e})", k + 1, k + 1, rel[k]),
+    let minors = match first_bad {
+        None => Minors::AllPositive {
+            smallest: rel.iter().copied().fold(f64::INFINITY, f64::min),
+        },
+        Some(k) if rel[k].abs() <= ZERO_REL_TOL => Minors::Zero {
+            k: k + 1,
+            relative: rel[k].abs(),
+        },
+        Some(k) => Minors::Negative {
+            k: k + 1,
+            relative: rel[k],
+        },
     };
-    match verdict {
-        Verdict::Undecided => minor_text,
-        Verdict::Stable => format!("{minor_text}: all roots in the open left half-plane"),
-        Verdict::Marginal => format!(
-            "{minor_text}; Routh: no root in the right half-plane, {imag} simple root(s) on the imaginary axis"
-        ),
-        Verdict::Unstable if repeated && rhp == 0 => format!(
-            "{minor_text}; Routh: repeated roots on the imaginary axis ({imag} in all): the response grows"
-        ),
-        Verdict::Unstable => format!(
-            "{minor_text}; Routh: {rhp} root(s) in the right half-plane{}",
-            if imag > 0 {
-                format!(", {imag} on the imaginary axis")
-            } else {
-                String::new()
-            }
-        ),
-    }
+    let roots = match verdict {
+        Verdict::Undecided => Roots::Undecided,
+        Verdict::Stable => Roots::LeftHalfPlane,
+        Verdict::Marginal => Roots::Marginal { imaginary: imag },
+        Verdict::Unstable if repeated && rhp == 0 => Roots::RepeatedImaginary { imaginary: imag },
+        Verdict::Unstable => Roots::RightHalfPlane {
+            rhp,
+            imaginary: imag,
+        },
+    };
+    Basis::Decided { minors, roots }
 }
 
 /// The characteristic polynomial of the negative-feedback loop G/(1 + G·H):

@@ -144,12 +144,21 @@ pub enum StopReason {
 pub const MAX_EVALUATIONS: usize = 5000;
 
 impl StopReason {
-    /// As printed and in JSON.
+    /// As printed and in JSON: the `Display` text.
     pub fn describe(self) -> String {
+        self.to_string()
+    }
+}
+
+/// `met`, `infeasible: <limit>`, `iteration limit (5000 designs)`.
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            StopReason::Met => "met".into(),
-            StopReason::Infeasible { binding } => format!("infeasible: {}", binding.name()),
-            StopReason::IterationLimit => format!("iteration limit ({MAX_EVALUATIONS} designs)"),
+            StopReason::Met => f.write_str("met"),
+            StopReason::Infeasible { binding } => write!(f, "infeasible: {}", binding.name()),
+            StopReason::IterationLimit => {
+                write!(f, "iteration limit ({MAX_EVALUATIONS} designs)")
+            }
         }
     }
 }

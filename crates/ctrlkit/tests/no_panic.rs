@@ -356,7 +356,7 @@ fn stability_functions_never_panic() {
         f.run(format!("analyze {w}"), || {
             analyze(&p).map(|s| {
                 (
-                    s.reason(),
+                    s.reason().to_string(),
                     s.verdict.name(),
                     s.method.name(),
                     root_check(&s),

@@ -77,7 +77,7 @@ fn zero_in_first_column_two_rhp_roots() {
     assert_eq!(s.rhp_roots, Some(2));
     assert_eq!(s.verdict, Verdict::Unstable);
     // Δ2 = a4·a3 − a5·a2 = 2·2 − 1·4 = 0: the minors alone cannot decide; the reason says so.
-    assert!(s.reason().contains("Δ2 ≈ 0"), "{}", s.reason());
+    assert!(s.reason().to_string().contains("Δ2 ≈ 0"), "{}", s.reason());
     // The roots agree: two in the right half-plane.
     let rhp = p.roots().unwrap().iter().filter(|z| z.re > 0.0).count();
     assert_eq!(rhp, 2);

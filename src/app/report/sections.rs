@@ -442,7 +442,7 @@ fn table3_section(r: &mut Report, t3: &Table3) {
                 opt4(s.overshoot),
                 f4(t.margins.phase_margin),
                 f4(t.margins.gain_margin_db),
-                t.stop_reason.clone(),
+                t.stop_reason.to_string(),
             ]
         })
         .collect();
@@ -489,7 +489,7 @@ fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
                 opt4(p.info.overshoot),
                 pid_text(t.controller()),
                 opt4(t.step_info.settling_time),
-                t.stop_reason.clone(),
+                t.stop_reason.to_string(),
             ]
         })
         .collect();
@@ -796,7 +796,7 @@ fn errata(r: &mut Report, v: Variant, t3: &Table3, force: &ForceLoops<Plotted>) 
         "Variant `{}`. Deviations from the printed paper in force:",
         v.name()
     ));
-    r.list(v.deviations().iter().map(|s| s.to_string()).collect());
+    r.list(v.deviations().iter().map(ToString::to_string).collect());
     r.list(vec![
         "erratum 5: P_p = P_s, P_k = P_a, T = T0; the air-spring K_p and the proportional gain Kp are kept apart".into(),
         "erratum 9: Eq. 27 cancels exactly, F/U = b0/(V1·V2·s); the paper's force transients need a contact model the paper does not give".into(),
