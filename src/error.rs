@@ -285,3 +285,98 @@ impl From<NumericalError> for Error {
 
 /// Result alias of the domain.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn domain_input_errors_are_bad_input() {
+        let all = [
+            Error::invalid(Param::Valve, "b0 = 0", "x"),
+            InputError::UnknownParameter {
+                key: "k".into(),
+                suggestion: None,
+            }
+            .into(),
+            InputError::RodOutOfRange {
+                rod: Param::Cylinder(Dimension::Rod),
+                bore: Param::Cylinder(Dimension::Bore),
+                rod_mm: 90.0,
+                bore_mm: 80.0,
+            }
+            .into(),
+        ];
+        for e in all {
+            assert_eq!(e.cause(), Cause::Input, "{e}");
+            assert!(e.is_bad_input(), "{e}");
+        }
+    }
+
+    #[test]
+    fn core_errors_keep_their_cause_through_the_domain() {
+        let bad: Error = CoreInputError::ZeroDenominator.into();
+        assert!(bad.is_bad_input());
+        assert_eq!(bad.to_string(), "transfer function with a zero denominator");
+        let failed: Error = NumericalError::RootsDidNotConverge { degree: 5 }.into();
+        assert_eq!(failed.cause(), Cause::Numerical);
+        assert!(!failed.is_bad_input());
+        assert!(matches!(failed, Error::Core(ctrlkit::Error::Numerical(_))));
+    }
+
+    #[test]
+    fn keys_print_as_before_they_were_typed() {
+        for (p, key) in [
+            (Param::Scalar("supply_pressure_mpa"), "supply_pressure_mpa"),
+            (
+                Param::Derived {
+                    key: "rod_pressure_mpa",
+                    from: "atmospheric_pressure_mpa + balance_pressure_drop_mpa",
+                },
+                "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)",
+            ),
+            (Param::Cylinder(Dimension::Bore), "bore_mm"),
+            (Param::TableRod(2), "cylinders.bores[2].rod_mm"),
+            (Param::TableStroke(1), "cylinders.strokes_mm[1]"),
+            (Param::Strokes, "strokes_mm"),
+            (Param::CylinderAndSet, "cylinder and parameter set"),
+            (Param::Scenario(ScenarioField::TFinal), "t_final"),
+            (
+                Param::Grinding(GrindingField::TangentialForce),
+                "tangential force F_t",
+            ),
+        ] {
+            assert_eq!(p.key(), key);
+        }
+    }
+
+    #[test]
+    fn the_rod_names_its_bore_by_the_callers_names() {
+        // 80·√0.99 = 79.59899 mm, cut to 4 decimals.
+        let e: Error = InputError::RodOutOfRange {
+            rod: Param::TableRod(0),
+            bore: Param::TableBore(0),
+            rod_mm: 90.0,
+            bore_mm: 80.0,
+        }
+        .into();
+        let tail = "out of range: must be in [0.1, 79.5989] mm, smaller than the bore";
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "parameter `cylinders.bores[0].rod_mm` = 90: {tail} cylinders.bores[0].bore_mm = 80 mm (the rod chamber keeps at least 1 % of the piston area)"
+            )
+        );
+        let names = Names {
+            core: &|_| None,
+            domain: &|p| Some(format!("<{p}>")),
+        };
+        assert!(
+            e.message_with(&names).starts_with(&format!(
+                "<cylinders.bores[0].rod_mm> = 90: {tail} <cylinders.bores[0].bore_mm> = 80 mm"
+            )),
+            "{}",
+            e.message_with(&names)
+        );
+    }
+}

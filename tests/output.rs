@@ -280,3 +280,23 @@ fn a_regular_file_is_replaced_atomically() {
     );
     assert_eq!(names(&d), ["plot.png"]);
 }
+
+/// A write that fails after the work (stdout is a full device) is not bad input: exit 1,
+/// one line naming the target. Skipped, visibly, where /dev/full does not exist.
+#[test]
+fn a_failed_write_exits_1_in_one_line() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("SKIPPED a_failed_write_exits_1_in_one_line: no /dev/full on this system");
+        return;
+    };
+    let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("pumpgrind"))
+        .args(STEP)
+        .args(["--csv", "-"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: --csv -: cannot write to stdout"), "{err}");
+}

@@ -13,6 +13,8 @@ mod cmd_tf;
 mod cmd_tune;
 mod fmt;
 #[cfg(test)]
+mod error_tests;
+#[cfg(test)]
 mod input_props;
 mod output;
 mod params_file;

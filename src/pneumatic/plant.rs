@@ -412,6 +412,43 @@ fn reduce(raw: Tf) -> Result<Reduced> {
 mod tests {
     use super::*;
 
+    /// The typed deviations print the sentences the JSON contract (`deviations`) held as
+    /// literals before they were typed.
+    #[test]
+    fn deviations_print_as_the_contract_says() {
+        let common = [
+            "erratum 1: Eq. 10 second line uses q_m2 (printed q_m1)",
+            "erratum 2: Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k",
+            "erratum 3: K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18",
+            "erratum 4: valve area gradient ω = π·d_v uses the spool diameter, not the bore",
+            "erratum 8: K2 = K4 = 0 (flow proportional to u); all damping is f",
+        ];
+        let text = |v: Variant| -> Vec<String> {
+            v.deviations().iter().map(ToString::to_string).collect()
+        };
+        let mut paper: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+        paper.push("not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)".into());
+        assert_eq!(text(Variant::Paper), paper);
+        let mut corrected: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+        corrected.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)".into());
+        corrected.push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)".into());
+        assert_eq!(text(Variant::Corrected), corrected);
+        let numbers: Vec<u8> = Variant::Corrected
+            .deviations()
+            .iter()
+            .filter_map(|d| match d {
+                Deviation::Applied(e) => Some(e.number()),
+                Deviation::NotApplied { .. } => None,
+            })
+            .collect();
+        assert_eq!(numbers, [1, 2, 3, 4, 8, 6, 7]);
+        assert_eq!(
+            serde_json::to_string(&Variant::Paper.deviations()[0]).unwrap(),
+            format!("{:?}", common[0])
+        );
+    }
+
+
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()
     }
