@@ -98,8 +98,9 @@ fn opt_f64s<S: serde::Serializer>(
 impl Scenario {
     /// Check the scenario.
     pub fn validate(&self) -> Result<()> {
-        let bad =
-            |field, v: f64, accepted: &str| Error::invalid(Param::Scenario(field), format!("{v}"), accepted);
+        let bad = |field, v: f64, accepted: &str| {
+            Error::invalid(Param::Scenario(field), format!("{v}"), accepted)
+        };
         if !(self.reference.is_finite() && self.reference != 0.0) {
             return Err(bad(
                 ScenarioField::Reference,

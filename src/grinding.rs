@@ -85,7 +85,12 @@ fn in_range(field: GrindingField, x: f64, (lo, hi): (f64, f64), unit: &str) -> R
 pub fn tangential_force(c: &Conditions) -> Result<f64> {
     let fr = in_range(GrindingField::Depth, c.depth_mm, DEPTH_RANGE_MM, "mm")?;
     let fav = in_range(GrindingField::Feed, c.feed_m_min, FEED_RANGE_M_MIN, "m/min")?;
-    let vw = in_range(GrindingField::Speed, c.speed_m_min, SPEED_RANGE_M_MIN, "m/min")?;
+    let vw = in_range(
+        GrindingField::Speed,
+        c.speed_m_min,
+        SPEED_RANGE_M_MIN,
+        "m/min",
+    )?;
     let ft = 169.0 * fr.powf(0.62) * fav.powf(0.44) * vw.powf(0.69);
     if !(ft.is_finite() && ft > 0.0) {
         return Err(Error::invalid(

@@ -298,5 +298,8 @@ fn a_failed_write_exits_1_in_one_line() {
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("error: --csv -: cannot write to stdout"), "{err}");
+    assert!(
+        err.starts_with("error: --csv -: cannot write to stdout"),
+        "{err}"
+    );
 }

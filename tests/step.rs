@@ -2,12 +2,13 @@
 //! partial fractions (an independent path, written out here), second-order closed forms and
 //! the settling times of the default cylinders listed in docs/paper.md.
 
+use pumpgrind::error::CoreInputError;
 use pumpgrind::sim::signal::Signal;
 use pumpgrind::sim::simulate::{Grid, simulate};
 use pumpgrind::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
 use pumpgrind::sim::stepinfo::NotSettled;
 use pumpgrind::sim::{StepOptions, StepResponse, step_response};
-use pumpgrind::{C64, Cylinder, Error, Params, Plant, Tf, Variant};
+use pumpgrind::{C64, Cylinder, Params, Plant, Tf, Variant};
 
 fn tf(num: &[f64], den: &[f64]) -> Tf {
     Tf::from_descending(num, den).unwrap()
@@ -323,10 +324,10 @@ fn improper_transfer_functions_are_refused() {
     let g = tf(&[1.0, 0.0, 1.0], &[1.0, 1.0]);
     assert!(matches!(
         StateSpace::from_tf(&g),
-        Err(Error::Improper {
+        Err(ctrlkit::Error::Input(CoreInputError::Improper {
             num_degree: 2,
             den_degree: 1
-        })
+        }))
     ));
 }
 

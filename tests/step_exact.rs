@@ -193,7 +193,11 @@ fn amplitude_scales_values_and_overflow_is_refused() {
         },
     )
     .unwrap_err();
-    assert_eq!(err.param(), Some(pumpgrind::error::CoreParam::Amplitude), "{err}");
+    assert_eq!(
+        err.param(),
+        Some(pumpgrind::error::CoreParam::Amplitude),
+        "{err}"
+    );
     assert!(err.is_bad_input());
 }
 

@@ -3,8 +3,8 @@
 //! and each cause has its exit code.
 
 use super::{
-    CoreParam, DomainParam, InputError, WriteError, core_flag, domain_flag, error_line,
-    exit_code, parse_pid, pid_part,
+    CoreParam, DomainParam, InputError, WriteError, core_flag, domain_flag, error_line, exit_code,
+    parse_pid, pid_part,
 };
 use pumpgrind::error::{
     CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError, ScenarioField as S,
@@ -174,7 +174,10 @@ fn messages_name_the_flag_the_user_gave() {
         .into()
     };
     assert_eq!(
-        error_line(&band(), &argv(&["pumpgrind", "step", "--settle-band", "70%"])),
+        error_line(
+            &band(),
+            &argv(&["pumpgrind", "step", "--settle-band", "70%"])
+        ),
         "--settle-band = 0.7: must be in (0, 0.5)"
     );
     assert_eq!(
@@ -209,7 +212,16 @@ fn messages_name_the_flag_the_user_gave() {
     assert_eq!(
         error_line(
             &rod,
-            &argv(&["pumpgrind", "tf", "--bore", "80", "--rod", "90", "--stroke", "100"])
+            &argv(&[
+                "pumpgrind",
+                "tf",
+                "--bore",
+                "80",
+                "--rod",
+                "90",
+                "--stroke",
+                "100"
+            ])
         ),
         "--rod = 90: out of range: must be in [0.1, 79.5989] mm, smaller than the bore --bore = 80 mm (the rod chamber keeps at least 1 % of the piston area)"
     );
@@ -222,7 +234,10 @@ fn pid_errors_name_the_part_of_pid() {
         e.0,
         "--pid TF = 0: the derivative filter time constant must be > 0 when kd ≠ 0"
     );
-    assert_eq!(parse_pid("1,0,0,-2").unwrap_err().0, "--pid TF = -2: must be >= 0");
+    assert_eq!(
+        parse_pid("1,0,0,-2").unwrap_err().0,
+        "--pid TF = -2: must be >= 0"
+    );
 }
 
 /// Bad input is 2; a numerical failure, a failed write and any other I/O failure are 1.
@@ -230,13 +245,19 @@ fn pid_errors_name_the_part_of_pid() {
 fn exit_codes_follow_the_cause() {
     let code = |e: anyhow::Error| exit_code(&e);
     assert_eq!(code(InputError("x".into()).into()), 2);
-    assert_eq!(code(anyhow::Error::from(InputError("x".into())).context("c")), 2);
+    assert_eq!(
+        code(anyhow::Error::from(InputError("x".into())).context("c")),
+        2
+    );
     assert_eq!(code(WriteError("--csv -: cannot write".into()).into()), 1);
     assert_eq!(code(std::io::Error::other("disk").into()), 1);
     let bad = ctrlkit::Error::invalid(CoreParam::Points, 1, "x");
     assert_eq!(code(bad.clone().into()), 2);
     assert_eq!(code(pumpgrind::Error::from(bad).into()), 2);
-    assert_eq!(code(ctrlkit::Error::from(CoreInputError::ZeroDenominator).into()), 2);
+    assert_eq!(
+        code(ctrlkit::Error::from(CoreInputError::ZeroDenominator).into()),
+        2
+    );
     let domain = pumpgrind::Error::invalid(DomainParam::Valve, "b0 = 0", "x");
     assert_eq!(code(domain.into()), 2);
     for n in [

@@ -11,9 +11,9 @@ mod cmd_params;
 mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
-mod fmt;
 #[cfg(test)]
 mod error_tests;
+mod fmt;
 #[cfg(test)]
 mod input_props;
 mod output;
@@ -262,8 +262,14 @@ pub(crate) fn core_flag(p: CoreParam) -> Option<&'static str> {
         CoreParam::GainMargin => Some("--gain-margin"),
         CoreParam::SettleBand => Some("--settle-band"),
         CoreParam::Points => Some("--points"),
-        CoreParam::Period | CoreParam::Signal { field: F::Period, .. } => Some("--period"),
-        CoreParam::Width | CoreParam::Signal { field: F::Width, .. } => Some("--width"),
+        CoreParam::Period
+        | CoreParam::Signal {
+            field: F::Period, ..
+        } => Some("--period"),
+        CoreParam::Width
+        | CoreParam::Signal {
+            field: F::Width, ..
+        } => Some("--width"),
         CoreParam::Amplitude
         | CoreParam::Signal {
             field: F::Amplitude,

@@ -384,7 +384,11 @@ impl ParamSet {
         }
         if let Some(s) = strokes_mm {
             if s.is_empty() {
-                return Err(invalid(Param::Strokes, "[]", "must list at least one stroke"));
+                return Err(invalid(
+                    Param::Strokes,
+                    "[]",
+                    "must list at least one stroke",
+                ));
             }
             let mut unique: Vec<f64> = Vec::with_capacity(s.len());
             for (i, &l) in s.iter().enumerate() {

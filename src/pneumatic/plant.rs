@@ -42,10 +42,16 @@ impl Variant {
     /// [`Variant::Paper`], the statement that they are not applied).
     pub fn deviations(self) -> Vec<Deviation> {
         use Erratum::*;
-        let mut d: Vec<Deviation> = [FlowIndex, FlowFunction, ValveGains, AreaGradient, LinearFlow]
-            .into_iter()
-            .map(Deviation::Applied)
-            .collect();
+        let mut d: Vec<Deviation> = [
+            FlowIndex,
+            FlowFunction,
+            ValveGains,
+            AreaGradient,
+            LinearFlow,
+        ]
+        .into_iter()
+        .map(Deviation::Applied)
+        .collect();
         match self {
             Variant::Paper => d.push(Deviation::NotApplied {
                 variant: self,
@@ -123,12 +129,8 @@ impl Erratum {
             Erratum::AreaGradient => {
                 "valve area gradient ω = π·d_v uses the spool diameter, not the bore"
             }
-            Erratum::B0Sign => {
-                "P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)"
-            }
-            Erratum::AirSpring => {
-                "K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)"
-            }
+            Erratum::B0Sign => "P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)",
+            Erratum::AirSpring => "K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)",
             Erratum::LinearFlow => "K2 = K4 = 0 (flow proportional to u); all damping is f",
         }
     }
@@ -430,8 +432,11 @@ mod tests {
         paper.push("not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)".into());
         assert_eq!(text(Variant::Paper), paper);
         let mut corrected: Vec<String> = common.iter().map(|s| s.to_string()).collect();
-        corrected.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)".into());
-        corrected.push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)".into());
+        corrected.push(
+            "erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)".into(),
+        );
+        corrected
+            .push("erratum 7: K_p = k·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring)".into());
         assert_eq!(text(Variant::Corrected), corrected);
         let numbers: Vec<u8> = Variant::Corrected
             .deviations()
@@ -447,7 +452,6 @@ mod tests {
             format!("{:?}", common[0])
         );
     }
-
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()

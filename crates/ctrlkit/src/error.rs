@@ -348,7 +348,6 @@ impl Error {
     }
 }
 
-
 /// The two causes of a core error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cause {
@@ -443,7 +442,10 @@ mod tests {
         );
         assert_eq!(e.param(), Some(Param::SettleBand));
         let flag = |p: Param| (p == Param::SettleBand).then(|| "--settle-band".to_string());
-        assert_eq!(e.message_with(&flag), "--settle-band = 3: must be in (0, 0.5)");
+        assert_eq!(
+            e.message_with(&flag),
+            "--settle-band = 3: must be in (0, 0.5)"
+        );
         assert_eq!(e.message_with(&|_| None), e.to_string());
         // Keys as the core printed them before they were typed.
         for (p, key) in [

@@ -58,7 +58,10 @@ impl Poly {
     /// index (the power) of the offending coefficient.
     pub fn from_ascending(c: Vec<f64>) -> Result<Poly> {
         if let Some((index, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::Input(InputError::NonFiniteCoefficient { index, value }));
+            return Err(Error::Input(InputError::NonFiniteCoefficient {
+                index,
+                value,
+            }));
         }
         Ok(Poly::trimmed(c))
     }
@@ -71,7 +74,10 @@ impl Poly {
     /// (descending order, 0 = highest power).
     pub fn from_descending(c: &[f64]) -> Result<Poly> {
         if let Some((index, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::Input(InputError::NonFiniteCoefficient { index, value }));
+            return Err(Error::Input(InputError::NonFiniteCoefficient {
+                index,
+                value,
+            }));
         }
         Ok(Poly::trimmed(c.iter().rev().copied().collect()))
     }
@@ -299,9 +305,11 @@ impl Poly {
     /// finite, [`NumericalError::RootsDidNotConverge`] if the Schur iteration fails or the
     /// scaled coefficients leave the f64 range. A constant has no roots.
     pub fn roots(&self) -> Result<Vec<C64>> {
-        let n_total = self.degree().ok_or(Error::Input(InputError::ZeroPolynomial {
-            what: "polynomial roots",
-        }))?;
+        let n_total = self
+            .degree()
+            .ok_or(Error::Input(InputError::ZeroPolynomial {
+                what: "polynomial roots",
+            }))?;
         if let Some((i, &value)) = self.c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(Error::Input(InputError::NonFiniteCoefficient {
                 index: n_total - i,
@@ -916,7 +924,10 @@ mod tests {
         let q = &Poly::monomial(1e200, 2) * &Poly::monomial(1e200, 1);
         assert!(matches!(
             q.roots(),
-            Err(Error::Input(InputError::NonFiniteCoefficient { index: 0, .. }))
+            Err(Error::Input(InputError::NonFiniteCoefficient {
+                index: 0,
+                ..
+            }))
         ));
     }
 

@@ -684,7 +684,10 @@ impl std::fmt::Display for Minors {
                 "all Hurwitz minors are positive (smallest Δk/scale = {smallest:.3e})"
             ),
             Minors::Zero { k, relative } => {
-                write!(f, "Δ{k} ≈ 0 (|Δ{k}|/scale = {relative:.1e} ≤ {ZERO_REL_TOL:e})")
+                write!(
+                    f,
+                    "Δ{k} ≈ 0 (|Δ{k}|/scale = {relative:.1e} ≤ {ZERO_REL_TOL:e})"
+                )
             }
             Minors::Negative { k, relative } => write!(f, "Δ{k} < 0 (Δ{k}/scale = {relative:.3e})"),
         }

@@ -6,8 +6,8 @@
 
 use std::fmt;
 
-use crate::poly::Poly;
 use crate::error::{InputError, Param};
+use crate::poly::Poly;
 use crate::{C64, Error, Result};
 
 /// Default relative tolerance of [`Tf::minreal`].
@@ -544,8 +544,13 @@ impl Tf {
         }
         let (zn, n) = self.num.deflate_zero_roots();
         let (zd, d) = self.den.deflate_zero_roots();
-        let too_many =
-            |_| Error::invalid(Param::Degree, zn.max(zd), "at most i32::MAX roots at the origin");
+        let too_many = |_| {
+            Error::invalid(
+                Param::Degree,
+                zn.max(zd),
+                "at most i32::MAX roots at the origin",
+            )
+        };
         let integrators =
             i32::try_from(zd).map_err(too_many)? - i32::try_from(zn).map_err(too_many)?;
         Ok(Normalized {
@@ -619,7 +624,10 @@ mod tests {
         );
         assert!(matches!(
             Tf::from_descending(&[1.0], &[1.0, f64::NAN]),
-            Err(Error::Input(InputError::NonFiniteCoefficient { index: 1, .. }))
+            Err(Error::Input(InputError::NonFiniteCoefficient {
+                index: 1,
+                ..
+            }))
         ));
         assert_eq!(Tf::integrator(), tf(&[1.0], &[1.0, 0.0]));
         assert_eq!(Tf::gain(3.0).unwrap(), tf(&[3.0], &[1.0]));

@@ -70,7 +70,11 @@ impl Target {
             ));
         }
         if !(self.overshoot.is_finite() && (0.0..100.0).contains(&self.overshoot)) {
-            return Err(bad(Param::Overshoot, self.overshoot, "must be in [0, 100) %"));
+            return Err(bad(
+                Param::Overshoot,
+                self.overshoot,
+                "must be in [0, 100) %",
+            ));
         }
         if !(self.phase_margin.is_finite() && (0.0..180.0).contains(&self.phase_margin)) {
             return Err(bad(

@@ -25,8 +25,14 @@ fn a_stable_cubic_is_stable_by_its_minors() {
     assert!(smallest > 0.0);
     assert_eq!(r.exact, None);
     let text = r.to_string();
-    assert!(text.starts_with("all Hurwitz minors are positive (smallest Δk/scale = "), "{text}");
-    assert!(text.ends_with(": all roots in the open left half-plane"), "{text}");
+    assert!(
+        text.starts_with("all Hurwitz minors are positive (smallest Δk/scale = "),
+        "{text}"
+    );
+    assert!(
+        text.ends_with(": all roots in the open left half-plane"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -187,7 +187,9 @@ fn coefficients_spanning_the_f64_range_are_scaled_without_overflow() {
     let p = Poly::from_descending(&[5e-324, 1.7e308]).unwrap();
     assert!(matches!(
         analyze(&p),
-        Err(ctrlkit::Error::Input(ctrlkit::error::InputError::OutOfRange { .. }))
+        Err(ctrlkit::Error::Input(
+            ctrlkit::error::InputError::OutOfRange { .. }
+        ))
     ));
 }
 

@@ -57,7 +57,8 @@ impl Default for StepOptions {
 impl StepOptions {
     /// Check the options.
     pub fn validate(&self) -> Result<()> {
-        let bad = |name: Param, value: String, accepted: &str| Error::invalid(name, value, accepted);
+        let bad =
+            |name: Param, value: String, accepted: &str| Error::invalid(name, value, accepted);
         if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
             return Err(bad(
                 Param::SettleBand,

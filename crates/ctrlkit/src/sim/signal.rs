@@ -96,10 +96,18 @@ impl Signal {
                 finite(SignalField::Amplitude, *amplitude)?;
                 non_negative(SignalField::Delay, *delay)?;
                 if !(period.is_finite() && *period > 0.0) {
-                    return Err(bad(SignalField::Period, *period, "must be a finite number > 0"));
+                    return Err(bad(
+                        SignalField::Period,
+                        *period,
+                        "must be a finite number > 0",
+                    ));
                 }
                 if !(width.is_finite() && *width > 0.0 && *width < 1.0) {
-                    return Err(bad(SignalField::Width, *width, "must be a fraction in (0, 1)"));
+                    return Err(bad(
+                        SignalField::Width,
+                        *width,
+                        "must be a fraction in (0, 1)",
+                    ));
                 }
                 Ok(())
             }

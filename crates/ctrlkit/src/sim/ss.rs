@@ -48,7 +48,11 @@ impl StateSpace {
         let shape = |m: &DMatrix<f64>| format!("{}×{}", m.nrows(), m.ncols());
         let n = a.nrows();
         if a.ncols() != n {
-            return Err(Error::invalid(Param::Matrix(Matrix::A), shape(&a), "must be square (n×n)"));
+            return Err(Error::invalid(
+                Param::Matrix(Matrix::A),
+                shape(&a),
+                "must be square (n×n)",
+            ));
         }
         if b.nrows() != n {
             return Err(Error::invalid(
@@ -75,9 +79,18 @@ impl StateSpace {
                 ),
             ));
         }
-        for (name, m) in [(Matrix::A, &a), (Matrix::B, &b), (Matrix::C, &c), (Matrix::D, &d)] {
+        for (name, m) in [
+            (Matrix::A, &a),
+            (Matrix::B, &b),
+            (Matrix::C, &c),
+            (Matrix::D, &d),
+        ] {
             if let Some(x) = m.iter().find(|x| !x.is_finite()) {
-                return Err(Error::invalid(Param::Matrix(name), x, "every entry must be finite"));
+                return Err(Error::invalid(
+                    Param::Matrix(name),
+                    x,
+                    "every entry must be finite",
+                ));
             }
         }
         Ok(StateSpace { a, b, c, d })
@@ -258,7 +271,9 @@ impl StateSpace {
             return Ok(Vec::new());
         }
         let schur = nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, 100 * n + 100)
-            .ok_or(Error::Numerical(NumericalError::RootsDidNotConverge { degree: n }))?;
+            .ok_or(Error::Numerical(NumericalError::RootsDidNotConverge {
+            degree: n,
+        }))?;
         Ok(schur.complex_eigenvalues().iter().copied().collect())
     }
 }
