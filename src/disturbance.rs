@@ -10,7 +10,7 @@
 //!   error never leaves the band.
 
 use crate::control::Pid;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result, ScenarioField};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
@@ -98,33 +98,34 @@ fn opt_f64s<S: serde::Serializer>(
 impl Scenario {
     /// Check the scenario.
     pub fn validate(&self) -> Result<()> {
-        let bad =
-            |name: &str, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
+        let bad = |field, v: f64, accepted: &str| {
+            Error::invalid(Param::Scenario(field), format!("{v}"), accepted)
+        };
         if !(self.reference.is_finite() && self.reference != 0.0) {
             return Err(bad(
-                "reference",
+                ScenarioField::Reference,
                 self.reference,
                 "must be finite and non-zero",
             ));
         }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
             return Err(bad(
-                "t_final",
+                ScenarioField::TFinal,
                 self.t_final,
                 "must be a finite duration > 0",
             ));
         }
         if !(self.step.is_finite() && self.step > 0.0 && self.t_final / self.step <= 5e7) {
             return Err(bad(
-                "step",
+                ScenarioField::Step,
                 self.step,
                 "must be > 0 with at most 5e7 samples",
             ));
         }
         if !(self.band > 0.0 && self.band < 0.5) {
-            return Err(bad("band", self.band, "must be in (0, 0.5)"));
+            return Err(bad(ScenarioField::Band, self.band, "must be in (0, 0.5)"));
         }
-        self.pulses().validate("disturbance")
+        Ok(self.pulses().validate("disturbance")?)
     }
 
     /// Check that the first pulse starts inside the simulated horizon (needed when the
@@ -132,7 +133,7 @@ impl Scenario {
     pub fn validate_pulses(&self) -> Result<()> {
         if self.delay >= self.t_final || self.delay.is_nan() {
             return Err(Error::invalid(
-                "delay",
+                Param::Scenario(ScenarioField::Delay),
                 format!("{} s", self.delay),
                 format!(
                     "the first pulse must start before the end of the simulation, t_final = {} s",
@@ -141,7 +142,8 @@ impl Scenario {
             ));
         }
         // The pulse train must be simulable: bounded in count, each pulse resolvable.
-        self.pulses().pulse_count(self.t_final).map(|_| ())
+        self.pulses().pulse_count(self.t_final)?;
+        Ok(())
     }
 
     fn pulses(&self) -> Signal {
@@ -187,7 +189,7 @@ pub fn simulate_scenario(
         // The error is averaged from the undisturbed settling time: a horizon that ends
         // before it has no window to average over (no number would be true).
         return Err(Error::invalid(
-            "t_final",
+            Param::Scenario(ScenarioField::TFinal),
             format!("{} s", crate::error::number(s.t_final)),
             format!(
                 "must be at least the undisturbed loop's settling time, {} s (the error is averaged from then)",
@@ -214,14 +216,16 @@ pub fn simulate_scenario(
             && average_error_pct.is_finite()
             && peak_error_pct.is_finite())
     {
-        return Err(Error::OutOfRange {
-            what: "the disturbance response".into(),
-            reason: format!(
-                "the output or its error relative to the reference {} exceeds the f64 range: reduce the pulse amplitude {} or raise the reference",
-                crate::error::number(s.reference),
-                crate::error::number(s.amplitude)
-            ),
-        });
+        return Err(Error::Core(ctrlkit::Error::Input(
+            ctrlkit::error::InputError::OutOfRange {
+                what: "the disturbance response".into(),
+                reason: format!(
+                    "the output or its error relative to the reference {} exceeds the f64 range: reduce the pulse amplitude {} or raise the reference",
+                    crate::error::number(s.reference),
+                    crate::error::number(s.amplitude)
+                ),
+            },
+        )));
     }
     Ok(Outcome {
         t,

@@ -253,7 +253,11 @@ fn cylinders_at_their_corners_answer_without_panic() {
     }
     for x in EDGE {
         f.run(format!("check_dimension({x})"), || {
-            check_dimension("bore_mm", x, (10.0, 100.0))
+            check_dimension(
+                pumpgrind::error::Param::Cylinder(pumpgrind::error::Dimension::Bore),
+                x,
+                (10.0, 100.0),
+            )
         });
     }
     f.assert_none();

@@ -24,7 +24,7 @@
 use super::Cylinder;
 use super::params::Params;
 use super::valve::Orifice;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, PlantVar, Result};
 
 /// Velocity scale v_s of the Coulomb friction's tanh regularisation, m/s (1 mm/s).
 ///
@@ -151,8 +151,8 @@ pub struct NonlinearPlant {
     pub stop_damping: f64,
 }
 
-fn refuse(name: &str, value: f64, why: &str) -> Error {
-    Error::invalid(name, crate::error::number(value), why)
+fn refuse(name: PlantVar, value: f64, why: &str) -> Error {
+    Error::invalid(Param::PlantState(name), crate::error::number(value), why)
 }
 
 impl NonlinearPlant {
@@ -291,7 +291,7 @@ impl NonlinearPlant {
         } else {
             // Only reachable with extreme but finite inputs whose products overflow.
             Err(Error::invalid(
-                "nonlinear state",
+                Param::PlantState(PlantVar::State),
                 format!("{x:?}"),
                 "the derivative overflows: the state is far outside any physical range",
             ))
@@ -301,34 +301,42 @@ impl NonlinearPlant {
     /// Checks the inputs of [`Self::rhs`] and returns the chamber volumes.
     fn check(&self, x: &State, u: f64, load: f64) -> Result<(f64, f64)> {
         for (name, z) in [
-            ("y", x.y),
-            ("v", x.v),
-            ("P1", x.p1),
-            ("P2", x.p2),
-            ("u", u),
-            ("F_L", load),
+            (PlantVar::Position, x.y),
+            (PlantVar::Velocity, x.v),
+            (PlantVar::P1, x.p1),
+            (PlantVar::P2, x.p2),
+            (PlantVar::Voltage, u),
+            (PlantVar::Load, load),
         ] {
             if !z.is_finite() {
                 return Err(refuse(name, z, "must be finite"));
             }
         }
         if x.p1 <= 0.0 {
-            return Err(refuse("P1", x.p1, "an absolute pressure must be > 0 Pa"));
+            return Err(refuse(
+                PlantVar::P1,
+                x.p1,
+                "an absolute pressure must be > 0 Pa",
+            ));
         }
         if x.p2 <= 0.0 {
-            return Err(refuse("P2", x.p2, "an absolute pressure must be > 0 Pa"));
+            return Err(refuse(
+                PlantVar::P2,
+                x.p2,
+                "an absolute pressure must be > 0 Pa",
+            ));
         }
         let (v1, v2) = self.volumes(x.y);
         if v1 <= 0.0 {
             return Err(refuse(
-                "y",
+                PlantVar::Position,
                 x.y,
                 "the rodless chamber's volume V1 = V01 + A1·(L/2 + y) must be > 0 (piston pressed past the stop by more than the dead length)",
             ));
         }
         if v2 <= 0.0 {
             return Err(refuse(
-                "y",
+                PlantVar::Position,
                 x.y,
                 "the rod chamber's volume V2 = V02 + A2·(L/2 − y) must be > 0 (piston pressed past the stop by more than the dead length)",
             ));

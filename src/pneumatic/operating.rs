@@ -7,7 +7,7 @@
 
 use super::Cylinder;
 use super::params::{Origin, ParamSet, Params};
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// The static force the balance pressures hold (§4.5's operating point): at rest at
 /// mid-stroke with u = 0, Eq. 19 balances F_L = P10·A1 − P20·A2 − Pa·(A1 − A2), N. With the
@@ -53,12 +53,12 @@ pub fn balance_drop_for_load(params: &Params, c: &Cylinder, load_n: f64) -> Resu
         )
     };
     if !load_n.is_finite() || load_n > hi || load_n <= lo {
-        return Err(Error::invalid("load (N)", n(load_n), bounds()));
+        return Err(Error::invalid(Param::Load, n(load_n), bounds()));
     }
     let dp = ((ps - pa) * c.a1() - load_n) / (c.a1() + c.a2());
     // The bounds above are exactly dp ≥ min_drop and dp < (Ps − Pa)/2, up to rounding.
     if !(dp >= min_drop(ps) * (1.0 - 1e-12) && pa + dp < ps - dp) {
-        return Err(Error::invalid("load (N)", n(load_n), bounds()));
+        return Err(Error::invalid(Param::Load, n(load_n), bounds()));
     }
     Ok(dp.max(min_drop(ps)))
 }
@@ -72,7 +72,7 @@ pub fn params_for_load(set: &ParamSet, c: &Cylinder, load_n: f64, origin: &str) 
     for key in ["rodless_pressure_mpa", "rod_pressure_mpa"] {
         if let Some(v) = set.get(key)? {
             return Err(Error::invalid(
-                key,
+                Param::Scalar(key),
                 crate::error::number(v),
                 "must be null (derived) when the operating point is set from a load: the load decides P10 and P20",
             ));

@@ -13,7 +13,7 @@ use super::Cylinder;
 use super::params::Params;
 use super::valve::{Linearization, linearize};
 use crate::C64;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::poly::Poly;
 use crate::tf::{MINREAL_REL_TOL, Tf};
 
@@ -39,23 +39,30 @@ impl Variant {
         }
     }
 
-    /// The deviations from the printed paper that are in force for this variant.
-    pub fn deviations(self) -> Vec<&'static str> {
-        let mut d = vec![
-            "erratum 1: Eq. 10 second line uses q_m2 (printed q_m1)",
-            "erratum 2: Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k",
-            "erratum 3: K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18",
-            "erratum 4: valve area gradient ω = π·d_v uses the spool diameter, not the bore",
-            "erratum 8: K2 = K4 = 0 (flow proportional to u); all damping is f",
-        ];
+    /// The deviations from the printed paper that are in force for this variant: the errata
+    /// every variant applies, then the two that only [`Variant::Corrected`] applies (or, for
+    /// [`Variant::Paper`], the statement that they are not applied).
+    pub fn deviations(self) -> Vec<Deviation> {
+        use Erratum::*;
+        let mut d: Vec<Deviation> = [
+            FlowIndex,
+            FlowFunction,
+            ValveGains,
+            AreaGradient,
+            LinearFlow,
+        ]
+        .into_iter()
+        .map(Deviation::Applied)
+        .collect();
         match self {
-            Variant::Paper => d.push(
-                "not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)",
-            ),
+            Variant::Paper => d.push(Deviation::NotApplied {
+                variant: self,
+                errata: [B0Sign, AirSpring],
+            }),
             Variant::Corrected => {
-                d.push("erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)");
-                d.push("erratum 7: K_p = n·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring; n = k unless polytropic_index is set)");
-                d.push("dead volume: V1 = A1·(L/2 + l0), V2 = A2·(L/2 + l0) (dead_length_mm), as in the nonlinear model this variant linearises");
+                d.push(Deviation::Applied(B0Sign));
+                d.push(Deviation::Applied(AirSpring));
+                d.push(Deviation::DeadVolume);
             }
         }
         d
@@ -75,6 +82,130 @@ impl Variant {
             Variant::Paper => "K_p = 4·k·P10·A1/L",
             Variant::Corrected => "K_p = n·(P10·A1²/V1 + P20·A2²/V2)",
         }
+    }
+}
+
+/// An erratum of the printed paper that the model corrects (docs/paper.md, "Errata"), by
+/// its number there. `Display` gives the number and the correction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Erratum {
+    /// 1: Eq. 10's second line uses q_m2.
+    FlowIndex,
+    /// 2: Φ of Eq. 12 with the square root over the whole bracket.
+    FlowFunction,
+    /// 3: K1, K3 use Eq. 12's √(k/(k−1)).
+    ValveGains,
+    /// 4: the valve area gradient uses the spool diameter.
+    AreaGradient,
+    /// 6: the sign of the K3 term in b0 (Eq. 24).
+    B0Sign,
+    /// 7: the asymmetric air-spring stiffness K_p.
+    AirSpring,
+    /// 8: K2 = K4 = 0 (flow proportional to u).
+    LinearFlow,
+}
+
+impl Erratum {
+    /// Its number in docs/paper.md.
+    pub fn number(self) -> u8 {
+        match self {
+            Erratum::FlowIndex => 1,
+            Erratum::FlowFunction => 2,
+            Erratum::ValveGains => 3,
+            Erratum::AreaGradient => 4,
+            Erratum::B0Sign => 6,
+            Erratum::AirSpring => 7,
+            Erratum::LinearFlow => 8,
+        }
+    }
+
+    /// What the model does instead of the printed equation.
+    pub fn correction(self) -> &'static str {
+        match self {
+            Erratum::FlowIndex => "Eq. 10 second line uses q_m2 (printed q_m1)",
+            Erratum::FlowFunction => {
+                "Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k"
+            }
+            Erratum::ValveGains => {
+                "K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18"
+            }
+            Erratum::AreaGradient => {
+                "valve area gradient ω = π·d_v uses the spool diameter, not the bore"
+            }
+            Erratum::B0Sign => "P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)",
+            Erratum::AirSpring => {
+                "K_p = n·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring; n = k unless polytropic_index is set)"
+            }
+            Erratum::LinearFlow => "K2 = K4 = 0 (flow proportional to u); all damping is f",
+        }
+    }
+
+    /// The erratum in a few words, for a list of errata not applied.
+    pub fn topic(self) -> &'static str {
+        match self {
+            Erratum::FlowIndex => "q_m2 in Eq. 10",
+            Erratum::FlowFunction => "Φ of Eq. 12",
+            Erratum::ValveGains => "√(k/(k−1)) in K1, K3",
+            Erratum::AreaGradient => "area gradient from the spool",
+            Erratum::B0Sign => "sign of the K3 term in b0",
+            Erratum::AirSpring => "asymmetric air spring",
+            Erratum::LinearFlow => "K2 = K4 = 0",
+        }
+    }
+}
+
+/// `erratum N: correction`.
+impl std::fmt::Display for Erratum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "erratum {}: {}", self.number(), self.correction())
+    }
+}
+
+/// A deviation from the printed paper in force for a [`Variant`] ([`Variant::deviations`]).
+/// `Display` gives the sentence printed and written in JSON (`deviations`, docs/json.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Deviation {
+    /// The erratum is corrected.
+    Applied(Erratum),
+    /// The chamber volumes include the dead volume of ports and tubing, as in the nonlinear
+    /// model the corrected variant linearises (the paper neglects it).
+    DeadVolume,
+    /// The variant follows the printed equations for these errata.
+    NotApplied {
+        /// The variant.
+        variant: Variant,
+        /// The errata it does not correct.
+        errata: [Erratum; 2],
+    },
+}
+
+impl std::fmt::Display for Deviation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Deviation::Applied(e) => write!(f, "{e}"),
+            Deviation::DeadVolume => f.write_str(
+                "dead volume: V1 = A1·(L/2 + l0), V2 = A2·(L/2 + l0) (dead_length_mm), as in the nonlinear model this variant linearises",
+            ),
+            Deviation::NotApplied {
+                variant,
+                errata: [a, b],
+            } => write!(
+                f,
+                "not applied (variant {}): errata {} ({}) and {} ({})",
+                variant.name(),
+                a.number(),
+                a.topic(),
+                b.number(),
+                b.topic()
+            ),
+        }
+    }
+}
+
+/// Serialised as its `Display` text.
+impl Serialize for Deviation {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(self)
     }
 }
 
@@ -191,7 +322,7 @@ impl Plant {
         let position = reduce(raw_position)?;
         if position.tf.num().is_zero() {
             return Err(Error::invalid(
-                "valve",
+                Param::Valve,
                 "b0 = 0",
                 "K1·A1·V2 and K3·A2·V1 must not balance exactly: the valve would not move the piston",
             ));
@@ -239,10 +370,10 @@ impl Plant {
     /// Y/U written with the coefficients of Eq. 24, b0/(a3·s³ + a2·s² + a1·s), for comparison
     /// with the composed [`Plant::position`].
     pub fn eq24(&self) -> Result<Tf> {
-        Tf::new(
+        Ok(Tf::new(
             Poly::constant(self.b0),
             Poly::from_ascending(vec![0.0, self.a1, self.a2, self.a3])?,
-        )
+        )?)
     }
 }
 
@@ -295,7 +426,7 @@ fn check_coefficients(air_spring: f64, b0: f64, a3: f64, a1: f64) -> Result<()> 
     ] {
         if !(x.is_finite() && (may_vanish || x != 0.0)) {
             return Err(Error::invalid(
-                "cylinder and parameter set",
+                Param::CylinderAndSet,
                 format!("{name} = {}", crate::error::number(x)),
                 "the plant's coefficients must be finite and non-zero: bring the parameters back into their accepted ranges",
             ));
@@ -316,6 +447,45 @@ fn reduce(raw: Tf) -> Result<Reduced> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The typed deviations print the sentences the JSON contract (`deviations`) held as
+    /// literals before they were typed.
+    #[test]
+    fn deviations_print_as_the_contract_says() {
+        let common = [
+            "erratum 1: Eq. 10 second line uses q_m2 (printed q_m1)",
+            "erratum 2: Φ of Eq. 12 with the square root over the whole bracket (continuous at the critical ratio), critical ratio computed from k",
+            "erratum 3: K1, K3 use Eq. 12's √(k/(k−1)), not the √(k/RT) printed under Eq. 18",
+            "erratum 4: valve area gradient ω = π·d_v uses the spool diameter, not the bore",
+            "erratum 8: K2 = K4 = 0 (flow proportional to u); all damping is f",
+        ];
+        let text = |v: Variant| -> Vec<String> {
+            v.deviations().iter().map(ToString::to_string).collect()
+        };
+        let mut paper: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+        paper.push("not applied (variant paper): errata 6 (sign of the K3 term in b0) and 7 (asymmetric air spring)".into());
+        assert_eq!(text(Variant::Paper), paper);
+        let mut corrected: Vec<String> = common.iter().map(|s| s.to_string()).collect();
+        corrected.push(
+            "erratum 6: P2/U = −R·T0·k·K3/(V2·s), so b0 = R·T0·k·(K1·A1·V2 + K3·A2·V1)".into(),
+        );
+        corrected.push("erratum 7: K_p = n·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring; n = k unless polytropic_index is set)".into());
+        corrected.push("dead volume: V1 = A1·(L/2 + l0), V2 = A2·(L/2 + l0) (dead_length_mm), as in the nonlinear model this variant linearises".into());
+        assert_eq!(text(Variant::Corrected), corrected);
+        let numbers: Vec<u8> = Variant::Corrected
+            .deviations()
+            .iter()
+            .filter_map(|d| match d {
+                Deviation::Applied(e) => Some(e.number()),
+                Deviation::NotApplied { .. } | Deviation::DeadVolume => None,
+            })
+            .collect();
+        assert_eq!(numbers, [1, 2, 3, 4, 8, 6, 7]);
+        assert_eq!(
+            serde_json::to_string(&Variant::Paper.deviations()[0]).unwrap(),
+            format!("{:?}", common[0])
+        );
+    }
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()

@@ -21,7 +21,7 @@
 //! z ← z + (1 − e^(−h/Tf))·(w − z).
 
 use crate::control::Pid;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// How the integrator is kept from winding up while the output is limited.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,7 +90,7 @@ impl Law {
         pid.validate()?;
         if u_min.is_nan() || u_max.is_nan() || u_min >= u_max {
             return Err(Error::invalid(
-                "u_min",
+                Param::OutputRange,
                 u_min,
                 format!("the output range must have u_min < u_max = {u_max}"),
             ));
@@ -99,7 +99,7 @@ impl Law {
             && !(tt.is_finite() && tt > 0.0)
         {
             return Err(Error::invalid(
-                "tracking_time",
+                Param::TrackingTime,
                 tt,
                 "must be a finite time > 0",
             ));
@@ -228,11 +228,15 @@ impl Sampled {
     /// The law `law` sampled at period `h` (s, finite, > 0), from state `x0`.
     pub fn new(law: Law, h: f64, x0: State) -> Result<Sampled> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(Error::invalid("period", h, "must be a finite time > 0"));
+            return Err(Error::invalid(
+                Param::SamplePeriod,
+                h,
+                "must be a finite time > 0",
+            ));
         }
         if !x0.iter().all(|v| v.is_finite()) {
             return Err(Error::invalid(
-                "initial_state",
+                Param::InitialState,
                 format!("{x0:?}"),
                 "must be finite",
             ));
