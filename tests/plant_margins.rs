@@ -50,17 +50,6 @@ fn assert_verified(l: &pumpgrind::Tf, m: &pumpgrind::freq::Margins) {
     }
 }
 
-/// The counts of the exact path (big-integer Sturm sequences) for N/D (ascending).
-fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
-    use pumpgrind::poly::exact::{
-        crossing_polys, distinct_positive, distinct_positive_not_in, is_zero,
-    };
-    let c = crossing_polys(n, d).expect("within the exact budget");
-    let g = (!is_zero(&c.gain)).then(|| distinct_positive(&c.gain));
-    let p = (!is_zero(&c.phase)).then(|| distinct_positive_not_in(&c.phase, &c.singular));
-    (g, p)
-}
-
 /// The tuner's loops for the D=80/L=100 cylinder (PI and PID, both loops) are counted by
 /// the floating-point certification, not the big-integer path, and its counts are the
 /// exact ones.
@@ -68,7 +57,7 @@ fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
 fn fast_count_is_taken_for_the_tuned_d80_l100_loops() {
     use pumpgrind::control::Form;
     use pumpgrind::freq::{Count, margins_counted};
-    use pumpgrind::poly::exact::float_crossing_counts;
+    use pumpgrind::poly::exact::{crossing_polys, float_crossing_counts};
     use pumpgrind::tune::{Target, tune};
     use pumpgrind::{Cylinder, Params, Plant, Variant};
     let params = Params::defaults().unwrap();
@@ -83,8 +72,8 @@ fn fast_count_is_taken_for_the_tuned_d80_l100_loops() {
             assert_eq!(m, margins(&l).unwrap());
             assert_verified(&l, &m);
             let fast = float_crossing_counts(l.num().coeffs(), l.den().coeffs()).unwrap();
-            let exact = exact_counts(l.num().coeffs(), l.den().coeffs());
-            assert_eq!((fast.gain, fast.phase), exact, "{form:?} {l:?}");
+            let exact = crossing_polys(l.num().coeffs(), l.den().coeffs()).unwrap();
+            assert_eq!(fast, exact.counts(), "{form:?} {l:?}");
         }
     }
 }

@@ -10,6 +10,7 @@
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::poly::Poly;
+use crate::poly::exact::{self, CrossingCounts};
 use crate::tf::Tf;
 
 /// The stability margins of an open loop.
@@ -318,58 +319,77 @@ pub enum Count {
 
 /// [`margins`] and how its crossings were counted.
 pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
-    let none = Margins {
+    if l.num().is_zero() {
+        return Ok((no_margins(), Count::Float));
+    }
+    let s = Scaled::new(l);
+    let gain_eq = &abs_squared_in_w2(&s.n) - &abs_squared_in_w2(&s.d);
+    let phase_eq = imag_over_w_in_w2(&s.n, &s.d);
+    let (want, count) = crossing_counts(&s);
+    let (gains, phases) = find_crossings(&s, &gain_eq, &phase_eq, want)?;
+    let mut m = no_margins();
+    (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(&s, &gains);
+    // Phase crossovers on the negative real axis. With L real at every ω (phase
+    // polynomial identically zero) the locus lies on the real axis and meets −1 exactly at
+    // a gain crossover where L < 0: GM = 0 dB there.
+    let real_locus = match want {
+        Some(c) => c.phase.is_none(),
+        None => phase_eq.is_zero(),
+    };
+    let on_axis: Vec<f64> = if real_locus {
+        m.gain_crossover.into_iter().collect()
+    } else {
+        phases
+    };
+    (m.gain_margin_db, m.phase_crossover) = gain_margin(&s, &on_axis);
+    Ok((m, count))
+}
+
+/// The margins of a loop without crossings: every one infinite, no crossover.
+fn no_margins() -> Margins {
+    Margins {
         gain_margin_db: f64::INFINITY,
         phase_crossover: None,
         phase_margin: f64::INFINITY,
         gain_crossover: None,
         delay_margin: f64::INFINITY,
-    };
-    if l.num().is_zero() {
-        return Ok((none, Count::Float));
     }
-    let s = Scaled::new(l);
-    let (n, d) = (&s.n, &s.d);
-    let gf = |w: f64| gain_fn(&s, w);
-    let pf = |w: f64| phase_fn(&s, w);
-    let gain_eq = &abs_squared_in_w2(n) - &abs_squared_in_w2(d);
-    let phase_eq = imag_over_w_in_w2(n, d);
+}
+
+/// The counts of distinct positive roots of the crossing polynomials of the loop: certified
+/// in floating point when that decides them, else exactly with big integers (`None`: over
+/// the exact cost bound; then the search stands unverified in count, every reported
+/// crossing still verified in value).
+fn crossing_counts(s: &Scaled) -> (Option<CrossingCounts>, Count) {
+    let (n, d) = (s.n.coeffs(), s.d.coeffs());
+    if let Some(f) = exact::float_crossing_counts(n, d) {
+        return (Some(f), Count::Float);
+    }
+    match exact::crossing_polys(n, d) {
+        Some(c) => (Some(c.counts()), Count::Exact),
+        None => (None, Count::Unverified),
+    }
+}
+
+/// The gain crossings (|L| = 1) and phase crossings (Im L = 0) of the loop, searched until
+/// as many are found as `want` counts (`None`: one scan, unverified in count); an
+/// [`Error::Unresolved`] when the densest scan still finds a different number.
+fn find_crossings(
+    s: &Scaled,
+    gain_eq: &Poly,
+    phase_eq: &Poly,
+    want: Option<CrossingCounts>,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let to_w = |x: f64| s.alpha * x.sqrt();
-    let gain_cand: Vec<f64> = positive_root_candidates(&gain_eq)
-        .into_iter()
-        .map(to_w)
-        .collect();
-    let phase_cand: Vec<f64> = positive_root_candidates(&phase_eq)
-        .into_iter()
-        .map(to_w)
-        .collect();
-    // The counts of distinct positive roots: certified in floating point when that decides
-    // them, else exactly with big integers (None: over the exact cost bound; then the
-    // search stands unverified in count, every reported crossing still verified in value).
-    let fast = crate::poly::exact::float_crossing_counts(n.coeffs(), d.coeffs());
-    let exact = if fast.is_some() {
-        None
-    } else {
-        crate::poly::exact::crossing_polys(n.coeffs(), d.coeffs())
+    let candidates = |eq: &Poly| -> Vec<f64> {
+        positive_root_candidates(eq)
+            .into_iter()
+            .map(to_w)
+            .collect()
     };
-    let (want, count) = match (&fast, &exact) {
-        (Some(f), _) => (Some((f.gain, f.phase)), Count::Float),
-        (None, Some(c)) => {
-            use crate::poly::exact::{distinct_positive, distinct_positive_not_in, is_zero};
-            let g = if is_zero(&c.gain) {
-                None
-            } else {
-                Some(distinct_positive(&c.gain))
-            };
-            let p = if is_zero(&c.phase) {
-                None
-            } else {
-                Some(distinct_positive_not_in(&c.phase, &c.singular))
-            };
-            (Some((g, p)), Count::Exact)
-        }
-        (None, None) => (None, Count::Unverified),
-    };
+    let (gain_cand, phase_cand) = (candidates(gain_eq), candidates(phase_eq));
+    let gf = |w: f64| gain_fn(s, w);
+    let pf = |w: f64| phase_fn(s, w);
     // With the counts known, the roots of the crossing polynomials alone are tried first:
     // when they give every crossing the scan of the response is not needed.
     let passes: &[usize] = if want.is_some() {
@@ -377,41 +397,43 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     } else {
         &[40]
     };
-    let mut result = None;
+    let mut found = (Vec::new(), Vec::new());
     for &per_decade in passes {
         let grid = if per_decade == 0 {
             Vec::new()
         } else {
-            scan_grid(&s, per_decade)
+            scan_grid(s, per_decade)
         };
         let gains = crossings(&gf, &gain_cand, &grid);
         let phases = crossings(&pf, &phase_cand, &grid);
-        let complete = match want {
-            None => true,
-            Some((g, p)) => {
-                g.is_none_or(|g| g == gains.len()) && p.is_none_or(|p| p == phases.len())
-            }
-        };
-        result = Some((gains, phases, complete));
+        let complete = want.is_none_or(|c| {
+            c.gain.is_none_or(|g| g == gains.len()) && c.phase.is_none_or(|p| p == phases.len())
+        });
+        found = (gains, phases);
         if complete {
-            break;
+            return Ok(found);
         }
     }
-    let (gains, phases, complete) = result.expect("at least one pass");
-    if !complete {
-        let (g, p) = want.expect("incomplete only with exact counts");
-        return Err(Error::Unresolved {
-            what: format!(
-                "stability margins: {} gain and {} phase crossing(s) found, the exact count is {} and {}: the crossings are too close to be separated in floating point",
-                gains.len(),
-                phases.len(),
-                g.map_or("any".into(), |g| g.to_string()),
-                p.map_or("any".into(), |p| p.to_string()),
-            ),
-        });
-    }
-    let mut m = none;
-    for w in gains {
+    // Incomplete only with counts to compare with.
+    let (gains, phases) = found;
+    let (g, p) = want.map_or((None, None), |c| (c.gain, c.phase));
+    Err(Error::Unresolved {
+        what: format!(
+            "stability margins: {} gain and {} phase crossing(s) found, the exact count is {} and {}: the crossings are too close to be separated in floating point",
+            gains.len(),
+            phases.len(),
+            g.map_or("any".into(), |g| g.to_string()),
+            p.map_or("any".into(), |p| p.to_string()),
+        ),
+    })
+}
+
+/// The phase margin nearest instability over the gain crossovers `gains`, its crossover
+/// frequency, and the smallest delay margin PM/ω_gc (0 for a crossover with PM ≤ 0);
+/// (∞, None, ∞) without a crossover.
+fn phase_and_delay_margins(s: &Scaled, gains: &[f64]) -> (f64, Option<f64>, f64) {
+    let (mut best_pm, mut crossover, mut delay) = (f64::INFINITY, None, f64::INFINITY);
+    for &w in gains {
         let phase = s.at(w).arg().to_degrees();
         // PM = 180° + ∠L, wrapped into (−180°, 180°].
         let mut pm = 180.0 + phase;
@@ -425,37 +447,32 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
         let nearer = |a: f64, b: f64| {
             a.abs() < b.abs() - 1e-9 * b.abs() || (a.abs() <= b.abs() + 1e-9 * b.abs() && a < b)
         };
-        if nearer(pm, m.phase_margin) {
-            m.phase_margin = pm;
-            m.gain_crossover = Some(w);
+        if nearer(pm, best_pm) {
+            best_pm = pm;
+            crossover = Some(w);
         }
         let dm = if pm > 0.0 { pm.to_radians() / w } else { 0.0 };
-        m.delay_margin = m.delay_margin.min(dm);
+        delay = delay.min(dm);
     }
-    // Phase crossovers on the negative real axis. With L real at every ω (phase
-    // polynomial identically zero) the locus lies on the real axis and meets −1 exactly at
-    // a gain crossover where L < 0: GM = 0 dB there.
-    let real_locus = match (&fast, &exact) {
-        (Some(f), _) => f.phase.is_none(),
-        (None, Some(c)) => crate::poly::exact::is_zero(&c.phase),
-        (None, None) => phase_eq.is_zero(),
-    };
-    let on_axis: Vec<f64> = if real_locus {
-        m.gain_crossover.into_iter().collect()
-    } else {
-        phases
-    };
-    for w in on_axis {
+    (best_pm, crossover, delay)
+}
+
+/// The gain margin nearest instability, −20·log10|L(jω)| dB, over the frequencies `on_axis`
+/// where L(jω) lies on the negative real axis (Re L < 0), and its phase crossover frequency;
+/// (∞, None) without one.
+fn gain_margin(s: &Scaled, on_axis: &[f64]) -> (f64, Option<f64>) {
+    let (mut best_gm, mut crossover) = (f64::INFINITY, None);
+    for &w in on_axis {
         let v = s.at(w);
         if v.re < 0.0 {
             let gm_db = -20.0 * v.norm().log10();
-            if gm_db.abs() < m.gain_margin_db.abs() {
-                m.gain_margin_db = gm_db;
-                m.phase_crossover = Some(w);
+            if gm_db.abs() < best_gm.abs() {
+                best_gm = gm_db;
+                crossover = Some(w);
             }
         }
     }
-    Ok((m, count))
+    (best_gm, crossover)
 }
 
 /// The most frequencies [`bode`] evaluates (each costs a response and a phase sum).

@@ -328,6 +328,43 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         what: "Routh array",
     })?;
     let width = n / 2 + 1;
+    let (rows, errs, specials) = routh_array(p, n);
+    let first: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let certified = specials.list.is_empty()
+        && first
+            .iter()
+            .zip(errs.chunks(width))
+            .all(|(x, e)| x.is_finite() && x.abs() > CERTIFY_FACTOR * e[0]);
+    let (rhp_roots, imag_roots) = first_column_counts(&first, specials.first_zero_row);
+    Ok(Routh {
+        rows,
+        specials: specials.list,
+        rhp_roots,
+        imag_roots,
+        repeated_imaginary: specials.repeated,
+        certified,
+    })
+}
+
+/// The unit roundoff of the error bounds.
+const U: f64 = f64::EPSILON;
+
+/// What the special cases met while building a Routh array leave behind.
+#[derive(Default)]
+struct Specials {
+    /// The special cases in the order they were met.
+    list: Vec<RouthSpecial>,
+    /// The power of s of the first all-zero row.
+    first_zero_row: Option<usize>,
+    /// A second all-zero row was met.
+    repeated: bool,
+}
+
+/// The rows of the Routh array of `p` (degree `n`, n ≥ 0) from s^n down to s^0, the running
+/// absolute error bounds of their entries (one flat buffer, row i at [i·width, (i+1)·width)),
+/// and the special cases met.
+fn routh_array(p: &Poly, n: usize) -> (Vec<Vec<f64>>, Vec<f64>, Specials) {
+    let width = n / 2 + 1;
     let row_of = |start: usize| -> Vec<f64> {
         (0..width)
             .map(|j| {
@@ -337,79 +374,68 @@ pub fn routh(p: &Poly) -> Result<Routh> {
             .collect()
     };
     let mut rows = vec![row_of(0)];
-    // Running absolute error bounds of the entries: the inputs carry one rounding each
-    // (normalisation), every Routh step adds its own (see the loop).
-    const U: f64 = f64::EPSILON;
-    // One flat buffer, row i at [i·width, (i+1)·width).
+    // The inputs carry one rounding each (normalisation), every Routh step adds its own
+    // (see `next_row`).
     let mut errs: Vec<f64> = Vec::with_capacity((n + 1) * width);
     errs.extend(rows[0].iter().map(|x| U * x.abs()));
-    let mut specials = Vec::new();
-    let mut first_zero_row: Option<usize> = None;
-    let mut repeated_imaginary = false;
+    let mut specials = Specials::default();
     if n >= 1 {
         let mut r1 = row_of(1);
-        fix_row(
-            &rows[0],
-            &mut r1,
-            None,
-            n - 1,
-            &mut specials,
-            &mut first_zero_row,
-            &mut repeated_imaginary,
-        );
+        fix_row(&rows[0], &mut r1, None, n - 1, &mut specials);
         errs.extend(r1.iter().map(|x| U * x.abs()));
         rows.push(r1);
     }
     let mut scale = vec![0.0; width];
     for i in 2..=n {
-        let (prev2, prev1) = (&rows[i - 2], &rows[i - 1]);
-        let base2 = (i - 2) * width;
-        let base1 = (i - 1) * width;
-        let mut new = vec![0.0; width];
-        // new = c − f·d with c = prev2[j+1], f = prev2[0]/prev1[0], d = prev1[j+1]:
-        // δnew ≤ δc + |f|·δd + |d|·δf + rounding, δf/|f| ≤ δ(prev2[0])/|prev2[0]| +
-        // δ(prev1[0])/|prev1[0]|.
-        let f = (prev2[0] / prev1[0]).abs();
-        let rel_f = errs[base2] / prev2[0].abs().max(f64::MIN_POSITIVE)
-            + errs[base1] / prev1[0].abs().max(f64::MIN_POSITIVE);
-        let inv_abs = 1.0 / prev1[0].abs();
-        for j in 0..width - 1 {
-            let a = prev1[0] * prev2[j + 1];
-            let b = prev2[0] * prev1[j + 1];
-            new[j] = (a - b) / prev1[0];
-            scale[j] = a.abs().max(b.abs()) * inv_abs;
-            let e = errs[base2 + j + 1]
-                + f * errs[base1 + j + 1]
-                + prev1[j + 1].abs() * f * rel_f
-                + 4.0 * U * (scale[j] + new[j].abs());
-            errs.push(e);
-        }
-        errs.push(0.0);
-        let power = n - i;
-        fix_row(
-            prev1,
-            &mut new,
-            Some(&scale),
-            power,
-            &mut specials,
-            &mut first_zero_row,
-            &mut repeated_imaginary,
-        );
+        let mut new = next_row(&rows[i - 2], &rows[i - 1], &mut errs, &mut scale);
+        fix_row(&rows[i - 1], &mut new, Some(&scale), n - i, &mut specials);
         rows.push(new);
     }
-    let first: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-    let certified = specials.is_empty()
-        && first
-            .iter()
-            .zip(errs.chunks(width))
-            .all(|(x, e)| x.is_finite() && x.abs() > CERTIFY_FACTOR * e[0]);
+    (rows, errs, specials)
+}
+
+/// The Routh row below `prev2` and `prev1`, before its special cases are treated; the error
+/// bounds of its entries are appended to `errs` (whose last 2·width entries are those of
+/// `prev2` and `prev1`), and the magnitude of each entry's two cancelling products (over
+/// `prev1[0]`) is written into `scale`.
+fn next_row(prev2: &[f64], prev1: &[f64], errs: &mut Vec<f64>, scale: &mut [f64]) -> Vec<f64> {
+    let width = prev1.len();
+    let base2 = errs.len() - 2 * width;
+    let base1 = errs.len() - width;
+    let mut new = vec![0.0; width];
+    // new = c − f·d with c = prev2[j+1], f = prev2[0]/prev1[0], d = prev1[j+1]:
+    // δnew ≤ δc + |f|·δd + |d|·δf + rounding, δf/|f| ≤ δ(prev2[0])/|prev2[0]| +
+    // δ(prev1[0])/|prev1[0]|.
+    let f = (prev2[0] / prev1[0]).abs();
+    let rel_f = errs[base2] / prev2[0].abs().max(f64::MIN_POSITIVE)
+        + errs[base1] / prev1[0].abs().max(f64::MIN_POSITIVE);
+    let inv_abs = 1.0 / prev1[0].abs();
+    for j in 0..width - 1 {
+        let a = prev1[0] * prev2[j + 1];
+        let b = prev2[0] * prev1[j + 1];
+        new[j] = (a - b) / prev1[0];
+        scale[j] = a.abs().max(b.abs()) * inv_abs;
+        let e = errs[base2 + j + 1]
+            + f * errs[base1 + j + 1]
+            + prev1[j + 1].abs() * f * rel_f
+            + 4.0 * U * (scale[j] + new[j].abs());
+        errs.push(e);
+    }
+    errs.push(0.0);
+    new
+}
+
+/// The roots in the right half-plane and on the imaginary axis, from the sign changes of the
+/// Routh array's first column `first` (rows s^n … s^0) and the power of s of its first
+/// all-zero row.
+fn first_column_counts(first: &[f64], first_zero_row: Option<usize>) -> (usize, usize) {
+    let n = first.len() - 1;
     let changes = |from: usize| {
         first[from..]
             .windows(2)
             .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
             .count()
     };
-    let rhp_roots = changes(0);
     let imag_roots = match first_zero_row {
         // The auxiliary polynomial of degree m sits in row index n − m; its roots are
         // symmetric about the origin: r in the RHP, r mirrored in the LHP, the rest on the
@@ -420,27 +446,17 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         }
         None => 0,
     };
-    Ok(Routh {
-        rows,
-        specials,
-        rhp_roots,
-        imag_roots,
-        repeated_imaginary,
-        certified,
-    })
+    (changes(0), imag_roots)
 }
 
 /// Zero detection on a freshly computed row: an all-zero row becomes the derivative of the
 /// auxiliary polynomial of `above`; a zero first entry becomes ε.
-#[allow(clippy::too_many_arguments)]
 fn fix_row(
     above: &[f64],
     row: &mut [f64],
     scale: Option<&[f64]>,
     power: usize,
-    specials: &mut Vec<RouthSpecial>,
-    first_zero_row: &mut Option<usize>,
-    repeated: &mut bool,
+    specials: &mut Specials,
 ) {
     let is_zero = |j: usize, x: f64| match scale {
         Some(s) => x.abs() <= ZERO_REL_TOL * s[j],
@@ -462,14 +478,14 @@ fn fix_row(
                 0.0
             };
         }
-        specials.push(RouthSpecial::ZeroRow {
+        specials.list.push(RouthSpecial::ZeroRow {
             power,
             auxiliary: Poly::from_coeffs_unchecked(asc),
         });
-        if first_zero_row.is_some() {
-            *repeated = true;
+        if specials.first_zero_row.is_some() {
+            specials.repeated = true;
         } else {
-            *first_zero_row = Some(power);
+            specials.first_zero_row = Some(power);
         }
         return;
     }
@@ -477,7 +493,7 @@ fn fix_row(
         let big = above.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         let epsilon = ROUTH_EPSILON_REL * big;
         row[0] = epsilon;
-        specials.push(RouthSpecial::Epsilon { power, epsilon });
+        specials.list.push(RouthSpecial::Epsilon { power, epsilon });
     }
 }
 

@@ -263,64 +263,106 @@ impl<'a> Evaluator<'a> {
         exact: bool,
     ) -> Result<StepInfo> {
         let t = &self.target;
-        let omega = if self.search {
-            poles
-                .iter()
-                .map(|p| {
-                    if p.im.abs() > 1e-3 * p.norm() {
-                        p.norm()
-                    } else {
-                        p.norm().min(40.0 / t.settling_time)
-                    }
-                })
-                .fold(0.0, f64::max)
-        } else {
-            modes.omega_max
-        };
-        let run = |horizon: f64| -> Result<(StepInfo, f64)> {
-            let opts = StepOptions {
-                amplitude: 1.0,
-                band: t.band,
-                t_final: Some(horizon),
-                samples: Some(samples_for(horizon, omega)),
-                resolve: self.search.then_some(omega),
-            };
-            let r = step_response(cl, 0, 0, channel, &opts)?;
-            let last = r.trajectory.y()[0].last().copied().unwrap_or(f64::NAN);
-            Ok((r.info, last))
-        };
+        let omega = self.fastest_resolved(poles, modes);
         let horizon = 4.0 * t.settling_time;
         // When the grid would need more than 2·10^4 samples: the modal form, if it reproduces
         // the realisation's y(0+) = D and y'(0+) = C·B — the whole response, each mode
         // resolved only while it lives.
         let stiff = horizon * omega / 0.25 > 20_000.0;
-        if stiff && let Some(m) = Modal::of(channel, poles, 1.0) {
-            let delta = -m.dev(0.0);
-            let d = cl.d()[(0, 0)];
-            let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
-            let slope_scale: f64 = m.terms.iter().map(|&(p, r)| (r * p).norm()).sum();
-            let consistent = (m.yf - delta - d).abs() <= 1e-7 * delta.abs()
-                && (m.slope(0.0) - cb).abs() <= 1e-7 * slope_scale.max(cb.abs());
-            if delta != 0.0 && consistent {
-                let dir = delta.signum();
-                let tol = if self.search {
-                    SEARCH_TOLERANCE
-                } else {
-                    TAIL_TOLERANCE
-                } * delta.abs();
-                if let Some(i) = m.whole(t.band * delta.abs(), dir, delta, tol, t.band) {
-                    return Ok(i);
-                }
-            }
+        if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
+            return Ok(i);
         }
         if stiff && self.search {
             // Not worth a fine simulation for steering the search.
             return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
         }
-        let (head, y_end) = run(horizon)?;
+        let (head, y_end) = self.simulate(cl, channel, horizon, omega)?;
         if head.not_settled == Some(NotSettled::Unresolved) || !exact {
             return Ok(head);
         }
+        self.with_modal_tail(cl, channel, poles, head, (horizon, y_end))
+    }
+
+    /// The fastest mode the simulation grid must resolve, rad/s: every mode's when judging,
+    /// during the search only the oscillatory ones and real ones up to 40/T.
+    fn fastest_resolved(&self, poles: &[C64], modes: &Modes) -> f64 {
+        if !self.search {
+            return modes.omega_max;
+        }
+        poles
+            .iter()
+            .map(|p| {
+                if p.im.abs() > 1e-3 * p.norm() {
+                    p.norm()
+                } else {
+                    p.norm().min(40.0 / self.target.settling_time)
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The precision asked of the modal tail, relative to `scale`.
+    fn tolerance(&self, scale: f64) -> f64 {
+        let relative = if self.search {
+            SEARCH_TOLERANCE
+        } else {
+            TAIL_TOLERANCE
+        };
+        relative * scale
+    }
+
+    /// The unit step simulated over [0, `horizon`] on a grid for modes up to `omega`: its
+    /// metrics and its last sample.
+    fn simulate(
+        &self,
+        cl: &StateSpace,
+        channel: &Tf,
+        horizon: f64,
+        omega: f64,
+    ) -> Result<(StepInfo, f64)> {
+        let opts = StepOptions {
+            amplitude: 1.0,
+            band: self.target.band,
+            t_final: Some(horizon),
+            samples: Some(samples_for(horizon, omega)),
+            resolve: self.search.then_some(omega),
+        };
+        let r = step_response(cl, 0, 0, channel, &opts)?;
+        let last = r.trajectory.y()[0].last().copied().unwrap_or(f64::NAN);
+        Ok((r.info, last))
+    }
+
+    /// The whole response from the modal form alone, when that form reproduces the
+    /// realisation's y(0+) = D and y'(0+) = C·B (and the step changes the output).
+    fn modal_whole(&self, cl: &StateSpace, channel: &Tf, poles: &[C64]) -> Option<StepInfo> {
+        let t = &self.target;
+        let m = Modal::of(channel, poles, 1.0)?;
+        let delta = -m.dev(0.0);
+        let d = cl.d()[(0, 0)];
+        let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
+        let slope_scale: f64 = m.terms.iter().map(|&(p, r)| (r * p).norm()).sum();
+        let consistent = (m.yf - delta - d).abs() <= 1e-7 * delta.abs()
+            && (m.slope(0.0) - cb).abs() <= 1e-7 * slope_scale.max(cb.abs());
+        if delta == 0.0 || !consistent {
+            return None;
+        }
+        let dir = delta.signum();
+        let tol = self.tolerance(delta.abs());
+        m.whole(t.band * delta.abs(), dir, delta, tol, t.band)
+    }
+
+    /// The simulated `head` (over [0, horizon], ending at `y_end`) completed beyond the
+    /// horizon from the modal form, where that form agrees with the simulation at the
+    /// horizon; else [`Evaluator::fallback`].
+    fn with_modal_tail(
+        &self,
+        cl: &StateSpace,
+        channel: &Tf,
+        poles: &[C64],
+        head: StepInfo,
+        (horizon, y_end): (f64, f64),
+    ) -> Result<StepInfo> {
+        let t = &self.target;
         let Some(modal) = Modal::of(channel, poles, 1.0) else {
             return self.fallback(cl, channel, head);
         };
@@ -331,11 +373,7 @@ impl<'a> Evaluator<'a> {
         } else {
             modal.bound(0.0).max(f64::MIN_POSITIVE)
         };
-        let tol = if self.search {
-            SEARCH_TOLERANCE
-        } else {
-            TAIL_TOLERANCE
-        } * scale;
+        let tol = self.tolerance(scale);
         // The modal form must reproduce the simulation where they meet, or it is not used.
         let agrees = |y_end: f64, horizon: f64| {
             (modal.yf + modal.dev(horizon) - y_end).abs() <= 1e-7 * scale + 1e-9 * modal.bound(0.0)
@@ -991,6 +1029,7 @@ fn plant_sign(plant: &Tf) -> Result<f64> {
 }
 
 /// What one search at one settling time found.
+#[derive(Default)]
 struct Found {
     /// The design meeting every limit with the largest phase margin.
     best: Option<Evaluation>,
@@ -1000,10 +1039,26 @@ struct Found {
     exhausted: bool,
 }
 
+impl Found {
+    /// Keep `e` if it is the best design meeting every limit, or the closest one so far.
+    fn consider(&mut self, e: Evaluation) {
+        if e.meets() {
+            if self
+                .best
+                .as_ref()
+                .is_none_or(|b| e.margins.phase_margin > b.margins.phase_margin)
+            {
+                self.best = Some(e);
+            }
+        } else if self.closest.as_ref().is_none_or(|c| e.score() < c.score()) {
+            self.closest = Some(e);
+        }
+    }
+}
+
 /// The search at the target of `ev`, shapes and aims scaled to its settling time.
 fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> Result<Found> {
-    let target = ev.target;
-    let t = target.settling_time;
+    let t = ev.target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
         &[0.02, 0.05, 0.15]
@@ -1015,79 +1070,80 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
     } else {
         &[0.0]
     };
-    let mut best: Option<Evaluation> = None;
-    let mut closest: Option<Evaluation> = None;
-    let mut consider = |e: Evaluation| {
-        if e.meets() {
-            if best
-                .as_ref()
-                .is_none_or(|b| e.margins.phase_margin > b.margins.phase_margin)
-            {
-                best = Some(e);
+    let mut found = Found::default();
+    let k0 = start_gain(plant, t);
+    for &wi_rel in wis {
+        for &td_rel in tds {
+            if ev.evaluations() >= budget {
+                found.exhausted = true;
+                return Ok(found);
             }
-        } else if closest.as_ref().is_none_or(|c| e.score() < c.score()) {
-            closest = Some(e);
+            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
+            search_shape(ev, plant, (sign, wi, td), k0, &mut found)?;
         }
-    };
-    let mut exhausted = false;
-    // An analytic start: a first-order closed loop of time constant T/4 from the plant's
-    // velocity gain (integrating plants) or DC gain.
-    let k0 = match plant.dc_gain() {
+    }
+    Ok(found)
+}
+
+/// An analytic start: the |Kp| of a first-order closed loop of time constant T/4 (settling
+/// time `t`) from the plant's velocity gain (integrating plants) or DC gain; 1 without one.
+fn start_gain(plant: &Tf, t: f64) -> f64 {
+    match plant.dc_gain() {
         crate::tf::DcGain::Integrating { gain, .. } if gain != 0.0 => 4.0 / (t * gain.abs()),
         crate::tf::DcGain::Finite(g) if g != 0.0 => 1.0 / g.abs(),
         _ => 1.0,
+    }
+}
+
+/// The gains |Kp| of one controller shape (the sign of the gains, ω_i, T_d; see [`shaped`]),
+/// bisected in log |Kp| (from `k0`) for a settling time just inside the slow end of the
+/// window, then nearer its middle; every design evaluated is offered to `found`.
+fn search_shape(
+    ev: &Evaluator,
+    plant: &Tf,
+    (sign, wi, td): (f64, f64, f64),
+    k0: f64,
+    found: &mut Found,
+) -> Result<()> {
+    let t = ev.target.settling_time;
+    // The bracket spans 8 decades round k0, capped by the gain at which the loop
+    // crosses −1 (the gain margin of the unit-gain shape: the loop is linear in Kp).
+    let unit = shaped(sign, wi, td).tf()?.series(plant);
+    let k_gm = 10f64.powf(margins(&unit)?.gain_margin_db / 20.0);
+    let top = if k_gm.is_finite() && k_gm > 0.0 {
+        k_gm.min(k0 * 1e4)
+    } else {
+        k0 * 1e4
     };
-    'shapes: for &wi_rel in wis {
-        for &td_rel in tds {
-            if ev.evaluations() >= budget {
-                exhausted = true;
-                break 'shapes;
-            }
-            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
-            // The bracket spans 8 decades round k0, capped by the gain at which the loop
-            // crosses −1 (the gain margin of the unit-gain shape: the loop is linear in Kp).
-            let unit = shaped(sign, wi, td).tf()?.series(plant);
-            let k_gm = 10f64.powf(margins(&unit)?.gain_margin_db / 20.0);
-            let top = if k_gm.is_finite() && k_gm > 0.0 {
-                k_gm.min(k0 * 1e4)
+    // Aim just inside the slow end of the window first (the slowest admissible design
+    // has the largest margins), then nearer its middle.
+    for aim in [0.995 * t, 0.95 * t] {
+        let (mut lo, mut hi) = ((k0 * 1e-4).min(top * 1e-3), top);
+        let mut in_window = false;
+        for _ in 0..60 {
+            let kp = (lo * hi).sqrt();
+            let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
+            let faster = !e.stable || e.step.settling_time.is_some_and(|ts| ts < aim);
+            if faster {
+                hi = kp;
             } else {
-                k0 * 1e4
-            };
-            // Aim just inside the slow end of the window first (the slowest admissible design
-            // has the largest margins), then nearer its middle.
-            for aim in [0.995 * t, 0.95 * t] {
-                let (mut lo, mut hi) = ((k0 * 1e-4).min(top * 1e-3), top);
-                let mut in_window = false;
-                for _ in 0..60 {
-                    let kp = (lo * hi).sqrt();
-                    let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
-                    let faster = !e.stable || e.step.settling_time.is_some_and(|ts| ts < aim);
-                    if faster {
-                        hi = kp;
-                    } else {
-                        lo = kp;
-                    }
-                    in_window |= e
-                        .step
-                        .settling_time
-                        .is_some_and(|ts| (0.9 * t..=t).contains(&ts));
-                    consider(e);
-                    if hi / lo < 1.0 + 2e-4 {
-                        break;
-                    }
-                }
-                consider(ev.evaluate(&shaped(sign * lo, wi, td))?);
-                if in_window {
-                    break;
-                }
+                lo = kp;
+            }
+            in_window |= e
+                .step
+                .settling_time
+                .is_some_and(|ts| (0.9 * t..=t).contains(&ts));
+            found.consider(e);
+            if hi / lo < 1.0 + 2e-4 {
+                break;
             }
         }
+        found.consider(ev.evaluate(&shaped(sign * lo, wi, td))?);
+        if in_window {
+            break;
+        }
     }
-    Ok(Found {
-        best,
-        closest,
-        exhausted,
-    })
+    Ok(())
 }
 
 /// Why a target cannot be met for one plant: what the returned (closest) design misses and
@@ -1203,10 +1259,9 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     target.validate()?;
     let sign = plant_sign(plant)?;
     let exact = Evaluator::new(plant, target)?;
-    let mut used = 0;
     let ev = Evaluator::new(plant, target)?.for_search();
     let found = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
-    used += ev.evaluations();
+    let used = ev.evaluations();
     if let Some(b) = &found.best {
         let e = exact.evaluate(&b.pid)?;
         if e.meets() {
@@ -1234,76 +1289,113 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
             infeasibility: None,
         });
     }
-    // Infeasible at T: scan the settling time away from T (up when the closest design is too
-    // slow or breaks a limit, down when it is too fast) for the nearest T' that is met.
-    let down = closest.binding() == Limit::TooFast;
-    let factor: f64 = if down { 1.0 / 8.0 } else { 8.0 };
-    let met_at = |ts: f64, used: &mut usize| -> Result<Option<Evaluation>> {
-        let t2 = Target {
-            settling_time: ts,
-            ..target
-        };
-        let ev = Evaluator::new(plant, t2)?.for_search();
-        let f = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
-        *used += ev.evaluations();
-        Ok(f.best)
+    let scan = Scan {
+        plant,
+        form,
+        sign,
+        target,
+        used,
     };
-    let steps = (SCAN_RANGE.ln() / factor.abs().ln().abs()).ceil() as usize;
-    let mut near = target.settling_time; // not met
-    let mut far: Option<(f64, Evaluation)> = None;
-    let mut ts = target.settling_time;
-    for _ in 0..steps {
-        if used >= SCAN_BUDGET {
-            break;
+    scan.nearest_met(&exact, &closest)
+}
+
+/// The scan of the settling time of an infeasible target, and the designs it has evaluated.
+struct Scan<'a> {
+    plant: &'a Tf,
+    form: Form,
+    sign: f64,
+    target: Target,
+    used: usize,
+}
+
+impl Scan<'_> {
+    /// Infeasible at T: scan the settling time away from T (up when the `closest` design is
+    /// too slow or breaks a limit, down when it is too fast) for the nearest T' that is met;
+    /// the design met there, re-evaluated by `exact`, and why T itself is not.
+    fn nearest_met(mut self, exact: &Evaluator, closest: &Evaluation) -> Result<Tuned> {
+        let target = self.target;
+        let down = closest.binding() == Limit::TooFast;
+        let factor: f64 = if down { 1.0 / 8.0 } else { 8.0 };
+        let steps = (SCAN_RANGE.ln() / factor.abs().ln().abs()).ceil() as usize;
+        let mut near = target.settling_time; // not met
+        let mut far: Option<(f64, Evaluation)> = None;
+        let mut ts = target.settling_time;
+        for _ in 0..steps {
+            if self.used >= SCAN_BUDGET {
+                break;
+            }
+            ts *= factor;
+            if let Some(e) = self.met_at(ts)? {
+                far = Some((ts, e));
+                break;
+            }
+            near = ts;
         }
-        ts *= factor;
-        if let Some(e) = met_at(ts, &mut used)? {
-            far = Some((ts, e));
-            break;
-        }
-        near = ts;
-    }
-    let Some((mut far_t, mut far_e)) = far else {
-        let e = exact.evaluate(&closest.pid)?;
+        let Some(far) = far else {
+            let e = exact.evaluate(&closest.pid)?;
+            let missed = e.binding();
+            return Ok(Tuned {
+                best: e,
+                stop: StopReason::Infeasible { binding: missed },
+                evaluations: self.used + 1,
+                infeasibility: Some(Infeasibility {
+                    missed,
+                    cause: None,
+                    achievable_settling_time: None,
+                    scanned: (target.settling_time, near),
+                }),
+            });
+        };
+        let (far_t, far_e) = self.bisect(near, far)?;
+        let e = exact.evaluate(&far_e.pid)?;
+        let mut used = self.used + 1;
         let missed = e.binding();
-        return Ok(Tuned {
-            best: e,
-            stop: StopReason::Infeasible { binding: missed },
-            evaluations: used + 1,
+        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut used)?;
+        Ok(Tuned {
             infeasibility: Some(Infeasibility {
                 missed,
-                cause: None,
-                achievable_settling_time: None,
-                scanned: (target.settling_time, near),
+                cause: Some(cause),
+                achievable_settling_time: e.step.settling_time,
+                scanned: (target.settling_time, far_t),
             }),
-        });
-    };
-    // Bisect (in log T') between the last failing and the first met settling time.
-    for _ in 0..10 {
-        if used >= SCAN_BUDGET {
-            break;
-        }
-        let mid = (near * far_t).sqrt();
-        match met_at(mid, &mut used)? {
-            Some(e) => (far_t, far_e) = (mid, e),
-            None => near = mid,
-        }
+            best: e,
+            stop: StopReason::Infeasible { binding: missed },
+            evaluations: used,
+        })
     }
-    let e = exact.evaluate(&far_e.pid)?;
-    used += 1;
-    let missed = e.binding();
-    let cause = cause_at(plant, &far_e, far_t, target, down, &mut used)?;
-    Ok(Tuned {
-        infeasibility: Some(Infeasibility {
-            missed,
-            cause: Some(cause),
-            achievable_settling_time: e.step.settling_time,
-            scanned: (target.settling_time, far_t),
-        }),
-        best: e,
-        stop: StopReason::Infeasible { binding: missed },
-        evaluations: used,
-    })
+
+    /// The best design of a search at settling time `ts`, if one meets every limit.
+    fn met_at(&mut self, ts: f64) -> Result<Option<Evaluation>> {
+        let t2 = Target {
+            settling_time: ts,
+            ..self.target
+        };
+        let ev = Evaluator::new(self.plant, t2)?.for_search();
+        let f = search(&ev, self.plant, self.form, self.sign, MAX_EVALUATIONS)?;
+        self.used += ev.evaluations();
+        Ok(f.best)
+    }
+
+    /// Bisect (in log T') between the last failing settling time `near` and the first met
+    /// one, `far` (with its design): the met settling time nearest `near` found and its
+    /// design.
+    fn bisect(
+        &mut self,
+        mut near: f64,
+        (mut far_t, mut far_e): (f64, Evaluation),
+    ) -> Result<(f64, Evaluation)> {
+        for _ in 0..10 {
+            if self.used >= SCAN_BUDGET {
+                break;
+            }
+            let mid = (near * far_t).sqrt();
+            match self.met_at(mid)? {
+                Some(e) => (far_t, far_e) = (mid, e),
+                None => near = mid,
+            }
+        }
+        Ok((far_t, far_e))
+    }
 }
 
 /// What stops the design `d` (met at settling time `t_met`) from going faster (`down`:

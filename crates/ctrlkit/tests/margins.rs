@@ -231,17 +231,6 @@ proptest! {
     }
 }
 
-/// The counts of the exact path (big-integer Sturm sequences) for N/D (ascending).
-fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
-    use ctrlkit::poly::exact::{
-        crossing_polys, distinct_positive, distinct_positive_not_in, is_zero,
-    };
-    let c = crossing_polys(n, d).expect("within the exact budget");
-    let g = (!is_zero(&c.gain)).then(|| distinct_positive(&c.gain));
-    let p = (!is_zero(&c.phase)).then(|| distinct_positive_not_in(&c.phase, &c.singular));
-    (g, p)
-}
-
 /// Ill-conditioned counts fall back to the exact path: a gain polynomial with a double
 /// root (|L| touches 1 without crossing: |N|² − |D|² = −(ω² − 3.75)² for
 /// L = 2/(s² + s + 4.25)), and poles on the imaginary axis (|D(jω)|² has a double root
@@ -249,16 +238,14 @@ fn exact_counts(n: &[f64], d: &[f64]) -> (Option<usize>, Option<usize>) {
 #[test]
 fn ill_conditioned_counts_fall_back_to_the_exact_path() {
     use ctrlkit::freq::{Count, margins_counted};
-    use ctrlkit::poly::exact::float_crossing_counts;
+    use ctrlkit::poly::exact::{crossing_polys, float_crossing_counts};
     let tangent = tf(&[2.0], &[1.0, 1.0, 4.25]);
     assert_eq!(
         float_crossing_counts(tangent.num().coeffs(), tangent.den().coeffs()),
         None
     );
-    assert_eq!(
-        exact_counts(tangent.num().coeffs(), tangent.den().coeffs()).0,
-        Some(1)
-    );
+    let exact = crossing_polys(tangent.num().coeffs(), tangent.den().coeffs()).unwrap();
+    assert_eq!(exact.counts().gain, Some(1));
     let (m, count) = margins_counted(&tangent).unwrap();
     assert_eq!(count, Count::Exact);
     assert!(
@@ -280,7 +267,7 @@ fn ill_conditioned_counts_fall_back_to_the_exact_path() {
 /// whenever they answer, equal the exact ones, and they answer on nearly all of them.
 #[test]
 fn fast_and_exact_counts_agree_on_well_conditioned_loops() {
-    use ctrlkit::poly::exact::float_crossing_counts;
+    use ctrlkit::poly::exact::{crossing_polys, float_crossing_counts};
     use proptest::test_runner::{Config, TestRunner};
     use std::cell::Cell;
     let factor = (0.05..20.0f64, 0.3..1.5f64, any::<bool>()).prop_map(|(w, zeta, pair)| {
@@ -313,8 +300,8 @@ fn fast_and_exact_counts_agree_on_well_conditioned_loops() {
             total.set(total.get() + 1);
             if let Some(fast) = float_crossing_counts(n.coeffs(), d.coeffs()) {
                 decided.set(decided.get() + 1);
-                let exact = exact_counts(n.coeffs(), d.coeffs());
-                prop_assert_eq!((fast.gain, fast.phase), exact, "N {:?} D {:?}", n, d);
+                let exact = crossing_polys(n.coeffs(), d.coeffs()).unwrap().counts();
+                prop_assert_eq!(fast, exact, "N {:?} D {:?}", n, d);
             }
             Ok(())
         })

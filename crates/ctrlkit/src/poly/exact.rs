@@ -431,6 +431,29 @@ mod tests {
         assert_eq!(distinct_positive_roots(&[1.0, -2.0, 1.0]), Some(1));
         assert_eq!(distinct_positive_roots(&[1.0, 1.0]), Some(0));
     }
+
+    /// The crossing counts of three loops worked by hand (N, D ascending; x = ω²).
+    #[test]
+    fn crossing_counts_by_hand() {
+        let counts = |n: &[f64], d: &[f64]| crossing_polys(n, d).unwrap().counts();
+        // 2/(s + 1)³: gain 4 − (1 + x)³, one positive root; phase Im(N·D̄)/ω = 2x − 6
+        // (D(jω) = 1 − 3x + jω(3 − x)), one: the phase crossover ω = √3.
+        let c = counts(&[2.0], &[1.0, 3.0, 3.0, 1.0]);
+        assert_eq!((c.gain, c.phase), (Some(1), Some(1)));
+        // 1/(s² + 1): D(jω) = 1 − x is real, the phase polynomial is identically zero;
+        // gain 1 − (1 − x)² = x(2 − x): one positive root.
+        let c = counts(&[1.0], &[1.0, 0.0, 1.0]);
+        assert_eq!((c.gain, c.phase), (Some(1), None));
+        // (s + 2)/(s² + 1): phase (1 − x), whose root x = 1 is the axis pole (a root of
+        // |D|² = (1 − x)²), not a crossing; gain 3 + 3x − x², one positive root.
+        let c = counts(&[2.0, 1.0], &[1.0, 0.0, 1.0]);
+        assert_eq!((c.gain, c.phase), (Some(1), Some(0)));
+        // The floating-point certification agrees where it answers (not at the axis pole).
+        assert_eq!(
+            float_crossing_counts(&[2.0], &[1.0, 3.0, 3.0, 1.0]),
+            Some(counts(&[2.0], &[1.0, 3.0, 3.0, 1.0]))
+        );
+    }
 }
 
 /// Exact integer forms of the two crossing polynomials of an open loop N/D, in x = ω²:
@@ -446,6 +469,20 @@ pub struct CrossingPolys {
     pub phase: IPoly,
     /// |N|²·|D|² in x.
     pub singular: IPoly,
+}
+
+impl CrossingPolys {
+    /// The crossings they count, exactly (Sturm sequences on big integers): the distinct
+    /// positive roots of `gain` ([`distinct_positive`]) and those of `phase` that are not
+    /// roots of `singular` ([`distinct_positive_not_in`]); `None` for a polynomial that is
+    /// identically zero.
+    pub fn counts(&self) -> CrossingCounts {
+        CrossingCounts {
+            gain: (!self.gain.is_zero()).then(|| distinct_positive(&self.gain)),
+            phase: (!self.phase.is_zero())
+                .then(|| distinct_positive_not_in(&self.phase, &self.singular)),
+        }
+    }
 }
 
 fn mul(a: &[BigInt], b: &[BigInt]) -> Vec<BigInt> {
@@ -793,9 +830,11 @@ fn certified_distinct_positive(p: &[Iv]) -> Option<Option<usize>> {
     Some(Some(low + high))
 }
 
-/// Crossing counts certified in floating point (see [`float_crossing_counts`]).
+/// The counts of distinct positive roots of the crossing polynomials: exactly
+/// ([`CrossingPolys::counts`]) or certified in floating point ([`float_crossing_counts`]),
+/// which agree wherever the latter answers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FloatCounts {
+pub struct CrossingCounts {
     /// Distinct positive roots of the gain polynomial; `None` when it is identically zero.
     pub gain: Option<usize>,
     /// Distinct positive roots of the phase polynomial that are not roots of the singular
@@ -808,7 +847,7 @@ pub struct FloatCounts {
 /// `None` when the floating-point certification does not decide them (a multiple or nearly
 /// multiple root, a pole or zero on the imaginary axis, coefficients lost to rounding), and
 /// the exact path must be taken. Whenever it answers, it agrees with the exact counts.
-pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<FloatCounts> {
+pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<CrossingCounts> {
     if n.iter().chain(d).any(|c| !c.is_finite()) {
         return None;
     }
@@ -841,5 +880,5 @@ pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<FloatCounts> {
             }
         }
     }
-    Some(FloatCounts { gain, phase })
+    Some(CrossingCounts { gain, phase })
 }
