@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::freq::Margins;
+use pumpgrind::freq::{self, Margins};
 use pumpgrind::stability::Verdict;
 use pumpgrind::study::CylinderPlant;
 use pumpgrind::study::frequency::{FrequencyResponse, frequency_response, loop_response};
@@ -14,7 +14,7 @@ use super::fmt::sci;
 use super::{
     InputError, cylinder, loop_kind, output, params_file, parse_pid, polyarg, render, variant,
 };
-use ctrlkit::plot::{Figure, HLine, Panel, Series, VLine};
+use ctrlkit::plot::{BodeOptions, Figure, bode_figure};
 
 pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     if !(2..=100_000).contains(&a.points) {
@@ -152,71 +152,22 @@ fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
     }
 }
 
+/// The Bode plot of the response: the library's figure of these points, the crossovers of
+/// the raw margins marked.
 fn figure(label: &str, fr: &FrequencyResponse) -> Figure {
-    let (points, m) = (&fr.frequency, &fr.raw_margins);
-    let w: Vec<f64> = points.iter().map(|p| p.w).collect();
-    let marks = |unit_label: bool| -> Vec<VLine> {
-        let mut v = Vec::new();
-        if let Some(x) = m.gain_crossover {
-            v.push(VLine {
-                x,
-                label: unit_label
-                    .then(|| format!("ω_gc = {x:.4} rad/s, PM = {:.1}°", m.phase_margin)),
-            });
-        }
-        if let Some(x) = m.phase_crossover {
-            v.push(VLine {
-                x,
-                label: unit_label
-                    .then(|| format!("ω_pc = {x:.4} rad/s, GM = {:.2} dB", m.gain_margin_db)),
-            });
-        }
-        v
-    };
-    let panel =
-        |title: &str, y_label: &str, y: Vec<f64>, line: f64, line_label: &str, labels: bool| {
-            Panel {
-                title: title.into(),
-                x_label: "frequency ω (rad/s)".into(),
-                y_label: y_label.into(),
-                series: vec![Series {
-                    label: "L(jω)".into(),
-                    x: w.clone(),
-                    y,
-                    dashed: false,
-                }],
-                hlines: vec![HLine {
-                    y: line,
-                    label: Some(line_label.into()),
-                }],
-                vlines: marks(labels),
-                log_x: true,
-                x_range: None,
-                y_range: None,
-            }
-        };
-    Figure {
+    let points: Vec<freq::Point> = fr
+        .frequency
+        .iter()
+        .map(|p| freq::Point {
+            w: p.w,
+            magnitude_db: p.magnitude_db,
+            phase_deg: p.phase_deg,
+        })
+        .collect();
+    let opts = BodeOptions {
         title: format!("Bode plot: {label}"),
-        panels: vec![
-            panel(
-                "magnitude",
-                "|L(jω)| (dB)",
-                points.iter().map(|p| p.magnitude_db).collect(),
-                0.0,
-                "0 dB",
-                true,
-            ),
-            panel(
-                "phase",
-                "∠L(jω) (deg)",
-                points.iter().map(|p| p.phase_deg).collect(),
-                -180.0,
-                "−180°",
-                false,
-            ),
-        ],
-        columns: 1,
-        panel_width: 1100,
-        panel_height: 380,
-    }
+        name: "L".into(),
+        ..BodeOptions::default()
+    };
+    bode_figure(&points, Some(&fr.raw_margins), &opts)
 }

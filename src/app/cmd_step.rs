@@ -1,6 +1,7 @@
 //! `pumpgrind step`: step responses of the cylinders' loops (Fig. 7–10) or of any transfer
 //! function, with exact step metrics, a plot and the samples as CSV.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::loops::Loop;
@@ -430,22 +431,26 @@ fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
 
 /// The trajectories as CSV: `t,y,u` (with a quoted `case` column first for several cases).
 fn csv(cases: &[Case]) -> anyhow::Result<String> {
-    let mut o = String::new();
     let multi = cases.len() > 1;
-    if multi {
-        o.push_str("case,t,y,u\n");
+    let header: &[&str] = if multi {
+        &["case", "t", "y", "u"]
     } else {
-        o.push_str("t,y,u\n");
-    }
-    for c in cases {
+        &["t", "y", "u"]
+    };
+    let inputs = cases
+        .iter()
+        .map(|c| c.response.trajectory.input_values(0)) // input 0: the step
+        .collect::<Result<Vec<_>, _>>()?;
+    let rows = cases.iter().zip(&inputs).flat_map(|(c, u)| {
         let tr = &c.response.trajectory;
-        let u = tr.input_values(0)?; // input 0: the step
-        for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
-            if multi {
-                let _ = write!(o, "\"{}\",", c.short);
-            }
-            let _ = writeln!(o, "{t:e},{y:e},{u:e}");
-        }
-    }
-    Ok(o)
+        let case = multi.then_some(c.short.as_str());
+        tr.y()[0].iter().zip(u).enumerate().map(move |(k, (y, u))| {
+            let t = tr.time(k);
+            let numbers = [format!("{t:e}"), format!("{y:e}"), format!("{u:e}")];
+            case.map(Cow::Borrowed)
+                .into_iter()
+                .chain(numbers.map(Cow::Owned))
+        })
+    });
+    render::csv(header, rows, render::Quote::NonNumeric)
 }

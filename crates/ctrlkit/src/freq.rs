@@ -381,12 +381,8 @@ fn find_crossings(
     want: Option<CrossingCounts>,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let to_w = |x: f64| s.alpha * x.sqrt();
-    let candidates = |eq: &Poly| -> Vec<f64> {
-        positive_root_candidates(eq)
-            .into_iter()
-            .map(to_w)
-            .collect()
-    };
+    let candidates =
+        |eq: &Poly| -> Vec<f64> { positive_root_candidates(eq).into_iter().map(to_w).collect() };
     let (gain_cand, phase_cand) = (candidates(gain_eq), candidates(phase_eq));
     let gf = |w: f64| gain_fn(s, w);
     let pf = |w: f64| phase_fn(s, w);

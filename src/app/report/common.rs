@@ -1,4 +1,4 @@
-//! Helpers shared by the report's sections: number formatting, CSV, closed-loop step
+//! Helpers shared by the report's sections: number formatting, closed-loop step
 //! responses and figure building blocks.
 
 use pumpgrind::sim::StepResponse;
@@ -16,26 +16,6 @@ pub(super) fn f4(x: f64) -> String {
 
 pub(super) fn opt4(x: Option<f64>) -> String {
     x.map_or("—".into(), f4)
-}
-
-pub(super) fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
-    let mut o = header.join(",");
-    o.push('\n');
-    for r in rows {
-        let cells: Vec<String> = r
-            .iter()
-            .map(|c| {
-                if c.contains(',') || c.contains('"') {
-                    format!("\"{}\"", c.replace('"', "\"\""))
-                } else {
-                    c.clone()
-                }
-            })
-            .collect();
-        o.push_str(&cells.join(","));
-        o.push('\n');
-    }
-    o
 }
 
 /// What the report keeps of a step response: its metrics and the points it plots, never the

@@ -6,6 +6,7 @@ mod common;
 mod doc;
 mod sections;
 
+use std::borrow::Cow;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
@@ -14,6 +15,7 @@ use anyhow::Context as _;
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
+use super::render::Quote;
 use super::{InputError, params_file, render, units, variant};
 use doc::Block;
 
@@ -25,7 +27,8 @@ const MARKER: &str = ".pumpgrind-report";
 pub(super) struct Report {
     pub blocks: Vec<Block>,
     pub figures: Vec<(String, Figure)>,
-    pub data: Vec<(String, String)>,
+    /// The tables written as CSV: file name, header, rows.
+    pub data: Vec<(String, Vec<String>, Vec<Vec<String>>)>,
 }
 
 impl Report {
@@ -48,8 +51,9 @@ impl Report {
         self.blocks.push(Block::Figure(stem.into(), caption.into()));
         self.figures.push((stem.into(), fig));
     }
-    pub fn data(&mut self, name: &str, content: String) {
-        self.data.push((name.into(), content));
+    pub fn data(&mut self, name: &str, header: &[&str], rows: &[Vec<String>]) {
+        let header = header.iter().map(|s| s.to_string()).collect();
+        self.data.push((name.into(), header, rows.to_vec()));
     }
 }
 
@@ -128,7 +132,7 @@ fn write_files(
         files.put(&format!("figures/{stem}.png"), &png)?;
         files.put(&format!("figures/{stem}.svg"), &render(fig, Format::Svg)?)?;
         // The data behind every figure, as plotted: one row per point.
-        files.put(&format!("data/{stem}.csv"), figure_csv(fig).as_bytes())?;
+        files.put(&format!("data/{stem}.csv"), figure_csv(fig)?.as_bytes())?;
         pngs.push((stem.clone(), png));
     }
     tick();
@@ -138,8 +142,9 @@ fn write_files(
         doc::html(title, &report.blocks, &png_of).as_bytes(),
     )?;
     drop(pngs);
-    for (name, content) in &report.data {
-        files.put(&format!("data/{name}"), content.as_bytes())?;
+    for (name, header, rows) in &report.data {
+        let csv = render::csv(header, rows, Quote::Necessary)?;
+        files.put(&format!("data/{name}"), csv.as_bytes())?;
     }
     files.put(
         MARKER,
@@ -336,20 +341,19 @@ fn replace_dir(tmp: &Path, out: &Path) -> Result<(), String> {
 }
 
 /// A figure's plotted points: panel, series, x, y (7 significant digits: the points as drawn;
-/// the exact metrics are in the tables).
-fn figure_csv(fig: &Figure) -> String {
-    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
-    let mut o = String::from("panel,series,x,y\n");
-    for p in &fig.panels {
-        for s in &p.series {
-            for (x, y) in s.x.iter().zip(&s.y) {
-                o.push_str(&format!(
-                    "{},{},{x:.6e},{y:.6e}\n",
-                    quote(&p.title),
-                    quote(&s.label)
-                ));
-            }
-        }
-    }
-    o
+/// the exact metrics are in the tables), the names quoted.
+fn figure_csv(fig: &Figure) -> anyhow::Result<String> {
+    let rows = fig.panels.iter().flat_map(|p| {
+        p.series.iter().flat_map(move |s| {
+            s.x.iter().zip(&s.y).map(move |(x, y)| {
+                [
+                    Cow::Borrowed(p.title.as_str()),
+                    Cow::Borrowed(s.label.as_str()),
+                    Cow::Owned(format!("{x:.6e}")),
+                    Cow::Owned(format!("{y:.6e}")),
+                ]
+            })
+        })
+    });
+    render::csv(["panel", "series", "x", "y"], rows, Quote::NonNumeric)
 }

@@ -19,7 +19,7 @@ use pumpgrind::tune::Target;
 use pumpgrind::{ParamSet, Params, Variant};
 
 use super::Report;
-use super::common::{Plotted, Y_FORCE, Y_POS, csv, f4, figure, opt4, panel, plotted, series_of};
+use super::common::{Plotted, Y_FORCE, Y_POS, f4, figure, opt4, panel, plotted, series_of};
 use crate::app::fmt::{pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
@@ -62,7 +62,7 @@ impl Ctx<'_> {
 
 /// A table and the same rows as CSV.
 fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) {
-    r.data(name, csv(head, &rows));
+    r.data(name, head, &rows);
     r.table(head, rows);
 }
 
@@ -778,7 +778,8 @@ fn comparison(
     }
     r.data(
         "paper_vs_pumpgrind.csv",
-        csv(&["figure", "paper", "pumpgrind", "difference"], &rows),
+        &["figure", "paper", "pumpgrind", "difference"],
+        &rows,
     );
     let head = [
         "figure the paper reports",
