@@ -1,7 +1,6 @@
 //! `pumpgrind step`: step responses of the cylinders' loops (Fig. 7–10) or of any transfer
 //! function, with exact step metrics, a plot and the samples as CSV.
 
-use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::loops::Loop;
@@ -437,20 +436,20 @@ fn csv(cases: &[Case]) -> anyhow::Result<String> {
     } else {
         &["t", "y", "u"]
     };
-    let inputs = cases
-        .iter()
-        .map(|c| c.response.trajectory.input_values(0)) // input 0: the step
-        .collect::<Result<Vec<_>, _>>()?;
-    let rows = cases.iter().zip(&inputs).flat_map(|(c, u)| {
+    let mut out = render::Csv::new(header, render::Quote::NonNumeric)?;
+    // The numbers of a row, formatted into the same three buffers row after row.
+    let mut numbers = [String::new(), String::new(), String::new()];
+    for c in cases {
         let tr = &c.response.trajectory;
+        let u = tr.input_values(0)?; // input 0: the step
         let case = multi.then_some(c.short.as_str());
-        tr.y()[0].iter().zip(u).enumerate().map(move |(k, (y, u))| {
-            let t = tr.time(k);
-            let numbers = [format!("{t:e}"), format!("{y:e}"), format!("{u:e}")];
-            case.map(Cow::Borrowed)
-                .into_iter()
-                .chain(numbers.map(Cow::Owned))
-        })
-    });
-    render::csv(header, rows, render::Quote::NonNumeric)
+        for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
+            for (text, v) in numbers.iter_mut().zip([t, y, u]) {
+                text.clear();
+                write!(text, "{v:e}")?;
+            }
+            out.record(case.into_iter().chain(numbers.iter().map(String::as_str)))?;
+        }
+    }
+    out.finish()
 }

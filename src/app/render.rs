@@ -21,8 +21,53 @@ pub enum Quote {
     NonNumeric,
 }
 
-/// CSV text, `\n` after each record: `header`, then `rows`, each a record of fields already
-/// formatted as they are to be printed. Rows of different lengths are an error.
+/// CSV text being written, `\n` after each record: a header, then records of fields already
+/// formatted as they are to be printed. Records of different lengths are an error.
+pub struct Csv {
+    w: csv::Writer<Vec<u8>>,
+}
+
+impl Csv {
+    /// A CSV that starts with `header`, its records quoted as `quote` says.
+    pub fn new<H>(header: H, quote: Quote) -> anyhow::Result<Csv>
+    where
+        H: IntoIterator,
+        H::Item: AsRef<[u8]>,
+    {
+        let mut head = csv::WriterBuilder::new()
+            .quote_style(csv::QuoteStyle::Necessary)
+            .from_writer(Vec::new());
+        head.write_record(header)?;
+        let buf = head.into_inner().map_err(|e| e.into_error())?;
+        let style = match quote {
+            Quote::Necessary => csv::QuoteStyle::Necessary,
+            Quote::NonNumeric => csv::QuoteStyle::NonNumeric,
+        };
+        let w = csv::WriterBuilder::new()
+            .quote_style(style)
+            .from_writer(buf);
+        Ok(Csv { w })
+    }
+
+    /// One record.
+    pub fn record<F: AsRef<str>>(
+        &mut self,
+        fields: impl IntoIterator<Item = F>,
+    ) -> anyhow::Result<()> {
+        for field in fields {
+            self.w.write_field(field.as_ref())?;
+        }
+        Ok(self.w.write_record(None::<&[u8]>)?)
+    }
+
+    /// The text.
+    pub fn finish(self) -> anyhow::Result<String> {
+        let bytes = self.w.into_inner().map_err(|e| e.into_error())?;
+        Ok(String::from_utf8(bytes)?)
+    }
+}
+
+/// The CSV text of a table: `header`, then `rows` (see [`Csv`]).
 pub fn csv<H, R, F>(header: H, rows: R, quote: Quote) -> anyhow::Result<String>
 where
     H: IntoIterator,
@@ -31,26 +76,11 @@ where
     R::Item: IntoIterator<Item = F>,
     F: AsRef<str>,
 {
-    let mut head = csv::WriterBuilder::new()
-        .quote_style(csv::QuoteStyle::Necessary)
-        .from_writer(Vec::new());
-    head.write_record(header)?;
-    let buf = head.into_inner().map_err(|e| e.into_error())?;
-    let style = match quote {
-        Quote::Necessary => csv::QuoteStyle::Necessary,
-        Quote::NonNumeric => csv::QuoteStyle::NonNumeric,
-    };
-    let mut w = csv::WriterBuilder::new()
-        .quote_style(style)
-        .from_writer(buf);
+    let mut out = Csv::new(header, quote)?;
     for r in rows {
-        for field in r {
-            w.write_field(field.as_ref())?;
-        }
-        w.write_record(None::<&[u8]>)?;
+        out.record(r)?;
     }
-    let bytes = w.into_inner().map_err(|e| e.into_error())?;
-    Ok(String::from_utf8(bytes)?)
+    out.finish()
 }
 
 #[cfg(test)]
