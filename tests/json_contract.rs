@@ -577,6 +577,7 @@ fn every_json_section_is_checked() {
         "`pumpgrind bode --json`",
         "`pumpgrind tune --json`",
         "`pumpgrind disturb --json`",
+        "`pumpgrind report --json`",
     ];
     for s in sections() {
         if s.heading.contains("--json") {
@@ -703,6 +704,21 @@ fn tune() {
 #[test]
 fn disturb() {
     contract("disturb --json", &["disturb"]);
+}
+
+/// The report's summary (its files are checked against the folder in tests/report.rs).
+#[test]
+fn report() {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-json-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("report");
+    let out = out.to_str().unwrap();
+    let v = run_json(&["report", "--out", out]);
+    let (doc, keys) = documented("report --json");
+    assert_contract("report --json", &doc, &keys, &v);
+    assert_eq!(v["out"], out);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ---------------------------------------------------------------------------------------------

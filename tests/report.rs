@@ -171,6 +171,34 @@ fn report_writes_every_file_once_and_counts_the_files_on_disk() {
     );
 }
 
+/// Regression: the header of data/table3_position_pid.csv had a cell with a comma
+/// ("t_s, paper Kp (s)") written unquoted, so it read as 12 columns over rows of 11. Every
+/// CSV of the report reads back (csv crate, RFC 4180) with as many header cells as cells in
+/// each row.
+#[test]
+fn every_csv_reads_back_with_its_header_as_wide_as_its_rows() {
+    let csvs: Vec<PathBuf> = files(&shared().dir)
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    assert!(csvs.len() >= 8);
+    for p in csvs {
+        let mut r = csv::ReaderBuilder::new()
+            .flexible(true)
+            .from_path(&p)
+            .unwrap();
+        let width = r.headers().unwrap().len();
+        assert!(width >= 2, "{}", p.display());
+        for (i, rec) in r.records().enumerate() {
+            let rec = rec.unwrap();
+            assert_eq!(rec.len(), width, "{} row {}: {rec:?}", p.display(), i + 1);
+        }
+    }
+    let table3 =
+        std::fs::read_to_string(shared().dir.join("data/table3_position_pid.csv")).unwrap();
+    assert!(table3.starts_with("D,d,L,paper Kp (Table 3),\"t_s, paper Kp (s)\",tuned,"));
+}
+
 /// A rerun over a previous report replaces it in place with byte-identical files (nothing of
 /// the previous folder survives), and removes the working folders a crashed run left.
 #[test]
