@@ -176,6 +176,39 @@ fn csv_has_a_header_and_the_samples() {
     assert_eq!(last[2], 1.0);
 }
 
+/// Several cases: a quoted `case` column first (names quoted, numbers not: the csv crate's
+/// NonNumeric style), 11 rows for each of the 16 cylinders of Table 2, each from rest at
+/// t = 0 under the unit step; the file reads back as RFC 4180 CSV.
+#[test]
+fn csv_of_several_cases_quotes_the_case_names() {
+    let p = dir().join("all.csv");
+    pumpgrind()
+        .args(["step", "--all", "--samples", "11", "--t-final", "1s"])
+        .args(["--csv", p.to_str().unwrap()])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.starts_with("case,t,y,u\n\"D=80 L=100\",0e0,0e0,1e0\n"));
+    let mut r = csv::Reader::from_path(&p).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    assert_eq!(rows.len(), 16 * 11);
+    for (i, row) in rows.iter().enumerate() {
+        assert!(
+            row[0].starts_with("D=") && row[0].contains(" L="),
+            "{row:?}"
+        );
+        let t: f64 = row[1].parse().unwrap();
+        assert!((t - (i % 11) as f64 * 0.1).abs() < 1e-12, "{row:?}");
+        assert_eq!(&row[3], "1e0");
+        if i % 11 == 0 {
+            assert_eq!(&row[2], "0e0");
+        }
+    }
+    for line in text.lines().skip(1) {
+        assert!(line.starts_with("\"D="), "{line}");
+    }
+}
+
 #[test]
 fn bad_inputs() {
     bad(
