@@ -430,22 +430,26 @@ fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
 
 /// The trajectories as CSV: `t,y,u` (with a quoted `case` column first for several cases).
 fn csv(cases: &[Case]) -> anyhow::Result<String> {
-    let mut o = String::new();
     let multi = cases.len() > 1;
-    if multi {
-        o.push_str("case,t,y,u\n");
+    let header: &[&str] = if multi {
+        &["case", "t", "y", "u"]
     } else {
-        o.push_str("t,y,u\n");
-    }
+        &["t", "y", "u"]
+    };
+    let mut out = render::Csv::new(header, render::Quote::NonNumeric)?;
+    // The numbers of a row, formatted into the same three buffers row after row.
+    let mut numbers = [String::new(), String::new(), String::new()];
     for c in cases {
         let tr = &c.response.trajectory;
         let u = tr.input_values(0)?; // input 0: the step
+        let case = multi.then_some(c.short.as_str());
         for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
-            if multi {
-                let _ = write!(o, "\"{}\",", c.short);
+            for (text, v) in numbers.iter_mut().zip([t, y, u]) {
+                text.clear();
+                write!(text, "{v:e}")?;
             }
-            let _ = writeln!(o, "{t:e},{y:e},{u:e}");
+            out.record(case.into_iter().chain(numbers.iter().map(String::as_str)))?;
         }
     }
-    Ok(o)
+    out.finish()
 }
