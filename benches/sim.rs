@@ -40,7 +40,11 @@ fn pid_loop(g: &Tf) -> (StateSpace, Tf) {
         DisturbanceAt::Output,
     )
     .expect("loop");
-    let channel = g.series(&pid).unity_feedback().expect("channel");
+    let channel = g
+        .series(&pid)
+        .expect("series")
+        .unity_feedback()
+        .expect("channel");
     (ss, channel)
 }
 

@@ -24,8 +24,8 @@ fn main() -> pumpgrind::Result<()> {
     println!("Kp = {:.4}, Ki = {:.4e}", e.pid.kp, e.pid.ki);
     println!(
         "settling {:?} s, overshoot {:?} %, PM {:.1}°, GM {:.2} dB ({} designs evaluated)",
-        e.step.settling_time,
-        e.step.overshoot,
+        e.step.settling_time(),
+        e.step.overshoot(),
         e.margins.phase_margin,
         e.margins.gain_margin_db,
         tuned.evaluations

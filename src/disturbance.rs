@@ -182,7 +182,7 @@ pub fn simulate_scenario(
             ..StepOptions::default()
         },
     )?;
-    let settle_from = undisturbed.info.settling_time.unwrap_or(s.t_final);
+    let settle_from = undisturbed.info.settling_time().unwrap_or(s.t_final);
     let samples = (s.t_final / s.step).round() as usize + 1;
     let grid = Grid::new(s.t_final, samples.max(2))?;
     let d = if with_pulses {

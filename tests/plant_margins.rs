@@ -15,7 +15,7 @@ fn gain_margin_of_the_p_loop_is_k_crit_over_k() {
         let c = Cylinder::from_mm(d, rod, 100.0).unwrap();
         let plant = Plant::build(&params, c, Variant::Paper).unwrap();
         let k = 3.0;
-        let m = margins(&plant.position.tf.scale(k)).unwrap();
+        let m = margins(&plant.position.tf.scale(k).unwrap()).unwrap();
         let lm = loop_margins(&plant, Loop::Position);
         let want = 20.0 * (lm.k_crit / k).log10();
         assert!(
@@ -77,7 +77,7 @@ fn fast_count_is_taken_for_the_tuned_d80_l100_loops() {
     for g in [&plant.position.tf, &plant.force.tf] {
         for form in [Form::Pi, Form::Pid] {
             let t = tune(g, form, Target::default()).unwrap();
-            let l = t.best.pid.tf().unwrap().series(g);
+            let l = t.best.pid.tf().unwrap().series(g).unwrap();
             let (m, count) = margins_counted(&l).unwrap();
             assert_eq!(count, Count::Float, "{form:?} {l:?}");
             assert_eq!(m, margins(&l).unwrap());

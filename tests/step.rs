@@ -107,34 +107,34 @@ fn matlab_stepinfo_example_1() {
     // Peak 2.6873, PeakTime 8.0530 (read off its sample grid), final value 2.5.
     let g = tf(&[1.0, 5.0, 5.0], &[1.0, 1.65, 5.0, 6.5, 2.0]);
     let i = step(&g).info;
-    assert!(i.settled);
+    assert!(i.is_settled());
     let within = |got: Option<f64>, want: f64, tol: f64| {
         let got = got.unwrap();
         assert!(rel(got, want) <= tol, "got {got}, MATLAB {want}");
     };
-    within(i.rise_time, 3.8456, 0.02);
-    within(i.settling_time, 27.9762, 0.02);
-    within(i.settling_min, 2.0689, 0.02);
-    within(i.settling_max, 2.6873, 0.02);
-    within(i.overshoot, 7.4915, 0.02);
-    within(i.peak, 2.6873, 0.02);
-    within(i.peak_time, 8.0530, 0.02);
-    assert_eq!(i.steady_state, Some(2.5));
+    within(i.rise_time(), 3.8456, 0.02);
+    within(i.settling_time(), 27.9762, 0.02);
+    within(i.settling_min(), 2.0689, 0.02);
+    within(i.settling_max(), 2.6873, 0.02);
+    within(i.overshoot(), 7.4915, 0.02);
+    within(i.peak(), 2.6873, 0.02);
+    within(i.peak_time(), 8.0530, 0.02);
+    assert_eq!(i.steady_state(), Some(2.5));
     // Continuous-time values by partial fractions, to 1e-6.
     let (rise, settle, peak, tp, os) = Exact::new(&g).metrics(40.0, 0.02);
     for (got, want) in [
-        (i.rise_time, rise),
-        (i.settling_time, settle),
-        (i.peak, peak),
-        (i.peak_time, tp),
-        (i.overshoot, os),
+        (i.rise_time(), rise),
+        (i.settling_time(), settle),
+        (i.peak(), peak),
+        (i.peak_time(), tp),
+        (i.overshoot(), os),
     ] {
         let got = got.unwrap();
         assert!(rel(got, want) < 1e-6, "got {got}, exact {want}");
     }
     // The continuous-time overshoot, by the partial fractions above: 7.5130 % (MATLAB's
     // 7.4915 % is read off its sample grid).
-    assert!((i.overshoot.unwrap() - 7.5130).abs() < 5e-5);
+    assert!((i.overshoot().unwrap() - 7.5130).abs() < 5e-5);
 }
 
 #[test]
@@ -144,21 +144,21 @@ fn matlab_stepinfo_example_2() {
     let g = tf(&[8.0, 18.0, 32.0], &[1.0, 6.0, 14.0, 24.0]);
     let i = step(&g).info;
     for (got, want) in [
-        (i.rise_time, 0.2087),
-        (i.settling_time, 3.4972),
-        (i.overshoot, 26.5302),
-        (i.peak, 1.6871),
-        (i.peak_time, 0.5987),
+        (i.rise_time(), 0.2087),
+        (i.settling_time(), 3.4972),
+        (i.overshoot(), 26.5302),
+        (i.peak(), 1.6871),
+        (i.peak_time(), 0.5987),
     ] {
         assert!(rel(got.unwrap(), want) <= 0.02, "{got:?} vs {want}");
     }
     let (rise, settle, peak, tp, os) = Exact::new(&g).metrics(6.0, 0.02);
     for (got, want) in [
-        (i.rise_time.unwrap(), rise),
-        (i.settling_time.unwrap(), settle),
-        (i.peak.unwrap(), peak),
-        (i.peak_time.unwrap(), tp),
-        (i.overshoot.unwrap(), os),
+        (i.rise_time().unwrap(), rise),
+        (i.settling_time().unwrap(), settle),
+        (i.peak().unwrap(), peak),
+        (i.peak_time().unwrap(), tp),
+        (i.overshoot().unwrap(), os),
     ] {
         assert!(rel(got, want) < 1e-6, "got {got}, exact {want}");
     }
@@ -179,16 +179,16 @@ fn second_order_closed_forms() {
         let os = 100.0 * (-std::f64::consts::PI * zeta / (1.0f64 - zeta * zeta).sqrt()).exp();
         let tp = std::f64::consts::PI / wd;
         assert!(
-            rel(i.overshoot.unwrap(), os) < 1e-8,
+            rel(i.overshoot().unwrap(), os) < 1e-8,
             "ζ={zeta}: {:?} vs {os}",
-            i.overshoot
+            i.overshoot()
         );
         assert!(
-            rel(i.peak_time.unwrap(), tp) < 1e-8,
+            rel(i.peak_time().unwrap(), tp) < 1e-8,
             "ζ={zeta}: {:?} vs {tp}",
-            i.peak_time
+            i.peak_time()
         );
-        assert!(rel(i.peak.unwrap(), 1.0 + os / 100.0) < 1e-8);
+        assert!(rel(i.peak().unwrap(), 1.0 + os / 100.0) < 1e-8);
     }
 }
 
@@ -206,10 +206,10 @@ fn times_do_not_depend_on_the_grid() {
         };
         let i = step_response(&ss, 0, 0, &g, &opts).unwrap().info;
         for (a, b) in [
-            (i.rise_time, base.rise_time),
-            (i.settling_time, base.settling_time),
-            (i.peak_time, base.peak_time),
-            (i.overshoot, base.overshoot),
+            (i.rise_time(), base.rise_time()),
+            (i.settling_time(), base.settling_time()),
+            (i.peak_time(), base.peak_time()),
+            (i.overshoot(), base.overshoot()),
         ] {
             assert!(
                 rel(a.unwrap(), b.unwrap()) < 1e-9,
@@ -274,7 +274,7 @@ fn default_cylinders_settle_as_in_notes() {
             )
             .unwrap()
             .info;
-            let ts = i.settling_time.unwrap();
+            let ts = i.settling_time().unwrap();
             // docs/paper.md gives 4 digits: within half a unit of the last one.
             assert!(
                 (ts - want).abs() <= 0.0051 * want / want.max(10.0) * 10.0,
@@ -288,23 +288,26 @@ fn default_cylinders_settle_as_in_notes() {
 fn responses_that_do_not_settle() {
     // Integrator: steady state +inf, nothing else.
     let i = step(&tf(&[1.0], &[1.0, 1.0, 0.0])).info;
-    assert_eq!(i.not_settled, Some(NotSettled::Integrating));
-    assert_eq!(i.steady_state, Some(f64::INFINITY));
-    assert_eq!((i.settling_time, i.rise_time, i.peak), (None, None, None));
+    assert_eq!(i.not_settled(), Some(NotSettled::Integrating));
+    assert_eq!(i.steady_state(), Some(f64::INFINITY));
+    assert_eq!(
+        (i.settling_time(), i.rise_time(), i.peak()),
+        (None, None, None)
+    );
     // Unstable.
     let i = step(&tf(&[1.0], &[1.0, -1.0, 2.0])).info;
-    assert_eq!(i.not_settled, Some(NotSettled::Unstable));
-    assert_eq!(i.steady_state, None);
+    assert_eq!(i.not_settled(), Some(NotSettled::Unstable));
+    assert_eq!(i.steady_state(), None);
     // Undamped.
     let i = step(&tf(&[1.0], &[1.0, 0.0, 4.0])).info;
-    assert_eq!(i.not_settled, Some(NotSettled::Undamped));
-    assert!(!i.settled);
+    assert_eq!(i.not_settled(), Some(NotSettled::Undamped));
+    assert!(!i.is_settled());
     // So lightly damped (ζ = 5e-7) that resolving it until it settles would need ~1e8
     // samples: no metric rather than an aliased one.
     let i = step(&tf(&[1.0], &[1.0, 1e-6, 1.0])).info;
-    assert_eq!(i.not_settled, Some(NotSettled::Unresolved));
-    assert_eq!((i.rise_time, i.peak), (None, None));
-    assert_eq!(i.steady_state, Some(1.0));
+    assert_eq!(i.not_settled(), Some(NotSettled::Unresolved));
+    assert_eq!((i.rise_time(), i.peak()), (None, None));
+    assert_eq!(i.steady_state(), Some(1.0));
     // A user horizon shorter than the settling time sets the trajectory only: the metrics
     // are those of the continuous response (they used to be cut off at t_final).
     let g = tf(&[1.0], &[1.0, 0.1, 1.0]);
@@ -315,7 +318,7 @@ fn responses_that_do_not_settle() {
     let short = step_response(&StateSpace::from_tf(&g).unwrap(), 0, 0, &g, &opts).unwrap();
     assert_eq!(short.trajectory.grid().t_final(), 5.0);
     assert_eq!(short.info, step(&g).info);
-    assert!(short.info.settling_time.unwrap() > 70.0);
+    assert!(short.info.settling_time().unwrap() > 70.0);
 }
 
 #[test]

@@ -65,7 +65,7 @@ fn stiff_overdamped_responses_settle_with_their_slow_mode() {
     for b in [1e3, 1e6, 1e12] {
         let g = tf(&[1.0], &[1.0, b, 1.0]);
         let i = default_info(&g);
-        assert!(i.settled, "b = {b}: {i:?}");
+        assert!(i.is_settled(), "b = {b}: {i:?}");
         let (p1, p2) = overdamped_poles(b);
         let y = |t: f64| overdamped_y(p1, p2, t);
         // y rises monotonically: the levels are crossed once; y(t) = 1 − 0.02 once.
@@ -74,16 +74,16 @@ fn stiff_overdamped_responses_settle_with_their_slow_mode() {
         let t90 = bisect(|t| y(t) - 0.9, 0.0, 10.0 * tau);
         let ts = bisect(|t| y(t) - 0.98, 0.0, 10.0 * tau);
         assert!(
-            rel(i.rise_time.unwrap(), t90 - t10) < 1e-9,
+            rel(i.rise_time().unwrap(), t90 - t10) < 1e-9,
             "b = {b}: {i:?}"
         );
-        assert!(rel(i.settling_time.unwrap(), ts) < 1e-9, "b = {b}: {i:?}");
-        assert_eq!(i.overshoot, Some(0.0));
-        assert_eq!(i.undershoot, Some(0.0));
+        assert!(rel(i.settling_time().unwrap(), ts) < 1e-9, "b = {b}: {i:?}");
+        assert_eq!(i.overshoot(), Some(0.0));
+        assert_eq!(i.undershoot(), Some(0.0));
         // Approached from below: sup over [t90, ∞) is the limit 1, reached only as t → ∞.
-        assert_eq!(i.settling_max, Some(1.0));
-        assert_eq!(i.settling_min, Some(0.9));
-        assert_eq!((i.peak, i.peak_time), (Some(1.0), None));
+        assert_eq!(i.settling_max(), Some(1.0));
+        assert_eq!(i.settling_min(), Some(0.9));
+        assert_eq!((i.peak(), i.peak_time()), (Some(1.0), None));
     }
 }
 
@@ -92,9 +92,9 @@ fn settling_max_is_the_supremum_not_the_value_at_the_horizon() {
     // 1/(s + 1): y = 1 − e^{−t}; sup over [t90, ∞) = 1 whatever --t-final (was 0.99999717).
     let g = tf(&[1.0], &[1.0, 1.0]);
     let base = default_info(&g);
-    assert_eq!(base.settling_max, Some(1.0));
-    assert!(rel(base.rise_time.unwrap(), 9f64.ln()) < 1e-12);
-    assert!(rel(base.settling_time.unwrap(), 50f64.ln()) < 1e-12);
+    assert_eq!(base.settling_max(), Some(1.0));
+    assert!(rel(base.rise_time().unwrap(), 9f64.ln()) < 1e-12);
+    assert!(rel(base.settling_time().unwrap(), 50f64.ln()) < 1e-12);
     for t_final in [1.0, 5.0, 13.0, 1500.0] {
         let opts = StepOptions {
             t_final: Some(t_final),
@@ -108,19 +108,19 @@ fn settling_max_is_the_supremum_not_the_value_at_the_horizon() {
     // the limit 3 (was 2.998729).
     let g = tf(&[-2.0, 3.0], &[1.0, 3.0, 3.0, 1.0]);
     let i = default_info(&g);
-    assert_eq!(i.settling_max, Some(3.0));
-    assert_eq!(i.steady_state, Some(3.0));
+    assert_eq!(i.settling_max(), Some(3.0));
+    assert_eq!(i.steady_state(), Some(3.0));
     let y = |t: f64| 3.0 - (-t).exp() * (3.0 + 3.0 * t + 2.5 * t * t);
     let dy = |t: f64| (-t).exp() * (3.0 + 3.0 * t + 2.5 * t * t) - (-t).exp() * (3.0 + 5.0 * t);
     // y' = e^{−t}·(2.5t² − 2t) = 0 at t = 0.8: the minimum of the undershoot.
     let tmin = bisect(dy, 0.1, 2.0);
     assert!((tmin - 0.8).abs() < 1e-12);
     assert!(
-        rel(i.undershoot.unwrap(), -100.0 * y(0.8) / 3.0) < 1e-9,
+        rel(i.undershoot().unwrap(), -100.0 * y(0.8) / 3.0) < 1e-9,
         "{i:?}"
     );
     let ts = bisect(|t| y(t) - 0.98 * 3.0, 1.0, 30.0);
-    assert!(rel(i.settling_time.unwrap(), ts) < 1e-9);
+    assert!(rel(i.settling_time().unwrap(), ts) < 1e-9);
 }
 
 #[test]
@@ -134,7 +134,10 @@ fn an_undershoot_inside_the_first_grid_interval_is_found() {
     let t_star = (1.1f64 / 1.001).ln() / 0.99;
     let truth = -100.0 * y(t_star);
     assert!((truth - 0.00468683).abs() < 5e-8, "closed form {truth}");
-    assert!(rel(i.undershoot.unwrap(), truth) < 1e-7, "{i:?} vs {truth}");
+    assert!(
+        rel(i.undershoot().unwrap(), truth) < 1e-7,
+        "{i:?} vs {truth}"
+    );
 }
 
 #[test]
@@ -144,11 +147,11 @@ fn a_time_constant_of_1e_minus_200_s_is_answered() {
         let g = tf(&[1.0], &[tau, 1.0]);
         let i = default_info(&g);
         assert!(
-            rel(i.rise_time.unwrap(), 9f64.ln() * tau) < 1e-9,
+            rel(i.rise_time().unwrap(), 9f64.ln() * tau) < 1e-9,
             "τ = {tau}"
         );
         assert!(
-            rel(i.settling_time.unwrap(), 50f64.ln() * tau) < 1e-9,
+            rel(i.settling_time().unwrap(), 50f64.ln() * tau) < 1e-9,
             "τ = {tau}"
         );
     }
@@ -160,7 +163,7 @@ fn amplitude_scales_values_and_overflow_is_refused() {
     let g = tf(&[1.0], &[1.0, 1.0, 1.0]);
     let unit = default_info(&g);
     let os = 100.0 * (-std::f64::consts::PI * 0.5 / 0.75f64.sqrt()).exp();
-    assert!(rel(unit.overshoot.unwrap(), os) < 1e-9);
+    assert!(rel(unit.overshoot().unwrap(), os) < 1e-9);
     let big = info(
         &g,
         &StepOptions {
@@ -169,9 +172,9 @@ fn amplitude_scales_values_and_overflow_is_refused() {
         },
     );
     // Truth: the same times and percentages (was overshoot inf, settling 3.7 s).
-    assert_eq!(big.overshoot, unit.overshoot);
-    assert_eq!(big.settling_time, unit.settling_time);
-    assert!(rel(big.peak.unwrap(), 1e307 * unit.peak.unwrap()) < 1e-15);
+    assert_eq!(big.overshoot(), unit.overshoot());
+    assert_eq!(big.settling_time(), unit.settling_time());
+    assert!(rel(big.peak().unwrap(), 1e307 * unit.peak().unwrap()) < 1e-15);
     let neg = info(
         &g,
         &StepOptions {
@@ -179,8 +182,8 @@ fn amplitude_scales_values_and_overflow_is_refused() {
             ..StepOptions::default()
         },
     );
-    assert_eq!(neg.settling_min, unit.settling_max.map(|v| -2.0 * v));
-    assert_eq!(neg.overshoot, unit.overshoot);
+    assert_eq!(neg.settling_min(), unit.settling_max().map(|v| -2.0 * v));
+    assert_eq!(neg.overshoot(), unit.overshoot());
     // 1.6e308 × 1.163 overflows: refused, never printed.
     let err = step_response(
         &StateSpace::from_tf(&g).unwrap(),
@@ -204,8 +207,8 @@ fn large_slow_cylinder_settles_and_metrics_do_not_depend_on_the_horizon() {
     let plant = Plant::build(&params, c, Variant::Paper).unwrap();
     let g = plant.position.tf.unity_feedback().unwrap();
     let i = default_info(&g);
-    assert!(i.settled, "{i:?}");
-    let ts = i.settling_time.unwrap();
+    assert!(i.is_settled(), "{i:?}");
+    let ts = i.settling_time().unwrap();
     assert!((ts - 781.0).abs() < 1.0, "{ts}");
     let long = info(
         &g,
@@ -223,14 +226,14 @@ fn lightly_damped_beyond_the_budget_is_refused_not_aliased() {
     // ζ = 5e-7: ≈ 4e8 grid points to follow until it has decayed: unresolved, no numbers.
     let g = tf(&[1.0], &[1.0, 1e-6, 1.0]);
     let i = default_info(&g);
-    assert_eq!(i.not_settled, Some(NotSettled::Unresolved));
-    assert_eq!((i.settling_time, i.peak), (None, None));
+    assert_eq!(i.not_settled(), Some(NotSettled::Unresolved));
+    assert_eq!((i.settling_time(), i.peak()), (None, None));
     // ζ = 1e-4 is within it: overshoot e^{−πζ/√(1−ζ²)} exactly.
     let zeta: f64 = 1e-4;
     let g = tf(&[1.0], &[1.0, 2.0 * zeta, 1.0]);
     let i = default_info(&g);
     let os = 100.0 * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
-    assert!(rel(i.overshoot.unwrap(), os) < 1e-9, "{i:?}");
+    assert!(rel(i.overshoot().unwrap(), os) < 1e-9, "{i:?}");
 }
 
 #[test]
@@ -428,19 +431,19 @@ proptest! {
         let m = exact.metrics(40.0 / sigma, 0.02, 400_000);
         // A response whose extremum grazes the band edge has a discontinuous settling time.
         prop_assume!(m[7] > 1e-6);
-        prop_assert!(i.settled, "{i:?}");
+        prop_assert!(i.is_settled(), "{i:?}");
         let yf = exact.yf;
-        prop_assert!(rel(i.steady_state.unwrap(), yf) < 1e-12);
+        prop_assert!(rel(i.steady_state().unwrap(), yf) < 1e-12);
         let close_t = |got: Option<f64>, want: f64| (got.unwrap() - want).abs() <= 1e-7 * want.abs().max(1.0 / sigma * 1e-3);
         let close_v = |got: Option<f64>, want: f64| (got.unwrap() - want).abs() <= 1e-9 * yf.abs();
         let close_p = |got: Option<f64>, want: f64| (got.unwrap() - want).abs() <= 1e-7;
-        prop_assert!(close_t(i.rise_time, m[0]), "rise {:?} vs {}", i.rise_time, m[0]);
-        prop_assert!(close_t(i.settling_time, m[1]), "settle {:?} vs {}", i.settling_time, m[1]);
-        prop_assert!(close_p(i.overshoot, m[2]), "overshoot {:?} vs {}", i.overshoot, m[2]);
-        prop_assert!(close_p(i.undershoot, m[3]), "undershoot {:?} vs {}", i.undershoot, m[3]);
-        prop_assert!(close_v(i.peak, m[4]), "peak {:?} vs {}", i.peak, m[4]);
-        prop_assert!(close_v(i.settling_min, m[5]), "smin {:?} vs {}", i.settling_min, m[5]);
-        prop_assert!(close_v(i.settling_max, m[6]), "smax {:?} vs {}", i.settling_max, m[6]);
+        prop_assert!(close_t(i.rise_time(), m[0]), "rise {:?} vs {}", i.rise_time(), m[0]);
+        prop_assert!(close_t(i.settling_time(), m[1]), "settle {:?} vs {}", i.settling_time(), m[1]);
+        prop_assert!(close_p(i.overshoot(), m[2]), "overshoot {:?} vs {}", i.overshoot(), m[2]);
+        prop_assert!(close_p(i.undershoot(), m[3]), "undershoot {:?} vs {}", i.undershoot(), m[3]);
+        prop_assert!(close_v(i.peak(), m[4]), "peak {:?} vs {}", i.peak(), m[4]);
+        prop_assert!(close_v(i.settling_min(), m[5]), "smin {:?} vs {}", i.settling_min(), m[5]);
+        prop_assert!(close_v(i.settling_max(), m[6]), "smax {:?} vs {}", i.settling_max(), m[6]);
     }
 }
 
@@ -461,19 +464,19 @@ fn a_slow_mode_approaching_from_above_after_a_late_peak_matches_its_closed_form(
     // After the rise y stays below 1 + 0.01 < 1.02: the last band crossing is y = 0.98.
     let ts = bisect(|t| y(t) - 0.98, 0.0, t_peak);
     let i = default_info(&g);
-    assert!(i.settled, "{i:?}");
-    assert!(rel(i.rise_time.unwrap(), t90 - t10) < 1e-9, "{i:?}");
-    assert!(rel(i.settling_time.unwrap(), ts) < 1e-9, "{i:?} vs {ts}");
-    assert!(rel(i.peak.unwrap(), peak) < 1e-12, "{i:?} vs {peak}");
+    assert!(i.is_settled(), "{i:?}");
+    assert!(rel(i.rise_time().unwrap(), t90 - t10) < 1e-9, "{i:?}");
+    assert!(rel(i.settling_time().unwrap(), ts) < 1e-9, "{i:?} vs {ts}");
+    assert!(rel(i.peak().unwrap(), peak) < 1e-12, "{i:?} vs {peak}");
     assert!(
-        rel(i.peak_time.unwrap(), t_peak) < 1e-6,
+        rel(i.peak_time().unwrap(), t_peak) < 1e-6,
         "{i:?} vs {t_peak}"
     );
-    assert!(rel(i.settling_max.unwrap(), peak) < 1e-12, "{i:?}");
-    assert!(rel(i.settling_min.unwrap(), 0.9) < 1e-12, "{i:?}");
+    assert!(rel(i.settling_max().unwrap(), peak) < 1e-12, "{i:?}");
+    assert!(rel(i.settling_min().unwrap(), 0.9) < 1e-12, "{i:?}");
     assert!(
-        rel(i.overshoot.unwrap(), 100.0 * (peak - 1.0)) < 1e-9,
+        rel(i.overshoot().unwrap(), 100.0 * (peak - 1.0)) < 1e-9,
         "{i:?}"
     );
-    assert_eq!(i.undershoot, Some(0.0));
+    assert_eq!(i.undershoot(), Some(0.0));
 }

@@ -192,8 +192,8 @@ fn closed(g: &pumpgrind::Tf, c: &Pid) -> (Vec<f64>, Vec<f64>) {
 fn recheck(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str) {
     let (n, d) = closed(g, &t.best.pid);
     let (ts, os) = exact_metrics(&n, &d, band);
-    let own_ts = t.best.step.settling_time.expect("settles");
-    let own_os = t.best.step.overshoot.unwrap();
+    let own_ts = t.best.step.settling_time().expect("settles");
+    let own_os = t.best.step.overshoot().unwrap();
     assert!(
         (ts - own_ts).abs() <= 2e-4 * ts.max(1e-3),
         "{what}: settling {own_ts} vs independent {ts}"
@@ -225,7 +225,7 @@ fn pi_meets_every_cylinder_both_loops_both_variants_at_2s() {
                             let what = format!("{name} {c:?} {v:?}");
                             assert_eq!(t.stop, StopReason::Met, "{what}");
                             assert_eq!(t.best.pid.form(), Form::Pi, "{what}");
-                            let ts = t.best.step.settling_time.unwrap();
+                            let ts = t.best.step.settling_time().unwrap();
                             assert!((1.8..=2.0).contains(&ts), "{what}: {ts}");
                             recheck(g, &t, target.band, &what);
                             designs += 1;
@@ -284,8 +284,8 @@ fn metrics_beyond_the_4t_horizon_are_exact() {
         (ts - 11.98).abs() < 0.01 && (os - 7.8).abs() < 0.05,
         "{ts} {os}"
     );
-    assert!((e.step.settling_time.unwrap() - ts).abs() < 1e-4 * ts);
-    assert!((e.step.overshoot.unwrap() - os).abs() < 1e-4 * os);
+    assert!((e.step.settling_time().unwrap() - ts).abs() < 1e-4 * ts);
+    assert!((e.step.overshoot().unwrap() - os).abs() < 1e-4 * os);
     // The tuner's unmet design at 0.5 s is exact too, and says why.
     let t = tune(&g, Form::Pi, target).unwrap();
     assert!(matches!(t.stop, StopReason::Infeasible { .. }));
@@ -302,7 +302,7 @@ fn metrics_beyond_the_4t_horizon_are_exact() {
         }
         other => panic!("{other:?}"),
     }
-    assert_eq!(i.achievable_settling_time, t.best.step.settling_time);
+    assert_eq!(i.achievable_settling_time, t.best.step.settling_time());
 }
 
 #[test]

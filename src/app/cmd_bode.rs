@@ -27,7 +27,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         let g = polyarg::transfer_function(n, d)?;
         let label = format!("L(s) = {g}");
         let l = match &controller {
-            Some(pid) => pid.tf()?.series(&g),
+            Some(pid) => pid.tf()?.series(&g)?,
             None => g,
         };
         (frequency_response(&l, a.points, None)?, label)

@@ -246,26 +246,26 @@ fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
     for c in cases {
         let i = &c.response.info;
         writeln!(o, "{}", c.label)?;
-        if !i.settled {
-            let why = i.not_settled.map_or("", |n| n.name());
+        if !i.is_settled() {
+            let why = i.not_settled().map_or("", |n| n.name());
             writeln!(o, "  does not settle: {why}")?;
         }
         writeln!(
             o,
             "  rise {}   settling {}   overshoot {}   undershoot {}",
-            opt(i.rise_time, " s"),
-            opt(i.settling_time, " s"),
-            opt(i.overshoot, " %"),
-            opt(i.undershoot, " %")
+            opt(i.rise_time(), " s"),
+            opt(i.settling_time(), " s"),
+            opt(i.overshoot(), " %"),
+            opt(i.undershoot(), " %")
         )?;
         writeln!(
             o,
             "  peak {} at {}   settling min {} max {}   steady state {}",
-            opt(i.peak, ""),
-            opt(i.peak_time, " s"),
-            opt(i.settling_min, ""),
-            opt(i.settling_max, ""),
-            opt(i.steady_state, "")
+            opt(i.peak(), ""),
+            opt(i.peak_time(), " s"),
+            opt(i.settling_min(), ""),
+            opt(i.settling_max(), ""),
+            opt(i.steady_state(), "")
         )?;
     }
     Ok(o)
@@ -277,7 +277,7 @@ fn series(c: &Case, label: String) -> Series {
     let tr = &c.response.trajectory;
     let t = tr.times();
     let y = &tr.y()[0];
-    let end = match c.response.info.settling_time {
+    let end = match c.response.info.settling_time() {
         Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
         _ => t.len(),
     };
@@ -300,13 +300,13 @@ fn y_label(c: &Case) -> String {
 
 fn band_lines(c: &Case) -> Vec<HLine> {
     let i = &c.response.info;
-    match i.steady_state {
-        Some(yf) if yf.is_finite() && i.settled => {
-            let w = i.band * (yf - c.response.trajectory.y()[0][0]).abs();
+    match i.steady_state() {
+        Some(yf) if yf.is_finite() && i.is_settled() => {
+            let w = i.band() * (yf - c.response.trajectory.y()[0][0]).abs();
             vec![
                 HLine {
                     y: yf + w,
-                    label: Some(format!("±{}% band", i.band * 100.0)),
+                    label: Some(format!("±{}% band", i.band() * 100.0)),
                 },
                 HLine {
                     y: yf - w,
@@ -322,14 +322,14 @@ fn band_lines(c: &Case) -> Vec<HLine> {
 fn single(c: &Case) -> Figure {
     let i = &c.response.info;
     let vlines = i
-        .settling_time
+        .settling_time()
         .map(|ts| VLine {
             x: ts,
             label: Some(format!("t_s = {:.4} s", ts)),
         })
         .into_iter()
         .collect();
-    let label = match i.settling_time {
+    let label = match i.settling_time() {
         Some(ts) => format!("{} (t_s = {ts:.4} s)", c.short),
         None => format!("{} (does not settle)", c.short),
     };
@@ -370,7 +370,7 @@ fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
             }
         }
     }
-    let label_of = |c: &Case, what: String| match c.response.info.settling_time {
+    let label_of = |c: &Case, what: String| match c.response.info.settling_time() {
         Some(ts) => format!("{what} (t_s = {ts:.3} s)"),
         None => format!("{what} (does not settle)"),
     };

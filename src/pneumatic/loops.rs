@@ -68,7 +68,7 @@ impl Loop {
 pub fn open_with(plant: &Plant, l: Loop, c: Option<&Pid>) -> Result<Tf> {
     let g = l.simulated(plant);
     match c {
-        Some(pid) => Ok(pid.tf()?.series(g)),
+        Some(pid) => pid.tf()?.series(g),
         None => Ok(g.clone()),
     }
 }

@@ -174,11 +174,11 @@ impl Plant {
             Poly::monomial(v2, 1),
         )?;
         // Eq. 23: net pneumatic force A1·P1 − A2·P2 into the mass–damper–air-spring.
-        let fp_u = p1_u.scale(a1_area).parallel(&p2_u.scale(-a2_area));
+        let fp_u = p1_u.scale(a1_area)?.parallel(&p2_u.scale(-a2_area)?)?;
         let mech_poly = Poly::from_ascending(vec![air_spring, p.damping(), p.mass()])?;
         let mech = Tf::new(Poly::constant(1.0), mech_poly.clone())?;
 
-        let raw_position = fp_u.series(&mech);
+        let raw_position = fp_u.series(&mech)?;
         let position = reduce(raw_position)?;
         if position.tf.num().is_zero() {
             return Err(Error::invalid(
@@ -194,7 +194,7 @@ impl Plant {
         // F = (M·s² + f·s + K_p)·Y, i.e. Y/U divided by Eq. 26.
         let raw_force = position
             .tf
-            .series(&Tf::new(mech_poly, Poly::constant(1.0))?);
+            .series(&Tf::new(mech_poly, Poly::constant(1.0))?)?;
         let force = reduce(raw_force)?;
 
         Ok(Plant {

@@ -50,18 +50,18 @@ pub struct StepMetrics {
 impl From<&StepInfo> for StepMetrics {
     fn from(i: &StepInfo) -> Self {
         StepMetrics {
-            rise_time: i.rise_time,
-            settling_time: i.settling_time,
-            settling_min: i.settling_min,
-            settling_max: i.settling_max,
-            overshoot: i.overshoot,
-            undershoot: i.undershoot,
-            peak: i.peak,
-            peak_time: i.peak_time,
-            steady_state: i.steady_state,
-            settled: i.settled,
-            not_settled: i.not_settled.map(|n| n.name()),
-            band: i.band,
+            rise_time: i.rise_time(),
+            settling_time: i.settling_time(),
+            settling_min: i.settling_min(),
+            settling_max: i.settling_max(),
+            overshoot: i.overshoot(),
+            undershoot: i.undershoot(),
+            peak: i.peak(),
+            peak_time: i.peak_time(),
+            steady_state: i.steady_state(),
+            settled: i.is_settled(),
+            not_settled: i.not_settled().map(|n| n.name()),
+            band: i.band(),
         }
     }
 }

@@ -35,14 +35,14 @@
 //! // The step of 1/(s + 1): y = 1 − e^(−t); 10 → 90 % in ln 9 s, into 2 % after ln 50 s.
 //! let g = Tf::from_descending(&[1.0], &[1.0, 1.0])?;
 //! let r = step_response(&StateSpace::from_tf(&g)?, 0, 0, &g, &StepOptions::default())?;
-//! assert!((r.info.rise_time.unwrap() - 9f64.ln()).abs() < 1e-9);
-//! assert!((r.info.settling_time.unwrap() - 50f64.ln()).abs() < 1e-9);
-//! assert_eq!(r.info.overshoot, Some(0.0));
+//! assert!((r.info.rise_time().unwrap() - 9f64.ln()).abs() < 1e-9);
+//! assert!((r.info.settling_time().unwrap() - 50f64.ln()).abs() < 1e-9);
+//! assert_eq!(r.info.overshoot(), Some(0.0));
 //!
 //! // A PI controller settling 1/(s + 1) within [0.9·T, T] = [1.8, 2] s, overshoot ≤ 2 %.
 //! let t = tune(&g, Form::Pi, Target::default())?;
 //! assert!(t.best.meets());
-//! let ts = t.best.step.settling_time.unwrap();
+//! let ts = t.best.step.settling_time().unwrap();
 //! assert!((1.8..=2.0).contains(&ts), "{ts}");
 //! # Ok::<(), ctrlkit::Error>(())
 //! ```

@@ -865,7 +865,7 @@ fn limit(dc: DcGain) -> f64 {
 /// (the final-value theorem, with its factor s), for U = A/s^(k+1).
 /// Only when the closed loop is stable; otherwise the theorem does not apply.
 pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
-    let l = g.series(h);
+    let l = g.series(h)?;
     let (system_type, gain) = match l.dc_gain() {
         DcGain::Integrating { order, gain } => (order, gain),
         DcGain::Finite(v) => (0, v),
@@ -900,12 +900,12 @@ pub fn steady_state(g: &Tf, h: &Tf, amplitude: f64) -> Result<SteadyState> {
         });
     }
     // Ge = 1/(H·(1 + G·H)).
-    let ge = h.series(&Tf::one().parallel(&l)).inverse()?;
+    let ge = h.series(&Tf::one().parallel(&l)?)?.inverse()?;
     let mut e = [0.0; 3];
     let mut shaped = ge;
     for slot in &mut e {
         *slot = amplitude * limit(shaped.dc_gain());
-        shaped = shaped.series(&Tf::integrator());
+        shaped = shaped.series(&Tf::integrator())?;
     }
     Ok(SteadyState {
         constants,

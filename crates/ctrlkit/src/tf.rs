@@ -24,7 +24,7 @@ pub const MINREAL_REL_TOL: f64 = 1e-6;
 /// assert!((g.poles()?[0] - C64::new(-1.0, 0.0)).norm() < 1e-12);
 /// // Unity feedback: G/(1 + G) = 1/(s + 2); in series with 1/s: 1/(s² + s).
 /// assert_eq!(g.unity_feedback()?.den().descending(), [1.0, 2.0]);
-/// assert_eq!(g.series(&Tf::integrator()).den().descending(), [1.0, 1.0, 0.0]);
+/// assert_eq!(g.series(&Tf::integrator())?.den().descending(), [1.0, 1.0, 0.0]);
 /// // A zero denominator or a NaN coefficient is refused.
 /// assert!(Tf::from_descending(&[1.0], &[0.0]).is_err());
 /// assert!(Tf::from_descending(&[f64::NAN], &[1.0]).is_err());
@@ -296,30 +296,39 @@ impl Tf {
     /// non-zero, so series and parallel connections always get a valid result.
     fn combine(&self, other: &Tf, op: impl Fn(&Tf, &Tf) -> (Poly, Poly)) -> (Poly, Poly) {
         let (num, den) = op(self, other);
-        if !den.is_zero() {
+        let finite = |p: &Poly| p.coeffs().iter().all(|c| c.is_finite());
+        if !den.is_zero() && finite(&num) && finite(&den) {
             return (num, den);
         }
+        // An underflow to zero or an overflow of the products: retried with monic
+        // denominators, which keep the coefficients near their leading one.
         op(&self.normalize_monic_den(), &other.normalize_monic_den())
     }
 
-    /// Series connection `self · other` (numerators and denominators multiplied).
-    pub fn series(&self, other: &Tf) -> Tf {
+    /// Series connection `self · other` (numerators and denominators multiplied). Refuses
+    /// a product that leaves the f64 range ([`Error::NonFiniteCoefficient`]), even with
+    /// monic denominators.
+    ///
+    /// ```
+    /// use ctrlkit::Tf;
+    /// let big = Tf::from_descending(&[1e200], &[1.0, 1.0]).unwrap();
+    /// assert!(big.series(&big).is_err());
+    /// ```
+    pub fn series(&self, other: &Tf) -> Result<Tf> {
         let (num, den) = self.combine(other, |a, b| (&a.num * &b.num, &a.den * &b.den));
-        Tf { num, den }
+        Tf::new(num, den)
     }
 
     /// Parallel connection `self + other`: `(n1 d2 + n2 d1) / (d1 d2)`, or
-    /// `(n1 + n2) / d` when both denominators are exactly equal.
-    pub fn parallel(&self, other: &Tf) -> Tf {
+    /// `(n1 + n2) / d` when both denominators are exactly equal. Refuses a sum or product
+    /// that leaves the f64 range ([`Error::NonFiniteCoefficient`]).
+    pub fn parallel(&self, other: &Tf) -> Result<Tf> {
         if self.den == other.den {
-            return Tf {
-                num: &self.num + &other.num,
-                den: self.den.clone(),
-            };
+            return Tf::new(&self.num + &other.num, self.den.clone());
         }
         let op = |a: &Tf, b: &Tf| (&(&a.num * &b.den) + &(&b.num * &a.den), &a.den * &b.den);
         let (num, den) = self.combine(other, op);
-        Tf { num, den }
+        Tf::new(num, den)
     }
 
     /// Negative feedback `G / (1 + G H)` with `G = self`:
@@ -331,7 +340,7 @@ impl Tf {
         if den.is_zero() {
             return Err(Error::IllPosedFeedback);
         }
-        Ok(Tf { num, den })
+        Tf::new(num, den)
     }
 
     /// Unity negative feedback `G / (1 + G)`.
@@ -350,12 +359,20 @@ impl Tf {
         })
     }
 
-    /// `k · G` (the numerator is scaled).
-    pub fn scale(&self, k: f64) -> Tf {
-        Tf {
-            num: self.num.scale(k),
-            den: self.den.clone(),
-        }
+    /// `k · G` (the numerator is scaled). Refuses a NaN or infinite `k`, and a product
+    /// that leaves the f64 range ([`Error::NonFiniteCoefficient`]), like [`Tf::gain`].
+    ///
+    /// ```
+    /// use ctrlkit::Tf;
+    /// let g = Tf::from_descending(&[1.0], &[1.0, 1.0]).unwrap();
+    /// assert_eq!(g.scale(2.0).unwrap(), Tf::from_descending(&[2.0], &[1.0, 1.0]).unwrap());
+    /// assert!(g.scale(f64::NAN).is_err());
+    /// assert!(g.scale(f64::INFINITY).is_err());
+    /// assert!(g.scale(1e200).unwrap().scale(1e200).is_err());
+    /// ```
+    pub fn scale(&self, k: f64) -> Result<Tf> {
+        check_finite(&Poly::constant(k))?;
+        Tf::new(self.num.scale(k), self.den.clone())
     }
 
     /// `-G`.
@@ -631,11 +648,14 @@ mod tests {
     fn interconnections_by_hand() {
         let a = tf(&[1.0], &[1.0, 1.0]);
         let b = tf(&[2.0], &[1.0, 2.0]);
-        assert_eq!(a.series(&b), tf(&[2.0], &[1.0, 3.0, 2.0]));
+        assert_eq!(a.series(&b).unwrap(), tf(&[2.0], &[1.0, 3.0, 2.0]));
         // 1/(s+1) + 2/(s+2) = (3s + 4)/(s^2 + 3s + 2)
-        assert_eq!(a.parallel(&b), tf(&[3.0, 4.0], &[1.0, 3.0, 2.0]));
+        assert_eq!(a.parallel(&b).unwrap(), tf(&[3.0, 4.0], &[1.0, 3.0, 2.0]));
         // Shared denominator is kept, not squared.
-        assert_eq!(a.parallel(&a.scale(2.0)), tf(&[3.0], &[1.0, 1.0]));
+        assert_eq!(
+            a.parallel(&a.scale(2.0).unwrap()).unwrap(),
+            tf(&[3.0], &[1.0, 1.0])
+        );
         // 1/(s(s+1)) in unity feedback = 1/(s^2 + s + 1)
         let l = tf(&[1.0], &[1.0, 1.0, 0.0]);
         assert_eq!(l.unity_feedback().unwrap(), tf(&[1.0], &[1.0, 1.0, 1.0]));
@@ -652,7 +672,7 @@ mod tests {
             Err(Error::ZeroDenominator)
         );
         assert_eq!(a.neg(), tf(&[-1.0], &[1.0, 1.0]));
-        assert_eq!(a.scale(4.0), tf(&[4.0], &[1.0, 1.0]));
+        assert_eq!(a.scale(4.0).unwrap(), tf(&[4.0], &[1.0, 1.0]));
         assert_eq!(
             tf(&[2.0], &[2.0, 4.0]).normalize_monic_den(),
             tf(&[1.0], &[1.0, 2.0])
@@ -660,9 +680,59 @@ mod tests {
     }
 
     #[test]
+    fn scale_refuses_non_finite_gains_and_overflow() {
+        let g = tf(&[1.0, 2.0], &[1.0, 3.0]);
+        for k in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(matches!(
+                g.scale(k),
+                Err(Error::NonFiniteCoefficient { .. })
+            ));
+        }
+        // 2·1e200·1e200 overflows; so does a zero numerator times NaN, refused by k itself.
+        let big = g.scale(1e200).unwrap();
+        assert!(matches!(
+            big.scale(1e200),
+            Err(Error::NonFiniteCoefficient { .. })
+        ));
+        assert!(tf(&[0.0], &[1.0]).scale(f64::NAN).is_err());
+        assert_eq!(g.scale(-0.5).unwrap(), tf(&[-0.5, -1.0], &[1.0, 3.0]));
+    }
+
+    #[test]
+    fn series_and_parallel_refuse_overflow() {
+        // Numerators 1e200: their product 1e400 is beyond f64 whatever the denominators.
+        let a = tf(&[1e200], &[1.0, 1.0]);
+        let b = tf(&[1e200], &[1.0, 2.0]);
+        assert!(matches!(
+            a.series(&b),
+            Err(Error::NonFiniteCoefficient { .. })
+        ));
+        // n1·d2 + n2·d1 with 1e200·1e200 denominators: (s + 1e200)(s + 1e200) has
+        // 1e400 in its constant term even when monic.
+        let c = tf(&[1.0], &[1.0, 1e200]);
+        let d = tf(&[2.0], &[1.0, -1e200]);
+        assert!(matches!(
+            c.parallel(&d),
+            Err(Error::NonFiniteCoefficient { .. })
+        ));
+        // Same denominator: the numerators' sum 2·f64::MAX overflows.
+        let m = tf(&[f64::MAX], &[1.0, 1.0]);
+        assert!(m.parallel(&m).is_err());
+        // Overflow rescued by monic denominators: 1e200/(1e200·s + 1e200) is 1/(s + 1), and
+        // its square 1/(s + 1)², though the raw products are 1e400-sized.
+        let e = tf(&[1e200], &[1e200, 1e200]);
+        let ee = e.series(&e).unwrap();
+        assert_relative_eq!(ee.eval(C64::new(0.0, 0.0)).re, 1.0, max_relative = 1e-15);
+        assert_relative_eq!(ee.eval(C64::new(1.0, 0.0)).re, 0.25, max_relative = 1e-15);
+        let sum = e.parallel(&tf(&[1.0], &[1e200, 2e200])).unwrap();
+        // 1/(s + 1) + 1e-200/(s + 2) at s = 0: 1 + 0.5e-200.
+        assert_relative_eq!(sum.eval(C64::new(0.0, 0.0)).re, 1.0, max_relative = 1e-15);
+    }
+
+    #[test]
     fn series_survives_underflow() {
         let tiny = tf(&[2e-200], &[1e-200]);
-        let g = tiny.series(&tiny);
+        let g = tiny.series(&tiny).unwrap();
         assert!(!g.den().is_zero());
         assert_relative_eq!(g.eval(C64::new(0.0, 0.0)).re, 4.0, max_relative = 1e-15);
     }

@@ -26,7 +26,7 @@ use crate::freq::{Margins, margins};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use crate::sim::stepinfo::{NotSettled, StepInfo};
+use crate::sim::stepinfo::{NotSettled, Shape, StepInfo};
 use crate::sim::{Modes, StepOptions, step_response};
 use crate::tf::Tf;
 
@@ -318,7 +318,7 @@ impl<'a> Evaluator<'a> {
             return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
         }
         let (head, y_end) = run(horizon)?;
-        if head.not_settled == Some(NotSettled::Unresolved) || !exact {
+        if head.not_settled() == Some(NotSettled::Unresolved) || !exact {
             return Ok(head);
         }
         let Some(modal) = Modal::of(channel, poles, 1.0) else {
@@ -343,13 +343,13 @@ impl<'a> Evaluator<'a> {
         if !agrees(y_end, horizon) {
             return self.fallback(cl, channel, head);
         }
-        if modal.bound(horizon) <= tol && head.settled {
+        if modal.bound(horizon) <= tol && head.is_settled() {
             return Ok(head);
         }
         let dir = if delta < 0.0 { -1.0 } else { 1.0 };
         let limit = t.band * scale;
         // The head's extremes as deviations y − y_f (it starts at y0 = y_f − Δ).
-        let os = head.overshoot.unwrap_or(0.0) / 100.0 * delta.abs();
+        let os = head.overshoot().unwrap_or(0.0) / 100.0 * delta.abs();
         let known = if dir > 0.0 {
             (os, -delta.abs())
         } else {
@@ -363,7 +363,7 @@ impl<'a> Evaluator<'a> {
                 t.band,
             ));
         };
-        if head.rise_time.is_none() && delta != 0.0 {
+        if head.rise_time().is_none() && delta != 0.0 {
             // The 90 % level is reached only in the tail: the whole response from the modal
             // form.
             return Ok(modal
@@ -400,7 +400,7 @@ impl<'a> Evaluator<'a> {
         self.count.set(self.count.get() + 1);
         let t = &self.target;
         let cl = self.closed_loop(pid)?;
-        let l = pid.tf()?.series(self.plant);
+        let l = pid.tf()?.series(self.plant)?;
         let channel = l.unity_feedback()?;
         let poles = cl.poles()?;
         let modes = Modes::of(&poles);
@@ -426,13 +426,13 @@ impl<'a> Evaluator<'a> {
             v.push((Limit::Stability, 10.0));
         } else {
             let tset = t.settling_time;
-            match step.settling_time {
+            match step.settling_time() {
                 Some(ts) if ts > tset => v.push((Limit::TooSlow, (ts - tset) / tset)),
                 Some(ts) if ts < 0.9 * tset => v.push((Limit::TooFast, (0.9 * tset - ts) / tset)),
                 Some(_) => {}
                 None => v.push((Limit::TooSlow, 3.0)),
             }
-            let os = step.overshoot.unwrap_or(0.0);
+            let os = step.overshoot().unwrap_or(0.0);
             if os > t.overshoot {
                 v.push((Limit::Overshoot, (os - t.overshoot) / t.overshoot.max(1.0)));
             }
@@ -565,19 +565,18 @@ impl Modal {
         } else {
             cands[1]
         };
-        let settling_time = Some(all.last_exit.unwrap_or(0.0));
-        Some(StepInfo {
-            rise_time: Some(t90 - t10),
-            settling_time,
-            settling_min: Some(self.yf + after.min.0),
-            settling_max: Some(self.yf + after.max.0),
-            overshoot: Some(100.0 * (dir * toward / delta.abs()).max(0.0)),
-            undershoot: Some(100.0 * (dir * (y0 - (self.yf + away)) / delta.abs()).max(0.0)),
-            peak: Some(peak.0),
-            peak_time: peak.1,
-            steady_state: Some(self.yf),
-            settled: true,
-            not_settled: None,
+        Some(StepInfo::Settled {
+            settling_time: all.last_exit.unwrap_or(0.0),
+            steady_state: self.yf,
+            shape: Shape {
+                rise_time: Some(t90 - t10),
+                settling_min: Some(self.yf + after.min.0),
+                settling_max: Some(self.yf + after.max.0),
+                overshoot: Some(100.0 * (dir * toward / delta.abs()).max(0.0)),
+                undershoot: Some(100.0 * (dir * (y0 - (self.yf + away)) / delta.abs()).max(0.0)),
+                peak: peak.0,
+                peak_time: peak.1,
+            },
             band,
         })
     }
@@ -919,16 +918,34 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> Option<f64> {
 }
 
 /// The step metrics over [0, ∞): those of the simulated horizon [0, t0] (`head`) merged with
-/// the exact tail beyond it. `y0` is y(0), `yf` the steady state.
+/// the exact tail beyond it. `y0` is y(0), `yf` the steady state. A head without metrics
+/// (none was computed) is returned as it is: its shape is unknown.
 fn merge(head: StepInfo, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> StepInfo {
+    let (Some(shape), Some(steady_state)) = (head.shape(), head.steady_state()) else {
+        return head;
+    };
+    let shape = merge_shape(shape.clone(), tail, y0, yf, t90_in_head);
+    let band = head.band();
+    match tail.last_exit.or(head.settling_time()) {
+        Some(settling_time) => StepInfo::Settled {
+            settling_time,
+            steady_state,
+            shape,
+            band,
+        },
+        None => StepInfo::Unsettled {
+            reason: NotSettled::Horizon,
+            steady_state: Some(steady_state),
+            within_horizon: Some(shape),
+            band,
+        },
+    }
+}
+
+/// The head's shape with the tail's extremes and peak.
+fn merge_shape(mut i: Shape, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> Shape {
     let delta = yf - y0;
     let dir = if delta < 0.0 { -1.0 } else { 1.0 };
-    let mut i = head;
-    if let Some(t) = tail.last_exit {
-        i.settling_time = Some(t);
-    }
-    i.settled = i.settling_time.is_some();
-    i.not_settled = (!i.settled).then_some(NotSettled::Horizon);
     if delta != 0.0 {
         let (toward, away) = if dir > 0.0 {
             (tail.max.0, tail.min.0)
@@ -952,10 +969,8 @@ fn merge(head: StepInfo, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> St
     } else {
         cands[1]
     };
-    if let Some(p) = i.peak
-        && best.0 >= p
-    {
-        i.peak = Some(best.0);
+    if best.0 >= i.peak {
+        i.peak = best.0;
         i.peak_time = best.1;
     }
     i
@@ -1046,7 +1061,7 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
             let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
             // The bracket spans 8 decades round k0, capped by the gain at which the loop
             // crosses −1 (the gain margin of the unit-gain shape: the loop is linear in Kp).
-            let unit = shaped(sign, wi, td).tf()?.series(plant);
+            let unit = shaped(sign, wi, td).tf()?.series(plant)?;
             let k_gm = 10f64.powf(margins(&unit)?.gain_margin_db / 20.0);
             let top = if k_gm.is_finite() && k_gm > 0.0 {
                 k_gm.min(k0 * 1e4)
@@ -1061,7 +1076,7 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
                 for _ in 0..60 {
                     let kp = (lo * hi).sqrt();
                     let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
-                    let faster = !e.stable || e.step.settling_time.is_some_and(|ts| ts < aim);
+                    let faster = !e.stable || e.step.settling_time().is_some_and(|ts| ts < aim);
                     if faster {
                         hi = kp;
                     } else {
@@ -1069,7 +1084,7 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
                     }
                     in_window |= e
                         .step
-                        .settling_time
+                        .settling_time()
                         .is_some_and(|ts| (0.9 * t..=t).contains(&ts));
                     consider(e);
                     if hi / lo < 1.0 + 2e-4 {
@@ -1297,7 +1312,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         infeasibility: Some(Infeasibility {
             missed,
             cause: Some(cause),
-            achievable_settling_time: e.step.settling_time,
+            achievable_settling_time: e.step.settling_time(),
             scanned: (target.settling_time, far_t),
         }),
         best: e,
@@ -1385,7 +1400,7 @@ mod tests {
         let g = Tf::from_descending(&[1.0], &[1.0, 0.0]).unwrap();
         let r = tune(&g, Form::P, Target::default()).unwrap();
         assert_eq!(r.stop, StopReason::Met);
-        let ts = r.best.step.settling_time.unwrap();
+        let ts = r.best.step.settling_time().unwrap();
         assert!((1.8..=2.0).contains(&ts), "{ts}");
         assert!((r.best.pid.kp * ts - 50f64.ln()).abs() < 1e-9 * 50f64.ln());
         assert!((r.best.margins.phase_margin - 90.0).abs() < 1e-9);

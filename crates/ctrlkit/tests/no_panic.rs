@@ -149,11 +149,17 @@ fn tfs() -> Vec<Tf> {
     v.push(Tf::from_descending(&[1.0], &[1.0, 0.0, 1.0]).unwrap());
     v.push(Tf::from_descending(&[1.0], &[1.0, 0.0, 0.0, 0.0]).unwrap());
     v.push(Tf::from_descending(&[1.0], &[1.0, -1.0]).unwrap());
-    v.push(g.scale(f64::NAN));
-    v.push(g.scale(f64::INFINITY));
-    v.push(g.scale(0.0));
-    v.push(g.scale(1e300).series(&g.scale(1e300)));
-    v.push(g.scale(5e-324));
+    // Non-finite gains and overflowing products are refused at construction; what can be
+    // built is an input.
+    let big = g.scale(1e300).unwrap();
+    let built = [
+        g.scale(f64::NAN),
+        g.scale(f64::INFINITY),
+        g.scale(0.0),
+        big.series(&big),
+        g.scale(5e-324),
+    ];
+    v.extend(built.into_iter().flatten());
     v
 }
 
@@ -615,8 +621,8 @@ fn signal_and_simulation_functions_never_panic() {
                         let _ = (tr.inputs().len(), tr.system().states());
                         let _ = (tr.input_values(0), tr.input_values(usize::MAX));
                         let _ = (tr.state(0), tr.state(usize::MAX));
-                        tr.scale(usize::MAX, 2.0);
-                        tr.scale(0, f64::NAN);
+                        assert!(tr.scale(usize::MAX, 2.0).is_err());
+                        let _ = tr.scale(0, f64::NAN);
                     })
                 });
             }

@@ -48,7 +48,7 @@ impl Ctx<'_> {
         |i: &StepInfo| {
             Some(
                 2.0 * i
-                    .settling_time
+                    .settling_time()
                     .unwrap_or(self.target_settle)
                     .max(self.target_settle),
             )
@@ -118,10 +118,10 @@ pub fn build(
     tick();
     bode(&mut r, &cx, &t3)?;
     tick();
-    let ts = |p: &[Plotted]| p.iter().map(|p| p.info.settling_time).collect::<Vec<_>>();
+    let ts = |p: &[Plotted]| p.iter().map(|p| p.info.settling_time()).collect::<Vec<_>>();
     let fig13_ts: Vec<_> = fig13
         .iter()
-        .map(|p| p.as_ref().and_then(|p| p.info.settling_time))
+        .map(|p| p.as_ref().and_then(|p| p.info.settling_time()))
         .collect();
     comparison(&mut r, &cx, &ts(&pos), &ts(&frc), &fig13_ts, f19.as_ref());
     errata(&mut r, v, &t3, &force);
@@ -285,7 +285,7 @@ fn by_layout(cx: &Ctx, resps: &[Plotted], y_label: &str) -> Vec<Panel> {
             .map(|(c, s)| {
                 series_of(
                     s,
-                    format!("{} (t_s = {})", name(c), opt4(s.info.settling_time)),
+                    format!("{} (t_s = {})", name(c), opt4(s.info.settling_time())),
                 )
             })
             .collect();
@@ -312,7 +312,7 @@ fn by_layout(cx: &Ctx, resps: &[Plotted], y_label: &str) -> Vec<Panel> {
 fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, Vec<Plotted>)> {
     r.h(1, "Step responses without PID (Fig. 7–10)");
     // Plotted up to twice the settling time.
-    let twice_ts = |i: &StepInfo| Some(2.0 * i.settling_time.unwrap_or(1.0));
+    let twice_ts = |i: &StepInfo| Some(2.0 * i.settling_time().unwrap_or(1.0));
     let keep = |resp| plotted(resp, &twice_ts);
     let pos = closed_responses(cx.plants, Loop::Position, &|_, _| None, &cx.opts, &keep)?;
     let frc = closed_responses(cx.plants, Loop::Force, &|_, _| None, &cx.opts, &keep)?;
@@ -334,10 +334,10 @@ fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, 
         .map(|(c, (p, f))| {
             let mut row = dims(c);
             row.extend([
-                opt4(p.info.rise_time),
-                opt4(p.info.settling_time),
-                opt4(p.info.overshoot),
-                opt4(f.info.settling_time),
+                opt4(p.info.rise_time()),
+                opt4(p.info.settling_time()),
+                opt4(p.info.overshoot()),
+                opt4(f.info.settling_time()),
             ]);
             row
         })
@@ -373,7 +373,7 @@ fn per_bore(
                 .filter(|(c, _)| c.dims.bore_mm == d)
                 .filter_map(|(c, s)| {
                     s.map(|s| {
-                        let ts = opt4(s.info.settling_time);
+                        let ts = opt4(s.info.settling_time());
                         series_of(s, format!("{} (t_s = {ts})", label(c)))
                     })
                 })
@@ -485,8 +485,8 @@ fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
                 format!("{}", c.dims.bore_mm),
                 format!("{}", c.dims.stroke_mm),
                 pid_text(&pid.pid()),
-                opt4(p.info.settling_time),
-                opt4(p.info.overshoot),
+                opt4(p.info.settling_time()),
+                opt4(p.info.overshoot()),
                 pid_text(t.controller()),
                 opt4(t.step_info.settling_time),
                 t.stop_reason.clone(),

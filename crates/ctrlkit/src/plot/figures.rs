@@ -310,13 +310,17 @@ pub fn step(g: &Tf, opts: &StepPlotOptions) -> Result<Figure> {
 /// The settling band y_final ± band·|y_final − y(0)| (when the response settles to a finite
 /// value) and the settling time, as reference lines; and the settling time itself.
 fn band_marks(info: &StepInfo, y0: f64) -> (Vec<HLine>, Vec<VLine>, Option<f64>) {
-    let hlines = match info.steady_state {
-        Some(yf) if yf.is_finite() && info.settled => {
-            let w = info.band * (yf - y0).abs();
+    let hlines = match *info {
+        StepInfo::Settled {
+            steady_state: yf,
+            band,
+            ..
+        } if yf.is_finite() => {
+            let w = band * (yf - y0).abs();
             vec![
                 HLine {
                     y: yf + w,
-                    label: Some(format!("±{}% band", info.band * 100.0)),
+                    label: Some(format!("±{}% band", band * 100.0)),
                 },
                 HLine {
                     y: yf - w,
@@ -327,12 +331,12 @@ fn band_marks(info: &StepInfo, y0: f64) -> (Vec<HLine>, Vec<VLine>, Option<f64>)
         _ => Vec::new(),
     };
     let vlines = info
-        .settling_time
+        .settling_time()
         .map(|ts| VLine {
             x: ts,
             label: Some(format!("t_s = {ts:.4} s")),
         })
         .into_iter()
         .collect();
-    (hlines, vlines, info.settling_time)
+    (hlines, vlines, info.settling_time())
 }

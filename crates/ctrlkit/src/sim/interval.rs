@@ -7,6 +7,7 @@
 //! ‖A‖·length ≤ 1/2, their start states propagated exactly with e^{A·L}.
 
 use super::ss::StateSpace;
+use crate::error::Result;
 
 /// Taylor terms kept at most. Pieces are cut so that ‖A‖·length ≤ 4, where the series has
 /// converged to rounding after about 40 terms and its cancellation costs at most e⁴·ε.
@@ -41,8 +42,14 @@ pub struct Model {
 }
 
 impl Model {
-    /// The model of output row `out` of `sys`.
-    pub fn new(sys: &StateSpace, out: usize) -> Model {
+    /// The model of output row `out` of `sys`; refuses an output the system does not have.
+    pub fn new(sys: &StateSpace, out: usize) -> Result<Model> {
+        sys.check_output(out)?;
+        Ok(Model::new_unchecked(sys, out))
+    }
+
+    /// [`Model::new`] for an `out` the caller has checked.
+    pub(crate) fn new_unchecked(sys: &StateSpace, out: usize) -> Model {
         let (n, m) = (sys.states(), sys.inputs());
         let mut a = Vec::with_capacity(n * n);
         for i in 0..n {
@@ -143,8 +150,8 @@ impl Model {
 impl Interval {
     /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
     /// row `out` of `sys` (a one-off [`Model`]).
-    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Interval {
-        Model::new(sys, out).interval(x, u, h)
+    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Result<Interval> {
+        Ok(Model::new(sys, out)?.interval(x, u, h))
     }
 
     fn piece(&self, tau: f64) -> (&[f64], f64) {

@@ -1,5 +1,5 @@
 //! Time-domain simulation: state-space realisation ([`ss`]), exact zero-order-hold
-//! simulation of piecewise-constant and ramp inputs ([`simulate`], [`signal`]), the
+//! simulation of piecewise-constant and ramp inputs ([`simulate`](mod@simulate), [`signal`]), the
 //! continuous response between samples ([`interval`]) and step metrics ([`stepinfo`]).
 
 pub mod interval;
@@ -15,7 +15,7 @@ use crate::tf::{DcGain, Tf};
 use signal::Signal;
 use simulate::{Grid, Trajectory, simulate};
 use ss::StateSpace;
-use stepinfo::{NotSettled, StepInfo, StepWorkspace, step_metrics};
+use stepinfo::{NotSettled, Shape, StepInfo, StepWorkspace, step_metrics};
 
 /// The most grid points the exact step metrics visit for one response (see
 /// [`stepinfo::METRIC_BUDGET`]); beyond it a response is reported as unresolved.
@@ -186,7 +186,7 @@ pub fn unity_loop(plant: &Tf, controller: Option<&Tf>, at: ss::DisturbanceAt) ->
     )?;
     Ok(UnityLoop {
         system,
-        y_over_r: c.series(plant).unity_feedback()?,
+        y_over_r: c.series(plant)?.unity_feedback()?,
     })
 }
 
@@ -208,18 +208,43 @@ fn largest(t: &Trajectory) -> f64 {
 /// are amplitude-independent for a linear system, values scale (and swap for a negative
 /// amplitude).
 pub fn scale_info(unit: &StepInfo, amplitude: f64) -> StepInfo {
-    let s = |x: Option<f64>| x.map(|v| v * amplitude);
-    let (lo, hi) = if amplitude < 0.0 {
-        (s(unit.settling_max), s(unit.settling_min))
-    } else {
-        (s(unit.settling_min), s(unit.settling_max))
+    let shape = |u: &Shape| {
+        let s = |x: Option<f64>| x.map(|v| v * amplitude);
+        let (lo, hi) = if amplitude < 0.0 {
+            (s(u.settling_max), s(u.settling_min))
+        } else {
+            (s(u.settling_min), s(u.settling_max))
+        };
+        Shape {
+            settling_min: lo,
+            settling_max: hi,
+            peak: u.peak * amplitude.abs(),
+            ..u.clone()
+        }
     };
-    StepInfo {
-        settling_min: lo,
-        settling_max: hi,
-        peak: unit.peak.map(|p| p * amplitude.abs()),
-        steady_state: s(unit.steady_state),
-        ..unit.clone()
+    match unit {
+        StepInfo::Settled {
+            settling_time,
+            steady_state,
+            shape: u,
+            band,
+        } => StepInfo::Settled {
+            settling_time: *settling_time,
+            steady_state: steady_state * amplitude,
+            shape: shape(u),
+            band: *band,
+        },
+        StepInfo::Unsettled {
+            reason,
+            steady_state,
+            within_horizon,
+            band,
+        } => StepInfo::Unsettled {
+            reason: *reason,
+            steady_state: steady_state.map(|v| v * amplitude),
+            within_horizon: within_horizon.as_ref().map(shape),
+            band: *band,
+        },
     }
 }
 
@@ -267,7 +292,7 @@ pub fn step_response_with(
     // settling time, or twice the settling time when that is not enough (stiff systems).
     let (mut auto_t, mut auto_n) = modes.horizon(opts.band);
     let pole_n = auto_n;
-    if let Some(ts) = unit.settling_time {
+    if let Some(ts) = unit.settling_time() {
         let mut doublings = 0;
         while ts >= auto_t && doublings < 6 {
             auto_t *= 2.0;
@@ -291,8 +316,8 @@ pub fn step_response_with(
     let grid = Grid::new(t_final, samples)?;
     let mut trajectory = simulate(sys, &inputs, grid, &[output])?;
     // Overflow is refused, never printed: every value must stay finite once scaled.
-    let biggest = largest(&trajectory).max(unit.peak.unwrap_or(0.0)).max(
-        unit.steady_state
+    let biggest = largest(&trajectory).max(unit.peak().unwrap_or(0.0)).max(
+        unit.steady_state()
             .map_or(0.0, |v| if v.is_finite() { v.abs() } else { 0.0 }),
     );
     if biggest > 0.0 && !(biggest * opts.amplitude.abs()).is_finite() {
@@ -306,7 +331,7 @@ pub fn step_response_with(
             ),
         ));
     }
-    trajectory.scale(input, opts.amplitude);
+    trajectory.scale(input, opts.amplitude)?;
     Ok(StepResponse {
         trajectory,
         info: scale_info(&unit, opts.amplitude),
@@ -352,21 +377,21 @@ fn windowed_step_response(
         let fine = (t_final * omega / 0.25).ceil();
         let coarse = omega * grid.step() > 0.5;
         let info = if !coarse {
-            window::windowed_step_info(&trajectory, 0, output, nature, opts.band)
+            window::windowed_step_info(&trajectory, 0, output, nature, opts.band)?
         } else if fine <= RESOLVE_BUDGET as f64 {
             let fine_grid = Grid::new(t_final, (fine as usize + 1).max(samples))?;
             let fine_traj = simulate(sys, &inputs, fine_grid, &[output])?;
-            window::windowed_step_info(&fine_traj, 0, output, nature, opts.band)
+            window::windowed_step_info(&fine_traj, 0, output, nature, opts.band)?
         } else {
-            let i = window::windowed_step_info(&trajectory, 0, output, nature, opts.band);
-            match i.not_settled {
+            let i = window::windowed_step_info(&trajectory, 0, output, nature, opts.band)?;
+            match i.not_settled() {
                 None | Some(NotSettled::Horizon) => {
-                    StepInfo::unsettled(NotSettled::Unresolved, i.steady_state, opts.band)
+                    StepInfo::unsettled(NotSettled::Unresolved, i.steady_state(), opts.band)
                 }
                 Some(_) => i,
             }
         };
-        let retry = info.not_settled == Some(NotSettled::Horizon)
+        let retry = info.not_settled() == Some(NotSettled::Horizon)
             && opts.t_final.is_none()
             && extensions < 6;
         if !retry {

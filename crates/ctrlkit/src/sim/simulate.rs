@@ -158,9 +158,17 @@ impl Trajectory {
 
     /// The trajectory of the same system with input `input` (a step or zero) multiplied by
     /// `a`: exact for a linear system from rest (outputs, states and inputs scale by `a`).
-    pub fn scale(&mut self, input: usize, a: f64) {
+    /// Refuses an input the system does not have, leaving the trajectory unchanged.
+    pub fn scale(&mut self, input: usize, a: f64) -> Result<()> {
+        if input >= self.inputs.len() {
+            return Err(Error::invalid(
+                "input",
+                input,
+                format!("the system has {} input(s)", self.inputs.len()),
+            ));
+        }
         if a == 1.0 {
-            return;
+            return Ok(());
         }
         for y in &mut self.y {
             y.iter_mut().for_each(|v| *v *= a);
@@ -172,6 +180,7 @@ impl Trajectory {
         if let Some(Signal::Step { amplitude, .. }) = self.inputs.get_mut(input) {
             *amplitude *= a;
         }
+        Ok(())
     }
 
     /// The values of input `i` at the sample times, as held from each sample on (ramps as
@@ -239,6 +248,52 @@ pub fn simulate(
     grid: Grid,
     outputs: &[usize],
 ) -> Result<Trajectory> {
+    check_simulation(ss, inputs, outputs)?;
+    // Ramps enter through integrators: a step of the slope into the integrator is exact.
+    let mut sys = ss.clone();
+    for (j, s) in inputs.iter().enumerate() {
+        if s.is_ramp() {
+            sys = sys.with_input_integrator(j)?;
+        }
+    }
+    let h = grid.step();
+    let disc = sys.discretize(h);
+    let lifted = Lifted::new(&disc, outputs);
+    let mut breaks: Vec<f64> = Vec::new();
+    for s in inputs {
+        breaks.extend(s.breakpoints(grid.t_final)?);
+    }
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * h.max(a.abs()));
+    let mut run = Run {
+        sys: &sys,
+        inputs,
+        grid,
+        h,
+        tol: 1e-9 * h,
+        breaks: &breaks,
+        next_break: 0,
+        x: vec![0.0; sys.states()],
+        y: outputs.iter().map(|_| vec![0.0; grid.samples]).collect(),
+        checkpoints: Checkpoints {
+            n: sys.states(),
+            ..Checkpoints::default()
+        },
+    };
+    run.all(&lifted);
+    let Run { y, checkpoints, .. } = run;
+    Ok(Trajectory {
+        grid,
+        y,
+        inputs: inputs.to_vec(),
+        system: sys,
+        discrete: disc,
+        checkpoints,
+    })
+}
+
+/// One signal per input, every output recorded one the system has, every signal valid.
+fn check_simulation(ss: &StateSpace, inputs: &[Signal], outputs: &[usize]) -> Result<()> {
     if inputs.len() != ss.inputs() {
         return Err(Error::invalid(
             "inputs",
@@ -256,111 +311,127 @@ pub fn simulate(
     for (i, s) in inputs.iter().enumerate() {
         s.validate(&format!("input {i}"))?;
     }
-    // Ramps enter through integrators: a step of the slope into the integrator is exact.
-    let mut sys = ss.clone();
-    for (j, s) in inputs.iter().enumerate() {
-        if s.is_ramp() {
-            sys = sys.with_input_integrator(j)?;
-        }
+    Ok(())
+}
+
+/// A simulation in progress: the state, the recorded outputs and checkpoints so far, and the
+/// next input edge.
+struct Run<'a> {
+    /// The system simulated (ramp integrators added).
+    sys: &'a StateSpace,
+    inputs: &'a [Signal],
+    grid: Grid,
+    h: f64,
+    /// Edges within this of a grid time are on it.
+    tol: f64,
+    /// The input edges, sorted and deduplicated.
+    breaks: &'a [f64],
+    next_break: usize,
+    x: Vec<f64>,
+    y: Vec<Vec<f64>>,
+    checkpoints: Checkpoints,
+}
+
+impl Run<'_> {
+    fn t(&self, k: usize) -> f64 {
+        self.grid.time(k)
     }
-    let n = sys.states();
-    let m = sys.inputs();
-    let h = grid.step();
-    let disc = sys.discretize(h);
-    let lifted = Lifted::new(&disc, outputs);
 
-    let mut breaks: Vec<f64> = Vec::new();
-    for s in inputs {
-        breaks.extend(s.breakpoints(grid.t_final)?);
+    fn drive(&self, tk: f64) -> Vec<f64> {
+        self.inputs.iter().map(|s| s.drive(tk, self.h)).collect()
     }
-    breaks.sort_by(f64::total_cmp);
-    breaks.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * h.max(a.abs()));
 
-    let samples = grid.samples;
-    let t = |k: usize| grid.time(k);
-    let mut y: Vec<Vec<f64>> = outputs.iter().map(|_| vec![0.0; samples]).collect();
-    let mut checkpoints = Checkpoints {
-        n,
-        ..Checkpoints::default()
-    };
-    let mut x = vec![0.0; n];
-    let drive = |tk: f64| -> Vec<f64> { inputs.iter().map(|s| s.drive(tk, h)).collect() };
+    /// The input held over [a, b) is read at its midpoint, so that an edge at a (computed in
+    /// floating point, never exactly on a grid time) is always in effect.
+    fn held_over(&self, a: f64, b: f64) -> Vec<f64> {
+        self.drive(0.5 * (a + b))
+    }
 
-    let tol = 1e-9 * h;
-    let held = inputs.iter().any(|s| matches!(s, Signal::Samples(_)));
-    let mut next_break = 0usize;
-    let mut k = 0usize;
-    // The input held over [a, b) is read at its midpoint, so that an edge at a (computed in
-    // floating point, never exactly on a grid time) is always in effect.
-    let held_over = |a: f64, b: f64| drive(0.5 * (a + b));
-    while k + 1 < samples {
-        let uk = held_over(t(k), t(k + 1));
-        // Edges at or before t_k are in effect through right-continuity.
-        while next_break < breaks.len() && breaks[next_break] <= t(k) + tol {
-            next_break += 1;
-        }
-        let edge = breaks.get(next_break).copied();
-        // Step j (t_j → t_{j+1}) is plain when no edge lies strictly inside it and the input
-        // at t_j is still uk: run all plain steps from k at once.
-        let mut end = k;
-        if held {
-            while end + 1 < samples
-                && edge.is_none_or(|e| e >= t(end + 1) - tol)
-                && inputs
-                    .iter()
-                    .zip(&uk)
-                    .all(|(s, &v)| s.drive(t(end), h) == v)
+    /// The whole grid: runs of plain steps at once, steps with an edge inside split at it.
+    fn all(&mut self, lifted: &Lifted<'_>) {
+        let samples = self.grid.samples;
+        let held = self.inputs.iter().any(|s| matches!(s, Signal::Samples(_)));
+        let mut k = 0usize;
+        while k + 1 < samples {
+            let uk = self.held_over(self.t(k), self.t(k + 1));
+            // Edges at or before t_k are in effect through right-continuity.
+            while self.next_break < self.breaks.len()
+                && self.breaks[self.next_break] <= self.t(k) + self.tol
             {
-                end += 1;
+                self.next_break += 1;
             }
-        } else {
+            let end = self.plain_end(k, &uk, held);
+            if end > k {
+                let Run {
+                    x, y, checkpoints, ..
+                } = self;
+                lifted.run(&uk, x, y, checkpoints, k, end - k);
+                k = end;
+                continue;
+            }
+            self.split_step(lifted, k, &uk);
+            k += 1;
+        }
+        let last = self.drive(self.t(samples - 1) + 0.5 * self.h);
+        let ui = self.checkpoints.input(&last);
+        self.checkpoints.push(samples - 1, &self.x, ui);
+        lifted.record(&last, &self.x, &mut self.y, samples - 1);
+    }
+
+    /// The last sample of the run of plain steps from k: step j (t_j → t_{j+1}) is plain when
+    /// no edge lies strictly inside it and the input at t_j is still `uk`.
+    fn plain_end(&self, k: usize, uk: &[f64], held: bool) -> usize {
+        let (samples, tol, h) = (self.grid.samples, self.tol, self.h);
+        let edge = self.breaks.get(self.next_break).copied();
+        if !held {
             // Without held samples the input changes only at edges.
-            end = match edge {
+            return match edge {
                 None => samples - 1,
                 Some(e) => (((e + tol) / h).floor() as usize).clamp(k, samples - 1),
             };
         }
-        if end > k {
-            lifted.run(&uk, &mut x, &mut y, &mut checkpoints, k, end - k);
-            k = end;
-            continue;
+        let mut end = k;
+        while end + 1 < samples
+            && edge.is_none_or(|e| e >= self.t(end + 1) - tol)
+            && self
+                .inputs
+                .iter()
+                .zip(uk)
+                .all(|(s, &v)| s.drive(self.t(end), h) == v)
+        {
+            end += 1;
         }
-        // An edge inside (t_k, t_{k+1}): split the step exactly at every edge.
-        let ui = checkpoints.input(&uk);
-        checkpoints.push(k, &x, ui);
+        end
+    }
+
+    /// Step k with an edge inside (t_k, t_{k+1}): split exactly at every edge.
+    fn split_step(&mut self, lifted: &Lifted<'_>, k: usize, uk: &[f64]) {
+        let m = self.sys.inputs();
+        let ui = self.checkpoints.input(uk);
+        self.checkpoints.push(k, &self.x, ui);
         // y_k uses the input right after t_k (before the first edge inside the step).
-        let first_edge = breaks
-            .get(next_break)
+        let first_edge = self
+            .breaks
+            .get(self.next_break)
             .copied()
-            .unwrap_or(t(k + 1))
-            .min(t(k + 1));
-        lifted.record(&held_over(t(k), first_edge), &x, &mut y, k);
-        let mut t0 = t(k);
-        while let Some(&e) = breaks.get(next_break) {
-            if e >= t(k + 1) - tol {
+            .unwrap_or(self.t(k + 1))
+            .min(self.t(k + 1));
+        let u0 = self.held_over(self.t(k), first_edge);
+        lifted.record(&u0, &self.x, &mut self.y, k);
+        let mut t0 = self.t(k);
+        while let Some(&e) = self.breaks.get(self.next_break) {
+            if e >= self.t(k + 1) - self.tol {
                 break;
             }
-            let u = held_over(t0, e);
-            advance(&sys, &mut x, &u, e - t0, m);
+            let u = self.held_over(t0, e);
+            advance(self.sys, &mut self.x, &u, e - t0, m);
             t0 = e;
-            next_break += 1;
+            self.next_break += 1;
         }
-        let u = held_over(t0, t(k + 1));
-        advance(&sys, &mut x, &u, t(k + 1) - t0, m);
-        k += 1;
+        let u = self.held_over(t0, self.t(k + 1));
+        let last = self.t(k + 1) - t0;
+        advance(self.sys, &mut self.x, &u, last, m);
     }
-    let last = drive(t(samples - 1) + 0.5 * h);
-    let ui = checkpoints.input(&last);
-    checkpoints.push(samples - 1, &x, ui);
-    lifted.record(&last, &x, &mut y, samples - 1);
-    Ok(Trajectory {
-        grid,
-        y,
-        inputs: inputs.to_vec(),
-        system: sys,
-        discrete: disc,
-        checkpoints,
-    })
 }
 
 /// Exact step of length τ with constant input u (one augmented exponential).

@@ -130,6 +130,18 @@ impl StateSpace {
         ))
     }
 
+    /// `Ok` when `output` is an output of this system, an input error otherwise.
+    pub fn check_output(&self, output: usize) -> Result<()> {
+        if output < self.outputs() {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            "output",
+            output,
+            format!("the system has {} output(s)", self.outputs()),
+        ))
+    }
+
     /// A balanced, frequency-scaled controllable-canonical realisation of a proper SISO
     /// transfer function. Improper transfer functions are refused.
     pub fn from_tf(g: &Tf) -> Result<StateSpace> {
@@ -354,76 +366,13 @@ pub fn closed_loop(
             ));
         }
     }
-    let (np, nc, nh) = (p.states(), c.states(), h.states());
-    let n = np + nc + nh;
-    let (dp, dc, dh) = (p.d[(0, 0)], c.d[(0, 0)], h.d[(0, 0)]);
-    let den = 1.0 + dh * dp * dc;
-    if den.abs() <= 1e-12 * (1.0 + (dh * dp * dc).abs()) {
-        return Err(Error::IllPosedFeedback);
-    }
-    let k = 1.0 / den;
-    let (d_in, d_out) = match at {
-        DisturbanceAt::Input => (1.0, 0.0),
-        DisturbanceAt::Output => (0.0, 1.0),
-    };
-    // Row vectors over the stacked state [xp; xc; xh] and coefficients of [r, d].
-    let zeros = || DMatrix::<f64>::zeros(1, n);
-    let mut e_x = zeros();
-    for i in 0..np {
-        e_x[(0, i)] = -k * dh * p.c[(0, i)];
-    }
-    for i in 0..nc {
-        e_x[(0, np + i)] = -k * dh * dp * c.c[(0, i)];
-    }
-    for i in 0..nh {
-        e_x[(0, np + nc + i)] = -k * h.c[(0, i)];
-    }
-    let e_w = [k, -k * dh * (dp * d_in + d_out)];
-    let mut u_x = &e_x * dc;
-    for i in 0..nc {
-        u_x[(0, np + i)] += c.c[(0, i)];
-    }
-    let u_w = [dc * e_w[0], dc * e_w[1]];
-    let up_w = [u_w[0], u_w[1] + d_in];
-    let mut y_x = &u_x * dp;
-    for i in 0..np {
-        y_x[(0, i)] += p.c[(0, i)];
-    }
-    let y_w = [dp * up_w[0], dp * up_w[1] + d_out];
-
-    let mut a = DMatrix::<f64>::zeros(n, n);
-    let mut b = DMatrix::<f64>::zeros(n, 2);
-    a.view_mut((0, 0), (np, np)).copy_from(&p.a);
-    a.view_mut((np, np), (nc, nc)).copy_from(&c.a);
-    a.view_mut((np + nc, np + nc), (nh, nh)).copy_from(&h.a);
-    for i in 0..np {
-        let bi = p.b[(i, 0)];
-        for j in 0..n {
-            a[(i, j)] += bi * u_x[(0, j)];
-        }
-        b[(i, 0)] = bi * up_w[0];
-        b[(i, 1)] = bi * up_w[1];
-    }
-    for i in 0..nc {
-        let bi = c.b[(i, 0)];
-        for j in 0..n {
-            a[(np + i, j)] += bi * e_x[(0, j)];
-        }
-        b[(np + i, 0)] = bi * e_w[0];
-        b[(np + i, 1)] = bi * e_w[1];
-    }
-    for i in 0..nh {
-        let bi = h.b[(i, 0)];
-        for j in 0..n {
-            a[(np + nc + i, j)] += bi * y_x[(0, j)];
-        }
-        b[(np + nc + i, 0)] = bi * y_w[0];
-        b[(np + nc + i, 1)] = bi * y_w[1];
-    }
-    let mut cm = DMatrix::<f64>::zeros(3, n);
-    cm.row_mut(0).copy_from(&y_x);
-    cm.row_mut(1).copy_from(&e_x);
-    cm.row_mut(2).copy_from(&u_x);
+    let s = LoopSignals::of(p, c, h, at)?;
+    let (a, b) = loop_dynamics(p, c, h, &s);
+    let mut cm = DMatrix::<f64>::zeros(3, a.nrows());
+    cm.row_mut(0).copy_from(&s.y_x);
+    cm.row_mut(1).copy_from(&s.e_x);
+    cm.row_mut(2).copy_from(&s.u_x);
+    let (y_w, e_w, u_w) = (s.y_w, s.e_w, s.u_w);
     let d = DMatrix::from_row_slice(3, 2, &[y_w[0], y_w[1], e_w[0], e_w[1], u_w[0], u_w[1]]);
     let cl = StateSpace { a, b, c: cm, d }.balanced();
     if !cl.is_finite() {
@@ -433,6 +382,101 @@ pub fn closed_loop(
         });
     }
     Ok(cl)
+}
+
+/// The loop's signals as row vectors over the stacked state [xp; xc; xh] (`_x`) plus
+/// coefficients of the inputs [r, d] (`_w`), the algebraic loop through the feed-throughs
+/// solved: e (error), u (controller output), the plant input u + d_in, y (output).
+struct LoopSignals {
+    e_x: DMatrix<f64>,
+    e_w: [f64; 2],
+    u_x: DMatrix<f64>,
+    u_w: [f64; 2],
+    up_w: [f64; 2],
+    y_x: DMatrix<f64>,
+    y_w: [f64; 2],
+}
+
+impl LoopSignals {
+    /// Refuses an ill-posed loop (1 + D_h·D_p·D_c = 0).
+    fn of(p: &StateSpace, c: &StateSpace, h: &StateSpace, at: DisturbanceAt) -> Result<Self> {
+        let (np, nc, nh) = (p.states(), c.states(), h.states());
+        let n = np + nc + nh;
+        let (dp, dc, dh) = (p.d[(0, 0)], c.d[(0, 0)], h.d[(0, 0)]);
+        let den = 1.0 + dh * dp * dc;
+        if den.abs() <= 1e-12 * (1.0 + (dh * dp * dc).abs()) {
+            return Err(Error::IllPosedFeedback);
+        }
+        let k = 1.0 / den;
+        let (d_in, d_out) = match at {
+            DisturbanceAt::Input => (1.0, 0.0),
+            DisturbanceAt::Output => (0.0, 1.0),
+        };
+        let mut e_x = DMatrix::<f64>::zeros(1, n);
+        for i in 0..np {
+            e_x[(0, i)] = -k * dh * p.c[(0, i)];
+        }
+        for i in 0..nc {
+            e_x[(0, np + i)] = -k * dh * dp * c.c[(0, i)];
+        }
+        for i in 0..nh {
+            e_x[(0, np + nc + i)] = -k * h.c[(0, i)];
+        }
+        let e_w = [k, -k * dh * (dp * d_in + d_out)];
+        let mut u_x = &e_x * dc;
+        for i in 0..nc {
+            u_x[(0, np + i)] += c.c[(0, i)];
+        }
+        let u_w = [dc * e_w[0], dc * e_w[1]];
+        let up_w = [u_w[0], u_w[1] + d_in];
+        let mut y_x = &u_x * dp;
+        for i in 0..np {
+            y_x[(0, i)] += p.c[(0, i)];
+        }
+        let y_w = [dp * up_w[0], dp * up_w[1] + d_out];
+        Ok(LoopSignals {
+            e_x,
+            e_w,
+            u_x,
+            u_w,
+            up_w,
+            y_x,
+            y_w,
+        })
+    }
+}
+
+/// A and B of the loop: the parts' own dynamics on the block diagonal, each part driven by
+/// its input signal (the plant by u + d_in, the controller by e, the feedback path by y).
+fn loop_dynamics(
+    p: &StateSpace,
+    c: &StateSpace,
+    h: &StateSpace,
+    s: &LoopSignals,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (np, nc, nh) = (p.states(), c.states(), h.states());
+    let n = np + nc + nh;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    let mut b = DMatrix::<f64>::zeros(n, 2);
+    a.view_mut((0, 0), (np, np)).copy_from(&p.a);
+    a.view_mut((np, np), (nc, nc)).copy_from(&c.a);
+    a.view_mut((np + nc, np + nc), (nh, nh)).copy_from(&h.a);
+    let parts = [
+        (0, p, &s.u_x, s.up_w),
+        (np, c, &s.e_x, s.e_w),
+        (np + nc, h, &s.y_x, s.y_w),
+    ];
+    for (offset, part, drive_x, drive_w) in parts {
+        for i in 0..part.states() {
+            let bi = part.b[(i, 0)];
+            for j in 0..n {
+                a[(offset + i, j)] += bi * drive_x[(0, j)];
+            }
+            b[(offset + i, 0)] = bi * drive_w[0];
+            b[(offset + i, 1)] = bi * drive_w[1];
+        }
+    }
+    (a, b)
 }
 
 /// A discretised system x_{k+1} = Φ·x_k + Γ·u_k, y_k = C·x_k + D·u_k with step h.

@@ -53,13 +53,17 @@ impl NotSettled {
     }
 }
 
-/// The step-response metrics. Times in s, overshoot/undershoot in %.
+/// The shape of a step response read off its course: the rise, the extremes after it, the
+/// overshoot and undershoot, the peak. Times in s, overshoot/undershoot in %.
+///
+/// Each `Option` is absent for a reason of the response, not of the computation: a response
+/// with no net change (y_final = y(0)) has no 10 → 90 % rise, hence no settling min/max and
+/// no overshoot/undershoot; a peak that is the steady state itself, approached monotonically,
+/// is reached only as t → ∞ and has no time.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StepInfo {
+pub struct Shape {
     /// 10 → 90 % rise time.
     pub rise_time: Option<f64>,
-    /// Settling time to the band.
-    pub settling_time: Option<f64>,
     /// Minimum of y after the rise.
     pub settling_min: Option<f64>,
     /// Maximum of y after the rise.
@@ -69,38 +73,134 @@ pub struct StepInfo {
     /// Undershoot, %.
     pub undershoot: Option<f64>,
     /// Peak |y|.
-    pub peak: Option<f64>,
+    pub peak: f64,
     /// Time of the peak; `None` when the peak is the steady state itself, approached
     /// monotonically and reached only as t → ∞.
     pub peak_time: Option<f64>,
-    /// Steady-state value y_final (from the DC gain); +∞/−∞ for an integrating response,
-    /// `None` when there is none (unstable, undamped).
-    pub steady_state: Option<f64>,
-    /// `true` when the response settles into the band.
-    pub settled: bool,
-    /// Why not, when it does not.
-    pub not_settled: Option<NotSettled>,
-    /// The band used (fraction of |Δ|).
-    pub band: f64,
+}
+
+/// The step-response metrics: a response settles into the band, with its settling time,
+/// steady state and shape; or it does not, with the reason. A settled response without a
+/// settling time, or an unsettled one without a reason, cannot be written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepInfo {
+    /// The response enters the band and stays in it.
+    Settled {
+        /// Settling time to the band, s.
+        settling_time: f64,
+        /// Steady-state value y_final (from the DC gain).
+        steady_state: f64,
+        /// Rise, extremes and peak.
+        shape: Shape,
+        /// The band used (fraction of |Δ|).
+        band: f64,
+    },
+    /// The response does not settle (or not within what was followed of it).
+    Unsettled {
+        /// Why.
+        reason: NotSettled,
+        /// Steady-state value y_final; +∞/−∞ for an integrating response, `None` when there
+        /// is none (unstable, undamped) or none was computed.
+        steady_state: Option<f64>,
+        /// What a finite horizon showed before it ended ([`NotSettled::Horizon`] of the
+        /// windowed metrics of a search, [`crate::sim::window`]: they steer the search);
+        /// `None` for the exact metrics, which give no number for a response that does not
+        /// settle.
+        within_horizon: Option<Shape>,
+        /// The band used (fraction of |Δ|).
+        band: f64,
+    },
 }
 
 impl StepInfo {
     /// The metrics of a response that does not settle: none, only the steady state if any.
     pub fn unsettled(reason: NotSettled, steady_state: Option<f64>, band: f64) -> StepInfo {
-        StepInfo {
-            rise_time: None,
-            settling_time: None,
-            settling_min: None,
-            settling_max: None,
-            overshoot: None,
-            undershoot: None,
-            peak: None,
-            peak_time: None,
+        StepInfo::Unsettled {
+            reason,
             steady_state,
-            settled: false,
-            not_settled: Some(reason),
+            within_horizon: None,
             band,
         }
+    }
+
+    /// `true` when the response settles into the band.
+    pub fn is_settled(&self) -> bool {
+        matches!(self, StepInfo::Settled { .. })
+    }
+
+    /// Why the response does not settle; `None` when it does.
+    pub fn not_settled(&self) -> Option<NotSettled> {
+        match self {
+            StepInfo::Settled { .. } => None,
+            StepInfo::Unsettled { reason, .. } => Some(*reason),
+        }
+    }
+
+    /// The band used (fraction of |Δ|).
+    pub fn band(&self) -> f64 {
+        match self {
+            StepInfo::Settled { band, .. } | StepInfo::Unsettled { band, .. } => *band,
+        }
+    }
+
+    /// Settling time to the band, s; `None` when the response does not settle.
+    pub fn settling_time(&self) -> Option<f64> {
+        match self {
+            StepInfo::Settled { settling_time, .. } => Some(*settling_time),
+            StepInfo::Unsettled { .. } => None,
+        }
+    }
+
+    /// Steady-state value y_final; +∞/−∞ for an integrating response, `None` when there is
+    /// none.
+    pub fn steady_state(&self) -> Option<f64> {
+        match self {
+            StepInfo::Settled { steady_state, .. } => Some(*steady_state),
+            StepInfo::Unsettled { steady_state, .. } => *steady_state,
+        }
+    }
+
+    /// The shape of a settled response, or what a finite horizon showed of an unsettled one.
+    pub fn shape(&self) -> Option<&Shape> {
+        match self {
+            StepInfo::Settled { shape, .. } => Some(shape),
+            StepInfo::Unsettled { within_horizon, .. } => within_horizon.as_ref(),
+        }
+    }
+
+    /// 10 → 90 % rise time, s.
+    pub fn rise_time(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.rise_time)
+    }
+
+    /// Minimum of y after the rise.
+    pub fn settling_min(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.settling_min)
+    }
+
+    /// Maximum of y after the rise.
+    pub fn settling_max(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.settling_max)
+    }
+
+    /// Overshoot, %.
+    pub fn overshoot(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.overshoot)
+    }
+
+    /// Undershoot, %.
+    pub fn undershoot(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.undershoot)
+    }
+
+    /// Peak |y|.
+    pub fn peak(&self) -> Option<f64> {
+        self.shape().map(|s| s.peak)
+    }
+
+    /// Time of the peak, s (see [`Shape::peak_time`]).
+    pub fn peak_time(&self) -> Option<f64> {
+        self.shape().and_then(|s| s.peak_time)
     }
 }
 
@@ -162,7 +262,7 @@ struct Segment {
 ///
 /// Where the grid stops: as soon as the modal form y(t) = y_f + Σ r_i·e^{p_i·t} (partial
 /// fractions of `channel`, checked against the grid) bounds |y − y_f| beyond the current
-/// point below the band and below the extremes found so far ([`Envelope::done`]): nothing
+/// point below the band and below the extremes found so far (`Envelope::done`): nothing
 /// after it can change a metric, so the metrics are those of the whole [0, ∞) — bit for bit
 /// those the grid would give if followed further. Without a usable modal form (a repeated
 /// pole, a hidden mode) the grid runs until every mode has decayed by e⁻⁴⁸, beyond which the
@@ -667,7 +767,9 @@ enum Local<'a> {
 
 impl Evaluator<'_> {
     fn local(&self, x: &[f64], h: f64) -> Local<'_> {
-        let model = self.model.get_or_init(|| Model::new(self.sys, self.output));
+        let model = self
+            .model
+            .get_or_init(|| Model::new_unchecked(self.sys, self.output));
         // The series' coefficients grow like ‖A‖^j: outside a moderate range of ‖A‖ they
         // would overflow (time constants of 1e-200 s), where the exponentials do not.
         if model.norm() * h <= 64.0 && (1e-60..1e60).contains(&model.norm()) {
@@ -1063,39 +1165,60 @@ impl Tracker {
         self.out_last = false;
     }
 
+    /// The metrics of the pass: settled with its settling time and shape, or not settled
+    /// within the grid ([`NotSettled::Horizon`]).
     fn finish(self, ev: &Evaluator<'_>, exit_x: &[f64], band: f64) -> StepInfo {
+        let Some(settling_time) = self.settling_time(ev, exit_x) else {
+            return StepInfo::unsettled(NotSettled::Horizon, Some(self.yf), band);
+        };
+        StepInfo::Settled {
+            settling_time,
+            steady_state: self.yf,
+            shape: self.shape(),
+            band,
+        }
+    }
+
+    /// The last time |y − y_final| equals the band, refined in the interval of the last exit
+    /// (0 when y never leaves it); `None` when the grid ends outside the band.
+    fn settling_time(&self, ev: &Evaluator<'_>, exit_x: &[f64]) -> Option<f64> {
         let yf = self.yf;
         let dev = |v: f64| (v - yf).abs();
-        let settling_time = if self.out_last {
-            None
-        } else if let Some((ta, h, from, sa)) = self.exit {
-            let l = ev.local(exit_x, h);
-            let (_, dyb, _) = l.eval(h);
-            let turn = (sa > 0.0 && dyb < 0.0) || (sa < 0.0 && dyb > 0.0);
-            let (a, start_v) = match turn.then(|| l.turn(h, sa)) {
-                Some((te, ve)) if te > from && dev(ve) > self.limit => (te, ve),
-                _ => (from, l.eval(from).0),
-            };
-            let s = if start_v > yf { 1.0 } else { -1.0 };
-            let b = match turn.then(|| l.turn(h, sa)) {
-                Some((te, _)) if te > a => te,
-                _ => h,
-            };
-            let b = if dev(l.eval(b).0) > self.limit { h } else { b };
-            Some(ta + l.crossing(yf + s * self.limit, s, a, b, h))
-        } else {
-            Some(0.0)
+        if self.out_last {
+            return None;
+        }
+        let Some((ta, h, from, sa)) = self.exit else {
+            return Some(0.0);
         };
-        let settled = settling_time.is_some();
+        let l = ev.local(exit_x, h);
+        let (_, dyb, _) = l.eval(h);
+        let turn = (sa > 0.0 && dyb < 0.0) || (sa < 0.0 && dyb > 0.0);
+        let (a, start_v) = match turn.then(|| l.turn(h, sa)) {
+            Some((te, ve)) if te > from && dev(ve) > self.limit => (te, ve),
+            _ => (from, l.eval(from).0),
+        };
+        let s = if start_v > yf { 1.0 } else { -1.0 };
+        let b = match turn.then(|| l.turn(h, sa)) {
+            Some((te, _)) if te > a => te,
+            _ => h,
+        };
+        let b = if dev(l.eval(b).0) > self.limit { h } else { b };
+        Some(ta + l.crossing(yf + s * self.limit, s, a, b, h))
+    }
+
+    /// Rise, extremes after it, overshoot/undershoot and peak of a settled response.
+    fn shape(&self) -> Shape {
+        let yf = self.yf;
+        let dev = |v: f64| (v - yf).abs();
         let delta = yf - self.y0;
         // Beyond the grid y is within rounding of y_final: the suprema over [t, ∞) include it.
         let snap = |v: f64| if dev(v) <= self.eps { yf } else { v };
         let (settling_min, settling_max) = match self.t90 {
-            Some(_) if settled => (
+            Some(_) => (
                 Some(snap(self.smin.0.min(yf))),
                 Some(snap(self.smax.0.max(yf))),
             ),
-            _ => (None, None),
+            None => (None, None),
         };
         let rise_time = match (self.t10, self.t90) {
             (Some(a), Some(b)) => Some(b - a),
@@ -1130,22 +1253,14 @@ impl Tracker {
         } else {
             (None, None)
         };
-        if !settled {
-            return StepInfo::unsettled(NotSettled::Horizon, Some(yf), band);
-        }
-        StepInfo {
+        Shape {
             rise_time,
-            settling_time,
             settling_min,
             settling_max,
             overshoot,
             undershoot,
-            peak: Some(peak),
+            peak,
             peak_time,
-            steady_state: Some(yf),
-            settled,
-            not_settled: None,
-            band,
         }
     }
 }

@@ -4,11 +4,13 @@
 //! but extremes and the settling time are those of [0, t_final], not of [0, ∞): reported
 //! metrics use [`super::stepinfo::step_metrics`].
 
+use std::cell::RefCell;
 use std::collections::HashMap;
 
-use super::interval::{Model, bracketed_root};
+use super::interval::{Interval, Model, bracketed_root};
 use super::simulate::Trajectory;
-use super::stepinfo::{NotSettled, StepInfo};
+use super::stepinfo::{NotSettled, Shape, StepInfo};
+use crate::error::{Error, Result};
 
 /// A refined extremum (time, value), if the interval has one.
 type Extremum = Option<(f64, f64)>;
@@ -29,15 +31,25 @@ pub struct Nature {
 }
 
 /// Step metrics of a step response from rest (input constant for t ≥ 0): `slot` is the
-/// recorded output y, row `out` of the simulated system.
+/// recorded output y, row `out` of the simulated system. Refuses a `slot` the trajectory
+/// did not record or an `out` the system does not have (an input error).
 pub fn windowed_step_info(
     traj: &Trajectory,
     slot: usize,
     out: usize,
     nature: Nature,
     band: f64,
-) -> StepInfo {
-    let empty = |reason, steady| StepInfo::unsettled(reason, steady, band);
+) -> Result<StepInfo> {
+    let recorded = traj.y().len();
+    if slot >= recorded {
+        return Err(Error::invalid(
+            "recorded output",
+            slot,
+            format!("the trajectory records {recorded} output(s)"),
+        ));
+    }
+    traj.system().check_output(out)?;
+    let empty = |reason, steady| Ok(StepInfo::unsettled(reason, steady, band));
     if nature.max_real > 0.0 {
         return empty(NotSettled::Unstable, None);
     }
@@ -50,48 +62,304 @@ pub fn windowed_step_info(
     let Some(yf) = nature.y_final else {
         return empty(NotSettled::Unstable, None);
     };
-    let y = &traj.y()[slot];
-    let h = traj.grid().step();
-    let samples = y.len();
-    // The continuous response over `steps` grid steps from sample k.
-    let model = Model::new(traj.system(), out);
-    let interval_n = |k: usize, steps: usize| {
-        let (x, u) = traj.state(k);
-        model.interval(&x, &u, steps as f64 * h)
-    };
-    let interval = |k: usize| interval_n(k, 1);
+    let w = Window::new(traj, slot, out, yf, band);
+    let (rise_time, rise_end) = w.rise();
+    let shape = w.shape(rise_time, rise_end);
+    Ok(match w.settling_time() {
+        Some(settling_time) => StepInfo::Settled {
+            settling_time,
+            steady_state: yf,
+            shape: w.settled_peak(shape),
+            band,
+        },
+        None => StepInfo::Unsettled {
+            reason: NotSettled::Horizon,
+            steady_state: Some(yf),
+            within_horizon: Some(shape),
+            band,
+        },
+    })
+}
 
-    let y0 = y[0];
-    let delta = yf - y0;
-    let dir = if delta < 0.0 { -1.0 } else { 1.0 };
-    let scale = if delta != 0.0 {
-        delta.abs()
-    } else {
-        y.iter().map(|v| (v - yf).abs()).fold(0.0, f64::max)
-    };
-    let limit = band * scale;
-    let (l10, l90) = (y0 + 0.1 * delta, y0 + 0.9 * delta);
-    let above = |v: f64, level: f64| dir * (v - level) >= 0.0;
+/// A sampled step response with its levels, the turns of its samples and a memo of the
+/// extrema refined between them.
+struct Window<'t> {
+    traj: &'t Trajectory,
+    y: &'t [f64],
+    model: Model,
+    /// Grid step.
+    h: f64,
+    yf: f64,
+    delta: f64,
+    /// The sign of Δ (+1 for Δ = 0).
+    dir: f64,
+    /// Half-width of the band: band·|Δ|, or band × the largest excursion when Δ = 0.
+    limit: f64,
+    /// The 10 % and 90 % levels.
+    l10: f64,
+    l90: f64,
+    /// The turns of the samples ([`turns`]).
+    extrema: Vec<(usize, f64, bool)>,
+    /// The refined extremum around a turn, memoised: the rise, settling and extreme searches
+    /// often ask for the same one. A hash map: a flat tail can hold a turn (of rounding
+    /// noise) every few samples, and a linear search over them made the cost quadratic in
+    /// the samples.
+    memo: RefCell<HashMap<usize, Extremum>>,
+}
 
-    // Sample-level facts, each from a simple loop over the samples.
-    let k10 = y.iter().position(|&v| above(v, l10));
-    let k90 = y.iter().position(|&v| above(v, l90));
-    let last_out = y.iter().rposition(|&v| (v - yf).abs() > limit);
-    // Extremes of the samples (overall and from the 90 % crossing on) and the intervals where
-    // dy/dt changes sign.
-    let (top, bottom) = min_max(y);
-    let max = (top, y.iter().position(|&v| v == top).unwrap_or(0));
-    let min = (bottom, y.iter().position(|&v| v == bottom).unwrap_or(0));
-    let (smax, smin) = match k90 {
-        Some(k) => min_max(&y[k..]),
-        None => (f64::NEG_INFINITY, f64::INFINITY),
-    };
-    // Between samples y can pass its sampled values only near an extremum, and an extremum
-    // of y in (t_{k−1}, t_{k+1}) makes y_k an extremum of the samples (the grid keeps
-    // ω_max·h small: one turn at most per two steps). The parabola through the three samples
-    // estimates the excursion beyond y_k to within a few % at that resolution (for a sine
-    // sampled 25 times a period, 0.3 %); 1.25 times it bounds it. Entries: (k, bound, max?).
-    let mut extrema: Vec<(usize, f64, bool)> = Vec::new();
+impl<'t> Window<'t> {
+    fn new(traj: &'t Trajectory, slot: usize, out: usize, yf: f64, band: f64) -> Self {
+        let y = &traj.y()[slot][..];
+        let y0 = y[0];
+        let delta = yf - y0;
+        let scale = if delta != 0.0 {
+            delta.abs()
+        } else {
+            y.iter().map(|v| (v - yf).abs()).fold(0.0, f64::max)
+        };
+        Window {
+            traj,
+            y,
+            model: Model::new_unchecked(traj.system(), out),
+            h: traj.grid().step(),
+            yf,
+            delta,
+            dir: if delta < 0.0 { -1.0 } else { 1.0 },
+            limit: band * scale,
+            l10: y0 + 0.1 * delta,
+            l90: y0 + 0.9 * delta,
+            extrema: turns(y),
+            memo: RefCell::default(),
+        }
+    }
+
+    fn samples(&self) -> usize {
+        self.y.len()
+    }
+
+    fn above(&self, v: f64, level: f64) -> bool {
+        self.dir * (v - level) >= 0.0
+    }
+
+    fn dev(&self, v: f64) -> f64 {
+        (v - self.yf).abs()
+    }
+
+    /// The continuous response over `steps` grid steps from sample k.
+    fn interval(&self, k: usize, steps: usize) -> Interval {
+        let (x, u) = self.traj.state(k);
+        self.model.interval(&x, &u, steps as f64 * self.h)
+    }
+
+    /// The refined extremum around sample k, in (t_{k−1}, t_{k+1}): (time, value).
+    fn refine(&self, k: usize) -> Extremum {
+        if let Some(&r) = self.memo.borrow().get(&k) {
+            return r;
+        }
+        let r = self.refine_uncached(k);
+        self.memo.borrow_mut().insert(k, r);
+        r
+    }
+
+    fn refine_uncached(&self, k: usize) -> Extremum {
+        let iv = self.interval(k - 1, 2);
+        for (a, b) in iv.piece_bounds() {
+            let (sa, sb) = (iv.slope(a), iv.slope(b));
+            if (sa > 0.0) != (sb > 0.0) {
+                let (lo, hi) = if sa > 0.0 { (a, b) } else { (b, a) };
+                let tau = iv.newton_root(
+                    |iv, t| iv.slope(t),
+                    |iv, t| iv.curvature(t),
+                    lo.min(hi),
+                    lo.max(hi),
+                );
+                return Some((self.traj.time(k - 1) + tau, iv.value(tau)));
+            }
+        }
+        None
+    }
+
+    /// First crossing of `level`: inside the interval before the first sample beyond it, or
+    /// earlier inside an interval whose interior extremum reaches it.
+    fn first_crossing(&self, level: f64) -> Option<f64> {
+        let (y, dir, h) = (self.y, self.dir, self.h);
+        let k_first = y.iter().position(|&v| self.above(v, level));
+        let stop = k_first.unwrap_or(self.samples());
+        for &(k, bound, is_max) in &self.extrema {
+            if k + 1 >= stop {
+                break;
+            }
+            // Only a turn back (a maximum of dir·y) can cross the level and return.
+            if is_max != (dir > 0.0) {
+                continue;
+            }
+            if dir * (y[k] - level) + bound >= 0.0
+                && let Some((t, v)) = self.refine(k)
+                && self.above(v, level)
+            {
+                let iv = self.interval(k - 1, 2);
+                let t0 = self.traj.time(k - 1);
+                let tau = bracketed_root(|x| dir * (iv.value(x) - level), 0.0, t - t0, h);
+                return Some(t0 + tau);
+            }
+        }
+        let k = k_first?;
+        if k == 0 {
+            return Some(0.0);
+        }
+        let iv = self.interval(k - 1, 1);
+        let tau = bracketed_root(|x| dir * (iv.value(x) - level), 0.0, h, h);
+        Some(self.traj.time(k - 1) + tau)
+    }
+
+    /// (10 → 90 % rise time, time of the 90 % crossing), when Δ ≠ 0 and both are reached.
+    fn rise(&self) -> (Option<f64>, Option<f64>) {
+        if self.delta == 0.0 {
+            return (None, None);
+        }
+        match (self.first_crossing(self.l10), self.first_crossing(self.l90)) {
+            (Some(a), Some(b)) => (Some(b - a), Some(b)),
+            _ => (None, None),
+        }
+    }
+
+    /// Settling: the last time |y − y_final| leaves the band, from the last sample outside it
+    /// or a later interval whose interior excursion leaves it; `None` when the window ends
+    /// outside the band.
+    fn settling_time(&self) -> Option<f64> {
+        let (y, samples, limit) = (self.y, self.samples(), self.limit);
+        if self.dev(y[samples - 1]) > limit {
+            return None;
+        }
+        // (sample the exit starts from, offset of the excursion, steps to the sample inside)
+        let last_out = y.iter().rposition(|&v| self.dev(v) > limit);
+        let mut found: Option<(usize, f64, usize)> = last_out.map(|k| (k, 0.0, 1));
+        for &(k, bound, _) in self.extrema.iter().rev() {
+            if found.is_some_and(|(kf, _, _)| k <= kf) {
+                break;
+            }
+            if self.dev(y[k]) + bound > limit
+                && let Some((t, v)) = self.refine(k)
+                && self.dev(v) > limit
+            {
+                found = Some((k - 1, t - self.traj.time(k - 1), 2));
+                break;
+            }
+        }
+        match found {
+            None => Some(0.0),
+            Some((k, from, steps)) if k + steps < samples => {
+                let iv = self.interval(k, steps);
+                let yf = self.yf;
+                let s = if iv.value(from) > yf { 1.0 } else { -1.0 };
+                let end = steps as f64 * self.h;
+                let tau = bracketed_root(|t| s * (iv.value(t) - yf) - limit, from, end, self.h);
+                Some(self.traj.time(k) + tau)
+            }
+            Some(_) => None,
+        }
+    }
+
+    /// The extreme of sign·y from `cur` (value, time) on: the sampled one improved by
+    /// interior extrema whose bound can beat it, visited from the most promising candidate
+    /// down until none can; only extrema at or after `from` when given.
+    fn best(&self, sign: f64, mut cur: (f64, f64), from: Option<f64>) -> (f64, f64) {
+        // Extrema around samples before `from` lie before it (one step of slack).
+        let first = from.map_or(0, |f| ((f / self.h).floor() as usize).saturating_sub(1));
+        let mut cands: Vec<(f64, usize)> = self
+            .extrema
+            .iter()
+            .filter(|e| e.2 == (sign > 0.0) && e.0 >= first)
+            .map(|&(k, bound, _)| (sign * self.y[k] + bound, k))
+            .filter(|&(potential, _)| potential > sign * cur.0)
+            .collect();
+        cands.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (potential, k) in cands {
+            if potential <= sign * cur.0 {
+                break;
+            }
+            if let Some((t, v)) = self.refine(k)
+                && from.is_none_or(|f| t >= f)
+                && sign * v > sign * cur.0
+            {
+                cur = (v, t);
+            }
+        }
+        cur
+    }
+
+    /// Rise, extremes, overshoot/undershoot and peak over the window (the peak always with
+    /// its time: see [`Window::settled_peak`]).
+    fn shape(&self, rise_time: Option<f64>, rise_end: Option<f64>) -> Shape {
+        let (y, yf, dir, delta) = (self.y, self.yf, self.dir, self.delta);
+        let (top, bottom) = min_max(y);
+        let at = |v: f64| self.traj.time(y.iter().position(|&x| x == v).unwrap_or(0));
+        let all_max = self.best(1.0, (top, at(top)), None);
+        let all_min = self.best(-1.0, (bottom, at(bottom)), None);
+        let (settling_min, settling_max) = match rise_end {
+            Some(t90) => {
+                let (smax, smin) = match y.iter().position(|&v| self.above(v, self.l90)) {
+                    Some(k) => min_max(&y[k..]),
+                    None => (f64::NEG_INFINITY, f64::INFINITY),
+                };
+                let mx = self.best(1.0, (smax.max(self.l90), t90), Some(t90));
+                let mn = self.best(-1.0, (smin.min(self.l90), t90), Some(t90));
+                (Some(mn.0), Some(mx.0))
+            }
+            None => (None, None),
+        };
+        let (peak, peak_time) = if all_max.0.abs() >= all_min.0.abs() {
+            all_max
+        } else {
+            (all_min.0.abs(), all_min.1)
+        };
+        let (toward, away) = if dir > 0.0 {
+            (all_max.0, all_min.0)
+        } else {
+            (all_min.0, all_max.0)
+        };
+        let (overshoot, undershoot) = if delta != 0.0 {
+            (
+                Some(100.0 * (dir * (toward - yf) / delta.abs()).max(0.0)),
+                Some(100.0 * (dir * (y[0] - away) / delta.abs()).max(0.0)),
+            )
+        } else {
+            (None, None)
+        };
+        Shape {
+            rise_time,
+            settling_min,
+            settling_max,
+            overshoot,
+            undershoot,
+            peak,
+            peak_time: Some(peak_time),
+        }
+    }
+
+    /// A peak on the last sample of a settled response is the approach to y_final: its
+    /// supremum |y_final| is reached only as t → ∞, so it has no peak time.
+    fn settled_peak(&self, shape: Shape) -> Shape {
+        let t_end = self.traj.time(self.samples() - 1);
+        match shape.peak_time {
+            Some(t) if t >= t_end && self.yf.abs() >= shape.peak => Shape {
+                peak: self.yf.abs(),
+                peak_time: None,
+                ..shape
+            },
+            _ => shape,
+        }
+    }
+}
+
+/// The turns of the samples: (k, bound, max?) for every sample k where the slope changes
+/// sign. Between samples y can pass its sampled values only near an extremum, and an
+/// extremum of y in (t_{k−1}, t_{k+1}) makes y_k an extremum of the samples (the grid keeps
+/// ω_max·h small: one turn at most per two steps). The parabola through the three samples
+/// estimates the excursion beyond y_k to within a few % at that resolution (for a sine
+/// sampled 25 times a period, 0.3 %); 1.25 times it bounds it.
+fn turns(y: &[f64]) -> Vec<(usize, f64, bool)> {
+    let mut extrema = Vec::new();
     for (j, w) in y.windows(3).enumerate() {
         let (d0, d1) = (w[1] - w[0], w[2] - w[1]);
         // Branch-free test (a ripple flips the signs unpredictably): the slope turns at k.
@@ -107,187 +375,7 @@ pub fn windowed_step_info(
             extrema.push((j + 1, bound + 4.0 * f64::EPSILON * w[1].abs(), d0 > 0.0));
         }
     }
-    // The refined extremum around sample k, in (t_{k−1}, t_{k+1}): (time, value), memoised:
-    // the rise, settling and extreme searches often ask for the same one.
-    let refine_uncached = |k: usize| -> Option<(f64, f64)> {
-        let iv = interval_n(k - 1, 2);
-        for (a, b) in iv.piece_bounds() {
-            let (sa, sb) = (iv.slope(a), iv.slope(b));
-            if (sa > 0.0) != (sb > 0.0) {
-                let (lo, hi) = if sa > 0.0 { (a, b) } else { (b, a) };
-                let tau = iv.newton_root(
-                    |iv, t| iv.slope(t),
-                    |iv, t| iv.curvature(t),
-                    lo.min(hi),
-                    lo.max(hi),
-                );
-                return Some((traj.time(k - 1) + tau, iv.value(tau)));
-            }
-        }
-        None
-    };
-    // A hash map: a flat tail can hold a turn (of rounding noise) every few samples, and a
-    // linear search over them made the cost quadratic in the samples.
-    let memo: std::cell::RefCell<HashMap<usize, Extremum>> = Default::default();
-    let refine = |k: usize| -> Option<(f64, f64)> {
-        if let Some(&r) = memo.borrow().get(&k) {
-            return r;
-        }
-        let r = refine_uncached(k);
-        memo.borrow_mut().insert(k, r);
-        r
-    };
-
-    // First crossing of `level`: inside the interval before the first sample beyond it, or
-    // earlier inside an interval whose interior extremum reaches it.
-    let first_crossing = |level: f64, k_first: Option<usize>| -> Option<f64> {
-        let stop = k_first.unwrap_or(samples);
-        for &(k, bound, is_max) in &extrema {
-            if k + 1 >= stop {
-                break;
-            }
-            // Only a turn back (a maximum of dir·y) can cross the level and return.
-            if is_max != (dir > 0.0) {
-                continue;
-            }
-            if dir * (y[k] - level) + bound >= 0.0
-                && let Some((t, v)) = refine(k)
-                && above(v, level)
-            {
-                let iv = interval_n(k - 1, 2);
-                let t0 = traj.time(k - 1);
-                let tau = bracketed_root(|x| dir * (iv.value(x) - level), 0.0, t - t0, h);
-                return Some(t0 + tau);
-            }
-        }
-        let k = k_first?;
-        if k == 0 {
-            return Some(0.0);
-        }
-        let iv = interval(k - 1);
-        let tau = bracketed_root(|x| dir * (iv.value(x) - level), 0.0, h, h);
-        Some(traj.time(k - 1) + tau)
-    };
-
-    let (rise_time, rise_end) = if delta != 0.0 {
-        match (first_crossing(l10, k10), first_crossing(l90, k90)) {
-            (Some(a), Some(b)) => (Some(b - a), Some(b)),
-            _ => (None, None),
-        }
-    } else {
-        (None, None)
-    };
-
-    // Settling: the last time |y − y_final| leaves the band, from the last sample outside it
-    // or a later interval whose interior excursion leaves it.
-    let dev = |v: f64| (v - yf).abs();
-    let settling_time = if dev(y[samples - 1]) > limit {
-        None
-    } else {
-        // (sample the exit starts from, offset of the excursion, steps to the sample inside)
-        let mut found: Option<(usize, f64, usize)> = last_out.map(|k| (k, 0.0, 1));
-        for &(k, bound, _) in extrema.iter().rev() {
-            if found.is_some_and(|(kf, _, _)| k <= kf) {
-                break;
-            }
-            if dev(y[k]) + bound > limit
-                && let Some((t, v)) = refine(k)
-                && dev(v) > limit
-            {
-                found = Some((k - 1, t - traj.time(k - 1), 2));
-                break;
-            }
-        }
-        match found {
-            None => Some(0.0),
-            Some((k, from, steps)) if k + steps < samples => {
-                let iv = interval_n(k, steps);
-                let s = if iv.value(from) > yf { 1.0 } else { -1.0 };
-                let end = steps as f64 * h;
-                let tau = bracketed_root(|t| s * (iv.value(t) - yf) - limit, from, end, h);
-                Some(traj.time(k) + tau)
-            }
-            Some(_) => None,
-        }
-    };
-    let settled = settling_time.is_some();
-
-    // Extremes: the sampled ones, improved by interior extrema whose bound can beat them,
-    // visited from the most promising candidate down until none can.
-    let improve = |from: Option<f64>, mx: (f64, f64), mn: (f64, f64)| {
-        let best = |sign: f64, mut cur: (f64, f64)| {
-            // Extrema around samples before `from` lie before it (one step of slack).
-            let first = from.map_or(0, |f| ((f / h).floor() as usize).saturating_sub(1));
-            let mut cands: Vec<(f64, usize)> = extrema
-                .iter()
-                .filter(|e| e.2 == (sign > 0.0) && e.0 >= first)
-                .map(|&(k, bound, _)| (sign * y[k] + bound, k))
-                .filter(|&(potential, _)| potential > sign * cur.0)
-                .collect();
-            cands.sort_by(|a, b| b.0.total_cmp(&a.0));
-            for (potential, k) in cands {
-                if potential <= sign * cur.0 {
-                    break;
-                }
-                if let Some((t, v)) = refine(k)
-                    && from.is_none_or(|f| t >= f)
-                    && sign * v > sign * cur.0
-                {
-                    cur = (v, t);
-                }
-            }
-            cur
-        };
-        (best(1.0, mx), best(-1.0, mn))
-    };
-    let (all_max, all_min) = improve(None, (max.0, traj.time(max.1)), (min.0, traj.time(min.1)));
-    let (settling_min, settling_max) = match rise_end {
-        Some(t90) => {
-            let (mx, mn) = improve(Some(t90), (smax.max(l90), t90), (smin.min(l90), t90));
-            (Some(mn.0), Some(mx.0))
-        }
-        None => (None, None),
-    };
-    let (peak, peak_time) = if all_max.0.abs() >= all_min.0.abs() {
-        all_max
-    } else {
-        (all_min.0.abs(), all_min.1)
-    };
-    // A peak on the last sample of a settled response is the approach to y_final: its
-    // supremum |y_final| is reached only as t → ∞, so it has no peak time.
-    let t_end = traj.time(samples - 1);
-    let (peak, peak_time) = if settled && peak_time >= t_end && yf.abs() >= peak {
-        (yf.abs(), None)
-    } else {
-        (peak, Some(peak_time))
-    };
-    let (toward, away) = if dir > 0.0 {
-        (all_max.0, all_min.0)
-    } else {
-        (all_min.0, all_max.0)
-    };
-    let (overshoot, undershoot) = if delta != 0.0 {
-        (
-            Some(100.0 * (dir * (toward - yf) / delta.abs()).max(0.0)),
-            Some(100.0 * (dir * (y0 - away) / delta.abs()).max(0.0)),
-        )
-    } else {
-        (None, None)
-    };
-    StepInfo {
-        rise_time,
-        settling_time,
-        settling_min,
-        settling_max,
-        overshoot,
-        undershoot,
-        peak: Some(peak),
-        peak_time,
-        steady_state: Some(yf),
-        settled,
-        not_settled: (!settled).then_some(NotSettled::Horizon),
-        band,
-    }
+    extrema
 }
 
 /// (max, min) of a non-empty slice of finite values, with four independent accumulators so
