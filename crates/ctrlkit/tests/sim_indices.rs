@@ -162,6 +162,18 @@ fn model_and_interval_refuse_an_output_out_of_range() {
         assert!(Model::new(&ss, bad).is_err());
         assert!(Interval::new(&ss, bad, &x, &u, 0.1).is_err());
     }
+    // A state or input of the wrong length, over an interval long enough to be cut into
+    // pieces (‖A‖·h > 4), is refused rather than indexed past.
+    let m = Model::new(&ss, 0).unwrap();
+    assert!(m.interval(&x, &u, 100.0).is_ok());
+    for (xs, us) in [
+        (&x[..1], &u[..]),
+        (&x[..], &[][..]),
+        (&[0.0; 3][..], &u[..]),
+    ] {
+        assert!(m.interval(xs, us, 100.0).is_err());
+        assert!(Interval::new(&ss, 0, xs, us, 100.0).is_err());
+    }
 }
 
 /// Settled ⇔ a settling time and no reason; not settled ⇔ a reason and no settling time.

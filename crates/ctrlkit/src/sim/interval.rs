@@ -7,7 +7,7 @@
 //! ‖A‖·length ≤ 1/2, their start states propagated exactly with e^{A·L}.
 
 use super::ss::StateSpace;
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// Taylor terms kept at most. Pieces are cut so that ‖A‖·length ≤ 4, where the series has
 /// converged to rounding after about 40 terms and its cancellation costs at most e⁴·ε.
@@ -83,8 +83,23 @@ impl Model {
         self.norm_a
     }
 
-    /// The interval [t_k, t_k + h] from state `x` with constant input `u`.
-    pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
+    /// The interval [t_k, t_k + h] from state `x` with constant input `u`; refuses an `x`
+    /// or `u` whose length is not the system's number of states or inputs.
+    pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Result<Interval> {
+        for (name, len, want) in [("state", x.len(), self.n), ("input", u.len(), self.m)] {
+            if len != want {
+                return Err(Error::invalid(
+                    name,
+                    format!("{len} value(s)"),
+                    format!("the system has {want}"),
+                ));
+            }
+        }
+        Ok(self.interval_unchecked(x, u, h))
+    }
+
+    /// [`Model::interval`] for an `x` and `u` of the right lengths.
+    pub(crate) fn interval_unchecked(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
         let n = self.n;
         let count = ((self.norm_a * h / PIECE_NORM).ceil() as usize).clamp(1, 100_000);
         let len = h / count as f64;
@@ -151,7 +166,7 @@ impl Interval {
     /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
     /// row `out` of `sys` (a one-off [`Model`]).
     pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Result<Interval> {
-        Ok(Model::new(sys, out)?.interval(x, u, h))
+        Model::new(sys, out)?.interval(x, u, h)
     }
 
     fn piece(&self, tau: f64) -> (&[f64], f64) {

@@ -773,7 +773,7 @@ impl Evaluator<'_> {
         // The series' coefficients grow like ‖A‖^j: outside a moderate range of ‖A‖ they
         // would overflow (time constants of 1e-200 s), where the exponentials do not.
         if model.norm() * h <= 64.0 && (1e-60..1e60).contains(&model.norm()) {
-            Local::Series(model.interval(x, self.u, h))
+            Local::Series(model.interval_unchecked(x, self.u, h))
         } else {
             Local::Expm(self, x.to_vec())
         }

@@ -148,7 +148,7 @@ impl<'t> Window<'t> {
     /// The continuous response over `steps` grid steps from sample k.
     fn interval(&self, k: usize, steps: usize) -> Interval {
         let (x, u) = self.traj.state(k);
-        self.model.interval(&x, &u, steps as f64 * self.h)
+        self.model.interval_unchecked(&x, &u, steps as f64 * self.h)
     }
 
     /// The refined extremum around sample k, in (t_{k−1}, t_{k+1}): (time, value).
