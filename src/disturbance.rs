@@ -184,7 +184,7 @@ pub fn simulate_scenario(
             ..StepOptions::default()
         },
     )?;
-    let settle_from = undisturbed.info.settling_time.unwrap_or(s.t_final);
+    let settle_from = undisturbed.info.settling_time().unwrap_or(s.t_final);
     if settle_from > s.t_final {
         // The error is averaged from the undisturbed settling time: a horizon that ends
         // before it has no window to average over (no number would be true).

@@ -70,6 +70,8 @@ fn every_core_key_maps_to_its_flag() {
         (CoreParam::TrackingTime, None),
         (CoreParam::SamplePeriod, None),
         (CoreParam::InitialState, None),
+        (CoreParam::State, None),
+        (CoreParam::RecordedOutput, None),
     ];
     for (p, flag) in &cases {
         assert_eq!(core_flag(*p), *flag, "{p}");

@@ -302,7 +302,9 @@ pub(crate) fn core_flag(p: CoreParam) -> Option<&'static str> {
         | CoreParam::OutputRange
         | CoreParam::TrackingTime
         | CoreParam::SamplePeriod
-        | CoreParam::InitialState => None,
+        | CoreParam::InitialState
+        | CoreParam::State
+        | CoreParam::RecordedOutput => None,
     }
 }
 

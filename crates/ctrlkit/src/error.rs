@@ -178,6 +178,10 @@ pub enum Param {
     SamplePeriod,
     /// An initial state `initial_state`.
     InitialState,
+    /// A state vector `state`.
+    State,
+    /// An output slot of a recorded trajectory `recorded output`.
+    RecordedOutput,
 }
 
 /// The name of an input signal ([`Param::Signal`]).
@@ -299,6 +303,8 @@ impl std::fmt::Display for Param {
             Param::TrackingTime => "tracking_time",
             Param::SamplePeriod => "sample_period",
             Param::InitialState => "initial_state",
+            Param::State => "state",
+            Param::RecordedOutput => "recorded output",
         };
         f.write_str(key)
     }

@@ -7,6 +7,7 @@
 //! ‖A‖·length ≤ 1/2, their start states propagated exactly with e^{A·L}.
 
 use super::ss::StateSpace;
+use crate::error::{Error, Param, Result};
 
 /// Taylor terms kept at most. Pieces are cut so that ‖A‖·length ≤ 4, where the series has
 /// converged to rounding after about 40 terms and its cancellation costs at most e⁴·ε.
@@ -41,8 +42,14 @@ pub struct Model {
 }
 
 impl Model {
-    /// The model of output row `out` of `sys`.
-    pub fn new(sys: &StateSpace, out: usize) -> Model {
+    /// The model of output row `out` of `sys`; refuses an output the system does not have.
+    pub fn new(sys: &StateSpace, out: usize) -> Result<Model> {
+        sys.check_output(out)?;
+        Ok(Model::new_unchecked(sys, out))
+    }
+
+    /// [`Model::new`] for an `out` the caller has checked.
+    pub(crate) fn new_unchecked(sys: &StateSpace, out: usize) -> Model {
         let (n, m) = (sys.states(), sys.inputs());
         let mut a = Vec::with_capacity(n * n);
         for i in 0..n {
@@ -76,8 +83,26 @@ impl Model {
         self.norm_a
     }
 
-    /// The interval [t_k, t_k + h] from state `x` with constant input `u`.
-    pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
+    /// The interval [t_k, t_k + h] from state `x` with constant input `u`; refuses an `x`
+    /// or `u` whose length is not the system's number of states or inputs.
+    pub fn interval(&self, x: &[f64], u: &[f64], h: f64) -> Result<Interval> {
+        for (name, len, want) in [
+            (Param::State, x.len(), self.n),
+            (Param::Inputs, u.len(), self.m),
+        ] {
+            if len != want {
+                return Err(Error::invalid(
+                    name,
+                    format!("{len} value(s)"),
+                    format!("the system has {want}"),
+                ));
+            }
+        }
+        Ok(self.interval_unchecked(x, u, h))
+    }
+
+    /// [`Model::interval`] for an `x` and `u` of the right lengths.
+    pub(crate) fn interval_unchecked(&self, x: &[f64], u: &[f64], h: f64) -> Interval {
         let n = self.n;
         let count = ((self.norm_a * h / PIECE_NORM).ceil() as usize).clamp(1, 100_000);
         let len = h / count as f64;
@@ -143,8 +168,8 @@ impl Model {
 impl Interval {
     /// The interval [t_k, t_k + h] starting from state `x` with constant input `u`, for output
     /// row `out` of `sys` (a one-off [`Model`]).
-    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Interval {
-        Model::new(sys, out).interval(x, u, h)
+    pub fn new(sys: &StateSpace, out: usize, x: &[f64], u: &[f64], h: f64) -> Result<Interval> {
+        Model::new(sys, out)?.interval(x, u, h)
     }
 
     fn piece(&self, tau: f64) -> (&[f64], f64) {
