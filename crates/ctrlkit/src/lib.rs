@@ -51,6 +51,8 @@
 pub mod control;
 pub mod error;
 pub mod freq;
+#[cfg(feature = "ode")]
+pub mod ode;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod poly;

@@ -1,0 +1,778 @@
+//! Initial-value problems dx/dt = f(t, x) with error control, output at requested times,
+//! state events (zero crossings of g(t, x), located and followed by a reset of the state) and
+//! time events (instants known in advance, such as a controller's sample instants).
+//!
+//! The stepping is done by [`diffsol`] (variable-order BDF, ESDIRK3(4), TR-BDF2 or Tsitouras
+//! 5(4), with the Jacobian and the linear solves in faer's dense LU); this module owns the
+//! contract: validated tolerances, a step budget, output times, event directions and resets,
+//! and a failure that says where it happened. See `docs/solver.md` for why this crate.
+//!
+//! # Tolerances and error control
+//!
+//! Every step keeps the local error estimate e of each state i within
+//! `atol[i] + rtol·|x[i]|` (diffsol's weighted RMS norm ≤ 1). The global error is not
+//! controlled; it typically scales like the tolerances (tested below on closed forms).
+//!
+//! # Events
+//!
+//! A state event i is a zero crossing of `g_i(t, x(t))` between two accepted steps. The
+//! crossing time is located on the step's interpolant by the Illinois-modified secant method
+//! of SUNDIALS' CVODE, to `|Δt| ≤ 100·ε·(|t| + h)` (ε = 2.2e-16, h the step): the event time
+//! is exact to the accuracy of the interpolant, i.e. to the integration tolerance. Two
+//! crossings of one function inside one step cancel and are not seen; the step size (and
+//! [`Options::max_step`]) bounds how short an excursion is found. A crossing in the direction
+//! the system does not ask for ([`Direction`]) is passed over without stopping.
+//!
+//! Time events are stops: the integrator lands on the instant exactly (no interpolation).
+//!
+//! At an event the system's [`System::on_event`] gets the state at the event (the left
+//! limit) and may change it and its own mode (which `rhs` may read): the integrator restarts
+//! from the changed state, as from a new initial condition, so a discontinuity of f at the
+//! event is never stepped over.
+//!
+//! # Example
+//!
+//! A ball dropped from h = 1 m under g = 9.81 m/s², restitution e = 0.5: contact at
+//! t₁ = √(2h/g), after which the rebound speed e·v lasts 2·e·v/g per flight.
+//!
+//! ```
+//! use ctrlkit::ode::{Action, Direction, Event, Options, Output, System, integrate};
+//!
+//! struct Ball;
+//! impl System for Ball {
+//!     fn dim(&self) -> usize { 2 }
+//!     fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+//!         dx[0] = x[1];
+//!         dx[1] = -9.81;
+//!     }
+//!     fn event_count(&self) -> usize { 1 }
+//!     fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) { g[0] = x[0]; }
+//!     fn direction(&self, _i: usize) -> Direction { Direction::Falling }
+//!     fn on_event(&mut self, _e: &Event, x: &mut [f64]) -> Action {
+//!         x[0] = 0.0;
+//!         x[1] *= -0.5;
+//!         Action::Continue
+//!     }
+//! }
+//!
+//! let opts = Options { rtol: 1e-10, atol: vec![1e-12], ..Options::default() };
+//! let sol = integrate(&mut Ball, 0.0, &[1.0, 0.0], 1.0, &Output::Steps, &opts)?;
+//! let t1 = (2.0 / 9.81f64).sqrt();
+//! let t2 = t1 + 2.0 * 0.5 * (9.81 * t1) / 9.81;
+//! assert!((sol.events[0].event.t - t1).abs() < 1e-8);
+//! assert!((sol.events[1].event.t - t2).abs() < 1e-8);
+//! # Ok::<(), ctrlkit::Error>(())
+//! ```
+
+use std::cell::RefCell;
+
+use diffsol::{
+    FaerLU, FaerMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Vector,
+};
+
+use crate::{Error, Result};
+
+type M = FaerMat<f64>;
+type LS = FaerLU<f64>;
+
+/// A system dx/dt = f(t, x) with optional state events g(t, x) and time events.
+///
+/// `rhs` and `events` must not panic and should return finite values for finite input; a
+/// non-finite derivative makes the step fail and the integration end with an error.
+pub trait System {
+    /// Number of states (≥ 1).
+    fn dim(&self) -> usize;
+
+    /// The right-hand side: writes f(t, x) into `dx` (length [`System::dim`]).
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
+
+    /// The Jacobian-vector product J(t, x)·v, J = ∂f/∂x, into `out`. The default is the
+    /// forward difference (f(x + σv) − f(x))/σ with σ = √ε·(1 + ‖x‖∞)/‖v‖∞, accurate to
+    /// about √ε relative, which the implicit methods only use in their Newton iteration
+    /// (it changes the cost, not the accepted solution's error control).
+    fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        if vmax == 0.0 || !vmax.is_finite() {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        let xmax = x.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let sigma = f64::EPSILON.sqrt() * (1.0 + xmax) / vmax;
+        let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + sigma * b).collect();
+        let mut f0 = vec![0.0; x.len()];
+        self.rhs(t, x, &mut f0);
+        self.rhs(t, &xp, out);
+        for (o, f) in out.iter_mut().zip(&f0) {
+            *o = (*o - f) / sigma;
+        }
+    }
+
+    /// Number of state-event functions.
+    fn event_count(&self) -> usize {
+        0
+    }
+
+    /// The event functions: writes g_i(t, x) into `g` (length [`System::event_count`]). An
+    /// event is a sign change of one of them.
+    fn events(&self, _t: f64, _x: &[f64], _g: &mut [f64]) {}
+
+    /// Which sign changes of g_i are events (default: both).
+    fn direction(&self, _index: usize) -> Direction {
+        Direction::Either
+    }
+
+    /// The first time event strictly after `t`, if any (e.g. the next sample instant). An
+    /// instant at or before `t`, or not finite, is an error (it would never be reached).
+    fn next_time_event(&self, _t: f64) -> Option<f64> {
+        None
+    }
+
+    /// Called at every event with the state at the event (left limit) in `x`: the system may
+    /// change `x` (a reset) and its own mode, and says whether the integration goes on.
+    fn on_event(&mut self, _event: &Event, _x: &mut [f64]) -> Action {
+        Action::Continue
+    }
+}
+
+/// The sign changes of an event function that count as events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// From negative to positive only.
+    Rising,
+    /// From positive to negative only.
+    Falling,
+    /// Both.
+    Either,
+}
+
+impl Direction {
+    fn accepts(self, rising: bool) -> bool {
+        match self {
+            Direction::Rising => rising,
+            Direction::Falling => !rising,
+            Direction::Either => true,
+        }
+    }
+}
+
+/// What caused an event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventKind {
+    /// Event function `index` changed sign, upwards if `rising`.
+    State {
+        /// Index of the event function.
+        index: usize,
+        /// True for a crossing from negative to positive.
+        rising: bool,
+    },
+    /// A time event of [`System::next_time_event`].
+    Time,
+}
+
+/// An event: when and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// The event time (located crossing, or the exact time event instant).
+    pub t: f64,
+    /// Its cause.
+    pub kind: EventKind,
+}
+
+/// What the system wants after an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// Restart from the (possibly reset) state and go on.
+    Continue,
+    /// End the integration at the event.
+    Stop,
+}
+
+/// The stepping method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Variable-order (1–5) BDF in Nordsieck form, implicit: for stiff systems with few events
+    /// (it restarts at order 1 after each event).
+    Bdf,
+    /// ESDIRK3(4), implicit one-step (L-stable): stiff systems with frequent events, since a
+    /// restart costs it nothing.
+    Esdirk34,
+    /// TR-BDF2, implicit one-step, order 2: stiff, low accuracy demands.
+    TrBdf2,
+    /// Tsitouras 5(4), explicit: non-stiff systems.
+    Tsit45,
+}
+
+/// Where the solution is reported.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    /// At these times (ascending, within [t0, t_final]), by the solver's interpolant. A time
+    /// equal to an event's reports the state before the event's reset.
+    Times(Vec<f64>),
+    /// At t0, at every accepted step, and at every event both before and after its reset (so
+    /// t is non-decreasing and repeats at an event).
+    Steps,
+}
+
+/// Accuracy and budget of an integration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Relative tolerance, in (0, 1).
+    pub rtol: f64,
+    /// Absolute tolerances: one for every state, or one per state; each > 0.
+    pub atol: Vec<f64>,
+    /// The stepping method.
+    pub method: Method,
+    /// The largest number of steps (accepted ones, over the whole integration, restarts
+    /// included) before the integration is refused with an error; ≥ 1.
+    pub max_steps: usize,
+    /// The largest step, > 0 (`None`: unbounded). Bounds how short an event excursion can be
+    /// and still be seen; it is imposed by stops, so it also costs restarts for BDF.
+    pub max_step: Option<f64>,
+}
+
+impl Default for Options {
+    /// rtol = 1e-6, atol = 1e-9 for every state, BDF, 100 000 steps, no step bound.
+    fn default() -> Self {
+        Options {
+            rtol: 1e-6,
+            atol: vec![1e-9],
+            method: Method::Bdf,
+            max_steps: 100_000,
+            max_step: None,
+        }
+    }
+}
+
+/// An event that happened, with the state on both sides of its reset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventRecord {
+    /// When and why.
+    pub event: Event,
+    /// The state at the event, before the reset (left limit).
+    pub before: Vec<f64>,
+    /// The state after the reset (equal to `before` if the system changed nothing).
+    pub after: Vec<f64>,
+}
+
+/// Why the integration ended (it ended without error).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// t_final was reached.
+    Reached,
+    /// An event's [`System::on_event`] returned [`Action::Stop`].
+    Stopped,
+}
+
+/// Work done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    /// Accepted steps, summed over restarts.
+    pub steps: usize,
+    /// Rejected steps (local error test failures), summed over restarts.
+    pub rejected: usize,
+    /// Restarts after events (state events acted on plus time events).
+    pub restarts: usize,
+}
+
+/// The solution of an integration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// The output times (see [`Output`]).
+    pub t: Vec<f64>,
+    /// The state at each output time.
+    pub x: Vec<Vec<f64>>,
+    /// Every event acted on, in time order (state events filtered by [`Direction`] and all
+    /// time events).
+    pub events: Vec<EventRecord>,
+    /// Where the integration ended: t_final, or the time of the stopping event.
+    pub t_end: f64,
+    /// The state there (after the reset of a stopping event).
+    pub x_end: Vec<f64>,
+    /// Why it ended.
+    pub termination: Termination,
+    /// Work done.
+    pub stats: Stats,
+}
+
+fn check_finite_positive(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, v, "must be finite and > 0"))
+    }
+}
+
+fn validate(
+    dim: usize,
+    t0: f64,
+    x0: &[f64],
+    t_final: f64,
+    output: &Output,
+    opts: &Options,
+) -> Result<()> {
+    if dim == 0 {
+        return Err(Error::invalid("dim", dim, "a system needs at least one state"));
+    }
+    if x0.len() != dim {
+        return Err(Error::invalid(
+            "x0",
+            format!("{} values", x0.len()),
+            format!("one per state ({dim})"),
+        ));
+    }
+    if let Some((i, v)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::invalid(format!("x0[{i}]"), v, "must be finite"));
+    }
+    if !t0.is_finite() {
+        return Err(Error::invalid("t0", t0, "must be finite"));
+    }
+    if !(t_final.is_finite() && t_final > t0) {
+        return Err(Error::invalid(
+            "t_final",
+            t_final,
+            format!("must be finite and > t0 = {t0}"),
+        ));
+    }
+    if !(opts.rtol.is_finite() && opts.rtol > 0.0 && opts.rtol < 1.0) {
+        return Err(Error::invalid("rtol", opts.rtol, "must be finite, in (0, 1)"));
+    }
+    if opts.atol.len() != 1 && opts.atol.len() != dim {
+        return Err(Error::invalid(
+            "atol",
+            format!("{} values", opts.atol.len()),
+            format!("one for all states or one per state ({dim})"),
+        ));
+    }
+    for (i, &a) in opts.atol.iter().enumerate() {
+        check_finite_positive(&format!("atol[{i}]"), a)?;
+    }
+    if opts.max_steps == 0 {
+        return Err(Error::invalid("max_steps", 0, "must be ≥ 1"));
+    }
+    if let Some(h) = opts.max_step {
+        check_finite_positive("max_step", h)?;
+    }
+    if let Output::Times(ts) = output {
+        for (i, &t) in ts.iter().enumerate() {
+            if !(t.is_finite() && t >= t0 && t <= t_final) {
+                return Err(Error::invalid(
+                    format!("output time {i}"),
+                    t,
+                    format!("must be finite, in [t0, t_final] = [{t0}, {t_final}]"),
+                ));
+            }
+            if i > 0 && t < ts[i - 1] {
+                return Err(Error::invalid(
+                    format!("output time {i}"),
+                    t,
+                    format!("must not precede the previous one ({})", ts[i - 1]),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn fmt_state(x: &[f64]) -> String {
+    let parts: Vec<String> = x.iter().map(|v| format!("{v:e}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn failure(t: f64, x: &[f64], why: impl std::fmt::Display) -> Error {
+    Error::Unresolved {
+        what: format!(
+            "ODE integration failed at t = {t:e} in state x = {}: {why}",
+            fmt_state(x)
+        ),
+    }
+}
+
+/// Integrates `sys` from (t0, x0) to t_final, reporting the solution at `output`, acting on
+/// events as the system says.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] for a bad argument (see [`Options`] and [`Output`] for the
+/// accepted ranges; x0 and times must be finite, t_final > t0); [`Error::Unresolved`] when the
+/// solver cannot continue (the step budget is spent, the step size collapses, the Newton
+/// iteration fails, f is not finite, a time event is not in the future), saying at what time
+/// and in what state.
+pub fn integrate<S: System>(
+    sys: &mut S,
+    t0: f64,
+    x0: &[f64],
+    t_final: f64,
+    output: &Output,
+    opts: &Options,
+) -> Result<Solution> {
+    let n = sys.dim();
+    validate(n, t0, x0, t_final, output, opts)?;
+    let mut f0 = vec![0.0; n];
+    sys.rhs(t0, x0, &mut f0);
+    if f0.iter().any(|v| !v.is_finite()) {
+        return Err(failure(t0, x0, format!("f(t0, x0) = {} is not finite", fmt_state(&f0))));
+    }
+    let nroots = sys.event_count();
+    let cell = RefCell::new(sys);
+    let atol: Vec<f64> = if opts.atol.len() == 1 {
+        vec![opts.atol[0]; n]
+    } else {
+        opts.atol.clone()
+    };
+    let x_init = x0.to_vec();
+    let builder = OdeBuilder::<M>::new()
+        .t0(t0)
+        .rtol(opts.rtol)
+        .atol(atol)
+        .rhs_implicit(
+            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| cell.borrow().rhs(t, x, y),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+                cell.borrow().jacobian_times(t, x, v, y)
+            },
+        )
+        .init(
+            |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&x_init),
+            n,
+        );
+    let mut sol = Solution {
+        t: Vec::new(),
+        x: Vec::new(),
+        events: Vec::new(),
+        t_end: t0,
+        x_end: x0.to_vec(),
+        termination: Termination::Reached,
+        stats: Stats::default(),
+    };
+    if nroots == 0 {
+        let mut problem = builder
+            .build()
+            .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
+        drive_method(&mut problem, &cell, 0, t0, x0, t_final, output, opts, &mut sol)?;
+    } else {
+        let mut problem = builder
+            .root(
+                |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| cell.borrow().events(t, x, g),
+                nroots,
+            )
+            .build()
+            .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
+        drive_method(&mut problem, &cell, nroots, t0, x0, t_final, output, opts, &mut sol)?;
+    }
+    Ok(sol)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive_method<Eqn, S>(
+    problem: &mut diffsol::OdeSolverProblem<Eqn>,
+    cell: &RefCell<&mut S>,
+    nroots: usize,
+    t0: f64,
+    x0: &[f64],
+    t_final: f64,
+    output: &Output,
+    opts: &Options,
+    sol: &mut Solution,
+) -> Result<()>
+where
+    Eqn: diffsol::OdeEquationsImplicit<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext>,
+    S: System,
+{
+    // Our own budget is the one that counts (with a clear message); diffsol's is set above it.
+    problem.ode_options.max_number_timesteps = opts.max_steps.saturating_add(1);
+    let setup = |e: diffsol::DiffsolError| failure(t0, x0, format!("starting the solver: {e}"));
+    match opts.method {
+        Method::Bdf => {
+            let s = problem.bdf::<LS>().map_err(setup)?;
+            drive(s, cell, nroots, t_final, output, opts, sol)
+        }
+        Method::Esdirk34 => {
+            let s = problem.esdirk34::<LS>().map_err(setup)?;
+            drive(s, cell, nroots, t_final, output, opts, sol)
+        }
+        Method::TrBdf2 => {
+            let s = problem.tr_bdf2::<LS>().map_err(setup)?;
+            drive(s, cell, nroots, t_final, output, opts, sol)
+        }
+        Method::Tsit45 => {
+            let s = problem.tsit45().map_err(setup)?;
+            drive(s, cell, nroots, t_final, output, opts, sol)
+        }
+    }
+}
+
+fn to_vec<V: Vector<T = f64>>(v: &V) -> Vec<f64> {
+    v.clone_as_vec()
+}
+
+#[allow(clippy::too_many_lines)]
+fn drive<'a, Eqn, Sol, S>(
+    mut solver: Sol,
+    cell: &RefCell<&mut S>,
+    nroots: usize,
+    t_final: f64,
+    output: &Output,
+    opts: &Options,
+    sol: &mut Solution,
+) -> Result<()>
+where
+    Eqn: OdeEquations<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext> + 'a,
+    Sol: OdeSolverMethod<'a, Eqn>,
+    S: System,
+{
+    let n = cell.borrow().dim();
+    let times: &[f64] = match output {
+        Output::Times(ts) => ts,
+        Output::Steps => &[],
+    };
+    let steps_out = matches!(output, Output::Steps);
+    let mut next_out = 0usize;
+    let mut t = solver.state().t;
+    let mut x = to_vec(solver.state().y);
+    // Output times at t0 are the initial state.
+    while next_out < times.len() && times[next_out] <= t {
+        sol.t.push(times[next_out]);
+        sol.x.push(x.clone());
+        next_out += 1;
+    }
+    if steps_out {
+        sol.t.push(t);
+        sol.x.push(x.clone());
+    }
+    let mut g_prev = vec![0.0; nroots];
+    cell.borrow().events(t, &x, &mut g_prev);
+    let mut g_now = vec![0.0; nroots];
+    // Statistics of the solver before the current restart's counters (diffsol keeps them per
+    // solver; a restart keeps the solver, so they simply accumulate).
+    let mut stop: Option<f64> = None;
+    let mut steps = 0usize;
+    loop {
+        // The next stop: t_final, the next time event, or the step bound.
+        let mut target = t_final;
+        let mut is_time_event = false;
+        if let Some(te) = cell.borrow().next_time_event(t) {
+            if !(te.is_finite() && te > t) {
+                return Err(failure(
+                    t,
+                    &x,
+                    format!("the next time event ({te}) is not after the current time"),
+                ));
+            }
+            if te < target {
+                target = te;
+                is_time_event = true;
+            }
+        }
+        if let Some(h) = opts.max_step
+            && t + h < target
+        {
+            target = t + h;
+            is_time_event = false;
+        }
+        if stop != Some(target) {
+            solver
+                .set_stop_time(target)
+                .map_err(|e| failure(t, &x, format!("setting the stop time {target}: {e}")))?;
+            stop = Some(target);
+        }
+        if steps >= opts.max_steps {
+            return Err(failure(
+                t,
+                &x,
+                format!(
+                    "step limit of {} reached before t_final = {t_final}",
+                    opts.max_steps
+                ),
+            ));
+        }
+        let reason = solver.step().map_err(|e| {
+            let st = solver.state();
+            failure(st.t, &to_vec(st.y), e)
+        })?;
+        steps += 1;
+        let st = solver.state();
+        let t_step = st.t;
+        // Output times inside the step (up to the root, if one was found in it).
+        let t_upto = match reason {
+            OdeSolverStopReason::RootFound(tr, _) => tr,
+            _ => t_step,
+        };
+        while next_out < times.len() && times[next_out] <= t_upto {
+            let y = solver
+                .interpolate(times[next_out])
+                .map_err(|e| failure(t_step, &to_vec(solver.state().y), e))?;
+            sol.t.push(times[next_out]);
+            sol.x.push(to_vec(&y));
+            next_out += 1;
+        }
+        match reason {
+            OdeSolverStopReason::InternalTimestep => {
+                t = t_step;
+                x = to_vec(solver.state().y);
+                check_state(t, &x)?;
+                if steps_out {
+                    sol.t.push(t);
+                    sol.x.push(x.clone());
+                }
+                cell.borrow().events(t, &x, &mut g_prev);
+            }
+            OdeSolverStopReason::TstopReached => {
+                stop = None;
+                t = t_step;
+                x = to_vec(solver.state().y);
+                check_state(t, &x)?;
+                if t >= t_final {
+                    // Land exactly on t_final (the stop time was set to it).
+                    t = t_final;
+                    if steps_out {
+                        sol.t.push(t);
+                        sol.x.push(x.clone());
+                    }
+                    break;
+                }
+                if is_time_event {
+                    let event = Event {
+                        t,
+                        kind: EventKind::Time,
+                    };
+                    if steps_out {
+                        sol.t.push(t);
+                        sol.x.push(x.clone());
+                    }
+                    let (after, action) = act(&mut solver, cell, event, &x)?;
+                    sol.stats.restarts += 1;
+                    sol.events.push(EventRecord {
+                        event,
+                        before: x.clone(),
+                        after: after.clone(),
+                    });
+                    x = after;
+                    if steps_out {
+                        sol.t.push(t);
+                        sol.x.push(x.clone());
+                    }
+                    if action == Action::Stop {
+                        sol.termination = Termination::Stopped;
+                        break;
+                    }
+                } else {
+                    // A max_step stop: an ordinary step.
+                    if steps_out {
+                        sol.t.push(t);
+                        sol.x.push(x.clone());
+                    }
+                }
+                cell.borrow().events(t, &x, &mut g_prev);
+            }
+            OdeSolverStopReason::RootFound(tr, idx) => {
+                let y = solver
+                    .interpolate(tr)
+                    .map_err(|e| failure(t_step, &to_vec(solver.state().y), e))?;
+                let xr = to_vec(&y);
+                cell.borrow().events(tr, &xr, &mut g_now);
+                let idx = idx.min(nroots.saturating_sub(1));
+                let rising = g_now[idx] > g_prev[idx];
+                let wanted =
+                    g_now[idx] != g_prev[idx] && cell.borrow().direction(idx).accepts(rising);
+                if !wanted {
+                    // Passed over: the solver goes on from its step, which it already took.
+                    t = t_step;
+                    x = to_vec(solver.state().y);
+                    check_state(t, &x)?;
+                    if steps_out {
+                        sol.t.push(t);
+                        sol.x.push(x.clone());
+                    }
+                    cell.borrow().events(t, &x, &mut g_prev);
+                    continue;
+                }
+                solver
+                    .state_mut_back(tr)
+                    .map_err(|e| failure(tr, &xr, format!("moving back to the event: {e}")))?;
+                stop = None;
+                t = tr;
+                x = xr;
+                if steps_out {
+                    sol.t.push(t);
+                    sol.x.push(x.clone());
+                }
+                let event = Event {
+                    t,
+                    kind: EventKind::State { index: idx, rising },
+                };
+                let (after, action) = act(&mut solver, cell, event, &x)?;
+                sol.stats.restarts += 1;
+                sol.events.push(EventRecord {
+                    event,
+                    before: x.clone(),
+                    after: after.clone(),
+                });
+                x = after;
+                if steps_out {
+                    sol.t.push(t);
+                    sol.x.push(x.clone());
+                }
+                if action == Action::Stop {
+                    sol.termination = Termination::Stopped;
+                    break;
+                }
+                cell.borrow().events(t, &x, &mut g_prev);
+            }
+        }
+    }
+    debug_assert_eq!(x.len(), n);
+    let stats = solver.get_statistics();
+    sol.stats.steps = stats.number_of_steps;
+    sol.stats.rejected = stats.number_of_error_test_failures;
+    sol.t_end = t;
+    sol.x_end = x;
+    Ok(())
+}
+
+fn check_state(t: f64, x: &[f64]) -> Result<()> {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(failure(t, x, "the state is not finite"))
+    }
+}
+
+/// Hands the event to the system, writes its reset into the solver and restarts it there.
+fn act<'a, Eqn, Sol, S>(
+    solver: &mut Sol,
+    cell: &RefCell<&mut S>,
+    event: Event,
+    x: &[f64],
+) -> Result<(Vec<f64>, Action)>
+where
+    Eqn: OdeEquations<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext> + 'a,
+    Sol: OdeSolverMethod<'a, Eqn>,
+    S: System,
+{
+    let mut after = x.to_vec();
+    let action = cell.borrow_mut().on_event(&event, &mut after);
+    if after.iter().any(|v| !v.is_finite()) {
+        return Err(failure(
+            event.t,
+            &after,
+            "the state after the event's reset is not finite",
+        ));
+    }
+    let mut dy = vec![0.0; x.len()];
+    cell.borrow().rhs(event.t, &after, &mut dy);
+    if dy.iter().any(|v| !v.is_finite()) {
+        return Err(failure(
+            event.t,
+            &after,
+            format!("f after the event's reset = {} is not finite", fmt_state(&dy)),
+        ));
+    }
+    // Writing through state_mut marks the state modified: the solver restarts from it (for
+    // BDF at order 1), so the mode change at the event is not stepped over.
+    let st = solver.state_mut();
+    for (i, (&a, &d)) in after.iter().zip(&dy).enumerate() {
+        st.y.set_index(i, a);
+        st.dy.set_index(i, d);
+    }
+    *st.t = event.t;
+    Ok((after, action))
+}
