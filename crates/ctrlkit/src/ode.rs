@@ -15,13 +15,16 @@
 //!
 //! # Events
 //!
-//! A state event i is a zero crossing of `g_i(t, x(t))` between two accepted steps. The
-//! crossing time is located on the step's interpolant by the Illinois-modified secant method
-//! of SUNDIALS' CVODE, to `|Δt| ≤ 100·ε·(|t| + h)` (ε = 2.2e-16, h the step): the event time
-//! is exact to the accuracy of the interpolant, i.e. to the integration tolerance. Two
-//! crossings of one function inside one step cancel and are not seen; the step size (and
-//! [`Options::max_step`]) bounds how short an excursion is found. A crossing in the direction
-//! the system does not ask for ([`Direction`]) is passed over without stopping.
+//! A state event i is a sign change of `g_i(t, x(t))` over an accepted step (a function that
+//! is exactly 0 at the step's start, as after a reset onto its surface, counts with the sign
+//! it takes just after). The crossing is located on the step's dense-output interpolant by
+//! the Illinois-modified regula falsi (with bisection whenever the bracket fails to halve),
+//! to `|Δt| ≤ 100·ε·(|t| + h)` (ε = 2.2e-16, h the step), and the event is put on the far
+//! side of the crossing: the event time is exact to the accuracy of the interpolant, i.e. to
+//! the integration tolerance. Two crossings of one function inside one step cancel and are
+//! not seen; the step size (and [`Options::max_step`]) bounds how short an excursion is
+//! found. A crossing in the direction the system does not ask for ([`Direction`]) is passed
+//! over without stopping. When several functions cross in one step, the earliest wins.
 //!
 //! Time events are stops: the integrator lands on the instant exactly (no interpolation).
 //!
@@ -67,7 +70,8 @@
 use std::cell::RefCell;
 
 use diffsol::{
-    FaerLU, FaerMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Vector,
+    FaerContext, FaerLU, FaerMat, FaerVec, OdeBuilder, OdeEquations, OdeSolverMethod,
+    OdeSolverStopReason, Vector,
 };
 
 use crate::{Error, Result};
@@ -443,21 +447,10 @@ pub fn integrate<S: System>(
         termination: Termination::Reached,
         stats: Stats::default(),
     };
-    if nroots == 0 {
-        let mut problem = builder
-            .build()
-            .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
-        drive_method(&mut problem, &cell, 0, t0, x0, t_final, output, opts, &mut sol)?;
-    } else {
-        let mut problem = builder
-            .root(
-                |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| cell.borrow().events(t, x, g),
-                nroots,
-            )
-            .build()
-            .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
-        drive_method(&mut problem, &cell, nroots, t0, x0, t_final, output, opts, &mut sol)?;
-    }
+    let mut problem = builder
+        .build()
+        .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
+    drive_method(&mut problem, &cell, nroots, t0, x0, t_final, output, opts, &mut sol)?;
     Ok(sol)
 }
 
@@ -474,29 +467,24 @@ fn drive_method<Eqn, S>(
     sol: &mut Solution,
 ) -> Result<()>
 where
-    Eqn: diffsol::OdeEquationsImplicit<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext>,
+    Eqn: diffsol::OdeEquationsImplicit<M = M, V = FaerVec<f64>, T = f64, C = FaerContext>,
     S: System,
 {
     // Our own budget is the one that counts (with a clear message); diffsol's is set above it.
     problem.ode_options.max_number_timesteps = opts.max_steps.saturating_add(1);
     let setup = |e: diffsol::DiffsolError| failure(t0, x0, format!("starting the solver: {e}"));
+    let d = Driver {
+        cell,
+        nroots,
+        t_final,
+        output,
+        opts,
+    };
     match opts.method {
-        Method::Bdf => {
-            let s = problem.bdf::<LS>().map_err(setup)?;
-            drive(s, cell, nroots, t_final, output, opts, sol)
-        }
-        Method::Esdirk34 => {
-            let s = problem.esdirk34::<LS>().map_err(setup)?;
-            drive(s, cell, nroots, t_final, output, opts, sol)
-        }
-        Method::TrBdf2 => {
-            let s = problem.tr_bdf2::<LS>().map_err(setup)?;
-            drive(s, cell, nroots, t_final, output, opts, sol)
-        }
-        Method::Tsit45 => {
-            let s = problem.tsit45().map_err(setup)?;
-            drive(s, cell, nroots, t_final, output, opts, sol)
-        }
+        Method::Bdf => d.run(problem.bdf::<LS>().map_err(setup)?, sol),
+        Method::Esdirk34 => d.run(problem.esdirk34::<LS>().map_err(setup)?, sol),
+        Method::TrBdf2 => d.run(problem.tr_bdf2::<LS>().map_err(setup)?, sol),
+        Method::Tsit45 => d.run(problem.tsit45().map_err(setup)?, sol),
     }
 }
 
@@ -504,228 +492,273 @@ fn to_vec<V: Vector<T = f64>>(v: &V) -> Vec<f64> {
     v.clone_as_vec()
 }
 
-#[allow(clippy::too_many_lines)]
-fn drive<'a, Eqn, Sol, S>(
-    mut solver: Sol,
-    cell: &RefCell<&mut S>,
+/// The sign of an event function value: −1, 0 or 1.
+fn sign(v: f64) -> i8 {
+    if v > 0.0 {
+        1
+    } else if v < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+struct Driver<'c, 's, S: System> {
+    cell: &'c RefCell<&'s mut S>,
     nroots: usize,
     t_final: f64,
-    output: &Output,
-    opts: &Options,
-    sol: &mut Solution,
-) -> Result<()>
-where
-    Eqn: OdeEquations<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext> + 'a,
-    Sol: OdeSolverMethod<'a, Eqn>,
-    S: System,
-{
-    let n = cell.borrow().dim();
-    let times: &[f64] = match output {
-        Output::Times(ts) => ts,
-        Output::Steps => &[],
-    };
-    let steps_out = matches!(output, Output::Steps);
-    let mut next_out = 0usize;
-    let mut t = solver.state().t;
-    let mut x = to_vec(solver.state().y);
-    // Output times at t0 are the initial state.
-    while next_out < times.len() && times[next_out] <= t {
-        sol.t.push(times[next_out]);
-        sol.x.push(x.clone());
-        next_out += 1;
+    output: &'c Output,
+    opts: &'c Options,
+}
+
+impl<S: System> Driver<'_, '_, S> {
+    fn g_at<'a, Eqn, Sol>(&self, solver: &Sol, t: f64, g: &mut [f64]) -> Result<()>
+    where
+        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
+        Sol: OdeSolverMethod<'a, Eqn>,
+    {
+        let y = solver
+            .interpolate(t)
+            .map_err(|e| failure(t, &to_vec(solver.state().y), e))?;
+        self.cell.borrow().events(t, &to_vec(&y), g);
+        Ok(())
     }
-    if steps_out {
-        sol.t.push(t);
-        sol.x.push(x.clone());
+
+    /// The first accepted event crossing in the step (ta, tb] just taken, if any: its time
+    /// (on the far side of the crossing, to 100·ε·(|t| + h)), index and direction.
+    /// `g_a` holds g at ta (zeros are looked at just after ta: a function that starts at 0,
+    /// as after a reset onto the surface, is watched from the sign it leaves 0 with).
+    fn find_event<'a, Eqn, Sol>(
+        &self,
+        solver: &Sol,
+        ta: f64,
+        g_a: &[f64],
+        tb: f64,
+        g_b: &[f64],
+    ) -> Result<Option<(f64, usize, bool)>>
+    where
+        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
+        Sol: OdeSolverMethod<'a, Eqn>,
+    {
+        let h = tb - ta;
+        if self.nroots == 0 || h <= 0.0 {
+            return Ok(None);
+        }
+        let tol = 100.0 * f64::EPSILON * (tb.abs() + h);
+        let mut g_mid = vec![0.0; self.nroots];
+        let mut start = g_a.to_vec();
+        if start.contains(&0.0) {
+            let probe = ta + (1e3 * tol).min(0.5 * h);
+            self.g_at(solver, probe, &mut g_mid)?;
+            for (s, m) in start.iter_mut().zip(&g_mid) {
+                if *s == 0.0 {
+                    *s = *m;
+                }
+            }
+        }
+        let mut best: Option<(f64, usize, bool)> = None;
+        for i in 0..self.nroots {
+            let sa = sign(start[i]);
+            let sb = sign(g_b[i]);
+            if sa == 0 || sa == sb || !g_b[i].is_finite() {
+                continue;
+            }
+            let rising = sa < 0;
+            if !self.cell.borrow().direction(i).accepts(rising) {
+                continue;
+            }
+            // Illinois-modified regula falsi on the interpolant, with a bisection whenever
+            // the bracket fails to halve: converges in ≤ ~2·log2(h/tol) ≈ 110 evaluations.
+            let (mut a, mut fa, mut b, mut fb) = (ta, start[i], tb, g_b[i]);
+            let mut side = 0i8;
+            let mut width = f64::INFINITY;
+            for _ in 0..200 {
+                if b - a <= tol {
+                    break;
+                }
+                let mut m = b - fb * (b - a) / (fb - fa);
+                if !(m > a && m < b) || b - a > 0.5 * width {
+                    m = 0.5 * (a + b);
+                }
+                width = b - a;
+                self.g_at(solver, m, &mut g_mid)?;
+                let fm = g_mid[i];
+                if fm == 0.0 {
+                    b = m;
+                    break;
+                }
+                if sign(fm) == sign(fa) {
+                    a = m;
+                    fa = fm;
+                    if side == -1 {
+                        fb *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    b = m;
+                    fb = fm;
+                    if side == 1 {
+                        fa *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            let t_cross = b;
+            if best.is_none_or(|(tb_, _, _)| t_cross < tb_) {
+                best = Some((t_cross, i, rising));
+            }
+        }
+        Ok(best)
     }
-    let mut g_prev = vec![0.0; nroots];
-    cell.borrow().events(t, &x, &mut g_prev);
-    let mut g_now = vec![0.0; nroots];
-    // Statistics of the solver before the current restart's counters (diffsol keeps them per
-    // solver; a restart keeps the solver, so they simply accumulate).
-    let mut stop: Option<f64> = None;
-    let mut steps = 0usize;
-    loop {
-        // The next stop: t_final, the next time event, or the step bound.
-        let mut target = t_final;
-        let mut is_time_event = false;
-        if let Some(te) = cell.borrow().next_time_event(t) {
-            if !(te.is_finite() && te > t) {
+
+    #[allow(clippy::too_many_lines)]
+    fn run<'a, Eqn, Sol>(&self, mut solver: Sol, sol: &mut Solution) -> Result<()>
+    where
+        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
+        Sol: OdeSolverMethod<'a, Eqn>,
+    {
+        let cell = self.cell;
+        let times: &[f64] = match self.output {
+            Output::Times(ts) => ts,
+            Output::Steps => &[],
+        };
+        let steps_out = matches!(self.output, Output::Steps);
+        let push = |sol: &mut Solution, t: f64, x: &[f64]| {
+            if steps_out {
+                sol.t.push(t);
+                sol.x.push(x.to_vec());
+            }
+        };
+        let mut next_out = 0usize;
+        let mut t = solver.state().t;
+        let mut x = to_vec(solver.state().y);
+        // Output times at t0 are the initial state.
+        while next_out < times.len() && times[next_out] <= t {
+            sol.t.push(times[next_out]);
+            sol.x.push(x.clone());
+            next_out += 1;
+        }
+        push(sol, t, &x);
+        let mut g_prev = vec![0.0; self.nroots];
+        cell.borrow().events(t, &x, &mut g_prev);
+        let mut g_step = vec![0.0; self.nroots];
+        let mut stop: Option<f64> = None;
+        let mut steps = 0usize;
+        loop {
+            // The next stop: t_final, the next time event, or the step bound.
+            let mut target = self.t_final;
+            let mut is_time_event = false;
+            if let Some(te) = cell.borrow().next_time_event(t) {
+                if !(te.is_finite() && te > t) {
+                    return Err(failure(
+                        t,
+                        &x,
+                        format!("the next time event ({te}) is not after the current time"),
+                    ));
+                }
+                if te < target {
+                    target = te;
+                    is_time_event = true;
+                }
+            }
+            if let Some(h) = self.opts.max_step
+                && t + h < target
+            {
+                target = t + h;
+                is_time_event = false;
+            }
+            if stop != Some(target) {
+                solver.set_stop_time(target).map_err(|e| {
+                    failure(t, &x, format!("setting the stop time {target}: {e}"))
+                })?;
+                stop = Some(target);
+            }
+            if steps >= self.opts.max_steps {
                 return Err(failure(
                     t,
                     &x,
-                    format!("the next time event ({te}) is not after the current time"),
+                    format!(
+                        "step limit of {} reached before t_final = {}",
+                        self.opts.max_steps, self.t_final
+                    ),
                 ));
             }
-            if te < target {
-                target = te;
-                is_time_event = true;
-            }
-        }
-        if let Some(h) = opts.max_step
-            && t + h < target
-        {
-            target = t + h;
-            is_time_event = false;
-        }
-        if stop != Some(target) {
-            solver
-                .set_stop_time(target)
-                .map_err(|e| failure(t, &x, format!("setting the stop time {target}: {e}")))?;
-            stop = Some(target);
-        }
-        if steps >= opts.max_steps {
-            return Err(failure(
-                t,
-                &x,
-                format!(
-                    "step limit of {} reached before t_final = {t_final}",
-                    opts.max_steps
-                ),
-            ));
-        }
-        let reason = solver.step().map_err(|e| {
-            let st = solver.state();
-            failure(st.t, &to_vec(st.y), e)
-        })?;
-        steps += 1;
-        let st = solver.state();
-        let t_step = st.t;
-        // Output times inside the step (up to the root, if one was found in it).
-        let t_upto = match reason {
-            OdeSolverStopReason::RootFound(tr, _) => tr,
-            _ => t_step,
-        };
-        while next_out < times.len() && times[next_out] <= t_upto {
-            let y = solver
-                .interpolate(times[next_out])
-                .map_err(|e| failure(t_step, &to_vec(solver.state().y), e))?;
-            sol.t.push(times[next_out]);
-            sol.x.push(to_vec(&y));
-            next_out += 1;
-        }
-        match reason {
-            OdeSolverStopReason::InternalTimestep => {
-                t = t_step;
-                x = to_vec(solver.state().y);
-                check_state(t, &x)?;
-                if steps_out {
-                    sol.t.push(t);
-                    sol.x.push(x.clone());
-                }
-                cell.borrow().events(t, &x, &mut g_prev);
-            }
-            OdeSolverStopReason::TstopReached => {
-                stop = None;
-                t = t_step;
-                x = to_vec(solver.state().y);
-                check_state(t, &x)?;
-                if t >= t_final {
-                    // Land exactly on t_final (the stop time was set to it).
-                    t = t_final;
-                    if steps_out {
-                        sol.t.push(t);
-                        sol.x.push(x.clone());
-                    }
-                    break;
-                }
-                if is_time_event {
-                    let event = Event {
-                        t,
-                        kind: EventKind::Time,
-                    };
-                    if steps_out {
-                        sol.t.push(t);
-                        sol.x.push(x.clone());
-                    }
-                    let (after, action) = act(&mut solver, cell, event, &x)?;
-                    sol.stats.restarts += 1;
-                    sol.events.push(EventRecord {
-                        event,
-                        before: x.clone(),
-                        after: after.clone(),
-                    });
-                    x = after;
-                    if steps_out {
-                        sol.t.push(t);
-                        sol.x.push(x.clone());
-                    }
-                    if action == Action::Stop {
-                        sol.termination = Termination::Stopped;
-                        break;
-                    }
-                } else {
-                    // A max_step stop: an ordinary step.
-                    if steps_out {
-                        sol.t.push(t);
-                        sol.x.push(x.clone());
-                    }
-                }
-                cell.borrow().events(t, &x, &mut g_prev);
-            }
-            OdeSolverStopReason::RootFound(tr, idx) => {
+            let reason = solver.step().map_err(|e| {
+                let st = solver.state();
+                failure(st.t, &to_vec(st.y), e)
+            })?;
+            steps += 1;
+            let t_step = solver.state().t;
+            let x_step = to_vec(solver.state().y);
+            check_state(t_step, &x_step)?;
+            cell.borrow().events(t_step, &x_step, &mut g_step);
+            let found = self.find_event(&solver, t, &g_prev, t_step, &g_step)?;
+            // Output times inside the step, up to the event if there is one.
+            let t_upto = found.map_or(t_step, |(tr, _, _)| tr);
+            while next_out < times.len() && times[next_out] <= t_upto {
                 let y = solver
-                    .interpolate(tr)
-                    .map_err(|e| failure(t_step, &to_vec(solver.state().y), e))?;
-                let xr = to_vec(&y);
-                cell.borrow().events(tr, &xr, &mut g_now);
-                let idx = idx.min(nroots.saturating_sub(1));
-                let rising = g_now[idx] > g_prev[idx];
-                let wanted =
-                    g_now[idx] != g_prev[idx] && cell.borrow().direction(idx).accepts(rising);
-                if !wanted {
-                    // Passed over: the solver goes on from its step, which it already took.
-                    t = t_step;
-                    x = to_vec(solver.state().y);
-                    check_state(t, &x)?;
-                    if steps_out {
-                        sol.t.push(t);
-                        sol.x.push(x.clone());
-                    }
-                    cell.borrow().events(t, &x, &mut g_prev);
-                    continue;
-                }
+                    .interpolate(times[next_out])
+                    .map_err(|e| failure(t_step, &x_step, e))?;
+                sol.t.push(times[next_out]);
+                sol.x.push(to_vec(&y));
+                next_out += 1;
+            }
+            let event = if let Some((tr, index, rising)) = found {
+                let y = solver.interpolate(tr).map_err(|e| failure(tr, &x_step, e))?;
+                x = to_vec(&y);
                 solver
                     .state_mut_back(tr)
-                    .map_err(|e| failure(tr, &xr, format!("moving back to the event: {e}")))?;
-                stop = None;
+                    .map_err(|e| failure(tr, &x, format!("moving back to the event: {e}")))?;
                 t = tr;
-                x = xr;
-                if steps_out {
-                    sol.t.push(t);
-                    sol.x.push(x.clone());
-                }
-                let event = Event {
+                stop = None;
+                Some(Event {
                     t,
-                    kind: EventKind::State { index: idx, rising },
-                };
-                let (after, action) = act(&mut solver, cell, event, &x)?;
-                sol.stats.restarts += 1;
-                sol.events.push(EventRecord {
-                    event,
-                    before: x.clone(),
-                    after: after.clone(),
-                });
-                x = after;
-                if steps_out {
-                    sol.t.push(t);
-                    sol.x.push(x.clone());
+                    kind: EventKind::State { index, rising },
+                })
+            } else {
+                t = t_step;
+                x = x_step;
+                let tstop = matches!(reason, OdeSolverStopReason::TstopReached);
+                if tstop {
+                    stop = None;
                 }
-                if action == Action::Stop {
-                    sol.termination = Termination::Stopped;
+                if tstop && t >= self.t_final {
+                    t = self.t_final;
+                    push(sol, t, &x);
                     break;
                 }
-                cell.borrow().events(t, &x, &mut g_prev);
+                (tstop && is_time_event).then_some(Event {
+                    t,
+                    kind: EventKind::Time,
+                })
+            };
+            push(sol, t, &x);
+            let Some(event) = event else {
+                std::mem::swap(&mut g_prev, &mut g_step);
+                continue;
+            };
+            let (after, action) = act(&mut solver, cell, event, &x)?;
+            sol.stats.restarts += 1;
+            sol.events.push(EventRecord {
+                event,
+                before: x.clone(),
+                after: after.clone(),
+            });
+            x = after;
+            push(sol, t, &x);
+            if action == Action::Stop {
+                sol.termination = Termination::Stopped;
+                break;
             }
+            cell.borrow().events(t, &x, &mut g_prev);
         }
+        let stats = solver.get_statistics();
+        sol.stats.steps = stats.number_of_steps;
+        sol.stats.rejected = stats.number_of_error_test_failures;
+        sol.t_end = t;
+        sol.x_end = x;
+        Ok(())
     }
-    debug_assert_eq!(x.len(), n);
-    let stats = solver.get_statistics();
-    sol.stats.steps = stats.number_of_steps;
-    sol.stats.rejected = stats.number_of_error_test_failures;
-    sol.t_end = t;
-    sol.x_end = x;
-    Ok(())
 }
 
 fn check_state(t: f64, x: &[f64]) -> Result<()> {
@@ -744,7 +777,7 @@ fn act<'a, Eqn, Sol, S>(
     x: &[f64],
 ) -> Result<(Vec<f64>, Action)>
 where
-    Eqn: OdeEquations<M = M, V = diffsol::FaerVec<f64>, T = f64, C = diffsol::FaerContext> + 'a,
+    Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
     Sol: OdeSolverMethod<'a, Eqn>,
     S: System,
 {
