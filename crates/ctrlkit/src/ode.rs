@@ -315,7 +315,11 @@ fn validate(
     opts: &Options,
 ) -> Result<()> {
     if dim == 0 {
-        return Err(Error::invalid("dim", dim, "a system needs at least one state"));
+        return Err(Error::invalid(
+            "dim",
+            dim,
+            "a system needs at least one state",
+        ));
     }
     if x0.len() != dim {
         return Err(Error::invalid(
@@ -338,7 +342,11 @@ fn validate(
         ));
     }
     if !(opts.rtol.is_finite() && opts.rtol > 0.0 && opts.rtol < 1.0) {
-        return Err(Error::invalid("rtol", opts.rtol, "must be finite, in (0, 1)"));
+        return Err(Error::invalid(
+            "rtol",
+            opts.rtol,
+            "must be finite, in (0, 1)",
+        ));
     }
     if opts.atol.len() != 1 && opts.atol.len() != dim {
         return Err(Error::invalid(
@@ -414,7 +422,11 @@ pub fn integrate<S: System>(
     let mut f0 = vec![0.0; n];
     sys.rhs(t0, x0, &mut f0);
     if f0.iter().any(|v| !v.is_finite()) {
-        return Err(failure(t0, x0, format!("f(t0, x0) = {} is not finite", fmt_state(&f0))));
+        return Err(failure(
+            t0,
+            x0,
+            format!("f(t0, x0) = {} is not finite", fmt_state(&f0)),
+        ));
     }
     let nroots = sys.event_count();
     let cell = RefCell::new(sys);
@@ -450,7 +462,17 @@ pub fn integrate<S: System>(
     let mut problem = builder
         .build()
         .map_err(|e| failure(t0, x0, format!("setting up the problem: {e}")))?;
-    drive_method(&mut problem, &cell, nroots, t0, x0, t_final, output, opts, &mut sol)?;
+    drive_method(
+        &mut problem,
+        &cell,
+        nroots,
+        t0,
+        x0,
+        t_final,
+        output,
+        opts,
+        &mut sol,
+    )?;
     Ok(sol)
 }
 
@@ -668,9 +690,9 @@ impl<S: System> Driver<'_, '_, S> {
                 is_time_event = false;
             }
             if stop != Some(target) {
-                solver.set_stop_time(target).map_err(|e| {
-                    failure(t, &x, format!("setting the stop time {target}: {e}"))
-                })?;
+                solver
+                    .set_stop_time(target)
+                    .map_err(|e| failure(t, &x, format!("setting the stop time {target}: {e}")))?;
                 stop = Some(target);
             }
             if steps >= self.opts.max_steps {
@@ -704,7 +726,9 @@ impl<S: System> Driver<'_, '_, S> {
                 next_out += 1;
             }
             let event = if let Some((tr, index, rising)) = found {
-                let y = solver.interpolate(tr).map_err(|e| failure(tr, &x_step, e))?;
+                let y = solver
+                    .interpolate(tr)
+                    .map_err(|e| failure(tr, &x_step, e))?;
                 x = to_vec(&y);
                 solver
                     .state_mut_back(tr)
@@ -796,7 +820,10 @@ where
         return Err(failure(
             event.t,
             &after,
-            format!("f after the event's reset = {} is not finite", fmt_state(&dy)),
+            format!(
+                "f after the event's reset = {} is not finite",
+                fmt_state(&dy)
+            ),
         ));
     }
     // Writing through state_mut marks the state modified: the solver restarts from it (for

@@ -10,7 +10,12 @@ use ctrlkit::ode::{
 };
 use proptest::prelude::*;
 
-const METHODS: [Method; 4] = [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Tsit45];
+const METHODS: [Method; 4] = [
+    Method::Bdf,
+    Method::Esdirk34,
+    Method::TrBdf2,
+    Method::Tsit45,
+];
 
 fn opts(rtol: f64, atol: f64, method: Method) -> Options {
     Options {
@@ -189,7 +194,15 @@ fn robertson_reaches_the_reference_values_and_conserves_mass() {
             method: m,
             ..Options::default()
         };
-        let sol = integrate(&mut Robertson, 0.0, &[1.0, 0.0, 0.0], 40.0, &Output::Steps, &o).unwrap();
+        let sol = integrate(
+            &mut Robertson,
+            0.0,
+            &[1.0, 0.0, 0.0],
+            40.0,
+            &Output::Steps,
+            &o,
+        )
+        .unwrap();
         let y = &sol.x_end;
         assert!((y[0] - 0.7158).abs() < 1e-4, "{m:?} {y:?}");
         assert!((y[1] - 9.185e-6).abs() < 1e-9, "{m:?} {y:?}");
@@ -269,8 +282,15 @@ fn bouncing_ball_contacts_match_the_closed_form() {
             contacts: 0,
         };
         let t_final = exact[7] + 0.01;
-        let sol = integrate(&mut ball, 0.0, &[h, 0.0], t_final, &Output::Steps, &opts(1e-10, 1e-12, m))
-            .unwrap();
+        let sol = integrate(
+            &mut ball,
+            0.0,
+            &[h, 0.0],
+            t_final,
+            &Output::Steps,
+            &opts(1e-10, 1e-12, m),
+        )
+        .unwrap();
         let found: Vec<f64> = sol.events.iter().map(|r| r.event.t).collect();
         assert_eq!(found.len(), 8, "{m:?}: {found:?}");
         for (k, (a, b)) in found.iter().zip(&exact).enumerate() {
@@ -280,7 +300,10 @@ fn bouncing_ball_contacts_match_the_closed_form() {
         let v1 = g * exact[0];
         for (k, r) in sol.events.iter().enumerate() {
             assert!(r.before[0].abs() < 1e-7, "{m:?} {k}: {:?}", r.before);
-            assert!((r.before[1] + e.powi(k as i32) * v1).abs() < 1e-6, "{m:?} {k}");
+            assert!(
+                (r.before[1] + e.powi(k as i32) * v1).abs() < 1e-6,
+                "{m:?} {k}"
+            );
             assert_eq!(r.after[0], 0.0);
         }
         // The ball never goes below the ground.
@@ -297,7 +320,15 @@ fn an_event_can_stop_the_integration() {
         stop_after: 1,
         contacts: 0,
     };
-    let sol = integrate(&mut ball, 0.0, &[1.0, 0.0], 10.0, &Output::Steps, &opts(1e-10, 1e-12, Method::Bdf)).unwrap();
+    let sol = integrate(
+        &mut ball,
+        0.0,
+        &[1.0, 0.0],
+        10.0,
+        &Output::Steps,
+        &opts(1e-10, 1e-12, Method::Bdf),
+    )
+    .unwrap();
     let t1 = (2.0 / 9.81f64).sqrt();
     assert_eq!(sol.termination, Termination::Stopped);
     assert!((sol.t_end - t1).abs() < 1e-8);
@@ -330,12 +361,36 @@ impl System for Threshold {
 #[test]
 fn event_directions_filter_crossings() {
     let o = opts(1e-10, 1e-12, Method::Bdf);
-    let sol = integrate(&mut Threshold(Direction::Falling), 0.0, &[1.0], 2.0, &Output::Steps, &o).unwrap();
+    let sol = integrate(
+        &mut Threshold(Direction::Falling),
+        0.0,
+        &[1.0],
+        2.0,
+        &Output::Steps,
+        &o,
+    )
+    .unwrap();
     assert_eq!(sol.events.len(), 1);
     assert!((sol.events[0].event.t - 2f64.ln()).abs() < 1e-8);
-    let sol = integrate(&mut Threshold(Direction::Either), 0.0, &[1.0], 2.0, &Output::Steps, &o).unwrap();
+    let sol = integrate(
+        &mut Threshold(Direction::Either),
+        0.0,
+        &[1.0],
+        2.0,
+        &Output::Steps,
+        &o,
+    )
+    .unwrap();
     assert_eq!(sol.events.len(), 1);
-    let sol = integrate(&mut Threshold(Direction::Rising), 0.0, &[1.0], 2.0, &Output::Steps, &o).unwrap();
+    let sol = integrate(
+        &mut Threshold(Direction::Rising),
+        0.0,
+        &[1.0],
+        2.0,
+        &Output::Steps,
+        &o,
+    )
+    .unwrap();
     assert!(sol.events.is_empty());
     assert!((sol.x_end[0] - (-2f64).exp()).abs() < 1e-8);
 }
@@ -378,7 +433,15 @@ fn time_events_land_on_the_sample_instants_of_a_held_input() {
             period,
             u: -k * 1.0,
         };
-        let sol = integrate(&mut sys, 0.0, &[1.0], 1.0, &Output::Times(ts.clone()), &opts(1e-10, 1e-12, m)).unwrap();
+        let sol = integrate(
+            &mut sys,
+            0.0,
+            &[1.0],
+            1.0,
+            &Output::Times(ts.clone()),
+            &opts(1e-10, 1e-12, m),
+        )
+        .unwrap();
         let instants: Vec<f64> = sol.events.iter().map(|r| r.event.t).collect();
         assert_eq!(instants.len(), 9, "{m:?}: {instants:?}"); // 0.1 … 0.9 (1.0 is t_final)
         for (i, t) in instants.iter().enumerate() {
@@ -389,7 +452,11 @@ fn time_events_land_on_the_sample_instants_of_a_held_input() {
             let n = (t / period + 1e-9).floor();
             let xk = r.powf(n);
             let exact = xk - k * xk * (t - n * period); // linear between samples
-            assert!((x[0] - exact).abs() < 1e-9, "{m:?} t={t}: {} vs {exact}", x[0]);
+            assert!(
+                (x[0] - exact).abs() < 1e-9,
+                "{m:?} t={t}: {} vs {exact}",
+                x[0]
+            );
         }
         assert!((sol.x_end[0] - r.powi(10)).abs() < 1e-9, "{m:?}");
     }
@@ -403,7 +470,15 @@ fn output_at_steps_is_non_decreasing_and_spans_the_interval() {
         stop_after: usize::MAX,
         contacts: 0,
     };
-    let sol = integrate(&mut ball, 0.0, &[1.0, 0.0], 2.0, &Output::Steps, &Options::default()).unwrap();
+    let sol = integrate(
+        &mut ball,
+        0.0,
+        &[1.0, 0.0],
+        2.0,
+        &Output::Steps,
+        &Options::default(),
+    )
+    .unwrap();
     assert_eq!(sol.t[0], 0.0);
     assert_eq!(*sol.t.last().unwrap(), 2.0);
     assert!(sol.t.windows(2).all(|w| w[0] <= w[1]));
@@ -434,8 +509,15 @@ impl System for BlowUp {
 }
 
 fn failure_time(what: &str) -> f64 {
-    let rest = what.split("at t = ").nth(1).unwrap_or_else(|| panic!("{what}"));
-    rest.split_whitespace().next().unwrap().parse().unwrap_or_else(|_| panic!("{what}"))
+    let rest = what
+        .split("at t = ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("{what}"));
+    rest.split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|_| panic!("{what}"))
 }
 
 #[test]
@@ -469,7 +551,15 @@ impl System for NanAfterHalf {
 #[test]
 fn a_non_finite_right_hand_side_is_an_error() {
     for m in METHODS {
-        let err = integrate(&mut NanAfterHalf, 0.0, &[1.0], 1.0, &Output::Steps, &opts(1e-6, 1e-9, m)).unwrap_err();
+        let err = integrate(
+            &mut NanAfterHalf,
+            0.0,
+            &[1.0],
+            1.0,
+            &Output::Steps,
+            &opts(1e-6, 1e-9, m),
+        )
+        .unwrap_err();
         let Error::Unresolved { what } = err else {
             panic!("{m:?} {err:?}")
         };
@@ -493,23 +583,95 @@ fn bad_tolerances_and_arguments_are_refused() {
     };
     let d = Options::default;
     for rtol in [0.0, -1e-6, f64::NAN, f64::INFINITY, 1.0] {
-        refused(run(Options { rtol, ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "rtol");
+        refused(
+            run(Options { rtol, ..d() }, 0.0, &[1.0], 1.0, Output::Steps),
+            "rtol",
+        );
     }
     for a in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        refused(run(Options { atol: vec![a], ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "atol[0]");
+        refused(
+            run(
+                Options {
+                    atol: vec![a],
+                    ..d()
+                },
+                0.0,
+                &[1.0],
+                1.0,
+                Output::Steps,
+            ),
+            "atol[0]",
+        );
     }
-    refused(run(Options { atol: vec![1e-9, 1e-9], ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "atol");
-    refused(run(Options { atol: vec![], ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "atol");
-    refused(run(Options { max_steps: 0, ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "max_steps");
-    refused(run(Options { max_step: Some(0.0), ..d() }, 0.0, &[1.0], 1.0, Output::Steps), "max_step");
+    refused(
+        run(
+            Options {
+                atol: vec![1e-9, 1e-9],
+                ..d()
+            },
+            0.0,
+            &[1.0],
+            1.0,
+            Output::Steps,
+        ),
+        "atol",
+    );
+    refused(
+        run(
+            Options {
+                atol: vec![],
+                ..d()
+            },
+            0.0,
+            &[1.0],
+            1.0,
+            Output::Steps,
+        ),
+        "atol",
+    );
+    refused(
+        run(
+            Options {
+                max_steps: 0,
+                ..d()
+            },
+            0.0,
+            &[1.0],
+            1.0,
+            Output::Steps,
+        ),
+        "max_steps",
+    );
+    refused(
+        run(
+            Options {
+                max_step: Some(0.0),
+                ..d()
+            },
+            0.0,
+            &[1.0],
+            1.0,
+            Output::Steps,
+        ),
+        "max_step",
+    );
     refused(run(d(), 0.0, &[1.0], 0.0, Output::Steps), "t_final");
     refused(run(d(), 0.0, &[1.0], f64::NAN, Output::Steps), "t_final");
     refused(run(d(), f64::NAN, &[1.0], 1.0, Output::Steps), "t0");
     refused(run(d(), 0.0, &[f64::NAN], 1.0, Output::Steps), "x0[0]");
     refused(run(d(), 0.0, &[1.0, 2.0], 1.0, Output::Steps), "x0");
-    refused(run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![0.5, 1.5])), "output time 1");
-    refused(run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![0.5, 0.2])), "output time 1");
-    refused(run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![-0.1])), "output time 0");
+    refused(
+        run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![0.5, 1.5])),
+        "output time 1",
+    );
+    refused(
+        run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![0.5, 0.2])),
+        "output time 1",
+    );
+    refused(
+        run(d(), 0.0, &[1.0], 1.0, Output::Times(vec![-0.1])),
+        "output time 0",
+    );
 }
 
 /// A time event that is not in the future would never be reached: refused, not looped on.
@@ -528,7 +690,15 @@ impl System for StuckClock {
 
 #[test]
 fn a_time_event_in_the_past_is_an_error() {
-    let err = integrate(&mut StuckClock, 0.0, &[0.0], 1.0, &Output::Steps, &Options::default()).unwrap_err();
+    let err = integrate(
+        &mut StuckClock,
+        0.0,
+        &[0.0],
+        1.0,
+        &Output::Steps,
+        &Options::default(),
+    )
+    .unwrap_err();
     assert!(matches!(err, Error::Unresolved { .. }), "{err:?}");
 }
 
@@ -539,9 +709,16 @@ fn halving_the_tolerances_changes_the_oscillator_little() {
     let w = 2.0 * std::f64::consts::PI;
     for m in [Method::Bdf, Method::Esdirk34] {
         let run = |tol: f64| {
-            integrate(&mut Oscillator(w), 0.0, &[1.0, 0.0], 10.0, &Output::Steps, &opts(tol, tol * 1e-2, m))
-                .unwrap()
-                .x_end
+            integrate(
+                &mut Oscillator(w),
+                0.0,
+                &[1.0, 0.0],
+                10.0,
+                &Output::Steps,
+                &opts(tol, tol * 1e-2, m),
+            )
+            .unwrap()
+            .x_end
         };
         let a = run(1e-9);
         let b = run(5e-10);
@@ -573,4 +750,3 @@ proptest! {
         prop_assert!(fine < 1e-7 * exact, "fine {}", fine);
     }
 }
-
