@@ -250,7 +250,7 @@ impl System for Ball {
         );
         self.contacts += 1;
         x[0] = 0.0;
-        x[1] = -self.e * x[1];
+        x[1] *= -self.e;
         if self.contacts >= self.stop_after {
             Action::Stop
         } else {
