@@ -230,7 +230,7 @@ pub struct Options {
     /// included) before the integration is refused with an error; ≥ 1.
     pub max_steps: usize,
     /// The largest step, > 0 (`None`: unbounded). Bounds how short an event excursion can be
-    /// and still be seen; it is imposed by stops, so it also costs restarts for BDF.
+    /// and still be seen; it is imposed as a stop time every `max_step` (no restart).
     pub max_step: Option<f64>,
 }
 
