@@ -304,7 +304,8 @@ pub(crate) fn core_flag(p: CoreParam) -> Option<&'static str> {
         | CoreParam::SamplePeriod
         | CoreParam::InitialState
         | CoreParam::State
-        | CoreParam::RecordedOutput => None,
+        | CoreParam::RecordedOutput
+        | CoreParam::Ode(_) => None,
     }
 }
 

@@ -96,6 +96,18 @@ pub enum NumericalError {
     /// part is finite.
     #[error("closed loop: the interconnected realisation leaves the f64 range")]
     LoopRealisationOverflow,
+    /// An initial-value problem the solver could not continue (step budget spent, step size
+    /// collapsed, Newton failed, a non-finite derivative), with the time and state it
+    /// stopped at.
+    #[error("ODE integration failed at t = {t:e} in state x = {}: {why}", fmt_state(.state))]
+    SolverFailed {
+        /// The time reached, s.
+        t: f64,
+        /// The state there.
+        state: Vec<f64>,
+        /// Why the solver stopped.
+        why: String,
+    },
     /// A result that could not be resolved to its stated accuracy (e.g. a margin whose
     /// crossing the certified search cannot isolate).
     #[error("{what}")]
@@ -103,6 +115,11 @@ pub enum NumericalError {
         /// What could not be resolved, and why.
         what: String,
     },
+}
+
+fn fmt_state(x: &[f64]) -> String {
+    let parts: Vec<String> = x.iter().map(|v| format!("{v:e}")).collect();
+    format!("[{}]", parts.join(", "))
 }
 
 /// A parameter of the core, by its own key (printed by `Display` as the core names it, e.g.
@@ -182,6 +199,31 @@ pub enum Param {
     State,
     /// An output slot of a recorded trajectory `recorded output`.
     RecordedOutput,
+    /// An argument of an initial-value problem ([`crate`]'s `ode` module).
+    Ode(OdeParam),
+}
+
+/// An argument of an initial-value problem ([`Param::Ode`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum OdeParam {
+    /// The number of states `dim`.
+    Dim,
+    /// The initial state `x0`, or its entry `x0[i]`.
+    X0(Option<usize>),
+    /// The initial time `t0`.
+    T0,
+    /// The final time `t_final`.
+    TFinal,
+    /// The relative tolerance `rtol`.
+    Rtol,
+    /// The absolute tolerance `atol`, or its entry `atol[i]`.
+    Atol(Option<usize>),
+    /// The step budget `max_steps`.
+    MaxSteps,
+    /// The largest step `max_step`.
+    MaxStep,
+    /// Output time `output time i`.
+    OutputTime(usize),
 }
 
 /// The name of an input signal ([`Param::Signal`]).
@@ -305,6 +347,21 @@ impl std::fmt::Display for Param {
             Param::InitialState => "initial_state",
             Param::State => "state",
             Param::RecordedOutput => "recorded output",
+            Param::Ode(o) => {
+                return match o {
+                    OdeParam::Dim => f.write_str("dim"),
+                    OdeParam::X0(None) => f.write_str("x0"),
+                    OdeParam::X0(Some(i)) => write!(f, "x0[{i}]"),
+                    OdeParam::T0 => f.write_str("t0"),
+                    OdeParam::TFinal => f.write_str("t_final"),
+                    OdeParam::Rtol => f.write_str("rtol"),
+                    OdeParam::Atol(None) => f.write_str("atol"),
+                    OdeParam::Atol(Some(i)) => write!(f, "atol[{i}]"),
+                    OdeParam::MaxSteps => f.write_str("max_steps"),
+                    OdeParam::MaxStep => f.write_str("max_step"),
+                    OdeParam::OutputTime(i) => write!(f, "output time {i}"),
+                };
+            }
         };
         f.write_str(key)
     }
