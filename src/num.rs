@@ -23,7 +23,7 @@ pub fn f64<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
     }
 }
 
-/// An optional number: `None` as `null`, `Some(x)` as [`f64`] writes `x`.
+/// An optional number: `None` as `null`, `Some(x)` as [`f64()`] writes `x`.
 pub fn opt_f64<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
     match x {
         Some(v) => f64(v, s),
@@ -31,7 +31,7 @@ pub fn opt_f64<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> 
     }
 }
 
-/// A list of numbers, each as [`f64`] writes it.
+/// A list of numbers, each as [`f64()`] writes it.
 pub fn vec_f64<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
     let mut seq = s.serialize_seq(Some(xs.len()))?;
     for x in xs {

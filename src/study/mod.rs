@@ -8,7 +8,7 @@
 //!
 //! | study | reproduces | function |
 //! |---|---|---|
-//! | [`plants`] | Table 2, Eq. 20–27 | [`plants::plants`] |
+//! | [`plants`](mod@plants) | Table 2, Eq. 20–27 | [`plants::plants`] |
 //! | [`stability`] | Eq. 28–42 | [`stability::stability`] |
 //! | [`steps`] | Fig. 7–10 | [`steps::step_case`], [`steps::closed_responses`] |
 //! | [`tuning`] | Table 3, Fig. 13–14 | [`tuning::paper_rows`], [`tuning::tuned_rows`], [`tuning::table3`] |

@@ -156,7 +156,7 @@ pub enum Param {
     /// A field of a named input signal, `<signal>.<field>` (e.g. `u.delay`).
     Signal {
         /// The signal's name, as the caller of
-        /// [`Signal::validate`](crate::sim::Signal::validate) gave it.
+        /// [`Signal::validate`](crate::sim::signal::Signal::validate) gave it.
         signal: SignalName,
         /// The field.
         field: SignalField,

@@ -382,21 +382,27 @@ fn validate(
         check_finite_positive(OdeParam::MaxStep, h)?;
     }
     if let Output::Times(ts) = output {
-        for (i, &t) in ts.iter().enumerate() {
-            if !(t.is_finite() && t >= t0 && t <= t_final) {
-                return Err(Error::invalid(
-                    Param::Ode(OdeParam::OutputTime(i)),
-                    t,
-                    format!("must be finite, in [t0, t_final] = [{t0}, {t_final}]"),
-                ));
-            }
-            if i > 0 && t < ts[i - 1] {
-                return Err(Error::invalid(
-                    Param::Ode(OdeParam::OutputTime(i)),
-                    t,
-                    format!("must not precede the previous one ({})", ts[i - 1]),
-                ));
-            }
+        validate_times(ts, t0, t_final)?;
+    }
+    Ok(())
+}
+
+/// Output times: finite, inside [t0, t_final], non-decreasing.
+fn validate_times(ts: &[f64], t0: f64, t_final: f64) -> Result<()> {
+    for (i, &t) in ts.iter().enumerate() {
+        if !(t.is_finite() && t >= t0 && t <= t_final) {
+            return Err(Error::invalid(
+                Param::Ode(OdeParam::OutputTime(i)),
+                t,
+                format!("must be finite, in [t0, t_final] = [{t0}, {t_final}]"),
+            ));
+        }
+        if i > 0 && t < ts[i - 1] {
+            return Err(Error::invalid(
+                Param::Ode(OdeParam::OutputTime(i)),
+                t,
+                format!("must not precede the previous one ({})", ts[i - 1]),
+            ));
         }
     }
     Ok(())
@@ -649,6 +655,38 @@ impl<S: System> Driver<'_, '_, S> {
         Ok(best)
     }
 
+    /// The next stop after `t`: t_final, the system's next time event, or the step bound
+    /// `max_step` ahead, whichever comes first; `true` when it is the time event.
+    fn next_stop(&self, t: f64, x: &[f64]) -> Result<(f64, bool)> {
+        let mut target = self.t_final;
+        let mut is_time_event = false;
+        if let Some(te) = self.cell.borrow().next_time_event(t) {
+            if !(te.is_finite() && te > t) {
+                return Err(failure(
+                    t,
+                    x,
+                    format!("the next time event ({te}) is not after the current time"),
+                ));
+            }
+            if te < target {
+                target = te;
+                is_time_event = true;
+            }
+        }
+        if let Some(h) = self.opts.max_step
+            && t + h < target
+        {
+            target = t + h;
+            is_time_event = false;
+        }
+        Ok((target, is_time_event))
+    }
+
+    /// The stepping loop. It stays one function (≈130 lines, over the ~80 the project
+    /// aims for): every branch reads and advances the same loop state — t, x, the event
+    /// functions before and after the step, the solver's stop time, the output cursor —
+    /// and splitting it would thread five `&mut` through each piece; the parts that need
+    /// no loop state are [`Self::next_stop`] and [`Self::find_event`].
     #[allow(clippy::too_many_lines)]
     fn run<'a, Eqn, Sol>(&self, mut solver: Sol, sol: &mut Solution) -> Result<()>
     where
@@ -683,28 +721,7 @@ impl<S: System> Driver<'_, '_, S> {
         let mut stop: Option<f64> = None;
         let mut steps = 0usize;
         loop {
-            // The next stop: t_final, the next time event, or the step bound.
-            let mut target = self.t_final;
-            let mut is_time_event = false;
-            if let Some(te) = cell.borrow().next_time_event(t) {
-                if !(te.is_finite() && te > t) {
-                    return Err(failure(
-                        t,
-                        &x,
-                        format!("the next time event ({te}) is not after the current time"),
-                    ));
-                }
-                if te < target {
-                    target = te;
-                    is_time_event = true;
-                }
-            }
-            if let Some(h) = self.opts.max_step
-                && t + h < target
-            {
-                target = t + h;
-                is_time_event = false;
-            }
+            let (target, is_time_event) = self.next_stop(t, &x)?;
             if stop != Some(target) {
                 solver
                     .set_stop_time(target)

@@ -307,7 +307,7 @@ impl Tf {
     }
 
     /// Series connection `self · other` (numerators and denominators multiplied). Refuses
-    /// a product that leaves the f64 range ([`Error::NonFiniteCoefficient`]), even with
+    /// a product that leaves the f64 range ([`InputError::NonFiniteCoefficient`]), even with
     /// monic denominators.
     ///
     /// ```
@@ -322,7 +322,7 @@ impl Tf {
 
     /// Parallel connection `self + other`: `(n1 d2 + n2 d1) / (d1 d2)`, or
     /// `(n1 + n2) / d` when both denominators are exactly equal. Refuses a sum or product
-    /// that leaves the f64 range ([`Error::NonFiniteCoefficient`]).
+    /// that leaves the f64 range ([`InputError::NonFiniteCoefficient`]).
     pub fn parallel(&self, other: &Tf) -> Result<Tf> {
         if self.den == other.den {
             return Tf::new(&self.num + &other.num, self.den.clone());
@@ -361,7 +361,7 @@ impl Tf {
     }
 
     /// `k · G` (the numerator is scaled). Refuses a NaN or infinite `k`, and a product
-    /// that leaves the f64 range ([`Error::NonFiniteCoefficient`]), like [`Tf::gain`].
+    /// that leaves the f64 range ([`InputError::NonFiniteCoefficient`]), like [`Tf::gain`].
     ///
     /// ```
     /// use ctrlkit::Tf;
