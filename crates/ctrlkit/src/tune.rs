@@ -1283,6 +1283,23 @@ const SCAN_RANGE: f64 = 1e12;
 /// meets the target, the closest design of the form is returned: the one settling nearest the
 /// target with every other limit met (found by scanning the settling time), with the limit
 /// that stops it ([`Infeasibility`]).
+///
+/// ```
+/// use ctrlkit::control::Form;
+/// use ctrlkit::tune::{Target, tune};
+/// use ctrlkit::{Poly, Tf};
+///
+/// // P control of 1/s: y = 1 − e^(−Kp·t) settles (2 %) at ln 50/Kp, so the tuner's Kp for
+/// // the default 2 s target is ln 50 over the settling time it reaches, just inside 2 s.
+/// let g = Tf::new(Poly::constant(1.0), Poly::from_descending(&[1.0, 0.0])?)?;
+/// let t = tune(&g, Form::P, Target::default())?;
+/// assert!(t.best.meets());
+/// let ts = t.best.step.settling_time().unwrap();
+/// assert!((1.8..=2.0).contains(&ts));
+/// assert!((t.best.pid.kp * ts - 50f64.ln()).abs() < 1e-9);
+/// assert!((t.best.margins.phase_margin - 90.0).abs() < 1e-9);
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     target.validate()?;
     let sign = plant_sign(plant)?;

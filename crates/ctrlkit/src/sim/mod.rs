@@ -256,6 +256,21 @@ pub fn scale_info(unit: &StepInfo, amplitude: f64) -> StepInfo {
 /// The metrics are exact ([`step_metrics`]) and do not depend on `t_final` or `samples`,
 /// which set the trajectory only. The automatic horizon shows the response until twice its
 /// settling time (and past its peak).
+///
+/// ```
+/// use ctrlkit::sim::ss::StateSpace;
+/// use ctrlkit::sim::{StepOptions, step_response};
+/// use ctrlkit::{Poly, Tf};
+///
+/// // 1/(s + 1): y = 1 − e^(−t); 10 → 90 % in ln 9 s, inside 2 % from ln 50 s, no overshoot.
+/// let g = Tf::new(Poly::constant(1.0), Poly::from_descending(&[1.0, 1.0])?)?;
+/// let r = step_response(&StateSpace::from_tf(&g)?, 0, 0, &g, &StepOptions::default())?;
+/// assert!((r.info.rise_time().unwrap() - 9f64.ln()).abs() < 1e-9);
+/// assert!((r.info.settling_time().unwrap() - 50f64.ln()).abs() < 1e-9);
+/// assert_eq!(r.info.overshoot(), Some(0.0));
+/// assert_eq!(r.info.steady_state(), Some(1.0));
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 pub fn step_response(
     sys: &StateSpace,
     input: usize,
