@@ -1,6 +1,7 @@
 //! The paper's physics: parameters (Tables 1–2), the valve (Eq. 12–18), the linear plant
 //! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19).
 
+pub mod closed_loop;
 pub mod loops;
 pub mod nonlinear;
 pub mod operating;

@@ -1,0 +1,369 @@
+//! The nonlinear position loop: the plant of [`super::nonlinear`] (Eq. 2–19) under the PID
+//! as it runs on hardware ([`ctrlkit::runtime`]: output limited to ±u_max, anti-windup,
+//! derivative on the measurement, optionally sampled with a zero-order hold), integrated by
+//! [`ctrlkit::ode`].
+//!
+//! States, in the solver's order ([`STATES`]):
+//!
+//! ```text
+//! x = [y, v, P1, P2, m1, m2, m_s, I, z, u_h]
+//! dm1/dt = q1, dm2/dt = q2          net mass flow into each chamber (mass balance)
+//! dm_s/dt = q_supply                air drawn through the supply edge (air use)
+//! [dI/dt, dz/dt] = Law::rhs(r, y)   the continuous controller (zero when sampled)
+//! du_h/dt = 0                       the sampled controller's held output (reset at samples)
+//! ```
+//!
+//! The voltage is u = clamp(Kp·(r − y) + I + D, ±u_max) (continuous) or u_h (sampled). The
+//! piston starts at the balance point (mid-stroke, P10, P20, at rest) held by the static load
+//! that balances it there, [`held_force`] (without it the balance pressures accelerate the
+//! piston: see [`super::operating`]).
+//!
+//! Events (where the right-hand side is not smooth, so the solver restarts there instead of
+//! stepping over a kink): the controller output reaching or leaving ±u_max (the clamp, and
+//! the clamping anti-windup's switch), u changing sign (the valve switches metering edges,
+//! and the flow is not differentiable at u = 0), the piston reaching ±L/2 (the end stops'
+//! force starts), and the settling band |y − r| = band·|r − y0| (located crossings give the
+//! settling time to the solver's accuracy, not to an output grid). The sampled controller's
+//! instants k·h are time events.
+
+use ctrlkit::ode::{
+    self, Action, Event, EventKind, Method, Options, Output, Solution, Stats, System,
+};
+use ctrlkit::runtime::{Law, Sampled};
+
+use super::nonlinear::{NonlinearPlant, State};
+use super::operating::held_force;
+use super::params::Params;
+use super::Cylinder;
+use crate::error::Result;
+
+/// Number of states of the closed loop.
+pub const STATES: usize = 10;
+const Y: usize = 0;
+const V: usize = 1;
+const P1: usize = 2;
+const P2: usize = 3;
+const M1: usize = 4;
+const M2: usize = 5;
+const MS: usize = 6;
+const I: usize = 7;
+const Z: usize = 8;
+const UH: usize = 9;
+
+/// Event function indices.
+const EV_UPPER: usize = 0;
+const EV_LOWER: usize = 1;
+const EV_SIGN: usize = 2;
+const EV_STOP_OUT: usize = 3;
+const EV_STOP_IN: usize = 4;
+const EV_BAND_HI: usize = 5;
+const EV_BAND_LO: usize = 6;
+const EVENTS: usize = 7;
+
+/// Typical magnitude of each state, for the finite-difference Jacobian's step and the
+/// default absolute tolerances: 1 mm, 10 mm/s, 0.1 MPa, 0.1 g, 1 V.
+const SCALE: [f64; STATES] = [1e-3, 1e-2, 1e5, 1e5, 1e-4, 1e-4, 1e-4, 1.0, 1.0, 1.0];
+
+/// What drives the valve.
+#[derive(Debug, Clone)]
+pub enum Drive {
+    /// The continuous law on the position error.
+    Continuous(Law),
+    /// The law sampled with a zero-order hold (first sample at t = 0).
+    Sampled(Sampled),
+    /// A fixed voltage profile u(t) (open loop; for the mass-balance check).
+    Voltage(fn(f64) -> f64),
+}
+
+/// The closed position loop on the nonlinear plant, as an [`ode::System`].
+#[derive(Debug, Clone)]
+pub struct PositionLoop {
+    /// The plant.
+    pub plant: NonlinearPlant,
+    /// The controller (or voltage profile).
+    pub drive: Drive,
+    /// The setpoint r, m from mid-stroke.
+    pub setpoint: f64,
+    /// The static load F_L, N (positive opposing extension).
+    pub load: f64,
+    /// The settling band as a fraction of the step |r − y0|.
+    pub band: f64,
+    /// The initial position y0, m.
+    pub y0: f64,
+}
+
+impl PositionLoop {
+    /// The loop of `cylinder` under `params`, driven by `drive` towards `setpoint` (m), held
+    /// by the balance load [`held_force`], with a 2 % settling band.
+    pub fn new(params: &Params, cylinder: Cylinder, drive: Drive, setpoint: f64) -> PositionLoop {
+        PositionLoop {
+            plant: NonlinearPlant::new(params, cylinder),
+            drive,
+            setpoint,
+            load: held_force(params, &cylinder),
+            band: ctrlkit::sim::DEFAULT_BAND,
+            y0: 0.0,
+        }
+    }
+
+    /// The initial state: the balance point at rest, the controller's integral zero and its
+    /// derivative filter settled; a sampled controller takes its first sample here.
+    pub fn initial_state(&mut self, params: &Params) -> [f64; STATES] {
+        let b = NonlinearPlant::balance_state(params);
+        let mut x = [b.y, b.v, b.p1, b.p2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        self.y0 = b.y;
+        match &mut self.drive {
+            Drive::Continuous(law) => {
+                let s = law.initial_state(0.0, self.setpoint, b.y);
+                x[I] = s[0];
+                x[Z] = s[1];
+            }
+            Drive::Sampled(s) => {
+                x[UH] = s.update(self.setpoint, b.y).u;
+                x[I] = s.state()[0];
+                x[Z] = s.state()[1];
+            }
+            Drive::Voltage(f) => x[UH] = f(0.0),
+        }
+        x
+    }
+
+    /// The controller's output at (t, x): (unlimited, limited) voltage.
+    fn voltage(&self, t: f64, x: &[f64]) -> (f64, f64) {
+        match &self.drive {
+            Drive::Continuous(law) => {
+                let o = law.output(&[x[I], x[Z]], self.setpoint, x[Y]);
+                (o.unlimited, o.u)
+            }
+            Drive::Sampled(_) => (x[UH], x[UH]),
+            Drive::Voltage(f) => {
+                let u = f(t);
+                (u, u.clamp(-self.plant.voltage_limit, self.plant.voltage_limit))
+            }
+        }
+    }
+
+    fn step_size(&self) -> f64 {
+        self.band * (self.setpoint - self.y0).abs()
+    }
+}
+
+fn plant_state(x: &[f64]) -> State {
+    State {
+        y: x[Y],
+        v: x[V],
+        p1: x[P1],
+        p2: x[P2],
+    }
+}
+
+impl System for PositionLoop {
+    fn dim(&self) -> usize {
+        STATES
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let s = plant_state(x);
+        let (_, u) = self.voltage(t, x);
+        // A refused state (the solver stepped outside the physical range) gives NaN, which
+        // makes the solver fail with an error that names the time and state.
+        let (Ok(d), Ok(q)) = (
+            self.plant.rhs(&s, u, self.load),
+            self.plant.mass_flow(&s, u),
+        ) else {
+            dx.iter_mut().for_each(|d| *d = f64::NAN);
+            return;
+        };
+        dx[Y] = d.y;
+        dx[V] = d.v;
+        dx[P1] = d.p1;
+        dx[P2] = d.p2;
+        dx[M1] = q.into_1;
+        dx[M2] = q.into_2;
+        dx[MS] = q.from_supply;
+        let [di, dz] = match &self.drive {
+            Drive::Continuous(law) => law.rhs(&[x[I], x[Z]], self.setpoint, x[Y]),
+            _ => [0.0, 0.0],
+        };
+        dx[I] = di;
+        dx[Z] = dz;
+        dx[UH] = 0.0;
+    }
+
+    /// Forward difference with a step scaled per state ([`SCALE`]): the states span eleven
+    /// orders of magnitude (m and Pa), so the default's one σ for all would perturb y by
+    /// millimetres.
+    fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        let mut sigma = f64::INFINITY;
+        for i in 0..STATES {
+            if v[i] != 0.0 {
+                sigma = sigma.min((x[i].abs() + SCALE[i]) / v[i].abs());
+            }
+        }
+        if !sigma.is_finite() {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        sigma *= f64::EPSILON.sqrt();
+        let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + sigma * b).collect();
+        let mut f0 = [0.0; STATES];
+        self.rhs(t, x, &mut f0);
+        self.rhs(t, &xp, out);
+        for (o, f) in out.iter_mut().zip(&f0) {
+            *o = (*o - f) / sigma;
+        }
+    }
+
+    fn event_count(&self) -> usize {
+        EVENTS
+    }
+
+    fn events(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        let (unlimited, u) = self.voltage(t, x);
+        let umax = self.plant.voltage_limit;
+        let h = self.plant.cylinder.stroke() / 2.0;
+        let b = self.step_size();
+        let e = x[Y] - self.setpoint;
+        g[EV_UPPER] = umax - unlimited;
+        g[EV_LOWER] = unlimited + umax;
+        g[EV_SIGN] = u;
+        g[EV_STOP_OUT] = h - x[Y];
+        g[EV_STOP_IN] = x[Y] + h;
+        g[EV_BAND_HI] = b - e;
+        g[EV_BAND_LO] = e + b;
+    }
+
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        let Drive::Sampled(s) = &self.drive else {
+            return None;
+        };
+        let h = s.period();
+        let mut te = ((t / h).floor() + 1.0) * h;
+        while te <= t {
+            te += h;
+        }
+        Some(te)
+    }
+
+    fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {
+        if let (EventKind::Time, Drive::Sampled(s)) = (event.kind, &mut self.drive) {
+            x[UH] = s.update(self.setpoint, x[Y]).u;
+            x[I] = s.state()[0];
+            x[Z] = s.state()[1];
+        }
+        Action::Continue
+    }
+}
+
+/// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by
+/// [`SCALE`] times `rtol`, ESDIRK3(4) (stiff: the end stops' and chambers' sub-millisecond
+/// time constants; one-step, so the frequent event restarts cost nothing).
+pub fn options(rtol: f64) -> Options {
+    Options {
+        rtol,
+        atol: SCALE.iter().map(|s| s * rtol).collect(),
+        method: Method::Esdirk34,
+        max_steps: 2_000_000,
+        max_step: None,
+    }
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// Output times, s (every accepted step; repeated at events).
+    pub t: Vec<f64>,
+    /// Position y, m.
+    pub y: Vec<f64>,
+    /// Voltage u (after the limit), V.
+    pub u: Vec<f64>,
+    /// Rodless-chamber pressure P1, Pa.
+    pub p1: Vec<f64>,
+    /// Rod-chamber pressure P2, Pa.
+    pub p2: Vec<f64>,
+    /// Settling time to the band (the last located band crossing), s; `None` if the final
+    /// state is outside the band.
+    pub settling_time: Option<f64>,
+    /// Time the controller output was held at ±u_max, s.
+    pub saturated_s: f64,
+    /// Whether the piston reached an end stop (|y| ≥ L/2).
+    pub hit_end_stop: bool,
+    /// Largest P1 and P2 seen, Pa.
+    pub peak_pressure: (f64, f64),
+    /// Air drawn from the supply, ∫ q_supply dt, kg.
+    pub air_mass_kg: f64,
+    /// The final state.
+    pub x_end: Vec<f64>,
+    /// The solver's work.
+    pub stats: Stats,
+}
+
+/// Integrates `sys` from `x0` to `t_final` with `opts` and reduces the solution to a
+/// [`Response`]. A solver failure is an error naming the time and state.
+pub fn simulate(
+    sys: &mut PositionLoop,
+    x0: &[f64; STATES],
+    t_final: f64,
+    opts: &Options,
+) -> Result<(Response, Solution)> {
+    let sol = ode::integrate(sys, 0.0, x0, t_final, &Output::Steps, opts)?;
+    let umax = sys.plant.voltage_limit;
+    let h = sys.plant.cylinder.stroke() / 2.0;
+    let n = sol.t.len();
+    let mut r = Response {
+        t: sol.t.clone(),
+        y: Vec::with_capacity(n),
+        u: Vec::with_capacity(n),
+        p1: Vec::with_capacity(n),
+        p2: Vec::with_capacity(n),
+        settling_time: None,
+        saturated_s: 0.0,
+        hit_end_stop: false,
+        peak_pressure: (0.0, 0.0),
+        air_mass_kg: sol.x_end[MS],
+        x_end: sol.x_end.clone(),
+        stats: sol.stats,
+    };
+    for (t, x) in sol.t.iter().zip(&sol.x) {
+        r.y.push(x[Y]);
+        r.u.push(sys.voltage(*t, x).1);
+        r.p1.push(x[P1]);
+        r.p2.push(x[P2]);
+        r.peak_pressure.0 = r.peak_pressure.0.max(x[P1]);
+        r.peak_pressure.1 = r.peak_pressure.1.max(x[P2]);
+        r.hit_end_stop |= x[Y].abs() >= h;
+    }
+    // Between outputs no limit is crossed (crossings are events), so the state at the
+    // interval's midpoint tells whether the whole interval was saturated.
+    for k in 1..n {
+        let dt = sol.t[k] - sol.t[k - 1];
+        if dt > 0.0 {
+            let mid: Vec<f64> = sol.x[k - 1]
+                .iter()
+                .zip(&sol.x[k])
+                .map(|(a, b)| 0.5 * (a + b))
+                .collect();
+            let tm = 0.5 * (sol.t[k] + sol.t[k - 1]);
+            if sys.voltage(tm, &mid).0.abs() >= umax {
+                r.saturated_s += dt;
+            }
+        }
+    }
+    let band = sys.step_size();
+    if (sol.x_end[Y] - sys.setpoint).abs() < band {
+        let last = sol
+            .events
+            .iter()
+            .filter(|e| {
+                matches!(e.event.kind, EventKind::State { index, .. }
+                    if index == EV_BAND_HI || index == EV_BAND_LO)
+            })
+            .map(|e| e.event.t)
+            .fold(0.0, f64::max);
+        r.settling_time = Some(last);
+    }
+    Ok((r, sol))
+}
+
+#[cfg(test)]
+mod tests;

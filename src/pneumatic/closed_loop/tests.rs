@@ -1,0 +1,180 @@
+use super::*;
+use crate::control::Pid;
+use crate::pneumatic::loops::{Loop, closed_with};
+use crate::pneumatic::plant::{Plant, Variant};
+use crate::sim::ss::DisturbanceAt;
+use crate::sim::{StepOptions, step_response};
+use ctrlkit::runtime::{AntiWindup, DerivativeOn};
+
+/// The PI `pumpgrind tune --bore 80 --stroke 100` gives the D = 80 position loop.
+const TUNED: Pid = Pid {
+    kp: 9.075112784052193,
+    ki: 0.3630045113620877,
+    kd: 0.0,
+    tf: 0.0,
+};
+
+fn setup() -> (Params, Cylinder) {
+    let p = Params::defaults().unwrap();
+    (p, Cylinder::from_mm(80.0, 25.0, 100.0).unwrap())
+}
+
+fn law(p: &Params, pid: Pid) -> Law {
+    let u = p.voltage_limit();
+    Law::new(pid, -u, u, AntiWindup::Clamping, DerivativeOn::Measurement).unwrap()
+}
+
+fn run(step: f64, drive: Drive, t_final: f64, rtol: f64) -> (PositionLoop, Response, Solution) {
+    let (p, c) = setup();
+    let mut sys = PositionLoop::new(&p, c, drive, step);
+    let x0 = sys.initial_state(&p);
+    let (r, sol) = simulate(&mut sys, &x0, t_final, &options(rtol)).unwrap();
+    (sys, r, sol)
+}
+
+#[test]
+fn at_rest_at_the_balance_point() {
+    let (p, c) = setup();
+    let mut sys = PositionLoop::new(&p, c, Drive::Continuous(law(&p, TUNED)), 0.0);
+    let x0 = sys.initial_state(&p);
+    let mut dx = [1.0; STATES];
+    sys.rhs(0.0, &x0, &mut dx);
+    // Zero error, zero integral: u = 0, no flow, the held load balances the pressures.
+    assert_eq!(sys.voltage(0.0, &x0), (0.0, 0.0));
+    for (i, d) in dx.iter().enumerate() {
+        if i != V {
+            assert_eq!(*d, 0.0, "state {i}");
+        }
+    }
+    assert!(dx[V].abs() < 1e-12 * sys.load / sys.plant.mass, "{}", dx[V]);
+}
+
+fn profile(t: f64) -> f64 {
+    // Both valve directions, both flow regimes, one saturated stretch (u_max = 5 V).
+    6.0 * (2.0 * std::f64::consts::PI * 4.0 * t).sin() - 0.5
+}
+
+#[test]
+fn chamber_masses_are_the_integrals_of_their_flows() {
+    let (p, c) = setup();
+    let mut sys = PositionLoop::new(&p, c, Drive::Voltage(profile), 0.0);
+    let x0 = sys.initial_state(&p);
+    let t_end = 0.5;
+    // Dense output on a fine grid, then the independent composite Simpson integral of the
+    // flows recomputed from the states (the solver never sees this quadrature).
+    let n = 200_000;
+    let times: Vec<f64> = (0..=n).map(|k| t_end * k as f64 / n as f64).collect();
+    let sol = ode::integrate(
+        &mut sys,
+        0.0,
+        &x0,
+        t_end,
+        &Output::Times(times.clone()),
+        &options(1e-10),
+    )
+    .unwrap();
+    let mut q = [vec![], vec![], vec![]];
+    for (t, x) in times.iter().zip(&sol.x) {
+        let f = sys.plant.mass_flow(&plant_state(x), profile(*t)).unwrap();
+        q[0].push(f.into_1);
+        q[1].push(f.into_2);
+        q[2].push(f.from_supply);
+    }
+    let h = t_end / n as f64;
+    let simpson = |f: &[f64]| {
+        let mut s = f[0] + f[n];
+        for k in 1..n {
+            s += if k % 2 == 1 { 4.0 } else { 2.0 } * f[k];
+        }
+        s * h / 3.0
+    };
+    for (j, state) in [M1, M2, MS].into_iter().enumerate() {
+        let integral = simpson(&q[j]);
+        let scale: f64 = q[j].iter().map(|v| v.abs()).sum::<f64>() * h;
+        let m = sol.x_end[state];
+        assert!(scale > 1e-5, "the flow {j} must be substantial: {scale}");
+        assert!(
+            (m - integral).abs() <= 1e-6 * scale,
+            "state {state}: solver {m}, Simpson {integral}, scale {scale}"
+        );
+    }
+    // The valve did saturate and both directions were used.
+    assert!(sol.x.iter().any(|x| x[P1] > p.p10() * 1.05));
+}
+
+/// Settling time of the linear corrected variant's unity loop under `pid`.
+fn linear_settling(pid: &Pid) -> f64 {
+    let (p, c) = setup();
+    let plant = Plant::build(&p, c, Variant::Corrected).unwrap();
+    let lp = closed_with(&plant, Loop::Position, Some(pid), DisturbanceAt::Output).unwrap();
+    step_response(&lp.system, 0, 0, &lp.y_over_r, &StepOptions::default())
+        .unwrap()
+        .info
+        .settling_time()
+        .unwrap()
+}
+
+#[test]
+fn small_step_settles_as_the_linear_corrected_variant() {
+    let (p, _) = setup();
+    let step = 1e-4;
+    let (_, r, _) = run(step, Drive::Continuous(law(&p, TUNED)), 6.0, 1e-9);
+    let ts = r.settling_time.expect("settles");
+    let tl = linear_settling(&TUNED);
+    let rel = (ts - tl) / tl;
+    eprintln!("settling: nonlinear {ts} s, linear corrected {tl} s, difference {rel:e}");
+    assert!(r.saturated_s == 0.0 && !r.hit_end_stop);
+    assert!(rel.abs() < 0.05, "nonlinear {ts} vs linear {tl}: {rel}");
+}
+
+#[test]
+fn halving_the_tolerances_changes_the_results_by_less_than_1e_6() {
+    let (p, _) = setup();
+    let (_, a, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-9);
+    let (_, b, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 5e-10);
+    let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
+    let (ya, yb) = (a.x_end[Y], b.x_end[Y]);
+    eprintln!(
+        "convergence: ts {ta} vs {tb} ({:e}), y_end {ya} vs {yb} ({:e})",
+        (ta - tb) / tb,
+        (ya - yb) / yb
+    );
+    assert!(((ta - tb) / tb).abs() < 1e-6);
+    assert!(((ya - yb) / yb).abs() < 1e-6);
+}
+
+#[test]
+fn saturating_step_stays_inside_the_stroke_and_reports_saturation() {
+    let (p, c) = setup();
+    let h = c.stroke() / 2.0;
+    // 60 mm on a 100 mm stroke from mid-stroke: the setpoint 10 mm beyond the end.
+    let (_, r, _) = run(0.06, Drive::Continuous(law(&p, TUNED)), 2.0, 1e-7);
+    assert!(r.hit_end_stop, "a 60 mm setpoint must reach the stop");
+    let reach = r.y.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    // Past ±L/2 only by the stop's compression (< 1 mm, nonlinear.rs's bound), never out.
+    assert!(reach - h < 1e-3, "{reach}");
+    assert!(r.y.iter().all(|y| y.abs() < h + c.stroke() * 0.01));
+    // 9 V/m × 60 mm = 0.54 V < 5 V: the tuned PI does not saturate at first; the integral
+    // keeps growing against the stop until the clamp holds it at 5 V.
+    assert!(r.settling_time.is_none());
+    // A large step with a high gain saturates at once: Kp·r = 1000·0.02 = 20 V > 5 V.
+    let hot = Pid::p(1000.0);
+    let (_, r, _) = run(0.02, Drive::Continuous(law(&p, hot)), 0.5, 1e-7);
+    assert!(r.saturated_s > 0.0, "{}", r.saturated_s);
+    assert!(r.u.iter().any(|u| (u.abs() - 5.0).abs() < 1e-12));
+    assert!(r.u.iter().all(|u| u.abs() <= 5.0));
+    assert!(r.air_mass_kg > 0.0);
+    assert!(r.peak_pressure.0 > p.p10());
+}
+
+#[test]
+fn sampled_controller_tracks_the_continuous_one() {
+    let (p, _) = setup();
+    let s = Sampled::new(law(&p, TUNED), 1e-3, [0.0, 0.0]).unwrap();
+    let (_, a, _) = run(1e-4, Drive::Sampled(s), 4.0, 1e-8);
+    let (_, b, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-8);
+    let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
+    // At 1 kHz against a ≈ 2 s response the hold's h/2 delay is a 1e-3 effect.
+    assert!(((ta - tb) / tb).abs() < 1e-2, "{ta} vs {tb}");
+    assert!(a.stats.restarts >= 4000);
+}
