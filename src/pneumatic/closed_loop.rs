@@ -238,11 +238,16 @@ impl System for PositionLoop {
             return None;
         };
         let h = s.period();
-        let mut te = ((t / h).floor() + 1.0) * h;
-        while te <= t {
-            te += h;
-        }
-        Some(te)
+        // The instant k·h after t; a t that is an instant up to rounding (the solver lands
+        // on k·h as computed, which may differ from t/h·h by an ulp) counts as that instant,
+        // so the next one is never within rounding of t.
+        let k = (t / h).round();
+        let k = if (t - k * h).abs() <= 1e-9 * h {
+            k
+        } else {
+            (t / h).floor()
+        };
+        Some((k + 1.0) * h)
     }
 
     fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {

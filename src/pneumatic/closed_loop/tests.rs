@@ -6,10 +6,12 @@ use crate::sim::ss::DisturbanceAt;
 use crate::sim::{StepOptions, step_response};
 use ctrlkit::runtime::{AntiWindup, DerivativeOn};
 
-/// The PI `pumpgrind tune --bore 80 --stroke 100` gives the D = 80 position loop.
+/// The PI `pumpgrind tune --bore 80 --stroke 100 --variant corrected` gives the D = 80
+/// position loop (2 s, 2 % targets; the paper variant's PI, Kp = 9.08, leaves the corrected
+/// loop unsettled and the nonlinear one in a 2 mm limit cycle).
 const TUNED: Pid = Pid {
-    kp: 9.075112784052193,
-    ki: 0.3630045113620877,
+    kp: 2.356870432267965,
+    ki: 0.09427481729071861,
     kd: 0.0,
     tf: 0.0,
 };
@@ -124,14 +126,14 @@ fn small_step_settles_as_the_linear_corrected_variant() {
     let rel = (ts - tl) / tl;
     eprintln!("settling: nonlinear {ts} s, linear corrected {tl} s, difference {rel:e}");
     assert!(r.saturated_s == 0.0 && !r.hit_end_stop);
-    assert!(rel.abs() < 0.05, "nonlinear {ts} vs linear {tl}: {rel}");
+    assert!(rel.abs() < 0.01, "nonlinear {ts} vs linear {tl}: {rel}");
 }
 
 #[test]
 fn halving_the_tolerances_changes_the_results_by_less_than_1e_6() {
     let (p, _) = setup();
-    let (_, a, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-9);
-    let (_, b, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 5e-10);
+    let (_, a, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-10);
+    let (_, b, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 5e-11);
     let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
     let (ya, yb) = (a.x_end[Y], b.x_end[Y]);
     eprintln!(
@@ -154,7 +156,7 @@ fn saturating_step_stays_inside_the_stroke_and_reports_saturation() {
     // Past ±L/2 only by the stop's compression (< 1 mm, nonlinear.rs's bound), never out.
     assert!(reach - h < 1e-3, "{reach}");
     assert!(r.y.iter().all(|y| y.abs() < h + c.stroke() * 0.01));
-    // 9 V/m × 60 mm = 0.54 V < 5 V: the tuned PI does not saturate at first; the integral
+    // 2.36 V/m × 60 mm = 0.14 V < 5 V: the tuned PI does not saturate at first; the integral
     // keeps growing against the stop until the clamp holds it at 5 V.
     assert!(r.settling_time.is_none());
     // A large step with a high gain saturates at once: Kp·r = 1000·0.02 = 20 V > 5 V.
@@ -178,3 +180,4 @@ fn sampled_controller_tracks_the_continuous_one() {
     assert!(((ta - tb) / tb).abs() < 1e-2, "{ta} vs {tb}");
     assert!(a.stats.restarts >= 4000);
 }
+
