@@ -31,10 +31,10 @@ use ctrlkit::ode::{
 };
 use ctrlkit::runtime::{Law, Sampled};
 
+use super::Cylinder;
 use super::nonlinear::{NonlinearPlant, State};
 use super::operating::held_force;
 use super::params::Params;
-use super::Cylinder;
 use crate::error::Result;
 
 /// Number of states of the closed loop.
@@ -138,7 +138,10 @@ impl PositionLoop {
             Drive::Sampled(_) => (x[UH], x[UH]),
             Drive::Voltage(f) => {
                 let u = f(t);
-                (u, u.clamp(-self.plant.voltage_limit, self.plant.voltage_limit))
+                (
+                    u,
+                    u.clamp(-self.plant.voltage_limit, self.plant.voltage_limit),
+                )
             }
         }
     }
