@@ -84,11 +84,12 @@ fn chamber_masses_are_the_integrals_of_their_flows() {
     }
     let h = t_end / n as f64;
     let simpson = |f: &[f64]| {
-        let mut s = f[0] + f[n];
-        for k in 1..n {
-            s += if k % 2 == 1 { 4.0 } else { 2.0 } * f[k];
-        }
-        s * h / 3.0
+        let inner: f64 = f[1..n]
+            .iter()
+            .enumerate()
+            .map(|(k, v)| if k % 2 == 0 { 4.0 } else { 2.0 } * v)
+            .sum();
+        (f[0] + f[n] + inner) * h / 3.0
     };
     for (j, state) in [M1, M2, MS].into_iter().enumerate() {
         let integral = simpson(&q[j]);
