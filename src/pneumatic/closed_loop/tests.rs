@@ -125,7 +125,6 @@ fn small_step_settles_as_the_linear_corrected_variant() {
     let ts = r.settling_time.expect("settles");
     let tl = linear_settling(&TUNED);
     let rel = (ts - tl) / tl;
-    eprintln!("settling: nonlinear {ts} s, linear corrected {tl} s, difference {rel:e}");
     assert!(r.saturated_s == 0.0 && !r.hit_end_stop);
     assert!(rel.abs() < 0.01, "nonlinear {ts} vs linear {tl}: {rel}");
 }
@@ -137,13 +136,8 @@ fn halving_the_tolerances_changes_the_results_by_less_than_1e_6() {
     let (_, b, _) = run(1e-4, Drive::Continuous(law(&p, TUNED)), 4.0, 5e-11);
     let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
     let (ya, yb) = (a.x_end[Y], b.x_end[Y]);
-    eprintln!(
-        "convergence: ts {ta} vs {tb} ({:e}), y_end {ya} vs {yb} ({:e})",
-        (ta - tb) / tb,
-        (ya - yb) / yb
-    );
-    assert!(((ta - tb) / tb).abs() < 1e-6);
-    assert!(((ya - yb) / yb).abs() < 1e-6);
+    assert!(((ta - tb) / tb).abs() < 1e-6, "settling {ta} vs {tb}");
+    assert!(((ya - yb) / yb).abs() < 1e-6, "final y {ya} vs {yb}");
 }
 
 #[test]
