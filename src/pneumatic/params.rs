@@ -182,6 +182,27 @@ pub const SPECS: &[ParamSpec] = &[
             Accepted::Closed(1.0, 5.0 / 3.0),
         )
     },
+    // Contact with the housing (docs/model.md, "Contact"): F_c = Ke·δ + Ce·δ̇ for δ > 0.
+    // A stiffness of zero would leave no contact to measure, so its range starts at 1 N/m.
+    spec(
+        "contact_stiffness_n_per_m",
+        "N/m",
+        1.0,
+        Accepted::Closed(1.0, 1e12),
+    ),
+    spec(
+        "contact_damping_n_s_per_m",
+        "N·s/m",
+        1.0,
+        Accepted::Closed(0.0, 1e8),
+    ),
+    spec(
+        "force_sensor_gain_v_per_n",
+        "V/N",
+        1.0,
+        Accepted::Closed(1e-9, 1e3),
+    ),
+    spec("approach_gap_mm", "mm", 1e-3, Accepted::Closed(0.0, 1e4)),
 ];
 
 const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
@@ -454,6 +475,10 @@ impl ParamSet {
             voltage_limit: self.req("valve_voltage_limit_v")?,
             dead_length: self.req("dead_length_mm")?,
             polytropic_index: self.si("polytropic_index")?,
+            contact_stiffness: self.req("contact_stiffness_n_per_m")?,
+            contact_damping: self.req("contact_damping_n_s_per_m")?,
+            force_sensor_gain: self.req("force_sensor_gain_v_per_n")?,
+            approach_gap: self.req("approach_gap_mm")?,
         })
     }
 
@@ -721,6 +746,14 @@ pub struct Params {
     dead_length: f64,
     /// Polytropic index n of the volume term; `None` means n = k.
     polytropic_index: Option<f64>,
+    /// Contact stiffness Ke, N/m (workpiece, wheel and mount in series).
+    contact_stiffness: f64,
+    /// Contact damping Ce, N·s/m.
+    contact_damping: f64,
+    /// Force-sensor gain K_s, V/N (the force loop's feedback).
+    force_sensor_gain: f64,
+    /// Approach gap before contact, m.
+    approach_gap: f64,
 }
 
 impl Params {
@@ -824,6 +857,27 @@ impl Params {
     /// `true` when the polytropic index was derived as n = k.
     pub fn polytropic_derived(&self) -> bool {
         self.polytropic_index.is_none()
+    }
+
+    /// Contact stiffness Ke, N/m: the contact force is F_c = Ke·δ + Ce·δ̇ for a penetration
+    /// δ > 0 (docs/model.md, "Contact").
+    pub fn contact_stiffness(&self) -> f64 {
+        self.contact_stiffness
+    }
+
+    /// Contact damping Ce, N·s/m (docs/model.md, "Contact").
+    pub fn contact_damping(&self) -> f64 {
+        self.contact_damping
+    }
+
+    /// Force-sensor gain K_s, V/N: the force loop feeds back K_s·F_c.
+    pub fn force_sensor_gain(&self) -> f64 {
+        self.force_sensor_gain
+    }
+
+    /// Approach gap between the grinding head and the housing before contact, m.
+    pub fn approach_gap(&self) -> f64 {
+        self.approach_gap
     }
 
     /// The default set, validated.
