@@ -614,7 +614,10 @@ fn tf_all() {
 
 #[test]
 fn linearize() {
-    contract("linearize --json", &["linearize"]);
+    contract(
+        "linearize --json",
+        &["linearize", "--bore", "80", "--stroke", "100"],
+    );
 }
 
 #[test]
@@ -734,6 +737,8 @@ fn the_check_catches_renamed_dropped_and_added_keys() {
                      "v1_m3": 1, "v2_m3": 1},
         "valve": {"k1": 1, "k2": 0, "k3": 1, "k4": 0, "phi_supply": 1, "phi_exhaust": 1,
                   "regime_supply": "s", "regime_exhaust": "s", "critical_ratio": 0.5},
+        "operating_point": {"held_force_n": 1, "p10_mpa": 1, "p20_mpa": 1, "dp_mpa": 1,
+                            "load_n": null},
         "coefficients": {"b0": 1, "a3": 1, "a2": 1, "a1": 1, "air_spring_n_per_m": 1},
         "position": {"num": [1], "den": [1, 0], "poles": [{"re": 0, "im": 0}],
                      "cancelled": [], "dc_gain": {"kind": "integrating", "order": 1, "gain": 1}},

@@ -230,7 +230,7 @@ fn tf_all_text() {
     let rows: Vec<Vec<&str>> = text
         .lines()
         .map(|l| l.split_whitespace().collect::<Vec<_>>())
-        .filter(|t| t.len() == 15 && t[0].parse::<f64>().is_ok())
+        .filter(|t| t.len() == 16 && t[0].parse::<f64>().is_ok())
         .collect();
     assert_eq!(rows.len(), 16);
     let mut i = 0;

@@ -134,6 +134,18 @@ pub struct ModelArgs {
     /// Model variant.
     #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
     pub variant: VariantArg,
+    #[command(flatten)]
+    pub operating: OperatingArgs,
+}
+
+/// Where the plant is linearised: the parameter set's balance point, or the one that holds a
+/// static load.
+#[derive(Debug, Args)]
+pub struct OperatingArgs {
+    /// Linearise where the balance pressures hold this static load (e.g. 373N, 0.4kN; the
+    /// paper's equal drops, Δp = ((Ps − Pa)·A1 − F)/(A1 + A2)) instead of at the set's Δp.
+    #[arg(long, value_name = "FORCE", allow_hyphen_values = true)]
+    pub load: Option<String>,
 }
 
 /// `pumpgrind params`.
@@ -160,6 +172,11 @@ pub struct TfArgs {
 /// `pumpgrind linearize`.
 #[derive(Debug, Args)]
 pub struct LinearizeArgs {
+    /// The cylinder whose load sets the operating point (with `--load`).
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
+    #[command(flatten)]
+    pub operating: OperatingArgs,
     #[command(flatten)]
     pub common: Common,
 }

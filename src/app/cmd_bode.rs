@@ -12,7 +12,8 @@ use serde::Serialize;
 use super::cli::BodeArgs;
 use super::fmt::sci;
 use super::{
-    InputError, cylinder, loop_kind, output, params_file, parse_pid, polyarg, render, variant,
+    InputError, cylinder, loop_kind, operating, output, params_file, parse_pid, polyarg, render,
+    variant,
 };
 use ctrlkit::plot::{BodeOptions, Figure, bode_figure};
 
@@ -41,7 +42,8 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         };
         let v = variant(a.model.variant);
         let l = loop_kind(a.loop_);
-        let plant = CylinderPlant::build(&params, c, v)?;
+        let op = operating(&a.model.operating)?;
+        let plant = CylinderPlant::build_at(&set, &params, c, v, op, "--load")?;
         let label = format!(
             "{} loop, {}, variant {}",
             l.name(),

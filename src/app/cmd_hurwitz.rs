@@ -15,7 +15,9 @@ use serde::Serialize;
 
 use super::cli::HurwitzArgs;
 use super::fmt::{mm, sci};
-use super::{InputError, cylinder, loop_kind, params_file, polyarg, render, variant};
+use super::{
+    InputError, cylinder, loop_kind, operating, params_file, plant_params, polyarg, render, variant,
+};
 
 /// One analysed case: the polynomial's stability, and for loops the steady state.
 struct Case {
@@ -63,6 +65,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         return output(a, &[case], false);
     }
     let v = variant(a.model.variant);
+    let op = operating(&a.model.operating)?;
     let l = loop_kind(a.loop_);
     let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
@@ -71,7 +74,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     let all = cylinders.len() > 1 || a.cyl.bore.is_none();
     let mut cases = Vec::with_capacity(cylinders.len());
     for c in cylinders {
-        let plant = Plant::build(&params, c, v)?;
+        let plant = Plant::build(&plant_params(&set, &params, &c, op)?, c, v)?;
         let g = l.open_loop(&plant).clone();
         let chi = loops::characteristic(&plant, l, 1.0);
         let m = loops::margins(&plant, l);

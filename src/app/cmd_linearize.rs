@@ -8,20 +8,60 @@ use pumpgrind::pneumatic::valve::{
 };
 use serde::Serialize;
 
+use pumpgrind::pneumatic::operating::{OperatingPoint, held_force};
+
 use super::cli::LinearizeArgs;
-use super::fmt::{num, sci};
-use super::{params_file, render};
+use super::fmt::{mm, num, sci};
+use super::{InputError, cylinder, operating, params_file, plant_params, render};
 
 /// Runs `pumpgrind linearize`: the valve linearisation at the balance point, as JSON or text.
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
-    let (_, p) = params_file::load(a.common.params.as_deref())?;
+    let (set, p) = params_file::load(a.common.params.as_deref())?;
+    let op = operating(&a.operating)?;
+    let c = cylinder(&a.cyl, &set)?;
+    if c.is_none() && op != OperatingPoint::Balance {
+        return Err(InputError(
+            "--load sets the balance point of one cylinder: give it with --bore MM --stroke MM [--rod MM]"
+                .into(),
+        )
+        .into());
+    }
+    let p = match &c {
+        Some(c) => plant_params(&set, &p, c, op)?,
+        None => p,
+    };
     let l = linearize(&p);
     let g = one_sided_gains(&p);
+    let held = c.map(|c| Held {
+        bore_mm: mm(c.bore()),
+        rod_mm: mm(c.rod()),
+        stroke_mm: mm(c.stroke()),
+        held_force_n: held_force(&p, &c),
+        load_n: match op {
+            OperatingPoint::Balance => None,
+            OperatingPoint::Load(f) => Some(f),
+        },
+    });
     if a.common.json {
-        return render::json(&shown(&p, &l, &g));
+        return render::json(&shown(&p, &l, &g, held));
     }
     let mut o = String::new();
     writeln!(o, "Valve linearisation at the balance point (Eq. 12–18)")?;
+    if let Some(h) = &held {
+        writeln!(
+            o,
+            "  cylinder D = {} mm, d = {} mm, L = {} mm: the balance holds a static load F_L = P10·A1 − P20·A2 − Pa·(A1 − A2) = {:.3} N{}",
+            num(h.bore_mm),
+            num(h.rod_mm),
+            num(h.stroke_mm),
+            h.held_force_n,
+            if h.load_n.is_some() {
+                " (Δp set by --load, equal drops)"
+            } else {
+                ""
+            }
+        )?;
+    }
     writeln!(
         o,
         "  balance: Ps = {} MPa, P10 = {} MPa{}, P20 = {} MPa{}, Pa = {} MPa",
@@ -83,7 +123,7 @@ fn one_sided_text(o: &mut String, g: &OneSided) -> anyhow::Result<()> {
 }
 
 /// The `--json` layout of the linearisation (docs/json.md).
-fn shown(p: &Params, l: &Linearization, g: &OneSided) -> Shown {
+fn shown(p: &Params, l: &Linearization, g: &OneSided, held: Option<Held>) -> Shown {
     let side = |s: &SideGains| Side {
         k1: s.k1,
         k3: s.k3,
@@ -118,6 +158,7 @@ fn shown(p: &Params, l: &Linearization, g: &OneSided) -> Shown {
             flow_at_voltage_limit_kg_s: l.q2_at_limit,
         },
         voltage_limit_v: p.voltage_limit(),
+        operating_point: held,
         one_sided: OneSidedShown {
             positive: side(&g.positive),
             negative: side(&g.negative),
@@ -197,6 +238,24 @@ struct Shown {
     #[serde(serialize_with = "pumpgrind::num::f64")]
     voltage_limit_v: f64,
     one_sided: OneSidedShown,
+    /// The cylinder's held load, when a cylinder was given; `null` without one.
+    operating_point: Option<Held>,
+}
+
+/// The static load the balance pressures hold for the cylinder given (issue 11, item 2).
+#[derive(Serialize)]
+struct Held {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    bore_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    rod_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    stroke_mm: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    held_force_n: f64,
+    /// The `--load` that set the balance drop, N; `null` at the set's own Δp.
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    load_n: Option<f64>,
 }
 
 /// Both directions' gains at u = 0 (`valve::one_sided_gains`).

@@ -15,7 +15,8 @@ use super::cli::{OutputArg, StepArgs};
 use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series, VLine};
 use super::{
-    InputError, cylinder, loop_kind, output, params_file, polyarg, render, units, variant,
+    InputError, cylinder, loop_kind, operating, output, params_file, polyarg, render, units,
+    variant,
 };
 
 /// Points per plotted series at most (min/max decimation keeps the envelope).
@@ -112,6 +113,7 @@ fn cylinder_cases(
     opts: &StepOptions,
 ) -> anyhow::Result<Vec<Case>> {
     let v = variant(a.model.variant);
+    let op = operating(&a.model.operating)?;
     let l = loop_kind(a.loop_);
     let cylinders = match cylinder(&a.cyl, set)? {
         Some(c) => vec![c],
@@ -133,7 +135,7 @@ fn cylinder_cases(
     let kind = if a.open { "open" } else { "closed" };
     let mut cases = Vec::new();
     for c in cylinders {
-        let p = CylinderPlant::build(params, c, v)?;
+        let p = CylinderPlant::build_at(set, params, c, v, op, "--load")?;
         let case = step_case(&p, l, a.open, channel, opts)?;
         let (d, rod, stroke) = (p.dims.bore_mm, p.dims.rod_mm, p.dims.stroke_mm);
         cases.push(Case {

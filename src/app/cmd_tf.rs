@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use pumpgrind::pneumatic::operating::{OperatingPoint, held_force};
 use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Coefficients, Reduced};
 use pumpgrind::pneumatic::valve::Linearization;
 use pumpgrind::tf::DcGain;
@@ -11,22 +12,31 @@ use serde::Serialize;
 
 use super::cli::TfArgs;
 use super::fmt::{dc_gain, mm, num, roots, sci};
-use super::{InputError, cylinder, in_table, params_file, render, variant};
+use super::{
+    InputError, cylinder, in_table, operating, params_file, plant_params, render, variant,
+};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
+    let op = operating(&a.model.operating)?;
     if a.all {
         let plants = pneumatic::table2(&set)?
             .into_iter()
-            .map(|c| Plant::build(&params, c, v))
-            .collect::<pumpgrind::Result<Vec<_>>>()?;
+            .map(|c| {
+                let p = plant_params(&set, &params, &c, op)?;
+                Ok((Plant::build(&p, c, v)?, p))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         return if a.common.json {
             #[derive(Serialize)]
             struct All<'a> {
                 cylinders: Vec<Shown<'a>>,
             }
-            let cylinders = plants.iter().map(shown).collect::<anyhow::Result<_>>()?;
+            let cylinders = plants
+                .iter()
+                .map(|(pl, p)| shown(pl, p, op))
+                .collect::<anyhow::Result<_>>()?;
             render::json(&All { cylinders })
         } else {
             table(&plants, v, &super::fmt::cylinder_table(&set))
@@ -38,11 +48,44 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
         )
         .into());
     };
+    let params = plant_params(&set, &params, &c, op)?;
     let plant = Plant::build(&params, c, v)?;
     if a.common.json {
-        render::json(&shown(&plant)?)
+        render::json(&shown(&plant, &params, op)?)
     } else {
-        detail(&plant, &params, in_table(&c, &set))
+        detail(&plant, &params, op, in_table(&c, &set))
+    }
+}
+
+/// The balance point the plant is linearised at and the static load its pressures hold
+/// (issue 11, item 2): P10·A1 − P20·A2 − Pa·(A1 − A2).
+#[derive(Serialize)]
+struct OperatingShown {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    held_force_n: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    p10_mpa: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    p20_mpa: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    dp_mpa: f64,
+    /// The `--load` that set it (N); `null` at the parameter set's own balance.
+    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
+    load_n: Option<f64>,
+}
+
+impl OperatingShown {
+    fn of(c: &Cylinder, p: &Params, op: OperatingPoint) -> OperatingShown {
+        OperatingShown {
+            held_force_n: held_force(p, c),
+            p10_mpa: p.p10() / 1e6,
+            p20_mpa: p.p20() / 1e6,
+            dp_mpa: p.dp() / 1e6,
+            load_n: match op {
+                OperatingPoint::Balance => None,
+                OperatingPoint::Load(f) => Some(f),
+            },
+        }
     }
 }
 
@@ -54,6 +97,7 @@ struct Shown<'a> {
     deviations: Vec<pumpgrind::pneumatic::plant::Deviation>,
     cylinder: &'a Cylinder,
     valve: &'a Linearization,
+    operating_point: OperatingShown,
     coefficients: Coefficients,
     position: TfShown<'a>,
     load: TfShown<'a>,
@@ -96,12 +140,13 @@ impl<'a> TfShown<'a> {
     }
 }
 
-fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
+fn shown<'a>(p: &'a Plant, params: &Params, op: OperatingPoint) -> anyhow::Result<Shown<'a>> {
     Ok(Shown {
         variant: p.variant,
         deviations: p.variant.deviations(),
         cylinder: &p.cylinder,
         valve: &p.valve,
+        operating_point: OperatingShown::of(&p.cylinder, params, op),
         coefficients: p.coefficients(),
         position: TfShown::reduced(&p.position)?,
         load: TfShown::of(&p.load, None)?,
@@ -111,7 +156,12 @@ fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
 
 /// The text report of one cylinder's plant: geometry, valve balance, coefficients,
 /// transfer functions and the deviations from the printed paper.
-fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> {
+fn detail(
+    p: &Plant,
+    params: &Params,
+    op: OperatingPoint,
+    in_table: bool,
+) -> anyhow::Result<String> {
     let c = &p.cylinder;
     let v = p.variant;
     let mut o = String::new();
@@ -125,6 +175,7 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
     )?;
     writeln!(o)?;
     geometry_text(&mut o, p, params, in_table)?;
+    operating_text(&mut o, &p.cylinder, params, op)?;
     valve_text(&mut o, &p.valve)?;
     coefficients_text(&mut o, p, params)?;
     transfer_text(&mut o, p)?;
@@ -161,6 +212,39 @@ fn geometry_text(o: &mut String, p: &Plant, params: &Params, in_table: bool) -> 
         writeln!(o, "  V1 = A1·(L/2 + l0) = {} m³", sci(p.v1))?;
         writeln!(o, "  V2 = A2·(L/2 + l0) = {} m³", sci(p.v2))?;
     }
+    writeln!(o)?;
+    Ok(())
+}
+
+/// The balance point and the static load it holds (issue 11, item 2).
+fn operating_text(
+    o: &mut String,
+    c: &Cylinder,
+    p: &Params,
+    op: OperatingPoint,
+) -> anyhow::Result<()> {
+    match op {
+        OperatingPoint::Balance => {
+            writeln!(o, "Operating point (the parameter set's balance, §4.5)")?
+        }
+        OperatingPoint::Load(f) => writeln!(
+            o,
+            "Operating point (set by --load {} N: equal drops, Δp = ((Ps − Pa)·A1 − F)/(A1 + A2))",
+            num(f)
+        )?,
+    }
+    writeln!(
+        o,
+        "  P10 = {:.6} MPa, P20 = {:.6} MPa, Δp = {:.6} MPa",
+        p.p10() / 1e6,
+        p.p20() / 1e6,
+        p.dp() / 1e6
+    )?;
+    writeln!(
+        o,
+        "  held static load F_L = P10·A1 − P20·A2 − Pa·(A1 − A2) = {:.3} N",
+        held_force(p, c)
+    )?;
     writeln!(o)?;
     Ok(())
 }
@@ -277,7 +361,7 @@ fn reduced(o: &mut String, title: &str, unit: &str, r: &Reduced) -> anyhow::Resu
     Ok(())
 }
 
-fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
+fn table(plants: &[(Plant, Params)], v: Variant, title: &str) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(
         o,
@@ -286,7 +370,7 @@ fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
     )?;
     writeln!(
         o,
-        "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8}  {:>10}",
+        "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8}  {:>10}  {:>10}",
         "D mm",
         "d mm",
         "L mm",
@@ -301,15 +385,16 @@ fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
         "a1",
         "ωn rad/s",
         "ζ",
-        "K_F N/(V·s)"
+        "K_F N/(V·s)",
+        "F_L held N"
     )?;
-    for p in plants {
+    for (p, params) in plants {
         let c = &p.cylinder;
         let (wn, zeta) = resonance(p.a3, p.a2, p.a1);
         let kf = integrator_gain(&p.force.tf);
         writeln!(
             o,
-            "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8.5}  {:>10}",
+            "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10} {:>10}  {:>10} {:>10} {:>10} {:>10} {:>10}  {:>10} {:>8.5}  {:>10}  {:>10}",
             num(mm(c.bore())),
             num(mm(c.rod())),
             num(mm(c.stroke())),
@@ -324,13 +409,18 @@ fn table(plants: &[Plant], v: Variant, title: &str) -> anyhow::Result<String> {
             sci(p.a1),
             sci(wn),
             zeta,
-            kf.map_or("—".to_string(), sci)
+            kf.map_or("—".to_string(), sci),
+            format!("{:.3}", held_force(params, c))
         )?;
     }
     writeln!(o)?;
     writeln!(
         o,
         "ωn = √(a1/a3) = √(K_p/M), ζ = a2/(2·√(a1·a3)): the air-spring resonance. F/U cancels exactly to b0/(V1·V2·s) (erratum 9)."
+    )?;
+    writeln!(
+        o,
+        "F_L held = P10·A1 − P20·A2 − Pa·(A1 − A2): the static load the balance pressures hold at rest (set it with --load)."
     )?;
     writeln!(o, "Deviations in force ({}):", v.name())?;
     for d in v.deviations() {

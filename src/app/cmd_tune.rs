@@ -18,7 +18,9 @@ use serde::Serialize;
 use super::cli::{FormArg, TuneArgs};
 use super::fmt::{pid as pid_text, sci};
 use super::plot::{Figure, Panel, Series};
-use super::{InputError, Unmet, cylinder, loop_kind, output, params_file, render, units, variant};
+use super::{
+    InputError, Unmet, cylinder, loop_kind, operating, output, params_file, render, units, variant,
+};
 
 fn form(f: FormArg) -> Form {
     match f {
@@ -101,6 +103,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
+    let op = operating(&a.model.operating)?;
     let l = loop_kind(a.loop_);
     let amplitude = amplitude(a, l)?;
     let cylinders = match cylinder(&a.cyl, &set)? {
@@ -109,7 +112,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     };
     let plants = cylinders
         .iter()
-        .map(|&c| CylinderPlant::build(&params, c, v))
+        .map(|&c| CylinderPlant::build_at(&set, &params, c, v, op, "--load"))
         .collect::<Result<Vec<_>, _>>()?;
     let rows = if a.paper {
         paper_rows(&plants, l, target, Some(amplitude))?

@@ -465,6 +465,29 @@ fn variant(v: VariantArg) -> pumpgrind::Variant {
     }
 }
 
+/// The operating point `--load` asks for; the parameter set's own balance without it.
+fn operating(
+    a: &cli::OperatingArgs,
+) -> anyhow::Result<pumpgrind::pneumatic::operating::OperatingPoint> {
+    use pumpgrind::pneumatic::operating::OperatingPoint;
+    match &a.load {
+        None => Ok(OperatingPoint::Balance),
+        Some(t) => Ok(OperatingPoint::Load(
+            units::force("--load", t).map_err(InputError)?,
+        )),
+    }
+}
+
+/// The parameters cylinder `c`'s plant is built with at `op` (`params` is `set` resolved).
+fn plant_params(
+    set: &pumpgrind::ParamSet,
+    params: &pumpgrind::Params,
+    c: &pumpgrind::Cylinder,
+    op: pumpgrind::pneumatic::operating::OperatingPoint,
+) -> anyhow::Result<pumpgrind::Params> {
+    Ok(op.params(set, params, c, "--load")?)
+}
+
 /// The cylinder named by `--bore/--stroke[/--rod]`, or `None` when no bore was given. The
 /// rod comes from Table 2 for a standard bore; any other bore needs `--rod`.
 fn cylinder(

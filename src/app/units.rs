@@ -28,6 +28,28 @@ pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
     Ok(s)
 }
 
+/// Parse a force in newtons for `flag` ("373N", "0.373kN", a bare number is N); it must be
+/// finite (its range is the cylinder's, checked where the cylinder is known).
+pub fn force(flag: &str, text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("kN") {
+        (v, 1e3)
+    } else if let Some(v) = t.strip_suffix('N') {
+        (v, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    let x: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{flag} = {text:?}: not a force (write e.g. 373N or 0.4kN)"))?;
+    let f = x * factor;
+    if !f.is_finite() {
+        return Err(format!("{flag} = {text:?}: must be a finite force"));
+    }
+    Ok(f)
+}
+
 /// Parse a fraction for `flag`: "2%" is 0.02, a bare number is taken as is.
 pub fn fraction(flag: &str, text: &str) -> Result<f64, String> {
     let t = text.trim();
@@ -61,6 +83,17 @@ mod tests {
         assert!(duration("--t", "inf").is_err());
         assert!(duration("--t", "NaN s").is_err());
         assert!(duration("--t", "abc").unwrap_err().contains("--t"));
+    }
+
+    #[test]
+    fn forces() {
+        assert_eq!(force("--load", "373N"), Ok(373.0));
+        assert_eq!(force("--load", "0.5kN"), Ok(500.0));
+        assert_eq!(force("--load", " 12 "), Ok(12.0));
+        assert_eq!(force("--load", "-3 N"), Ok(-3.0));
+        assert!(force("--load", "1e309N").unwrap_err().contains("finite"));
+        assert!(force("--load", "NaN").is_err());
+        assert!(force("--load", "5 lbf").unwrap_err().contains("--load"));
     }
 
     #[test]

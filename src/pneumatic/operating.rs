@@ -9,6 +9,36 @@ use super::Cylinder;
 use super::params::{Origin, ParamSet, Params};
 use crate::error::{Error, Param, Result};
 
+/// Where a cylinder's linear models are linearised (issue 11, item 2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum OperatingPoint {
+    /// The parameter set's own balance point (its Δp, or P10 and P20 as given): §4.5.
+    #[default]
+    Balance,
+    /// The balance point whose pressures hold this static load, N (positive opposing
+    /// extension), with the paper's equal drops: [`params_for_load`].
+    Load(f64),
+}
+
+impl OperatingPoint {
+    /// The parameters cylinder `c`'s plant is built with at this operating point: `base`
+    /// itself at [`OperatingPoint::Balance`], else the set `set` (whose resolution `base` is)
+    /// moved by [`params_for_load`]. `origin` names where the load came from, for the
+    /// provenance of the moved Δp.
+    pub fn params(
+        self,
+        set: &ParamSet,
+        base: &Params,
+        c: &Cylinder,
+        origin: &str,
+    ) -> Result<Params> {
+        match self {
+            OperatingPoint::Balance => Ok(base.clone()),
+            OperatingPoint::Load(f) => params_for_load(set, c, f, origin),
+        }
+    }
+}
+
 /// The static force the balance pressures hold (§4.5's operating point): at rest at
 /// mid-stroke with u = 0, Eq. 19 balances F_L = P10·A1 − P20·A2 − Pa·(A1 − A2), N. With the
 /// paper's P10 = Ps − Δp and P20 = Pa + Δp this is (Ps − Pa)·A1 − Δp·(A1 + A2).
@@ -138,6 +168,31 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn operating_point_balance_is_the_set_and_a_load_moves_it() {
+        let c = Cylinder::from_mm(50.0, 20.0, 80.0).unwrap();
+        let set = ParamSet::defaults();
+        let base = set.resolve().unwrap();
+        let same = OperatingPoint::Balance
+            .params(&set, &base, &c, "--load")
+            .unwrap();
+        assert_eq!(same, base);
+        // The paper's balance for this cylinder, asked for by its own held force, gives back
+        // Δp = 0.02 MPa; a grinding load of 373 N gives Δp = (0.6e6·A1 − 373)/(A1 + A2).
+        let held = held_force(&base, &c);
+        let back = OperatingPoint::Load(held)
+            .params(&set, &base, &c, "--load")
+            .unwrap();
+        assert!((back.dp() - 0.02e6).abs() < 1e-6, "{}", back.dp());
+        let a1 = std::f64::consts::PI * 0.05 * 0.05 / 4.0;
+        let a2 = std::f64::consts::PI * (0.05 * 0.05 - 0.02 * 0.02) / 4.0;
+        let p = OperatingPoint::Load(373.0)
+            .params(&set, &base, &c, "--load")
+            .unwrap();
+        let by_hand = (0.6e6 * a1 - 373.0) / (a1 + a2);
+        assert!((p.dp() - by_hand).abs() < 1e-6, "{} vs {by_hand}", p.dp());
     }
 
     #[test]

@@ -27,7 +27,7 @@ pub mod stability;
 pub mod steps;
 pub mod tuning;
 
-pub use plants::{CylinderPlant, Dimensions, plants};
+pub use plants::{CylinderPlant, Dimensions, plants, plants_at};
 
 /// Metres to millimetres as the paper writes them: 0.025 m is 25 mm, not 25.000000000000004
 /// (rounded to 12 significant digits, far below any tolerance of a cylinder dimension).

@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::mm;
 use crate::error::Result;
+use crate::pneumatic::operating::OperatingPoint;
 use crate::pneumatic::{self, Cylinder};
 use crate::{ParamSet, Params, Plant, Variant};
 
@@ -57,6 +58,20 @@ impl CylinderPlant {
         })
     }
 
+    /// The plant of one cylinder linearised at operating point `op` (issue 11, item 2):
+    /// `params` (the resolution of `set`) moved to the balance that holds `op`'s load.
+    /// `origin` names where the load came from, for its provenance.
+    pub fn build_at(
+        set: &ParamSet,
+        params: &Params,
+        c: Cylinder,
+        v: Variant,
+        op: OperatingPoint,
+        origin: &str,
+    ) -> Result<CylinderPlant> {
+        CylinderPlant::build(&op.params(set, params, &c, origin)?, c, v)
+    }
+
     /// `true` for the cylinder of bore `d` and stroke `l`, mm.
     pub fn is(&self, d: f64, l: f64) -> bool {
         self.dims.bore_mm == d && self.dims.stroke_mm == l
@@ -75,9 +90,21 @@ impl CylinderPlant {
 /// # Ok::<(), pumpgrind::Error>(())
 /// ```
 pub fn plants(set: &ParamSet, params: &Params, v: Variant) -> Result<Vec<CylinderPlant>> {
+    plants_at(set, params, v, OperatingPoint::Balance, "")
+}
+
+/// [`plants`] linearised at operating point `op` ([`CylinderPlant::build_at`]): with a load,
+/// each cylinder at its own balance drop.
+pub fn plants_at(
+    set: &ParamSet,
+    params: &Params,
+    v: Variant,
+    op: OperatingPoint,
+    origin: &str,
+) -> Result<Vec<CylinderPlant>> {
     pneumatic::table2(set)?
         .into_iter()
-        .map(|c| CylinderPlant::build(params, c, v))
+        .map(|c| CylinderPlant::build_at(set, params, c, v, op, origin))
         .collect()
 }
 

@@ -82,7 +82,8 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         .num_threads(1)
         .build()
         .context("cannot start the report's worker threads")?;
-    let report = pool.install(|| sections::build(&set, &params, v, target, &tick))?;
+    let op = super::operating(&a.model.operating)?;
+    let report = pool.install(|| sections::build(&set, &params, v, op, target, &tick))?;
 
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",

@@ -4,6 +4,7 @@
 use pumpgrind::disturbance::Outcome;
 use pumpgrind::paper;
 use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::pneumatic::operating::OperatingPoint;
 use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::sim::StepOptions;
 use pumpgrind::sim::stepinfo::StepInfo;
@@ -14,13 +15,13 @@ use pumpgrind::study::frequency::{loop_margins, loop_response};
 use pumpgrind::study::stability::stability;
 use pumpgrind::study::steps::closed_responses;
 use pumpgrind::study::tuning::{Table3, fig13_responses, table3};
-use pumpgrind::study::{CylinderPlant, plants, plants::bores};
+use pumpgrind::study::{CylinderPlant, plants::bores, plants_at};
 use pumpgrind::tune::Target;
 use pumpgrind::{ParamSet, Params, Variant};
 
 use super::Report;
 use super::common::{Plotted, Y_FORCE, Y_POS, f4, figure, opt4, panel, plotted, series_of};
-use crate::app::fmt::{pct_diff, pid as pid_text, sci};
+use crate::app::fmt::{num, pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
 /// Progress ticks `build` makes.
@@ -80,11 +81,12 @@ pub fn build(
     set: &ParamSet,
     params: &Params,
     v: Variant,
+    op: OperatingPoint,
     target_settle: f64,
     tick: &dyn Fn(),
 ) -> anyhow::Result<Report> {
     let mut r = Report::default();
-    let plants = plants(set, params, v)?;
+    let plants = plants_at(set, params, v, op, "--load")?;
     let cx = Ctx {
         bores: bores(&plants),
         plants: &plants,
@@ -97,6 +99,7 @@ pub fn build(
         v.name()
     ));
     parameters(&mut r, set, params);
+    operating_point(&mut r, op);
     cylinders(&mut r, &cx);
     tick();
     transfer_functions(&mut r, &cx, v);
@@ -127,6 +130,17 @@ pub fn build(
     errata(&mut r, v, &t3, &force);
     tick();
     Ok(r)
+}
+
+/// Where the plants are linearised, when `--load` moved it from the set's balance.
+fn operating_point(r: &mut Report, op: OperatingPoint) {
+    if let OperatingPoint::Load(f) = op {
+        r.p(format!(
+            "Operating point: every cylinder is linearised where its balance pressures hold a static load of {} N (--load), with the paper's equal drops, Δp = ((Ps − Pa)·A1 − F)/(A1 + A2), so Δp, P10 and P20 differ from the table above and between cylinders (`pumpgrind tf --all --load {} N` lists them).",
+            num(f),
+            num(f)
+        ));
+    }
 }
 
 /// 1. Parameters (Table 1).
