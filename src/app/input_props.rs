@@ -14,10 +14,10 @@ use proptest::sample::select;
 use pumpgrind::grinding::{Conditions, setpoint};
 use pumpgrind::{ParamSet, Plant};
 
-use super::cli::{Cli, Command, CylinderArgs, VariantArg};
+use super::cli::{Cli, Command, CylinderArgs, ModelArgs};
 use super::{
-    InputError, Parsed, cylinder, cylinder_mm, error_line, exit_code, params_file, parse,
-    parse_pid, polyarg, units, variant,
+    InputError, Parsed, cylinder, cylinder_mm, error_line, exit_code, operating, params_file,
+    parse, parse_pid, plant_params, polyarg, units, variant,
 };
 
 /// Cases per property; two properties, so 2 × 50,000 = 100,000 inputs in all.
@@ -99,6 +99,9 @@ const VALUES: &[&str] = &[
     "force",
     "paper",
     "corrected",
+    "373N",
+    "0.4kN",
+    "-1N",
     "p",
     "pi",
     "pd",
@@ -184,17 +187,24 @@ fn build_argv(
 fn validate(cli: &Cli) -> anyhow::Result<()> {
     let set = ParamSet::defaults();
     let params = set.resolve()?;
-    let plant = |cyl: &CylinderArgs, v: VariantArg| -> anyhow::Result<()> {
+    let plant = |cyl: &CylinderArgs, m: &ModelArgs| -> anyhow::Result<()> {
+        let op = operating(&m.operating)?;
         if let Some(c) = cylinder(cyl, &set)? {
-            Plant::build(&params, c, variant(v))?;
+            Plant::build(&plant_params(&set, &params, &c, op)?, c, variant(m.variant))?;
         }
         Ok(())
     };
     let dur = |flag: &str, t: &str| units::duration(flag, t).map_err(InputError);
     let frac = |flag: &str, t: &str| units::fraction(flag, t).map_err(InputError);
     match &cli.command {
-        Command::Params(_) | Command::Linearize(_) => {}
-        Command::Tf(a) => plant(&a.cyl, a.model.variant)?,
+        Command::Params(_) => {}
+        Command::Linearize(a) => {
+            let op = operating(&a.operating)?;
+            if let Some(c) = cylinder(&a.cyl, &set)? {
+                plant_params(&set, &params, &c, op)?;
+            }
+        }
+        Command::Tf(a) => plant(&a.cyl, &a.model)?,
         Command::Force(a) => {
             let c = Conditions {
                 depth_mm: a.depth_mm,
@@ -205,7 +215,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             assert!(s.tangential_n.is_finite() && s.normal_n.1.is_finite());
         }
         Command::Hurwitz(a) => {
-            plant(&a.cyl, a.model.variant)?;
+            plant(&a.cyl, &a.model)?;
             if let Some(p) = &a.poly {
                 polyarg::parse("--poly", p, false)?;
             }
@@ -218,7 +228,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             if let Some(t) = &a.t_final {
                 dur("--t-final", t)?;
             }
-            plant(&a.cyl, a.model.variant)?;
+            plant(&a.cyl, &a.model)?;
             if let (Some(n), Some(d)) = (&a.num, &a.den) {
                 polyarg::transfer_function(n, d)?;
             }
@@ -227,7 +237,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             if let Some(p) = &a.pid {
                 parse_pid(p)?;
             }
-            plant(&a.cyl, a.model.variant)?;
+            plant(&a.cyl, &a.model)?;
             if let (Some(n), Some(d)) = (&a.num, &a.den) {
                 polyarg::transfer_function(n, d)?;
             }
@@ -236,11 +246,13 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             dur("--target-settle", &a.target_settle)?;
             frac("--overshoot", &a.overshoot)?;
             frac("--settle-band", &a.settle_band)?;
-            plant(&a.cyl, a.model.variant)?;
+            plant(&a.cyl, &a.model)?;
         }
         Command::Disturb(a) => {
             if let Some(c) = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)? {
-                Plant::build(&params, c, variant(a.model.variant))?;
+                let op = operating(&a.model.operating)?;
+                let p = plant_params(&set, &params, &c, op)?;
+                Plant::build(&p, c, variant(a.model.variant))?;
             }
             if let Some(p) = &a.pid {
                 parse_pid(p)?;
