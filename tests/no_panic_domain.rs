@@ -12,7 +12,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use pumpgrind::disturbance::{Scenario, simulate_scenario};
 use pumpgrind::grinding::{self, Conditions};
 use pumpgrind::paper;
-use pumpgrind::pneumatic::loops::{self, Loop};
+use pumpgrind::pneumatic::loops::{self, Contact, Loop};
 use pumpgrind::pneumatic::params::{Origin, SPECS};
 use pumpgrind::pneumatic::valve::{self, Orifice, Regime};
 use pumpgrind::pneumatic::{Cylinder, check_dimension, max_rod_mm};
@@ -122,7 +122,11 @@ fn analyse(f: &Failures, tag: &str, params: &Params, c: Cylinder, v: Variant, st
         );
         f.run(format!("{tag}: eq24"), || plant.eq24());
     }
-    for l in [Loop::Position, Loop::Force] {
+    for l in [
+        Loop::Position,
+        Loop::Force(Contact::None),
+        Loop::Force(Contact::SpringDamper),
+    ] {
         let t = format!("{tag} {}", l.name());
         f.run(format!("{t}: margins"), || loops::margins(&cp.plant, l));
         f.run(format!("{t}: critical gain"), || {
@@ -141,7 +145,7 @@ fn analyse(f: &Failures, tag: &str, params: &Params, c: Cylinder, v: Variant, st
         });
         let pid = match l {
             Loop::Position => paper::position_pid(1.0),
-            Loop::Force => paper::force_pid(cp.dims.bore_mm, cp.dims.stroke_mm),
+            Loop::Force(_) => paper::force_pid(cp.dims.bore_mm, cp.dims.stroke_mm),
         };
         if !steps {
             continue;
@@ -337,9 +341,12 @@ fn grinding_force_and_scenario_answer_without_panic() {
         Variant::Paper,
     )
     .unwrap();
-    let g = Loop::Force.simulated(&plant);
     let pid = paper::force_pid(80.0, 100.0);
-    for x in EDGE {
+    for (contact, x) in [Contact::None, Contact::SpringDamper]
+        .into_iter()
+        .flat_map(|c| EDGE.into_iter().map(move |x| (c, x)))
+    {
+        let g = Loop::Force(contact).simulated(&plant);
         let variants = [
             Scenario {
                 reference: x,

@@ -109,6 +109,16 @@ pub enum VariantArg {
     Corrected,
 }
 
+/// The load the force loop sees (docs/model.md, "Contact").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ContactArg {
+    /// The contact spring-damper F_c = Ke·δ + Ce·δ̇ and the force-sensor gain K_s.
+    #[default]
+    SpringDamper,
+    /// No contact model: the paper's Eq. 27, F/U = b0/(V1·V2·s), with 1 V/N feedback.
+    None,
+}
+
 /// One cylinder: `--bore`, `--stroke` and optionally `--rod`, in mm.
 #[derive(Debug, Args)]
 pub struct CylinderArgs {
@@ -134,6 +144,9 @@ pub struct ModelArgs {
     /// Model variant.
     #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
     pub variant: VariantArg,
+    /// Contact model of the force loop (`none`: the paper's Eq. 27).
+    #[arg(long, value_enum, default_value_t = ContactArg::SpringDamper)]
+    pub contact: ContactArg,
 }
 
 /// `pumpgrind params`.

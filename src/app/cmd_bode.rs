@@ -40,7 +40,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
             .into());
         };
         let v = variant(a.model.variant);
-        let l = loop_kind(a.loop_);
+        let l = loop_kind(a.loop_, &a.model);
         let plant = CylinderPlant::build(&params, c, v)?;
         let label = format!(
             "{} loop, {}, variant {}",

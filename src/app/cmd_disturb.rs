@@ -13,7 +13,9 @@ use serde::Serialize;
 use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
 use super::plot::{Figure, Panel, Series};
-use super::{InputError, cylinder_mm, output, params_file, parse_pid, render, units, variant};
+use super::{
+    InputError, contact, cylinder_mm, output, params_file, parse_pid, render, units, variant,
+};
 
 /// The scenario of the flags (Fig. 19's by default), checked.
 fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
@@ -52,7 +54,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let v = variant(a.model.variant);
     let plant = CylinderPlant::build(&params, c, v)?;
     let pid = a.pid.as_deref().map(parse_pid).transpose()?;
-    let study = fig19(&plant, pid.as_ref(), &scenario)?;
+    let study = fig19(&plant, contact(a.model.contact), pid.as_ref(), &scenario)?;
     let pid_label = pid_text(&pid.unwrap_or_else(|| pumpgrind::paper::force_pid(a.bore, a.stroke)));
     let cases: Vec<(String, &Fig19Case)> = study
         .cases

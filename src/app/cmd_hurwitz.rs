@@ -63,7 +63,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         return output(a, &[case], false);
     }
     let v = variant(a.model.variant);
-    let l = loop_kind(a.loop_);
+    let l = loop_kind(a.loop_, &a.model);
     let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
         None => pneumatic::table2(&set)?,
@@ -517,7 +517,7 @@ fn margins_text(
     }
     match l {
         Loop::Position => position_margins_text(o, m, fnow, verdict)?,
-        Loop::Force => {
+        Loop::Force(_) => {
             writeln!(
                 o,
                 "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0 (f = {} N·s/m)",

@@ -112,7 +112,7 @@ fn cylinder_cases(
     opts: &StepOptions,
 ) -> anyhow::Result<Vec<Case>> {
     let v = variant(a.model.variant);
-    let l = loop_kind(a.loop_);
+    let l = loop_kind(a.loop_, &a.model);
     let cylinders = match cylinder(&a.cyl, set)? {
         Some(c) => vec![c],
         None if a.all => pneumatic::table2(set)?,
@@ -293,7 +293,7 @@ fn series(c: &Case, label: String) -> Series {
 fn y_label(c: &Case) -> String {
     match c.cylinder {
         Some((_, _, _, Loop::Position)) => "displacement y (m per m of reference)".into(),
-        Some((_, _, _, Loop::Force)) => "force F (N per N of setpoint)".into(),
+        Some((_, _, _, Loop::Force(_))) => "force F (N per N of setpoint)".into(),
         None => "output y".into(),
     }
 }

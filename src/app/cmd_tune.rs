@@ -84,7 +84,7 @@ fn amplitude(a: &TuneArgs, l: Loop) -> anyhow::Result<f64> {
         .into()),
         None => match l {
             Loop::Position => Ok(0.01),
-            Loop::Force => {
+            Loop::Force(_) => {
                 let c = pumpgrind::grinding::Conditions {
                     depth_mm: 0.02,
                     feed_m_min: 1.5,
@@ -101,7 +101,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
-    let l = loop_kind(a.loop_);
+    let l = loop_kind(a.loop_, &a.model);
     let amplitude = amplitude(a, l)?;
     let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
@@ -257,7 +257,7 @@ fn header(
     )?;
     let unit = match l {
         Loop::Position => "m",
-        Loop::Force => "N",
+        Loop::Force(_) => "N",
     };
     writeln!(
         o,
@@ -344,7 +344,7 @@ fn figure(
             x_label: "time t (s)".into(),
             y_label: match l {
                 Loop::Position => "displacement y (m per m of reference)".into(),
-                Loop::Force => "force F (N per N of setpoint)".into(),
+                Loop::Force(_) => "force F (N per N of setpoint)".into(),
             },
             series,
             hlines: Vec::new(),

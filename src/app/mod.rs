@@ -28,7 +28,7 @@ mod units;
 
 use std::process::ExitCode;
 
-use cli::{Cli, Command, LoopArg, VariantArg};
+use cli::{Cli, Command, ContactArg, LoopArg, ModelArgs, VariantArg};
 
 /// A complete output whose targets were not all met: printed on stdout, exit code 1.
 #[derive(Debug, thiserror::Error)]
@@ -451,10 +451,21 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     1
 }
 
-fn loop_kind(l: LoopArg) -> pumpgrind::pneumatic::loops::Loop {
+/// The loop of `--loop`, a force loop through the contact model of `--contact`.
+fn loop_kind(l: LoopArg, m: &ModelArgs) -> pumpgrind::pneumatic::loops::Loop {
+    use pumpgrind::pneumatic::loops::Loop;
     match l {
-        LoopArg::Position => pumpgrind::pneumatic::loops::Loop::Position,
-        LoopArg::Force => pumpgrind::pneumatic::loops::Loop::Force,
+        LoopArg::Position => Loop::Position,
+        LoopArg::Force => Loop::Force(contact(m.contact)),
+    }
+}
+
+/// The contact model of `--contact`.
+fn contact(c: ContactArg) -> pumpgrind::pneumatic::loops::Contact {
+    use pumpgrind::pneumatic::loops::Contact;
+    match c {
+        ContactArg::SpringDamper => Contact::SpringDamper,
+        ContactArg::None => Contact::None,
     }
 }
 

@@ -2,6 +2,7 @@
 //! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19).
 
 pub mod closed_loop;
+pub mod contact;
 pub mod loops;
 pub mod nonlinear;
 pub mod operating;

@@ -10,6 +10,7 @@
 use serde::Serialize;
 
 use super::Cylinder;
+use super::contact::{self, ContactForce};
 use super::params::Params;
 use super::valve::{Linearization, linearize};
 use crate::C64;
@@ -289,6 +290,8 @@ pub struct Plant {
     pub load: Tf,
     /// F/U, N/V (Eq. 27), which cancels to b0/(V1·V2·s) (erratum 9).
     pub force: Reduced,
+    /// F_c/U and K_s·F_c/U through the contact spring-damper (`super::contact`).
+    pub contact: ContactForce,
 }
 
 impl Plant {
@@ -336,6 +339,7 @@ impl Plant {
             .tf
             .series(&Tf::new(mech_poly, Poly::constant(1.0))?)?;
         let force = reduce(raw_force)?;
+        let contact = contact::compose(&fp_u, &mech, p)?;
 
         Ok(Plant {
             cylinder,
@@ -353,6 +357,7 @@ impl Plant {
             position,
             load,
             force,
+            contact,
         })
     }
 
@@ -435,7 +440,8 @@ fn check_coefficients(air_spring: f64, b0: f64, a3: f64, a1: f64) -> Result<()> 
     Ok(())
 }
 
-fn reduce(raw: Tf) -> Result<Reduced> {
+/// `raw` with its common roots cancelled by `minreal`.
+pub(super) fn reduce(raw: Tf) -> Result<Reduced> {
     let m = raw.minreal(MINREAL_REL_TOL)?;
     Ok(Reduced {
         raw,

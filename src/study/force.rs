@@ -10,7 +10,7 @@ use crate::control::{Form, Pid};
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
 use crate::error::Result;
 use crate::paper;
-use crate::pneumatic::loops::Loop;
+use crate::pneumatic::loops::{Contact, Loop};
 use crate::sim::{StepOptions, StepResponse};
 use crate::tune::Target;
 
@@ -25,17 +25,20 @@ pub struct ForceLoops<T> {
     pub tuned: Vec<TuningRow>,
 }
 
-/// Fig. 16–17: the unity-feedback force loop of every plant with the paper's controller
-/// ([`paper::force_pid`]; each step reduced by `keep`) and with a PI tuned to `target`.
+/// Fig. 16–17: the unity-feedback force loop of every plant, through `contact`, with the
+/// paper's controller ([`paper::force_pid`]; each step reduced by `keep`) and with a PI tuned
+/// to `target`.
 pub fn force_loops<T: Send>(
     plants: &[CylinderPlant],
+    contact: Contact,
     target: Target,
     opts: &StepOptions,
     keep: &(dyn Fn(StepResponse) -> T + Sync),
 ) -> Result<ForceLoops<T>> {
     let pid = |p: &CylinderPlant| paper::force_pid(p.dims.bore_mm, p.dims.stroke_mm);
-    let paper = closed_responses(plants, Loop::Force, &|_, p| Some(pid(p)), opts, keep)?;
-    let tuned = tuned_rows(plants, Loop::Force, Form::Pi, target, None, &|| {})?;
+    let l = Loop::Force(contact);
+    let paper = closed_responses(plants, l, &|_, p| Some(pid(p)), opts, keep)?;
+    let tuned = tuned_rows(plants, l, Form::Pi, target, None, &|| {})?;
     Ok(ForceLoops {
         paper_pid: plants.iter().map(|p| Gains::from(&pid(p))).collect(),
         paper,
@@ -61,8 +64,8 @@ pub struct ErrorCase {
 
 /// Fig. 18 and Table 4: the force error r − F of the cylinders of [`FIG18_CYLINDERS`] in
 /// `plants`, over 20 s, before and after PID; Table 4's average steady-state error is each
-/// outcome's `average_error_pct` (docs/conventions.md).
-pub fn table4(plants: &[CylinderPlant]) -> Result<Vec<ErrorCase>> {
+/// outcome's `average_error_pct` (docs/conventions.md); the force loop through `contact`.
+pub fn table4(plants: &[CylinderPlant], contact: Contact) -> Result<Vec<ErrorCase>> {
     let scen = Scenario {
         t_final: 20.0,
         ..Scenario::default()
@@ -72,7 +75,7 @@ pub fn table4(plants: &[CylinderPlant]) -> Result<Vec<ErrorCase>> {
         let Some(c) = plants.iter().find(|c| c.is(d, l)) else {
             continue;
         };
-        let g = Loop::Force.simulated(&c.plant);
+        let g = Loop::Force(contact).simulated(&c.plant);
         let pid: Pid = paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm);
         out.push(ErrorCase {
             dims: c.dims,

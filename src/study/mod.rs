@@ -43,7 +43,7 @@ pub fn mm(x: f64) -> f64 {
 mod tests {
     use super::tuning::{paper_controllers, table3};
     use super::*;
-    use crate::pneumatic::loops::Loop;
+    use crate::pneumatic::loops::{Contact, Loop};
     use crate::tune::Target;
     use crate::{Cylinder, Params, Variant};
 
@@ -65,7 +65,7 @@ mod tests {
         assert_eq!(paper_controllers(80.0, 80.0, Loop::Position).len(), 1);
         assert!(paper_controllers(80.0, 50.0, Loop::Position).is_empty());
         // Fig. 16–17: Kp = 2e-4, Kd = 1e-5 only for D = 80 at L = 50 and 25.
-        let f = |d, l| paper_controllers(d, l, Loop::Force)[0].0;
+        let f = |d, l| paper_controllers(d, l, Loop::Force(Contact::None))[0].0;
         assert_eq!((f(80.0, 50.0).kp, f(80.0, 50.0).kd), (2e-4, 1e-5));
         assert_eq!((f(50.0, 50.0).kp, f(50.0, 50.0).kd), (1e-4, 1e-6));
     }
@@ -88,8 +88,9 @@ mod tests {
         let p = plant(80.0, 25.0, 100.0);
         // F/U after minreal is b0/(V1·V2·s), first order; as composed (Eq. 27) it is third
         // order over second; the position loop is the same transfer function for both.
-        let sim = Loop::Force.simulated(&p.plant);
-        let raw = Loop::Force.open_loop(&p.plant);
+        let eq27 = Loop::Force(Contact::None);
+        let sim = eq27.simulated(&p.plant);
+        let raw = eq27.open_loop(&p.plant);
         assert_eq!((sim.num().degree(), sim.den().degree()), (Some(0), Some(1)));
         assert_eq!((raw.num().degree(), raw.den().degree()), (Some(2), Some(3)));
         assert_eq!(
@@ -98,6 +99,10 @@ mod tests {
         );
         let k = p.plant.b0 / (p.plant.v1 * p.plant.v2);
         assert!((sim.num().descending()[0] / sim.den().descending()[0] / k - 1.0).abs() < 1e-9);
+        // Through the contact both uses see K_s·F_c/U: nothing physical cancels.
+        let sd = Loop::Force(Contact::SpringDamper);
+        assert_eq!(sd.simulated(&p.plant), sd.open_loop(&p.plant));
+        assert_eq!(sd.simulated(&p.plant), &p.plant.contact.sensed);
     }
 
     #[test]

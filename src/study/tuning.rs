@@ -126,7 +126,7 @@ pub fn paper_controllers(d: f64, stroke: f64, l: Loop) -> Vec<(Pid, PaperRef)> {
             }
             v
         }
-        Loop::Force => vec![(
+        Loop::Force(_) => vec![(
             paper::force_pid(d, stroke),
             PaperRef {
                 source: "Fig. 16–17",

@@ -3,7 +3,7 @@
 
 use pumpgrind::disturbance::Outcome;
 use pumpgrind::paper;
-use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::pneumatic::loops::{Contact, Loop};
 use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::sim::StepOptions;
 use pumpgrind::sim::stepinfo::StepInfo;
@@ -22,6 +22,9 @@ use super::Report;
 use super::common::{Plotted, Y_FORCE, Y_POS, f4, figure, opt4, panel, plotted, series_of};
 use crate::app::fmt::{pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
+
+/// The paper's force loop, Eq. 27 without the contact model.
+const EQ27: Loop = Loop::Force(Contact::None);
 
 /// Progress ticks `build` makes.
 pub const STEPS: u64 = 9;
@@ -318,7 +321,7 @@ fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, 
     let twice_ts = |i: &StepInfo| Some(2.0 * i.settling_time().unwrap_or(1.0));
     let keep = |resp| plotted(resp, &twice_ts);
     let pos = closed_responses(cx.plants, Loop::Position, &|_, _| None, &cx.opts, &keep)?;
-    let frc = closed_responses(cx.plants, Loop::Force, &|_, _| None, &cx.opts, &keep)?;
+    let frc = closed_responses(cx.plants, EQ27, &|_, _| None, &cx.opts, &keep)?;
     let columns = cx.bores.len().max(1);
     r.figure(
         "fig07_08_position",
@@ -470,7 +473,7 @@ fn table3_section(r: &mut Report, t3: &Table3) {
 fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
     r.h(1, "Force PID (Fig. 16–17)");
     let until = cx.pid_until();
-    let f = force_loops(cx.plants, cx.target(), &cx.opts, &|resp| {
+    let f = force_loops(cx.plants, Contact::None, cx.target(), &cx.opts, &|resp| {
         plotted(resp, &until)
     })?;
     let resps: Vec<Option<&Plotted>> = f.paper.iter().map(Some).collect();
@@ -526,7 +529,7 @@ fn error_series(o: &Outcome, label: &str) -> Series {
 /// 7. Error curves (Fig. 18) and Table 4.
 fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
     r.h(1, "Force error before and after PID (Fig. 18, Table 4)");
-    let cases = table4(cx.plants)?;
+    let cases = table4(cx.plants, Contact::None)?;
     let panels = cases
         .iter()
         .map(|c| {
@@ -578,7 +581,7 @@ fn disturbance(r: &mut Report, cx: &Ctx) -> anyhow::Result<Option<Fig19>> {
     let Some(c) = cx.plants.iter().find(|c| c.is(80.0, 100.0)) else {
         return Ok(None);
     };
-    let f = fig19(c, None, &Default::default())?;
+    let f = fig19(c, Contact::None, None, &Default::default())?;
     let series = f
         .cases
         .iter()
