@@ -16,6 +16,7 @@ use super::plot::{Figure, Panel, Series};
 use super::{
     InputError, contact, cylinder_mm, output, params_file, parse_pid, render, units, variant,
 };
+use pumpgrind::pneumatic::loops::Contact;
 
 /// The scenario of the flags (Fig. 19's by default), checked.
 fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
@@ -55,7 +56,13 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let plant = CylinderPlant::build(&params, c, v)?;
     let pid = a.pid.as_deref().map(parse_pid).transpose()?;
     let study = fig19(&plant, contact(a.model.contact), pid.as_ref(), &scenario)?;
-    let pid_label = pid_text(&pid.unwrap_or_else(|| pumpgrind::paper::force_pid(a.bore, a.stroke)));
+    let g = study.pid;
+    let pid_label = pid_text(&pumpgrind::control::Pid {
+        kp: g.kp,
+        ki: g.ki,
+        kd: g.kd,
+        tf: g.tf,
+    });
     let cases: Vec<(String, &Fig19Case)> = study
         .cases
         .iter()
@@ -68,8 +75,13 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
             (format!("{what}, {dist} disturbance"), k)
         })
         .collect();
+    let k = contact(a.model.contact);
+    let through = match k {
+        Contact::None => String::new(),
+        Contact::SpringDamper => " through the contact".to_string(),
+    };
     let label = format!(
-        "force loop, D = {} mm, d = {} mm, L = {} mm, variant {}; pulses {} every {} s, width {} %, from {} s, at the plant {}",
+        "force loop{through}, D = {} mm, d = {} mm, L = {} mm, variant {}; pulses {} every {} s, width {} %, from {} s, at the plant {}",
         mm(c.bore()),
         mm(c.rod()),
         mm(c.stroke()),
@@ -98,7 +110,7 @@ pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
         })?;
         return unstable_error(out, &unstable);
     }
-    let o = text(&label, &scenario, &cases)?;
+    let o = text(&label, &scenario, &cases, k)?;
     unstable_error(o, &unstable)
 }
 
@@ -107,6 +119,7 @@ fn text(
     label: &str,
     scenario: &Scenario,
     cases: &[(String, &Fig19Case)],
+    k: Contact,
 ) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(o, "Disturbance rejection (Fig. 19): {label}")?;
@@ -147,7 +160,12 @@ fn text(
             writeln!(o, "    recovery after each pulse: {}", r.join(", "))?;
         }
     }
-    if paper_applies {
+    if paper_applies && k == Contact::SpringDamper {
+        writeln!(
+            o,
+            "  Note: the paper's 5.95 % → 0.785 % come from its Simulink model; here the loop runs through the contact spring-damper and the force sensor K_s (docs/model.md, Contact), and the paper's PID, designed for 1 V/N feedback, is referred to the sensor (gains divided by K_s), so only the trend is comparable."
+        )?;
+    } else if paper_applies {
         writeln!(
             o,
             "  Note: the paper's 5.95 % → 0.785 % come from its Simulink model, whose force loop shows impact and oscillation (Fig. 9–10); our linear F/U = b0/(V1·V2·s) (erratum 9) rejects the pulses differently, so only the trend is comparable."

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use pumpgrind::num::Num;
-use pumpgrind::pneumatic::loops::{self, Loop, Margins};
+use pumpgrind::pneumatic::loops::{self, Contact, Loop, Margins};
 use pumpgrind::stability::{
     RootCheck, RouthSpecial, Split, Stability, SteadyState, Verdict, analyze, root_check,
     steady_state,
@@ -517,7 +517,8 @@ fn margins_text(
     }
     match l {
         Loop::Position => position_margins_text(o, m, fnow, verdict)?,
-        Loop::Force(_) => {
+        Loop::Force(Contact::SpringDamper) => contact_margins_text(o, plant, m, fnow)?,
+        Loop::Force(Contact::None) => {
             writeln!(
                 o,
                 "    1 + K·F/U ∝ (M·s² + f·s + K_p)·(V1·V2·s + K·b0): stable for every K > 0 while f > 0 (f = {} N·s/m)",
@@ -525,6 +526,44 @@ fn margins_text(
             )?;
             writeln!(o, "    f_min = 0 (any f > 0), K_crit: none (every K > 0)")?;
         }
+    }
+    Ok(())
+}
+
+/// The force loop through the contact: the Routh condition c2·c1 > c3·c0 of its cubic
+/// (`loops::contact_margins`) as f_min and K_crit.
+fn contact_margins_text(
+    o: &mut String,
+    plant: &Plant,
+    m: &Margins,
+    fnow: f64,
+) -> anyhow::Result<()> {
+    let c = &plant.contact;
+    writeln!(
+        o,
+        "    1 + K·K_s·F_c/U ∝ M·V1V2·s³ + (f + Ce)·V1V2·s² + ((K_p + Ke)·V1V2 + K·K_s·b0·Ce)·s + K·K_s·b0·Ke (Ke = {} N/m, Ce = {} N·s/m, K_s = {} V/N)",
+        sci(c.stiffness),
+        sci(c.damping),
+        sci(c.sensor_gain)
+    )?;
+    writeln!(
+        o,
+        "    f_min  = max(0, K_s·b0·M·Ke/((K_p + Ke)·V1V2 + K_s·b0·Ce) − Ce) = {} N·s/m; f = {} N·s/m",
+        num_text(m.f_min),
+        sci(fnow)
+    )?;
+    if m.k_crit.is_finite() {
+        writeln!(
+            o,
+            "    K_crit = (f + Ce)·(K_p + Ke)·V1V2/(K_s·b0·(M·Ke − (f + Ce)·Ce)) = {}   crossing at ω = {} rad/s",
+            num_text(m.k_crit),
+            opt_sci(m.w_crit)
+        )?;
+    } else {
+        writeln!(
+            o,
+            "    K_crit: none (M·Ke ≤ (f + Ce)·Ce: every K > 0 is stable)"
+        )?;
     }
     Ok(())
 }

@@ -11,11 +11,13 @@ use serde::Serialize;
 
 use super::cli::TfArgs;
 use super::fmt::{dc_gain, mm, num, roots, sci};
-use super::{InputError, cylinder, in_table, params_file, render, variant};
+use super::{InputError, contact, cylinder, in_table, params_file, render, variant};
+use pumpgrind::pneumatic::contact::{Contact, ContactForce};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let v = variant(a.model.variant);
+    let k = contact(a.model.contact);
     if a.all {
         let plants = pneumatic::table2(&set)?
             .into_iter()
@@ -26,7 +28,10 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
             struct All<'a> {
                 cylinders: Vec<Shown<'a>>,
             }
-            let cylinders = plants.iter().map(shown).collect::<anyhow::Result<_>>()?;
+            let cylinders = plants
+                .iter()
+                .map(|p| shown(p, k))
+                .collect::<anyhow::Result<_>>()?;
             render::json(&All { cylinders })
         } else {
             table(&plants, v, &super::fmt::cylinder_table(&set))
@@ -40,9 +45,9 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     };
     let plant = Plant::build(&params, c, v)?;
     if a.common.json {
-        render::json(&shown(&plant)?)
+        render::json(&shown(&plant, k)?)
     } else {
-        detail(&plant, &params, in_table(&c, &set))
+        detail(&plant, &params, in_table(&c, &set), k)
     }
 }
 
@@ -58,6 +63,33 @@ struct Shown<'a> {
     position: TfShown<'a>,
     load: TfShown<'a>,
     force: TfShown<'a>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    contact: Option<ContactShown<'a>>,
+}
+
+/// The force through the contact (`tf --json`, `contact`; absent with `--contact none`).
+#[derive(Serialize)]
+struct ContactShown<'a> {
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    stiffness_n_per_m: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    damping_n_s_per_m: f64,
+    #[serde(serialize_with = "pumpgrind::num::f64")]
+    sensor_gain_v_per_n: f64,
+    force: TfShown<'a>,
+    sensed: TfShown<'a>,
+}
+
+impl<'a> ContactShown<'a> {
+    fn of(c: &'a ContactForce) -> anyhow::Result<ContactShown<'a>> {
+        Ok(ContactShown {
+            stiffness_n_per_m: c.stiffness,
+            damping_n_s_per_m: c.damping,
+            sensor_gain_v_per_n: c.sensor_gain,
+            force: TfShown::reduced(&c.force)?,
+            sensed: TfShown::of(&c.sensed, None)?,
+        })
+    }
 }
 
 /// A transfer function with its poles, what minreal cancelled (for the composed ones) and its
@@ -96,7 +128,7 @@ impl<'a> TfShown<'a> {
     }
 }
 
-fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
+fn shown(p: &Plant, k: Contact) -> anyhow::Result<Shown<'_>> {
     Ok(Shown {
         variant: p.variant,
         deviations: p.variant.deviations(),
@@ -106,12 +138,16 @@ fn shown(p: &Plant) -> anyhow::Result<Shown<'_>> {
         position: TfShown::reduced(&p.position)?,
         load: TfShown::of(&p.load, None)?,
         force: TfShown::reduced(&p.force)?,
+        contact: match k {
+            Contact::None => None,
+            Contact::SpringDamper => Some(ContactShown::of(&p.contact)?),
+        },
     })
 }
 
 /// The text report of one cylinder's plant: geometry, valve balance, coefficients,
 /// transfer functions and the deviations from the printed paper.
-fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> {
+fn detail(p: &Plant, params: &Params, in_table: bool, k: Contact) -> anyhow::Result<String> {
     let c = &p.cylinder;
     let v = p.variant;
     let mut o = String::new();
@@ -128,6 +164,9 @@ fn detail(p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<String> 
     valve_text(&mut o, &p.valve)?;
     coefficients_text(&mut o, p, params)?;
     transfer_text(&mut o, p)?;
+    if k == Contact::SpringDamper {
+        contact_text(&mut o, p)?;
+    }
     writeln!(o, "Deviations from the printed paper in force:")?;
     for d in v.deviations() {
         writeln!(o, "  - {d}")?;
@@ -257,6 +296,29 @@ fn transfer_text(o: &mut String, p: &Plant) -> anyhow::Result<()> {
             "          with impact and oscillation (Fig. 9–10) cannot come from this transfer function."
         )?;
     }
+    writeln!(o)?;
+    Ok(())
+}
+
+/// F_c/U and K_s·F_c/U through the contact spring-damper (docs/model.md, "Contact").
+fn contact_text(o: &mut String, p: &Plant) -> anyhow::Result<()> {
+    let c = &p.contact;
+    writeln!(
+        o,
+        "Force through the contact (Ke = {} N/m, Ce = {} N·s/m, K_s = {} V/N; --contact none: Eq. 27 alone)",
+        sci(c.stiffness),
+        sci(c.damping),
+        sci(c.sensor_gain)
+    )?;
+    writeln!(
+        o,
+        "  F_c/U = b0·(Ce·s + Ke)/(V1·V2·s·(M·s² + (f + Ce)·s + K_p + Ke)): the load on the piston is F_c = (Ke + Ce·s)·Y"
+    )?;
+    reduced(o, "F_c/U, N/V", "N/V", &c.force)?;
+    writeln!(o, "  K_s·F_c/U, V/V (the force loop's open loop)")?;
+    writeln!(o, "    {}", c.sensed)?;
+    writeln!(o, "    poles:       {}", roots(&c.sensed.poles()?))?;
+    writeln!(o, "    DC gain:     {}", dc_gain(c.sensed.dc_gain(), "V/V"))?;
     writeln!(o)?;
     Ok(())
 }

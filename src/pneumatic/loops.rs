@@ -79,6 +79,25 @@ impl Loop {
     }
 }
 
+/// A force controller designed for the paper's Eq. 27 with 1 V/N force feedback (Fig. 16–17),
+/// referred to loop `l`'s sensor: through the contact its gains are divided by K_s, so that
+/// C·K_s, the controller's volts per newton of force error, is the paper's C. Unchanged for
+/// the position loop and for [`Contact::None`].
+pub fn refer_force_pid(pid: Pid, plant: &Plant, l: Loop) -> Pid {
+    match l {
+        Loop::Force(Contact::SpringDamper) => {
+            let ks = plant.contact.sensor_gain;
+            Pid {
+                kp: pid.kp / ks,
+                ki: pid.ki / ks,
+                kd: pid.kd / ks,
+                tf: pid.tf,
+            }
+        }
+        Loop::Position | Loop::Force(Contact::None) => pid,
+    }
+}
+
 /// The open loop C·G of loop `l` with controller `c` (G alone without one): the transfer
 /// function of its frequency response and margins.
 pub fn open_with(plant: &Plant, l: Loop, c: Option<&Pid>) -> Result<Tf> {

@@ -9,7 +9,7 @@ use crate::control::Pid;
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
 use crate::error::Result;
 use crate::paper;
-use crate::pneumatic::loops::{Contact, Loop};
+use crate::pneumatic::loops::{Contact, Loop, refer_force_pid};
 
 /// One curve of Fig. 19.
 #[derive(Debug, Clone, Serialize)]
@@ -47,7 +47,8 @@ impl Fig19 {
 
 /// Fig. 19: the force loop of `c` through `contact` (its simulated transfer function,
 /// [`Loop::simulated`]) under `scenario`, without PID and with the pulses, with PID and the pulses, and with PID
-/// without them. `pid` is the controller (`None`: the paper's, [`paper::force_pid`]); the
+/// without them. `pid` is the controller (`None`: the paper's, [`paper::force_pid`] referred to the sensor
+/// by [`refer_force_pid`]); the
 /// paper's numbers ([`paper::FIG19_AVERAGE_ERROR`]) apply when both the controller and the
 /// scenario (up to its horizon) are the paper's.
 pub fn fig19(
@@ -62,10 +63,15 @@ pub fn fig19(
                 t_final: scenario.t_final,
                 ..Scenario::default()
             };
-    let pid = pid
-        .copied()
-        .unwrap_or_else(|| paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm));
-    let g = Loop::Force(contact).simulated(&c.plant);
+    let l = Loop::Force(contact);
+    let pid = pid.copied().unwrap_or_else(|| {
+        refer_force_pid(
+            paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm),
+            &c.plant,
+            l,
+        )
+    });
+    let g = l.simulated(&c.plant);
     let specs = [(None, true), (Some(pid), true), (Some(pid), false)];
     let mut cases = Vec::new();
     for ((ctrl, disturbed), p) in specs.into_iter().zip(paper::FIG19_AVERAGE_ERROR) {

@@ -10,7 +10,7 @@ use crate::control::{Form, Pid};
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
 use crate::error::Result;
 use crate::paper;
-use crate::pneumatic::loops::{Contact, Loop};
+use crate::pneumatic::loops::{Contact, Loop, refer_force_pid};
 use crate::sim::{StepOptions, StepResponse};
 use crate::tune::Target;
 
@@ -26,7 +26,8 @@ pub struct ForceLoops<T> {
 }
 
 /// Fig. 16–17: the unity-feedback force loop of every plant, through `contact`, with the
-/// paper's controller ([`paper::force_pid`]; each step reduced by `keep`) and with a PI tuned
+/// paper's controller ([`paper::force_pid`], referred to the sensor by [`refer_force_pid`];
+/// each step reduced by `keep`) and with a PI tuned
 /// to `target`.
 pub fn force_loops<T: Send>(
     plants: &[CylinderPlant],
@@ -35,8 +36,14 @@ pub fn force_loops<T: Send>(
     opts: &StepOptions,
     keep: &(dyn Fn(StepResponse) -> T + Sync),
 ) -> Result<ForceLoops<T>> {
-    let pid = |p: &CylinderPlant| paper::force_pid(p.dims.bore_mm, p.dims.stroke_mm);
     let l = Loop::Force(contact);
+    let pid = |p: &CylinderPlant| {
+        refer_force_pid(
+            paper::force_pid(p.dims.bore_mm, p.dims.stroke_mm),
+            &p.plant,
+            l,
+        )
+    };
     let paper = closed_responses(plants, l, &|_, p| Some(pid(p)), opts, keep)?;
     let tuned = tuned_rows(plants, l, Form::Pi, target, None, &|| {})?;
     Ok(ForceLoops {
@@ -76,7 +83,11 @@ pub fn table4(plants: &[CylinderPlant], contact: Contact) -> Result<Vec<ErrorCas
             continue;
         };
         let g = Loop::Force(contact).simulated(&c.plant);
-        let pid: Pid = paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm);
+        let pid: Pid = refer_force_pid(
+            paper::force_pid(c.dims.bore_mm, c.dims.stroke_mm),
+            &c.plant,
+            Loop::Force(contact),
+        );
         out.push(ErrorCase {
             dims: c.dims,
             before: simulate_scenario(g, None, &scen, false)?,

@@ -10,7 +10,7 @@ use super::{CylinderPlant, Dimensions};
 use crate::control::{Form, Pid};
 use crate::error::Result;
 use crate::paper;
-use crate::pneumatic::loops::Loop;
+use crate::pneumatic::loops::{Loop, refer_force_pid};
 use crate::sim::{StepOptions, StepResponse};
 use crate::tune::{Evaluation, Evaluator, StopReason, Target, Tuned, tune};
 
@@ -153,6 +153,7 @@ pub fn paper_rows(
         }
         let ev = Evaluator::new(l.simulated(&c.plant), target)?;
         for (pid, source) in controllers {
+            let pid = refer_force_pid(pid, &c.plant, l);
             let e: Evaluation = ev.evaluate(&pid)?;
             let stop = if e.meets() {
                 StopReason::Met
