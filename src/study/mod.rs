@@ -105,6 +105,41 @@ mod tests {
         assert_eq!(sd.simulated(&p.plant), &p.plant.contact.sensed);
     }
 
+    /// The fit of docs/model.md, "Contact": with the default Ke = 1e5 N/m, Ce = 150 N·s/m and
+    /// K_s = 1e-3 V/N the unit-gain force loop of D = 80/L = 100 settles in ≈0.3 s (Fig. 9)
+    /// on a real pole, with a lightly damped ≈240 rad/s contact mode. Hand check: the
+    /// characteristic polynomial 2.8498e-7·s³ + 9.6894e-6·s² + 1.6930e-2·s + 2.1341e-1 has
+    /// the roots −12.663 and −10.668 ± 242.95j (ζ = 0.0439), and 4/12.663 = 0.316 s.
+    #[test]
+    fn fitted_contact_force_step_resembles_fig9() {
+        let p = plant(80.0, 25.0, 100.0);
+        let l = Loop::Force(Contact::SpringDamper);
+        let roots = crate::pneumatic::loops::characteristic(&p.plant, l, 1.0)
+            .roots()
+            .unwrap();
+        let real: Vec<_> = roots.iter().filter(|z| z.im == 0.0).collect();
+        let pair = roots.iter().find(|z| z.im > 0.0).unwrap();
+        assert_eq!(real.len(), 1);
+        assert!((real[0].re / -12.663 - 1.0).abs() < 1e-3, "{roots:?}");
+        assert!((pair.re / -10.668 - 1.0).abs() < 1e-3, "{roots:?}");
+        assert!((pair.im / 242.95 - 1.0).abs() < 1e-3, "{roots:?}");
+        let zeta = -pair.re / pair.norm();
+        assert!((zeta / 0.04387 - 1.0).abs() < 1e-3, "ζ {zeta}");
+        let r = steps::closed_step(&p, l, None, &crate::sim::StepOptions::default()).unwrap();
+        let ts = r.info.settling_time().unwrap();
+        assert!((ts / 0.3154 - 1.0).abs() < 1e-3, "settling {ts}");
+        // Without the contact the same loop is Eq. 27's integrator at b0/(V1·V2) ≈ 3.7e4
+        // rad/s: settling in ≈0.1 ms, the number the contact model replaces.
+        let eq27 = steps::closed_step(
+            &p,
+            Loop::Force(Contact::None),
+            None,
+            &crate::sim::StepOptions::default(),
+        )
+        .unwrap();
+        assert!(eq27.info.settling_time().unwrap() < 2e-4);
+    }
+
     #[test]
     fn stability_row_matches_the_closed_forms() {
         let p = plant(50.0, 20.0, 80.0);
