@@ -1083,10 +1083,23 @@ fn disturb_pulse_trains_that_cannot_be_simulated_are_refused() {
 /// 1e300-sized percentages or inf. Both are refused, naming what to change.
 #[test]
 fn disturb_without_an_error_window_or_beyond_f64_is_refused() {
-    // The paper's PID loop on D = 80/L = 100 settles at ≈ 1.04 s without disturbance.
+    // The paper's PID loop on D = 80/L = 100 (Eq. 27) settles at ≈ 1.04 s without
+    // disturbance; through the contact, with the gains referred to K_s, at ≈ 2.85 s.
+    bad(
+        &[
+            "disturb",
+            "--t-final",
+            "1s",
+            "--delay",
+            "0.5s",
+            "--contact",
+            "none",
+        ],
+        &["--t-final = 1 s", "settling time, 1.04"],
+    );
     bad(
         &["disturb", "--t-final", "1s", "--delay", "0.5s"],
-        &["--t-final = 1 s", "settling time, 1.04"],
+        &["--t-final = 1 s", "settling time, 2.84"],
     );
     bad(
         &["disturb", "--amplitude", "1e308"],

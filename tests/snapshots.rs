@@ -490,8 +490,18 @@ fn step_all_text() {
 
 #[test]
 fn step_force_json() {
+    // `--contact none`: the paper's Eq. 27, the snapshot as it was before the contact model.
     let v = run_json(&[
-        "step", "--bore", "80", "--stroke", "100", "--loop", "force", "--json",
+        "step",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--loop",
+        "force",
+        "--contact",
+        "none",
+        "--json",
     ]);
     insta::assert_json_snapshot!("step_force_80_100_json", v);
     // The closed force loop is first order (erratum 9): b0/(V1·V2·s + b0), pole
@@ -516,4 +526,15 @@ fn step_force_json() {
         .collect();
     assert_eq!(den.len(), 2);
     assert_rel(den[1] / den[0], p, 1e-10, "closed-loop pole");
+}
+
+/// The force step through the contact (default): the Fig. 9 fit of docs/model.md, "Contact".
+#[test]
+fn step_force_contact_json() {
+    let v = run_json(&[
+        "step", "--bore", "80", "--stroke", "100", "--loop", "force", "--json",
+    ]);
+    insta::assert_json_snapshot!("step_force_contact_80_100_json", v);
+    let i = &v["cases"][0]["step_info"];
+    assert_rel(f(&i["settling_time"]), 0.3154, 1e-3, "settling time");
 }
