@@ -525,12 +525,21 @@ fn table3_numbers_match_tune_json() {
 }
 
 /// Fig. 19's table in the report holds the numbers `disturb --json` computes for the same
-/// scenario (D = 80, L = 100, the paper's force PID).
+/// scenario (D = 80, L = 100, the paper's force PID, Eq. 27: `--contact none`).
 #[test]
 fn fig19_numbers_match_disturb_json() {
     let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
     let rows = md_table(&md, "| case | average error (%)");
-    let v = json_of(&["disturb", "--bore", "80", "--stroke", "100", "--json"]);
+    let v = json_of(&[
+        "disturb",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--contact",
+        "none",
+        "--json",
+    ]);
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     assert_eq!(cases.len(), 3);

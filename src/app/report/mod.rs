@@ -3,6 +3,7 @@
 //! output folder only when the whole report exists.
 
 mod common;
+mod contact;
 mod doc;
 mod sections;
 

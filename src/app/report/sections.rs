@@ -27,19 +27,19 @@ use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 const EQ27: Loop = Loop::Force(Contact::None);
 
 /// Progress ticks `build` makes.
-pub const STEPS: u64 = 9;
+pub const STEPS: u64 = 10;
 
 /// What every section reads: the plants and the layout of the cylinder set.
-struct Ctx<'a> {
-    plants: &'a [CylinderPlant],
-    bores: Vec<f64>,
+pub(super) struct Ctx<'a> {
+    pub(super) plants: &'a [CylinderPlant],
+    pub(super) bores: Vec<f64>,
     strokes: Vec<f64>,
     target_settle: f64,
-    opts: StepOptions,
+    pub(super) opts: StepOptions,
 }
 
 impl Ctx<'_> {
-    fn target(&self) -> Target {
+    pub(super) fn target(&self) -> Target {
         Target {
             settling_time: self.target_settle,
             ..Target::default()
@@ -47,7 +47,7 @@ impl Ctx<'_> {
     }
 
     /// Plotted up to twice the settling time, and at least twice the target.
-    fn pid_until(&self) -> impl Fn(&StepInfo) -> Option<f64> + Sync + '_ {
+    pub(super) fn pid_until(&self) -> impl Fn(&StepInfo) -> Option<f64> + Sync + '_ {
         |i: &StepInfo| {
             Some(
                 2.0 * i
@@ -64,13 +64,13 @@ impl Ctx<'_> {
 }
 
 /// A table and the same rows as CSV.
-fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) {
+pub(super) fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) {
     r.data(name, head, &rows);
     r.table(head, rows);
 }
 
 /// D, d and L of a cylinder as table cells.
-fn dims(c: &CylinderPlant) -> Vec<String> {
+pub(super) fn dims(c: &CylinderPlant) -> Vec<String> {
     vec![
         format!("{}", c.dims.bore_mm),
         format!("{}", c.dims.rod_mm),
@@ -119,6 +119,8 @@ pub fn build(
     tick();
     let f19 = disturbance(&mut r, &cx)?;
     tick();
+    let through = super::contact::section(&mut r, &cx)?;
+    tick();
     bode(&mut r, &cx, &t3)?;
     tick();
     let ts = |p: &[Plotted]| p.iter().map(|p| p.info.settling_time()).collect::<Vec<_>>();
@@ -126,7 +128,16 @@ pub fn build(
         .iter()
         .map(|p| p.as_ref().and_then(|p| p.info.settling_time()))
         .collect();
-    comparison(&mut r, &cx, &ts(&pos), &ts(&frc), &fig13_ts, f19.as_ref());
+    let contact_rows = super::contact::comparison_rows(&cx, &through);
+    comparison(
+        &mut r,
+        &cx,
+        &ts(&pos),
+        &ts(&frc),
+        &fig13_ts,
+        f19.as_ref(),
+        contact_rows,
+    );
     errata(&mut r, v, &t3, &force);
     tick();
     Ok(r)
@@ -362,7 +373,7 @@ fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, 
 }
 
 /// One panel per bore of `resps` (`None`: no curve), with an optional target line.
-fn per_bore(
+pub(super) fn per_bore(
     cx: &Ctx,
     resps: &[Option<&Plotted>],
     y_label: &str,
@@ -569,7 +580,7 @@ fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
 }
 
 /// The report's names of Fig. 19's cases, in its order.
-const FIG19_CASES: [&str; 3] = [
+pub(super) const FIG19_CASES: [&str; 3] = [
     "without PID, with disturbance",
     "with PID, with disturbance",
     "with PID, without disturbance",
@@ -740,6 +751,7 @@ fn comparison(
     frc: &[Option<f64>],
     fig13: &[Option<f64>],
     f19: Option<&Fig19>,
+    contact_rows: Vec<Vec<String>>,
 ) {
     r.h(1, "Paper vs pumpgrind");
     let cmp = paper_vs_ours(cx.plants, pos, frc, fig13, f19);
@@ -765,7 +777,8 @@ fn comparison(
             format!("force transition without PID, D = {} (Fig. 9–10)", d(p)),
             format!("≈{} s, with impact and oscillation", p.paper),
             opt4(p.ours),
-            "not reproducible: F/U is an integrator (erratum 9)".into(),
+            "not reproducible: F/U is an integrator (erratum 9); see the rows through the contact"
+                .into(),
         ]);
     }
     for p in &cmp.fig13 {
@@ -782,6 +795,7 @@ fn comparison(
             "trend differs (see Fig. 19)".into(),
         ]);
     }
+    rows.extend(contact_rows);
     r.data(
         "paper_vs_pumpgrind.csv",
         &["figure", "paper", "pumpgrind", "difference"],
