@@ -83,7 +83,8 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         .num_threads(1)
         .build()
         .context("cannot start the report's worker threads")?;
-    let report = pool.install(|| sections::build(&set, &params, v, target, &tick))?;
+    let k = super::contact(a.model.contact);
+    let report = pool.install(|| sections::build(&set, &params, (v, k), target, &tick))?;
 
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",

@@ -79,10 +79,13 @@ pub(super) fn dims(c: &CylinderPlant) -> Vec<String> {
 }
 
 /// Build every section.
+///
+/// `model`: the variant, and the contact model of the force loop: with [`Contact::None`] the
+/// section through the contact and its comparison rows are left out.
 pub fn build(
     set: &ParamSet,
     params: &Params,
-    v: Variant,
+    (v, contact): (Variant, Contact),
     target_settle: f64,
     tick: &dyn Fn(),
 ) -> anyhow::Result<Report> {
@@ -119,7 +122,10 @@ pub fn build(
     tick();
     let f19 = disturbance(&mut r, &cx)?;
     tick();
-    let through = super::contact::section(&mut r, &cx)?;
+    let through = match contact {
+        Contact::SpringDamper => Some(super::contact::section(&mut r, &cx)?),
+        Contact::None => None,
+    };
     tick();
     bode(&mut r, &cx, &t3)?;
     tick();
@@ -128,7 +134,9 @@ pub fn build(
         .iter()
         .map(|p| p.as_ref().and_then(|p| p.info.settling_time()))
         .collect();
-    let contact_rows = super::contact::comparison_rows(&cx, &through);
+    let contact_rows = through
+        .map(|n| super::contact::comparison_rows(&cx, &n))
+        .unwrap_or_default();
     comparison(
         &mut r,
         &cx,
@@ -772,13 +780,17 @@ fn comparison(
         );
         rows.push(timed(what, p));
     }
+    let see = if contact_rows.is_empty() {
+        ""
+    } else {
+        "; see the rows through the contact"
+    };
     for p in &cmp.force_without_pid {
         rows.push(vec![
             format!("force transition without PID, D = {} (Fig. 9–10)", d(p)),
             format!("≈{} s, with impact and oscillation", p.paper),
             opt4(p.ours),
-            "not reproducible: F/U is an integrator (erratum 9); see the rows through the contact"
-                .into(),
+            format!("not reproducible: F/U is an integrator (erratum 9){see}"),
         ]);
     }
     for p in &cmp.fig13 {
