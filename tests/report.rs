@@ -723,3 +723,36 @@ fn html_renders_in_headless_chromium_with_every_image_loaded() {
             .join(" | ")
     );
 }
+
+/// The section through the contact holds the settling times `step --loop force --json`
+/// computes (default contact) and Fig. 19's errors of `disturb --json`; the comparison table
+/// carries the force rows through the contact beside Eq. 27's.
+#[test]
+fn contact_section_matches_step_and_disturb() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(
+        &md,
+        "| D | d | L | force t_s (s) | overshoot (%) | verdict |",
+    );
+    assert_eq!(rows.len(), 16);
+    for row in rows.iter().filter(|r| r[0] == "80" || r[0] == "50") {
+        let v = json_of(&[
+            "step", "--bore", &row[0], "--stroke", &row[2], "--loop", "force", "--json",
+        ]);
+        let ts = &v["cases"][0]["step_info"]["settling_time"];
+        match ts.as_f64() {
+            Some(t) => assert!(close(&row[3], t, 4), "{row:?} vs {t}"),
+            None => assert_eq!(row[5], "does not settle (unstable)", "{row:?}"),
+        }
+    }
+    let f19 = md_table(&md, "| case | average error through the contact (%)");
+    let v = json_of(&["disturb", "--bore", "80", "--stroke", "100", "--json"]);
+    for (row, c) in f19.iter().zip(v["cases"].as_array().unwrap()) {
+        assert!(
+            close(&row[1], c["average_error_pct"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+    }
+    assert_eq!(f19.len(), 3);
+    assert!(md.contains("| force transition without PID, D = 80, L = 100, through the contact (Fig. 9–10) | ≈0.3 s, with impact and oscillation | 0.3154 |"));
+}
