@@ -15,6 +15,14 @@ fn stdout(args: &[&str]) -> String {
     String::from_utf8(out.get_output().stdout.clone()).expect("UTF-8")
 }
 
+/// stdout and the exit code of a run that completed (0, or 1 for a target not met).
+fn completed(args: &[&str]) -> (String, i32) {
+    let out = pumpgrind().args(args).output().expect("runs");
+    let code = out.status.code().expect("exited");
+    assert!(code == 0 || code == 1, "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    (String::from_utf8(out.stdout).expect("UTF-8"), code)
+}
+
 fn json(args: &[&str]) -> Value {
     serde_json::from_str(&stdout(args)).expect("stdout is JSON")
 }
@@ -151,10 +159,12 @@ fn every_plant_command_at_a_load_equals_the_same_balance_drop_given_directly() {
         let mut plain: Vec<&str> = cmd.clone();
         plain.extend(cyl);
         plain.push("--json");
-        let a = stdout(&with_load);
-        assert_eq!(a, stdout(&with_file), "{cmd:?}");
+        // (At 373 N the unit-gain force loop through the contact is unstable: `disturb` says
+        // so and exits 1, the same way on both paths.)
+        let a = completed(&with_load);
+        assert_eq!(a, completed(&with_file), "{cmd:?}");
         // And the load changed the answer (373 N is far from the paper's 2.8 kN balance).
-        assert_ne!(a, stdout(&plain), "{cmd:?}");
+        assert_ne!(a.0, completed(&plain).0, "{cmd:?}");
     }
     // linearize too: the valve gains at the moved balance.
     let a = json(&[

@@ -41,7 +41,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
             .into());
         };
         let v = variant(a.model.variant);
-        let l = loop_kind(a.loop_);
+        let l = loop_kind(a.loop_, &a.model);
         let op = operating(&a.model.operating)?;
         let plant = CylinderPlant::build_at(&set, &params, c, v, op, "--load")?;
         let label = format!(

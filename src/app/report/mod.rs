@@ -3,6 +3,7 @@
 //! output folder only when the whole report exists.
 
 mod common;
+mod contact;
 mod doc;
 mod sections;
 
@@ -83,7 +84,8 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
         .build()
         .context("cannot start the report's worker threads")?;
     let op = super::operating(&a.model.operating)?;
-    let report = pool.install(|| sections::build(&set, &params, v, op, target, &tick))?;
+    let k = super::contact(a.model.contact);
+    let report = pool.install(|| sections::build(&set, &params, (v, k), op, target, &tick))?;
 
     let title = format!(
         "pumpgrind design report: constant-force pneumatic grinding end-effector (variant {})",

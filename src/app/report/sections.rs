@@ -3,7 +3,7 @@
 
 use pumpgrind::disturbance::Outcome;
 use pumpgrind::paper;
-use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::pneumatic::loops::{Contact, Loop};
 use pumpgrind::pneumatic::operating::OperatingPoint;
 use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::sim::StepOptions;
@@ -24,20 +24,23 @@ use super::common::{Plotted, Y_FORCE, Y_POS, f4, figure, opt4, panel, plotted, s
 use crate::app::fmt::{num, pct_diff, pid as pid_text, sci};
 use crate::app::plot::{Figure, HLine, Panel, Series, VLine, decimate};
 
+/// The paper's force loop, Eq. 27 without the contact model.
+const EQ27: Loop = Loop::Force(Contact::None);
+
 /// Progress ticks `build` makes.
-pub const STEPS: u64 = 9;
+pub const STEPS: u64 = 10;
 
 /// What every section reads: the plants and the layout of the cylinder set.
-struct Ctx<'a> {
-    plants: &'a [CylinderPlant],
-    bores: Vec<f64>,
+pub(super) struct Ctx<'a> {
+    pub(super) plants: &'a [CylinderPlant],
+    pub(super) bores: Vec<f64>,
     strokes: Vec<f64>,
     target_settle: f64,
-    opts: StepOptions,
+    pub(super) opts: StepOptions,
 }
 
 impl Ctx<'_> {
-    fn target(&self) -> Target {
+    pub(super) fn target(&self) -> Target {
         Target {
             settling_time: self.target_settle,
             ..Target::default()
@@ -45,7 +48,7 @@ impl Ctx<'_> {
     }
 
     /// Plotted up to twice the settling time, and at least twice the target.
-    fn pid_until(&self) -> impl Fn(&StepInfo) -> Option<f64> + Sync + '_ {
+    pub(super) fn pid_until(&self) -> impl Fn(&StepInfo) -> Option<f64> + Sync + '_ {
         |i: &StepInfo| {
             Some(
                 2.0 * i
@@ -62,13 +65,13 @@ impl Ctx<'_> {
 }
 
 /// A table and the same rows as CSV.
-fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) {
+pub(super) fn table_csv(r: &mut Report, name: &str, head: &[&str], rows: Vec<Vec<String>>) {
     r.data(name, head, &rows);
     r.table(head, rows);
 }
 
 /// D, d and L of a cylinder as table cells.
-fn dims(c: &CylinderPlant) -> Vec<String> {
+pub(super) fn dims(c: &CylinderPlant) -> Vec<String> {
     vec![
         format!("{}", c.dims.bore_mm),
         format!("{}", c.dims.rod_mm),
@@ -77,10 +80,13 @@ fn dims(c: &CylinderPlant) -> Vec<String> {
 }
 
 /// Build every section.
+///
+/// `model`: the variant, and the contact model of the force loop: with [`Contact::None`] the
+/// section through the contact and its comparison rows are left out.
 pub fn build(
     set: &ParamSet,
     params: &Params,
-    v: Variant,
+    (v, contact): (Variant, Contact),
     op: OperatingPoint,
     target_settle: f64,
     tick: &dyn Fn(),
@@ -119,6 +125,11 @@ pub fn build(
     tick();
     let f19 = disturbance(&mut r, &cx)?;
     tick();
+    let through = match contact {
+        Contact::SpringDamper => Some(super::contact::section(&mut r, &cx)?),
+        Contact::None => None,
+    };
+    tick();
     bode(&mut r, &cx, &t3)?;
     tick();
     let ts = |p: &[Plotted]| p.iter().map(|p| p.info.settling_time()).collect::<Vec<_>>();
@@ -126,7 +137,18 @@ pub fn build(
         .iter()
         .map(|p| p.as_ref().and_then(|p| p.info.settling_time()))
         .collect();
-    comparison(&mut r, &cx, &ts(&pos), &ts(&frc), &fig13_ts, f19.as_ref());
+    let contact_rows = through
+        .map(|n| super::contact::comparison_rows(&cx, &n))
+        .unwrap_or_default();
+    comparison(
+        &mut r,
+        &cx,
+        &ts(&pos),
+        &ts(&frc),
+        &fig13_ts,
+        f19.as_ref(),
+        contact_rows,
+    );
     errata(&mut r, v, &t3, &force);
     tick();
     Ok(r)
@@ -332,7 +354,7 @@ fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, 
     let twice_ts = |i: &StepInfo| Some(2.0 * i.settling_time().unwrap_or(1.0));
     let keep = |resp| plotted(resp, &twice_ts);
     let pos = closed_responses(cx.plants, Loop::Position, &|_, _| None, &cx.opts, &keep)?;
-    let frc = closed_responses(cx.plants, Loop::Force, &|_, _| None, &cx.opts, &keep)?;
+    let frc = closed_responses(cx.plants, EQ27, &|_, _| None, &cx.opts, &keep)?;
     let columns = cx.bores.len().max(1);
     r.figure(
         "fig07_08_position",
@@ -373,7 +395,7 @@ fn steps_without_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<(Vec<Plotted>, 
 }
 
 /// One panel per bore of `resps` (`None`: no curve), with an optional target line.
-fn per_bore(
+pub(super) fn per_bore(
     cx: &Ctx,
     resps: &[Option<&Plotted>],
     y_label: &str,
@@ -484,7 +506,7 @@ fn table3_section(r: &mut Report, t3: &Table3) {
 fn force_pid(r: &mut Report, cx: &Ctx) -> anyhow::Result<ForceLoops<Plotted>> {
     r.h(1, "Force PID (Fig. 16–17)");
     let until = cx.pid_until();
-    let f = force_loops(cx.plants, cx.target(), &cx.opts, &|resp| {
+    let f = force_loops(cx.plants, Contact::None, cx.target(), &cx.opts, &|resp| {
         plotted(resp, &until)
     })?;
     let resps: Vec<Option<&Plotted>> = f.paper.iter().map(Some).collect();
@@ -540,7 +562,7 @@ fn error_series(o: &Outcome, label: &str) -> Series {
 /// 7. Error curves (Fig. 18) and Table 4.
 fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
     r.h(1, "Force error before and after PID (Fig. 18, Table 4)");
-    let cases = table4(cx.plants)?;
+    let cases = table4(cx.plants, Contact::None)?;
     let panels = cases
         .iter()
         .map(|c| {
@@ -580,7 +602,7 @@ fn force_error(r: &mut Report, cx: &Ctx) -> anyhow::Result<()> {
 }
 
 /// The report's names of Fig. 19's cases, in its order.
-const FIG19_CASES: [&str; 3] = [
+pub(super) const FIG19_CASES: [&str; 3] = [
     "without PID, with disturbance",
     "with PID, with disturbance",
     "with PID, without disturbance",
@@ -592,7 +614,7 @@ fn disturbance(r: &mut Report, cx: &Ctx) -> anyhow::Result<Option<Fig19>> {
     let Some(c) = cx.plants.iter().find(|c| c.is(80.0, 100.0)) else {
         return Ok(None);
     };
-    let f = fig19(c, None, &Default::default())?;
+    let f = fig19(c, Contact::None, None, &Default::default())?;
     let series = f
         .cases
         .iter()
@@ -751,6 +773,7 @@ fn comparison(
     frc: &[Option<f64>],
     fig13: &[Option<f64>],
     f19: Option<&Fig19>,
+    contact_rows: Vec<Vec<String>>,
 ) {
     r.h(1, "Paper vs pumpgrind");
     let cmp = paper_vs_ours(cx.plants, pos, frc, fig13, f19);
@@ -771,12 +794,17 @@ fn comparison(
         );
         rows.push(timed(what, p));
     }
+    let see = if contact_rows.is_empty() {
+        ""
+    } else {
+        "; see the rows through the contact"
+    };
     for p in &cmp.force_without_pid {
         rows.push(vec![
             format!("force transition without PID, D = {} (Fig. 9–10)", d(p)),
             format!("≈{} s, with impact and oscillation", p.paper),
             opt4(p.ours),
-            "not reproducible: F/U is an integrator (erratum 9)".into(),
+            format!("not reproducible: F/U is an integrator (erratum 9){see}"),
         ]);
     }
     for p in &cmp.fig13 {
@@ -793,6 +821,7 @@ fn comparison(
             "trend differs (see Fig. 19)".into(),
         ]);
     }
+    rows.extend(contact_rows);
     r.data(
         "paper_vs_pumpgrind.csv",
         &["figure", "paper", "pumpgrind", "difference"],
