@@ -436,19 +436,21 @@ fn csv(cases: &[Case]) -> anyhow::Result<String> {
     } else {
         &["t", "y", "u"]
     };
-    let mut out = render::Csv::new(header, render::Quote::NonNumeric)?;
+    let mut out = render::Csv::new(header)?;
     // The numbers of a row, formatted into the same three buffers row after row.
     let mut numbers = [String::new(), String::new(), String::new()];
     for c in cases {
         let tr = &c.response.trajectory;
         let u = tr.input_values(0)?; // input 0: the step
-        let case = multi.then_some(c.short.as_str());
+        if multi {
+            out.key([c.short.as_str()])?;
+        }
         for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
             for (text, v) in numbers.iter_mut().zip([t, y, u]) {
                 text.clear();
                 write!(text, "{v:e}")?;
             }
-            out.record(case.into_iter().chain(numbers.iter().map(String::as_str)))?;
+            out.record(&numbers)?;
         }
     }
     out.finish()

@@ -6,7 +6,6 @@ mod common;
 mod doc;
 mod sections;
 
-use std::borrow::Cow;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
@@ -15,7 +14,6 @@ use anyhow::Context as _;
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
-use super::render::Quote;
 use super::{InputError, WriteError, params_file, render, units, variant};
 use doc::Block;
 
@@ -143,7 +141,7 @@ fn write_files(
     )?;
     drop(pngs);
     for (name, header, rows) in &report.data {
-        let csv = render::csv(header, rows, Quote::Necessary)?;
+        let csv = render::csv(header, rows)?;
         files.put(&format!("data/{name}"), csv.as_bytes())?;
     }
     files.put(
@@ -344,17 +342,14 @@ fn replace_dir(tmp: &Path, out: &Path) -> Result<(), String> {
 /// A figure's plotted points: panel, series, x, y (7 significant digits: the points as drawn;
 /// the exact metrics are in the tables), the names quoted.
 fn figure_csv(fig: &Figure) -> anyhow::Result<String> {
-    let rows = fig.panels.iter().flat_map(|p| {
-        p.series.iter().flat_map(move |s| {
-            s.x.iter().zip(&s.y).map(move |(x, y)| {
-                [
-                    Cow::Borrowed(p.title.as_str()),
-                    Cow::Borrowed(s.label.as_str()),
-                    Cow::Owned(format!("{x:.6e}")),
-                    Cow::Owned(format!("{y:.6e}")),
-                ]
-            })
-        })
-    });
-    render::csv(["panel", "series", "x", "y"], rows, Quote::NonNumeric)
+    let mut out = render::Csv::new(["panel", "series", "x", "y"])?;
+    for p in &fig.panels {
+        for s in &p.series {
+            out.key([p.title.as_str(), s.label.as_str()])?;
+            for (x, y) in s.x.iter().zip(&s.y) {
+                out.record([format!("{x:.6e}"), format!("{y:.6e}")])?;
+            }
+        }
+    }
+    out.finish()
 }
