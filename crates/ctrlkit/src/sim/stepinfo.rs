@@ -79,6 +79,55 @@ pub struct Shape {
     pub peak_time: Option<f64>,
 }
 
+impl Shape {
+    /// The shape of a response from y0 to y_final whose extremes are `max` and `min`
+    /// (value, time): the peak is the larger |extreme|, at its time; the overshoot is the
+    /// excursion beyond y_final in the step's direction and the undershoot the excursion
+    /// before y0 against it, in % of |y_final − y0| (an excursion within `eps` is 0; both
+    /// `None` for a zero step). The one place both step-metric paths compute them.
+    pub(crate) fn from_extremes(
+        rise_time: Option<f64>,
+        (settling_min, settling_max): (Option<f64>, Option<f64>),
+        (max, min): ((f64, f64), (f64, f64)),
+        (y0, yf): (f64, f64),
+        eps: f64,
+    ) -> Shape {
+        let delta = yf - y0;
+        let (peak, peak_time) = if max.0.abs() >= min.0.abs() {
+            (max.0.abs(), max.1)
+        } else {
+            (min.0.abs(), min.1)
+        };
+        let (toward, away) = if delta < 0.0 {
+            (min.0, max.0)
+        } else {
+            (max.0, min.0)
+        };
+        let dir = delta.signum();
+        let pct = |excess: f64| {
+            if excess <= eps {
+                0.0
+            } else {
+                100.0 * excess / delta.abs()
+            }
+        };
+        let (overshoot, undershoot) = if delta != 0.0 {
+            (Some(pct(dir * (toward - yf))), Some(pct(dir * (y0 - away))))
+        } else {
+            (None, None)
+        };
+        Shape {
+            rise_time,
+            settling_min,
+            settling_max,
+            overshoot,
+            undershoot,
+            peak,
+            peak_time: Some(peak_time),
+        }
+    }
+}
+
 /// The step-response metrics: a response settles into the band, with its settling time,
 /// steady state and shape; or it does not, with the reason. A settled response without a
 /// settling time, or an unsettled one without a reason, cannot be written.
@@ -1210,7 +1259,6 @@ impl Tracker {
     fn shape(&self) -> Shape {
         let yf = self.yf;
         let dev = |v: f64| (v - yf).abs();
-        let delta = yf - self.y0;
         // Beyond the grid y is within rounding of y_final: the suprema over [t, ∞) include it.
         let snap = |v: f64| if dev(v) <= self.eps { yf } else { v };
         let (settling_min, settling_max) = match self.t90 {
@@ -1224,43 +1272,21 @@ impl Tracker {
             (Some(a), Some(b)) => Some(b - a),
             _ => None,
         };
-        let (mut peak, mut peak_time) = if self.gmax.0.abs() >= self.gmin.0.abs() {
-            (self.gmax.0.abs(), Some(self.gmax.1))
-        } else {
-            (self.gmin.0.abs(), Some(self.gmin.1))
-        };
-        if peak <= yf.abs() + self.eps {
-            // The supremum is the steady state, approached and reached only as t → ∞.
-            (peak, peak_time) = (yf.abs(), None);
-        }
-        let (toward, away) = if self.dir > 0.0 {
-            (self.gmax.0, self.gmin.0)
-        } else {
-            (self.gmin.0, self.gmax.0)
-        };
-        let pct = |excess: f64| {
-            if excess <= self.eps {
-                0.0
-            } else {
-                100.0 * excess / delta.abs()
-            }
-        };
-        let (overshoot, undershoot) = if delta != 0.0 {
-            (
-                Some(pct(self.dir * (toward - yf))),
-                Some(pct(self.dir * (self.y0 - away))),
-            )
-        } else {
-            (None, None)
-        };
-        Shape {
+        let shape = Shape::from_extremes(
             rise_time,
-            settling_min,
-            settling_max,
-            overshoot,
-            undershoot,
-            peak,
-            peak_time,
+            (settling_min, settling_max),
+            (self.gmax, self.gmin),
+            (self.y0, yf),
+            self.eps,
+        );
+        if shape.peak <= yf.abs() + self.eps {
+            // The supremum is the steady state, approached and reached only as t → ∞.
+            return Shape {
+                peak: yf.abs(),
+                peak_time: None,
+                ..shape
+            };
         }
+        shape
     }
 }

@@ -291,7 +291,7 @@ impl<'t> Window<'t> {
     /// Rise, extremes, overshoot/undershoot and peak over the window (the peak always with
     /// its time: see [`Window::settled_peak`]).
     fn shape(&self, rise_time: Option<f64>, rise_end: Option<f64>) -> Shape {
-        let (y, yf, dir, delta) = (self.y, self.yf, self.dir, self.delta);
+        let (y, yf) = (self.y, self.yf);
         let (top, bottom) = min_max(y);
         let at = |v: f64| self.traj.time(y.iter().position(|&x| x == v).unwrap_or(0));
         let all_max = self.best(1.0, (top, at(top)), None);
@@ -308,33 +308,13 @@ impl<'t> Window<'t> {
             }
             None => (None, None),
         };
-        let (peak, peak_time) = if all_max.0.abs() >= all_min.0.abs() {
-            all_max
-        } else {
-            (all_min.0.abs(), all_min.1)
-        };
-        let (toward, away) = if dir > 0.0 {
-            (all_max.0, all_min.0)
-        } else {
-            (all_min.0, all_max.0)
-        };
-        let (overshoot, undershoot) = if delta != 0.0 {
-            (
-                Some(100.0 * (dir * (toward - yf) / delta.abs()).max(0.0)),
-                Some(100.0 * (dir * (y[0] - away) / delta.abs()).max(0.0)),
-            )
-        } else {
-            (None, None)
-        };
-        Shape {
+        Shape::from_extremes(
             rise_time,
-            settling_min,
-            settling_max,
-            overshoot,
-            undershoot,
-            peak,
-            peak_time: Some(peak_time),
-        }
+            (settling_min, settling_max),
+            (all_max, all_min),
+            (y[0], yf),
+            0.0,
+        )
     }
 
     /// A peak on the last sample of a settled response is the approach to y_final: its
