@@ -83,7 +83,8 @@ type LS = FaerLU<f64>;
 /// A system dx/dt = f(t, x) with optional state events g(t, x) and time events.
 ///
 /// `rhs` and `events` must not panic and should return finite values for finite input; a
-/// non-finite derivative makes the step fail and the integration end with an error.
+/// non-finite derivative or event value makes the step fail and the integration end with an
+/// error.
 pub trait System {
     /// Number of states (≥ 1).
     fn dim(&self) -> usize;
@@ -429,7 +430,7 @@ fn failure(t: f64, x: &[f64], why: impl std::fmt::Display) -> Error {
 /// [`InputError::Invalid`](crate::error::InputError::Invalid) for a bad argument (see [`Options`] and [`Output`] for the
 /// accepted ranges; x0 and times must be finite, t_final > t0); [`NumericalError::SolverFailed`] when the
 /// solver cannot continue (the step budget is spent, the step size collapses, the Newton
-/// iteration fails, f is not finite, a time event is not in the future), saying at what time
+/// iteration fails, f or an event function is not finite, a time event is not in the future), saying at what time
 /// and in what state.
 pub fn integrate<S: System>(
     sys: &mut S,
@@ -564,8 +565,7 @@ impl<S: System> Driver<'_, '_, S> {
         let y = solver
             .interpolate(t)
             .map_err(|e| failure(t, &to_vec(solver.state().y), e))?;
-        self.cell.borrow().events(t, &to_vec(&y), g);
-        Ok(())
+        events_at(&**self.cell.borrow(), t, &to_vec(&y), g)
     }
 
     /// The first accepted event crossing in the step (ta, tb] just taken, if any: its time
@@ -716,7 +716,7 @@ impl<S: System> Driver<'_, '_, S> {
         }
         push(sol, t, &x);
         let mut g_prev = vec![0.0; self.nroots];
-        cell.borrow().events(t, &x, &mut g_prev);
+        events_at(&**cell.borrow(), t, &x, &mut g_prev)?;
         let mut g_step = vec![0.0; self.nroots];
         let mut stop: Option<f64> = None;
         let mut steps = 0usize;
@@ -746,7 +746,7 @@ impl<S: System> Driver<'_, '_, S> {
             let t_step = solver.state().t;
             let x_step = to_vec(solver.state().y);
             check_state(t_step, &x_step)?;
-            cell.borrow().events(t_step, &x_step, &mut g_step);
+            events_at(&**cell.borrow(), t_step, &x_step, &mut g_step)?;
             let found = self.find_event(&solver, t, &g_prev, t_step, &g_step)?;
             // Output times inside the step, up to the event if there is one.
             let t_upto = found.map_or(t_step, |(tr, _, _)| tr);
@@ -807,7 +807,7 @@ impl<S: System> Driver<'_, '_, S> {
                 sol.termination = Termination::Stopped;
                 break;
             }
-            cell.borrow().events(t, &x, &mut g_prev);
+            events_at(&**cell.borrow(), t, &x, &mut g_prev)?;
         }
         let stats = solver.get_statistics();
         sol.stats.steps = stats.number_of_steps;
@@ -815,6 +815,19 @@ impl<S: System> Driver<'_, '_, S> {
         sol.t_end = t;
         sol.x_end = x;
         Ok(())
+    }
+}
+
+/// g(t, x) into `g`; an error when a value is not finite (a NaN would hide its crossings).
+fn events_at<S: System>(sys: &S, t: f64, x: &[f64], g: &mut [f64]) -> Result<()> {
+    sys.events(t, x, g);
+    match g.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(failure(
+            t,
+            x,
+            format!("event function {i} = {} is not finite", g[i]),
+        )),
     }
 }
 
