@@ -7,6 +7,8 @@
 
 use thiserror::Error;
 
+pub use crate::pneumatic::params::ParamKey;
+
 pub use ctrlkit::error::{
     Cause, InputError as CoreInputError, Matrix, NumericalError, Param as CoreParam, SignalField,
     SignalName, number,
@@ -71,12 +73,12 @@ pub enum InputError {
 pub enum Param {
     /// A scalar of the parameter set (Table 1) by its params-file key, e.g.
     /// `supply_pressure_mpa` (one of the keys of [`ParamSet`](crate::ParamSet)).
-    Scalar(&'static str),
+    Scalar(ParamKey),
     /// A scalar derived from others because the parameter set leaves it null, e.g.
     /// `rodless_pressure_mpa (derived as supply_pressure_mpa − balance_pressure_drop_mpa)`.
     Derived {
         /// Its params-file key.
-        key: &'static str,
+        key: ParamKey,
         /// The formula it was derived by, in keys.
         from: &'static str,
     },
@@ -157,7 +159,7 @@ impl Param {
 impl std::fmt::Display for Param {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Param::Scalar(k) => f.write_str(k),
+            Param::Scalar(k) => f.write_str(k.as_str()),
             Param::Derived { key, from } => write!(f, "{key} (derived as {from})"),
             Param::Cylinder(Dimension::Bore) => f.write_str("bore_mm"),
             Param::Cylinder(Dimension::Rod) => f.write_str("rod_mm"),
@@ -360,10 +362,13 @@ mod tests {
     #[test]
     fn keys_print_as_before_they_were_typed() {
         for (p, key) in [
-            (Param::Scalar("supply_pressure_mpa"), "supply_pressure_mpa"),
+            (
+                Param::Scalar(ParamKey::SupplyPressure),
+                "supply_pressure_mpa",
+            ),
             (
                 Param::Derived {
-                    key: "rod_pressure_mpa",
+                    key: ParamKey::RodPressure,
                     from: "atmospheric_pressure_mpa + balance_pressure_drop_mpa",
                 },
                 "rod_pressure_mpa (derived as atmospheric_pressure_mpa + balance_pressure_drop_mpa)",

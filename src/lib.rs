@@ -22,7 +22,7 @@ pub use ctrlkit::{C64, control, freq, plot, poly, sim, stability, tf, tune};
 
 pub use error::{Error, Param, Result};
 pub use pneumatic::Cylinder;
-pub use pneumatic::params::{ParamSet, Params};
+pub use pneumatic::params::{ParamKey, ParamSet, Params};
 pub use pneumatic::plant::{Plant, Variant};
 pub use poly::Poly;
 pub use tf::Tf;

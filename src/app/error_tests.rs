@@ -6,6 +6,7 @@ use super::{
     CoreParam, DomainParam, InputError, WriteError, core_flag, domain_flag, error_line, exit_code,
     parse_pid, pid_part,
 };
+use pumpgrind::ParamKey;
 use pumpgrind::error::{
     CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError, ScenarioField as S,
     SignalField as F, SignalName,
@@ -91,36 +92,38 @@ fn every_core_key_maps_to_its_flag() {
 /// Every domain key, with the flag that sets it; params-file keys have none.
 #[test]
 fn every_domain_key_maps_to_its_flag() {
-    let cases: Vec<(DomainParam, Option<&str>)> = vec![
-        (DomainParam::Scalar("supply_pressure_mpa"), None),
-        (
-            DomainParam::Derived {
-                key: "rod_pressure_mpa",
-                from: "x",
-            },
-            None,
-        ),
-        (DomainParam::Cylinder(Dimension::Bore), Some("--bore")),
-        (DomainParam::Cylinder(Dimension::Rod), Some("--rod")),
-        (DomainParam::Cylinder(Dimension::Stroke), Some("--stroke")),
-        (DomainParam::Bores, None),
-        (DomainParam::Strokes, None),
-        (DomainParam::TableBore(0), None),
-        (DomainParam::TableRod(0), None),
-        (DomainParam::TableStroke(0), None),
-        (DomainParam::Valve, None),
-        (DomainParam::CylinderAndSet, None),
-        (DomainParam::Scenario(S::Reference), Some("--reference")),
-        (DomainParam::Scenario(S::TFinal), Some("--t-final")),
-        (DomainParam::Scenario(S::Step), None),
-        (DomainParam::Scenario(S::Band), None),
-        (DomainParam::Scenario(S::Delay), Some("--delay")),
-        (DomainParam::Grinding(G::Depth), Some("--depth-mm")),
-        (DomainParam::Grinding(G::Feed), Some("--feed-m-min")),
-        (DomainParam::Grinding(G::Speed), Some("--speed-m-min")),
-        (DomainParam::Grinding(G::TangentialForce), None),
-        (DomainParam::Grinding(G::Ratio), Some("--ratio")),
-    ];
+    // Every params-file key, plain or derived: set in a params file, not by a flag.
+    let keys = ParamKey::ALL.iter().flat_map(|&key| {
+        [
+            (DomainParam::Scalar(key), None),
+            (DomainParam::Derived { key, from: "x" }, None),
+        ]
+    });
+    let cases: Vec<(DomainParam, Option<&str>)> = keys
+        .chain([
+            (DomainParam::Cylinder(Dimension::Bore), Some("--bore")),
+            (DomainParam::Cylinder(Dimension::Rod), Some("--rod")),
+            (DomainParam::Cylinder(Dimension::Stroke), Some("--stroke")),
+            (DomainParam::Bores, None),
+            (DomainParam::Strokes, None),
+            (DomainParam::TableBore(0), None),
+            (DomainParam::TableRod(0), None),
+            (DomainParam::TableStroke(0), None),
+            (DomainParam::Valve, None),
+            (DomainParam::CylinderAndSet, None),
+            (DomainParam::Scenario(S::Reference), Some("--reference")),
+            (DomainParam::Scenario(S::TFinal), Some("--t-final")),
+            (DomainParam::Scenario(S::Step), None),
+            (DomainParam::Scenario(S::Band), None),
+            (DomainParam::Scenario(S::Delay), Some("--delay")),
+            (DomainParam::Grinding(G::Depth), Some("--depth-mm")),
+            (DomainParam::Grinding(G::Feed), Some("--feed-m-min")),
+            (DomainParam::Grinding(G::Speed), Some("--speed-m-min")),
+            (DomainParam::Grinding(G::TangentialForce), None),
+            (DomainParam::Grinding(G::Ratio), Some("--ratio")),
+            (DomainParam::Load, Some("--load")),
+        ])
+        .collect();
     for (p, flag) in &cases {
         assert_eq!(domain_flag(*p), *flag, "{p}");
     }

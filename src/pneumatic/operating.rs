@@ -6,7 +6,7 @@
 //! static load only.
 
 use super::Cylinder;
-use super::params::{Origin, ParamSet, Params};
+use super::params::{Origin, ParamKey, ParamSet, Params};
 use crate::error::{Error, Param, Result};
 
 /// The static force the balance pressures hold (§4.5's operating point): at rest at
@@ -69,8 +69,8 @@ pub fn balance_drop_for_load(params: &Params, c: &Cylinder, load_n: f64) -> Resu
 /// decides them) and a load the cylinder cannot hold. `origin` says where the load came from
 /// (e.g. "--load"). The linear models built from the result are linearised at that point.
 pub fn params_for_load(set: &ParamSet, c: &Cylinder, load_n: f64, origin: &str) -> Result<Params> {
-    for key in ["rodless_pressure_mpa", "rod_pressure_mpa"] {
-        if let Some(v) = set.get(key)? {
+    for key in [ParamKey::RodlessPressure, ParamKey::RodPressure] {
+        if let Some(v) = set.get(key.as_str())? {
             return Err(Error::invalid(
                 Param::Scalar(key),
                 crate::error::number(v),

@@ -73,10 +73,129 @@ impl Accepted {
     }
 }
 
+/// Defines [`ParamKey`] from one list of variants and key texts.
+macro_rules! param_keys {
+    ($($(#[$doc:meta])* $v:ident = $k:literal,)*) => {
+        /// A scalar of the parameter set (Table 1), by its params-file key: `Display` and
+        /// [`ParamKey::as_str`] give the key as params files, JSON and messages spell it.
+        /// [`SPECS`] is written in these keys, in the same order (a test checks it).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum ParamKey {
+            $($(#[$doc])* $v,)*
+        }
+
+        impl ParamKey {
+            /// Every key, in the order of [`SPECS`].
+            pub const ALL: &'static [ParamKey] = &[$(ParamKey::$v,)*];
+
+            /// The key as params files spell it, e.g. `supply_pressure_mpa`.
+            pub const fn as_str(self) -> &'static str {
+                match self {
+                    $(ParamKey::$v => $k,)*
+                }
+            }
+        }
+    };
+}
+
+param_keys! {
+    /// Gas constant R, J/(kg·K).
+    GasConstant = "gas_constant_j_per_kg_k",
+    /// Isentropic index k.
+    IsentropicIndex = "isentropic_index",
+    /// Temperature T0, K.
+    Temperature = "temperature_k",
+    /// Supply pressure Ps, MPa absolute.
+    SupplyPressure = "supply_pressure_mpa",
+    /// Atmospheric pressure Pa, MPa absolute.
+    AtmosphericPressure = "atmospheric_pressure_mpa",
+    /// Pressure drop Δp across each metering edge at balance, MPa.
+    BalancePressureDrop = "balance_pressure_drop_mpa",
+    /// Rodless-chamber pressure P10 at balance, MPa absolute (derived when null).
+    RodlessPressure = "rodless_pressure_mpa",
+    /// Rod-chamber pressure P20 at balance, MPa absolute (derived when null).
+    RodPressure = "rod_pressure_mpa",
+    /// Moving mass M, kg.
+    LoadMass = "load_mass_kg",
+    /// Flow coefficient μ.
+    FlowCoefficient = "flow_coefficient",
+    /// Spool diameter d_v, mm.
+    SpoolDiameter = "spool_diameter_mm",
+    /// Valve gain K_u, m/V.
+    ValveGain = "valve_gain_m_per_v",
+    /// Viscous damping f, N·s/m.
+    ViscousDamping = "viscous_damping_n_s_per_m",
+    /// Coulomb friction F_f, N.
+    Friction = "friction_n",
+    /// Valve voltage limit u_max, V.
+    ValveVoltageLimit = "valve_voltage_limit_v",
+    /// Dead length l0 of ports and tubing, mm.
+    DeadLength = "dead_length_mm",
+    /// Polytropic index n of the air spring (k when null).
+    PolytropicIndex = "polytropic_index",
+    /// Contact stiffness Ke, N/m.
+    ContactStiffness = "contact_stiffness_n_per_m",
+    /// Contact damping Ce, N·s/m.
+    ContactDamping = "contact_damping_n_s_per_m",
+    /// Force-sensor gain K_s, V/N.
+    ForceSensorGain = "force_sensor_gain_v_per_n",
+    /// Approach gap g to the housing, mm.
+    ApproachGap = "approach_gap_mm",
+}
+
+impl ParamKey {
+    /// The key spelt `key`, if it is one.
+    pub fn from_key(key: &str) -> Option<ParamKey> {
+        ParamKey::ALL.iter().copied().find(|k| k.as_str() == key)
+    }
+
+    /// Its schema in [`SPECS`].
+    pub fn spec(self) -> &'static ParamSpec {
+        // SPECS lists every key once, in the order of ALL (checked at compile time below).
+        &SPECS[self as usize]
+    }
+}
+
+// SPECS lists every key once, in the order of ParamKey::ALL, each spelt as its key: checked
+// when the crate compiles, so the two lists cannot drift.
+const _: () = {
+    assert!(SPECS.len() == ParamKey::ALL.len());
+    let mut i = 0;
+    while i < SPECS.len() {
+        assert!(SPECS[i].param as usize == i);
+        assert!(same_str(SPECS[i].key, SPECS[i].param.as_str()));
+        i += 1;
+    }
+};
+
+/// `a == b`, usable in a constant.
+const fn same_str(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+impl std::fmt::Display for ParamKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// The schema of one scalar parameter: key, unit at the edge, factor to SI, accepted range.
 #[derive(Debug, Clone, Copy)]
 pub struct ParamSpec {
-    /// Key in params files and JSON, carrying its unit in the name.
+    /// The parameter.
+    pub param: ParamKey,
+    /// Key in params files and JSON, carrying its unit in the name (`param.as_str()`).
     pub key: &'static str,
     /// The unit of the key's value (must match the data file's `unit`).
     pub unit: &'static str,
@@ -94,32 +213,37 @@ pub const SPECS: &[ParamSpec] = &[
     // and narrow enough that every derived coefficient stays finite and non-zero in f64
     // (docs/paper.md, "Accepted ranges").
     spec(
-        "gas_constant_j_per_kg_k",
+        ParamKey::GasConstant,
         "J/(kg·K)",
         1.0,
         Accepted::Closed(10.0, 1e5),
     ),
     spec(
-        "isentropic_index",
+        ParamKey::IsentropicIndex,
         "1",
         1.0,
         Accepted::LeftOpen(1.0, 5.0 / 3.0),
     ),
-    spec("temperature_k", "K", 1.0, Accepted::Closed(10.0, 2000.0)),
     spec(
-        "supply_pressure_mpa",
+        ParamKey::Temperature,
+        "K",
+        1.0,
+        Accepted::Closed(10.0, 2000.0),
+    ),
+    spec(
+        ParamKey::SupplyPressure,
         "MPa (absolute)",
         1e6,
         Accepted::Closed(1e-3, 100.0),
     ),
     spec(
-        "atmospheric_pressure_mpa",
+        ParamKey::AtmosphericPressure,
         "MPa (absolute)",
         1e6,
         Accepted::Closed(1e-3, 100.0),
     ),
     spec(
-        "balance_pressure_drop_mpa",
+        ParamKey::BalancePressureDrop,
         "MPa",
         1e6,
         Accepted::Closed(1e-6, 100.0),
@@ -127,7 +251,7 @@ pub const SPECS: &[ParamSpec] = &[
     ParamSpec {
         optional: true,
         ..spec(
-            "rodless_pressure_mpa",
+            ParamKey::RodlessPressure,
             "MPa (absolute)",
             1e6,
             Accepted::Closed(1e-3, 100.0),
@@ -136,47 +260,52 @@ pub const SPECS: &[ParamSpec] = &[
     ParamSpec {
         optional: true,
         ..spec(
-            "rod_pressure_mpa",
+            ParamKey::RodPressure,
             "MPa (absolute)",
             1e6,
             Accepted::Closed(1e-3, 100.0),
         )
     },
-    spec("load_mass_kg", "kg", 1.0, Accepted::Closed(1e-3, 1e4)),
-    spec("flow_coefficient", "1", 1.0, Accepted::Closed(1e-3, 1.0)),
+    spec(ParamKey::LoadMass, "kg", 1.0, Accepted::Closed(1e-3, 1e4)),
     spec(
-        "spool_diameter_mm",
+        ParamKey::FlowCoefficient,
+        "1",
+        1.0,
+        Accepted::Closed(1e-3, 1.0),
+    ),
+    spec(
+        ParamKey::SpoolDiameter,
         "mm",
         1e-3,
         Accepted::Closed(0.1, 100.0),
     ),
+    spec(ParamKey::ValveGain, "m/V", 1.0, Accepted::Closed(1e-9, 1.0)),
     spec(
-        "valve_gain_m_per_v",
-        "m/V",
-        1.0,
-        Accepted::Closed(1e-9, 1.0),
-    ),
-    spec(
-        "viscous_damping_n_s_per_m",
+        ParamKey::ViscousDamping,
         "N·s/m",
         1.0,
         Accepted::Closed(0.0, 1e7),
     ),
-    spec("friction_n", "N", 1.0, Accepted::Closed(0.0, 1e6)),
+    spec(ParamKey::Friction, "N", 1.0, Accepted::Closed(0.0, 1e6)),
     spec(
-        "valve_voltage_limit_v",
+        ParamKey::ValveVoltageLimit,
         "V",
         1.0,
         Accepted::Closed(1e-3, 1e3),
     ),
     // A dead volume of zero would let a chamber vanish at the end of the stroke (the
     // nonlinear model divides by the volume), so the range starts at 1 µm.
-    spec("dead_length_mm", "mm", 1e-3, Accepted::Closed(1e-3, 1e4)),
+    spec(
+        ParamKey::DeadLength,
+        "mm",
+        1e-3,
+        Accepted::Closed(1e-3, 1e4),
+    ),
     ParamSpec {
         optional: true,
         // From isothermal (1) to the largest isentropic index accepted for k.
         ..spec(
-            "polytropic_index",
+            ParamKey::PolytropicIndex,
             "1",
             1.0,
             Accepted::Closed(1.0, 5.0 / 3.0),
@@ -185,29 +314,35 @@ pub const SPECS: &[ParamSpec] = &[
     // Contact with the housing (docs/model.md, "Contact"): F_c = Ke·δ + Ce·δ̇ for δ > 0.
     // A stiffness of zero would leave no contact to measure, so its range starts at 1 N/m.
     spec(
-        "contact_stiffness_n_per_m",
+        ParamKey::ContactStiffness,
         "N/m",
         1.0,
         Accepted::Closed(1.0, 1e12),
     ),
     spec(
-        "contact_damping_n_s_per_m",
+        ParamKey::ContactDamping,
         "N·s/m",
         1.0,
         Accepted::Closed(0.0, 1e8),
     ),
     spec(
-        "force_sensor_gain_v_per_n",
+        ParamKey::ForceSensorGain,
         "V/N",
         1.0,
         Accepted::Closed(1e-9, 1e3),
     ),
-    spec("approach_gap_mm", "mm", 1e-3, Accepted::Closed(0.0, 1e4)),
+    spec(
+        ParamKey::ApproachGap,
+        "mm",
+        1e-3,
+        Accepted::Closed(0.0, 1e4),
+    ),
 ];
 
-const fn spec(key: &'static str, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
+const fn spec(param: ParamKey, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
     ParamSpec {
-        key,
+        param,
+        key: param.as_str(),
         unit,
         to_si,
         accepted,
@@ -346,7 +481,7 @@ impl ParamSet {
         match value {
             None if !spec.optional => {
                 return Err(Error::invalid(
-                    Param::Scalar(spec.key),
+                    Param::Scalar(spec.param),
                     "null",
                     format!(
                         "a value is required: {}",
@@ -356,7 +491,7 @@ impl ParamSet {
             }
             Some(x) if !spec.accepted.check(x) => {
                 return Err(Error::invalid(
-                    Param::Scalar(spec.key),
+                    Param::Scalar(spec.param),
                     crate::error::number(x),
                     format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 ));
@@ -456,9 +591,9 @@ impl ParamSet {
         b.check_order()?;
         b.check_edges()?;
         Ok(Params {
-            gas_constant: self.req("gas_constant_j_per_kg_k")?,
-            k: self.req("isentropic_index")?,
-            t0: self.req("temperature_k")?,
+            gas_constant: self.req(ParamKey::GasConstant)?,
+            k: self.req(ParamKey::IsentropicIndex)?,
+            t0: self.req(ParamKey::Temperature)?,
             ps: b.ps,
             pa: b.pa,
             dp: b.dp,
@@ -466,33 +601,29 @@ impl ParamSet {
             p20: b.p20,
             p10_derived: b.p10_derived,
             p20_derived: b.p20_derived,
-            mass: self.req("load_mass_kg")?,
-            flow_coefficient: self.req("flow_coefficient")?,
-            spool_diameter: self.req("spool_diameter_mm")?,
-            valve_gain: self.req("valve_gain_m_per_v")?,
-            damping: self.req("viscous_damping_n_s_per_m")?,
-            friction: self.req("friction_n")?,
-            voltage_limit: self.req("valve_voltage_limit_v")?,
-            dead_length: self.req("dead_length_mm")?,
-            polytropic_index: self.si("polytropic_index")?,
-            contact_stiffness: self.req("contact_stiffness_n_per_m")?,
-            contact_damping: self.req("contact_damping_n_s_per_m")?,
-            force_sensor_gain: self.req("force_sensor_gain_v_per_n")?,
-            approach_gap: self.req("approach_gap_mm")?,
+            mass: self.req(ParamKey::LoadMass)?,
+            flow_coefficient: self.req(ParamKey::FlowCoefficient)?,
+            spool_diameter: self.req(ParamKey::SpoolDiameter)?,
+            valve_gain: self.req(ParamKey::ValveGain)?,
+            damping: self.req(ParamKey::ViscousDamping)?,
+            friction: self.req(ParamKey::Friction)?,
+            voltage_limit: self.req(ParamKey::ValveVoltageLimit)?,
+            dead_length: self.req(ParamKey::DeadLength)?,
+            polytropic_index: self.si(ParamKey::PolytropicIndex)?,
+            contact_stiffness: self.req(ParamKey::ContactStiffness)?,
+            contact_damping: self.req(ParamKey::ContactDamping)?,
+            force_sensor_gain: self.req(ParamKey::ForceSensorGain)?,
+            approach_gap: self.req(ParamKey::ApproachGap)?,
         })
     }
 
-    /// A parameter's value in SI (`None` when it is null); an error for an unknown key.
-    fn si(&self, key: &str) -> Result<Option<f64>> {
-        let spec = SPECS
-            .iter()
-            .find(|s| s.key == key)
-            .ok_or_else(|| unknown_key(key))?;
-        Ok(self.get(key)?.map(|v| v * spec.to_si))
+    /// A parameter's value in SI (`None` when it is null).
+    fn si(&self, key: ParamKey) -> Result<Option<f64>> {
+        Ok(self.get(key.as_str())?.map(|v| v * key.spec().to_si))
     }
 
     /// A parameter's value in SI, an error when it is null.
-    fn req(&self, key: &'static str) -> Result<f64> {
+    fn req(&self, key: ParamKey) -> Result<f64> {
         self.si(key)?
             .ok_or_else(|| invalid(Param::Scalar(key), "null", "a value is required"))
     }
@@ -507,7 +638,7 @@ impl ParamSet {
                 && !spec.accepted.check(v)
             {
                 return Err(invalid(
-                    Param::Scalar(e.key),
+                    Param::Scalar(spec.param),
                     crate::error::number(v),
                     &format!("out of range: {}", spec.accepted.describe_in(spec.unit)),
                 ));
@@ -519,21 +650,21 @@ impl ParamSet {
     /// The balance pressures in Pa, P10 and P20 derived from Ps, Pa and Δp when not given;
     /// an error when the supply does not exceed the atmosphere.
     fn balance(&self) -> Result<Balance> {
-        let ps = self.req("supply_pressure_mpa")?;
-        let pa = self.req("atmospheric_pressure_mpa")?;
-        let dp = self.req("balance_pressure_drop_mpa")?;
+        let ps = self.req(ParamKey::SupplyPressure)?;
+        let pa = self.req(ParamKey::AtmosphericPressure)?;
+        let dp = self.req(ParamKey::BalancePressureDrop)?;
         if ps <= pa {
             return Err(invalid(
-                Param::Scalar("supply_pressure_mpa"),
+                Param::Scalar(ParamKey::SupplyPressure),
                 mpa(ps),
                 &format!("must exceed atmospheric_pressure_mpa = {} MPa", mpa(pa)),
             ));
         }
-        let (p10, p10_derived) = match self.si("rodless_pressure_mpa")? {
+        let (p10, p10_derived) = match self.si(ParamKey::RodlessPressure)? {
             Some(p) => (p, false),
             None => (ps - dp, true),
         };
-        let (p20, p20_derived) = match self.si("rod_pressure_mpa")? {
+        let (p20, p20_derived) = match self.si(ParamKey::RodPressure)? {
             Some(p) => (p, false),
             None => (pa + dp, true),
         };
@@ -592,11 +723,11 @@ impl Balance {
     fn name10(&self) -> Param {
         if self.p10_derived {
             Param::Derived {
-                key: "rodless_pressure_mpa",
+                key: ParamKey::RodlessPressure,
                 from: "supply_pressure_mpa − balance_pressure_drop_mpa",
             }
         } else {
-            Param::Scalar("rodless_pressure_mpa")
+            Param::Scalar(ParamKey::RodlessPressure)
         }
     }
 
@@ -604,11 +735,11 @@ impl Balance {
     fn name20(&self) -> Param {
         if self.p20_derived {
             Param::Derived {
-                key: "rod_pressure_mpa",
+                key: ParamKey::RodPressure,
                 from: "atmospheric_pressure_mpa + balance_pressure_drop_mpa",
             }
         } else {
-            Param::Scalar("rod_pressure_mpa")
+            Param::Scalar(ParamKey::RodPressure)
         }
     }
 
@@ -629,7 +760,7 @@ impl Balance {
         }
         if p10 <= p20 {
             let (culprit, value) = if self.p10_derived && self.p20_derived {
-                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
+                (Param::Scalar(ParamKey::BalancePressureDrop), mpa(dp))
             } else {
                 (name10, mpa(p10))
             };
@@ -653,7 +784,7 @@ impl Balance {
         let edge = |drop: f64, up: f64| drop >= MIN_EDGE_DROP * up;
         if !edge(ps - p10, ps) {
             let (name, value) = if self.p10_derived {
-                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
+                (Param::Scalar(ParamKey::BalancePressureDrop), mpa(dp))
             } else {
                 (self.name10(), mpa(p10))
             };
@@ -668,7 +799,7 @@ impl Balance {
         }
         if !edge(p20 - pa, p20) {
             let (name, value) = if self.p20_derived {
-                (Param::Scalar("balance_pressure_drop_mpa"), mpa(dp))
+                (Param::Scalar(ParamKey::BalancePressureDrop), mpa(dp))
             } else {
                 (self.name20(), mpa(p20))
             };
@@ -889,7 +1020,7 @@ impl Params {
     pub fn with_damping(&self, damping: f64) -> Result<Params> {
         if !Accepted::NonNegative.check(damping) {
             return Err(invalid(
-                Param::Scalar("viscous_damping_n_s_per_m"),
+                Param::Scalar(ParamKey::ViscousDamping),
                 crate::error::number(damping),
                 &Accepted::NonNegative.describe(),
             ));
@@ -922,6 +1053,35 @@ mod tests {
                 d.key
             );
         }
+    }
+
+    /// Every key of the schema is exactly one `ParamKey` and back, spelt as the data file
+    /// spells it; a refusal names it as the text it always was.
+    #[test]
+    fn keys_match_specs() {
+        assert_eq!(SPECS.len(), ParamKey::ALL.len());
+        for (s, &k) in SPECS.iter().zip(ParamKey::ALL) {
+            assert_eq!(s.param, k);
+            assert_eq!(ParamKey::from_key(s.key), Some(k));
+            assert_eq!(k.to_string(), s.key);
+            assert_eq!(k.spec().key, s.key);
+            let same: Vec<_> = ParamKey::ALL
+                .iter()
+                .filter(|j| j.as_str() == s.key)
+                .collect();
+            assert_eq!(same, [&k], "{} spelt once", s.key);
+        }
+        for d in DEFAULT_PARAMETERS {
+            assert!(ParamKey::from_key(d.key).is_some(), "{}", d.key);
+        }
+        assert_eq!(ParamKey::from_key("bore_mm"), None);
+        let e = ParamSet::defaults()
+            .set("flow_coefficient", Some(1.2), Origin::Default)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter `flow_coefficient` = 1.2: out of range: must be in [0.001, 1]"
+        );
     }
 
     #[test]
