@@ -103,6 +103,28 @@ pub enum Erratum {
     AirSpring,
     /// 8: K2 = K4 = 0 (flow proportional to u).
     LinearFlow,
+    /// 5: several names for one quantity, and one name for two.
+    Names,
+    /// 9: Eq. 27 cancels exactly to an integrator.
+    ForceCancels,
+    /// 10: the final-value theorem keeps its factor s.
+    FinalValue,
+    /// 11: Fig. 9(b)'s caption names the wrong cylinder.
+    Fig9Caption,
+    /// 12: the paper's controllers are proportional in effect.
+    Proportional,
+}
+
+impl Erratum {
+    /// The errata that change how the paper is read, not an equation of the linear model:
+    /// in force for every variant, listed by the report beside [`Variant::deviations`].
+    pub const READINGS: [Erratum; 5] = [
+        Erratum::Names,
+        Erratum::ForceCancels,
+        Erratum::FinalValue,
+        Erratum::Fig9Caption,
+        Erratum::Proportional,
+    ];
 }
 
 impl Erratum {
@@ -116,6 +138,11 @@ impl Erratum {
             Erratum::B0Sign => 6,
             Erratum::AirSpring => 7,
             Erratum::LinearFlow => 8,
+            Erratum::Names => 5,
+            Erratum::ForceCancels => 9,
+            Erratum::FinalValue => 10,
+            Erratum::Fig9Caption => 11,
+            Erratum::Proportional => 12,
         }
     }
 
@@ -137,6 +164,21 @@ impl Erratum {
                 "K_p = n·(P10·A1²/V1 + P20·A2²/V2) (asymmetric air spring; n = k unless polytropic_index is set)"
             }
             Erratum::LinearFlow => "K2 = K4 = 0 (flow proportional to u); all damping is f",
+            Erratum::Names => {
+                "P_p = P_s, P_k = P_a, T = T0; the air-spring K_p and the proportional gain Kp are kept apart"
+            }
+            Erratum::ForceCancels => {
+                "Eq. 27 cancels exactly, F/U = b0/(V1·V2·s); the paper's force transients need a contact model the paper does not give"
+            }
+            Erratum::FinalValue => {
+                "the final-value theorem is applied with its factor s (Eq. 37, 40)"
+            }
+            Erratum::Fig9Caption => {
+                "Fig. 9(b)'s caption names D = 50, d = 25 for the 80/25 cylinder"
+            }
+            Erratum::Proportional => {
+                "with Ki = 1e-9 and Kd = 1e-6 the paper's controllers are proportional in effect"
+            }
         }
     }
 
@@ -150,6 +192,11 @@ impl Erratum {
             Erratum::B0Sign => "sign of the K3 term in b0",
             Erratum::AirSpring => "asymmetric air spring",
             Erratum::LinearFlow => "K2 = K4 = 0",
+            Erratum::Names => "names of P_s, P_a, T0 and K_p",
+            Erratum::ForceCancels => "Eq. 27 cancels",
+            Erratum::FinalValue => "factor s of the final-value theorem",
+            Erratum::Fig9Caption => "Fig. 9(b)'s caption",
+            Erratum::Proportional => "proportional controllers",
         }
     }
 }
@@ -485,6 +532,34 @@ mod tests {
             serde_json::to_string(&Variant::Paper.deviations()[0]).unwrap(),
             format!("{:?}", common[0])
         );
+    }
+
+    /// The readings print the sentences the report listed as literals before they were
+    /// typed; with the deviations they number every erratum of docs/paper.md once.
+    #[test]
+    fn readings_print_as_the_report_listed_them() {
+        let text: Vec<String> = Erratum::READINGS.iter().map(ToString::to_string).collect();
+        assert_eq!(
+            text,
+            [
+                "erratum 5: P_p = P_s, P_k = P_a, T = T0; the air-spring K_p and the proportional gain Kp are kept apart",
+                "erratum 9: Eq. 27 cancels exactly, F/U = b0/(V1·V2·s); the paper's force transients need a contact model the paper does not give",
+                "erratum 10: the final-value theorem is applied with its factor s (Eq. 37, 40)",
+                "erratum 11: Fig. 9(b)'s caption names D = 50, d = 25 for the 80/25 cylinder",
+                "erratum 12: with Ki = 1e-9 and Kd = 1e-6 the paper's controllers are proportional in effect",
+            ]
+        );
+        let mut numbers: Vec<u8> = Variant::Corrected
+            .deviations()
+            .iter()
+            .filter_map(|d| match d {
+                Deviation::Applied(e) => Some(e.number()),
+                Deviation::NotApplied { .. } | Deviation::DeadVolume => None,
+            })
+            .chain(Erratum::READINGS.iter().map(|e| e.number()))
+            .collect();
+        numbers.sort_unstable();
+        assert_eq!(numbers, (1..=12).collect::<Vec<u8>>());
     }
 
     fn rel(a: f64, b: f64) -> f64 {

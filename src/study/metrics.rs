@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::control::Pid;
 use crate::freq::Margins;
 use crate::sim::stepinfo::StepInfo;
-use crate::tune::{Cause, Infeasibility, Target};
+use crate::tune::{Cause, Explanation, Infeasibility, Target};
 
 /// Step metrics (docs/conventions.md): times in s, overshoot and undershoot in %.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -192,7 +192,8 @@ pub struct InfeasibilitySummary {
     #[serde(serialize_with = "crate::num::vec_f64")]
     pub scanned_settling_times: Vec<f64>,
     /// The reason in words.
-    pub text: String,
+    #[serde(serialize_with = "crate::num::display")]
+    pub text: Explanation,
 }
 
 impl InfeasibilitySummary {
@@ -216,7 +217,7 @@ impl InfeasibilitySummary {
             kp_cap,
             achievable_settling_time: i.achievable_settling_time,
             scanned_settling_times: vec![i.scanned.0, i.scanned.1],
-            text: i.describe(t),
+            text: i.explain(t),
         }
     }
 }

@@ -1211,17 +1211,38 @@ pub enum Cause {
 }
 
 impl Infeasibility {
-    /// One sentence, as printed (and in JSON beside the typed fields).
-    pub fn describe(&self, target: &Target) -> String {
+    /// Why `target` is not met, against the target: `Display` gives the one sentence printed
+    /// (and written in JSON beside the typed fields).
+    pub fn explain(&self, target: &Target) -> Explanation {
+        Explanation {
+            infeasibility: *self,
+            target: *target,
+        }
+    }
+}
+
+/// An [`Infeasibility`] with the target it misses ([`Infeasibility::explain`]); `Display`
+/// gives the sentence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Explanation {
+    /// Why the target is not met.
+    pub infeasibility: Infeasibility,
+    /// The target.
+    pub target: Target,
+}
+
+impl std::fmt::Display for Explanation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (target, i) = (&self.target, &self.infeasibility);
         let limits = format!(
             "overshoot ≤ {} %, PM ≥ {}°, GM ≥ {} dB",
             target.overshoot, target.phase_margin, target.gain_margin_db
         );
-        let ach = match self.achievable_settling_time {
+        let ach = match i.achievable_settling_time {
             Some(ts) => sig(ts),
             None => "—".into(),
         };
-        match self.cause {
+        match i.cause {
             Some(Cause::Caps {
                 limit,
                 value,
@@ -1233,25 +1254,29 @@ impl Infeasibility {
                     Limit::Overshoot => format!("overshoot ≤ {value} %"),
                     _ => "stability".to_string(),
                 };
-                format!(
+                write!(
+                    f,
                     "{what} caps |Kp| at {}; the fastest settling with {limits} is {ach} s (target {} s)",
                     sig(kp_cap),
                     target.settling_time
                 )
             }
-            Some(Cause::Form) => format!(
+            Some(Cause::Form) => write!(
+                f,
                 "a higher |Kp| no longer settles faster; the fastest settling of this form with {limits} is {ach} s (target {} s)",
                 target.settling_time
             ),
-            Some(Cause::Slowest) => format!(
+            Some(Cause::Slowest) => write!(
+                f,
                 "the slowest settling found with {limits} is {ach} s (target {} s, window from {} s)",
                 target.settling_time,
                 sig(0.9 * target.settling_time)
             ),
-            None => format!(
+            None => write!(
+                f,
                 "no design of this form meets {limits} together at any settling time tried, from {} to {} s",
-                sig(self.scanned.0.min(self.scanned.1)),
-                sig(self.scanned.0.max(self.scanned.1))
+                sig(i.scanned.0.min(i.scanned.1)),
+                sig(i.scanned.0.max(i.scanned.1))
             ),
         }
     }
@@ -1527,6 +1552,53 @@ mod tests {
         assert!((r.best.pid.kp * ts - 50f64.ln()).abs() < 1e-9 * 50f64.ln());
         assert!((r.best.margins.phase_margin - 90.0).abs() < 1e-9);
         assert!(r.evaluations < MAX_EVALUATIONS);
+    }
+
+    /// The sentence of each cause, written out by hand for the default target
+    /// (2 s, 2 %, 45°, 6 dB; four significant digits).
+    #[test]
+    fn explanations_read_as_written() {
+        let t = Target::default();
+        let lim = "overshoot ≤ 2 %, PM ≥ 45°, GM ≥ 6 dB";
+        let text = |cause, ach, scanned| {
+            Infeasibility {
+                missed: Limit::TooSlow,
+                cause,
+                achievable_settling_time: ach,
+                scanned,
+            }
+            .explain(&t)
+            .to_string()
+        };
+        let caps = Cause::Caps {
+            limit: Limit::GainMargin,
+            value: 6.0,
+            kp_cap: 12.5,
+        };
+        assert_eq!(
+            text(Some(caps), Some(0.75), (2.0, 0.5)),
+            format!(
+                "GM ≥ 6 dB caps |Kp| at 12.50; the fastest settling with {lim} is 0.7500 s (target 2 s)"
+            )
+        );
+        assert_eq!(
+            text(Some(Cause::Form), None, (2.0, 0.5)),
+            format!(
+                "a higher |Kp| no longer settles faster; the fastest settling of this form with {lim} is — s (target 2 s)"
+            )
+        );
+        assert_eq!(
+            text(Some(Cause::Slowest), Some(3.0), (2.0, 20.0)),
+            format!(
+                "the slowest settling found with {lim} is 3.000 s (target 2 s, window from 1.800 s)"
+            )
+        );
+        assert_eq!(
+            text(None, None, (20.0, 2.0)),
+            format!(
+                "no design of this form meets {lim} together at any settling time tried, from 2.000 to 20.00 s"
+            )
+        );
     }
 
     #[test]

@@ -5,6 +5,7 @@ use pumpgrind::disturbance::Outcome;
 use pumpgrind::paper;
 use pumpgrind::pneumatic::loops::Loop;
 use pumpgrind::pneumatic::params::Origin;
+use pumpgrind::pneumatic::plant::Erratum;
 use pumpgrind::sim::StepOptions;
 use pumpgrind::sim::stepinfo::StepInfo;
 use pumpgrind::study::compare::{Pair, paper_vs_ours};
@@ -801,13 +802,7 @@ fn errata(r: &mut Report, v: Variant, t3: &Table3, force: &ForceLoops<Plotted>) 
         v.name()
     ));
     r.list(v.deviations().iter().map(ToString::to_string).collect());
-    r.list(vec![
-        "erratum 5: P_p = P_s, P_k = P_a, T = T0; the air-spring K_p and the proportional gain Kp are kept apart".into(),
-        "erratum 9: Eq. 27 cancels exactly, F/U = b0/(V1·V2·s); the paper's force transients need a contact model the paper does not give".into(),
-        "erratum 10: the final-value theorem is applied with its factor s (Eq. 37, 40)".into(),
-        "erratum 11: Fig. 9(b)'s caption names D = 50, d = 25 for the 80/25 cylinder".into(),
-        "erratum 12: with Ki = 1e-9 and Kd = 1e-6 the paper's controllers are proportional in effect".into(),
-    ]);
+    r.list(Erratum::READINGS.iter().map(ToString::to_string).collect());
     let designs: Vec<bool> = t3
         .rows
         .iter()
