@@ -594,13 +594,7 @@ impl ParamSet {
             gas_constant: self.req(ParamKey::GasConstant)?,
             k: self.req(ParamKey::IsentropicIndex)?,
             t0: self.req(ParamKey::Temperature)?,
-            ps: b.ps,
-            pa: b.pa,
-            dp: b.dp,
-            p10: b.p10,
-            p20: b.p20,
-            p10_derived: b.p10_derived,
-            p20_derived: b.p20_derived,
+            balance: b,
             mass: self.req(ParamKey::LoadMass)?,
             flow_coefficient: self.req(ParamKey::FlowCoefficient)?,
             spool_diameter: self.req(ParamKey::SpoolDiameter)?,
@@ -707,14 +701,23 @@ fn mpa(x: f64) -> String {
     crate::error::number(x / 1e6)
 }
 
-/// The balance pressures of a parameter set, SI, before their order is checked.
+/// The balance pressures of a parameter set, SI (in [`Params`] once their order and edges are
+/// checked).
+#[derive(Debug, Clone, PartialEq)]
 struct Balance {
+    /// Supply pressure Ps (the paper's P_p), Pa absolute.
     ps: f64,
+    /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
     pa: f64,
+    /// Pressure drop across the valve port at balance, Pa.
     dp: f64,
+    /// Rodless-chamber pressure at balance P10, Pa absolute.
     p10: f64,
+    /// Rod-chamber pressure at balance P20, Pa absolute.
     p20: f64,
+    /// `true` when P10 was derived as Ps − Δp.
     p10_derived: bool,
+    /// `true` when P20 was derived as Pa + Δp.
     p20_derived: bool,
 }
 
@@ -845,20 +848,8 @@ pub struct Params {
     k: f64,
     /// Temperature T0, K (Eq. 9).
     t0: f64,
-    /// Supply pressure Ps (the paper's P_p), Pa absolute.
-    ps: f64,
-    /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
-    pa: f64,
-    /// Pressure drop across the valve port at balance, Pa.
-    dp: f64,
-    /// Rodless-chamber pressure at balance P10, Pa absolute.
-    p10: f64,
-    /// Rod-chamber pressure at balance P20, Pa absolute.
-    p20: f64,
-    /// `true` when P10 was derived as Ps − Δp.
-    p10_derived: bool,
-    /// `true` when P20 was derived as Pa + Δp.
-    p20_derived: bool,
+    /// The supply, atmospheric and balance pressures, their order and edges checked.
+    balance: Balance,
     /// Moving mass M, kg (Eq. 19).
     mass: f64,
     /// Flow coefficient μ (Eq. 12).
@@ -905,37 +896,37 @@ impl Params {
 
     /// Supply pressure Ps (the paper's P_p), Pa absolute.
     pub fn ps(&self) -> f64 {
-        self.ps
+        self.balance.ps
     }
 
     /// Atmospheric pressure Pa (the paper's P_k), Pa absolute.
     pub fn pa(&self) -> f64 {
-        self.pa
+        self.balance.pa
     }
 
     /// Pressure drop across the valve port at balance, Pa.
     pub fn dp(&self) -> f64 {
-        self.dp
+        self.balance.dp
     }
 
     /// Rodless-chamber pressure at balance P10, Pa absolute.
     pub fn p10(&self) -> f64 {
-        self.p10
+        self.balance.p10
     }
 
     /// Rod-chamber pressure at balance P20, Pa absolute.
     pub fn p20(&self) -> f64 {
-        self.p20
+        self.balance.p20
     }
 
     /// `true` when P10 was derived as Ps − Δp.
     pub fn p10_derived(&self) -> bool {
-        self.p10_derived
+        self.balance.p10_derived
     }
 
     /// `true` when P20 was derived as Pa + Δp.
     pub fn p20_derived(&self) -> bool {
-        self.p20_derived
+        self.balance.p20_derived
     }
 
     /// Moving mass M, kg (Eq. 19).
@@ -1087,9 +1078,9 @@ mod tests {
     #[test]
     fn defaults_resolve_to_notes_values() {
         let p = Params::defaults().unwrap();
-        assert_eq!(p.ps, 0.7e6);
-        assert!((p.p10 - 0.68e6).abs() < 1e-6);
-        assert!((p.p20 - 0.12e6).abs() < 1e-6);
+        assert_eq!(p.ps(), 0.7e6);
+        assert!((p.p10() - 0.68e6).abs() < 1e-6);
+        assert!((p.p20() - 0.12e6).abs() < 1e-6);
         assert!((p.spool_diameter - 6e-3).abs() < 1e-15);
         assert_eq!(ParamSet::defaults().bores.len(), 4);
         assert_eq!(
