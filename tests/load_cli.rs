@@ -19,7 +19,11 @@ fn stdout(args: &[&str]) -> String {
 fn completed(args: &[&str]) -> (String, i32) {
     let out = pumpgrind().args(args).output().expect("runs");
     let code = out.status.code().expect("exited");
-    assert!(code == 0 || code == 1, "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        code == 0 || code == 1,
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     (String::from_utf8(out.stdout).expect("UTF-8"), code)
 }
 
