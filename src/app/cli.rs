@@ -37,6 +37,10 @@ pub enum Command {
     Tune(TuneArgs),
     /// Rejection of a pulse-train disturbance by the force loop (Fig. 19, Table 4).
     Disturb(DisturbArgs),
+    /// The linear design against the physical system: the loop simulated on the nonlinear
+    /// plant (valve limit, anti-windup, sampled controller) beside its linearisation, with an
+    /// amplitude sweep showing where the linear design stops holding.
+    Simulate(SimulateArgs),
     /// The design report: the paper's figures and tables regenerated and compared, as
     /// Markdown and self-contained HTML with PNG/SVG figures and the data behind them.
     Report(ReportArgs),
@@ -428,6 +432,113 @@ pub struct DisturbArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Which models `simulate` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ModelsArg {
+    /// The linear loop of the corrected variant (no voltage limit: the linear design).
+    Linear,
+    /// The nonlinear plant under the controller as it runs on hardware.
+    Nonlinear,
+    /// Both, overlaid and compared, with the amplitude sweep.
+    #[default]
+    Both,
+}
+
+/// Integrator anti-windup of the nonlinear loop's controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum AntiWindupArg {
+    /// None: the integral winds up while the voltage is limited.
+    None,
+    /// Conditional integration (the integral frozen while pushing into the limit).
+    #[default]
+    Clamping,
+    /// Back-calculation with the tracking time √(Ti·Td) (Ti without a derivative).
+    BackCalculation,
+}
+
+/// `pumpgrind simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Which models: linear, nonlinear or both.
+    #[arg(long, value_enum, default_value_t = ModelsArg::Both)]
+    pub model: ModelsArg,
+    /// Which loop (only the position loop so far).
+    #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
+    pub loop_: LoopArg,
+    /// Cylinder bore D, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 80.0,
+        allow_hyphen_values = true
+    )]
+    pub bore: f64,
+    /// Stroke L, mm.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 100.0,
+        allow_hyphen_values = true
+    )]
+    pub stroke: f64,
+    /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub rod: Option<f64>,
+    /// Setpoint step from mid-stroke, e.g. 1mm, -2.5mm, 0.5cm, 200um (a bare number is mm).
+    #[arg(
+        long,
+        value_name = "LENGTH",
+        default_value = "1mm",
+        allow_hyphen_values = true
+    )]
+    pub step: String,
+    /// The setpoint as Fig. 19's pulse train: the step at t = 0 plus pulses of the same
+    /// height (period 20 s, width 5 %, first at 100 s; default horizon 200 s).
+    #[arg(long, conflicts_with = "profile")]
+    pub pulses: bool,
+    /// The setpoint from a CSV of time,setpoint rows (s, mm; an optional header), each value
+    /// held until the next row's time.
+    #[arg(long, value_name = "FILE")]
+    pub profile: Option<PathBuf>,
+    /// The controller KP,KI,KD[,TF] (default: --tuned).
+    #[arg(
+        long,
+        value_name = "KP,KI,KD[,TF]",
+        allow_hyphen_values = true,
+        conflicts_with = "tuned"
+    )]
+    pub pid: Option<String>,
+    /// Tune a PI on the corrected variant's linear loop first (Section 6's default target);
+    /// the default without --pid.
+    #[arg(long)]
+    pub tuned: bool,
+    /// Sample the nonlinear loop's controller with a zero-order hold at this rate, e.g.
+    /// 1kHz, 500Hz, in (0, 1 MHz] (default: continuous).
+    #[arg(long, value_name = "FREQ", allow_hyphen_values = true)]
+    pub rate: Option<String>,
+    /// Integrator anti-windup of the nonlinear loop.
+    #[arg(long, value_enum, default_value_t = AntiWindupArg::Clamping)]
+    pub anti_windup: AntiWindupArg,
+    /// Relative tolerance of the nonlinear solver, in (0, 1e-2].
+    #[arg(long, default_value_t = 1e-7, allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Simulated horizon, e.g. 5s (default: 4 linear settling times, at least 2 s; 200 s for
+    /// --pulses; the last profile row plus that for --profile).
+    #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+    pub t_final: Option<String>,
+    /// Skip the amplitude sweep of --model both.
+    #[arg(long)]
+    pub no_sweep: bool,
+    /// Write a plot (position, voltage and the sweep): .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the trajectories on the common grid as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub common: Common,
 }

@@ -8,6 +8,7 @@ mod cmd_force;
 mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
+mod cmd_simulate;
 mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
@@ -425,6 +426,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Bode(a) => cmd_bode::run(&a),
         Command::Tune(a) => cmd_tune::run(&a),
         Command::Disturb(a) => cmd_disturb::run(&a),
+        Command::Simulate(a) => cmd_simulate::run(&a),
         Command::Report(a) => report::run(&a),
     }
 }

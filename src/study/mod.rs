@@ -23,6 +23,7 @@ pub mod force;
 pub mod frequency;
 pub mod metrics;
 pub mod plants;
+pub mod simulate;
 pub mod stability;
 pub mod steps;
 pub mod tuning;

@@ -1,0 +1,523 @@
+//! `pumpgrind simulate`: the loop on the nonlinear plant beside its linearisation (the
+//! corrected variant), the facts of the run (saturation, end stops, pressures, air) and the
+//! amplitude sweep; text, JSON, CSV and a plot.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use ctrlkit::runtime::{AntiWindup, Law};
+use pumpgrind::control::Pid;
+use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::study::simulate::{
+    self as study, Case, MAX_RATE_HZ, Models, Outcome, Setpoint, Spec,
+};
+use serde::Serialize;
+
+use super::cli::{AntiWindupArg, LoopArg, ModelsArg, SimulateArgs};
+use super::fmt::sci;
+use super::plot::{Figure, HLine, Panel, Series};
+use super::{InputError, output, params_file, render, units};
+
+/// Largest relative tolerance accepted.
+const MAX_RTOL: f64 = 1e-2;
+
+/// The most rows a profile may have.
+const MAX_PROFILE_ROWS: usize = 100_000;
+
+pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
+    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
+    let csv_out = a
+        .csv
+        .as_deref()
+        .map(|p| output::OutputTarget::parse("--csv", p))
+        .transpose()?;
+    output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
+    if a.loop_ == LoopArg::Force {
+        return Err(InputError(
+            "--loop force: not yet: the nonlinear force loop (contact with the housing) is still being built; accepted: --loop position".into(),
+        )
+        .into());
+    }
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
+        .ok_or_else(|| InputError("give a cylinder with --bore MM --stroke MM".into()))?;
+    let step = length("--step", &a.step)?;
+    let setpoint = match (&a.profile, a.pulses) {
+        (Some(p), _) => Setpoint::Profile(profile(p)?),
+        (None, true) => Setpoint::fig19(step),
+        (None, false) => Setpoint::Step(step),
+    };
+    check_setpoint(&setpoint, cylinder.stroke(), a)?;
+    let rate_hz = a.rate.as_deref().map(rate).transpose()?;
+    if !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol <= MAX_RTOL) {
+        return Err(InputError(format!(
+            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
+            super::fmt::num(a.rtol)
+        ))
+        .into());
+    }
+    let (pid, source) = match &a.pid {
+        Some(text) => (parse_pid(text)?, "given"),
+        None => (study::tuned_pid(&params, cylinder)?, "tuned"),
+    };
+    let anti_windup = anti_windup(a.anti_windup, &pid)?;
+    let t_final = match (&a.t_final, &setpoint) {
+        (Some(t), _) => units::duration("--t-final", t).map_err(InputError)?,
+        (None, Setpoint::Pulses { .. }) => pumpgrind::disturbance::Scenario::default().t_final,
+        (None, Setpoint::Profile(rows)) => {
+            rows.last().map_or(0.0, |r| r.0) + study::default_horizon(&params, cylinder, &pid)?
+        }
+        (None, Setpoint::Step(_)) => study::default_horizon(&params, cylinder, &pid)?,
+    };
+    let spec = Spec {
+        cylinder,
+        loop_kind: Loop::Position,
+        models: match a.model {
+            ModelsArg::Linear => Models::Linear,
+            ModelsArg::Nonlinear => Models::Nonlinear,
+            ModelsArg::Both => Models::Both,
+        },
+        setpoint,
+        pid,
+        anti_windup,
+        rate_hz,
+        rtol: a.rtol,
+        t_final,
+        sweep: !a.no_sweep,
+    };
+    let out = study::simulate_loop(&params, &spec)?;
+    if let Some(t) = &plot_out {
+        t.write(&super::plot::render(&figure(&out), t.format())?)?;
+    }
+    if let Some(t) = &csv_out {
+        t.write(csv(&out)?.as_bytes())?;
+    }
+    let input = match &spec.setpoint {
+        Setpoint::Step(_) => "step",
+        Setpoint::Pulses { .. } => "pulses",
+        Setpoint::Profile(_) => "profile",
+    };
+    if a.common.json {
+        return render::json(&SimulateJson {
+            input,
+            gains: source,
+            outcome: &out,
+        });
+    }
+    text(&out, &spec, source)
+}
+
+/// The JSON of `simulate` (docs/json.md).
+#[derive(Serialize)]
+struct SimulateJson<'a> {
+    input: &'static str,
+    gains: &'static str,
+    #[serde(flatten)]
+    outcome: &'a Outcome,
+}
+
+/// A length in m from `1mm`, `0.5cm`, `200um`, `0.001m` (a bare number is mm).
+fn length(flag: &str, text: &str) -> Result<f64, InputError> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("mm") {
+        (v, 1e-3)
+    } else if let Some(v) = t.strip_suffix("cm") {
+        (v, 1e-2)
+    } else if let Some(v) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
+        (v, 1e-6)
+    } else if let Some(v) = t.strip_suffix('m') {
+        (v, 1.0)
+    } else {
+        (t, 1e-3)
+    };
+    let x: f64 = number.trim().parse().map_err(|_| {
+        InputError(format!(
+            "{flag} = {text:?}: not a length (write e.g. 1mm, -2.5mm, 200um)"
+        ))
+    })?;
+    let m = x * factor;
+    if !(m.is_finite() && m != 0.0) {
+        return Err(InputError(format!(
+            "{flag} = {text:?}: must be a finite, non-zero length"
+        )));
+    }
+    Ok(m)
+}
+
+/// A sample rate in Hz from `1kHz`, `500Hz`, `1MHz` (a bare number is Hz), in (0, 1 MHz].
+fn rate(text: &str) -> Result<f64, InputError> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("MHz") {
+        (v, 1e6)
+    } else if let Some(v) = t.strip_suffix("kHz") {
+        (v, 1e3)
+    } else if let Some(v) = t.strip_suffix("Hz") {
+        (v, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    let x: f64 = number.trim().parse().map_err(|_| {
+        InputError(format!(
+            "--rate = {text:?}: not a frequency (write e.g. 1kHz, 500Hz)"
+        ))
+    })?;
+    let f = x * factor;
+    if !(f.is_finite() && f > 0.0 && f <= MAX_RATE_HZ) {
+        return Err(InputError(format!("--rate = {text}: accepted: (0, 1 MHz]")));
+    }
+    Ok(f)
+}
+
+/// `--pid KP,KI,KD` or `KP,KI,KD,TF` (TF = 0 when left out).
+fn parse_pid(text: &str) -> Result<Pid, InputError> {
+    match text.split(',').count() {
+        3 => super::parse_pid(&format!("{text},0")),
+        4 => super::parse_pid(text),
+        _ => Err(InputError(format!(
+            "--pid {text:?}: give three or four numbers KP,KI,KD[,TF] (e.g. 2.36,0.094,0)"
+        ))),
+    }
+}
+
+fn anti_windup(a: AntiWindupArg, pid: &Pid) -> Result<AntiWindup, InputError> {
+    Ok(match a {
+        AntiWindupArg::None => AntiWindup::None,
+        AntiWindupArg::Clamping => AntiWindup::Clamping,
+        AntiWindupArg::BackCalculation => match Law::default_tracking_time(pid) {
+            Some(tt) => AntiWindup::BackCalculation { tt },
+            None => {
+                return Err(InputError(
+                    "--anti-windup back-calculation: needs a controller with KP ≠ 0 and KI ≠ 0 (its tracking time is √(Ti·Td), or Ti); accepted for this --pid: none, clamping".into(),
+                ));
+            }
+        },
+    })
+}
+
+/// Every setpoint inside the stroke: |r| < L/2.
+fn check_setpoint(s: &Setpoint, stroke: f64, a: &SimulateArgs) -> Result<(), InputError> {
+    let h = stroke / 2.0;
+    let mm = |x: f64| super::fmt::num(pumpgrind::study::mm(x));
+    let range = format!("accepted: |r| < L/2 = {} mm", mm(h));
+    match s {
+        Setpoint::Step(r) if r.abs() >= h => Err(InputError(format!(
+            "--step = {}: the setpoint leaves the stroke; {range}",
+            a.step
+        ))),
+        Setpoint::Pulses { amplitude, .. } if 2.0 * amplitude.abs() >= h => {
+            Err(InputError(format!(
+                "--step = {} with --pulses: the pulses reach 2 × the step, {} mm, outside the stroke; {range}",
+                a.step,
+                mm(2.0 * amplitude)
+            )))
+        }
+        Setpoint::Profile(rows) => match rows.iter().position(|r| r.1.abs() >= h) {
+            Some(i) => Err(InputError(format!(
+                "--profile: setpoint {} mm (data row {}) leaves the stroke; {range}",
+                mm(rows[i].1),
+                i + 1
+            ))),
+            None => Ok(()),
+        },
+        _ => Ok(()),
+    }
+}
+
+/// The profile CSV: rows `time,setpoint` (s, mm), an optional header, times ≥ 0 strictly
+/// ascending. Errors name the file and the line.
+fn profile(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("--profile {shown}: cannot read it: {e}")))?;
+    let mut rows: Vec<(f64, f64)> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let bad = |why: &str| {
+            InputError(format!(
+                "--profile {shown}: line {}: {line:?}: {why}",
+                i + 1
+            ))
+        };
+        let parts: Vec<&str> = line.split(',').map(str::trim).collect();
+        if parts.len() != 2 {
+            return Err(bad("expected two fields time,setpoint (s, mm)"));
+        }
+        let (Ok(t), Ok(r)) = (parts[0].parse::<f64>(), parts[1].parse::<f64>()) else {
+            if rows.is_empty() && parts[0].parse::<f64>().is_err() {
+                continue; // a header
+            }
+            return Err(bad("not two numbers time,setpoint (s, mm)"));
+        };
+        if !(t.is_finite() && r.is_finite()) {
+            return Err(bad("time and setpoint must be finite"));
+        }
+        if t < 0.0 {
+            return Err(bad("time must be >= 0 s"));
+        }
+        if rows.last().is_some_and(|p| t <= p.0) {
+            return Err(bad("times must be strictly ascending"));
+        }
+        if rows.len() == MAX_PROFILE_ROWS {
+            return Err(bad(&format!("more than {MAX_PROFILE_ROWS} rows")));
+        }
+        rows.push((t, r * 1e-3));
+    }
+    if rows.is_empty() {
+        return Err(InputError(format!(
+            "--profile {shown}: no rows time,setpoint (s, mm)"
+        )));
+    }
+    Ok(rows)
+}
+
+fn opt(x: Option<f64>, unit: &str) -> String {
+    match x {
+        Some(v) if v.is_infinite() => if v > 0.0 { "inf" } else { "-inf" }.into(),
+        Some(v) => format!("{}{unit}", sci(v)),
+        None => "—".into(),
+    }
+}
+
+fn case_text(o: &mut String, c: &Case, umax: f64) -> anyhow::Result<()> {
+    writeln!(o, "{}", c.label)?;
+    if let Some(i) = &c.step_info {
+        if let Some(why) = i.not_settled {
+            writeln!(o, "  does not settle: {why}")?;
+        }
+        writeln!(
+            o,
+            "  rise {}   settling {}   overshoot {}   undershoot {}   peak {} at {}",
+            opt(i.rise_time, " s"),
+            opt(i.settling_time, " s"),
+            opt(i.overshoot, " %"),
+            opt(i.undershoot, " %"),
+            opt(i.peak.map(|p| p * 1e3), " mm"),
+            opt(i.peak_time, " s"),
+        )?;
+    }
+    match (c.saturated_s, c.beyond_limit_s) {
+        (Some(s), _) if s > 0.0 => writeln!(
+            o,
+            "  the valve saturated (|u| held at u_max = {} V) for {} s",
+            sci(umax),
+            sci(s)
+        )?,
+        (Some(_), _) => writeln!(o, "  the valve never saturated")?,
+        (None, Some(b)) if b > 0.0 => writeln!(
+            o,
+            "  the linear design asks for |u| > u_max = {} V for {} s (peak {} V): the real valve would saturate",
+            sci(umax),
+            sci(b),
+            sci(c.peak_voltage)
+        )?,
+        (None, _) => writeln!(
+            o,
+            "  peak voltage {} V (within ±u_max)",
+            sci(c.peak_voltage)
+        )?,
+    }
+    if let (Some(stop), Some(p), Some(m)) = (c.hit_end_stop, &c.peak_pressure_mpa, c.air_mass_kg) {
+        writeln!(
+            o,
+            "  end stop {}   peak P1 {} MPa, P2 {} MPa   air used {} kg   solver steps {}",
+            if stop { "HIT" } else { "not reached" },
+            sci(p[0]),
+            sci(p[1]),
+            sci(m),
+            c.solver_steps.unwrap_or(0)
+        )?;
+    }
+    if let Some(d) = c.max_abs_difference {
+        writeln!(
+            o,
+            "  largest |y_nonlinear − y_linear| = {} mm",
+            sci(d * 1e3)
+        )?;
+    }
+    Ok(())
+}
+
+fn text(out: &Outcome, spec: &Spec, source: &str) -> anyhow::Result<String> {
+    let mut o = String::new();
+    let g = &out.pid;
+    writeln!(
+        o,
+        "Simulation of the position loop ({source} PID Kp = {}, Ki = {}, Kd = {}, Tf = {}; {}; horizon {} s, rtol {})",
+        sci(g.kp),
+        sci(g.ki),
+        sci(g.kd),
+        sci(g.tf),
+        match out.rate_hz {
+            Some(f) => format!("controller sampled at {} Hz", sci(f)),
+            None => "continuous controller".into(),
+        },
+        sci(out.t_final),
+        sci(spec.rtol)
+    )?;
+    for c in &out.cases {
+        case_text(&mut o, c, out.voltage_limit)?;
+    }
+    if !out.amplitude_sweep.is_empty() {
+        writeln!(
+            o,
+            "Amplitude sweep (difference: largest relative difference of settling time, rise time, overshoot and trajectory)"
+        )?;
+        writeln!(
+            o,
+            "  {:>10}  {:>12}  {:>12}  {:>10}  {:>10}  {:>9}",
+            "step mm", "t_s linear", "t_s nonlin", "difference", "saturated", "end stop"
+        )?;
+        for r in &out.amplitude_sweep {
+            writeln!(
+                o,
+                "  {:>10}  {:>12}  {:>12}  {:>10}  {:>10}  {:>9}",
+                sci(r.amplitude_mm),
+                opt(r.linear.settling_time, " s"),
+                opt(r.nonlinear.settling_time, " s"),
+                opt(Some(100.0 * r.difference), " %"),
+                format!("{} s", sci(r.saturated_s)),
+                if r.hit_end_stop { "hit" } else { "no" }
+            )?;
+        }
+        match out.linear_fails_from_mm {
+            Some(a) => writeln!(
+                o,
+                "The linear design stops holding (difference > {} %) from a {} mm step.",
+                sci(100.0 * out.threshold),
+                sci(a)
+            )?,
+            None => writeln!(
+                o,
+                "The linear design holds (difference ≤ {} %) over the whole sweep.",
+                sci(100.0 * out.threshold)
+            )?,
+        }
+    }
+    Ok(o)
+}
+
+/// The trajectories on the common grid: `t,r` then `y,u` per case (and the nonlinear
+/// pressures), SI units but pressures in MPa.
+fn csv(out: &Outcome) -> anyhow::Result<String> {
+    let mut header = vec!["t".to_string(), "r".to_string()];
+    for c in &out.cases {
+        header.push(format!("y_{}", c.model));
+        header.push(format!("u_{}", c.model));
+        if c.trace.p.is_some() {
+            header.push(format!("p1_mpa_{}", c.model));
+            header.push(format!("p2_mpa_{}", c.model));
+        }
+    }
+    let mut w = render::Csv::new(&header, render::Quote::NonNumeric)?;
+    let Some(first) = out.cases.first() else {
+        return w.finish();
+    };
+    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    for k in 0..first.trace.t.len() {
+        row.clear();
+        row.push(format!("{:e}", first.trace.t[k]));
+        row.push(format!("{:e}", first.trace.r[k]));
+        for c in &out.cases {
+            row.push(format!("{:e}", c.trace.y[k]));
+            row.push(format!("{:e}", c.trace.u[k]));
+            if let Some((p1, p2)) = &c.trace.p {
+                row.push(format!("{:e}", p1[k] / 1e6));
+                row.push(format!("{:e}", p2[k] / 1e6));
+            }
+        }
+        w.record(&row)?;
+    }
+    w.finish()
+}
+
+fn panel(title: &str, y_label: &str, series: Vec<Series>, hlines: Vec<HLine>) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "time t (s)".into(),
+        y_label: y_label.into(),
+        series,
+        hlines,
+        vlines: Vec::new(),
+        log_x: false,
+        x_range: None,
+        y_range: None,
+    }
+}
+
+fn figure(out: &Outcome) -> Figure {
+    let series = |c: &Case, y: &[f64], scale: f64| Series {
+        label: c.model.to_string(),
+        x: c.trace.t.clone(),
+        y: y.iter().map(|v| v * scale).collect(),
+        dashed: c.model == "linear",
+    };
+    let mut pos: Vec<Series> = out
+        .cases
+        .iter()
+        .map(|c| series(c, &c.trace.y, 1e3))
+        .collect();
+    if let Some(c) = out.cases.first() {
+        pos.push(Series {
+            label: "setpoint r".into(),
+            x: c.trace.t.clone(),
+            y: c.trace.r.iter().map(|v| v * 1e3).collect(),
+            dashed: true,
+        });
+    }
+    let volt = out
+        .cases
+        .iter()
+        .map(|c| series(c, &c.trace.u, 1.0))
+        .collect();
+    let limits = vec![
+        HLine {
+            y: out.voltage_limit,
+            label: Some("±u_max".into()),
+        },
+        HLine {
+            y: -out.voltage_limit,
+            label: None,
+        },
+    ];
+    let mut panels = vec![
+        panel("Position", "displacement y (mm)", pos, Vec::new()),
+        panel("Valve voltage", "voltage u (V)", volt, limits),
+    ];
+    if !out.amplitude_sweep.is_empty() {
+        let mut p = panel(
+            "Amplitude sweep",
+            "difference nonlinear vs linear (%)",
+            vec![Series {
+                label: "largest relative metric difference".into(),
+                x: out.amplitude_sweep.iter().map(|r| r.amplitude_mm).collect(),
+                y: out
+                    .amplitude_sweep
+                    .iter()
+                    .map(|r| (100.0 * r.difference).min(1e4))
+                    .collect(),
+                dashed: false,
+            }],
+            vec![HLine {
+                y: 100.0 * out.threshold,
+                label: Some("10 %".into()),
+            }],
+        );
+        p.x_label = "step amplitude (mm)".into();
+        p.log_x = true;
+        panels.push(p);
+    }
+    let title = out
+        .cases
+        .first()
+        .map_or_else(String::new, |c| c.label.clone());
+    Figure {
+        title: format!("Linear design vs nonlinear plant: {title}"),
+        columns: 1,
+        panels,
+        panel_width: 1000,
+        panel_height: 380,
+    }
+}

@@ -1,0 +1,896 @@
+//! `simulate`: the linear design against the physical system. One loop of one cylinder under
+//! one controller, simulated on the linear model (the corrected variant: the exact
+//! linearisation of the nonlinear plant at mid-stroke, [`crate::pneumatic::nonlinear`]) and on
+//! the nonlinear plant with the controller as it runs on hardware
+//! ([`crate::pneumatic::closed_loop`]: output limit, anti-windup, derivative on the
+//! measurement, optionally sampled), and an amplitude sweep that shows where the linear
+//! design stops holding.
+//!
+//! - The linear case is the unity-feedback loop C·G of the corrected variant with the same
+//!   PID and no voltage limit (the linear design); its step metrics are the core's exact ones
+//!   ([`crate::sim::step_response`]).
+//! - The nonlinear case's metrics come from its trajectory ([`trajectory_metrics`]): the
+//!   settling time is the last located crossing of the band around the setpoint (an event of
+//!   the solver, exact to its tolerance); rise, extremes and peak are read off the solver's
+//!   steps with the cubic Hermite interpolant of (y, v = dy/dt), so an extremum between two
+//!   steps is found at the root of the interpolant's slope. The nonlinear steady state is the
+//!   setpoint (the band is around it): a controller without integral action leaves the
+//!   nonlinear loop off the setpoint, reported as not settled.
+//! - Any setpoint is a staircase (a step, Fig. 19's pulse train, a profile held row to row).
+//!   The linear response to it is the sum of delayed steps, each simulated exactly; the
+//!   nonlinear loop is integrated piece by piece, the state carried across each change.
+//! - Both are compared on a common uniform grid of [`GRID_POINTS`] points; the nonlinear
+//!   trajectory is evaluated there by the same Hermite interpolant.
+//!
+//! Only the position loop exists on the nonlinear side so far: [`Loop::Force`] is refused
+//! ([`Spec::validate`]).
+
+use ctrlkit::runtime::{AntiWindup, DerivativeOn, Law, Sampled};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::metrics::{Gains, StepMetrics};
+use super::steps::closed_step;
+use super::{CylinderPlant, Dimensions};
+use crate::control::Pid;
+use crate::error::{Error, Param, Result, ScenarioField};
+use crate::pneumatic::Cylinder;
+use crate::pneumatic::closed_loop::{self, Drive, PositionLoop};
+use crate::pneumatic::loops::{Loop, closed_with};
+use crate::sim::signal::Signal;
+use crate::sim::simulate::{Grid, simulate};
+use crate::sim::ss::DisturbanceAt;
+use crate::sim::{DEFAULT_BAND, StepOptions};
+use crate::{Params, Variant};
+
+/// Points of the common time grid the models are compared (and plotted, and written) on.
+pub const GRID_POINTS: usize = 2001;
+
+/// Amplitudes of the sweep.
+pub const SWEEP_AMPLITUDES: usize = 10;
+
+/// Smallest amplitude of the sweep, m (0.01 mm).
+pub const SWEEP_SMALLEST: f64 = 1e-5;
+
+/// Largest amplitude of the sweep as a fraction of the half stroke L/2.
+pub const SWEEP_LARGEST: f64 = 0.8;
+
+/// The relative metric difference beyond which the linear design no longer holds.
+pub const HOLDS_WITHIN: f64 = 0.1;
+
+/// Which models to simulate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Models {
+    /// The linear loop only.
+    Linear,
+    /// The nonlinear loop only.
+    Nonlinear,
+    /// Both, compared (and the amplitude sweep).
+    Both,
+}
+
+/// The setpoint r(t), m from mid-stroke (position loop).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Setpoint {
+    /// A step of this height at t = 0.
+    Step(f64),
+    /// A step of `amplitude` at t = 0 plus pulses of the same height with Fig. 19's timing.
+    Pulses {
+        /// Step and pulse height.
+        amplitude: f64,
+        /// Pulse period, s.
+        period: f64,
+        /// Pulse width, fraction of the period.
+        width: f64,
+        /// Start of the first pulse, s.
+        delay: f64,
+    },
+    /// A profile: (time, setpoint) rows, times strictly ascending from ≥ 0, each value held
+    /// until the next row's time (zero before the first).
+    Profile(Vec<(f64, f64)>),
+}
+
+impl Setpoint {
+    /// Fig. 19's pulse train ([`crate::disturbance::Scenario::default`]) with height `a`.
+    pub fn fig19(a: f64) -> Setpoint {
+        let s = crate::disturbance::Scenario::default();
+        Setpoint::Pulses {
+            amplitude: a,
+            period: s.period,
+            width: s.width,
+            delay: s.delay,
+        }
+    }
+
+    /// The setpoint as a staircase up to `t_final`: (time, value) from t = 0, value held to
+    /// the next time; consecutive equal values merged.
+    pub fn staircase(&self, t_final: f64) -> Vec<(f64, f64)> {
+        let mut s: Vec<(f64, f64)> = match self {
+            Setpoint::Step(a) => vec![(0.0, *a)],
+            Setpoint::Pulses {
+                amplitude,
+                period,
+                width,
+                delay,
+            } => {
+                let mut v = vec![(0.0, *amplitude)];
+                let mut k = 0.0;
+                while delay + k * period < t_final && k < 1e5 {
+                    let t = delay + k * period;
+                    v.push((t, 2.0 * amplitude));
+                    v.push((t + width * period, *amplitude));
+                    k += 1.0;
+                }
+                v
+            }
+            Setpoint::Profile(rows) => {
+                let mut v = vec![(0.0, 0.0)];
+                v.extend(rows.iter().copied());
+                v
+            }
+        };
+        s.retain(|&(t, _)| t < t_final);
+        let mut out: Vec<(f64, f64)> = Vec::with_capacity(s.len());
+        for (t, r) in s {
+            match out.last_mut() {
+                Some(last) if last.0 == t => last.1 = r,
+                Some(last) if last.1 == r => {}
+                _ => out.push((t, r)),
+            }
+        }
+        out
+    }
+
+    /// The step height, for a step.
+    pub fn step(&self) -> Option<f64> {
+        match self {
+            Setpoint::Step(a) => Some(*a),
+            _ => None,
+        }
+    }
+
+    /// The largest |r|.
+    fn largest(&self) -> f64 {
+        match self {
+            Setpoint::Step(a) => a.abs(),
+            Setpoint::Pulses { amplitude, .. } => 2.0 * amplitude.abs(),
+            Setpoint::Profile(rows) => rows.iter().fold(0.0, |m, r| m.max(r.1.abs())),
+        }
+    }
+}
+
+/// What to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// The cylinder.
+    pub cylinder: Cylinder,
+    /// The loop (only [`Loop::Position`] so far).
+    pub loop_kind: Loop,
+    /// Which models.
+    pub models: Models,
+    /// The setpoint.
+    pub setpoint: Setpoint,
+    /// The controller's gains.
+    pub pid: Pid,
+    /// The nonlinear loop's anti-windup.
+    pub anti_windup: AntiWindup,
+    /// Sample rate of the nonlinear loop's controller, Hz (`None`: continuous).
+    pub rate_hz: Option<f64>,
+    /// The nonlinear solver's relative tolerance.
+    pub rtol: f64,
+    /// The horizon, s.
+    pub t_final: f64,
+    /// Run the amplitude sweep (with [`Models::Both`]).
+    pub sweep: bool,
+}
+
+/// The largest sample rate accepted, Hz.
+pub const MAX_RATE_HZ: f64 = 1e6;
+
+impl Spec {
+    /// Check the spec: a position loop, setpoints inside the stroke, a positive horizon, a
+    /// rate in (0, 1 MHz], a tolerance in (0, 1).
+    pub fn validate(&self) -> Result<()> {
+        if self.loop_kind == Loop::Force {
+            return Err(Error::invalid(
+                Param::Scenario(ScenarioField::Reference),
+                "force",
+                "not yet: the nonlinear force loop with contact is not built yet (use --loop position)",
+            ));
+        }
+        let h = self.cylinder.stroke() / 2.0;
+        let r = self.setpoint.largest();
+        if !(r.is_finite() && r < h) {
+            return Err(Error::invalid(
+                Param::Scenario(ScenarioField::Reference),
+                crate::error::number(r),
+                format!(
+                    "the setpoint must stay inside the stroke: |r| < L/2 = {} mm",
+                    crate::error::number(h * 1e3)
+                ),
+            ));
+        }
+        if !(self.t_final.is_finite() && self.t_final > 0.0) {
+            return Err(Error::invalid(
+                Param::Scenario(ScenarioField::TFinal),
+                crate::error::number(self.t_final),
+                "must be a finite duration > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A trajectory on the common grid (not serialised).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Setpoint r, m.
+    pub r: Vec<f64>,
+    /// Position y, m.
+    pub y: Vec<f64>,
+    /// Valve voltage u, V (unlimited for the linear loop).
+    pub u: Vec<f64>,
+    /// Chamber pressures P1, P2, Pa (nonlinear only).
+    pub p: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// One simulated case (docs/json.md, `simulate`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    /// What it is, in words.
+    pub label: String,
+    /// `linear` or `nonlinear`.
+    pub model: &'static str,
+    /// `position` (or `force`).
+    #[serde(rename = "loop")]
+    pub loop_name: &'static str,
+    /// The cylinder, mm.
+    #[serde(flatten)]
+    pub dims: Dimensions,
+    /// Step metrics (a step setpoint only).
+    pub step_info: Option<StepMetrics>,
+    /// Time the valve voltage was held at ±u_max, s (nonlinear; the linear design has no
+    /// limit: `null`).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub saturated_s: Option<f64>,
+    /// Time the linear design's voltage exceeds ±u_max, s (linear only).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub beyond_limit_s: Option<f64>,
+    /// Largest |u|, V.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub peak_voltage: f64,
+    /// Whether the piston reached an end stop (nonlinear).
+    pub hit_end_stop: Option<bool>,
+    /// Whether the contact opened (force loop; `null` for the position loop).
+    pub contact_opened: Option<bool>,
+    /// Largest P1 and P2, MPa (nonlinear).
+    #[serde(serialize_with = "opt_vec")]
+    pub peak_pressure_mpa: Option<Vec<f64>>,
+    /// Air drawn from the supply, kg (nonlinear).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub air_mass_kg: Option<f64>,
+    /// Largest |y_nonlinear − y_linear| on the common grid, m (both models).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub max_abs_difference: Option<f64>,
+    /// The solver's accepted steps (nonlinear).
+    pub solver_steps: Option<usize>,
+    /// The trajectory on the common grid.
+    #[serde(skip)]
+    pub trace: Trace,
+}
+
+/// The relative differences of one sweep amplitude.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Differences {
+    /// |t_s,nl − t_s,lin| / t_s,lin (+∞ when one does not settle).
+    #[serde(serialize_with = "crate::num::f64")]
+    pub settling_time: f64,
+    /// |t_r,nl − t_r,lin| / t_r,lin.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub rise_time: f64,
+    /// |overshoot_nl − overshoot_lin| in percentage points / 100.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub overshoot: f64,
+    /// max |y_nl − y_lin| / |A| on the common grid.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub trajectory: f64,
+}
+
+/// One amplitude of the sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepRow {
+    /// Step amplitude, m.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub amplitude: f64,
+    /// Step amplitude, mm.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub amplitude_mm: f64,
+    /// Linear step metrics.
+    pub linear: StepMetrics,
+    /// Nonlinear step metrics.
+    pub nonlinear: StepMetrics,
+    /// The largest of [`Differences`].
+    #[serde(serialize_with = "crate::num::f64")]
+    pub difference: f64,
+    /// Each difference.
+    pub differences: Differences,
+    /// Saturated time of the nonlinear run, s.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub saturated_s: f64,
+    /// Whether the nonlinear run hit an end stop.
+    pub hit_end_stop: bool,
+}
+
+/// The outcome of [`simulate_loop`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// The gains used.
+    pub pid: Gains,
+    /// The horizon, s.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub t_final: f64,
+    /// Controller sample rate, Hz (`null`: continuous).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub rate_hz: Option<f64>,
+    /// The valve voltage limit u_max, V.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub voltage_limit: f64,
+    /// The cases, linear first.
+    pub cases: Vec<Case>,
+    /// The sweep, ascending amplitude (empty unless both models and the sweep ran).
+    pub amplitude_sweep: Vec<SweepRow>,
+    /// The first sweep amplitude whose difference exceeds [`HOLDS_WITHIN`], m.
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub linear_fails_from: Option<f64>,
+    /// The same, mm.
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub linear_fails_from_mm: Option<f64>,
+    /// The threshold, [`HOLDS_WITHIN`].
+    #[serde(serialize_with = "crate::num::f64")]
+    pub threshold: f64,
+}
+
+/// The common grid of a horizon.
+fn grid_times(t_final: f64) -> Vec<f64> {
+    let n = GRID_POINTS;
+    (0..n)
+        .map(|k| t_final * k as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Simulate the spec: the cases it asks for and, for both models, the amplitude sweep.
+pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
+    spec.validate()?;
+    let plant = CylinderPlant::build(params, spec.cylinder, Variant::Corrected)?;
+    let want_lin = spec.models != Models::Nonlinear;
+    let want_nl = spec.models != Models::Linear;
+    let sweep = spec.sweep && spec.models == Models::Both;
+    let ((lin, nl), rows) = rayon::join(
+        || {
+            rayon::join(
+                || {
+                    want_lin
+                        .then(|| linear_case(params, &plant, spec))
+                        .transpose()
+                },
+                || {
+                    want_nl
+                        .then(|| nonlinear_case(params, &plant, spec))
+                        .transpose()
+                },
+            )
+        },
+        || -> Result<Vec<SweepRow>> {
+            if sweep {
+                amplitude_sweep(params, &plant, spec)
+            } else {
+                Ok(Vec::new())
+            }
+        },
+    );
+    let (lin, mut nl, rows) = (lin?, nl?, rows?);
+    if let (Some(l), Some(n)) = (&lin, &mut nl) {
+        n.max_abs_difference = Some(max_diff(&l.trace.y, &n.trace.y));
+    }
+    let first = rows
+        .iter()
+        .find(|r| r.difference > HOLDS_WITHIN)
+        .map(|r| r.amplitude);
+    Ok(Outcome {
+        pid: Gains::from(&spec.pid),
+        t_final: spec.t_final,
+        rate_hz: spec.rate_hz,
+        voltage_limit: params.voltage_limit(),
+        cases: lin.into_iter().chain(nl).collect(),
+        amplitude_sweep: rows,
+        linear_fails_from: first,
+        linear_fails_from_mm: first.map(super::mm),
+        threshold: HOLDS_WITHIN,
+    })
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+fn label(spec: &Spec, model: &str, p: &CylinderPlant) -> String {
+    let d = p.dims;
+    let ctrl = match (model, spec.rate_hz) {
+        ("linear", _) => "continuous PID, no voltage limit".to_string(),
+        (_, None) => "continuous PID limited to ±u_max".to_string(),
+        (_, Some(f)) => format!(
+            "PID sampled at {} Hz limited to ±u_max",
+            crate::error::number(f)
+        ),
+    };
+    format!(
+        "{model} position loop, D = {} mm, d = {} mm, L = {} mm, {} ({ctrl})",
+        d.bore_mm,
+        d.rod_mm,
+        d.stroke_mm,
+        if model == "linear" {
+            "corrected variant (the nonlinear model linearised at mid-stroke)"
+        } else {
+            "nonlinear plant (Eq. 2–19)"
+        }
+    )
+}
+
+/// The linear loop's response to the staircase on the common grid: outputs y and u.
+fn linear_trace(
+    plant: &CylinderPlant,
+    pid: &Pid,
+    stairs: &[(f64, f64)],
+    t_final: f64,
+) -> Result<Trace> {
+    let lp = closed_with(
+        &plant.plant,
+        Loop::Position,
+        Some(pid),
+        DisturbanceAt::Output,
+    )?;
+    let grid = Grid::new(t_final, GRID_POINTS)?;
+    let t = grid_times(t_final);
+    let mut y = vec![0.0; GRID_POINTS];
+    let mut u = vec![0.0; GRID_POINTS];
+    let mut prev = 0.0;
+    for &(t0, r) in stairs {
+        let step = Signal::Step {
+            amplitude: r - prev,
+            delay: t0,
+        };
+        prev = r;
+        let tr = simulate(&lp.system, &[step, Signal::Zero], grid, &[0, 2])?;
+        for (acc, v) in y.iter_mut().zip(&tr.y()[0]) {
+            *acc += v;
+        }
+        for (acc, v) in u.iter_mut().zip(&tr.y()[1]) {
+            *acc += v;
+        }
+    }
+    Ok(Trace {
+        r: t.iter().map(|&x| stair_value(stairs, x)).collect(),
+        t,
+        y,
+        u,
+        p: None,
+    })
+}
+
+/// The staircase's value at `t` (zero before its first time).
+fn stair_value(stairs: &[(f64, f64)], t: f64) -> f64 {
+    let k = stairs.partition_point(|s| s.0 <= t);
+    if k == 0 { 0.0 } else { stairs[k - 1].1 }
+}
+
+fn linear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
+    let stairs = spec.setpoint.staircase(spec.t_final);
+    let trace = linear_trace(plant, &spec.pid, &stairs, spec.t_final)?;
+    let step_info = match spec.setpoint.step() {
+        Some(a) => Some(linear_metrics(plant, &spec.pid, a)?),
+        None => None,
+    };
+    let umax = params.voltage_limit();
+    let dt = spec.t_final / (GRID_POINTS - 1) as f64;
+    let beyond = trace.u.iter().filter(|u| u.abs() > umax).count() as f64 * dt;
+    Ok(Case {
+        label: label(spec, "linear", plant),
+        model: "linear",
+        loop_name: Loop::Position.name(),
+        dims: plant.dims,
+        step_info,
+        saturated_s: None,
+        beyond_limit_s: Some(beyond),
+        peak_voltage: trace.u.iter().fold(0.0, |m, u| m.max(u.abs())),
+        hit_end_stop: None,
+        contact_opened: None,
+        peak_pressure_mpa: None,
+        air_mass_kg: None,
+        max_abs_difference: None,
+        solver_steps: None,
+        trace,
+    })
+}
+
+/// The exact step metrics of the linear loop for a step of `a`.
+fn linear_metrics(plant: &CylinderPlant, pid: &Pid, a: f64) -> Result<StepMetrics> {
+    let opts = StepOptions {
+        amplitude: a,
+        samples: Some(2),
+        t_final: Some(1.0),
+        ..StepOptions::default()
+    };
+    let r = closed_step(plant, Loop::Position, Some(pid), &opts)?;
+    Ok(StepMetrics::from(&r.info))
+}
+
+/// A nonlinear run on its solver's steps, pieces joined.
+#[derive(Debug, Clone, Default)]
+struct NlRun {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    v: Vec<f64>,
+    u: Vec<f64>,
+    p1: Vec<f64>,
+    p2: Vec<f64>,
+    saturated_s: f64,
+    hit_end_stop: bool,
+    peak: (f64, f64),
+    air_mass_kg: f64,
+    settling_time: Option<f64>,
+    steps: usize,
+}
+
+fn drive(params: &Params, spec: &Spec) -> Result<Drive> {
+    let u = params.voltage_limit();
+    let law = Law::new(spec.pid, -u, u, spec.anti_windup, DerivativeOn::Measurement)?;
+    Ok(match spec.rate_hz {
+        None => Drive::Continuous(law),
+        Some(f) => Drive::Sampled(Sampled::new(law, 1.0 / f, [0.0, 0.0])?),
+    })
+}
+
+/// The nonlinear loop on the staircase, piece by piece.
+fn nonlinear_run(params: &Params, spec: &Spec, stairs: &[(f64, f64)]) -> Result<NlRun> {
+    let first = stairs
+        .first()
+        .map_or(0.0, |s| if s.0 == 0.0 { s.1 } else { 0.0 });
+    let mut sys = PositionLoop::new(params, spec.cylinder, drive(params, spec)?, first);
+    let mut x = sys.initial_state(params);
+    let opts = closed_loop::options(spec.rtol);
+    let mut run = NlRun::default();
+    let mut ends: Vec<f64> = stairs.iter().map(|s| s.0).filter(|&t| t > 0.0).collect();
+    ends.push(spec.t_final);
+    let mut start = 0.0;
+    let mut prev_r = 0.0;
+    for end in ends {
+        let r = stair_value(stairs, start);
+        sys.setpoint = r;
+        sys.y0 = prev_r;
+        prev_r = r;
+        let (resp, sol) = closed_loop::simulate(&mut sys, &x, end - start, &opts)?;
+        let skip = usize::from(!run.t.is_empty());
+        run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
+        run.y.extend(resp.y.iter().skip(skip));
+        run.v.extend(sol.x.iter().skip(skip).map(|s| s[1]));
+        run.u.extend(resp.u.iter().skip(skip));
+        run.p1.extend(resp.p1.iter().skip(skip));
+        run.p2.extend(resp.p2.iter().skip(skip));
+        run.saturated_s += resp.saturated_s;
+        run.hit_end_stop |= resp.hit_end_stop;
+        run.peak.0 = run.peak.0.max(resp.peak_pressure.0);
+        run.peak.1 = run.peak.1.max(resp.peak_pressure.1);
+        run.air_mass_kg = resp.air_mass_kg;
+        run.settling_time = resp.settling_time.map(|t| t + start);
+        run.steps += resp.stats.steps;
+        x.copy_from_slice(&resp.x_end);
+        start = end;
+    }
+    Ok(run)
+}
+
+fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
+    let stairs = spec.setpoint.staircase(spec.t_final);
+    let run = nonlinear_run(params, spec, &stairs)?;
+    let t = grid_times(spec.t_final);
+    let y = hermite_on(&run, &t);
+    let u = linear_on(&run.t, &run.u, &t);
+    let p1 = linear_on(&run.t, &run.p1, &t);
+    let p2 = linear_on(&run.t, &run.p2, &t);
+    let step_info = spec
+        .setpoint
+        .step()
+        .map(|a| trajectory_metrics(&run, a, DEFAULT_BAND));
+    Ok(Case {
+        label: label(spec, "nonlinear", plant),
+        model: "nonlinear",
+        loop_name: Loop::Position.name(),
+        dims: plant.dims,
+        step_info,
+        saturated_s: Some(run.saturated_s),
+        beyond_limit_s: None,
+        peak_voltage: run.u.iter().fold(0.0, |m, u| m.max(u.abs())),
+        hit_end_stop: Some(run.hit_end_stop),
+        contact_opened: None,
+        peak_pressure_mpa: Some(vec![run.peak.0 / 1e6, run.peak.1 / 1e6]),
+        air_mass_kg: Some(run.air_mass_kg),
+        max_abs_difference: None,
+        solver_steps: Some(run.steps),
+        trace: Trace {
+            r: t.iter().map(|&x| stair_value(&stairs, x)).collect(),
+            t,
+            y,
+            u,
+            p: Some((p1, p2)),
+        },
+    })
+}
+
+/// The cubic Hermite interpolant of (y, v) on [t0, t1] at `t`.
+fn hermite(t0: f64, t1: f64, y: (f64, f64), v: (f64, f64), t: f64) -> f64 {
+    let h = t1 - t0;
+    let s = (t - t0) / h;
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * y.0
+        + (s3 - 2.0 * s2 + s) * h * v.0
+        + (-2.0 * s3 + 3.0 * s2) * y.1
+        + (s3 - s2) * h * v.1
+}
+
+/// The slope of [`hermite`] at `t`.
+fn hermite_slope(t0: f64, t1: f64, y: (f64, f64), v: (f64, f64), t: f64) -> f64 {
+    let h = t1 - t0;
+    let s = (t - t0) / h;
+    let s2 = s * s;
+    ((6.0 * s2 - 6.0 * s) * (y.0 - y.1)) / h
+        + (3.0 * s2 - 4.0 * s + 1.0) * v.0
+        + (3.0 * s2 - 2.0 * s) * v.1
+}
+
+/// Index k of the interval [t_k, t_k+1] (positive length) holding `t`, from `from`.
+fn interval(ts: &[f64], t: f64, from: usize) -> usize {
+    let mut k = from;
+    while k + 2 < ts.len() && (ts[k + 1] < t || ts[k + 1] <= ts[k]) {
+        k += 1;
+    }
+    k
+}
+
+/// The nonlinear position at the times `at` (ascending) by the Hermite interpolant.
+fn hermite_on(run: &NlRun, at: &[f64]) -> Vec<f64> {
+    let mut k = 0;
+    at.iter()
+        .map(|&t| {
+            k = interval(&run.t, t, k);
+            let (t0, t1) = (run.t[k], run.t[k + 1]);
+            if t1 <= t0 {
+                return run.y[k + 1];
+            }
+            hermite(
+                t0,
+                t1,
+                (run.y[k], run.y[k + 1]),
+                (run.v[k], run.v[k + 1]),
+                t,
+            )
+        })
+        .collect()
+}
+
+/// A signal known at `ts` evaluated at `at` by linear interpolation.
+fn linear_on(ts: &[f64], xs: &[f64], at: &[f64]) -> Vec<f64> {
+    let mut k = 0;
+    at.iter()
+        .map(|&t| {
+            k = interval(ts, t, k);
+            let (t0, t1) = (ts[k], ts[k + 1]);
+            if t1 <= t0 {
+                return xs[k + 1];
+            }
+            let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+            xs[k] + s * (xs[k + 1] - xs[k])
+        })
+        .collect()
+}
+
+/// First time the Hermite interpolant of the run reaches `level` (normalised z = y/a ≥
+/// level), by bisection inside the step where it is crossed.
+fn first_crossing(run: &NlRun, a: f64, level: f64) -> Option<f64> {
+    let z = |k: usize| run.y[k] / a;
+    let k = (1..run.t.len()).find(|&k| z(k) >= level)?;
+    let (t0, t1) = (run.t[k - 1], run.t[k]);
+    if t1 <= t0 {
+        return Some(t1);
+    }
+    let f = |t: f64| {
+        hermite(
+            t0,
+            t1,
+            (run.y[k - 1], run.y[k]),
+            (run.v[k - 1], run.v[k]),
+            t,
+        ) / a
+            - level
+    };
+    let (mut lo, mut hi) = (t0, t1);
+    for _ in 0..60 {
+        let m = 0.5 * (lo + hi);
+        if f(m) >= 0.0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    Some(hi)
+}
+
+/// The extremes of the run's interpolant over steps from index `from`: (min, t_min), (max,
+/// t_max) of y. Inside a step where v changes sign the interpolant's slope (a quadratic) is
+/// solved for its root.
+fn extremes(run: &NlRun, from: usize) -> ((f64, f64), (f64, f64)) {
+    let mut lo = (f64::INFINITY, 0.0);
+    let mut hi = (f64::NEG_INFINITY, 0.0);
+    let mut see = |y: f64, t: f64| {
+        if y < lo.0 {
+            lo = (y, t);
+        }
+        if y > hi.0 {
+            hi = (y, t);
+        }
+    };
+    for k in from..run.t.len() {
+        see(run.y[k], run.t[k]);
+        if k + 1 < run.t.len() && run.t[k + 1] > run.t[k] && run.v[k] * run.v[k + 1] < 0.0 {
+            let (t0, t1) = (run.t[k], run.t[k + 1]);
+            let yy = (run.y[k], run.y[k + 1]);
+            let vv = (run.v[k], run.v[k + 1]);
+            let (mut a, mut b) = (t0, t1);
+            let sa = vv.0.signum();
+            for _ in 0..60 {
+                let m = 0.5 * (a + b);
+                if hermite_slope(t0, t1, yy, vv, m).signum() == sa {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            let tm = 0.5 * (a + b);
+            see(hermite(t0, t1, yy, vv, tm), tm);
+        }
+    }
+    (lo, hi)
+}
+
+/// Step metrics of a nonlinear step of height `a` from its trajectory (module docs): the
+/// definitions of [`crate::sim::stepinfo`] with y_final = the setpoint `a`, y(0) = 0.
+fn trajectory_metrics(run: &NlRun, a: f64, band: f64) -> StepMetrics {
+    let t10 = first_crossing(run, a, 0.1);
+    let t90 = first_crossing(run, a, 0.9);
+    let rise = t10.zip(t90).map(|(x, y)| y - x);
+    let after = t90.map(|t| run.t.partition_point(|&s| s < t).saturating_sub(1));
+    let settled = run.settling_time.is_some();
+    let (smin, smax) = match after {
+        Some(k) => {
+            let ((lo, _), (hi, _)) = extremes(run, k);
+            (Some(lo), Some(hi))
+        }
+        None => (None, None),
+    };
+    let ((lo, _), (hi, thi)) = extremes(run, 0);
+    let (zmax, zmin) = if a > 0.0 {
+        (hi / a, lo / a)
+    } else {
+        (lo / a, hi / a)
+    };
+    let ((plo, tlo), _) = extremes(run, 0);
+    let (peak, peak_time) = if hi.abs() >= plo.abs() {
+        (hi.abs(), thi)
+    } else {
+        (plo.abs(), tlo)
+    };
+    StepMetrics {
+        rise_time: rise,
+        settling_time: run.settling_time,
+        settling_min: smin,
+        settling_max: smax,
+        overshoot: t90.map(|_| 100.0 * (zmax - 1.0).max(0.0)),
+        undershoot: t90.map(|_| 100.0 * (-zmin).max(0.0)),
+        peak: Some(peak),
+        peak_time: Some(peak_time),
+        steady_state: settled.then_some(a),
+        settled,
+        not_settled: (!settled).then_some("not settled within the simulated horizon"),
+        band,
+    }
+}
+
+/// The amplitudes of the sweep: [`SWEEP_AMPLITUDES`] geometrically spaced from
+/// [`SWEEP_SMALLEST`] to [`SWEEP_LARGEST`]·L/2.
+pub fn sweep_amplitudes(c: &Cylinder) -> Vec<f64> {
+    let (a, b) = (SWEEP_SMALLEST, SWEEP_LARGEST * c.stroke() / 2.0);
+    let n = SWEEP_AMPLITUDES;
+    (0..n)
+        .map(|k| a * (b / a).powf(k as f64 / (n - 1) as f64))
+        .collect()
+}
+
+fn rel(a: Option<f64>, b: Option<f64>) -> f64 {
+    match (a, b) {
+        (Some(x), Some(y)) if x != 0.0 => (y - x).abs() / x.abs(),
+        (Some(_), Some(y)) if y == 0.0 => 0.0,
+        (None, None) => 0.0,
+        _ => f64::INFINITY,
+    }
+}
+
+fn amplitude_sweep(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Vec<SweepRow>> {
+    sweep_amplitudes(&spec.cylinder)
+        .par_iter()
+        .map(|&a| {
+            let s = Spec {
+                setpoint: Setpoint::Step(a),
+                ..spec.clone()
+            };
+            let stairs = s.setpoint.staircase(s.t_final);
+            let lin = linear_metrics(plant, &s.pid, a)?;
+            let lt = linear_trace(plant, &s.pid, &stairs, s.t_final)?;
+            let run = nonlinear_run(params, &s, &stairs)?;
+            let nl = trajectory_metrics(&run, a, DEFAULT_BAND);
+            let traj = max_diff(&lt.y, &hermite_on(&run, &lt.t)) / a.abs();
+            let d = Differences {
+                settling_time: rel(lin.settling_time, nl.settling_time),
+                rise_time: rel(lin.rise_time, nl.rise_time),
+                overshoot: match (lin.overshoot, nl.overshoot) {
+                    (Some(x), Some(y)) => (x - y).abs() / 100.0,
+                    (None, None) => 0.0,
+                    _ => f64::INFINITY,
+                },
+                trajectory: traj,
+            };
+            Ok(SweepRow {
+                amplitude: a,
+                amplitude_mm: super::mm(a),
+                linear: lin,
+                nonlinear: nl,
+                difference: d
+                    .settling_time
+                    .max(d.rise_time)
+                    .max(d.overshoot)
+                    .max(d.trajectory),
+                differences: d,
+                saturated_s: run.saturated_s,
+                hit_end_stop: run.hit_end_stop,
+            })
+        })
+        .collect()
+}
+
+/// An optional list of numbers by [`crate::num::Num`] (`null` when absent).
+fn opt_vec<S: serde::Serializer>(
+    x: &Option<Vec<f64>>,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    match x {
+        Some(v) => crate::num::vec_f64(v, s),
+        None => s.serialize_none(),
+    }
+}
+
+/// The PI the tuner gives the corrected variant's linear position loop of `c` for the
+/// default target ([`crate::tune::Target::default`]): what `simulate --tuned` runs.
+pub fn tuned_pid(params: &Params, c: Cylinder) -> Result<Pid> {
+    let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
+    let g = Loop::Position.simulated(&plant.plant);
+    let t = crate::tune::tune(g, crate::control::Form::Pi, crate::tune::Target::default())?;
+    Ok(t.best.pid)
+}
+
+/// The default horizon of a step: four settling times of the linear loop of `c` under `pid`
+/// (the corrected variant), at least 2 s; 10 s when the linear loop does not settle.
+pub fn default_horizon(params: &Params, c: Cylinder, pid: &Pid) -> Result<f64> {
+    let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
+    let m = linear_metrics(&plant, pid, 1.0)?;
+    Ok(m.settling_time.map_or(10.0, |t| (4.0 * t).max(2.0)))
+}
