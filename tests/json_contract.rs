@@ -577,6 +577,7 @@ fn every_json_section_is_checked() {
         "`pumpgrind bode --json`",
         "`pumpgrind tune --json`",
         "`pumpgrind disturb --json`",
+        "`pumpgrind simulate --json`",
         "`pumpgrind report --json`",
     ];
     for s in sections() {
@@ -704,6 +705,22 @@ fn tune() {
 #[test]
 fn disturb() {
     contract("disturb --json", &["disturb"]);
+}
+
+/// Both models and the sweep, on a short horizon (the test profile is slow on the nonlinear
+/// plant).
+#[test]
+fn simulate() {
+    contract(
+        "simulate --json",
+        &[
+            "simulate",
+            "--pid",
+            "2.35687,0.0942748,0",
+            "--t-final",
+            "0.5s",
+        ],
+    );
 }
 
 /// The report's summary (its files are checked against the folder in tests/report.rs).
