@@ -16,6 +16,7 @@
 //! | [`fig19`] | Fig. 19 | [`fig19::fig19`] |
 //! | [`frequency`] | margins of the loops | [`frequency::loop_response`] |
 //! | [`compare`] | the paper's numbers vs ours | [`compare::paper_vs_ours`] |
+//! | [`simulate`](mod@simulate) | the linear design vs the nonlinear plant (issue 11 item 6) | [`simulate::simulate_loop`] |
 
 pub mod compare;
 pub mod fig19;
