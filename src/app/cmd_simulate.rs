@@ -39,52 +39,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         .into());
     }
     let (set, params) = params_file::load(a.common.params.as_deref())?;
-    let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
-        .ok_or_else(|| InputError("give a cylinder with --bore MM --stroke MM".into()))?;
-    let step = length("--step", &a.step)?;
-    let setpoint = match (&a.profile, a.pulses) {
-        (Some(p), _) => Setpoint::Profile(profile(p)?),
-        (None, true) => Setpoint::fig19(step),
-        (None, false) => Setpoint::Step(step),
-    };
-    check_setpoint(&setpoint, cylinder.stroke(), a)?;
-    let rate_hz = a.rate.as_deref().map(rate).transpose()?;
-    if !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol <= MAX_RTOL) {
-        return Err(InputError(format!(
-            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
-            super::fmt::num(a.rtol)
-        ))
-        .into());
-    }
-    let (pid, source) = match &a.pid {
-        Some(text) => (parse_pid(text)?, "given"),
-        None => (study::tuned_pid(&params, cylinder)?, "tuned"),
-    };
-    let anti_windup = anti_windup(a.anti_windup, &pid)?;
-    let t_final = match (&a.t_final, &setpoint) {
-        (Some(t), _) => units::duration("--t-final", t).map_err(InputError)?,
-        (None, Setpoint::Pulses { .. }) => pumpgrind::disturbance::Scenario::default().t_final,
-        (None, Setpoint::Profile(rows)) => {
-            rows.last().map_or(0.0, |r| r.0) + study::default_horizon(&params, cylinder, &pid)?
-        }
-        (None, Setpoint::Step(_)) => study::default_horizon(&params, cylinder, &pid)?,
-    };
-    let spec = Spec {
-        cylinder,
-        loop_kind: Loop::Position,
-        models: match a.model {
-            ModelsArg::Linear => Models::Linear,
-            ModelsArg::Nonlinear => Models::Nonlinear,
-            ModelsArg::Both => Models::Both,
-        },
-        setpoint,
-        pid,
-        anti_windup,
-        rate_hz,
-        rtol: a.rtol,
-        t_final,
-        sweep: !a.no_sweep,
-    };
+    let (spec, source) = spec(a, &set, &params)?;
     let out = study::simulate_loop(&params, &spec)?;
     if let Some(t) = &plot_out {
         t.write(&super::plot::render(&figure(&out), t.format())?)?;
@@ -105,6 +60,61 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         });
     }
     text(&out, &spec, source)
+}
+
+/// The spec the flags ask for, and where the gains come from (`given` or `tuned`).
+fn spec(
+    a: &SimulateArgs,
+    set: &pumpgrind::ParamSet,
+    params: &pumpgrind::Params,
+) -> anyhow::Result<(Spec, &'static str)> {
+    let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
+        .ok_or_else(|| InputError("give a cylinder with --bore MM --stroke MM".into()))?;
+    let step = length("--step", &a.step)?;
+    let setpoint = match (&a.profile, a.pulses) {
+        (Some(p), _) => Setpoint::Profile(profile(p)?),
+        (None, true) => Setpoint::fig19(step),
+        (None, false) => Setpoint::Step(step),
+    };
+    check_setpoint(&setpoint, cylinder.stroke(), a)?;
+    let rate_hz = a.rate.as_deref().map(rate).transpose()?;
+    if !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol <= MAX_RTOL) {
+        return Err(InputError(format!(
+            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
+            super::fmt::num(a.rtol)
+        ))
+        .into());
+    }
+    let (pid, source) = match &a.pid {
+        Some(text) => (parse_pid(text)?, "given"),
+        None => (study::tuned_pid(params, cylinder)?, "tuned"),
+    };
+    let anti_windup = anti_windup(a.anti_windup, &pid)?;
+    let t_final = match (&a.t_final, &setpoint) {
+        (Some(t), _) => units::duration("--t-final", t).map_err(InputError)?,
+        (None, Setpoint::Pulses { .. }) => pumpgrind::disturbance::Scenario::default().t_final,
+        (None, Setpoint::Profile(rows)) => {
+            rows.last().map_or(0.0, |r| r.0) + study::default_horizon(params, cylinder, &pid)?
+        }
+        (None, Setpoint::Step(_)) => study::default_horizon(params, cylinder, &pid)?,
+    };
+    let spec = Spec {
+        cylinder,
+        loop_kind: Loop::Position,
+        models: match a.model {
+            ModelsArg::Linear => Models::Linear,
+            ModelsArg::Nonlinear => Models::Nonlinear,
+            ModelsArg::Both => Models::Both,
+        },
+        setpoint,
+        pid,
+        anti_windup,
+        rate_hz,
+        rtol: a.rtol,
+        t_final,
+        sweep: !a.no_sweep,
+    };
+    Ok((spec, source))
 }
 
 /// The JSON of `simulate` (docs/json.md).

@@ -352,12 +352,10 @@ pub struct Outcome {
     pub threshold: f64,
 }
 
-/// The common grid of a horizon.
-fn grid_times(t_final: f64) -> Vec<f64> {
-    let n = GRID_POINTS;
-    (0..n)
-        .map(|k| t_final * k as f64 / (n - 1) as f64)
-        .collect()
+/// The common grid of a horizon: the times of the linear simulation's grid.
+fn grid_times(t_final: f64) -> Result<Vec<f64>> {
+    let g = Grid::new(t_final, GRID_POINTS)?;
+    Ok((0..GRID_POINTS).map(|k| g.time(k)).collect())
 }
 
 /// Simulate the spec: the cases it asks for and, for both models, the amplitude sweep.
@@ -452,7 +450,7 @@ fn linear_trace(
         DisturbanceAt::Output,
     )?;
     let grid = Grid::new(t_final, GRID_POINTS)?;
-    let t = grid_times(t_final);
+    let t = grid_times(t_final)?;
     let mut y = vec![0.0; GRID_POINTS];
     let mut u = vec![0.0; GRID_POINTS];
     let mut prev = 0.0;
@@ -594,7 +592,7 @@ fn nonlinear_run(params: &Params, spec: &Spec, stairs: &[(f64, f64)]) -> Result<
 fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
     let stairs = spec.setpoint.staircase(spec.t_final);
     let run = nonlinear_run(params, spec, &stairs)?;
-    let t = grid_times(spec.t_final);
+    let t = grid_times(spec.t_final)?;
     let y = hermite_on(&run, &t);
     let u = linear_on(&run.t, &run.u, &t);
     let p1 = linear_on(&run.t, &run.p1, &t);
@@ -893,4 +891,122 @@ pub fn default_horizon(params: &Params, c: Cylinder, pid: &Pid) -> Result<f64> {
     let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
     let m = linear_metrics(&plant, pid, 1.0)?;
     Ok(m.settling_time.map_or(10.0, |t| (4.0 * t).max(2.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hermite_is_exact_for_cubics() {
+        // y = t³ − 2t² + 0.5t + 1, y' = 3t² − 4t + 0.5, on [0.3, 1.1].
+        let y = |t: f64| t * t * t - 2.0 * t * t + 0.5 * t + 1.0;
+        let v = |t: f64| 3.0 * t * t - 4.0 * t + 0.5;
+        let (a, b) = (0.3, 1.1);
+        for k in 0..=10 {
+            let t = a + (b - a) * k as f64 / 10.0;
+            let h = hermite(a, b, (y(a), y(b)), (v(a), v(b)), t);
+            let s = hermite_slope(a, b, (y(a), y(b)), (v(a), v(b)), t);
+            assert!((h - y(t)).abs() < 1e-14, "{t}: {h} vs {}", y(t));
+            assert!((s - v(t)).abs() < 1e-13, "{t}: {s} vs {}", v(t));
+        }
+    }
+
+    #[test]
+    fn staircases() {
+        assert_eq!(Setpoint::Step(2.0).staircase(5.0), vec![(0.0, 2.0)]);
+        let p = Setpoint::Pulses {
+            amplitude: 1.0,
+            period: 20.0,
+            width: 0.05,
+            delay: 100.0,
+        };
+        // 1 from 0; 2 during [100, 101), [120, 121), ...; up to 150 s: two pulses.
+        assert_eq!(
+            p.staircase(150.0),
+            vec![
+                (0.0, 1.0),
+                (100.0, 2.0),
+                (101.0, 1.0),
+                (120.0, 2.0),
+                (121.0, 1.0),
+                (140.0, 2.0),
+                (141.0, 1.0)
+            ]
+        );
+        // A profile: zero before its first row, equal rows merged, rows past the end dropped.
+        let pr = Setpoint::Profile(vec![(0.5, 1.0), (1.0, 1.0), (2.0, 3.0), (9.0, 4.0)]);
+        assert_eq!(pr.staircase(5.0), vec![(0.0, 0.0), (0.5, 1.0), (2.0, 3.0)]);
+        let at0 = Setpoint::Profile(vec![(0.0, 1.0)]);
+        assert_eq!(at0.staircase(5.0), vec![(0.0, 1.0)]);
+        assert_eq!(stair_value(&pr.staircase(5.0), 1.9), 1.0);
+        assert_eq!(stair_value(&pr.staircase(5.0), 2.0), 3.0);
+    }
+
+    /// A first-order step a·(1 − e^(−t)) on a coarse, uneven grid: 10 → 90 % in ln 9 s, no
+    /// overshoot; a damped oscillation's overshoot e^(−ζπ/√(1−ζ²)) found between steps.
+    #[test]
+    fn trajectory_metrics_match_closed_forms() {
+        let a = -2e-3;
+        let t: Vec<f64> = (0..=60).map(|k| (k as f64 * 0.1).powf(1.3)).collect();
+        let run = NlRun {
+            y: t.iter().map(|t| a * (1.0 - (-t).exp())).collect(),
+            v: t.iter().map(|t| a * (-t).exp()).collect(),
+            t: t.clone(),
+            settling_time: Some(50f64.ln()),
+            ..NlRun::default()
+        };
+        let m = trajectory_metrics(&run, a, 0.02);
+        let rise = m.rise_time.unwrap();
+        assert!((rise - 9f64.ln()).abs() < 2e-4, "{rise}");
+        assert!(m.overshoot.unwrap() < 1e-9);
+        assert_eq!(m.steady_state, Some(a));
+        assert!(m.settled);
+
+        // y = 1 − e^(−ζωt)·(cos ωd·t + ζω/ωd·sin ωd·t), ω = 1, ζ = 0.3: overshoot 37.23 %
+        // at t = π/ωd.
+        let (z, w) = (0.3_f64, 1.0_f64);
+        let wd = w * (1.0 - z * z).sqrt();
+        let y = |t: f64| 1.0 - (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin());
+        let v = |t: f64| (-z * w * t).exp() * (w * w / wd) * (wd * t).sin();
+        let t: Vec<f64> = (0..=200).map(|k| k as f64 * 0.13).collect();
+        let run = NlRun {
+            y: t.iter().map(|&t| y(t)).collect(),
+            v: t.iter().map(|&t| v(t)).collect(),
+            t: t.clone(),
+            settling_time: None,
+            ..NlRun::default()
+        };
+        let m = trajectory_metrics(&run, 1.0, 0.02);
+        let os = 100.0 * (-z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp();
+        assert!(
+            (m.overshoot.unwrap() - os).abs() < 1e-3,
+            "{:?} vs {os}",
+            m.overshoot
+        );
+        let tp = std::f64::consts::PI / wd;
+        assert!(
+            (m.peak_time.unwrap() - tp).abs() < 1e-4,
+            "{:?} vs {tp}",
+            m.peak_time
+        );
+        assert!(!m.settled);
+        assert_eq!(
+            m.not_settled,
+            Some("not settled within the simulated horizon")
+        );
+    }
+
+    #[test]
+    fn sweep_spans_small_to_most_of_the_half_stroke() {
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let a = sweep_amplitudes(&c);
+        assert!(a.len() >= 8);
+        assert!((a[0] - 1e-5).abs() < 1e-18);
+        assert!((a[a.len() - 1] - 0.04).abs() < 1e-15);
+        assert!(
+            a.windows(2)
+                .all(|w| (w[1] / w[0] - (a[1] / a[0])).abs() < 1e-9)
+        );
+    }
 }
