@@ -78,13 +78,7 @@ fn spec(
     };
     check_setpoint(&setpoint, cylinder.stroke(), a)?;
     let rate_hz = a.rate.as_deref().map(rate).transpose()?;
-    if !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol <= MAX_RTOL) {
-        return Err(InputError(format!(
-            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
-            super::fmt::num(a.rtol)
-        ))
-        .into());
-    }
+    check_rtol(a.rtol)?;
     let (pid, source) = match &a.pid {
         Some(text) => (parse_pid(text)?, "given"),
         None => (study::tuned_pid(params, cylinder)?, "tuned"),
@@ -115,6 +109,44 @@ fn spec(
         sweep: !a.no_sweep,
     };
     Ok((spec, source))
+}
+
+/// The checks of [`spec`] without the tuner or any simulation (for the input property tests):
+/// the same parsers and ranges.
+#[cfg(test)]
+pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Result<()> {
+    if a.loop_ == LoopArg::Force {
+        return Err(InputError("--loop force: not yet".into()).into());
+    }
+    let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
+        .ok_or_else(|| InputError("give a cylinder".into()))?;
+    let step = length("--step", &a.step)?;
+    let setpoint = match (&a.profile, a.pulses) {
+        (Some(p), _) => Setpoint::Profile(profile(p)?),
+        (None, true) => Setpoint::fig19(step),
+        (None, false) => Setpoint::Step(step),
+    };
+    check_setpoint(&setpoint, cylinder.stroke(), a)?;
+    a.rate.as_deref().map(rate).transpose()?;
+    check_rtol(a.rtol)?;
+    if let Some(text) = &a.pid {
+        anti_windup(a.anti_windup, &parse_pid(text)?)?;
+    }
+    if let Some(t) = &a.t_final {
+        units::duration("--t-final", t).map_err(InputError)?;
+    }
+    Ok(())
+}
+
+fn check_rtol(rtol: f64) -> Result<(), InputError> {
+    if rtol.is_finite() && rtol > 0.0 && rtol <= MAX_RTOL {
+        Ok(())
+    } else {
+        Err(InputError(format!(
+            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
+            super::fmt::num(rtol)
+        )))
+    }
 }
 
 /// The JSON of `simulate` (docs/json.md).

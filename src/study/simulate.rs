@@ -814,12 +814,21 @@ pub fn sweep_amplitudes(c: &Cylinder) -> Vec<f64> {
         .collect()
 }
 
+/// |b − a|/|a|: 0 when both are absent or both zero, +∞ when only one exists (or a = 0 ≠ b).
 fn rel(a: Option<f64>, b: Option<f64>) -> f64 {
-    match (a, b) {
-        (Some(x), Some(y)) if x != 0.0 => (y - x).abs() / x.abs(),
-        (Some(_), Some(y)) if y == 0.0 => 0.0,
-        (None, None) => 0.0,
-        _ => f64::INFINITY,
+    let (Some(x), Some(y)) = (a, b) else {
+        return if a.is_none() && b.is_none() {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+    };
+    if x != 0.0 {
+        (y - x).abs() / x.abs()
+    } else if y == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
     }
 }
 
