@@ -257,7 +257,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
         Command::Report(a) => {
             dur("--target-settle", &a.target_settle)?;
         }
-        Command::Simulate(a) => super::cmd_simulate::check(a, &set)?,
+        Command::Simulate(a) => super::check_simulate(a, &set)?,
     }
     Ok(())
 }

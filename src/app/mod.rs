@@ -9,6 +9,9 @@ mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
 mod cmd_simulate;
+// The input property tests check `simulate`'s flags without running it.
+#[cfg(test)]
+use cmd_simulate::check as check_simulate;
 mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
