@@ -261,6 +261,7 @@ fn a_profile_sampled_with_csv_and_plot() {
         "0.5s",
         "--rate",
         "1kHz",
+        "--no-sweep",
         "--csv",
         csv.to_str().unwrap(),
         "--plot",

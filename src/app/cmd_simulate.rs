@@ -84,13 +84,21 @@ fn spec(
         None => (study::tuned_pid(params, cylinder)?, "tuned"),
     };
     let anti_windup = anti_windup(a.anti_windup, &pid)?;
-    let t_final = match (&a.t_final, &setpoint) {
-        (Some(t), _) => units::duration("--t-final", t).map_err(InputError)?,
-        (None, Setpoint::Pulses { .. }) => pumpgrind::disturbance::Scenario::default().t_final,
-        (None, Setpoint::Profile(rows)) => {
-            rows.last().map_or(0.0, |r| r.0) + study::default_horizon(params, cylinder, &pid)?
+    let given = a
+        .t_final
+        .as_deref()
+        .map(|t| units::duration("--t-final", t).map_err(InputError))
+        .transpose()?;
+    // The sweep's steps: the step's horizon, or the default one beside pulses or a profile.
+    let default = study::default_horizon(params, cylinder, &pid)?;
+    let (t_final, sweep_t_final) = match (given, &setpoint) {
+        (Some(t), Setpoint::Step(_)) => (t, t),
+        (Some(t), _) => (t, default),
+        (None, Setpoint::Pulses { .. }) => {
+            (pumpgrind::disturbance::Scenario::default().t_final, default)
         }
-        (None, Setpoint::Step(_)) => study::default_horizon(params, cylinder, &pid)?,
+        (None, Setpoint::Profile(rows)) => (rows.last().map_or(0.0, |r| r.0) + default, default),
+        (None, Setpoint::Step(_)) => (default, default),
     };
     let spec = Spec {
         cylinder,
@@ -107,6 +115,7 @@ fn spec(
         rtol: a.rtol,
         t_final,
         sweep: !a.no_sweep,
+        sweep_t_final,
     };
     Ok((spec, source))
 }

@@ -182,6 +182,9 @@ pub struct Spec {
     pub t_final: f64,
     /// Run the amplitude sweep (with [`Models::Both`]).
     pub sweep: bool,
+    /// The horizon of each step of the sweep, s (a step's horizon, also when the setpoint
+    /// is a pulse train or a profile).
+    pub sweep_t_final: f64,
 }
 
 /// The largest sample rate accepted, Hz.
@@ -210,7 +213,11 @@ impl Spec {
                 ),
             ));
         }
-        if !(self.t_final.is_finite() && self.t_final > 0.0) {
+        if !(self.t_final.is_finite()
+            && self.t_final > 0.0
+            && self.sweep_t_final.is_finite()
+            && self.sweep_t_final > 0.0)
+        {
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::TFinal),
                 crate::error::number(self.t_final),
@@ -838,6 +845,7 @@ fn amplitude_sweep(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Resul
         .map(|&a| {
             let s = Spec {
                 setpoint: Setpoint::Step(a),
+                t_final: spec.sweep_t_final,
                 ..spec.clone()
             };
             let stairs = s.setpoint.staircase(s.t_final);
