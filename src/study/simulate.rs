@@ -344,6 +344,9 @@ pub struct Outcome {
     /// The valve voltage limit u_max, V.
     #[serde(serialize_with = "crate::num::f64")]
     pub voltage_limit: f64,
+    /// The horizon of each step of the sweep, s.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub sweep_t_final: f64,
     /// The cases, linear first.
     pub cases: Vec<Case>,
     /// The sweep, ascending amplitude (empty unless both models and the sweep ran).
@@ -408,6 +411,7 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
         t_final: spec.t_final,
         rate_hz: spec.rate_hz,
         voltage_limit: params.voltage_limit(),
+        sweep_t_final: spec.sweep_t_final,
         cases: lin.into_iter().chain(nl).collect(),
         amplitude_sweep: rows,
         linear_fails_from: first,
