@@ -570,6 +570,8 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
+    pub operating: OperatingArgs,
+    #[command(flatten)]
     pub common: Common,
 }
 

@@ -39,6 +39,13 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         .into());
     }
     let (set, params) = params_file::load(a.common.params.as_deref())?;
+    // `--load`: the balance (and the static load the nonlinear piston starts against) that
+    // holds the given force, for both models and the tuner.
+    let op = super::operating(&a.operating)?;
+    let params = match super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)? {
+        Some(c) => super::plant_params(&set, &params, &c, op)?,
+        None => params,
+    };
     let (spec, source) = spec(a, &set, &params)?;
     let out = study::simulate_loop(&params, &spec)?;
     if let Some(t) = &plot_out {
@@ -129,6 +136,8 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
     }
     let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
         .ok_or_else(|| InputError("give a cylinder".into()))?;
+    let op = super::operating(&a.operating)?;
+    super::plant_params(set, &set.resolve()?, &cylinder, op)?;
     let step = length("--step", &a.step)?;
     let setpoint = match (&a.profile, a.pulses) {
         (Some(p), _) => Setpoint::Profile(profile(p)?),
@@ -462,7 +471,7 @@ fn csv(out: &Outcome) -> anyhow::Result<String> {
             header.push(format!("p2_mpa_{}", c.model));
         }
     }
-    let mut w = render::Csv::new(&header, render::Quote::NonNumeric)?;
+    let mut w = render::Csv::new(&header)?;
     let Some(first) = out.cases.first() else {
         return w.finish();
     };

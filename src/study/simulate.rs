@@ -194,7 +194,7 @@ impl Spec {
     /// Check the spec: a position loop, setpoints inside the stroke, a positive horizon, a
     /// rate in (0, 1 MHz], a tolerance in (0, 1).
     pub fn validate(&self) -> Result<()> {
-        if self.loop_kind == Loop::Force {
+        if matches!(self.loop_kind, Loop::Force(_)) {
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::Reference),
                 "force",
