@@ -39,16 +39,16 @@ use crate::error::Result;
 
 /// Number of states of the closed loop.
 pub const STATES: usize = 10;
-const Y: usize = 0;
-const V: usize = 1;
-const P1: usize = 2;
-const P2: usize = 3;
-const M1: usize = 4;
-const M2: usize = 5;
-const MS: usize = 6;
-const I: usize = 7;
-const Z: usize = 8;
-const UH: usize = 9;
+pub(crate) const Y: usize = 0;
+pub(crate) const V: usize = 1;
+pub(crate) const P1: usize = 2;
+pub(crate) const P2: usize = 3;
+pub(crate) const M1: usize = 4;
+pub(crate) const M2: usize = 5;
+pub(crate) const MS: usize = 6;
+pub(crate) const I: usize = 7;
+pub(crate) const Z: usize = 8;
+pub(crate) const UH: usize = 9;
 
 /// Event function indices.
 const EV_UPPER: usize = 0;
@@ -62,7 +62,7 @@ const EVENTS: usize = 7;
 
 /// Typical magnitude of each state, for the finite-difference Jacobian's step and the
 /// default absolute tolerances: 1 mm, 10 mm/s, 0.1 MPa, 0.1 g, 1 V.
-const SCALE: [f64; STATES] = [1e-3, 1e-2, 1e5, 1e5, 1e-4, 1e-4, 1e-4, 1.0, 1.0, 1.0];
+pub(crate) const SCALE: [f64; STATES] = [1e-3, 1e-2, 1e5, 1e5, 1e-4, 1e-4, 1e-4, 1.0, 1.0, 1.0];
 
 /// What drives the valve.
 #[derive(Debug, Clone)]
@@ -151,7 +151,7 @@ impl PositionLoop {
     }
 }
 
-fn plant_state(x: &[f64]) -> State {
+pub(crate) fn plant_state(x: &[f64]) -> State {
     State {
         y: x[Y],
         v: x[V],
@@ -193,28 +193,8 @@ impl System for PositionLoop {
         dx[UH] = 0.0;
     }
 
-    /// Forward difference with a step scaled per state ([`SCALE`]): the states span eleven
-    /// orders of magnitude (m and Pa), so the default's one σ for all would perturb y by
-    /// millimetres.
     fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
-        let mut sigma = f64::INFINITY;
-        for i in 0..STATES {
-            if v[i] != 0.0 {
-                sigma = sigma.min((x[i].abs() + SCALE[i]) / v[i].abs());
-            }
-        }
-        if !sigma.is_finite() {
-            out.iter_mut().for_each(|o| *o = 0.0);
-            return;
-        }
-        sigma *= f64::EPSILON.sqrt();
-        let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + sigma * b).collect();
-        let mut f0 = [0.0; STATES];
-        self.rhs(t, x, &mut f0);
-        self.rhs(t, &xp, out);
-        for (o, f) in out.iter_mut().zip(&f0) {
-            *o = (*o - f) / sigma;
-        }
+        scaled_jacobian_times(self, t, x, v, out);
     }
 
     fn event_count(&self) -> usize {
@@ -236,23 +216,17 @@ impl System for PositionLoop {
         g[EV_BAND_LO] = e + b;
     }
 
+    /// The settling band's crossings only give the settling time: f does not depend on them.
+    fn observe_only(&self, index: usize) -> bool {
+        index == EV_BAND_HI || index == EV_BAND_LO
+    }
+
     fn next_time_event(&self, t: f64) -> Option<f64> {
         let Drive::Sampled(s) = &self.drive else {
             return None;
         };
-        let h = s.period();
-        // The instant k·h after t; a t that is an instant up to rounding (the solver lands
-        // on k·h as computed, which may differ from t/h·h by an ulp) counts as that instant,
-        // so the next one is never within rounding of t.
-        let k = (t / h).round();
-        let k = if (t - k * h).abs() <= 1e-9 * h {
-            k
-        } else {
-            (t / h).floor()
-        };
-        Some((k + 1.0) * h)
+        next_sample(s.period(), t)
     }
-
     fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {
         if let (EventKind::Time, Drive::Sampled(s)) = (event.kind, &mut self.drive) {
             x[UH] = s.update(self.setpoint, x[Y]).u;
@@ -263,9 +237,61 @@ impl System for PositionLoop {
     }
 }
 
+/// The sample instant k·h after t; a t that is an instant up to rounding (the solver lands
+/// on k·h as computed, which may differ from t/h·h by an ulp) counts as that instant, so the
+/// next one is never within rounding of t.
+pub(crate) fn next_sample(h: f64, t: f64) -> Option<f64> {
+    let k = (t / h).round();
+    let k = if (t - k * h).abs() <= 1e-9 * h {
+        k
+    } else {
+        (t / h).floor()
+    };
+    Some((k + 1.0) * h)
+}
+
+/// J·v by a forward difference with a step scaled per state ([`SCALE`]): the states span
+/// eleven orders of magnitude (m and Pa), so the solver's default of one σ for all would
+/// perturb y by millimetres.
+pub(crate) fn scaled_jacobian_times<S: System>(
+    sys: &S,
+    t: f64,
+    x: &[f64],
+    v: &[f64],
+    out: &mut [f64],
+) {
+    let mut sigma = f64::INFINITY;
+    for i in 0..STATES {
+        if v[i] != 0.0 {
+            sigma = sigma.min((x[i].abs() + SCALE[i]) / v[i].abs());
+        }
+    }
+    if !sigma.is_finite() {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
+    sigma *= f64::EPSILON.sqrt();
+    let mut xp = [0.0; STATES];
+    for i in 0..STATES {
+        xp[i] = x[i] + sigma * v[i];
+    }
+    let mut f0 = [0.0; STATES];
+    sys.rhs(t, x, &mut f0);
+    sys.rhs(t, &xp, out);
+    for (o, f) in out.iter_mut().zip(&f0) {
+        *o = (*o - f) / sigma;
+    }
+}
+
 /// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by
 /// [`SCALE`] times `rtol`, ESDIRK3(4) (stiff: the end stops' and chambers' sub-millisecond
 /// time constants; one-step, so the frequent event restarts cost nothing).
+///
+/// What costs time is following the loop's oscillation: the tuned PI leaves the D = 80 loop
+/// in a small limit cycle (≈ 13 Hz, u crossing zero ≈ 26 times a second) because the valve's
+/// gain differs 4.2× between the two flow directions. Tsitouras 5(4) ([`Method::Tsit45`])
+/// follows it with 4× fewer steps and no Newton iterations (docs/benchmarks.md) but fails
+/// diffsol's error test at the end-stop impact, so it is not the default.
 pub fn options(rtol: f64) -> Options {
     Options {
         rtol,
@@ -315,8 +341,34 @@ pub fn simulate(
     opts: &Options,
 ) -> Result<(Response, Solution)> {
     let sol = ode::integrate(sys, 0.0, x0, t_final, &Output::Steps, opts)?;
-    let umax = sys.plant.voltage_limit;
     let h = sys.plant.cylinder.stroke() / 2.0;
+    let mut r = reduce(&sol, |t, x| sys.voltage(t, x), sys.plant.voltage_limit, h);
+    if (sol.x_end[Y] - sys.setpoint).abs() < sys.step_size() {
+        r.settling_time = Some(last_crossing(&sol, &[EV_BAND_HI, EV_BAND_LO]));
+    }
+    Ok((r, sol))
+}
+
+/// The time of the last recorded crossing of the events `indices` (0 if none).
+pub(crate) fn last_crossing(sol: &Solution, indices: &[usize]) -> f64 {
+    sol.events
+        .iter()
+        .filter(
+            |e| matches!(e.event.kind, EventKind::State { index, .. } if indices.contains(&index)),
+        )
+        .map(|e| e.event.t)
+        .fold(0.0, f64::max)
+}
+
+/// The facts of a run that every loop reports (all but the settling time, left `None`):
+/// traces, time at the voltage limit, end stops (half stroke `h`), peak pressures, air use.
+/// `voltage(t, x)` gives the (unlimited, limited) controller output.
+pub(crate) fn reduce(
+    sol: &Solution,
+    voltage: impl Fn(f64, &[f64]) -> (f64, f64),
+    umax: f64,
+    h: f64,
+) -> Response {
     let n = sol.t.len();
     let mut r = Response {
         t: sol.t.clone(),
@@ -334,7 +386,7 @@ pub fn simulate(
     };
     for (t, x) in sol.t.iter().zip(&sol.x) {
         r.y.push(x[Y]);
-        r.u.push(sys.voltage(*t, x).1);
+        r.u.push(voltage(*t, x).1);
         r.p1.push(x[P1]);
         r.p2.push(x[P2]);
         r.peak_pressure.0 = r.peak_pressure.0.max(x[P1]);
@@ -343,7 +395,15 @@ pub fn simulate(
     }
     // Between outputs no limit is crossed (crossings are events), so the state at the
     // interval's midpoint tells whether the whole interval was saturated.
-    for k in 1..n {
+    r.saturated_s = time_where(sol, |t, x| voltage(t, x).0.abs() >= umax);
+    r
+}
+
+/// The time over which `holds(t, x)` is true, judged at each output interval's midpoint
+/// (for a condition that changes only at events, which cut the intervals).
+pub(crate) fn time_where(sol: &Solution, holds: impl Fn(f64, &[f64]) -> bool) -> f64 {
+    let mut total = 0.0;
+    for k in 1..sol.t.len() {
         let dt = sol.t[k] - sol.t[k - 1];
         if dt > 0.0 {
             let mid: Vec<f64> = sol.x[k - 1]
@@ -351,27 +411,15 @@ pub fn simulate(
                 .zip(&sol.x[k])
                 .map(|(a, b)| 0.5 * (a + b))
                 .collect();
-            let tm = 0.5 * (sol.t[k] + sol.t[k - 1]);
-            if sys.voltage(tm, &mid).0.abs() >= umax {
-                r.saturated_s += dt;
+            if holds(0.5 * (sol.t[k] + sol.t[k - 1]), &mid) {
+                total += dt;
             }
         }
     }
-    let band = sys.step_size();
-    if (sol.x_end[Y] - sys.setpoint).abs() < band {
-        let last = sol
-            .events
-            .iter()
-            .filter(|e| {
-                matches!(e.event.kind, EventKind::State { index, .. }
-                    if index == EV_BAND_HI || index == EV_BAND_LO)
-            })
-            .map(|e| e.event.t)
-            .fold(0.0, f64::max);
-        r.settling_time = Some(last);
-    }
-    Ok((r, sol))
+    total
 }
+
+pub mod force;
 
 #[cfg(test)]
 mod tests;

@@ -126,6 +126,16 @@ pub trait System {
         Direction::Either
     }
 
+    /// Whether event `index` is only observed (default: no): its crossings are located
+    /// and recorded exactly as other events' (on the interpolant, to the same accuracy) but
+    /// the step is not cut there and [`System::on_event`] is not called — for a function on
+    /// which the right-hand side does not depend (a threshold for a metric, such as a
+    /// settling band), where a restart would only cost steps. An observed crossing in a
+    /// step that an acting event cuts short is recorded only if it comes before the cut.
+    fn observe_only(&self, _index: usize) -> bool {
+        false
+    }
+
     /// The first time event strictly after `t`, if any (e.g. the next sample instant). An
     /// instant at or before `t`, or not finite, is an error (it would never be reached).
     fn next_time_event(&self, _t: f64) -> Option<f64> {
@@ -277,6 +287,12 @@ pub struct Stats {
     pub rejected: usize,
     /// Restarts after events (state events acted on plus time events).
     pub restarts: usize,
+    /// Crossings of observe-only events recorded (no restart: [`System::observe_only`]).
+    pub observed: usize,
+    /// Newton-matrix setups (Jacobian evaluations and LU factorisations), summed.
+    pub jacobians: usize,
+    /// Newton iterations, summed.
+    pub newton_iterations: usize,
 }
 
 /// The solution of an integration.
@@ -286,7 +302,8 @@ pub struct Solution {
     pub t: Vec<f64>,
     /// The state at each output time.
     pub x: Vec<Vec<f64>>,
-    /// Every event acted on, in time order (state events filtered by [`Direction`] and all
+    /// Every event acted on or observed ([`System::observe_only`]: `before` = `after`), in
+    /// time order (state events filtered by [`Direction`] and all
     /// time events).
     pub events: Vec<EventRecord>,
     /// Where the integration ended: t_final, or the time of the stopping event.
@@ -569,7 +586,8 @@ impl<S: System> Driver<'_, '_, S> {
     }
 
     /// The first accepted event crossing in the step (ta, tb] just taken, if any: its time
-    /// (on the far side of the crossing, to 100·ε·(|t| + h)), index and direction.
+    /// (on the far side of the crossing, to 100·ε·(|t| + h)), index and direction; the
+    /// observe-only crossings before it (or in the whole step) go into `observed`.
     /// `g_a` holds g at ta (zeros are looked at just after ta: a function that starts at 0,
     /// as after a reset onto the surface, is watched from the sign it leaves 0 with).
     fn find_event<'a, Eqn, Sol>(
@@ -579,11 +597,13 @@ impl<S: System> Driver<'_, '_, S> {
         g_a: &[f64],
         tb: f64,
         g_b: &[f64],
+        observed: &mut Vec<(f64, usize, bool)>,
     ) -> Result<Option<(f64, usize, bool)>>
     where
         Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
         Sol: OdeSolverMethod<'a, Eqn>,
     {
+        observed.clear();
         let h = tb - ta;
         if self.nroots == 0 || h <= 0.0 {
             return Ok(None);
@@ -648,10 +668,17 @@ impl<S: System> Driver<'_, '_, S> {
                 }
             }
             let t_cross = b;
-            if best.is_none_or(|(tb_, _, _)| t_cross < tb_) {
+            if self.cell.borrow().observe_only(i) {
+                observed.push((t_cross, i, rising));
+            } else if best.is_none_or(|(tb_, _, _)| t_cross < tb_) {
                 best = Some((t_cross, i, rising));
             }
         }
+        // Observed crossings up to the acting event (if any), in time order.
+        if let Some((t_act, _, _)) = best {
+            observed.retain(|(t, _, _)| *t <= t_act);
+        }
+        observed.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(best)
     }
 
@@ -718,6 +745,7 @@ impl<S: System> Driver<'_, '_, S> {
         let mut g_prev = vec![0.0; self.nroots];
         cell.borrow().events(t, &x, &mut g_prev);
         let mut g_step = vec![0.0; self.nroots];
+        let mut observed = Vec::new();
         let mut stop: Option<f64> = None;
         let mut steps = 0usize;
         loop {
@@ -747,7 +775,22 @@ impl<S: System> Driver<'_, '_, S> {
             let x_step = to_vec(solver.state().y);
             check_state(t_step, &x_step)?;
             cell.borrow().events(t_step, &x_step, &mut g_step);
-            let found = self.find_event(&solver, t, &g_prev, t_step, &g_step)?;
+            let found = self.find_event(&solver, t, &g_prev, t_step, &g_step, &mut observed)?;
+            for &(to, index, rising) in &observed {
+                let y = solver
+                    .interpolate(to)
+                    .map_err(|e| failure(to, &x_step, e))?;
+                let xo = to_vec(&y);
+                sol.stats.observed += 1;
+                sol.events.push(EventRecord {
+                    event: Event {
+                        t: to,
+                        kind: EventKind::State { index, rising },
+                    },
+                    before: xo.clone(),
+                    after: xo,
+                });
+            }
             // Output times inside the step, up to the event if there is one.
             let t_upto = found.map_or(t_step, |(tr, _, _)| tr);
             while next_out < times.len() && times[next_out] <= t_upto {
@@ -812,6 +855,8 @@ impl<S: System> Driver<'_, '_, S> {
         let stats = solver.get_statistics();
         sol.stats.steps = stats.number_of_steps;
         sol.stats.rejected = stats.number_of_error_test_failures;
+        sol.stats.jacobians = stats.number_of_linear_solver_setups;
+        sol.stats.newton_iterations = stats.number_of_nonlinear_solver_iterations;
         sol.t_end = t;
         sol.x_end = x;
         Ok(())

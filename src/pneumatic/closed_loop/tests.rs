@@ -173,5 +173,6 @@ fn sampled_controller_tracks_the_continuous_one() {
     let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
     // At 1 kHz against a ≈ 2 s response the hold's h/2 delay is a 1e-3 effect.
     assert!(((ta - tb) / tb).abs() < 1e-2, "{ta} vs {tb}");
-    assert!(a.stats.restarts >= 4000);
+    // One restart per sample instant k·h, k = 1 … 3999 (t = 4 s is t_final).
+    assert!(a.stats.restarts >= 3999, "{}", a.stats.restarts);
 }

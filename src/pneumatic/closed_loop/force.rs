@@ -1,0 +1,353 @@
+//! The nonlinear force loop with contact (issue 11, item 3): the plant of
+//! [`crate::pneumatic::nonlinear`] pressing the grinding head on the workpiece through a
+//! contact spring–damper, under the PID of [`ctrlkit::runtime`] acting on the measured force.
+//!
+//! # Model
+//!
+//! The workpiece surface is at y_w (m from mid-stroke); the penetration is δ = y − y_w and the
+//! contact force (positive pushing the piston back, i.e. the load F_L of Eq. 19)
+//!
+//! ```text
+//! F_c = max(0, Ke·δ + Ce·δ̇)   for δ > 0,      F_c = 0   for δ ≤ 0
+//! ```
+//!
+//! never pulls: the contact opens either when the head leaves the surface (δ = 0) or when the
+//! damper would pull (Ke·δ + Ce·δ̇ = 0 with δ > 0) — both located as events, as is the
+//! closing at δ = 0, where F_c jumps from 0 to Ce·δ̇ (an impact). The sensor measures
+//! K_s·F_c (V); the setpoint F_ref (N) enters the controller as r_V = K_s·F_ref, so the
+//! controller error is K_s·(F_ref − F_c) in V, and the valve voltage
+//! u = clamp(Kp·e + I + D, ±u_max) as in the position loop.
+//!
+//! # Initial state: in contact, at rest
+//!
+//! A grinding cell runs with the head on the part: the force loop acts on a preloaded
+//! contact. The rest state with the valve closed (u = 0) is the balance point of the
+//! parameter set (mid-stroke, P10, P20) with the contact holding the static force those
+//! pressures produce, F0 = [`held_force`] (2.82 kN for D = 80 at the paper's Δp; choose the
+//! preload with [`crate::pneumatic::operating::params_for_load`]): the contact force
+//! *replaces* the load of the position loop. So the surface sits at y_w = −F0/Ke (the spring
+//! compressed by δ0 = F0/Ke at y = 0), the controller's integral and error are zero at
+//! F_ref = F0, and a setpoint F_ref ≠ F0 is a force step from rest. That is also the point
+//! the linear force loop with contact is linearised at.
+//!
+//! [`ForceLoop::with_gap`] starts instead with the head a gap *before* the surface
+//! (y_w = gap, the approach): the same pressures then accelerate the piston under F0 (the
+//! approach is not a rest state: nothing holds the piston but the contact it is heading for),
+//! while the controller sees zero force and opens the valve — the impact and bounce of a
+//! head driven onto the part.
+//!
+//! States and their order are the position loop's ([`super::STATES`]).
+
+use ctrlkit::ode::{self, Action, Event, EventKind, Options, Output, Solution, System};
+
+use super::{
+    Drive, I, P1, P2, Response, STATES, UH, V, Y, Z, last_crossing, next_sample, plant_state,
+    reduce, scaled_jacobian_times, time_where,
+};
+use crate::error::Result;
+use crate::pneumatic::Cylinder;
+use crate::pneumatic::nonlinear::NonlinearPlant;
+use crate::pneumatic::operating::held_force;
+use crate::pneumatic::params::Params;
+
+const EV_UPPER: usize = 0;
+const EV_LOWER: usize = 1;
+const EV_SIGN: usize = 2;
+const EV_STOP_OUT: usize = 3;
+const EV_STOP_IN: usize = 4;
+const EV_TOUCH: usize = 5;
+const EV_PULL: usize = 6;
+const EV_BAND_HI: usize = 7;
+const EV_BAND_LO: usize = 8;
+const EVENTS: usize = 9;
+
+/// The contact between the grinding head and the workpiece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Contact stiffness Ke, N/m.
+    pub stiffness: f64,
+    /// Contact damping Ce, N·s/m.
+    pub damping: f64,
+    /// The surface position y_w, m from mid-stroke (contact for y > y_w).
+    pub surface: f64,
+}
+
+impl Contact {
+    /// The penetration δ = y − y_w, m.
+    pub fn penetration(&self, y: f64) -> f64 {
+        y - self.surface
+    }
+
+    /// The contact force F_c at position `y` (m) and velocity `v` (m/s), N ≥ 0.
+    pub fn force(&self, y: f64, v: f64) -> f64 {
+        let d = self.penetration(y);
+        if d > 0.0 {
+            (self.stiffness * d + self.damping * v).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The force loop on the nonlinear plant, as an [`ode::System`] (module docs).
+#[derive(Debug, Clone)]
+pub struct ForceLoop {
+    /// The plant.
+    pub plant: NonlinearPlant,
+    /// The contact.
+    pub contact: Contact,
+    /// The controller (or an open-loop voltage profile).
+    pub drive: Drive,
+    /// The force sensor's gain K_s, V/N.
+    pub sensor_gain: f64,
+    /// The force setpoint F_ref, N.
+    pub setpoint: f64,
+    /// The settling band as a fraction of the step |F_ref − F0|.
+    pub band: f64,
+    /// The initial contact force F0, N (set by [`Self::initial_state`]).
+    pub f0: f64,
+}
+
+impl ForceLoop {
+    /// The loop of `cylinder` under `params` driven by `drive` towards the force `setpoint`
+    /// (N), starting in contact at rest under the preload [`held_force`] (module docs), with
+    /// Ke, Ce and K_s of `params` and a 2 % band.
+    pub fn new(params: &Params, cylinder: Cylinder, drive: Drive, setpoint: f64) -> ForceLoop {
+        let ke = params.contact_stiffness();
+        let f0 = held_force(params, &cylinder);
+        ForceLoop {
+            plant: NonlinearPlant::new(params, cylinder),
+            contact: Contact {
+                stiffness: ke,
+                damping: params.contact_damping(),
+                surface: -f0 / ke,
+            },
+            drive,
+            sensor_gain: params.force_sensor_gain(),
+            setpoint,
+            band: ctrlkit::sim::DEFAULT_BAND,
+            f0,
+        }
+    }
+
+    /// The same loop started `gap` (m) before the surface: y_w = gap (module docs).
+    pub fn with_gap(mut self, gap: f64) -> ForceLoop {
+        self.contact.surface = gap;
+        self
+    }
+
+    /// The contact force at state `x`, N.
+    pub fn contact_force(&self, x: &[f64]) -> f64 {
+        self.contact.force(x[Y], x[V])
+    }
+
+    /// The initial state: the balance point at rest, the controller's integral zero and its
+    /// derivative filter settled on the measured force; a sampled controller takes its first
+    /// sample here. Sets [`Self::f0`] to the contact force there.
+    pub fn initial_state(&mut self, params: &Params) -> [f64; STATES] {
+        let b = NonlinearPlant::balance_state(params);
+        let mut x = [b.y, b.v, b.p1, b.p2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        self.f0 = self.contact_force(&x);
+        let (r, m) = (self.sensor_gain * self.setpoint, self.sensor_gain * self.f0);
+        match &mut self.drive {
+            Drive::Continuous(law) => {
+                let s = law.initial_state(0.0, r, m);
+                x[I] = s[0];
+                x[Z] = s[1];
+            }
+            Drive::Sampled(s) => {
+                x[UH] = s.update(r, m).u;
+                x[I] = s.state()[0];
+                x[Z] = s.state()[1];
+            }
+            Drive::Voltage(f) => x[UH] = f(0.0),
+        }
+        x
+    }
+
+    /// The controller's output at (t, x): (unlimited, limited) voltage.
+    fn voltage(&self, t: f64, x: &[f64]) -> (f64, f64) {
+        let (r, m) = (
+            self.sensor_gain * self.setpoint,
+            self.sensor_gain * self.contact_force(x),
+        );
+        match &self.drive {
+            Drive::Continuous(law) => {
+                let o = law.output(&[x[I], x[Z]], r, m);
+                (o.unlimited, o.u)
+            }
+            Drive::Sampled(_) => (x[UH], x[UH]),
+            Drive::Voltage(f) => {
+                let u = f(t);
+                let lim = self.plant.voltage_limit;
+                (u, u.clamp(-lim, lim))
+            }
+        }
+    }
+
+    fn step_size(&self) -> f64 {
+        self.band * (self.setpoint - self.f0).abs()
+    }
+}
+
+impl System for ForceLoop {
+    fn dim(&self) -> usize {
+        STATES
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let s = plant_state(x);
+        let (_, u) = self.voltage(t, x);
+        let fc = self.contact_force(x);
+        let (Ok(d), Ok(q)) = (self.plant.rhs(&s, u, fc), self.plant.mass_flow(&s, u)) else {
+            dx.iter_mut().for_each(|d| *d = f64::NAN);
+            return;
+        };
+        dx[..4].copy_from_slice(&d.to_array());
+        dx[4] = q.into_1;
+        dx[5] = q.into_2;
+        dx[6] = q.from_supply;
+        let [di, dz] = match &self.drive {
+            Drive::Continuous(law) => law.rhs(
+                &[x[I], x[Z]],
+                self.sensor_gain * self.setpoint,
+                self.sensor_gain * fc,
+            ),
+            _ => [0.0, 0.0],
+        };
+        dx[I] = di;
+        dx[Z] = dz;
+        dx[UH] = 0.0;
+    }
+
+    fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        scaled_jacobian_times(self, t, x, v, out);
+    }
+
+    fn event_count(&self) -> usize {
+        EVENTS
+    }
+
+    fn events(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        let (unlimited, u) = self.voltage(t, x);
+        let umax = self.plant.voltage_limit;
+        let h = self.plant.cylinder.stroke() / 2.0;
+        let c = &self.contact;
+        let d = c.penetration(x[Y]);
+        let e = self.contact_force(x) - self.setpoint;
+        let b = self.step_size();
+        g[EV_UPPER] = umax - unlimited;
+        g[EV_LOWER] = unlimited + umax;
+        g[EV_SIGN] = u;
+        g[EV_STOP_OUT] = h - x[Y];
+        g[EV_STOP_IN] = x[Y] + h;
+        g[EV_TOUCH] = d;
+        // Continuous everywhere; its zero matters only with δ > 0 (the damper would pull).
+        g[EV_PULL] = c.stiffness * d + c.damping * x[V];
+        g[EV_BAND_HI] = b - e;
+        g[EV_BAND_LO] = e + b;
+    }
+
+    fn observe_only(&self, index: usize) -> bool {
+        index == EV_BAND_HI || index == EV_BAND_LO
+    }
+
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        let Drive::Sampled(s) = &self.drive else {
+            return None;
+        };
+        next_sample(s.period(), t)
+    }
+
+    fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {
+        if let (EventKind::Time, Drive::Sampled(_)) = (event.kind, &self.drive) {
+            let (r, m) = (
+                self.sensor_gain * self.setpoint,
+                self.sensor_gain * self.contact_force(x),
+            );
+            if let Drive::Sampled(s) = &mut self.drive {
+                x[UH] = s.update(r, m).u;
+                x[I] = s.state()[0];
+                x[Z] = s.state()[1];
+            }
+        }
+        Action::Continue
+    }
+}
+
+/// The outcome of a force-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceResponse {
+    /// The facts every loop reports; its `settling_time` is the force's (the last located
+    /// crossing of the band |F_c − F_ref| = band·|F_ref − F0|, `None` if the final force is
+    /// outside it), its `y` the piston position.
+    pub response: Response,
+    /// The contact force at each output time, N.
+    pub force: Vec<f64>,
+    /// The initial contact force F0, N.
+    pub initial_force: f64,
+    /// The first time the head touched the part (0 when it starts in contact, else the
+    /// located δ = 0 crossing), s; `None` if it never did.
+    pub first_contact: Option<f64>,
+    /// Whether the contact opened (F_c = 0) at some time after the first contact.
+    pub contact_opened: bool,
+    /// Time with F_c > 0, s.
+    pub time_in_contact: f64,
+    /// The largest contact force, N.
+    pub peak_force: f64,
+}
+
+/// Integrates the force loop `sys` from `x0` to `t_final` (s) with `opts` and reduces the
+/// solution to a [`ForceResponse`] (forces in N, times in s). A solver failure is an error
+/// naming the time and state.
+pub fn simulate(
+    sys: &mut ForceLoop,
+    x0: &[f64; STATES],
+    t_final: f64,
+    opts: &Options,
+) -> Result<(ForceResponse, Solution)> {
+    let sol = ode::integrate(sys, 0.0, x0, t_final, &Output::Steps, opts)?;
+    let h = sys.plant.cylinder.stroke() / 2.0;
+    let mut response = reduce(&sol, |t, x| sys.voltage(t, x), sys.plant.voltage_limit, h);
+    let force: Vec<f64> = sol.x.iter().map(|x| sys.contact_force(x)).collect();
+    let end_force = sys.contact_force(&sol.x_end);
+    if (end_force - sys.setpoint).abs() < sys.step_size() {
+        response.settling_time = Some(last_crossing(&sol, &[EV_BAND_HI, EV_BAND_LO]));
+    }
+    // In contact from the start, or from the first located touch (δ = 0 rising).
+    let first_contact = if sys.contact.penetration(x0[Y]) > 0.0 {
+        Some(0.0)
+    } else {
+        sol.events
+            .iter()
+            .find(|e| {
+                matches!(
+                    e.event.kind,
+                    EventKind::State {
+                        index: EV_TOUCH,
+                        rising: true
+                    }
+                )
+            })
+            .map(|e| e.event.t)
+    };
+    // The contact state changes only at events (δ = 0, the damper's clip), so each output
+    // interval is wholly in or out of contact.
+    let contact_opened = first_contact
+        .is_some_and(|t1| time_where(&sol, |t, x| t > t1 && sys.contact_force(x) == 0.0) > 0.0);
+    let time_in_contact = time_where(&sol, |_, x| sys.contact_force(x) > 0.0);
+    let peak_force = force.iter().fold(0.0f64, |m, f| m.max(*f));
+    let r = ForceResponse {
+        response,
+        force,
+        initial_force: sys.f0,
+        first_contact,
+        contact_opened,
+        time_in_contact,
+        peak_force,
+    };
+    Ok((r, sol))
+}
+
+#[cfg(test)]
+mod tests;
