@@ -349,6 +349,22 @@ pub fn simulate(
     Ok((r, sol))
 }
 
+/// The overshoot of a step response from `y0` to `setpoint`, as a fraction of the step:
+/// the largest (y − r)·sign(r − y0)/|r − y0| over the output times (every accepted step and
+/// event), 0 if y never passes r. Read on the steps, not located: a peak between two steps
+/// is missed by the interpolation error of the step, within the tolerance.
+pub fn overshoot(response: &Response, setpoint: f64, y0: f64) -> f64 {
+    let step = setpoint - y0;
+    if step == 0.0 {
+        return 0.0;
+    }
+    response
+        .y
+        .iter()
+        .map(|y| (y - setpoint) * step.signum() / step.abs())
+        .fold(0.0, f64::max)
+}
+
 /// The time of the last recorded crossing of the events `indices` (0 if none).
 pub(crate) fn last_crossing(sol: &Solution, indices: &[usize]) -> f64 {
     sol.events

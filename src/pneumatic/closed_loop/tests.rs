@@ -176,3 +176,23 @@ fn sampled_controller_tracks_the_continuous_one() {
     // One restart per sample instant k·h, k = 1 … 3999 (t = 4 s is t_final).
     assert!(a.stats.restarts >= 3999, "{}", a.stats.restarts);
 }
+
+#[test]
+fn plus_and_minus_steps_differ_on_the_nonlinear_plant() {
+    // ±10 mm from mid-stroke under the same PI: +r fills chamber 1 from the supply
+    // (subsonic at the balance point, the paper's K1, K3), −r vents it to atmosphere
+    // (choked, ≈ 4.2× the gain), so the −r loop runs at a higher gain and rings. Measured
+    // (rtol 1e-8, 4 s): +10 mm settles in 1.6812 s with 1.84 % overshoot; −10 mm overshoots
+    // 25.2 % and is still crossing the 2 % band at 4 s (u changed sign 33 times).
+    let (p, _) = setup();
+    let (_, plus, _) = run(0.01, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-8);
+    let (_, minus, _) = run(-0.01, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-8);
+    let ts = plus.settling_time.expect("+10 mm settles");
+    assert!((ts - 1.6812).abs() < 1e-3, "{ts}");
+    assert!(minus.settling_time.is_none(), "{:?}", minus.settling_time);
+    let (op, om) = (overshoot(&plus, 0.01, 0.0), overshoot(&minus, -0.01, 0.0));
+    assert!((op - 0.0184).abs() < 1e-3, "+ overshoot {op}");
+    assert!((om - 0.252).abs() < 5e-3, "− overshoot {om}");
+    // The mirror images differ: the valve's gains are not symmetric.
+    assert!(om > 10.0 * op);
+}
