@@ -170,10 +170,7 @@ impl System for PositionLoop {
         let (_, u) = self.voltage(t, x);
         // A refused state (the solver stepped outside the physical range) gives NaN, which
         // makes the solver fail with an error that names the time and state.
-        let (Ok(d), Ok(q)) = (
-            self.plant.rhs(&s, u, self.load),
-            self.plant.mass_flow(&s, u),
-        ) else {
+        let Ok((d, q)) = self.plant.rhs_and_flows(&s, u, self.load) else {
             dx.iter_mut().for_each(|d| *d = f64::NAN);
             return;
         };

@@ -275,6 +275,13 @@ impl NonlinearPlant {
     /// ≤ 0 and a chamber volume ≤ 0 (the piston pressed past a stop by more than the dead
     /// length); every accepted input gives a finite derivative.
     pub fn rhs(&self, x: &State, u: f64, load: f64) -> Result<State> {
+        self.rhs_and_flows(x, u, load).map(|(d, _)| d)
+    }
+
+    /// [`Self::rhs`] and the valve's flows of [`Self::mass_flow`] at the same state, from one
+    /// evaluation of the valve (what a solver's right-hand side with mass and air-use states
+    /// needs on every call). Refuses what [`Self::rhs`] refuses.
+    pub fn rhs_and_flows(&self, x: &State, u: f64, load: f64) -> Result<(State, Flows)> {
         let (v1, v2) = self.check(x, u, load)?;
         let c = &self.cylinder;
         let q = self.flows_unchecked(u, x.p1, x.p2);
@@ -287,7 +294,7 @@ impl NonlinearPlant {
             p2: (krt * q.into_2 - self.n * x.p2 * dv2) / v2,
         };
         if d.to_array().iter().all(|z| z.is_finite()) {
-            Ok(d)
+            Ok((d, q))
         } else {
             // Only reachable with extreme but finite inputs whose products overflow.
             Err(Error::invalid(

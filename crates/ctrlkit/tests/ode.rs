@@ -757,3 +757,98 @@ proptest! {
         prop_assert!(fine < 1e-7 * exact, "fine {}", fine);
     }
 }
+
+/// A ball falling from 1 m under g with an observed threshold at 0.5 m and a bounce at 0
+/// (acting, restitution 1/2).
+struct Watched;
+impl System for Watched {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = -9.81;
+    }
+    fn event_count(&self) -> usize {
+        2
+    }
+    fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        g[0] = x[0] - 0.5;
+        g[1] = x[0];
+    }
+    fn direction(&self, index: usize) -> Direction {
+        if index == 1 {
+            Direction::Falling
+        } else {
+            Direction::Either
+        }
+    }
+    fn observe_only(&self, index: usize) -> bool {
+        index == 0
+    }
+    fn on_event(&mut self, e: &Event, x: &mut [f64]) -> Action {
+        assert!(
+            matches!(e.kind, EventKind::State { index: 1, .. }),
+            "an observed event must not reach on_event: {e:?}"
+        );
+        x[0] = 0.0;
+        x[1] *= -0.5;
+        Action::Continue
+    }
+}
+
+#[test]
+fn observed_events_are_located_without_a_restart() {
+    let g = 9.81f64;
+    let o = opts(1e-10, 1e-12, Method::Esdirk34);
+    let sol = integrate(&mut Watched, 0.0, &[1.0, 0.0], 1.0, &Output::Steps, &o).unwrap();
+    // Down through 0.5 m at √(2·0.5/g); the bounce at t1 = √(2/g) with rebound speed
+    // v1 = g·t1/2 peaks at v1²/(2g) = 0.25 m < 0.5 m: the threshold is crossed once.
+    let t_half = (1.0 / g).sqrt();
+    let t1 = (2.0 / g).sqrt();
+    let kinds: Vec<(usize, f64)> = sol
+        .events
+        .iter()
+        .map(|e| match e.event.kind {
+            EventKind::State { index, .. } => (index, e.event.t),
+            EventKind::Time => (99, e.event.t),
+        })
+        .collect();
+    assert_eq!(kinds.len(), 2, "{kinds:?}");
+    assert_eq!(kinds[0].0, 0);
+    assert!((kinds[0].1 - t_half).abs() < 1e-8, "{kinds:?}");
+    assert_eq!(kinds[1].0, 1);
+    assert!((kinds[1].1 - t1).abs() < 1e-8, "{kinds:?}");
+    assert_eq!(sol.events[0].before, sol.events[0].after);
+    assert!((sol.events[0].before[0] - 0.5).abs() < 1e-9);
+    assert_eq!((sol.stats.restarts, sol.stats.observed), (1, 1));
+    // The same run without the observer takes the same steps.
+    let plain = integrate(&mut Ball1, 0.0, &[1.0, 0.0], 1.0, &Output::Steps, &o).unwrap();
+    assert_eq!(plain.stats.steps, sol.stats.steps);
+}
+
+/// [`Watched`] without its observed event.
+struct Ball1;
+impl System for Ball1 {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = -9.81;
+    }
+    fn event_count(&self) -> usize {
+        1
+    }
+    fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        g[0] = x[0];
+    }
+    fn direction(&self, _index: usize) -> Direction {
+        Direction::Falling
+    }
+    fn on_event(&mut self, _e: &Event, x: &mut [f64]) -> Action {
+        x[0] = 0.0;
+        x[1] *= -0.5;
+        Action::Continue
+    }
+}

@@ -41,8 +41,8 @@
 use ctrlkit::ode::{self, Action, Event, EventKind, Options, Output, Solution, System};
 
 use super::{
-    Drive, I, P1, P2, Response, STATES, UH, V, Y, Z, last_crossing, next_sample, plant_state,
-    reduce, scaled_jacobian_times, time_where,
+    Drive, I, Response, STATES, UH, V, Y, Z, last_crossing, next_sample, plant_state, reduce,
+    scaled_jacobian_times, time_where,
 };
 use crate::error::Result;
 use crate::pneumatic::Cylinder;
@@ -199,7 +199,7 @@ impl System for ForceLoop {
         let s = plant_state(x);
         let (_, u) = self.voltage(t, x);
         let fc = self.contact_force(x);
-        let (Ok(d), Ok(q)) = (self.plant.rhs(&s, u, fc), self.plant.mass_flow(&s, u)) else {
+        let Ok((d, q)) = self.plant.rhs_and_flows(&s, u, fc) else {
             dx.iter_mut().for_each(|d| *d = f64::NAN);
             return;
         };

@@ -1,6 +1,6 @@
 use super::*;
 use crate::control::Pid;
-use crate::pneumatic::closed_loop::options;
+use crate::pneumatic::closed_loop::{P1, P2, options};
 use crate::pneumatic::operating::params_for_load;
 use crate::pneumatic::params::ParamSet;
 use ctrlkit::runtime::{AntiWindup, DerivativeOn, Law};
@@ -171,8 +171,8 @@ fn linearise(sys: &ForceLoop, x0: &[f64; STATES]) -> ([[f64; 4]; 4], [f64; 4]) {
         xp[j] += h;
         xm[j] -= h;
         let (fp, fm) = (f(xp, 0.0), f(xm, 0.0));
-        for i in 0..4 {
-            a[i][j] = (fp[i] - fm[i]) / (2.0 * h);
+        for (row, (p, m)) in a.iter_mut().zip(fp.iter().zip(&fm)) {
+            row[j] = (p - m) / (2.0 * h);
         }
     }
     let (f1, f0) = (f(base, 1e-3), f(base, 0.0));
@@ -207,8 +207,8 @@ impl System for LinearForce {
     fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
         let (r, m) = (self.ks * self.fref, self.ks * self.force(x));
         let u = self.law.output(&[x[4], x[5]], r, m).u;
-        for i in 0..4 {
-            dx[i] = (0..4).map(|j| self.a[i][j] * x[j]).sum::<f64>() + self.b[i] * u;
+        for ((d, row), b) in dx.iter_mut().zip(&self.a).zip(&self.b) {
+            *d = row.iter().zip(x).map(|(a, xj)| a * xj).sum::<f64>() + b * u;
         }
         let [di, dz] = self.law.rhs(&[x[4], x[5]], r, m);
         dx[4] = di;
