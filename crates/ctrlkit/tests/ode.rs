@@ -803,7 +803,8 @@ fn observed_events_are_located_without_a_restart() {
     let o = opts(1e-10, 1e-12, Method::Esdirk34);
     let sol = integrate(&mut Watched, 0.0, &[1.0, 0.0], 1.0, &Output::Steps, &o).unwrap();
     // Down through 0.5 m at √(2·0.5/g); the bounce at t1 = √(2/g) with rebound speed
-    // v1 = g·t1/2 peaks at v1²/(2g) = 0.25 m < 0.5 m: the threshold is crossed once.
+    // v1 = g·t1/2 peaks at v1²/(2g) = 0.25 m < 0.5 m (the threshold is crossed once) and
+    // lands after 2·v1/g = t1, at 2·t1 = 0.903 s < 1 s.
     let t_half = (1.0 / g).sqrt();
     let t1 = (2.0 / g).sqrt();
     let kinds: Vec<(usize, f64)> = sol
@@ -814,14 +815,15 @@ fn observed_events_are_located_without_a_restart() {
             EventKind::Time => (99, e.event.t),
         })
         .collect();
-    assert_eq!(kinds.len(), 2, "{kinds:?}");
+    assert_eq!(kinds.len(), 3, "{kinds:?}");
     assert_eq!(kinds[0].0, 0);
     assert!((kinds[0].1 - t_half).abs() < 1e-8, "{kinds:?}");
-    assert_eq!(kinds[1].0, 1);
+    assert_eq!((kinds[1].0, kinds[2].0), (1, 1));
     assert!((kinds[1].1 - t1).abs() < 1e-8, "{kinds:?}");
+    assert!((kinds[2].1 - 2.0 * t1).abs() < 1e-8, "{kinds:?}");
     assert_eq!(sol.events[0].before, sol.events[0].after);
     assert!((sol.events[0].before[0] - 0.5).abs() < 1e-9);
-    assert_eq!((sol.stats.restarts, sol.stats.observed), (1, 1));
+    assert_eq!((sol.stats.restarts, sol.stats.observed), (2, 1));
     // The same run without the observer takes the same steps.
     let plain = integrate(&mut Ball1, 0.0, &[1.0, 0.0], 1.0, &Output::Steps, &o).unwrap();
     assert_eq!(plain.stats.steps, sol.stats.steps);
