@@ -300,3 +300,37 @@ fn halving_the_tolerances_changes_the_force_metrics_by_less_than_1e_6() {
     let (fa, fb) = (a.force[a.force.len() - 1], b.force[b.force.len() - 1]);
     assert!(((fa - fb) / fb).abs() < 1e-6, "final force {fa} vs {fb}");
 }
+
+#[test]
+fn a_fast_approach_bounces_off_the_part() {
+    // 10 mm before the part the preload alone accelerates the head to ≥ √(2·F0·g/M) =
+    // 1.22 m/s; on Ke = 1e5 N/m (ω = √(Ke/M) = 141 rad/s) that swings δ by ≈ v/ω = 8.6 mm
+    // about the static δ0 = F0/Ke = 3.7 mm: more than δ0, so the head leaves the part.
+    let (p, c) = setup(PRELOAD);
+    let gap = 0.01;
+    let sys = ForceLoop::new(&p, c, Drive::Continuous(law(&p, FORCE_PID)), PRELOAD).with_gap(gap);
+    let (sys, r, sol) = run_loop(sys, &p, 0.5, 1e-8);
+    let t1 = r.first_contact.expect("reaches the part");
+    assert!(r.contact_opened, "bounces");
+    // Contact time plus the time off the part after t1 is the time after t1; off the part
+    // no force, on it none that pulls.
+    assert!(r.time_in_contact > 0.0 && r.time_in_contact < 0.5 - t1 - 1e-3);
+    assert!(r.force.iter().all(|f| *f >= 0.0));
+    // The impact's peak exceeds the preload.
+    assert!(r.peak_force > PRELOAD, "{}", r.peak_force);
+    // The opening is a located event: the head leaves at δ = 0 or where the damper would pull.
+    let opened = sol.events.iter().any(|e| {
+        matches!(
+            e.event.kind,
+            EventKind::State {
+                index: EV_TOUCH,
+                rising: false
+            } | EventKind::State {
+                index: EV_PULL,
+                rising: false
+            }
+        ) && e.event.t > t1
+    });
+    assert!(opened);
+    assert!(r.response.y.iter().all(|y| *y < sys.contact.surface + 0.02));
+}
