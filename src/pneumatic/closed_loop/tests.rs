@@ -196,3 +196,79 @@ fn plus_and_minus_steps_differ_on_the_nonlinear_plant() {
     // The mirror images differ: the valve's gains are not symmetric.
     assert!(om > 10.0 * op);
 }
+
+#[test]
+fn chamber_masses_match_a_gauss_quadrature_of_their_flows_to_1e_9() {
+    // The flows recomputed from the states at 5-point Gauss–Legendre nodes of every step:
+    // inside a step the flows are smooth (the valve's kinks at u = 0 are events, so step
+    // ends), and the rule's error is far below the interpolant's, which is of the order of
+    // the tolerance. A second run with the same options takes the same steps and reports
+    // the states at the nodes.
+    let (p, c) = setup();
+    let t_end = 0.3;
+    let opts = options(1e-11);
+    let mut sys = PositionLoop::new(&p, c, Drive::Voltage(profile), 0.0);
+    let x0 = sys.initial_state(&p);
+    let steps = ode::integrate(&mut sys, 0.0, &x0, t_end, &Output::Steps, &opts).unwrap();
+    let (xg, wg) = (
+        [
+            -0.906_179_845_938_664,
+            -0.538_469_310_105_683_1,
+            0.0,
+            0.538_469_310_105_683_1,
+            0.906_179_845_938_664,
+        ],
+        [
+            0.236_926_885_056_189_1,
+            0.478_628_670_499_366_5,
+            0.568_888_888_888_888_9,
+            0.478_628_670_499_366_5,
+            0.236_926_885_056_189_1,
+        ],
+    );
+    let mut times = vec![];
+    let mut weights = vec![];
+    for w in steps.t.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b > a {
+            for (x, wt) in xg.iter().zip(&wg) {
+                times.push(0.5 * (a + b) + 0.5 * (b - a) * x);
+                weights.push(0.5 * (b - a) * wt);
+            }
+        }
+    }
+    let sol = ode::integrate(
+        &mut sys,
+        0.0,
+        &x0,
+        t_end,
+        &Output::Times(times.clone()),
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(sol.stats.steps, steps.stats.steps);
+    let mut integral = [0.0; 3];
+    let mut scale = [0.0; 3];
+    for ((t, x), w) in times.iter().zip(&sol.x).zip(&weights) {
+        let f = sys.plant.mass_flow(&plant_state(x), profile(*t)).unwrap();
+        for (j, q) in [f.into_1, f.into_2, f.from_supply].into_iter().enumerate() {
+            integral[j] += w * q;
+            scale[j] += w * q.abs();
+        }
+    }
+    for (j, state) in [M1, M2, MS].into_iter().enumerate() {
+        let m = sol.x_end[state];
+        assert!(
+            scale[j] > 1e-5,
+            "the flow {j} must be substantial: {}",
+            scale[j]
+        );
+        assert!(
+            (m - integral[j]).abs() <= 1e-9 * scale[j],
+            "state {state}: solver {m}, Gauss {}, scale {}, rel {:e}",
+            integral[j],
+            scale[j],
+            (m - integral[j]).abs() / scale[j]
+        );
+    }
+}
