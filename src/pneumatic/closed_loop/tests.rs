@@ -173,5 +173,102 @@ fn sampled_controller_tracks_the_continuous_one() {
     let (ta, tb) = (a.settling_time.unwrap(), b.settling_time.unwrap());
     // At 1 kHz against a ≈ 2 s response the hold's h/2 delay is a 1e-3 effect.
     assert!(((ta - tb) / tb).abs() < 1e-2, "{ta} vs {tb}");
-    assert!(a.stats.restarts >= 4000);
+    // One restart per sample instant k·h, k = 1 … 3999 (t = 4 s is t_final).
+    assert!(a.stats.restarts >= 3999, "{}", a.stats.restarts);
+}
+
+#[test]
+fn plus_and_minus_steps_differ_on_the_nonlinear_plant() {
+    // ±10 mm from mid-stroke under the same PI: +r fills chamber 1 from the supply
+    // (subsonic at the balance point, the paper's K1, K3), −r vents it to atmosphere
+    // (choked, ≈ 4.2× the gain), so the −r loop runs at a higher gain and rings. Measured
+    // (rtol 1e-8, 4 s): +10 mm settles in 1.6812 s with 1.84 % overshoot; −10 mm overshoots
+    // 25.2 % and is still crossing the 2 % band at 4 s (u changed sign 33 times).
+    let (p, _) = setup();
+    let (_, plus, _) = run(0.01, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-8);
+    let (_, minus, _) = run(-0.01, Drive::Continuous(law(&p, TUNED)), 4.0, 1e-8);
+    let ts = plus.settling_time.expect("+10 mm settles");
+    assert!((ts - 1.6812).abs() < 1e-3, "{ts}");
+    assert!(minus.settling_time.is_none(), "{:?}", minus.settling_time);
+    let (op, om) = (overshoot(&plus, 0.01, 0.0), overshoot(&minus, -0.01, 0.0));
+    assert!((op - 0.0184).abs() < 1e-3, "+ overshoot {op}");
+    assert!((om - 0.252).abs() < 5e-3, "− overshoot {om}");
+    // The mirror images differ: the valve's gains are not symmetric.
+    assert!(om > 10.0 * op);
+}
+
+#[test]
+fn chamber_masses_match_a_gauss_quadrature_of_their_flows_to_1e_9() {
+    // The flows recomputed from the states at 5-point Gauss–Legendre nodes of every step:
+    // inside a step the flows are smooth (the valve's kinks at u = 0 are events, so step
+    // ends), and the rule's error is far below the interpolant's, which is of the order of
+    // the tolerance. A second run with the same options takes the same steps and reports
+    // the states at the nodes.
+    let (p, c) = setup();
+    let t_end = 0.3;
+    let opts = options(1e-11);
+    let mut sys = PositionLoop::new(&p, c, Drive::Voltage(profile), 0.0);
+    let x0 = sys.initial_state(&p);
+    let steps = ode::integrate(&mut sys, 0.0, &x0, t_end, &Output::Steps, &opts).unwrap();
+    let (xg, wg) = (
+        [
+            -0.906_179_845_938_664,
+            -0.538_469_310_105_683_1,
+            0.0,
+            0.538_469_310_105_683_1,
+            0.906_179_845_938_664,
+        ],
+        [
+            0.236_926_885_056_189_1,
+            0.478_628_670_499_366_5,
+            0.568_888_888_888_888_9,
+            0.478_628_670_499_366_5,
+            0.236_926_885_056_189_1,
+        ],
+    );
+    let mut times = vec![];
+    let mut weights = vec![];
+    for w in steps.t.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b > a {
+            for (x, wt) in xg.iter().zip(&wg) {
+                times.push(0.5 * (a + b) + 0.5 * (b - a) * x);
+                weights.push(0.5 * (b - a) * wt);
+            }
+        }
+    }
+    let sol = ode::integrate(
+        &mut sys,
+        0.0,
+        &x0,
+        t_end,
+        &Output::Times(times.clone()),
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(sol.stats.steps, steps.stats.steps);
+    let mut integral = [0.0; 3];
+    let mut scale = [0.0; 3];
+    for ((t, x), w) in times.iter().zip(&sol.x).zip(&weights) {
+        let f = sys.plant.mass_flow(&plant_state(x), profile(*t)).unwrap();
+        for (j, q) in [f.into_1, f.into_2, f.from_supply].into_iter().enumerate() {
+            integral[j] += w * q;
+            scale[j] += w * q.abs();
+        }
+    }
+    for (j, state) in [M1, M2, MS].into_iter().enumerate() {
+        let m = sol.x_end[state];
+        assert!(
+            scale[j] > 1e-5,
+            "the flow {j} must be substantial: {}",
+            scale[j]
+        );
+        assert!(
+            (m - integral[j]).abs() <= 1e-9 * scale[j],
+            "state {state}: solver {m}, Gauss {}, scale {}, rel {:e}",
+            integral[j],
+            scale[j],
+            (m - integral[j]).abs() / scale[j]
+        );
+    }
 }
