@@ -248,29 +248,34 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             frac("--settle-band", &a.settle_band)?;
             plant(&a.cyl, &a.model)?;
         }
-        Command::Disturb(a) => {
-            if let Some(c) = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)? {
-                let op = operating(&a.model.operating)?;
-                let p = plant_params(&set, &params, &c, op)?;
-                Plant::build(&p, c, variant(a.model.variant))?;
-            }
-            if let Some(p) = &a.pid {
-                parse_pid(p)?;
-            }
-            for (flag, t) in [
-                ("--period", &a.period),
-                ("--delay", &a.delay),
-                ("--t-final", &a.t_final),
-            ] {
-                dur(flag, t)?;
-            }
-            frac("--width", &a.width)?;
-        }
+        Command::Disturb(a) => validate_disturb(a, &set)?,
         Command::Report(a) => {
             dur("--target-settle", &a.target_settle)?;
         }
         Command::Simulate(a) => super::check_simulate(a, &set)?,
     }
+    Ok(())
+}
+
+/// [`validate`] of `disturb`: the cylinder at its operating point, the PID, the scenario's
+/// durations and width.
+fn validate_disturb(a: &super::cli::DisturbArgs, set: &ParamSet) -> anyhow::Result<()> {
+    if let Some(c) = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)? {
+        let op = operating(&a.model.operating)?;
+        let p = plant_params(set, &set.resolve()?, &c, op)?;
+        Plant::build(&p, c, variant(a.model.variant))?;
+    }
+    if let Some(p) = &a.pid {
+        parse_pid(p)?;
+    }
+    for (flag, t) in [
+        ("--period", &a.period),
+        ("--delay", &a.delay),
+        ("--t-final", &a.t_final),
+    ] {
+        units::duration(flag, t).map_err(InputError)?;
+    }
+    units::fraction("--width", &a.width).map_err(InputError)?;
     Ok(())
 }
 
