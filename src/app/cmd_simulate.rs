@@ -7,7 +7,7 @@ use std::path::Path;
 
 use ctrlkit::runtime::{AntiWindup, Law};
 use pumpgrind::control::Pid;
-use pumpgrind::pneumatic::loops::Loop;
+use pumpgrind::pneumatic::loops::{Contact, Loop};
 use pumpgrind::study::simulate::{
     self as study, Case, MAX_RATE_HZ, Models, Outcome, Setpoint, Spec,
 };
@@ -32,12 +32,6 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         .map(|p| output::OutputTarget::parse("--csv", p))
         .transpose()?;
     output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
-    if a.loop_ == LoopArg::Force {
-        return Err(InputError(
-            "--loop force: not yet: the nonlinear force loop (contact with the housing) is still being built; accepted: --loop position".into(),
-        )
-        .into());
-    }
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     // `--load`: the balance (and the static load the nonlinear piston starts against) that
     // holds the given force, for both models and the tuner.
@@ -77,13 +71,7 @@ fn spec(
 ) -> anyhow::Result<(Spec, &'static str)> {
     let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
         .ok_or_else(|| InputError("give a cylinder with --bore MM --stroke MM".into()))?;
-    let step = length("--step", &a.step)?;
-    let setpoint = match (&a.profile, a.pulses) {
-        (Some(p), _) => Setpoint::Profile(profile(p)?),
-        (None, true) => Setpoint::fig19(step),
-        (None, false) => Setpoint::Step(step),
-    };
-    check_setpoint(&setpoint, cylinder.stroke(), a)?;
+    let (loop_kind, setpoint) = setpoint(a, cylinder.stroke())?;
     let rate_hz = a.rate.as_deref().map(rate).transpose()?;
     check_rtol(a.rtol)?;
     let (pid, source) = match &a.pid {
@@ -97,7 +85,7 @@ fn spec(
         .map(|t| units::duration("--t-final", t).map_err(InputError))
         .transpose()?;
     // The sweep's steps: the step's horizon, or the default one beside pulses or a profile.
-    let default = study::default_horizon(params, cylinder, &pid)?;
+    let default = study::default_horizon(params, cylinder, loop_kind, &pid)?;
     let (t_final, sweep_t_final) = match (given, &setpoint) {
         (Some(t), Setpoint::Step(_)) => (t, t),
         (Some(t), _) => (t, default),
@@ -109,7 +97,7 @@ fn spec(
     };
     let spec = Spec {
         cylinder,
-        loop_kind: Loop::Position,
+        loop_kind,
         models: match a.model {
             ModelsArg::Linear => Models::Linear,
             ModelsArg::Nonlinear => Models::Nonlinear,
@@ -131,20 +119,11 @@ fn spec(
 /// the same parsers and ranges.
 #[cfg(test)]
 pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Result<()> {
-    if a.loop_ == LoopArg::Force {
-        return Err(InputError("--loop force: not yet".into()).into());
-    }
     let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
         .ok_or_else(|| InputError("give a cylinder".into()))?;
     let op = super::operating(&a.operating)?;
     super::plant_params(set, &set.resolve()?, &cylinder, op)?;
-    let step = length("--step", &a.step)?;
-    let setpoint = match (&a.profile, a.pulses) {
-        (Some(p), _) => Setpoint::Profile(profile(p)?),
-        (None, true) => Setpoint::fig19(step),
-        (None, false) => Setpoint::Step(step),
-    };
-    check_setpoint(&setpoint, cylinder.stroke(), a)?;
+    setpoint(a, cylinder.stroke())?;
     a.rate.as_deref().map(rate).transpose()?;
     check_rtol(a.rtol)?;
     if let Some(text) = &a.pid {
@@ -154,6 +133,40 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
         units::duration("--t-final", t).map_err(InputError)?;
     }
     Ok(())
+}
+
+/// The loop and its setpoint: for the position loop a length (a step, pulses or a profile,
+/// inside the stroke); for the force loop (through the contact) a force step, N, from the
+/// preload, with the gains given (`--pid`).
+fn setpoint(a: &SimulateArgs, stroke: f64) -> Result<(Loop, Setpoint), InputError> {
+    if a.loop_ == LoopArg::Force {
+        if a.pulses || a.profile.is_some() {
+            return Err(InputError(
+                "--loop force: takes a force step only (--step, e.g. 10N); --pulses and --profile are for --loop position".into(),
+            ));
+        }
+        if a.pid.is_none() {
+            return Err(InputError(
+                "--loop force: give the gains with --pid KP,KI,KD[,TF] (the tuner designs the position loop only; e.g. --pid 0.1,0,0,0)".into(),
+            ));
+        }
+        let f = units::force("--step", &a.step).map_err(InputError)?;
+        if f == 0.0 {
+            return Err(InputError(format!(
+                "--step = {:?}: must be a non-zero force step (e.g. 10N, -0.1kN)",
+                a.step
+            )));
+        }
+        return Ok((Loop::Force(Contact::SpringDamper), Setpoint::Step(f)));
+    }
+    let step = length("--step", &a.step)?;
+    let setpoint = match (&a.profile, a.pulses) {
+        (Some(p), _) => Setpoint::Profile(profile(p)?),
+        (None, true) => Setpoint::fig19(step),
+        (None, false) => Setpoint::Step(step),
+    };
+    check_setpoint(&setpoint, stroke, a)?;
+    Ok((Loop::Position, setpoint))
 }
 
 fn check_rtol(rtol: f64) -> Result<(), InputError> {
@@ -343,6 +356,12 @@ fn opt(x: Option<f64>, unit: &str) -> String {
 
 fn case_text(o: &mut String, c: &Case, umax: f64) -> anyhow::Result<()> {
     writeln!(o, "{}", c.label)?;
+    // The position loop's output in mm, the force loop's (the change from the preload) in N.
+    let (scale, unit) = if c.loop_name == "force" {
+        (1.0, "N")
+    } else {
+        (1e3, "mm")
+    };
     if let Some(i) = &c.step_info {
         if let Some(why) = i.not_settled {
             writeln!(o, "  does not settle: {why}")?;
@@ -354,7 +373,7 @@ fn case_text(o: &mut String, c: &Case, umax: f64) -> anyhow::Result<()> {
             opt(i.settling_time, " s"),
             opt(i.overshoot, " %"),
             opt(i.undershoot, " %"),
-            opt(i.peak.map(|p| p * 1e3), " mm"),
+            opt(i.peak.map(|p| p * scale), &format!(" {unit}")),
             opt(i.peak_time, " s"),
         )?;
     }
@@ -390,11 +409,14 @@ fn case_text(o: &mut String, c: &Case, umax: f64) -> anyhow::Result<()> {
             c.solver_steps.unwrap_or(0)
         )?;
     }
+    if let Some(true) = c.contact_opened {
+        writeln!(o, "  the contact OPENED (the head left the part)")?;
+    }
     if let Some(d) = c.max_abs_difference {
         writeln!(
             o,
-            "  largest |y_nonlinear − y_linear| = {} mm",
-            sci(d * 1e3)
+            "  largest |y_nonlinear − y_linear| = {} {unit}",
+            sci(d * scale)
         )?;
     }
     Ok(())
@@ -405,7 +427,8 @@ fn text(out: &Outcome, spec: &Spec, source: &str) -> anyhow::Result<String> {
     let g = &out.pid;
     writeln!(
         o,
-        "Simulation of the position loop ({source} PID Kp = {}, Ki = {}, Kd = {}, Tf = {}; {}; horizon {} s, rtol {})",
+        "Simulation of the {} loop ({source} PID Kp = {}, Ki = {}, Kd = {}, Tf = {}; {}; horizon {} s, rtol {})",
+        spec.loop_kind.name(),
         sci(g.kp),
         sci(g.ki),
         sci(g.kd),

@@ -22,9 +22,14 @@
 //! - Both are compared on a common uniform grid of [`GRID_POINTS`] points; the nonlinear
 //!   trajectory is evaluated there by the same Hermite interpolant.
 //!
-//! Only the position loop exists on the nonlinear side so far: [`Loop::Force`] is refused
-//! ([`Spec::validate`]).
+//! The force loop through the contact ([`Loop::Force`] with [`Contact::SpringDamper`]) runs
+//! the same way on [`closed_loop::force`]: the nonlinear loop starts in contact at rest under
+//! the preload F0 of the parameters' balance, and the setpoint is a force step of `a` N from
+//! it (F_ref = F0 + a). The linear loop is the unity loop of K_s·F_c/U of the corrected
+//! variant (its reference scaled by K_s), so both traces are the force change F_c − F0, N.
+//! Only a step is accepted for the force loop, and it has no amplitude sweep.
 
+use ctrlkit::ode::System;
 use ctrlkit::runtime::{AntiWindup, DerivativeOn, Law, Sampled};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -35,8 +40,9 @@ use super::{CylinderPlant, Dimensions};
 use crate::control::Pid;
 use crate::error::{Error, Param, Result, ScenarioField};
 use crate::pneumatic::Cylinder;
+use crate::pneumatic::closed_loop::force::ForceLoop;
 use crate::pneumatic::closed_loop::{self, Drive, PositionLoop};
-use crate::pneumatic::loops::{Loop, closed_with};
+use crate::pneumatic::loops::{Contact, Loop, closed_with};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
@@ -193,17 +199,34 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 impl Spec {
     /// Check the spec: a position loop, setpoints inside the stroke, a positive horizon, a
     /// rate in (0, 1 MHz], a tolerance in (0, 1).
+    /// For the force loop: through the contact, a finite non-zero step.
     pub fn validate(&self) -> Result<()> {
-        if matches!(self.loop_kind, Loop::Force(_)) {
-            return Err(Error::invalid(
-                Param::Scenario(ScenarioField::Reference),
-                "force",
-                "not yet: the nonlinear force loop with contact is not built yet (use --loop position)",
-            ));
+        let force = match self.loop_kind {
+            Loop::Position => false,
+            Loop::Force(Contact::SpringDamper) => true,
+            Loop::Force(Contact::None) => {
+                return Err(Error::invalid(
+                    Param::Scenario(ScenarioField::Reference),
+                    "force without contact",
+                    "the nonlinear force loop acts through the contact spring-damper",
+                ));
+            }
+        };
+        if force {
+            match self.setpoint {
+                Setpoint::Step(a) if a.is_finite() && a != 0.0 => {}
+                _ => {
+                    return Err(Error::invalid(
+                        Param::Scenario(ScenarioField::Reference),
+                        crate::error::number(self.setpoint.largest()),
+                        "the force loop takes a finite, non-zero force step (N)",
+                    ));
+                }
+            }
         }
         let h = self.cylinder.stroke() / 2.0;
         let r = self.setpoint.largest();
-        if !(r.is_finite() && r < h) {
+        if !force && !(r.is_finite() && r < h) {
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::Reference),
                 crate::error::number(r),
@@ -270,7 +293,9 @@ pub struct Case {
     pub peak_voltage: f64,
     /// Whether the piston reached an end stop (nonlinear).
     pub hit_end_stop: Option<bool>,
-    /// Whether the contact opened (force loop; `null` for the position loop).
+    /// Whether the contact opened (force loop; `null` for the position loop): nonlinear, the
+    /// located F_c = 0 after contact; linear, whether F0 + ΔF goes negative on the grid (the
+    /// linear design would pull on the part).
     pub contact_opened: Option<bool>,
     /// Largest P1 and P2, MPa (nonlinear).
     #[serde(serialize_with = "opt_vec")]
@@ -374,7 +399,7 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
     let plant = CylinderPlant::build(params, spec.cylinder, Variant::Corrected)?;
     let want_lin = spec.models != Models::Nonlinear;
     let want_nl = spec.models != Models::Linear;
-    let sweep = spec.sweep && spec.models == Models::Both;
+    let sweep = spec.sweep && spec.models == Models::Both && spec.loop_kind == Loop::Position;
     let ((lin, nl), rows) = rayon::join(
         || {
             rayon::join(
@@ -435,7 +460,8 @@ fn label(spec: &Spec, model: &str, p: &CylinderPlant) -> String {
         ),
     };
     format!(
-        "{model} position loop, D = {} mm, d = {} mm, L = {} mm, {} ({ctrl})",
+        "{model} {} loop, D = {} mm, d = {} mm, L = {} mm, {} ({ctrl})",
+        spec.loop_kind.name(),
         d.bore_mm,
         d.rod_mm,
         d.stroke_mm,
@@ -447,19 +473,26 @@ fn label(spec: &Spec, model: &str, p: &CylinderPlant) -> String {
     )
 }
 
-/// The linear loop's response to the staircase on the common grid: outputs y and u.
+/// The reference scale of loop `l`: 1 for the position loop, K_s (V/N) for the force loop
+/// through the contact, whose unity loop runs on K_s·F (module docs).
+fn reference_scale(plant: &CylinderPlant, l: Loop) -> f64 {
+    match l {
+        Loop::Force(Contact::SpringDamper) => plant.plant.contact.sensor_gain,
+        _ => 1.0,
+    }
+}
+
+/// The linear loop `l`'s response to the staircase on the common grid: outputs y (m, or N
+/// for the force loop) and u.
 fn linear_trace(
     plant: &CylinderPlant,
+    l: Loop,
     pid: &Pid,
     stairs: &[(f64, f64)],
     t_final: f64,
 ) -> Result<Trace> {
-    let lp = closed_with(
-        &plant.plant,
-        Loop::Position,
-        Some(pid),
-        DisturbanceAt::Output,
-    )?;
+    let lp = closed_with(&plant.plant, l, Some(pid), DisturbanceAt::Output)?;
+    let ks = reference_scale(plant, l);
     let grid = Grid::new(t_final, GRID_POINTS)?;
     let t = grid_times(t_final)?;
     let mut y = vec![0.0; GRID_POINTS];
@@ -467,13 +500,13 @@ fn linear_trace(
     let mut prev = 0.0;
     for &(t0, r) in stairs {
         let step = Signal::Step {
-            amplitude: r - prev,
+            amplitude: ks * (r - prev),
             delay: t0,
         };
         prev = r;
         let tr = simulate(&lp.system, &[step, Signal::Zero], grid, &[0, 2])?;
         for (acc, v) in y.iter_mut().zip(&tr.y()[0]) {
-            *acc += v;
+            *acc += v / ks;
         }
         for (acc, v) in u.iter_mut().zip(&tr.y()[1]) {
             *acc += v;
@@ -496,25 +529,33 @@ fn stair_value(stairs: &[(f64, f64)], t: f64) -> f64 {
 
 fn linear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
     let stairs = spec.setpoint.staircase(spec.t_final);
-    let trace = linear_trace(plant, &spec.pid, &stairs, spec.t_final)?;
+    let trace = linear_trace(plant, spec.loop_kind, &spec.pid, &stairs, spec.t_final)?;
     let step_info = match spec.setpoint.step() {
-        Some(a) => Some(linear_metrics(plant, &spec.pid, a)?),
+        Some(a) => Some(linear_metrics(plant, spec.loop_kind, &spec.pid, a)?),
         None => None,
     };
     let umax = params.voltage_limit();
+    // The linear force is F0 + ΔF: a real contact opens where it would go negative.
+    let contact_opened = match spec.loop_kind {
+        Loop::Force(_) => {
+            let f0 = crate::pneumatic::operating::held_force(params, &spec.cylinder);
+            Some(trace.y.iter().any(|df| f0 + df < 0.0))
+        }
+        Loop::Position => None,
+    };
     let dt = spec.t_final / (GRID_POINTS - 1) as f64;
     let beyond = trace.u.iter().filter(|u| u.abs() > umax).count() as f64 * dt;
     Ok(Case {
         label: label(spec, "linear", plant),
         model: "linear",
-        loop_name: Loop::Position.name(),
+        loop_name: spec.loop_kind.name(),
         dims: plant.dims,
         step_info,
         saturated_s: None,
         beyond_limit_s: Some(beyond),
         peak_voltage: trace.u.iter().fold(0.0, |m, u| m.max(u.abs())),
         hit_end_stop: None,
-        contact_opened: None,
+        contact_opened,
         peak_pressure_mpa: None,
         air_mass_kg: None,
         max_abs_difference: None,
@@ -523,15 +564,16 @@ fn linear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Ca
     })
 }
 
-/// The exact step metrics of the linear loop for a step of `a`.
-fn linear_metrics(plant: &CylinderPlant, pid: &Pid, a: f64) -> Result<StepMetrics> {
+/// The exact step metrics of the linear loop `l` for a step of `a` (m, or N for the force
+/// loop: the unity loop's output per reference is the same in N as in V).
+fn linear_metrics(plant: &CylinderPlant, l: Loop, pid: &Pid, a: f64) -> Result<StepMetrics> {
     let opts = StepOptions {
         amplitude: a,
         samples: Some(2),
         t_final: Some(1.0),
         ..StepOptions::default()
     };
-    let r = closed_step(plant, Loop::Position, Some(pid), &opts)?;
+    let r = closed_step(plant, l, Some(pid), &opts)?;
     Ok(StepMetrics::from(&r.info))
 }
 
@@ -602,7 +644,13 @@ fn nonlinear_run(params: &Params, spec: &Spec, stairs: &[(f64, f64)]) -> Result<
 
 fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
     let stairs = spec.setpoint.staircase(spec.t_final);
-    let run = nonlinear_run(params, spec, &stairs)?;
+    let (run, contact_opened) = match spec.loop_kind {
+        Loop::Position => (nonlinear_run(params, spec, &stairs)?, None),
+        Loop::Force(_) => {
+            let (run, opened) = force_run(params, spec)?;
+            (run, Some(opened))
+        }
+    };
     let t = grid_times(spec.t_final)?;
     let y = hermite_on(&run, &t);
     let u = linear_on(&run.t, &run.u, &t);
@@ -615,14 +663,14 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
     Ok(Case {
         label: label(spec, "nonlinear", plant),
         model: "nonlinear",
-        loop_name: Loop::Position.name(),
+        loop_name: spec.loop_kind.name(),
         dims: plant.dims,
         step_info,
         saturated_s: Some(run.saturated_s),
         beyond_limit_s: None,
         peak_voltage: run.u.iter().fold(0.0, |m, u| m.max(u.abs())),
         hit_end_stop: Some(run.hit_end_stop),
-        contact_opened: None,
+        contact_opened,
         peak_pressure_mpa: Some(vec![run.peak.0 / 1e6, run.peak.1 / 1e6]),
         air_mass_kg: Some(run.air_mass_kg),
         max_abs_difference: None,
@@ -635,6 +683,51 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
             p: Some((p1, p2)),
         },
     })
+}
+
+/// The nonlinear force loop on a step of `a` N from the preload (module docs): the run with
+/// y = F_c − F0 (N) and v = dF_c/dt = Ke·δ̇ + Ce·δ̈ in contact (0 out of it), and whether
+/// the contact opened.
+fn force_run(params: &Params, spec: &Spec) -> Result<(NlRun, bool)> {
+    let a = spec.setpoint.step().unwrap_or(0.0);
+    let mut sys = ForceLoop::new(params, spec.cylinder, drive(params, spec)?, 0.0);
+    sys.setpoint = sys.f0 + a;
+    let x0 = sys.initial_state(params);
+    let f0 = sys.f0;
+    let opts = closed_loop::options(spec.rtol);
+    let (fr, sol) = closed_loop::force::simulate(&mut sys, &x0, spec.t_final, &opts)?;
+    let mut dx = vec![0.0; closed_loop::STATES];
+    let c = sys.contact;
+    let v: Vec<f64> = sol
+        .t
+        .iter()
+        .zip(&sol.x)
+        .zip(&fr.force)
+        .map(|((&t, x), &f)| {
+            if f > 0.0 {
+                sys.rhs(t, x, &mut dx);
+                c.stiffness * x[1] + c.damping * dx[1]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let r = &fr.response;
+    let run = NlRun {
+        t: r.t.clone(),
+        y: fr.force.iter().map(|f| f - f0).collect(),
+        v,
+        u: r.u.clone(),
+        p1: r.p1.clone(),
+        p2: r.p2.clone(),
+        saturated_s: r.saturated_s,
+        hit_end_stop: r.hit_end_stop,
+        peak: r.peak_pressure,
+        air_mass_kg: r.air_mass_kg,
+        settling_time: r.settling_time,
+        steps: r.stats.steps,
+    };
+    Ok((run, fr.contact_opened))
 }
 
 /// The cubic Hermite interpolant of (y, v) on [t0, t1] at `t`.
@@ -853,8 +946,8 @@ fn amplitude_sweep(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Resul
                 ..spec.clone()
             };
             let stairs = s.setpoint.staircase(s.t_final);
-            let lin = linear_metrics(plant, &s.pid, a)?;
-            let lt = linear_trace(plant, &s.pid, &stairs, s.t_final)?;
+            let lin = linear_metrics(plant, Loop::Position, &s.pid, a)?;
+            let lt = linear_trace(plant, Loop::Position, &s.pid, &stairs, s.t_final)?;
             let run = nonlinear_run(params, &s, &stairs)?;
             let nl = trajectory_metrics(&run, a, DEFAULT_BAND);
             let traj = max_diff(&lt.y, &hermite_on(&run, &lt.t)) / a.abs();
@@ -906,11 +999,11 @@ pub fn tuned_pid(params: &Params, c: Cylinder) -> Result<Pid> {
     Ok(t.best.pid)
 }
 
-/// The default horizon of a step: four settling times of the linear loop of `c` under `pid`
+/// The default horizon of a step: four settling times of the linear loop `l` of `c` under `pid`
 /// (the corrected variant), at least 2 s; 10 s when the linear loop does not settle.
-pub fn default_horizon(params: &Params, c: Cylinder, pid: &Pid) -> Result<f64> {
+pub fn default_horizon(params: &Params, c: Cylinder, l: Loop, pid: &Pid) -> Result<f64> {
     let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
-    let m = linear_metrics(&plant, pid, 1.0)?;
+    let m = linear_metrics(&plant, l, pid, 1.0)?;
     Ok(m.settling_time.map_or(10.0, |t| (4.0 * t).max(2.0)))
 }
 
