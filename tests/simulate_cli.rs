@@ -77,7 +77,27 @@ fn bad_inputs_are_refused_with_one_line() {
         &["--step", "30mm", "60 mm"],
     );
     bad(&with(&["--t-final", "0s"]), &["--t-final", "> 0"]);
-    bad(&with(&["--loop", "force"]), &["--loop force", "not yet"]);
+    let force = |extra: &[&'static str]| -> Vec<&'static str> {
+        ["--loop", "force", "--pid", "0.1,0,0,0", "--t-final", "1s"]
+            .iter()
+            .copied()
+            .chain(extra.iter().copied())
+            .collect()
+    };
+    bad(
+        &force(&["--step", "1mm"]),
+        &["--step", "1mm", "not a force"],
+    );
+    bad(&force(&["--step", "0N"]), &["--step", "0N", "non-zero"]);
+    bad(&force(&["--step", "infN"]), &["--step", "finite"]);
+    bad(
+        &force(&["--step", "1N", "--pulses"]),
+        &["--loop force", "--pulses"],
+    );
+    bad(
+        &["--loop", "force", "--step", "1N"],
+        &["--loop force", "--pid"],
+    );
     bad(&["--pid", "1,2"], &["--pid", "three or four"]);
     bad(&["--pid", "1,x,0"], &["--pid", "KI"]);
     bad(
@@ -293,4 +313,55 @@ fn a_profile_sampled_with_csv_and_plot() {
     assert_eq!(r_at(0.1), 0.5e-3);
     assert_eq!(r_at(0.3), 1e-3);
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+}
+
+/// The force loop through the contact under the preload of `--load 373N` (δ0 = 3.73 mm):
+/// a 1 N step under Kp = 0.1 (1e-4 V on the 1e-3 V/N sensor) is a small-signal step, so
+/// the nonlinear loop settles as its linearisation, the corrected variant's K_s·F_c/U
+/// (measured: 0.32079 s vs 0.32085 s, 0.02 %; rise 0.16636 vs 0.16629 s), and the contact
+/// stays closed. A step of −400 N asks for a negative contact force: the head leaves the
+/// part (the linear force F0 + ΔF goes negative too) and the nonlinear loop cannot settle.
+#[test]
+fn force_loop_small_step_matches_its_linearisation_and_a_big_release_opens_the_contact() {
+    let base = [
+        "--loop",
+        "force",
+        "--pid",
+        "0.1,0,0,0",
+        "--t-final",
+        "1s",
+        "--load",
+        "373N",
+    ];
+    let with = |step: &'static str| -> Vec<&'static str> {
+        base.iter().copied().chain(["--step", step]).collect()
+    };
+    let v = json(&with("1N"));
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0]["model"], "linear");
+    assert_eq!(cases[1]["model"], "nonlinear");
+    for c in cases {
+        assert_eq!(c["loop"], "force");
+        assert_eq!(c["contact_opened"], false);
+        assert_eq!(c["step_info"]["settled"], true, "{c}");
+    }
+    let ts = |c: &Value| f(&c["step_info"]["settling_time"]);
+    let (lin, nl) = (ts(&cases[0]), ts(&cases[1]));
+    assert!((nl - lin).abs() < 0.02 * lin, "{nl} vs {lin}");
+    assert!((lin - 0.321).abs() < 0.005, "{lin}");
+    // Force change in N: the largest difference is a small part of the 1 N step.
+    let d = f(&cases[1]["max_abs_difference"]);
+    assert!(d > 0.0 && d < 0.02, "{d}");
+    assert_eq!(v["amplitude_sweep"].as_array().unwrap().len(), 0);
+    assert_eq!(v["gains"], "given");
+
+    let v = json(&with("-400N"));
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases[0]["contact_opened"], true);
+    assert_eq!(cases[1]["contact_opened"], true);
+    assert_eq!(cases[1]["step_info"]["settled"], false);
+    // The force cannot fall below zero: the change stops at −F0 = −373 N.
+    let peak = f(&cases[1]["step_info"]["peak"]);
+    assert!((peak - 373.0).abs() < 1.0, "{peak}");
 }

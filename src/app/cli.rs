@@ -496,7 +496,8 @@ pub struct SimulateArgs {
     /// Which models: linear, nonlinear or both.
     #[arg(long, value_enum, default_value_t = ModelsArg::Both)]
     pub model: ModelsArg,
-    /// Which loop (only the position loop so far).
+    /// Which loop: position, or force (through the contact, from the preload of `--load`;
+    /// needs `--pid`, and `--step` is then a force, e.g. 10N).
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
     pub loop_: LoopArg,
     /// Cylinder bore D, mm.
@@ -518,7 +519,8 @@ pub struct SimulateArgs {
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub rod: Option<f64>,
-    /// Setpoint step from mid-stroke, e.g. 1mm, -2.5mm, 0.5cm, 200um (a bare number is mm).
+    /// Setpoint step from mid-stroke, e.g. 1mm, -2.5mm, 0.5cm, 200um (a bare number is mm);
+    /// with `--loop force` a force step from the preload, e.g. 10N, -0.1kN (a bare number is N).
     #[arg(
         long,
         value_name = "LENGTH",

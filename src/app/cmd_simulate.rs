@@ -537,16 +537,19 @@ fn figure(out: &Outcome) -> Figure {
         y: y.iter().map(|v| v * scale).collect(),
         dashed: c.model == "linear",
     };
+    // The position loop in mm; the force loop's change from the preload in N.
+    let force = out.cases.first().is_some_and(|c| c.loop_name == "force");
+    let scale = if force { 1.0 } else { 1e3 };
     let mut pos: Vec<Series> = out
         .cases
         .iter()
-        .map(|c| series(c, &c.trace.y, 1e3))
+        .map(|c| series(c, &c.trace.y, scale))
         .collect();
     if let Some(c) = out.cases.first() {
         pos.push(Series {
             label: "setpoint r".into(),
             x: c.trace.t.clone(),
-            y: c.trace.r.iter().map(|v| v * 1e3).collect(),
+            y: c.trace.r.iter().map(|v| v * scale).collect(),
             dashed: true,
         });
     }
@@ -566,7 +569,16 @@ fn figure(out: &Outcome) -> Figure {
         },
     ];
     let mut panels = vec![
-        panel("Position", "displacement y (mm)", pos, Vec::new()),
+        if force {
+            panel(
+                "Contact force",
+                "force change F_c − F0 (N)",
+                pos,
+                Vec::new(),
+            )
+        } else {
+            panel("Position", "displacement y (mm)", pos, Vec::new())
+        },
         panel("Valve voltage", "voltage u (V)", volt, limits),
     ];
     if !out.amplitude_sweep.is_empty() {

@@ -226,7 +226,8 @@ impl Spec {
         }
         let h = self.cylinder.stroke() / 2.0;
         let r = self.setpoint.largest();
-        if !force && !(r.is_finite() && r < h) {
+        let inside = r.is_finite() && r < h;
+        if !force && !inside {
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::Reference),
                 crate::error::number(r),
