@@ -1112,6 +1112,43 @@ mod tests {
         );
     }
 
+    /// The force loop takes a finite non-zero force step (not bound by the stroke: 400 N is
+    /// no length) through the contact; pulses, a zero step and no contact are refused.
+    #[test]
+    fn force_spec_validation() {
+        let spec = |l: Loop, s: Setpoint| Spec {
+            cylinder: Cylinder::from_mm(80.0, 25.0, 100.0).unwrap(),
+            loop_kind: l,
+            models: Models::Both,
+            setpoint: s,
+            pid: Pid {
+                kp: 0.1,
+                ki: 0.0,
+                kd: 0.0,
+                tf: 0.0,
+            },
+            anti_windup: AntiWindup::Clamping,
+            rate_hz: None,
+            rtol: 1e-7,
+            t_final: 1.0,
+            sweep: true,
+            sweep_t_final: 1.0,
+        };
+        let f = Loop::Force(Contact::SpringDamper);
+        assert!(spec(f, Setpoint::Step(-400.0)).validate().is_ok());
+        assert!(spec(f, Setpoint::Step(0.0)).validate().is_err());
+        assert!(spec(f, Setpoint::Step(f64::NAN)).validate().is_err());
+        assert!(spec(f, Setpoint::fig19(1.0)).validate().is_err());
+        let none = Loop::Force(Contact::None);
+        assert!(spec(none, Setpoint::Step(1.0)).validate().is_err());
+        // The same 400 leaves the stroke as a position.
+        assert!(
+            spec(Loop::Position, Setpoint::Step(400.0))
+                .validate()
+                .is_err()
+        );
+    }
+
     #[test]
     fn sweep_spans_small_to_most_of_the_half_stroke() {
         let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
