@@ -94,10 +94,6 @@ fn bad_inputs_are_refused_with_one_line() {
         &force(&["--step", "1N", "--pulses"]),
         &["--loop force", "--pulses"],
     );
-    bad(
-        &["--loop", "force", "--step", "1N"],
-        &["--loop force", "--pid"],
-    );
     bad(&["--pid", "1,2"], &["--pid", "three or four"]);
     bad(&["--pid", "1,x,0"], &["--pid", "KI"]);
     bad(
@@ -364,4 +360,28 @@ fn force_loop_small_step_matches_its_linearisation_and_a_big_release_opens_the_c
     // The force cannot fall below zero: the change stops at −F0 = −373 N.
     let peak = f(&cases[1]["step_info"]["peak"]);
     assert!((peak - 373.0).abs() < 1.0, "{peak}");
+}
+
+/// Without `--pid` the force loop's PI is tuned on the corrected variant's K_s·F_c/U for the
+/// default target (2 s settling): measured at `--load 373N` Kp = 0.01418, Ki = 5.672e-4,
+/// linear 1.8305 s, nonlinear 1.8329 s for a 10 N step.
+#[test]
+fn force_loop_tuned_pi_settles_on_both_models() {
+    let v = json(&[
+        "--loop",
+        "force",
+        "--step",
+        "10N",
+        "--t-final",
+        "3s",
+        "--load",
+        "373N",
+    ]);
+    assert_eq!(v["gains"], "tuned");
+    assert!((f(&v["pid"]["kp"]) - 0.01418).abs() < 1e-4, "{}", v["pid"]);
+    let cases = v["cases"].as_array().unwrap();
+    let ts = |c: &Value| f(&c["step_info"]["settling_time"]);
+    let (lin, nl) = (ts(&cases[0]), ts(&cases[1]));
+    assert!(lin < 2.0 && (nl - lin).abs() < 0.02 * lin, "{nl} vs {lin}");
+    assert_eq!(cases[1]["contact_opened"], false);
 }

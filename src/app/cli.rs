@@ -497,7 +497,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = ModelsArg::Both)]
     pub model: ModelsArg,
     /// Which loop: position, or force (through the contact, from the preload of `--load`;
-    /// needs `--pid`, and `--step` is then a force, e.g. 10N).
+    /// `--step` is then a force, e.g. 10N).
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
     pub loop_: LoopArg,
     /// Cylinder bore D, mm.

@@ -76,7 +76,7 @@ fn spec(
     check_rtol(a.rtol)?;
     let (pid, source) = match &a.pid {
         Some(text) => (parse_pid(text)?, "given"),
-        None => (study::tuned_pid(params, cylinder)?, "tuned"),
+        None => (study::tuned_pid_for(params, cylinder, loop_kind)?, "tuned"),
     };
     let anti_windup = anti_windup(a.anti_windup, &pid)?;
     let given = a
@@ -137,17 +137,12 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
 
 /// The loop and its setpoint: for the position loop a length (a step, pulses or a profile,
 /// inside the stroke); for the force loop (through the contact) a force step, N, from the
-/// preload, with the gains given (`--pid`).
+/// preload.
 fn setpoint(a: &SimulateArgs, stroke: f64) -> Result<(Loop, Setpoint), InputError> {
     if a.loop_ == LoopArg::Force {
         if a.pulses || a.profile.is_some() {
             return Err(InputError(
                 "--loop force: takes a force step only (--step, e.g. 10N); --pulses and --profile are for --loop position".into(),
-            ));
-        }
-        if a.pid.is_none() {
-            return Err(InputError(
-                "--loop force: give the gains with --pid KP,KI,KD[,TF] (the tuner designs the position loop only; e.g. --pid 0.1,0,0,0)".into(),
             ));
         }
         let f = units::force("--step", &a.step).map_err(InputError)?;

@@ -994,8 +994,14 @@ fn opt_vec<S: serde::Serializer>(
 /// The PI the tuner gives the corrected variant's linear position loop of `c` for the
 /// default target ([`crate::tune::Target::default`]): what `simulate --tuned` runs.
 pub fn tuned_pid(params: &Params, c: Cylinder) -> Result<Pid> {
+    tuned_pid_for(params, c, Loop::Position)
+}
+
+/// The PI the tuner gives the corrected variant's linear loop `l` of `c` for the default
+/// target (for the force loop: the unity loop of K_s·F_c/U).
+pub fn tuned_pid_for(params: &Params, c: Cylinder, l: Loop) -> Result<Pid> {
     let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
-    let g = Loop::Position.simulated(&plant.plant);
+    let g = l.simulated(&plant.plant);
     let t = crate::tune::tune(g, crate::control::Form::Pi, crate::tune::Target::default())?;
     Ok(t.best.pid)
 }
