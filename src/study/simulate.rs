@@ -170,7 +170,7 @@ impl Setpoint {
 pub struct Spec {
     /// The cylinder.
     pub cylinder: Cylinder,
-    /// The loop (only [`Loop::Position`] so far).
+    /// The loop: [`Loop::Position`], or [`Loop::Force`] through the contact.
     pub loop_kind: Loop,
     /// Which models.
     pub models: Models,
@@ -197,7 +197,7 @@ pub struct Spec {
 pub const MAX_RATE_HZ: f64 = 1e6;
 
 impl Spec {
-    /// Check the spec: a position loop, setpoints inside the stroke, a positive horizon, a
+    /// Check the spec: setpoints of the position loop inside the stroke, a positive horizon, a
     /// rate in (0, 1 MHz], a tolerance in (0, 1).
     /// For the force loop: through the contact, a finite non-zero step.
     pub fn validate(&self) -> Result<()> {
