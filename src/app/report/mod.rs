@@ -5,6 +5,7 @@
 mod common;
 mod contact;
 mod doc;
+mod physical;
 mod sections;
 
 use std::io::IsTerminal as _;

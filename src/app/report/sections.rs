@@ -130,6 +130,7 @@ pub fn build(
         Contact::SpringDamper => Some(super::contact::section(&mut r, &cx)?),
         Contact::None => None,
     };
+    super::physical::section(&mut r, &cx, params)?;
     tick();
     bode(&mut r, &cx, &t3)?;
     tick();

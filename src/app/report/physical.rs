@@ -1,0 +1,184 @@
+//! "Linear design vs physical system" (issue 11, item 7): the D = 80/L = 100 loops, tuned on
+//! the corrected variant, simulated on the nonlinear plant beside their linearisation
+//! (`study::simulate`), and the amplitude sweep of the position loop as a figure.
+
+use ctrlkit::runtime::AntiWindup;
+use pumpgrind::Params;
+use pumpgrind::pneumatic::loops::{Contact, Loop};
+use pumpgrind::study::metrics::StepMetrics;
+use pumpgrind::study::simulate::{
+    self as sim, HOLDS_WITHIN, Models, Outcome, Setpoint, Spec, simulate_loop,
+};
+
+use super::Report;
+use super::common::{figure, opt4};
+use super::sections::{Ctx, table_csv};
+use crate::app::fmt::sci;
+use crate::app::plot::{HLine, Panel, Series};
+
+/// The cylinder of the section (the paper's Fig. 7–19 cylinder).
+const BORE_MM: f64 = 80.0;
+const STROKE_MM: f64 = 100.0;
+/// The position step, m, and the force step, N.
+const POSITION_STEP: f64 = 1e-3;
+const FORCE_STEP: f64 = 10.0;
+
+/// The section; nothing when the cylinder set has no D = 80/L = 100.
+pub(super) fn section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Result<()> {
+    let Some(p) = cx.plants.iter().find(|p| p.is(BORE_MM, STROKE_MM)) else {
+        return Ok(());
+    };
+    r.h(1, "Linear design vs physical system (nonlinear plant)");
+    r.p(format!(
+        "The D = {BORE_MM}/L = {STROKE_MM} loops simulated on the nonlinear plant (Eq. 2–19 without linearising: volumes with dead volume, both flow regimes, end stops, the contact force never pulling) under the PID as it runs on hardware (±u_max, clamping anti-windup, derivative on the measurement), beside the corrected variant, the nonlinear plant's exact linearisation at the same operating point, with the same PID and no voltage limit (`pumpgrind simulate`, docs/cli.md). The PI of each loop is tuned on the corrected variant: the paper variant's Table 3 gains do not settle on the corrected or nonlinear plant. The position step is {} mm, the force step {FORCE_STEP} N from the preload the balance pressures hold.",
+        POSITION_STEP * 1e3
+    ));
+    let position = run(params, p.cylinder, Loop::Position, POSITION_STEP, true)?;
+    let force = run(
+        params,
+        p.cylinder,
+        Loop::Force(Contact::SpringDamper),
+        FORCE_STEP,
+        false,
+    )?;
+    cases_table(r, &position, &force);
+    sweep(r, &position);
+    Ok(())
+}
+
+/// One loop, both models (and the sweep for the position loop).
+fn run(
+    params: &Params,
+    c: pumpgrind::Cylinder,
+    l: Loop,
+    step: f64,
+    sweep: bool,
+) -> anyhow::Result<Outcome> {
+    let pid = sim::tuned_pid_for(params, c, l)?;
+    let t = sim::default_horizon(params, c, l, &pid)?;
+    let spec = Spec {
+        cylinder: c,
+        loop_kind: l,
+        models: Models::Both,
+        setpoint: Setpoint::Step(step),
+        pid,
+        anti_windup: AntiWindup::Clamping,
+        rate_hz: None,
+        rtol: 1e-7,
+        t_final: t,
+        sweep,
+        sweep_t_final: t,
+    };
+    Ok(simulate_loop(params, &spec)?)
+}
+
+fn cases_table(r: &mut Report, position: &Outcome, force: &Outcome) {
+    let mut rows = Vec::new();
+    for (name, o) in [("position", position), ("force", force)] {
+        let g = &o.pid;
+        for c in &o.cases {
+            let m = c.step_info.as_ref();
+            let get = |f: fn(&StepMetrics) -> Option<f64>| opt4(m.and_then(f));
+            rows.push(vec![
+                name.to_string(),
+                c.model.to_string(),
+                format!("{}, {}", sci(g.kp), sci(g.ki)),
+                get(|m| m.rise_time),
+                get(|m| m.settling_time),
+                get(|m| m.overshoot),
+                c.saturated_s.map_or("—".into(), sci),
+                c.max_abs_difference.map_or("—".into(), sci),
+                c.contact_opened
+                    .map_or("—".into(), |b| if b { "yes" } else { "no" }.into()),
+            ]);
+        }
+    }
+    table_csv(
+        r,
+        "linear_vs_nonlinear",
+        &[
+            "loop",
+            "model",
+            "PI Kp, Ki",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "saturated (s)",
+            "largest |difference| (m or N)",
+            "contact opened",
+        ],
+        rows,
+    );
+}
+
+/// The position loop's amplitude sweep: the table and the largest metric difference against
+/// the amplitude.
+fn sweep(r: &mut Report, o: &Outcome) {
+    let rows: Vec<Vec<String>> = o
+        .amplitude_sweep
+        .iter()
+        .map(|s| {
+            vec![
+                opt4(Some(s.amplitude_mm)),
+                opt4(s.linear.settling_time),
+                opt4(s.nonlinear.settling_time),
+                format!("{:.3}", 100.0 * s.difference),
+                sci(s.saturated_s),
+            ]
+        })
+        .collect();
+    r.p(match o.linear_fails_from_mm {
+        Some(a) => format!(
+            "Amplitude sweep of the position loop: the linear design stops holding (a metric differs by more than {} %) from a {a} mm step on.",
+            100.0 * HOLDS_WITHIN
+        ),
+        None => format!(
+            "Amplitude sweep of the position loop: no step up to {} mm makes a metric differ by more than {} % over the horizon of {} s. The horizon matters: over longer runs the nonlinear loop ends in a small limit cycle that the linear one does not have (the valve's gains differ between flow directions; docs/model.md).",
+            o.amplitude_sweep.last().map_or(0.0, |s| s.amplitude_mm),
+            100.0 * HOLDS_WITHIN,
+            sci(o.sweep_t_final)
+        ),
+    });
+    table_csv(
+        r,
+        "amplitude_sweep",
+        &[
+            "step (mm)",
+            "linear settling (s)",
+            "nonlinear settling (s)",
+            "largest difference (%)",
+            "saturated (s)",
+        ],
+        rows,
+    );
+    let x: Vec<f64> = o.amplitude_sweep.iter().map(|s| s.amplitude_mm).collect();
+    let y: Vec<f64> = o
+        .amplitude_sweep
+        .iter()
+        .map(|s| 100.0 * s.difference)
+        .collect();
+    let panel = Panel {
+        title: format!("D = {BORE_MM} mm, L = {STROKE_MM} mm, position loop"),
+        x_label: "step amplitude (mm)".into(),
+        y_label: "largest metric difference, nonlinear vs linear (%)".into(),
+        series: vec![Series {
+            label: "nonlinear vs linear".into(),
+            x,
+            y,
+            dashed: false,
+        }],
+        hlines: vec![HLine {
+            y: 100.0 * HOLDS_WITHIN,
+            label: Some(format!("{} %", 100.0 * HOLDS_WITHIN)),
+        }],
+        vlines: Vec::new(),
+        log_x: true,
+        x_range: None,
+        y_range: None,
+    };
+    r.figure(
+        "amplitude_sweep",
+        "Amplitude sweep: where the linear design stops holding (largest relative difference of settling time, rise time, overshoot and trajectory between the nonlinear plant and its linearisation).",
+        figure("Linear design vs physical system".into(), vec![panel], 1),
+    );
+}
