@@ -756,3 +756,60 @@ fn contact_section_matches_step_and_disturb() {
     assert_eq!(f19.len(), 3);
     assert!(md.contains("| force transition without PID, D = 80, L = 100, through the contact (Fig. 9–10) | ≈0.3 s, with impact and oscillation | 0.3154 |"));
 }
+
+/// The "linear design vs physical system" section holds what `simulate --json` computes for
+/// the same runs (D = 80/L = 100, tuned PI; position 1 mm with the sweep, force 10 N), and
+/// its sweep table lists the command's amplitudes and differences.
+#[test]
+fn physical_section_matches_simulate_json() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(&md, "| loop | model | PI Kp, Ki |");
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    let pos = json_of(&[
+        "simulate", "--bore", "80", "--stroke", "100", "--step", "1mm", "--json",
+    ]);
+    let frc = json_of(&[
+        "simulate",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--loop",
+        "force",
+        "--step",
+        "10N",
+        "--no-sweep",
+        "--json",
+    ]);
+    for (loop_, v, rows) in [
+        ("position", &pos, &rows[0..2]),
+        ("force", &frc, &rows[2..4]),
+    ] {
+        for (row, c) in rows.iter().zip(v["cases"].as_array().unwrap()) {
+            assert_eq!(
+                (row[0].as_str(), row[1].as_str()),
+                (loop_, c["model"].as_str().unwrap())
+            );
+            let m = &c["step_info"];
+            for (cell, key) in [(3, "rise_time"), (4, "settling_time"), (5, "overshoot")] {
+                let x = m[key].as_f64().unwrap();
+                assert!(close(&row[cell], x, 4), "{loop_} {key}: {row:?} vs {x}");
+            }
+        }
+    }
+    let sweep = md_table(&md, "| step (mm) | linear settling (s) |");
+    let want = pos["amplitude_sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), want.len());
+    assert!(sweep.len() >= 8);
+    for (row, w) in sweep.iter().zip(want) {
+        assert!(
+            close(&row[0], w["amplitude_mm"].as_f64().unwrap(), 4),
+            "{row:?}"
+        );
+        assert!(
+            close(&row[3], 100.0 * w["difference"].as_f64().unwrap(), 3),
+            "{row:?}"
+        );
+    }
+    assert!(shared().dir.join("figures/amplitude_sweep.svg").is_file());
+}
