@@ -25,13 +25,8 @@ const MAX_RTOL: f64 = 1e-2;
 const MAX_PROFILE_ROWS: usize = 100_000;
 
 pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
-    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
-    let csv_out = a
-        .csv
-        .as_deref()
-        .map(|p| output::OutputTarget::parse("--csv", p))
-        .transpose()?;
-    output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
+    let (plot_out, csv_out) =
+        output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     // `--load`: the balance (and the static load the nonlinear piston starts against) that
     // holds the given force, for both models and the tuner.

@@ -56,13 +56,8 @@ fn options(a: &StepArgs) -> anyhow::Result<StepOptions> {
 
 pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     let opts = options(a)?;
-    let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
-    let csv_out = a
-        .csv
-        .as_deref()
-        .map(|p| output::OutputTarget::parse("--csv", p))
-        .transpose()?;
-    output::distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
+    let (plot_out, csv_out) =
+        output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let cases = if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;

@@ -86,6 +86,18 @@ impl OutputTarget {
         path.map(|p| Self::plot("--plot", p)).transpose()
     }
 
+    /// The `--plot` and `--csv` targets of a command that writes both, checked, and refused
+    /// when they name the same file or both stdout ([`distinct`]).
+    pub fn plot_and_csv(
+        plot: Option<&Path>,
+        csv: Option<&Path>,
+    ) -> Result<(Option<Self>, Option<Self>), InputError> {
+        let plot_out = Self::plot_flag(plot)?;
+        let csv_out = csv.map(|p| Self::parse("--csv", p)).transpose()?;
+        distinct(&[plot_out.as_ref(), csv_out.as_ref()])?;
+        Ok((plot_out, csv_out))
+    }
+
     /// A plot target: `.svg` or `.png` by the extension, or `-` for SVG on stdout (PNG is
     /// binary and is only written to a file).
     pub fn plot(flag: &'static str, path: &Path) -> Result<Self, InputError> {
