@@ -434,8 +434,6 @@ fn csv(cases: &[Case]) -> anyhow::Result<String> {
         &["t", "y", "u"]
     };
     let mut out = render::Csv::new(header)?;
-    // The numbers of a row, formatted into the same three buffers row after row.
-    let mut numbers = [String::new(), String::new(), String::new()];
     for c in cases {
         let tr = &c.response.trajectory;
         let u = tr.input_values(0)?; // input 0: the step
@@ -443,11 +441,7 @@ fn csv(cases: &[Case]) -> anyhow::Result<String> {
             out.key([c.short.as_str()])?;
         }
         for ((t, y), u) in tr.times().iter().zip(&tr.y()[0]).zip(&u) {
-            for (text, v) in numbers.iter_mut().zip([t, y, u]) {
-                text.clear();
-                write!(text, "{v:e}")?;
-            }
-            out.record(&numbers)?;
+            out.numbers(&[*t, *y, *u], None)?;
         }
     }
     out.finish()

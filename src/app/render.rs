@@ -28,6 +28,10 @@ pub struct Csv {
     key: Vec<u8>,
     /// The number of key fields, once a key is set: every key has as many.
     key_width: Option<usize>,
+    /// The number of fields of a record [`Csv::numbers`] writes past `w`: key and values.
+    width: Option<usize>,
+    /// Whether `w` may hold a record not yet in `out`.
+    pending: bool,
 }
 
 impl Csv {
@@ -52,6 +56,8 @@ impl Csv {
             out,
             key: Vec::new(),
             key_width: None,
+            width: None,
+            pending: false,
         })
     }
 
@@ -97,7 +103,38 @@ impl Csv {
         for field in values {
             self.w.write_field(field.as_ref())?;
         }
+        self.pending = true;
         Ok(self.w.write_record(None::<&[u8]>)?)
+    }
+
+    /// One record of numbers: the key, then `values` each as `{:e}` (shortest round trip) or,
+    /// with `digits`, `{:.digits$e}`. The same bytes as [`Csv::record`] of those strings,
+    /// written straight into the text: such a number (digits, `.`, `e`, `-`, `inf`, `NaN`)
+    /// never needs quoting, so the `csv` crate's scan of every byte of every field, which
+    /// was most of the cost of a long trajectory, is skipped. Records of numbers must all
+    /// have the same length too.
+    pub fn numbers(&mut self, values: &[f64], digits: Option<usize>) -> anyhow::Result<()> {
+        let width = self.key_width.unwrap_or(0) + values.len();
+        if values.is_empty() || *self.width.get_or_insert(width) != width {
+            anyhow::bail!("a CSV record of {width} fields after records of another length");
+        }
+        if self.pending {
+            self.w.flush()?;
+            self.pending = false;
+        }
+        let mut out = self.out.0.borrow_mut();
+        out.extend_from_slice(&self.key);
+        for (i, v) in values.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            match digits {
+                None => write!(out, "{v:e}")?,
+                Some(d) => write!(out, "{v:.d$e}")?,
+            }
+        }
+        out.push(b'\n');
+        Ok(())
     }
 
     /// The text.
@@ -234,5 +271,59 @@ mod tests {
         }
         let theirs = String::from_utf8(theirs.into_inner().unwrap()).unwrap();
         assert_eq!(ours.finish().unwrap(), theirs);
+    }
+
+    /// Records of numbers are byte for byte [`Csv::record`] of the same numbers formatted as
+    /// strings, in both formats, with and without a key, over numbers of every kind; records
+    /// of another length are refused.
+    #[test]
+    fn numbers_equal_formatted_records() {
+        let numbers = [
+            0.0,
+            -0.0,
+            1.5e-3,
+            -2.0,
+            1e300,
+            -5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            123456.789,
+        ];
+        for keyed in [false, true] {
+            for digits in [None, Some(6)] {
+                let header = if keyed {
+                    vec!["k", "x", "y"]
+                } else {
+                    vec!["x", "y"]
+                };
+                let mut direct = Csv::new(&header).unwrap();
+                let mut strings = Csv::new(&header).unwrap();
+                for (i, a) in numbers.iter().enumerate() {
+                    if keyed && i % 4 == 0 {
+                        let k = ["D=80 L=100", "a,b", "", "80"][i / 4];
+                        direct.key([k]).unwrap();
+                        strings.key([k]).unwrap();
+                    }
+                    let b = numbers[(i * 3 + 1) % numbers.len()];
+                    direct.numbers(&[*a, b], digits).unwrap();
+                    let f = |v: f64| match digits {
+                        None => format!("{v:e}"),
+                        Some(d) => format!("{v:.d$e}"),
+                    };
+                    strings.record([f(*a), f(b)]).unwrap();
+                }
+                assert_eq!(direct.finish().unwrap(), strings.finish().unwrap());
+            }
+        }
+        // After a record through the csv writer the numbers follow it, in order.
+        let mut mixed = Csv::new(["x", "y"]).unwrap();
+        mixed.record(["a,b", "1"]).unwrap();
+        mixed.numbers(&[2.0, 3.5], None).unwrap();
+        assert_eq!(mixed.finish().unwrap(), "x,y\n\"a,b\",1\n2e0,3.5e0\n");
+        let mut ragged = Csv::new(["x", "y"]).unwrap();
+        ragged.numbers(&[1.0, 2.0], None).unwrap();
+        assert!(ragged.numbers(&[1.0], None).is_err());
+        assert!(ragged.numbers(&[], None).is_err());
     }
 }

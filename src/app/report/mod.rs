@@ -351,7 +351,7 @@ fn figure_csv(fig: &Figure) -> anyhow::Result<String> {
         for s in &p.series {
             out.key([p.title.as_str(), s.label.as_str()])?;
             for (x, y) in s.x.iter().zip(&s.y) {
-                out.record([format!("{x:.6e}"), format!("{y:.6e}")])?;
+                out.numbers(&[*x, *y], Some(6))?;
             }
         }
     }

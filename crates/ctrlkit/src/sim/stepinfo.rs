@@ -282,8 +282,8 @@ pub struct StepWorkspace {
     segments: Vec<(f64, f64)>,
     modes: Vec<(f64, f64)>,
     plan: Vec<Segment>,
-    /// The modal form of the response, (pole, residue) pairs ([`Envelope`]).
-    modal: Vec<(C64, C64)>,
+    /// The modal form of the response, one [`Mode`] per pole ([`Envelope`]).
+    modal: Vec<Mode>,
 }
 
 /// One uniform piece of the metrics' grid: step h = h0·2^k, `count` steps from `start`, `w`
@@ -506,8 +506,13 @@ fn follow(
     ws.x.resize(n, 0.0);
     ws.nx.clear();
     ws.nx.resize(n, 0.0);
-    let (mut ya, mut dya) = (y0, s.dy0);
-    let mut first = true;
+    // y'(0+) = 0: the first interval carries the sign of the first non-zero derivative.
+    let dy0 = if s.dy0 == 0.0 {
+        s.first_sign.signum() * f64::MIN_POSITIVE
+    } else {
+        s.dy0
+    };
+    let (mut ya, mut dya) = (y0, dy0);
     let mut level = None;
     for si in 0..ws.plan.len() {
         let Segment {
@@ -538,12 +543,7 @@ fn follow(
             let (cy, cdy) = advance(&ws.x_phi, &ws.g, &ws.c, &ws.ca, &ws.x, &mut ws.nx);
             let (yb, dyb) = (eval.du + cy, s.dy0 + cdy);
             let tb = start + (i + 1) as f64 * h;
-            let sa = if first && dya == 0.0 {
-                s.first_sign.signum() * f64::MIN_POSITIVE
-            } else {
-                dya
-            };
-            first = false;
+            let sa = dya;
             // Most intervals change nothing: no turn of y, no new extreme, the rise
             // measured, the band status unchanged. Only the others are examined.
             if !tr.monotone(sa, dyb, yb, tb) {
@@ -559,12 +559,48 @@ fn follow(
     tr
 }
 
+/// One term r·e^{p·t} of the modal form, split into the parts the stop check needs at every
+/// use: p = σ + jω, r = re + j·im and |r|, computed once.
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    sigma: f64,
+    omega: f64,
+    re: f64,
+    im: f64,
+    size: f64,
+}
+
+impl Mode {
+    fn new(p: C64, r: C64) -> Mode {
+        Mode {
+            sigma: p.re,
+            omega: p.im,
+            re: r.re,
+            im: r.im,
+            size: r.norm(),
+        }
+    }
+
+    /// (|r|·e^{σt}, Re r·e^{p·t}) from one exponential (and one sin_cos for a complex pole).
+    #[inline]
+    fn at(&self, t: f64) -> (f64, f64) {
+        let e = (self.sigma * t).exp();
+        let value = if self.omega == 0.0 {
+            self.re * e
+        } else {
+            let (s, c) = (self.omega * t).sin_cos();
+            e * (self.re * c - self.im * s)
+        };
+        (self.size * e, value)
+    }
+}
+
 /// The modal form of a step response, y(t) = y_f + Σ r_i·e^{p_i·t} with
 /// r_i = N(p_i)/(p_i·D'(p_i)) (partial fractions of the channel N/D over its simple poles):
 /// its envelope Σ |r_i|·e^{Re p_i·t} bounds |y(t') − y_f| for every t' ≥ t, which tells the
 /// grid when the rest of the response can no longer change a metric.
 struct Envelope<'a> {
-    terms: &'a [(C64, C64)],
+    terms: &'a [Mode],
     yf: f64,
     /// The slowest mode, when it is real and strictly slower than every other: once it
     /// dominates the envelope of the others, y − y_f keeps its sign for good.
@@ -585,7 +621,7 @@ impl<'a> Envelope<'a> {
         channel: &Tf,
         poles: &[C64],
         s: &Start,
-        terms: &'a mut Vec<(C64, C64)>,
+        terms: &'a mut Vec<Mode>,
     ) -> Option<Envelope<'a>> {
         let (num, den) = (channel.num(), channel.den());
         if den.degree() != Some(poles.len()) || den.coeff(0) == 0.0 || poles.is_empty() {
@@ -593,33 +629,35 @@ impl<'a> Envelope<'a> {
         }
         let dd = den.derivative();
         terms.clear();
+        let (mut size, mut slope, mut f0, mut d0) = (0.0, 0.0, 0.0, 0.0);
         for &p in poles {
             let r = num.eval_complex(p) / (p * dd.eval_complex(p));
             if !(r.re.is_finite() && r.im.is_finite() && p.re < 0.0) {
                 return None;
             }
-            terms.push((p, r));
+            size += r.norm();
+            slope += (p * r).norm();
+            f0 += r.re;
+            d0 += (p * r).re;
+            terms.push(Mode::new(p, r));
         }
-        let size: f64 = terms.iter().map(|(_, r)| r.norm()).sum();
-        let slope: f64 = terms.iter().map(|(p, r)| (p * r).norm()).sum();
-        let f0: f64 = terms.iter().map(|(_, r)| r.re).sum();
-        let d0: f64 = terms.iter().map(|(p, r)| (p * r).re).sum();
         let delta = s.yf - s.y0;
         let consistent = (f0 + delta).abs() <= 1e-9 * size.max(delta.abs())
             && (d0 - s.dy0).abs() <= 1e-9 * slope.max(s.dy0.abs());
         if !consistent {
             return None;
         }
-        let slowest = (0..terms.len()).max_by(|&i, &j| terms[i].0.re.total_cmp(&terms[j].0.re))?;
-        let sigma = terms[slowest].0.re;
+        let slowest =
+            (0..terms.len()).max_by(|&i, &j| terms[i].sigma.total_cmp(&terms[j].sigma))?;
+        let sigma = terms[slowest].sigma;
         let alone = terms
             .iter()
             .enumerate()
-            .all(|(i, (p, _))| i == slowest || p.re < sigma - 1e-9 * sigma.abs());
+            .all(|(i, m)| i == slowest || m.sigma < sigma - 1e-9 * sigma.abs());
         Some(Envelope {
             terms,
             yf: s.yf,
-            dominant: (terms[slowest].0.im == 0.0 && alone).then_some(slowest),
+            dominant: (terms[slowest].omega == 0.0 && alone).then_some(slowest),
             noise: 64.0 * f64::EPSILON * s.yf.abs().max(s.y0.abs()).max(delta.abs()),
         })
     }
@@ -634,13 +672,13 @@ impl<'a> Envelope<'a> {
         }
         let (mut env, mut dev) = (0.0, 0.0);
         let mut lead = 0.0;
-        for (i, &(p, r)) in self.terms.iter().enumerate() {
-            let a = r.norm() * (p.re * t).exp();
+        for (i, m) in self.terms.iter().enumerate() {
+            let (a, value) = m.at(t);
             env += a;
             if Some(i) == self.dominant {
                 lead = a;
             }
-            dev += (r * (p * t).exp()).re;
+            dev += value;
         }
         // The modal form must reproduce the grid where it is used.
         if (dev - (y - self.yf)).abs() > 1e-6 * env + self.noise {
@@ -651,7 +689,7 @@ impl<'a> Envelope<'a> {
         // ratio to it only falls).
         let sign = match self.dominant {
             Some(d) if lead > (1.0 + ENVELOPE_MARGIN) * (env - lead) + self.noise => {
-                self.terms[d].1.re.signum()
+                self.terms[d].re.signum()
             }
             _ => 0.0,
         };
