@@ -99,7 +99,7 @@ fn range_of(a: pumpgrind::pneumatic::params::Accepted) -> (f64, f64) {
     match a {
         Accepted::Positive => (f64::MIN_POSITIVE, 1e300),
         Accepted::NonNegative => (0.0, 1e300),
-        Accepted::LeftOpen(lo, hi) | Accepted::Closed(lo, hi) => (lo, hi),
+        Accepted::LeftOpen(lo, hi) | Accepted::Open(lo, hi) | Accepted::Closed(lo, hi) => (lo, hi),
     }
 }
 

@@ -1,8 +1,10 @@
 //! The paper's physics: parameters (Tables 1–2), the valve (Eq. 12–18), the linear plant
-//! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19).
+//! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19); the valve as datasheets give
+//! it (ISO 6358) and a catalogue of generic valves.
 
 pub mod closed_loop;
 pub mod contact;
+pub mod iso6358;
 pub mod loops;
 pub mod nonlinear;
 pub mod operating;

@@ -7,6 +7,7 @@
 //! - [`Params`]: the validated, SI-unit values the model computes with. The only way to get one
 //!   is [`ParamSet::resolve`], so every `Params` in the program has passed validation once.
 
+use super::valve::ValveModel;
 use crate::error::{Dimension, Error, InputError, Param, Result};
 
 /// One default entry, as compiled from `data/default_params.json`.
@@ -30,6 +31,8 @@ pub enum Accepted {
     NonNegative,
     /// lo < x ≤ hi.
     LeftOpen(f64, f64),
+    /// lo < x < hi.
+    Open(f64, f64),
     /// lo ≤ x ≤ hi: a physical range, so that no coefficient computed from the value can
     /// overflow or vanish in f64.
     Closed(f64, f64),
@@ -43,6 +46,7 @@ impl Accepted {
                 Accepted::Positive => x > 0.0,
                 Accepted::NonNegative => x >= 0.0,
                 Accepted::LeftOpen(lo, hi) => x > lo && x <= hi,
+                Accepted::Open(lo, hi) => x > lo && x < hi,
                 Accepted::Closed(lo, hi) => x >= lo && x <= hi,
             }
     }
@@ -54,6 +58,7 @@ impl Accepted {
             Accepted::Positive => "must be a finite number > 0".into(),
             Accepted::NonNegative => "must be a finite number >= 0".into(),
             Accepted::LeftOpen(lo, hi) => format!("must be in ({}, {}]", n(lo), n(hi)),
+            Accepted::Open(lo, hi) => format!("must be in ({}, {})", n(lo), n(hi)),
             Accepted::Closed(lo, hi) => format!("must be in [{}, {}]", n(lo), n(hi)),
         }
     }
@@ -141,6 +146,12 @@ param_keys! {
     ForceSensorGain = "force_sensor_gain_v_per_n",
     /// Approach gap g to the housing, mm.
     ApproachGap = "approach_gap_mm",
+    /// ISO 6358 sonic conductance C at full opening, m³/(s·Pa) ANR (derived when null).
+    SonicConductance = "sonic_conductance_m3_per_s_pa",
+    /// ISO 6358 critical pressure ratio b (k's critical ratio when null).
+    CriticalPressureRatio = "critical_pressure_ratio",
+    /// ISO 6358 subsonic index m.
+    SubsonicIndex = "subsonic_index",
 }
 
 impl ParamKey {
@@ -337,6 +348,33 @@ pub const SPECS: &[ParamSpec] = &[
         1e-3,
         Accepted::Closed(0.0, 1e4),
     ),
+    // The ISO 6358 valve (docs/model.md, "ISO 6358 valve"): C from a pinhole (1e-13
+    // m³/(s·Pa) = 0.01 l/(s·bar)·1e-3) to a large process valve (1e-4 = 10⁴ l/(s·bar)).
+    ParamSpec {
+        optional: true,
+        ..spec(
+            ParamKey::SonicConductance,
+            "m³/(s·Pa) ANR",
+            1.0,
+            Accepted::Closed(1e-13, 1e-4),
+        )
+    },
+    ParamSpec {
+        optional: true,
+        ..spec(
+            ParamKey::CriticalPressureRatio,
+            "1",
+            1.0,
+            Accepted::Open(0.0, 1.0),
+        )
+    },
+    // m > 0; above 10 the subsonic branch is a step, no valve is measured so.
+    spec(
+        ParamKey::SubsonicIndex,
+        "1",
+        1.0,
+        Accepted::LeftOpen(0.0, 10.0),
+    ),
 ];
 
 const fn spec(param: ParamKey, unit: &'static str, to_si: f64, accepted: Accepted) -> ParamSpec {
@@ -414,6 +452,9 @@ pub struct ParamSet {
     pub strokes_mm: Vec<f64>,
     /// Where the cylinder table came from.
     pub cylinders_origin: Origin,
+    /// The valve's flow law (`--valve-model`), carried into [`Params`] by
+    /// [`ParamSet::resolve`].
+    pub valve_model: ValveModel,
 }
 
 impl Default for ParamSet {
@@ -448,6 +489,7 @@ impl ParamSet {
                 .collect(),
             strokes_mm: DEFAULT_STROKES_MM.to_vec(),
             cylinders_origin: Origin::Default,
+            valve_model: ValveModel::Sanville,
         }
     }
 
@@ -608,6 +650,10 @@ impl ParamSet {
             contact_damping: self.req(ParamKey::ContactDamping)?,
             force_sensor_gain: self.req(ParamKey::ForceSensorGain)?,
             approach_gap: self.req(ParamKey::ApproachGap)?,
+            valve_model: self.valve_model,
+            sonic_conductance: self.si(ParamKey::SonicConductance)?,
+            critical_pressure_ratio: self.si(ParamKey::CriticalPressureRatio)?,
+            subsonic_index: self.req(ParamKey::SubsonicIndex)?,
         })
     }
 
@@ -876,6 +922,14 @@ pub struct Params {
     force_sensor_gain: f64,
     /// Approach gap before contact, m.
     approach_gap: f64,
+    /// The valve's flow law.
+    valve_model: ValveModel,
+    /// ISO 6358 sonic conductance C, m³/(s·Pa) ANR; `None`: the Sanville valve's equivalent.
+    sonic_conductance: Option<f64>,
+    /// ISO 6358 critical ratio b; `None`: k's critical ratio.
+    critical_pressure_ratio: Option<f64>,
+    /// ISO 6358 subsonic index m.
+    subsonic_index: f64,
 }
 
 impl Params {
@@ -1000,6 +1054,67 @@ impl Params {
     /// Approach gap between the grinding head and the housing before contact, m.
     pub fn approach_gap(&self) -> f64 {
         self.approach_gap
+    }
+
+    /// The valve's flow law (Sanville by default; `--valve-model`).
+    pub fn valve_model(&self) -> ValveModel {
+        self.valve_model
+    }
+
+    /// A copy under another flow law (C, b and m were validated with the set, whatever the
+    /// law).
+    pub fn with_valve_model(&self, valve_model: ValveModel) -> Params {
+        Params {
+            valve_model,
+            ..self.clone()
+        }
+    }
+
+    /// The Sanville valve's effective area at full opening, μ·π·d_v·K_u·u_max, m².
+    pub fn sanville_area(&self) -> f64 {
+        self.flow_coefficient
+            * std::f64::consts::PI
+            * self.spool_diameter
+            * self.valve_gain
+            * self.voltage_limit
+    }
+
+    /// ISO 6358 sonic conductance C at full opening, m³/(s·Pa) ANR: the parameter if given,
+    /// else the conductance whose choked flow equals the Sanville valve's
+    /// ([`super::iso6358::conductance_from_area`] of [`Params::sanville_area`]).
+    pub fn sonic_conductance(&self) -> f64 {
+        self.sonic_conductance.unwrap_or_else(|| {
+            super::iso6358::conductance_from_area(self.sanville_area(), self.k, self.gas_constant)
+        })
+    }
+
+    /// `true` when C was derived from the Sanville valve.
+    pub fn conductance_derived(&self) -> bool {
+        self.sonic_conductance.is_none()
+    }
+
+    /// ISO 6358 critical ratio b: the parameter if given, else k's critical ratio.
+    pub fn iso_critical_ratio(&self) -> f64 {
+        self.critical_pressure_ratio
+            .unwrap_or_else(|| super::valve::critical_ratio(self.k))
+    }
+
+    /// `true` when b was derived from k.
+    pub fn critical_ratio_derived(&self) -> bool {
+        self.critical_pressure_ratio.is_none()
+    }
+
+    /// ISO 6358 subsonic index m.
+    pub fn subsonic_index(&self) -> f64 {
+        self.subsonic_index
+    }
+
+    /// The ISO 6358 shape (b, m).
+    pub fn iso_shape(&self) -> super::iso6358::IsoShape {
+        super::iso6358::IsoShape {
+            b: self.iso_critical_ratio(),
+            m: self.subsonic_index,
+        }
     }
 
     /// The default set, validated.
@@ -1168,6 +1283,7 @@ mod tests {
             let (lo, hi) = match a {
                 Accepted::Closed(lo, hi) => (lo, hi),
                 Accepted::LeftOpen(lo, hi) => (lo + (hi - lo) * 1e-9, hi),
+                Accepted::Open(lo, hi) => (lo + (hi - lo) * 1e-9, hi - (hi - lo) * 1e-9),
                 _ => unreachable!("every parameter has a bounded range"),
             };
             match corner % 4 {

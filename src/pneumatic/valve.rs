@@ -8,6 +8,7 @@
 
 use serde::ser::{Serialize, SerializeStruct, Serializer};
 
+use super::iso6358::IsoShape;
 use super::params::Params;
 use crate::num::Num;
 
@@ -23,6 +24,9 @@ pub enum Regime {
     Subsonic,
     /// P_d/P_u at or below the critical ratio: sonic at the throat, Φ is constant.
     Choked,
+    /// P_d/P_u above the laminar start of an ISO 6358 valve: the flow is linear in the drop
+    /// (never under Sanville's law).
+    Laminar,
 }
 
 impl Regime {
@@ -40,6 +44,7 @@ impl Regime {
         match self {
             Regime::Subsonic => "subsonic",
             Regime::Choked => "choked",
+            Regime::Laminar => "laminar",
         }
     }
 }
@@ -78,13 +83,98 @@ pub fn dphi_dr(r: f64, k: f64) -> f64 {
     dg / (2.0 * g.sqrt())
 }
 
-/// One metering edge of the valve: q_m = μ·ω·K_u·u·P_u·√(2/(R·T0))·Φ(P_d/P_u) (Eq. 14–16).
+/// Which flow law the valve follows (`--valve-model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ValveModel {
+    /// The paper's Eq. 12–16: Sanville's isentropic nozzle with coefficient μ·π·d_v·K_u.
+    #[default]
+    Sanville,
+    /// ISO 6358: sonic conductance C, critical ratio b, subsonic index m
+    /// ([`super::iso6358`]).
+    Iso6358,
+}
+
+impl ValveModel {
+    /// Lower-case name, as the flag and JSON spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ValveModel::Sanville => "sanville",
+            ValveModel::Iso6358 => "iso6358",
+        }
+    }
+}
+
+/// Serialised as its [`ValveModel::name`].
+impl Serialize for ValveModel {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// The shape of the flow in the pressure ratio: q_m = coefficient·u·P_u·shape(P_d/P_u).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FlowLaw {
+    /// Φ(r) of Eq. 12 for isentropic index k.
+    Sanville {
+        /// Isentropic index k.
+        k: f64,
+    },
+    /// ψ(r) of ISO 6358 (1 when choked).
+    Iso6358(IsoShape),
+}
+
+impl FlowLaw {
+    /// The shape at pressure ratio r: Φ(r) or ψ(r).
+    pub fn shape(&self, r: f64) -> f64 {
+        match self {
+            FlowLaw::Sanville { k } => phi(r, *k),
+            FlowLaw::Iso6358(s) => s.psi(r),
+        }
+    }
+
+    /// Its derivative in r: [`dphi_dr`] or [`IsoShape::dpsi_dr`].
+    pub fn dshape_dr(&self, r: f64) -> f64 {
+        match self {
+            FlowLaw::Sanville { k } => dphi_dr(r, *k),
+            FlowLaw::Iso6358(s) => s.dpsi_dr(r),
+        }
+    }
+
+    /// The critical ratio: computed from k, or the valve's b.
+    pub fn critical_ratio(&self) -> f64 {
+        match self {
+            FlowLaw::Sanville { k } => critical_ratio(*k),
+            FlowLaw::Iso6358(s) => s.b,
+        }
+    }
+
+    /// Where a laminar region starts (ISO 6358), `None` under Sanville's law.
+    pub fn laminar_start(&self) -> Option<f64> {
+        match self {
+            FlowLaw::Sanville { .. } => None,
+            FlowLaw::Iso6358(s) => Some(s.laminar_start()),
+        }
+    }
+
+    /// The regime at pressure ratio r.
+    pub fn regime(&self, r: f64) -> Regime {
+        match self {
+            FlowLaw::Sanville { k } => Regime::at(r, *k),
+            FlowLaw::Iso6358(s) => s.regime(r),
+        }
+    }
+}
+
+/// One metering edge of the valve: q_m = coefficient·u·P_u·shape(P_d/P_u). Under Sanville's
+/// law (Eq. 14–16) the coefficient is μ·ω·K_u·√(2/(R·T0)) and the shape Φ; under ISO 6358 it
+/// is C·ρ0·√(T_ANR/T0)/u_max (the conductance C at full opening u_max, the opening
+/// proportional to |u| as in Eq. 16) and the shape ψ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Orifice {
-    /// μ·ω·K_u·√(2/(R·T0)): the flow per volt per pascal of upstream pressure per unit Φ.
+    /// The flow per volt per pascal of upstream pressure per unit of shape, kg/(s·V·Pa).
     pub coefficient: f64,
-    /// Isentropic index k.
-    pub k: f64,
+    /// The flow law: its shape in the pressure ratio.
+    pub law: FlowLaw,
 }
 
 /// Partial derivatives of the orifice mass flow at one operating point.
@@ -99,15 +189,34 @@ pub struct FlowJacobian {
 }
 
 impl Orifice {
-    /// The orifice of the parameter set's valve (area gradient ω = π·d_v).
+    /// The orifice of the parameter set's valve under its flow law ([`Params::valve_model`]):
+    /// Sanville's with area gradient ω = π·d_v, or ISO 6358's with C, b, m.
     pub fn of(p: &Params) -> Orifice {
+        match p.valve_model() {
+            ValveModel::Sanville => Orifice::sanville(p),
+            ValveModel::Iso6358 => Orifice::iso6358(p),
+        }
+    }
+
+    /// The Sanville orifice of Eq. 14–16 (area gradient ω = π·d_v).
+    pub fn sanville(p: &Params) -> Orifice {
         let omega = std::f64::consts::PI * p.spool_diameter();
         Orifice {
             coefficient: p.flow_coefficient()
                 * omega
                 * p.valve_gain()
                 * (2.0 / (p.gas_constant() * p.t0())).sqrt(),
-            k: p.k(),
+            law: FlowLaw::Sanville { k: p.k() },
+        }
+    }
+
+    /// The ISO 6358 orifice of the set's C, b, m (C at full opening u = u_max).
+    pub fn iso6358(p: &Params) -> Orifice {
+        let rho0 = super::iso6358::anr_density(p.gas_constant());
+        let temp = (super::iso6358::ANR_TEMPERATURE / p.t0()).sqrt();
+        Orifice {
+            coefficient: p.sonic_conductance() * rho0 * temp / p.voltage_limit(),
+            law: FlowLaw::Iso6358(p.iso_shape()),
         }
     }
 
@@ -117,14 +226,14 @@ impl Orifice {
         if p_down > p_up {
             return -self.mass_flow(u, p_down, p_up);
         }
-        self.coefficient * u * p_up * phi(p_down / p_up, self.k)
+        self.coefficient * u * p_up * self.law.shape(p_down / p_up)
     }
 
     /// Analytic partial derivatives of [`Orifice::mass_flow`] (for p_up > p_down > 0).
     pub fn jacobian(&self, u: f64, p_up: f64, p_down: f64) -> FlowJacobian {
         let r = p_down / p_up;
-        let ph = phi(r, self.k);
-        let dph = dphi_dr(r, self.k);
+        let ph = self.law.shape(r);
+        let dph = self.law.dshape_dr(r);
         let c = self.coefficient;
         FlowJacobian {
             du: c * p_up * ph,
@@ -138,15 +247,15 @@ impl Orifice {
 /// The linearised valve at the balance point (Eq. 18).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearization {
-    /// Critical pressure ratio computed from k.
+    /// Critical pressure ratio: computed from k (Sanville), the valve's b (ISO 6358).
     pub critical_ratio: f64,
     /// Supply edge pressure ratio P10/Ps.
     pub ratio_supply: f64,
     /// Exhaust edge pressure ratio Pa/P20.
     pub ratio_exhaust: f64,
-    /// Φ(P10/Ps).
+    /// The law's shape at P10/Ps: Φ of Eq. 12 (Sanville) or ψ of ISO 6358.
     pub phi_supply: f64,
-    /// Φ(Pa/P20).
+    /// The law's shape at Pa/P20.
     pub phi_exhaust: f64,
     /// Regime of the supply edge.
     pub regime_supply: Regime,
@@ -195,13 +304,13 @@ pub fn linearize(p: &Params) -> Linearization {
     let ratio_supply = p.p10() / p.ps();
     let ratio_exhaust = p.pa() / p.p20();
     Linearization {
-        critical_ratio: critical_ratio(p.k()),
+        critical_ratio: o.law.critical_ratio(),
         ratio_supply,
         ratio_exhaust,
-        phi_supply: phi(ratio_supply, p.k()),
-        phi_exhaust: phi(ratio_exhaust, p.k()),
-        regime_supply: Regime::at(ratio_supply, p.k()),
-        regime_exhaust: Regime::at(ratio_exhaust, p.k()),
+        phi_supply: o.law.shape(ratio_supply),
+        phi_exhaust: o.law.shape(ratio_exhaust),
+        regime_supply: o.law.regime(ratio_supply),
+        regime_exhaust: o.law.regime(ratio_exhaust),
         k1: j1.du,
         // Eq. 18 writes q_m1 = K1·Δu − K2·Δp1, so K2 is minus the partial derivative;
         // `+ 0.0` keeps an exact zero from printing as −0.
@@ -259,15 +368,14 @@ impl OneSided {
 /// the defaults), so the gains are larger (K1 ×2.83, K3 ×7.63, their sum ×4.15).
 pub fn one_sided_gains(p: &Params) -> OneSided {
     let o = Orifice::of(p);
-    let k = p.k();
     let (ps, pa, p10, p20) = (p.ps(), p.pa(), p.p10(), p.p20());
     let side = |(up1, down1): (f64, f64), (up2, down2): (f64, f64)| SideGains {
         k1: o.jacobian(0.0, up1, down1).du,
         k3: o.jacobian(0.0, up2, down2).du,
         ratio_1: down1 / up1,
         ratio_2: down2 / up2,
-        regime_1: Regime::at(down1 / up1, k),
-        regime_2: Regime::at(down2 / up2, k),
+        regime_1: o.law.regime(down1 / up1),
+        regime_2: o.law.regime(down2 / up2),
     };
     OneSided {
         positive: side((ps, p10), (p20, pa)),
