@@ -123,6 +123,24 @@ pub enum ContactArg {
     None,
 }
 
+/// The valve's flow law (docs/model.md, "ISO 6358 valve").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ValveModelArg {
+    /// The paper's Eq. 12–16 (Sanville's isentropic nozzle, μ·π·d_v·K_u).
+    #[default]
+    Sanville,
+    /// ISO 6358: the parameter set's sonic conductance C, critical ratio b, subsonic index m.
+    Iso6358,
+}
+
+/// `--valve-model`, on every command that builds the plant.
+#[derive(Debug, Args)]
+pub struct ValveArgs {
+    /// Flow law of the valve: sanville (Eq. 12–16) or iso6358 (C, b, m of the parameters).
+    #[arg(long, value_enum, default_value_t = ValveModelArg::Sanville)]
+    pub valve_model: ValveModelArg,
+}
+
 /// One cylinder: `--bore`, `--stroke` and optionally `--rod`, in mm.
 #[derive(Debug, Args)]
 pub struct CylinderArgs {
@@ -153,6 +171,8 @@ pub struct ModelArgs {
     pub contact: ContactArg,
     #[command(flatten)]
     pub operating: OperatingArgs,
+    #[command(flatten)]
+    pub valve: ValveArgs,
 }
 
 /// Where the plant is linearised: the parameter set's balance point, or the one that holds a
@@ -194,6 +214,8 @@ pub struct LinearizeArgs {
     pub cyl: CylinderArgs,
     #[command(flatten)]
     pub operating: OperatingArgs,
+    #[command(flatten)]
+    pub valve: ValveArgs,
     #[command(flatten)]
     pub common: Common,
 }
@@ -573,6 +595,8 @@ pub struct SimulateArgs {
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub operating: OperatingArgs,
+    #[command(flatten)]
+    pub valve: ValveArgs,
     #[command(flatten)]
     pub common: Common,
 }

@@ -12,8 +12,7 @@ use serde::Serialize;
 use super::cli::BodeArgs;
 use super::fmt::sci;
 use super::{
-    InputError, cylinder, loop_kind, operating, output, params_file, parse_pid, polyarg, render,
-    variant,
+    InputError, cylinder, loop_kind, operating, output, parse_pid, polyarg, render, variant,
 };
 use ctrlkit::plot::{BodeOptions, Figure, bode_figure};
 
@@ -22,7 +21,7 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         return Err(InputError(format!("--points = {}: must be in [2, 100000]", a.points)).into());
     }
     let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
     let (fr, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;

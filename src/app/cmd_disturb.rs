@@ -14,8 +14,7 @@ use super::cli::{AtArg, DisturbArgs};
 use super::fmt::{mm, pid as pid_text};
 use super::plot::{Figure, Panel, Series};
 use super::{
-    InputError, contact, cylinder_mm, operating, output, params_file, parse_pid, render, units,
-    variant,
+    InputError, contact, cylinder_mm, operating, output, parse_pid, render, units, variant,
 };
 use pumpgrind::pneumatic::loops::Contact;
 
@@ -50,7 +49,7 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
 pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let scenario = scenario(a)?;
     let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let c = cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, &set)?
         .ok_or_else(|| InputError("give --bore and --stroke".into()))?;
     let v = variant(a.model.variant);

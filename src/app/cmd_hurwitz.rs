@@ -15,9 +15,7 @@ use serde::Serialize;
 
 use super::cli::HurwitzArgs;
 use super::fmt::{mm, sci};
-use super::{
-    InputError, cylinder, loop_kind, operating, params_file, plant_params, polyarg, render, variant,
-};
+use super::{InputError, cylinder, loop_kind, operating, plant_params, polyarg, render, variant};
 
 /// One analysed case: the polynomial's stability, and for loops the steady state.
 struct Case {
@@ -38,7 +36,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         ))
         .into());
     }
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     if let Some(text) = &a.poly {
         let p = polyarg::parse("--poly", text, false)?;
         let stability = analyze(&p)?;

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use pumpgrind::Params;
 use pumpgrind::pneumatic::valve::{
-    Linearization, OneSided, Regime, SideGains, linearize, one_sided_gains,
+    Linearization, OneSided, Regime, SideGains, ValveModel, linearize, one_sided_gains,
 };
 use serde::Serialize;
 
@@ -12,11 +12,11 @@ use pumpgrind::pneumatic::operating::{OperatingPoint, held_force};
 
 use super::cli::LinearizeArgs;
 use super::fmt::{mm, num, sci};
-use super::{InputError, cylinder, operating, params_file, plant_params, render};
+use super::{InputError, cylinder, operating, plant_params, render};
 
 /// Runs `pumpgrind linearize`: the valve linearisation at the balance point, as JSON or text.
 pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
-    let (set, p) = params_file::load(a.common.params.as_deref())?;
+    let (set, p) = super::load_params(a.common.params.as_deref(), &a.valve)?;
     let op = operating(&a.operating)?;
     let c = cylinder(&a.cyl, &set)?;
     if c.is_none() && op != OperatingPoint::Balance {
@@ -72,12 +72,7 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         if p.p20_derived() { " (Pa + Δp)" } else { "" },
         num(p.pa() / 1e6)
     )?;
-    writeln!(
-        o,
-        "  critical ratio b = (2/(k+1))^(k/(k−1)) = {:.6}   (k = {})",
-        l.critical_ratio,
-        num(p.k())
-    )?;
+    law_text(&mut o, &p, &l)?;
     supply_text(&mut o, &p, &l)?;
     exhaust_text(&mut o, &p, &l)?;
     writeln!(
@@ -86,6 +81,46 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
     )?;
     one_sided_text(&mut o, &g)?;
     Ok(o)
+}
+
+/// The flow law's critical ratio (and, for ISO 6358, its conductance and laminar start).
+fn law_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<()> {
+    match l.model {
+        ValveModel::Sanville => writeln!(
+            o,
+            "  critical ratio b = (2/(k+1))^(k/(k−1)) = {:.6}   (k = {})",
+            l.critical_ratio,
+            num(p.k())
+        )?,
+        ValveModel::Iso6358 => writeln!(
+            o,
+            "  ISO 6358 valve (--valve-model iso6358): C = {} m³/(s·Pa) ANR{}, critical ratio b = {:.6}{}, m = {}, laminar above r = {}",
+            sci(p.sonic_conductance()),
+            if p.conductance_derived() {
+                " (Sanville equivalent)"
+            } else {
+                ""
+            },
+            l.critical_ratio,
+            if p.critical_ratio_derived() {
+                " (from k)"
+            } else {
+                ""
+            },
+            num(p.subsonic_index()),
+            num(l.laminar_start.unwrap_or(1.0))
+        )?,
+    }
+    Ok(())
+}
+
+/// The shape symbol and the gain's formula of the law, for the edge from `up` with ratio
+/// `ratio`: Φ and μ·π·d_v·K_u·P·√(2/(R·T0))·Φ (Eq. 18), or ψ and C·ρ0·√(T_ANR/T0)·P·ψ/u_max.
+fn gain_formula(m: ValveModel, up: &str, ratio: &str) -> (&'static str, String) {
+    match m {
+        ValveModel::Sanville => ("Φ", format!("μ·π·d_v·K_u·{up}·√(2/(R·T0))·Φ({ratio})")),
+        ValveModel::Iso6358 => ("ψ", format!("C·ρ0·√(T_ANR/T0)·{up}·ψ({ratio})/u_max")),
+    }
 }
 
 /// Both directions' small-signal gains: the flow is not differentiable at u = 0.
@@ -170,18 +205,15 @@ fn shown(p: &Params, l: &Linearization, g: &OneSided, held: Option<Held>) -> Sho
 /// The supply edge Ps → chamber 1: ratio, Φ, regime, K1, K2 and the flow at the voltage limit.
 fn supply_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "  supply edge, Ps → chamber 1 (q_m1, Eq. 15):")?;
+    let (shape, k1) = gain_formula(l.model, "Ps", "P10/Ps");
     writeln!(
         o,
-        "    P10/Ps = {:.6}   Φ = {:.6}   {}",
+        "    P10/Ps = {:.6}   {shape} = {:.6}   {}",
         l.ratio_supply,
         l.phi_supply,
         l.regime_supply.name()
     )?;
-    writeln!(
-        o,
-        "    K1 = μ·π·d_v·K_u·Ps·√(2/(R·T0))·Φ(P10/Ps) = {} kg/(s·V)",
-        sci(l.k1)
-    )?;
+    writeln!(o, "    K1 = {k1} = {} kg/(s·V)", sci(l.k1))?;
     writeln!(
         o,
         "    K2 = −∂q_m1/∂p1 at u = 0 = {} kg/(s·Pa)   (erratum 8)",
@@ -200,18 +232,15 @@ fn supply_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<
 /// voltage limit.
 fn exhaust_text(o: &mut String, p: &Params, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "  exhaust edge, chamber 2 → atmosphere (q_m2, Eq. 15):")?;
+    let (shape, k3) = gain_formula(l.model, "P20", "Pa/P20");
     writeln!(
         o,
-        "    Pa/P20 = {:.6}   Φ = {:.6}   {}",
+        "    Pa/P20 = {:.6}   {shape} = {:.6}   {}",
         l.ratio_exhaust,
         l.phi_exhaust,
         l.regime_exhaust.name()
     )?;
-    writeln!(
-        o,
-        "    K3 = μ·π·d_v·K_u·P20·√(2/(R·T0))·Φ(Pa/P20) = {} kg/(s·V)",
-        sci(l.k3)
-    )?;
+    writeln!(o, "    K3 = {k3} = {} kg/(s·V)", sci(l.k3))?;
     writeln!(
         o,
         "    K4 = ∂q_m2/∂p2 at u = 0 = {} kg/(s·Pa)   (erratum 8)",

@@ -16,7 +16,7 @@ use serde::Serialize;
 use super::cli::{AntiWindupArg, LoopArg, ModelsArg, SimulateArgs};
 use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series};
-use super::{InputError, output, params_file, render, units};
+use super::{InputError, output, render, units};
 
 /// Largest relative tolerance accepted.
 const MAX_RTOL: f64 = 1e-2;
@@ -27,7 +27,7 @@ const MAX_PROFILE_ROWS: usize = 100_000;
 pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
     let (plot_out, csv_out) =
         output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.valve)?;
     // `--load`: the balance (and the static load the nonlinear piston starts against) that
     // holds the given force, for both models and the tuner.
     let op = super::operating(&a.operating)?;

@@ -14,10 +14,7 @@ use serde::Serialize;
 use super::cli::{OutputArg, StepArgs};
 use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series, VLine};
-use super::{
-    InputError, cylinder, loop_kind, operating, output, params_file, polyarg, render, units,
-    variant,
-};
+use super::{InputError, cylinder, loop_kind, operating, output, polyarg, render, units, variant};
 
 /// Points per plotted series at most (min/max decimation keeps the envelope).
 const PLOT_POINTS: usize = 4000;
@@ -58,7 +55,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
     let opts = options(a)?;
     let (plot_out, csv_out) =
         output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let cases = if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
         let case = tf_step(&g, &opts)?;

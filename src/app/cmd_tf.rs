@@ -5,20 +5,18 @@ use std::fmt::Write as _;
 
 use pumpgrind::pneumatic::operating::{OperatingPoint, held_force};
 use pumpgrind::pneumatic::plant::{COEFFICIENT_FORMULAS, Coefficients, Reduced};
-use pumpgrind::pneumatic::valve::Linearization;
+use pumpgrind::pneumatic::valve::{Linearization, ValveModel};
 use pumpgrind::tf::DcGain;
 use pumpgrind::{C64, Cylinder, Params, Plant, Poly, Tf, Variant, pneumatic};
 use serde::Serialize;
 
 use super::cli::TfArgs;
 use super::fmt::{dc_gain, mm, num, roots, sci};
-use super::{
-    InputError, contact, cylinder, in_table, operating, params_file, plant_params, render, variant,
-};
+use super::{InputError, contact, cylinder, in_table, operating, plant_params, render, variant};
 use pumpgrind::pneumatic::contact::{Contact, ContactForce};
 
 pub fn run(a: &TfArgs) -> anyhow::Result<String> {
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let v = variant(a.model.variant);
     let op = operating(&a.model.operating)?;
     let k = contact(a.model.contact);
@@ -296,14 +294,22 @@ fn valve_text(o: &mut String, l: &Linearization) -> anyhow::Result<()> {
     writeln!(o, "Valve at balance (Eq. 12–18; see `pumpgrind linearize`)")?;
     writeln!(
         o,
-        "  Φ(P10/Ps) = Φ({:.4}) = {:.6} ({}),  Φ(Pa/P20) = Φ({:.4}) = {:.6} ({}),  critical ratio {:.6}",
+        "  {s}(P10/Ps) = {s}({:.4}) = {:.6} ({}),  {s}(Pa/P20) = {s}({:.4}) = {:.6} ({}),  critical ratio {:.6}{}",
         l.ratio_supply,
         l.phi_supply,
         l.regime_supply.name(),
         l.ratio_exhaust,
         l.phi_exhaust,
         l.regime_exhaust.name(),
-        l.critical_ratio
+        l.critical_ratio,
+        match l.model {
+            ValveModel::Sanville => "",
+            ValveModel::Iso6358 => "  (ISO 6358 valve)",
+        },
+        s = match l.model {
+            ValveModel::Sanville => "Φ",
+            ValveModel::Iso6358 => "ψ",
+        }
     )?;
     writeln!(
         o,

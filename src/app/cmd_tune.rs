@@ -18,9 +18,7 @@ use serde::Serialize;
 use super::cli::{FormArg, TuneArgs};
 use super::fmt::{pid as pid_text, sci};
 use super::plot::{Figure, Panel, Series};
-use super::{
-    InputError, Unmet, cylinder, loop_kind, operating, output, params_file, render, units, variant,
-};
+use super::{InputError, Unmet, cylinder, loop_kind, operating, output, render, units, variant};
 
 fn form(f: FormArg) -> Form {
     match f {
@@ -101,7 +99,7 @@ fn amplitude(a: &TuneArgs, l: Loop) -> anyhow::Result<f64> {
 pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     let target = target(a)?;
     let plot_out = output::OutputTarget::plot_flag(a.plot.as_deref())?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let v = variant(a.model.variant);
     let op = operating(&a.model.operating)?;
     let l = loop_kind(a.loop_, &a.model);

@@ -494,6 +494,22 @@ fn operating(
     }
 }
 
+/// The parameter set of `--params` under the flow law of `--valve-model`: the law is carried
+/// by the set too, so a set moved to a load (`--load`) keeps it.
+fn load_params(
+    path: Option<&std::path::Path>,
+    valve: &cli::ValveArgs,
+) -> anyhow::Result<(pumpgrind::ParamSet, pumpgrind::Params)> {
+    use pumpgrind::pneumatic::valve::ValveModel;
+    let (mut set, params) = params_file::load(path)?;
+    set.valve_model = match valve.valve_model {
+        cli::ValveModelArg::Sanville => ValveModel::Sanville,
+        cli::ValveModelArg::Iso6358 => ValveModel::Iso6358,
+    };
+    let params = params.with_valve_model(set.valve_model);
+    Ok((set, params))
+}
+
 /// The parameters cylinder `c`'s plant is built with at `op` (`params` is `set` resolved).
 fn plant_params(
     set: &pumpgrind::ParamSet,

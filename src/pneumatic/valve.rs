@@ -247,6 +247,10 @@ impl Orifice {
 /// The linearised valve at the balance point (Eq. 18).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linearization {
+    /// The flow law the gains were computed under.
+    pub model: ValveModel,
+    /// Where the law's laminar region starts (ISO 6358), `None` under Sanville's.
+    pub laminar_start: Option<f64>,
     /// Critical pressure ratio: computed from k (Sanville), the valve's b (ISO 6358).
     pub critical_ratio: f64,
     /// Supply edge pressure ratio P10/Ps.
@@ -304,6 +308,8 @@ pub fn linearize(p: &Params) -> Linearization {
     let ratio_supply = p.p10() / p.ps();
     let ratio_exhaust = p.pa() / p.p20();
     Linearization {
+        model: p.valve_model(),
+        laminar_start: o.law.laminar_start(),
         critical_ratio: o.law.critical_ratio(),
         ratio_supply,
         ratio_exhaust,

@@ -16,7 +16,7 @@ use anyhow::Context as _;
 use super::cli::ReportArgs;
 use super::output::{self, TempPath};
 use super::plot::{Figure, Format, render};
-use super::{InputError, WriteError, params_file, render, units, variant};
+use super::{InputError, WriteError, render, units, variant};
 use doc::Block;
 
 /// The marker file that identifies a folder as a pumpgrind report.
@@ -61,7 +61,7 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<String> {
     let target = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
     // The folder is checked, and its working folder created, before any work.
     let out = OutFolder::check(&a.out, a.force)?;
-    let (set, params) = params_file::load(a.params.as_deref())?;
+    let (set, params) = super::load_params(a.params.as_deref(), &a.model.valve)?;
     let v = variant(a.model.variant);
     let bar = (std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::with_draw_target(
