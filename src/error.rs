@@ -106,6 +106,25 @@ pub enum Param {
     PlantState(PlantVar),
     /// The static load the operating point is set from, `load (N)`.
     Load,
+    /// A valve catalogue as a whole (its JSON), `valve catalogue`.
+    Catalogue,
+    /// A field of entry `i` of a valve catalogue, e.g. `valves[2].nominal_flow_l_min`.
+    CatalogueEntry(usize, CatalogueField),
+    /// A datasheet's nominal flow, `nominal_flow_l_min` (l/min ANR, 6 → 5 bar gauge).
+    NominalFlow,
+}
+
+/// A field of a valve catalogue entry ([`Param::CatalogueEntry`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CatalogueField {
+    /// Its name, `name`.
+    Name,
+    /// Nominal flow, `nominal_flow_l_min`.
+    NominalFlow,
+    /// Critical pressure ratio, `critical_pressure_ratio`.
+    CriticalRatio,
+    /// Subsonic index, `subsonic_index`.
+    SubsonicIndex,
 }
 
 /// A cylinder dimension ([`Param::Cylinder`]).
@@ -195,6 +214,18 @@ impl std::fmt::Display for Param {
                 PlantVar::State => "nonlinear state",
             }),
             Param::Load => f.write_str("load (N)"),
+            Param::Catalogue => f.write_str("valve catalogue"),
+            Param::CatalogueEntry(i, c) => write!(
+                f,
+                "valves[{i}].{}",
+                match c {
+                    CatalogueField::Name => "name",
+                    CatalogueField::NominalFlow => "nominal_flow_l_min",
+                    CatalogueField::CriticalRatio => "critical_pressure_ratio",
+                    CatalogueField::SubsonicIndex => "subsonic_index",
+                }
+            ),
+            Param::NominalFlow => f.write_str("nominal_flow_l_min"),
         }
     }
 }

@@ -18,6 +18,8 @@ pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
             ("rodless_pressure_mpa", None) => Some(params.p10() / 1e6),
             ("rod_pressure_mpa", None) => Some(params.p20() / 1e6),
             ("polytropic_index", None) => Some(params.polytropic_index()),
+            ("sonic_conductance_m3_per_s_pa", None) => Some(params.sonic_conductance()),
+            ("critical_pressure_ratio", None) => Some(params.iso_critical_ratio()),
             _ => None,
         }
     };

@@ -8,8 +8,8 @@ use super::{
 };
 use pumpgrind::ParamKey;
 use pumpgrind::error::{
-    CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError, ScenarioField as S,
-    SignalField as F, SignalName,
+    CatalogueField as C, CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError,
+    ScenarioField as S, SignalField as F, SignalName,
 };
 
 fn argv(words: &[&str]) -> Vec<String> {
@@ -93,9 +93,16 @@ fn every_core_key_maps_to_its_flag() {
 #[test]
 fn every_domain_key_maps_to_its_flag() {
     // Every params-file key, plain or derived: set in a params file, not by a flag.
+    // The ISO 6358 keys also have the flags of `valve`.
+    let flag_of = |key| match key {
+        ParamKey::SonicConductance => Some("--conductance"),
+        ParamKey::CriticalPressureRatio => Some("--critical-ratio"),
+        ParamKey::SubsonicIndex => Some("--subsonic-index"),
+        _ => None,
+    };
     let keys = ParamKey::ALL.iter().flat_map(|&key| {
         [
-            (DomainParam::Scalar(key), None),
+            (DomainParam::Scalar(key), flag_of(key)),
             (DomainParam::Derived { key, from: "x" }, None),
         ]
     });
@@ -122,6 +129,10 @@ fn every_domain_key_maps_to_its_flag() {
             (DomainParam::Grinding(G::TangentialForce), None),
             (DomainParam::Grinding(G::Ratio), Some("--ratio")),
             (DomainParam::Load, Some("--load")),
+            (DomainParam::Catalogue, None),
+            (DomainParam::CatalogueEntry(2, C::NominalFlow), None),
+            (DomainParam::CatalogueEntry(0, C::Name), None),
+            (DomainParam::NominalFlow, Some("--nominal-flow")),
         ])
         .collect();
     for (p, flag) in &cases {
@@ -164,6 +175,11 @@ fn mapped_flags_exist() {
         "--speed-m-min",
         "--ratio",
         "--pid",
+        "--conductance",
+        "--critical-ratio",
+        "--subsonic-index",
+        "--nominal-flow",
+        "--valve-model",
     ];
     for f in flags {
         assert!(longs.iter().any(|l| l == f), "{f} is not a flag");
@@ -279,4 +295,39 @@ fn exit_codes_follow_the_cause() {
         assert_eq!(code(pumpgrind::Error::from(n).into()), 1);
     }
     assert_eq!(code(anyhow::anyhow!("internal")), 1);
+}
+
+/// The ISO 6358 parameters are named by the flag of `valve` when given, by key otherwise;
+/// a catalogue entry by its place in the file.
+#[test]
+fn iso_parameters_name_flag_or_key() {
+    let b = || -> anyhow::Error {
+        let mut set = pumpgrind::ParamSet::defaults();
+        set.set(
+            "critical_pressure_ratio",
+            Some(1.0),
+            pumpgrind::pneumatic::params::Origin::Default,
+        )
+        .unwrap_err()
+        .into()
+    };
+    assert_eq!(
+        error_line(
+            &b(),
+            &argv(&["pumpgrind", "valve", "--critical-ratio", "1"])
+        ),
+        "--critical-ratio = 1: out of range: must be in (0, 1)"
+    );
+    assert_eq!(
+        error_line(&b(), &argv(&["pumpgrind", "tf", "--params", "p.json"])),
+        "parameter `critical_pressure_ratio` = 1: out of range: must be in (0, 1)"
+    );
+    assert_eq!(exit_code(&b()), 2);
+    let e: anyhow::Error = pumpgrind::pneumatic::catalogue::parse("[1]")
+        .unwrap_err()
+        .into();
+    assert_eq!(exit_code(&e), 2);
+    assert!(
+        error_line(&e, &argv(&["pumpgrind", "size"])).starts_with("parameter `valve catalogue`")
+    );
 }

@@ -327,6 +327,7 @@ pub(crate) fn pid_part(p: CoreParam) -> Option<&'static str> {
 /// The flag that sets a domain parameter: a cylinder dimension, a field of the disturbance
 /// scenario or of the grinding conditions. Params-file keys have no flag.
 pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
+    use pumpgrind::ParamKey;
     use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S};
     match p {
         DomainParam::Cylinder(Dimension::Bore) => Some("--bore"),
@@ -339,6 +340,11 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         DomainParam::Grinding(G::Feed) => Some("--feed-m-min"),
         DomainParam::Grinding(G::Speed) => Some("--speed-m-min"),
         DomainParam::Grinding(G::Ratio) => Some("--ratio"),
+        // `valve` sets the ISO 6358 keys by flags too (elsewhere they come from --params).
+        DomainParam::Scalar(ParamKey::SonicConductance) => Some("--conductance"),
+        DomainParam::Scalar(ParamKey::CriticalPressureRatio) => Some("--critical-ratio"),
+        DomainParam::Scalar(ParamKey::SubsonicIndex) => Some("--subsonic-index"),
+        DomainParam::NominalFlow => Some("--nominal-flow"),
         DomainParam::Scenario(S::Step | S::Band)
         | DomainParam::Grinding(G::TangentialForce)
         | DomainParam::Scalar(_)
@@ -350,7 +356,9 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         | DomainParam::TableStroke(_)
         | DomainParam::Valve
         | DomainParam::CylinderAndSet
-        | DomainParam::PlantState(_) => None,
+        | DomainParam::PlantState(_)
+        | DomainParam::Catalogue
+        | DomainParam::CatalogueEntry(..) => None,
         DomainParam::Load => Some("--load"),
     }
 }

@@ -2,6 +2,7 @@
 //! (Eq. 19–27) and the nonlinear plant it linearises (Eq. 2–19); the valve as datasheets give
 //! it (ISO 6358) and a catalogue of generic valves.
 
+pub mod catalogue;
 pub mod closed_loop;
 pub mod contact;
 pub mod iso6358;
