@@ -23,6 +23,9 @@ pub enum Command {
     Tf(TfArgs),
     /// Valve flow functions and the balance-point linearisation K1..K4 (Eq. 12–18).
     Linearize(LinearizeArgs),
+    /// The valve under both flow laws, Sanville (Eq. 12–16) and ISO 6358: the flow curve
+    /// q_m(P_d/P_u), the regimes and the gains K1..K4 at the operating point.
+    Valve(ValveCmdArgs),
     /// Grinding-force setpoint from the grinding conditions (Eq. 1).
     Force(ForceArgs),
     /// Stability: Hurwitz minors, Routh array, f_min, K_crit and steady-state errors
@@ -216,6 +219,46 @@ pub struct LinearizeArgs {
     pub operating: OperatingArgs,
     #[command(flatten)]
     pub valve: ValveArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// `pumpgrind valve`.
+#[derive(Debug, Args)]
+pub struct ValveCmdArgs {
+    /// The cylinder whose load sets the operating point (with `--load`).
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
+    #[command(flatten)]
+    pub operating: OperatingArgs,
+    #[command(flatten)]
+    pub valve: ValveArgs,
+    /// ISO 6358 sonic conductance C at full opening, m³/(s·Pa) ANR (1 l/(s·bar) = 1e-8).
+    #[arg(long, value_name = "M3_PER_S_PA", allow_hyphen_values = true)]
+    pub conductance: Option<f64>,
+    /// The datasheet's nominal flow, l/min ANR from 6 to 5 bar gauge: sets C for b and m.
+    #[arg(
+        long,
+        value_name = "L_PER_MIN",
+        allow_hyphen_values = true,
+        conflicts_with = "conductance"
+    )]
+    pub nominal_flow: Option<f64>,
+    /// ISO 6358 critical pressure ratio b, in (0, 1).
+    #[arg(long, value_name = "B", allow_hyphen_values = true)]
+    pub critical_ratio: Option<f64>,
+    /// ISO 6358 subsonic index m, in (0, 10].
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub subsonic_index: Option<f64>,
+    /// Number of points of the flow curve, r = P_d/P_u from 0 to 1 in equal steps.
+    #[arg(long, default_value_t = 101, allow_hyphen_values = true, value_parser = curve_points)]
+    pub points: usize,
+    /// Write the flow curves: .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the flow curves as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub common: Common,
 }
@@ -634,5 +677,13 @@ fn points(text: &str) -> Result<usize, String> {
     let t = text.trim();
     t.parse::<usize>().map_err(|_| {
         format!("{t:?} is not a whole number of frequency points (write e.g. 400; at least 2)")
+    })
+}
+
+/// `valve --points N`: a whole number; its range is checked by the study.
+fn curve_points(text: &str) -> Result<usize, String> {
+    let t = text.trim();
+    t.parse::<usize>().map_err(|_| {
+        format!("{t:?} is not a whole number of curve points (write e.g. 101; at least 2)")
     })
 }

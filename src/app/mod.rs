@@ -15,6 +15,7 @@ use cmd_simulate::check as check_simulate;
 mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
+mod cmd_valve;
 #[cfg(test)]
 mod error_tests;
 mod fmt;
@@ -431,6 +432,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Params(a) => cmd_params::run(&a),
         Command::Tf(a) => cmd_tf::run(&a),
         Command::Linearize(a) => cmd_linearize::run(&a),
+        Command::Valve(a) => cmd_valve::run(&a),
         Command::Force(a) => cmd_force::run(&a),
         Command::Hurwitz(a) => cmd_hurwitz::run(&a),
         Command::Step(a) => cmd_step::run(&a),

@@ -17,6 +17,7 @@
 //! | [`frequency`] | margins of the loops | [`frequency::loop_response`] |
 //! | [`compare`] | the paper's numbers vs ours | [`compare::paper_vs_ours`] |
 //! | [`simulate`](mod@simulate) | the linear design vs the nonlinear plant (issue 11 item 6) | [`simulate::simulate_loop`] |
+//! | [`valve`](mod@valve) | the valve under Sanville and ISO 6358 (issue 12 item 3) | [`valve::valve_study`] |
 
 pub mod compare;
 pub mod fig19;
@@ -28,6 +29,7 @@ pub mod simulate;
 pub mod stability;
 pub mod steps;
 pub mod tuning;
+pub mod valve;
 
 pub use plants::{CylinderPlant, Dimensions, plants, plants_at};
 

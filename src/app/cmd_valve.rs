@@ -1,0 +1,255 @@
+//! `pumpgrind valve`: the configured valve under Sanville's law and ISO 6358 — the flow
+//! curve at full opening from the supply, the regimes, the gains at the operating point.
+
+use std::fmt::Write as _;
+
+use pumpgrind::pneumatic::catalogue::NOMINAL_FLOW_RANGE;
+use pumpgrind::pneumatic::iso6358::conductance_from_nominal_flow;
+use pumpgrind::pneumatic::operating::OperatingPoint;
+use pumpgrind::pneumatic::params::{Accepted, Origin};
+use pumpgrind::study::valve::{Law, ValveStudy, valve_study};
+use pumpgrind::{ParamKey, ParamSet, Params};
+
+use super::cli::ValveCmdArgs;
+use super::fmt::{num, sci};
+use super::plot::{Figure, Panel, Series, VLine};
+use super::{InputError, cylinder, operating, output, plant_params, render};
+
+/// Runs `pumpgrind valve`.
+pub fn run(a: &ValveCmdArgs) -> anyhow::Result<String> {
+    let (plot_out, csv_out) =
+        output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
+    let (mut set, _) = super::load_params(a.common.params.as_deref(), &a.valve)?;
+    apply_flags(a, &mut set)?;
+    let params = set.resolve()?;
+    let op = operating(&a.operating)?;
+    let c = cylinder(&a.cyl, &set)?;
+    let params = match (&c, op) {
+        (Some(c), _) => plant_params(&set, &params, c, op)?,
+        (None, OperatingPoint::Balance) => params,
+        (None, OperatingPoint::Load(_)) => {
+            return Err(InputError(
+                "--load sets the balance point of one cylinder: give it with --bore MM --stroke MM [--rod MM]"
+                    .into(),
+            )
+            .into());
+        }
+    };
+    let s = valve_study(&params, a.points)?;
+    if let Some(t) = &plot_out {
+        t.write(&super::plot::render(&figure(&s), t.format())?)?;
+    }
+    if let Some(t) = &csv_out {
+        t.write(csv(&s)?.as_bytes())?;
+    }
+    if a.common.json {
+        return render::json(&s);
+    }
+    text(&s, &params)
+}
+
+/// `--conductance`, `--critical-ratio`, `--subsonic-index` and `--nominal-flow` into the set
+/// (each refused by its flag with its range); the nominal flow gives C for the set's b, m.
+fn apply_flags(a: &ValveCmdArgs, set: &mut ParamSet) -> anyhow::Result<()> {
+    for (key, flag, v) in [
+        (ParamKey::SonicConductance, "--conductance", a.conductance),
+        (
+            ParamKey::CriticalPressureRatio,
+            "--critical-ratio",
+            a.critical_ratio,
+        ),
+        (
+            ParamKey::SubsonicIndex,
+            "--subsonic-index",
+            a.subsonic_index,
+        ),
+    ] {
+        if let Some(v) = v {
+            set.set(key.as_str(), Some(v), Origin::Override(flag.into()))?;
+        }
+    }
+    if let Some(q) = a.nominal_flow {
+        let range = Accepted::Closed(NOMINAL_FLOW_RANGE.0, NOMINAL_FLOW_RANGE.1);
+        if !range.check(q) {
+            return Err(pumpgrind::Error::invalid(
+                pumpgrind::Param::NominalFlow,
+                pumpgrind::error::number(q),
+                format!("out of range: {}", range.describe_in("l/min ANR")),
+            )
+            .into());
+        }
+        let c = conductance_from_nominal_flow(q, set.resolve()?.iso_shape());
+        set.set(
+            ParamKey::SonicConductance.as_str(),
+            Some(c),
+            Origin::Override("--nominal-flow".into()),
+        )?;
+    }
+    Ok(())
+}
+
+fn law_line(o: &mut String, name: &str, l: &Law) -> anyhow::Result<()> {
+    let g = &l.gains;
+    writeln!(
+        o,
+        "  {name:<9} b = {:.6}  laminar above {:<6}  choked q_m = {} kg/s  K1 = {} kg/(s·V) ({})  K3 = {} kg/(s·V) ({})  K2 = {}  K4 = {}",
+        l.critical_ratio,
+        l.laminar_start.map_or("-".to_string(), num),
+        sci(l.choked_flow_kg_s),
+        sci(g.k1),
+        g.regime_supply.name(),
+        sci(g.k3),
+        g.regime_exhaust.name(),
+        sci(g.k2),
+        sci(g.k4)
+    )?;
+    Ok(())
+}
+
+fn text(s: &ValveStudy, p: &Params) -> anyhow::Result<String> {
+    let mut o = String::new();
+    writeln!(
+        o,
+        "Valve under both flow laws (configured: {})",
+        s.configured.name()
+    )?;
+    writeln!(
+        o,
+        "  Sanville: μ·π·d_v·K_u·u_max = {} m² (Eq. 12–16);  ISO 6358: C = {} m³/(s·Pa) ANR{}, b = {:.6}, m = {}, nominal flow {} l/min ANR (6 → 5 bar gauge)",
+        sci(s.sanville_area_m2),
+        sci(s.sonic_conductance_m3_per_s_pa),
+        if s.conductance_derived {
+            " (Sanville equivalent)"
+        } else {
+            ""
+        },
+        s.iso6358.critical_ratio,
+        num(s.subsonic_index),
+        num((s.nominal_flow_l_min * 10.0).round() / 10.0)
+    )?;
+    writeln!(
+        o,
+        "  gains at P10 = {} MPa, P20 = {} MPa (Eq. 18):",
+        num(p.p10() / 1e6),
+        num(p.p20() / 1e6)
+    )?;
+    law_line(&mut o, "sanville", &s.sanville)?;
+    law_line(&mut o, "iso6358", &s.iso6358)?;
+    writeln!(
+        o,
+        "  flow at full opening (u = {} V) from Ps = {} MPa; largest difference outside the laminar end {:.4} % at r = {}",
+        num(s.voltage_limit_v),
+        num(s.upstream_mpa),
+        s.largest_relative_difference * 100.0,
+        num(s.largest_difference_at_ratio)
+    )?;
+    writeln!(
+        o,
+        "    {:>8}  {:>12} {:<9}  {:>12} {:<9}  {:>9}",
+        "P_d/P_u", "Sanville", "", "ISO 6358", "", "ISO/S − 1"
+    )?;
+    // At most about 21 rows of the curve in text; --csv and --json carry every point.
+    let step = (s.curve.len() - 1).div_ceil(20).max(1);
+    for (i, c) in s.curve.iter().enumerate() {
+        if i % step != 0 && i + 1 != s.curve.len() {
+            continue;
+        }
+        writeln!(
+            o,
+            "    {:>8.4}  {:>12} {:<9}  {:>12} {:<9}  {:>8.4}%",
+            c.ratio,
+            sci(c.sanville_kg_s),
+            c.sanville_regime.name(),
+            sci(c.iso6358_kg_s),
+            c.iso6358_regime.name(),
+            // Rounding (1e-16) reads as 0, not −0.0000 %.
+            if c.relative_difference.abs() < 5e-9 {
+                0.0
+            } else {
+                c.relative_difference * 100.0
+            }
+        )?;
+    }
+    Ok(o)
+}
+
+fn csv(s: &ValveStudy) -> anyhow::Result<String> {
+    let rows = s.curve.iter().map(|c| {
+        [
+            format!("{:e}", c.ratio),
+            format!("{:e}", c.sanville_kg_s),
+            c.sanville_regime.name().to_string(),
+            format!("{:e}", c.iso6358_kg_s),
+            c.iso6358_regime.name().to_string(),
+            format!("{:e}", c.relative_difference),
+        ]
+    });
+    render::csv(
+        [
+            "ratio",
+            "sanville_kg_s",
+            "sanville_regime",
+            "iso6358_kg_s",
+            "iso6358_regime",
+            "relative_difference",
+        ],
+        rows,
+    )
+}
+
+fn figure(s: &ValveStudy) -> Figure {
+    let xs: Vec<f64> = s.curve.iter().map(|c| c.ratio).collect();
+    let series = |label: &str, y: Vec<f64>, dashed| Series {
+        label: label.into(),
+        x: xs.clone(),
+        y,
+        dashed,
+    };
+    let mut vlines = vec![
+        VLine {
+            x: s.sanville.critical_ratio,
+            label: Some(format!("b (Sanville) = {:.4}", s.sanville.critical_ratio)),
+        },
+        VLine {
+            x: s.iso6358.critical_ratio,
+            label: Some(format!("b (ISO 6358) = {:.4}", s.iso6358.critical_ratio)),
+        },
+    ];
+    if let Some(l) = s.iso6358.laminar_start {
+        vlines.push(VLine {
+            x: l,
+            label: Some(format!("laminar above {}", num(l))),
+        });
+    }
+    Figure {
+        title: format!(
+            "Valve flow at full opening from Ps = {} MPa",
+            num(s.upstream_mpa)
+        ),
+        panels: vec![Panel {
+            title: "q_m(P_d/P_u)".into(),
+            x_label: "pressure ratio P_d/P_u".into(),
+            y_label: "mass flow q_m (kg/s)".into(),
+            series: vec![
+                series(
+                    "Sanville (Eq. 12–16)",
+                    s.curve.iter().map(|c| c.sanville_kg_s).collect(),
+                    false,
+                ),
+                series(
+                    "ISO 6358",
+                    s.curve.iter().map(|c| c.iso6358_kg_s).collect(),
+                    true,
+                ),
+            ],
+            hlines: Vec::new(),
+            vlines,
+            log_x: false,
+            x_range: Some((0.0, 1.0)),
+            y_range: None,
+        }],
+        columns: 1,
+        panel_width: 1000,
+        panel_height: 560,
+    }
+}
