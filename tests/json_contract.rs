@@ -570,6 +570,7 @@ fn every_json_section_is_checked() {
         "`pumpgrind tf --bore B --stroke L --json`",
         "`pumpgrind tf --all --json`",
         "`pumpgrind linearize --json`",
+        "`pumpgrind valve --json`",
         "`pumpgrind force --json`",
         "`pumpgrind params --json`",
         "`pumpgrind hurwitz --json`",
@@ -619,6 +620,11 @@ fn linearize() {
         "linearize --json",
         &["linearize", "--bore", "80", "--stroke", "100"],
     );
+}
+
+#[test]
+fn valve() {
+    contract("valve --json", &["valve", "--points", "11"]);
 }
 
 #[test]

@@ -5,7 +5,6 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::num::Num;
 use crate::pneumatic::iso6358::nominal_flow_from_conductance;
 use crate::pneumatic::params::Params;
 use crate::pneumatic::valve::{Linearization, Orifice, Regime, ValveModel, linearize};
@@ -119,8 +118,12 @@ pub struct ValveStudy {
     /// The datasheet nominal flow of C, b, m (6 → 5 bar gauge), l/min ANR.
     #[serde(serialize_with = "crate::num::f64")]
     pub nominal_flow_l_min: f64,
-    /// The balance pressures the gains are taken at, MPa absolute: (P10, P20).
-    pub balance_mpa: (Num, Num),
+    /// The rodless-chamber pressure P10 the gains are taken at, MPa absolute.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub rodless_pressure_mpa: f64,
+    /// The rod-chamber pressure P20 the gains are taken at, MPa absolute.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub rod_pressure_mpa: f64,
     /// Sanville's law.
     pub sanville: Law,
     /// ISO 6358.
@@ -192,7 +195,8 @@ pub fn valve_study(params: &Params, points: usize) -> Result<ValveStudy> {
             params.sonic_conductance(),
             params.iso_shape(),
         ),
-        balance_mpa: (Num(params.p10() / 1e6), Num(params.p20() / 1e6)),
+        rodless_pressure_mpa: params.p10() / 1e6,
+        rod_pressure_mpa: params.p20() / 1e6,
         sanville: law(params, ValveModel::Sanville),
         iso6358: law(params, ValveModel::Iso6358),
         largest_relative_difference: worst,
