@@ -1343,6 +1343,12 @@ mod tests {
                     prop_assert!(x.is_finite(), "{l:?}");
                 }
                 prop_assert!(l.k1 > 0.0 && l.k3 > 0.0, "{l:?}");
+                // The ISO 6358 law over its ranges (C, b, m drawn above) too.
+                let li = linearize(&p.with_valve_model(ValveModel::Iso6358));
+                for x in [li.k1, li.k2, li.k3, li.k4, li.phi_supply, li.phi_exhaust, li.q1_at_limit] {
+                    prop_assert!(x.is_finite(), "{li:?}");
+                }
+                prop_assert!(li.k1 > 0.0 && li.k3 > 0.0, "{li:?}");
                 let bore = within(Accepted::Closed(BORE_RANGE_MM.0, BORE_RANGE_MM.1), t[16], corners[16]);
                 let stroke = within(Accepted::Closed(STROKE_RANGE_MM.0, STROKE_RANGE_MM.1), t[17], corners[17]);
                 let rod = within(Accepted::Closed(0.1, max_rod_mm(bore)), t[18], corners[18]);
