@@ -48,6 +48,20 @@ pub fn run(a: &ValveCmdArgs) -> anyhow::Result<String> {
     text(&s, &params)
 }
 
+/// The checks of [`run`] without the study (for the input property tests).
+#[cfg(test)]
+pub(super) fn check(a: &ValveCmdArgs) -> anyhow::Result<()> {
+    let mut set = ParamSet::defaults();
+    apply_flags(a, &mut set)?;
+    let params = set.resolve()?;
+    let op = operating(&a.operating)?;
+    if let Some(c) = cylinder(&a.cyl, &set)? {
+        plant_params(&set, &params, &c, op)?;
+    }
+    pumpgrind::study::valve::check_points(a.points)?;
+    Ok(())
+}
+
 /// `--conductance`, `--critical-ratio`, `--subsonic-index` and `--nominal-flow` into the set
 /// (each refused by its flag with its range); the nominal flow gives C for the set's b, m.
 fn apply_flags(a: &ValveCmdArgs, set: &mut ParamSet) -> anyhow::Result<()> {

@@ -253,6 +253,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             dur("--target-settle", &a.target_settle)?;
         }
         Command::Simulate(a) => super::check_simulate(a, &set)?,
+        Command::Valve(a) => super::check_valve(a)?,
     }
     Ok(())
 }

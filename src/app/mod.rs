@@ -17,6 +17,8 @@ mod cmd_tf;
 mod cmd_tune;
 mod cmd_valve;
 #[cfg(test)]
+use cmd_valve::check as check_valve;
+#[cfg(test)]
 mod error_tests;
 mod fmt;
 #[cfg(test)]

@@ -152,17 +152,23 @@ fn law(p: &Params, model: ValveModel) -> Law {
     }
 }
 
+/// Refuse a number of curve points outside [`POINTS_RANGE`].
+pub fn check_points(points: usize) -> Result<()> {
+    let (lo, hi) = POINTS_RANGE;
+    if (lo..=hi).contains(&points) {
+        return Ok(());
+    }
+    Err(Error::from(ctrlkit::Error::invalid(
+        crate::error::CoreParam::Points,
+        points,
+        format!("must be in [{lo}, {hi}] (curve points)"),
+    )))
+}
+
 /// The configured valve of `params` (at its operating point) under both laws, the curve on
 /// `points` equal steps of r in [0, 1] ([`POINTS_RANGE`]).
 pub fn valve_study(params: &Params, points: usize) -> Result<ValveStudy> {
-    let (lo, hi) = POINTS_RANGE;
-    if !(lo..=hi).contains(&points) {
-        return Err(Error::from(ctrlkit::Error::invalid(
-            crate::error::CoreParam::Points,
-            points,
-            format!("must be in [{lo}, {hi}] (curve points)"),
-        )));
-    }
+    check_points(points)?;
     let (sv, iso) = (Orifice::sanville(params), Orifice::iso6358(params));
     let (u, ps) = (params.voltage_limit(), params.ps());
     let mut curve = Vec::with_capacity(points);
