@@ -16,6 +16,7 @@ use pumpgrind::pneumatic::loops::{self, Contact, Loop};
 use pumpgrind::pneumatic::params::{Origin, SPECS};
 use pumpgrind::pneumatic::valve::{self, Orifice, Regime};
 use pumpgrind::pneumatic::{Cylinder, check_dimension, max_rod_mm};
+use pumpgrind::pneumatic::{catalogue, iso6358};
 use pumpgrind::sim::StepOptions;
 use pumpgrind::study::plants::CylinderPlant;
 use pumpgrind::study::{frequency, stability, steps};
@@ -296,6 +297,56 @@ fn valve_law_and_paper_lookups_answer_without_panic() {
         }
     }
     f.run("linearize(defaults)", || valve::linearize(&params));
+    // The ISO 6358 law, its conversions and the catalogue at any number.
+    let iso = Orifice::of(&params.with_valve_model(valve::ValveModel::Iso6358));
+    for &u in &xs {
+        for &p_up in &xs {
+            for &p_down in &xs {
+                f.run(format!("iso mass_flow({u}, {p_up}, {p_down})"), || {
+                    iso.mass_flow(u, p_up, p_down)
+                });
+                f.run(format!("iso jacobian({u}, {p_up}, {p_down})"), || {
+                    iso.jacobian(u, p_up, p_down)
+                });
+            }
+        }
+    }
+    for &b in &xs {
+        for &m in &xs {
+            let s = iso6358::IsoShape { b, m };
+            for &r in &xs {
+                f.run(format!("psi({r}; {b}, {m})"), || {
+                    (s.psi(r), s.dpsi_dr(r), s.regime(r))
+                });
+            }
+            f.run(format!("conductance_from_nominal_flow({m}; {b})"), || {
+                iso6358::conductance_from_nominal_flow(m, s)
+            });
+        }
+    }
+    let cat = catalogue::parse(catalogue::DEFAULT_CATALOGUE).unwrap();
+    let cyl = pumpgrind::Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    for &p1 in &xs {
+        for &p2 in &xs {
+            for &v in &xs {
+                f.run(format!("smallest_for_speed({p1}, {p2}, {v})"), || {
+                    catalogue::smallest_for_speed(&cat, &params, &cyl, p1, p2, v).map(|x| x.1)
+                });
+            }
+        }
+    }
+    for text in [
+        "",
+        "{",
+        "[]",
+        "{\"valves\": 1}",
+        "{\"valves\": [{}]}",
+        "\u{0}",
+    ] {
+        f.run(format!("catalogue::parse({text:?})"), || {
+            catalogue::parse(text).is_err()
+        });
+    }
     for &d in &xs {
         f.run(format!("fig13({d})"), || paper::fig13(d));
         f.run(format!("position_pid({d})"), || paper::position_pid(d));
