@@ -15,6 +15,9 @@ use cmd_simulate::check as check_simulate;
 mod cmd_step;
 mod cmd_tf;
 mod cmd_tune;
+mod cmd_valve;
+#[cfg(test)]
+use cmd_valve::check as check_valve;
 #[cfg(test)]
 mod error_tests;
 mod fmt;
@@ -327,6 +330,7 @@ pub(crate) fn pid_part(p: CoreParam) -> Option<&'static str> {
 /// The flag that sets a domain parameter: a cylinder dimension, a field of the disturbance
 /// scenario or of the grinding conditions. Params-file keys have no flag.
 pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
+    use pumpgrind::ParamKey;
     use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S};
     match p {
         DomainParam::Cylinder(Dimension::Bore) => Some("--bore"),
@@ -339,6 +343,11 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         DomainParam::Grinding(G::Feed) => Some("--feed-m-min"),
         DomainParam::Grinding(G::Speed) => Some("--speed-m-min"),
         DomainParam::Grinding(G::Ratio) => Some("--ratio"),
+        // `valve` sets the ISO 6358 keys by flags too (elsewhere they come from --params).
+        DomainParam::Scalar(ParamKey::SonicConductance) => Some("--conductance"),
+        DomainParam::Scalar(ParamKey::CriticalPressureRatio) => Some("--critical-ratio"),
+        DomainParam::Scalar(ParamKey::SubsonicIndex) => Some("--subsonic-index"),
+        DomainParam::NominalFlow => Some("--nominal-flow"),
         DomainParam::Scenario(S::Step | S::Band)
         | DomainParam::Grinding(G::TangentialForce)
         | DomainParam::Scalar(_)
@@ -350,7 +359,9 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         | DomainParam::TableStroke(_)
         | DomainParam::Valve
         | DomainParam::CylinderAndSet
-        | DomainParam::PlantState(_) => None,
+        | DomainParam::PlantState(_)
+        | DomainParam::Catalogue
+        | DomainParam::CatalogueEntry(..) => None,
         DomainParam::Load => Some("--load"),
     }
 }
@@ -423,6 +434,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Params(a) => cmd_params::run(&a),
         Command::Tf(a) => cmd_tf::run(&a),
         Command::Linearize(a) => cmd_linearize::run(&a),
+        Command::Valve(a) => cmd_valve::run(&a),
         Command::Force(a) => cmd_force::run(&a),
         Command::Hurwitz(a) => cmd_hurwitz::run(&a),
         Command::Step(a) => cmd_step::run(&a),
@@ -492,6 +504,22 @@ fn operating(
             units::force("--load", t).map_err(InputError)?,
         )),
     }
+}
+
+/// The parameter set of `--params` under the flow law of `--valve-model`: the law is carried
+/// by the set too, so a set moved to a load (`--load`) keeps it.
+fn load_params(
+    path: Option<&std::path::Path>,
+    valve: &cli::ValveArgs,
+) -> anyhow::Result<(pumpgrind::ParamSet, pumpgrind::Params)> {
+    use pumpgrind::pneumatic::valve::ValveModel;
+    let (mut set, params) = params_file::load(path)?;
+    set.valve_model = match valve.valve_model {
+        cli::ValveModelArg::Sanville => ValveModel::Sanville,
+        cli::ValveModelArg::Iso6358 => ValveModel::Iso6358,
+    };
+    let params = params.with_valve_model(set.valve_model);
+    Ok((set, params))
 }
 
 /// The parameters cylinder `c`'s plant is built with at `op` (`params` is `set` resolved).
