@@ -48,6 +48,11 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
 }
 
+/// A number or `"inf"`.
+fn f_inf(v: &Value) -> f64 {
+    if v == "inf" { f64::INFINITY } else { f(v) }
+}
+
 #[test]
 fn bad_inputs_are_refused_with_one_line() {
     let p = ["--pid", PI];
@@ -91,8 +96,8 @@ fn bad_inputs_are_refused_with_one_line() {
     bad(&force(&["--step", "0N"]), &["--step", "0N", "non-zero"]);
     bad(&force(&["--step", "infN"]), &["--step", "finite"]);
     bad(
-        &force(&["--step", "1N", "--pulses"]),
-        &["--loop force", "--pulses"],
+        &force(&["--step", "1mm", "--pulses"]),
+        &["--step", "1mm", "not a force"],
     );
     bad(&["--pid", "1,2"], &["--pid", "three or four"]);
     bad(&["--pid", "1,x,0"], &["--pid", "KI"]);
@@ -332,7 +337,9 @@ fn force_loop_small_step_matches_its_linearisation_and_a_big_release_opens_the_c
     let with = |step: &'static str| -> Vec<&'static str> {
         base.iter().copied().chain(["--step", step]).collect()
     };
-    let v = json(&with("1N"));
+    let mut small = with("1N");
+    small.push("--no-sweep");
+    let v = json(&small);
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     assert_eq!(cases[0]["model"], "linear");
@@ -352,7 +359,9 @@ fn force_loop_small_step_matches_its_linearisation_and_a_big_release_opens_the_c
     assert_eq!(v["amplitude_sweep"].as_array().unwrap().len(), 0);
     assert_eq!(v["gains"], "given");
 
-    let v = json(&with("-400N"));
+    let mut release = with("-400N");
+    release.push("--no-sweep");
+    let v = json(&release);
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases[0]["contact_opened"], true);
     assert_eq!(cases[1]["contact_opened"], true);
@@ -376,6 +385,7 @@ fn force_loop_tuned_pi_settles_on_both_models() {
         "3s",
         "--load",
         "373N",
+        "--no-sweep",
     ]);
     assert_eq!(v["gains"], "tuned");
     assert!((f(&v["pid"]["kp"]) - 0.01418).abs() < 1e-4, "{}", v["pid"]);
@@ -384,4 +394,171 @@ fn force_loop_tuned_pi_settles_on_both_models() {
     let (lin, nl) = (ts(&cases[0]), ts(&cases[1]));
     assert!(lin < 2.0 && (nl - lin).abs() < 0.02 * lin, "{nl} vs {lin}");
     assert_eq!(cases[1]["contact_opened"], false);
+}
+
+/// The force loop's flags shared by its sweep, profile and pulse tests: the P controller
+/// of `force_loop_small_step…` at the 373 N preload (settles a small step in 0.32 s).
+const FORCE: [&str; 6] = ["--loop", "force", "--pid", "0.1,0,0,0", "--load", "373N"];
+
+fn force_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    FORCE.iter().copied().chain(extra.iter().copied()).collect()
+}
+
+/// The supply's headroom over the 373 N preload, N: the most a D = 80 cylinder presses
+/// with, (Ps − Pa)·A1 = 0.6 MPa · π·(40 mm)², less F0.
+fn headroom() -> f64 {
+    0.6e6 * std::f64::consts::PI * 0.04f64.powi(2) - 373.0
+}
+
+/// The force loop's amplitude sweep follows the step's sign. Pushes: 0.1 N to 1.2 × the
+/// supply's headroom, ascending; the smallest settles as the linear design (within 1 %),
+/// the difference grows, and the largest asks more than the cylinder can press with: the
+/// nonlinear loop cannot settle (difference ∞), so the linear design stops holding there
+/// at the latest; the contact never opens.
+#[test]
+fn force_loop_push_sweep_from_small_to_beyond_the_supply() {
+    let v = json(&force_args(&["--step", "1N", "--t-final", "1s"]));
+    let rows = v["amplitude_sweep"].as_array().unwrap();
+    assert!(rows.len() >= 8, "{}", rows.len());
+    let amp: Vec<f64> = rows.iter().map(|r| f(&r["amplitude"])).collect();
+    assert!((amp[0] - 0.1).abs() < 1e-12, "{amp:?}");
+    let last = amp[amp.len() - 1];
+    assert!((last / (1.2 * headroom()) - 1.0).abs() < 1e-6, "{amp:?}");
+    assert!(amp.windows(2).all(|w| 0.0 < w[0] && w[0] < w[1]), "{amp:?}");
+    assert!(rows.iter().all(|r| r["amplitude_mm"].is_null()));
+    assert!(rows.iter().all(|r| r["contact_opened"] == false));
+    assert!(v["linear_fails_from_mm"].is_null());
+    let ts = |r: &Value, m: &str| f(&r[m]["settling_time"]);
+    let (lin, nl) = (ts(&rows[0], "linear"), ts(&rows[0], "nonlinear"));
+    assert!(
+        (nl / lin - 1.0).abs() < 0.01,
+        "0.1 N: linear {lin} s, nonlinear {nl} s"
+    );
+    let diff: Vec<f64> = rows.iter().map(|r| f_inf(&r["difference"])).collect();
+    assert!(diff[0] < 0.01, "{diff:?}");
+    let n = rows.len();
+    assert!(diff[n - 2] > 10.0 * diff[0], "{diff:?}");
+    assert_eq!(rows[n - 1]["nonlinear"]["settled"], false);
+    assert_eq!(rows[n - 1]["difference"], "inf");
+    let first = diff.iter().position(|&x| x > 0.1).unwrap();
+    assert_eq!(f(&v["linear_fails_from"]), amp[first]);
+}
+
+/// Releases: 0.1 N to 1.2·F0 = 447.6 N; the contact opens exactly for those past F0. Even
+/// the smallest differs by more than 5 % (measured 7.7 %): a release vents chamber 1 through
+/// the other metering edge, whose gain the one-sided linearisation (u → 0⁺) does not hold.
+#[test]
+fn force_loop_release_sweep_opens_the_contact_past_the_preload() {
+    let v = json(&force_args(&["--step", "-1N", "--t-final", "1s"]));
+    let rows = v["amplitude_sweep"].as_array().unwrap();
+    let amp: Vec<f64> = rows.iter().map(|r| f(&r["amplitude"])).collect();
+    assert!((amp[0] + 0.1).abs() < 1e-12, "{amp:?}");
+    assert!((amp[amp.len() - 1] + 1.2 * 373.0).abs() < 1e-6, "{amp:?}");
+    assert!(amp.windows(2).all(|w| w[1] < w[0] && w[0] < 0.0), "{amp:?}");
+    for (r, a) in rows.iter().zip(&amp) {
+        assert_eq!(r["contact_opened"], -a > 373.0, "{a} N: {r}");
+    }
+    let diff: Vec<f64> = rows.iter().map(|r| f_inf(&r["difference"])).collect();
+    assert!(diff[0] > 0.05 && diff[0] < 0.1, "{diff:?}");
+    assert_eq!(rows[rows.len() - 1]["difference"], "inf");
+}
+
+/// The CSV rows of a run, as numbers.
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// A force profile (s, N: the change from the preload) that is constant from t = 0 is the
+/// step: the same trajectories on both models, to the bit; a second row moves the setpoint
+/// and the force follows it (the CSV's `r` and `y` in N).
+#[test]
+fn force_loop_profile_constant_is_the_step_and_is_followed() {
+    let d = dir();
+    let prof = d.join("force_profile.csv");
+    std::fs::write(&prof, "time_s,setpoint_n\n0,10\n").unwrap();
+    let (a, b) = (d.join("force_step.csv"), d.join("force_prof.csv"));
+    let common = ["--t-final", "1s", "--no-sweep", "--csv"];
+    let step = json(&force_args(
+        &[&common[..], &[a.to_str().unwrap(), "--step", "10N"]].concat(),
+    ));
+    let p = prof.to_str().unwrap();
+    let pr = json(&force_args(
+        &[&common[..], &[b.to_str().unwrap(), "--profile", p]].concat(),
+    ));
+    assert_eq!(pr["input"], "profile");
+    assert!(pr["cases"][1]["step_info"].is_null());
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let d_of = |v: &Value| f(&v["cases"][1]["max_abs_difference"]);
+    assert_eq!(d_of(&step), d_of(&pr));
+    // 10 N, then 30 N from 0.5 s: the force reaches each level within 2 % of its step.
+    std::fs::write(&prof, "0,10\n0.5,30\n").unwrap();
+    json(&force_args(
+        &[&common[..], &[b.to_str().unwrap(), "--profile", p]].concat(),
+    ));
+    let rows = csv_rows(&b);
+    let at = |t: f64| rows.iter().find(|x| x[0] >= t).unwrap().clone();
+    let (before, after) = (at(0.49), at(0.999));
+    assert_eq!((before[1], after[1]), (10.0, 30.0));
+    // Columns t, r, y_linear, u_linear, y_nonlinear, …
+    for x in [&before, &after] {
+        for y in [x[2], x[4]] {
+            assert!(
+                (y - x[1]).abs() < 0.02 * 20.0,
+                "t = {}: {y} N vs {} N",
+                x[0],
+                x[1]
+            );
+        }
+    }
+    std::fs::write(&prof, "0,10\n0.5,x\n").unwrap();
+    bad(
+        &force_args(&["--profile", p]),
+        &["--profile", "line 2", "(s, N)"],
+    );
+}
+
+/// `--pulses` on the force loop: Fig. 19's timing as a force setpoint train from the
+/// preload (10 N from t = 0, 20 N during [100, 101) s, [120, 121) s): the force follows
+/// each level on both models, within 2 % of the pulse height before the level changes.
+#[test]
+fn force_loop_pulses_are_followed() {
+    let csv = dir().join("force_pulses.csv");
+    let v = json(&force_args(&[
+        "--pulses",
+        "--step",
+        "10N",
+        "--t-final",
+        "125s",
+        "--no-sweep",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]));
+    assert_eq!(v["input"], "pulses");
+    assert!(v["cases"][1]["step_info"].is_null());
+    assert_eq!(v["cases"][1]["contact_opened"], false);
+    let rows = csv_rows(&csv);
+    // The last grid point before each level ends (grid step 125/2000 s = 62.5 ms).
+    let before = |t: f64| rows.iter().rev().find(|x| x[0] < t).unwrap().clone();
+    for (end, level) in [
+        (100.0, 10.0),
+        (101.0, 20.0),
+        (120.0, 10.0),
+        (121.0, 20.0),
+        (125.0, 10.0),
+    ] {
+        let x = before(end);
+        assert_eq!(x[1], level, "setpoint at {} s", x[0]);
+        for y in [x[2], x[4]] {
+            assert!(
+                (y - level).abs() < 0.2,
+                "t = {} s: {y} N vs {level} N",
+                x[0]
+            );
+        }
+    }
 }

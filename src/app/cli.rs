@@ -529,11 +529,13 @@ pub struct SimulateArgs {
     )]
     pub step: String,
     /// The setpoint as Fig. 19's pulse train: the step at t = 0 plus pulses of the same
-    /// height (period 20 s, width 5 %, first at 100 s; default horizon 200 s).
+    /// height (period 20 s, width 5 %, first at 100 s; default horizon 200 s); with `--loop
+    /// force` a force setpoint train from the preload.
     #[arg(long, conflicts_with = "profile")]
     pub pulses: bool,
     /// The setpoint from a CSV of time,setpoint rows (s, mm; an optional header), each value
-    /// held until the next row's time.
+    /// held until the next row's time; with `--loop force` (s, N), the force change from the
+    /// preload.
     #[arg(long, value_name = "FILE")]
     pub profile: Option<PathBuf>,
     /// The controller KP,KI,KD[,TF] (default: --tuned).

@@ -131,27 +131,32 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
 }
 
 /// The loop and its setpoint: for the position loop a length (a step, pulses or a profile,
-/// inside the stroke); for the force loop (through the contact) a force step, N, from the
-/// preload.
+/// inside the stroke); for the force loop (through the contact) a force change, N, from the
+/// preload (a step, pulses or a profile).
 fn setpoint(a: &SimulateArgs, stroke: f64) -> Result<(Loop, Setpoint), InputError> {
     if a.loop_ == LoopArg::Force {
-        if a.pulses || a.profile.is_some() {
-            return Err(InputError(
-                "--loop force: takes a force step only (--step, e.g. 10N); --pulses and --profile are for --loop position".into(),
-            ));
-        }
-        let f = units::force("--step", &a.step).map_err(InputError)?;
-        if f == 0.0 {
-            return Err(InputError(format!(
-                "--step = {:?}: must be a non-zero force step (e.g. 10N, -0.1kN)",
-                a.step
-            )));
-        }
-        return Ok((Loop::Force(Contact::SpringDamper), Setpoint::Step(f)));
+        let setpoint = match &a.profile {
+            Some(p) => Setpoint::Profile(profile(p, "N", 1.0)?),
+            None => {
+                let f = units::force("--step", &a.step).map_err(InputError)?;
+                if f == 0.0 {
+                    return Err(InputError(format!(
+                        "--step = {:?}: must be a non-zero force step (e.g. 10N, -0.1kN)",
+                        a.step
+                    )));
+                }
+                if a.pulses {
+                    Setpoint::fig19(f)
+                } else {
+                    Setpoint::Step(f)
+                }
+            }
+        };
+        return Ok((Loop::Force(Contact::SpringDamper), setpoint));
     }
     let step = length("--step", &a.step)?;
     let setpoint = match (&a.profile, a.pulses) {
-        (Some(p), _) => Setpoint::Profile(profile(p)?),
+        (Some(p), _) => Setpoint::Profile(profile(p, "mm", 1e-3)?),
         (None, true) => Setpoint::fig19(step),
         (None, false) => Setpoint::Step(step),
     };
@@ -286,9 +291,9 @@ fn check_setpoint(s: &Setpoint, stroke: f64, a: &SimulateArgs) -> Result<(), Inp
     }
 }
 
-/// The profile CSV: rows `time,setpoint` (s, mm), an optional header, times ≥ 0 strictly
-/// ascending. Errors name the file and the line.
-fn profile(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
+/// The profile CSV: rows `time,setpoint` (s, `unit`; the setpoint multiplied by `factor` to
+/// SI), an optional header, times ≥ 0 strictly ascending. Errors name the file and the line.
+fn profile(path: &Path, unit: &str, factor: f64) -> Result<Vec<(f64, f64)>, InputError> {
     let shown = path.display();
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("--profile {shown}: cannot read it: {e}")))?;
@@ -306,13 +311,15 @@ fn profile(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
         };
         let parts: Vec<&str> = line.split(',').map(str::trim).collect();
         if parts.len() != 2 {
-            return Err(bad("expected two fields time,setpoint (s, mm)"));
+            return Err(bad(&format!(
+                "expected two fields time,setpoint (s, {unit})"
+            )));
         }
         let (Ok(t), Ok(r)) = (parts[0].parse::<f64>(), parts[1].parse::<f64>()) else {
             if rows.is_empty() && parts[0].parse::<f64>().is_err() {
                 continue; // a header
             }
-            return Err(bad("not two numbers time,setpoint (s, mm)"));
+            return Err(bad(&format!("not two numbers time,setpoint (s, {unit})")));
         };
         if !(t.is_finite() && r.is_finite()) {
             return Err(bad("time and setpoint must be finite"));
@@ -326,11 +333,11 @@ fn profile(path: &Path) -> Result<Vec<(f64, f64)>, InputError> {
         if rows.len() == MAX_PROFILE_ROWS {
             return Err(bad(&format!("more than {MAX_PROFILE_ROWS} rows")));
         }
-        rows.push((t, r * 1e-3));
+        rows.push((t, r * factor));
     }
     if rows.is_empty() {
         return Err(InputError(format!(
-            "--profile {shown}: no rows time,setpoint (s, mm)"
+            "--profile {shown}: no rows time,setpoint (s, {unit})"
         )));
     }
     Ok(rows)
@@ -434,42 +441,65 @@ fn text(out: &Outcome, spec: &Spec, source: &str) -> anyhow::Result<String> {
         case_text(&mut o, c, out.voltage_limit)?;
     }
     if !out.amplitude_sweep.is_empty() {
-        writeln!(
-            o,
-            "Amplitude sweep (difference: largest relative difference of settling time, rise time, overshoot and trajectory)"
-        )?;
+        sweep_text(&mut o, out, spec.loop_kind)?;
+    }
+    Ok(o)
+}
+
+/// The amplitude sweep's table and verdict (the force loop's amplitudes in N).
+fn sweep_text(o: &mut String, out: &Outcome, l: Loop) -> anyhow::Result<()> {
+    let (unit, scale) = match l {
+        Loop::Position => ("mm", 1e3),
+        Loop::Force(_) => ("N", 1.0),
+    };
+    writeln!(
+        o,
+        "Amplitude sweep (difference: largest relative difference of settling time, rise time, overshoot and trajectory)"
+    )?;
+    writeln!(
+        o,
+        "  {:>10}  {:>12}  {:>12}  {:>10}  {:>10}  {:>9}",
+        format!("step {unit}"),
+        "t_s linear",
+        "t_s nonlin",
+        "difference",
+        "saturated",
+        if l == Loop::Position {
+            "end stop"
+        } else {
+            "opened"
+        }
+    )?;
+    for r in &out.amplitude_sweep {
         writeln!(
             o,
             "  {:>10}  {:>12}  {:>12}  {:>10}  {:>10}  {:>9}",
-            "step mm", "t_s linear", "t_s nonlin", "difference", "saturated", "end stop"
+            sci(r.amplitude_mm.unwrap_or(r.amplitude * scale)),
+            opt(r.linear.settling_time, " s"),
+            opt(r.nonlinear.settling_time, " s"),
+            opt(Some(100.0 * r.difference), " %"),
+            format!("{} s", sci(r.saturated_s)),
+            match (l, r.hit_end_stop, r.contact_opened) {
+                (Loop::Position, true, _) => "hit",
+                (Loop::Force(_), _, Some(true)) => "yes",
+                _ => "no",
+            }
         )?;
-        for r in &out.amplitude_sweep {
-            writeln!(
-                o,
-                "  {:>10}  {:>12}  {:>12}  {:>10}  {:>10}  {:>9}",
-                sci(r.amplitude_mm),
-                opt(r.linear.settling_time, " s"),
-                opt(r.nonlinear.settling_time, " s"),
-                opt(Some(100.0 * r.difference), " %"),
-                format!("{} s", sci(r.saturated_s)),
-                if r.hit_end_stop { "hit" } else { "no" }
-            )?;
-        }
-        match out.linear_fails_from_mm {
-            Some(a) => writeln!(
-                o,
-                "The linear design stops holding (difference > {} %) from a {} mm step.",
-                sci(100.0 * out.threshold),
-                sci(a)
-            )?,
-            None => writeln!(
-                o,
-                "The linear design holds (difference ≤ {} %) over the whole sweep.",
-                sci(100.0 * out.threshold)
-            )?,
-        }
     }
-    Ok(o)
+    match out.linear_fails_from {
+        Some(a) => writeln!(
+            o,
+            "The linear design stops holding (difference > {} %) from a {} {unit} step.",
+            sci(100.0 * out.threshold),
+            sci(out.linear_fails_from_mm.unwrap_or(a * scale))
+        )?,
+        None => writeln!(
+            o,
+            "The linear design holds (difference ≤ {} %) over the whole sweep.",
+            sci(100.0 * out.threshold)
+        )?,
+    }
+    Ok(())
 }
 
 /// The trajectories on the common grid: `t,r` then `y,u` per case (and the nonlinear
@@ -577,7 +607,11 @@ fn figure(out: &Outcome) -> Figure {
             "difference nonlinear vs linear (%)",
             vec![Series {
                 label: "largest relative metric difference".into(),
-                x: out.amplitude_sweep.iter().map(|r| r.amplitude_mm).collect(),
+                x: out
+                    .amplitude_sweep
+                    .iter()
+                    .map(|r| r.amplitude_mm.unwrap_or(r.amplitude.abs()))
+                    .collect(),
                 y: out
                     .amplitude_sweep
                     .iter()
@@ -590,7 +624,11 @@ fn figure(out: &Outcome) -> Figure {
                 label: Some("10 %".into()),
             }],
         );
-        p.x_label = "step amplitude (mm)".into();
+        p.x_label = if force {
+            "force release |ΔF| (N)".into()
+        } else {
+            "step amplitude (mm)".into()
+        };
         p.log_x = true;
         panels.push(p);
     }

@@ -50,15 +50,15 @@ pub(crate) const I: usize = 7;
 pub(crate) const Z: usize = 8;
 pub(crate) const UH: usize = 9;
 
-/// Event function indices.
+/// Event function indices common to every loop; a [`Measured`] output's own events follow
+/// from [`OUTPUT_EVENTS`], the settling band's two after them.
 const EV_UPPER: usize = 0;
 const EV_LOWER: usize = 1;
 const EV_SIGN: usize = 2;
 const EV_STOP_OUT: usize = 3;
 const EV_STOP_IN: usize = 4;
-const EV_BAND_HI: usize = 5;
-const EV_BAND_LO: usize = 6;
-const EVENTS: usize = 7;
+/// Index of a [`Measured`] output's first own event.
+pub(crate) const OUTPUT_EVENTS: usize = 5;
 
 /// Typical magnitude of each state, for the finite-difference Jacobian's step and the
 /// default absolute tolerances: 1 mm, 10 mm/s, 0.1 MPa, 0.1 g, 1 V.
@@ -67,7 +67,7 @@ pub(crate) const SCALE: [f64; STATES] = [1e-3, 1e-2, 1e5, 1e5, 1e-4, 1e-4, 1e-4,
 /// What drives the valve.
 #[derive(Debug, Clone)]
 pub enum Drive {
-    /// The continuous law on the position error.
+    /// The continuous law on the measured output's error.
     Continuous(Law),
     /// The law sampled with a zero-order hold (first sample at t = 0).
     Sampled(Sampled),
@@ -75,51 +75,106 @@ pub enum Drive {
     Voltage(fn(f64) -> f64),
 }
 
-/// The closed position loop on the nonlinear plant, as an [`ode::System`].
+/// The output a closed loop measures and controls, and the external force it puts on the
+/// piston: what separates the position loop ([`Position`]) from the force loop through the
+/// contact ([`force::ContactForce`]); everything else — plant, controller, events of the
+/// valve and the end stops, the settling band — is [`ClosedLoop`]'s.
+pub trait Measured: Clone + std::fmt::Debug {
+    /// Number of the output's own event functions (written by [`Self::events`]).
+    const EVENTS: usize;
+    /// The sensor's gain from the output to the controller's input (1 for the position
+    /// loop, whose controller acts on metres; K_s in V/N for the force loop).
+    fn gain(&self) -> f64;
+    /// The measured output at state `x` (m, or N).
+    fn output(&self, x: &[f64]) -> f64;
+    /// Its time derivative at `x`, given the piston's acceleration `dv` (computed only if
+    /// asked for).
+    fn rate(&self, x: &[f64], dv: impl FnOnce() -> f64) -> f64;
+    /// The external force on the piston at `x` (the load F_L of Eq. 19), N.
+    fn load(&self, x: &[f64]) -> f64;
+    /// The output's own event functions at `x` (`g` has [`Self::EVENTS`] entries).
+    fn events(&self, x: &[f64], g: &mut [f64]);
+}
+
+/// The position loop's output: the piston position y, against a static load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Position {
+    /// The static load F_L, N (positive opposing extension).
+    pub load: f64,
+}
+
+impl Measured for Position {
+    const EVENTS: usize = 0;
+    fn gain(&self) -> f64 {
+        1.0
+    }
+    fn output(&self, x: &[f64]) -> f64 {
+        x[Y]
+    }
+    fn rate(&self, x: &[f64], _: impl FnOnce() -> f64) -> f64 {
+        x[V]
+    }
+    fn load(&self, _: &[f64]) -> f64 {
+        self.load
+    }
+    fn events(&self, _: &[f64], _: &mut [f64]) {}
+}
+
+/// A closed loop on the nonlinear plant measuring `M`, as an [`ode::System`].
 #[derive(Debug, Clone)]
-pub struct PositionLoop {
+pub struct ClosedLoop<M: Measured> {
     /// The plant.
     pub plant: NonlinearPlant,
     /// The controller (or voltage profile).
     pub drive: Drive,
-    /// The setpoint r, m from mid-stroke.
+    /// The measured output (and the load it puts on the piston).
+    pub measured: M,
+    /// The setpoint r of the output (m from mid-stroke, or N).
     pub setpoint: f64,
-    /// The static load F_L, N (positive opposing extension).
-    pub load: f64,
-    /// The settling band as a fraction of the step |r − y0|.
+    /// The settling band as a fraction of the step |r − start|.
     pub band: f64,
-    /// The initial position y0, m.
-    pub y0: f64,
+    /// The output at the start of the step (y0, or F0; set by [`Self::initial_state`]).
+    pub start: f64,
 }
 
-impl PositionLoop {
+/// The closed position loop on the nonlinear plant.
+pub type PositionLoop = ClosedLoop<Position>;
+
+impl ClosedLoop<Position> {
     /// The loop of `cylinder` under `params`, driven by `drive` towards `setpoint` (m), held
     /// by the balance load [`held_force`], with a 2 % settling band.
     pub fn new(params: &Params, cylinder: Cylinder, drive: Drive, setpoint: f64) -> PositionLoop {
-        PositionLoop {
+        ClosedLoop {
             plant: NonlinearPlant::new(params, cylinder),
             drive,
+            measured: Position {
+                load: held_force(params, &cylinder),
+            },
             setpoint,
-            load: held_force(params, &cylinder),
             band: ctrlkit::sim::DEFAULT_BAND,
-            y0: 0.0,
+            start: 0.0,
         }
     }
+}
 
+impl<M: Measured> ClosedLoop<M> {
     /// The initial state: the balance point at rest, the controller's integral zero and its
-    /// derivative filter settled; a sampled controller takes its first sample here.
+    /// derivative filter settled on the measured output; a sampled controller takes its
+    /// first sample here. Sets [`Self::start`] to the output there.
     pub fn initial_state(&mut self, params: &Params) -> [f64; STATES] {
         let b = NonlinearPlant::balance_state(params);
         let mut x = [b.y, b.v, b.p1, b.p2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        self.y0 = b.y;
+        self.start = self.measured.output(&x);
+        let k = self.measured.gain();
+        let (r, m) = (k * self.setpoint, k * self.start);
         match &mut self.drive {
             Drive::Continuous(law) => {
-                let s = law.initial_state(0.0, self.setpoint, b.y);
+                let s = law.initial_state(0.0, r, m);
                 x[I] = s[0];
                 x[Z] = s[1];
             }
             Drive::Sampled(s) => {
-                x[UH] = s.update(self.setpoint, b.y).u;
+                x[UH] = s.update(r, m).u;
                 x[I] = s.state()[0];
                 x[Z] = s.state()[1];
             }
@@ -128,26 +183,47 @@ impl PositionLoop {
         x
     }
 
+    /// The controller's (reference, measurement) at `x`, in its input unit.
+    fn signals(&self, x: &[f64]) -> (f64, f64) {
+        let k = self.measured.gain();
+        (k * self.setpoint, k * self.measured.output(x))
+    }
+
     /// The controller's output at (t, x): (unlimited, limited) voltage.
-    fn voltage(&self, t: f64, x: &[f64]) -> (f64, f64) {
+    pub(crate) fn voltage(&self, t: f64, x: &[f64]) -> (f64, f64) {
         match &self.drive {
             Drive::Continuous(law) => {
-                let o = law.output(&[x[I], x[Z]], self.setpoint, x[Y]);
+                let (r, m) = self.signals(x);
+                let o = law.output(&[x[I], x[Z]], r, m);
                 (o.unlimited, o.u)
             }
             Drive::Sampled(_) => (x[UH], x[UH]),
             Drive::Voltage(f) => {
                 let u = f(t);
-                (
-                    u,
-                    u.clamp(-self.plant.voltage_limit, self.plant.voltage_limit),
-                )
+                let lim = self.plant.voltage_limit;
+                (u, u.clamp(-lim, lim))
             }
         }
     }
 
-    fn step_size(&self) -> f64 {
-        self.band * (self.setpoint - self.y0).abs()
+    /// The output's rate of change at (t, x) (the right-hand side gives the acceleration).
+    pub fn output_rate(&self, t: f64, x: &[f64]) -> f64 {
+        self.measured.rate(x, || {
+            let mut dx = [0.0; STATES];
+            self.rhs(t, x, &mut dx);
+            dx[V]
+        })
+    }
+
+    /// The half width of the settling band, in the output's unit.
+    pub(crate) fn step_size(&self) -> f64 {
+        self.band * (self.setpoint - self.start).abs()
+    }
+
+    /// Indices of the settling band's two events.
+    pub(crate) fn band_events(&self) -> [usize; 2] {
+        let hi = OUTPUT_EVENTS + M::EVENTS;
+        [hi, hi + 1]
     }
 }
 
@@ -160,7 +236,7 @@ pub(crate) fn plant_state(x: &[f64]) -> State {
     }
 }
 
-impl System for PositionLoop {
+impl<M: Measured> System for ClosedLoop<M> {
     fn dim(&self) -> usize {
         STATES
     }
@@ -170,7 +246,7 @@ impl System for PositionLoop {
         let (_, u) = self.voltage(t, x);
         // A refused state (the solver stepped outside the physical range) gives NaN, which
         // makes the solver fail with an error that names the time and state.
-        let Ok((d, q)) = self.plant.rhs_and_flows(&s, u, self.load) else {
+        let Ok((d, q)) = self.plant.rhs_and_flows(&s, u, self.measured.load(x)) else {
             dx.iter_mut().for_each(|d| *d = f64::NAN);
             return;
         };
@@ -182,7 +258,10 @@ impl System for PositionLoop {
         dx[M2] = q.into_2;
         dx[MS] = q.from_supply;
         let [di, dz] = match &self.drive {
-            Drive::Continuous(law) => law.rhs(&[x[I], x[Z]], self.setpoint, x[Y]),
+            Drive::Continuous(law) => {
+                let (r, m) = self.signals(x);
+                law.rhs(&[x[I], x[Z]], r, m)
+            }
             _ => [0.0, 0.0],
         };
         dx[I] = di;
@@ -195,27 +274,29 @@ impl System for PositionLoop {
     }
 
     fn event_count(&self) -> usize {
-        EVENTS
+        OUTPUT_EVENTS + M::EVENTS + 2
     }
 
     fn events(&self, t: f64, x: &[f64], g: &mut [f64]) {
         let (unlimited, u) = self.voltage(t, x);
         let umax = self.plant.voltage_limit;
         let h = self.plant.cylinder.stroke() / 2.0;
-        let b = self.step_size();
-        let e = x[Y] - self.setpoint;
         g[EV_UPPER] = umax - unlimited;
         g[EV_LOWER] = unlimited + umax;
         g[EV_SIGN] = u;
         g[EV_STOP_OUT] = h - x[Y];
         g[EV_STOP_IN] = x[Y] + h;
-        g[EV_BAND_HI] = b - e;
-        g[EV_BAND_LO] = e + b;
+        let [hi, lo] = self.band_events();
+        self.measured.events(x, &mut g[OUTPUT_EVENTS..hi]);
+        let b = self.step_size();
+        let e = self.measured.output(x) - self.setpoint;
+        g[hi] = b - e;
+        g[lo] = e + b;
     }
 
     /// The settling band's crossings only give the settling time: f does not depend on them.
     fn observe_only(&self, index: usize) -> bool {
-        index == EV_BAND_HI || index == EV_BAND_LO
+        self.band_events().contains(&index)
     }
 
     fn next_time_event(&self, t: f64) -> Option<f64> {
@@ -224,11 +305,15 @@ impl System for PositionLoop {
         };
         next_sample(s.period(), t)
     }
+
     fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {
-        if let (EventKind::Time, Drive::Sampled(s)) = (event.kind, &mut self.drive) {
-            x[UH] = s.update(self.setpoint, x[Y]).u;
-            x[I] = s.state()[0];
-            x[Z] = s.state()[1];
+        if matches!(event.kind, EventKind::Time) {
+            let (r, m) = self.signals(x);
+            if let Drive::Sampled(s) = &mut self.drive {
+                x[UH] = s.update(r, m).u;
+                x[I] = s.state()[0];
+                x[Z] = s.state()[1];
+            }
         }
         Action::Continue
     }
@@ -330,9 +415,11 @@ pub struct Response {
 }
 
 /// Integrates `sys` from `x0` to `t_final` with `opts` and reduces the solution to a
-/// [`Response`]. A solver failure is an error naming the time and state.
-pub fn simulate(
-    sys: &mut PositionLoop,
+/// [`Response`], its settling time the last located crossing of the band around the
+/// setpoint (`None` if the final output is outside it). A solver failure is an error naming
+/// the time and state.
+pub fn simulate<M: Measured>(
+    sys: &mut ClosedLoop<M>,
     x0: &[f64; STATES],
     t_final: f64,
     opts: &Options,
@@ -340,8 +427,8 @@ pub fn simulate(
     let sol = ode::integrate(sys, 0.0, x0, t_final, &Output::Steps, opts)?;
     let h = sys.plant.cylinder.stroke() / 2.0;
     let mut r = reduce(&sol, |t, x| sys.voltage(t, x), sys.plant.voltage_limit, h);
-    if (sol.x_end[Y] - sys.setpoint).abs() < sys.step_size() {
-        r.settling_time = Some(last_crossing(&sol, &[EV_BAND_HI, EV_BAND_LO]));
+    if (sys.measured.output(&sol.x_end) - sys.setpoint).abs() < sys.step_size() {
+        r.settling_time = Some(last_crossing(&sol, &sys.band_events()));
     }
     Ok((r, sol))
 }

@@ -27,9 +27,12 @@
 //! the preload F0 of the parameters' balance, and the setpoint is a force step of `a` N from
 //! it (F_ref = F0 + a). The linear loop is the unity loop of K_s·F_c/U of the corrected
 //! variant (its reference scaled by K_s), so both traces are the force change F_c − F0, N.
-//! Only a step is accepted for the force loop, and it has no amplitude sweep.
+//! Its setpoint, too, is any staircase of force changes from F0: a step, Fig. 19's pulses as
+//! a setpoint train (the step height held, doubled during each pulse), or a profile. Its
+//! amplitude sweep ([`force_sweep_amplitudes`]) runs in the setpoint's direction from 0.1 N
+//! to 1.2 times the limit there: a push past what the supply can press with, or a release
+//! past F0, where the contact opens.
 
-use ctrlkit::ode::System;
 use ctrlkit::runtime::{AntiWindup, DerivativeOn, Law, Sampled};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -41,13 +44,16 @@ use crate::control::Pid;
 use crate::error::{Error, Param, Result, ScenarioField};
 use crate::pneumatic::Cylinder;
 use crate::pneumatic::closed_loop::force::ForceLoop;
-use crate::pneumatic::closed_loop::{self, Drive, PositionLoop};
+use crate::pneumatic::closed_loop::{
+    self, ClosedLoop, Drive, Measured, PositionLoop, Response, STATES,
+};
 use crate::pneumatic::loops::{Contact, Loop, closed_with};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
 use crate::sim::{DEFAULT_BAND, StepOptions};
 use crate::{Params, Variant};
+use ctrlkit::ode::Solution;
 
 /// Points of the common time grid the models are compared (and plotted, and written) on.
 pub const GRID_POINTS: usize = 2001;
@@ -60,6 +66,14 @@ pub const SWEEP_SMALLEST: f64 = 1e-5;
 
 /// Largest amplitude of the sweep as a fraction of the half stroke L/2.
 pub const SWEEP_LARGEST: f64 = 0.8;
+
+/// Smallest step of the force loop's sweep, N.
+pub const FORCE_SWEEP_SMALLEST: f64 = 0.1;
+
+/// Largest step of the force loop's sweep as a fraction of its limit in the step's
+/// direction ([`force_sweep_amplitudes`]): past 1 a push asks more than the supply can press
+/// with, a release asks the part to pull (the contact opens).
+pub const FORCE_SWEEP_LARGEST: f64 = 1.2;
 
 /// The relative metric difference beyond which the linear design no longer holds.
 pub const HOLDS_WITHIN: f64 = 0.1;
@@ -155,6 +169,22 @@ impl Setpoint {
         }
     }
 
+    /// Whether the setpoint's largest value (the step, the pulse height, the profile row of
+    /// largest |r|) is ≥ 0: the direction of the force loop's sweep.
+    pub fn pushes(&self) -> bool {
+        match self {
+            Setpoint::Step(a) | Setpoint::Pulses { amplitude: a, .. } => *a >= 0.0,
+            Setpoint::Profile(rows) => {
+                rows.iter()
+                    .fold((0.0, 0.0), |m: (f64, f64), r| {
+                        if r.1.abs() > m.0 { (r.1.abs(), r.1) } else { m }
+                    })
+                    .1
+                    >= 0.0
+            }
+        }
+    }
+
     /// The largest |r|.
     fn largest(&self) -> f64 {
         match self {
@@ -199,7 +229,8 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 impl Spec {
     /// Check the spec: setpoints of the position loop inside the stroke, a positive horizon, a
     /// rate in (0, 1 MHz], a tolerance in (0, 1).
-    /// For the force loop: through the contact, a finite non-zero step.
+    /// For the force loop: through the contact, a finite non-zero step or pulse height, or a
+    /// finite profile (a setpoint below −F0 is a result, the contact opening, not an error).
     pub fn validate(&self) -> Result<()> {
         let force = match self.loop_kind {
             Loop::Position => false,
@@ -212,17 +243,16 @@ impl Spec {
                 ));
             }
         };
-        if force {
-            match self.setpoint {
-                Setpoint::Step(a) if a.is_finite() && a != 0.0 => {}
-                _ => {
-                    return Err(Error::invalid(
-                        Param::Scenario(ScenarioField::Reference),
-                        crate::error::number(self.setpoint.largest()),
-                        "the force loop takes a finite, non-zero force step (N)",
-                    ));
-                }
-            }
+        let finite = match &self.setpoint {
+            Setpoint::Step(a) | Setpoint::Pulses { amplitude: a, .. } => a.is_finite() && *a != 0.0,
+            Setpoint::Profile(rows) => rows.iter().all(|r| r.0.is_finite() && r.1.is_finite()),
+        };
+        if force && !finite {
+            return Err(Error::invalid(
+                Param::Scenario(ScenarioField::Reference),
+                crate::error::number(self.setpoint.largest()),
+                "the force loop takes a finite, non-zero force step (N) or finite profile rows",
+            ));
         }
         let h = self.cylinder.stroke() / 2.0;
         let r = self.setpoint.largest();
@@ -334,12 +364,12 @@ pub struct Differences {
 /// One amplitude of the sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepRow {
-    /// Step amplitude, m.
+    /// Step amplitude, m (position loop) or N (force loop, a release: negative).
     #[serde(serialize_with = "crate::num::f64")]
     pub amplitude: f64,
-    /// Step amplitude, mm.
-    #[serde(serialize_with = "crate::num::f64")]
-    pub amplitude_mm: f64,
+    /// Step amplitude, mm (position loop; `None` for the force loop).
+    #[serde(serialize_with = "crate::num::opt_f64")]
+    pub amplitude_mm: Option<f64>,
     /// Linear step metrics.
     pub linear: StepMetrics,
     /// Nonlinear step metrics.
@@ -354,6 +384,10 @@ pub struct SweepRow {
     pub saturated_s: f64,
     /// Whether the nonlinear run hit an end stop.
     pub hit_end_stop: bool,
+    /// Whether the nonlinear run's contact opened (force loop; left out for the position
+    /// loop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_opened: Option<bool>,
 }
 
 /// The outcome of [`simulate_loop`].
@@ -377,10 +411,10 @@ pub struct Outcome {
     pub cases: Vec<Case>,
     /// The sweep, ascending amplitude (empty unless both models and the sweep ran).
     pub amplitude_sweep: Vec<SweepRow>,
-    /// The first sweep amplitude whose difference exceeds [`HOLDS_WITHIN`], m.
+    /// The first sweep amplitude whose difference exceeds [`HOLDS_WITHIN`], m (or N).
     #[serde(serialize_with = "crate::num::opt_f64")]
     pub linear_fails_from: Option<f64>,
-    /// The same, mm.
+    /// The same, mm (position loop; `None` for the force loop).
     #[serde(serialize_with = "crate::num::opt_f64")]
     pub linear_fails_from_mm: Option<f64>,
     /// The threshold, [`HOLDS_WITHIN`].
@@ -400,7 +434,7 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
     let plant = CylinderPlant::build(params, spec.cylinder, Variant::Corrected)?;
     let want_lin = spec.models != Models::Nonlinear;
     let want_nl = spec.models != Models::Linear;
-    let sweep = spec.sweep && spec.models == Models::Both && spec.loop_kind == Loop::Position;
+    let sweep = spec.sweep && spec.models == Models::Both;
     let ((lin, nl), rows) = rayon::join(
         || {
             rayon::join(
@@ -441,7 +475,9 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
         cases: lin.into_iter().chain(nl).collect(),
         amplitude_sweep: rows,
         linear_fails_from: first,
-        linear_fails_from_mm: first.map(super::mm),
+        linear_fails_from_mm: first
+            .filter(|_| spec.loop_kind == Loop::Position)
+            .map(super::mm),
         threshold: HOLDS_WITHIN,
     })
 }
@@ -604,29 +640,78 @@ fn drive(params: &Params, spec: &Spec) -> Result<Drive> {
     })
 }
 
-/// The nonlinear loop on the staircase, piece by piece.
-fn nonlinear_run(params: &Params, spec: &Spec, stairs: &[(f64, f64)]) -> Result<NlRun> {
+/// The nonlinear loop of the spec on the staircase (values relative to the output at
+/// rest: the position from mid-stroke, the force from the preload F0): the run and, for the
+/// force loop, whether the contact opened.
+fn nonlinear_run(
+    params: &Params,
+    spec: &Spec,
+    stairs: &[(f64, f64)],
+) -> Result<(NlRun, Option<bool>)> {
+    let drive = drive(params, spec)?;
+    let opts = closed_loop::options(spec.rtol);
+    match spec.loop_kind {
+        Loop::Position => {
+            let sys = PositionLoop::new(params, spec.cylinder, drive, 0.0);
+            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64| {
+                let (r, sol) = closed_loop::simulate(s, x, t, &opts)?;
+                Ok((r, sol, false))
+            };
+            let (run, _) = piecewise(params, sys, spec, stairs, piece)?;
+            Ok((run, None))
+        }
+        Loop::Force(_) => {
+            let sys = ForceLoop::new(params, spec.cylinder, drive, 0.0);
+            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64| {
+                let (fr, sol) = closed_loop::force::simulate(s, x, t, &opts)?;
+                Ok((fr.response, sol, fr.contact_opened))
+            };
+            let (run, opened) = piecewise(params, sys, spec, stairs, piece)?;
+            Ok((run, Some(opened)))
+        }
+    }
+}
+
+/// The loop `sys` on the staircase, piece by piece, the state carried across each change.
+/// The setpoint of each piece is the output at rest before [`ClosedLoop::initial_state`]
+/// (y = 0; the held force) plus the stair; the run's y is the output's change from its
+/// initial value and v its rate (dy/dt, or dF_c/dt). `piece` integrates the loop from a
+/// state over a duration: its response, solution and whether the contact opened.
+fn piecewise<M: Measured>(
+    params: &Params,
+    mut sys: ClosedLoop<M>,
+    spec: &Spec,
+    stairs: &[(f64, f64)],
+    piece: impl Fn(&mut ClosedLoop<M>, &[f64; STATES], f64) -> Result<(Response, Solution, bool)>,
+) -> Result<(NlRun, bool)> {
     let first = stairs
         .first()
         .map_or(0.0, |s| if s.0 == 0.0 { s.1 } else { 0.0 });
-    let mut sys = PositionLoop::new(params, spec.cylinder, drive(params, spec)?, first);
+    let base = sys.start;
+    sys.setpoint = base + first;
     let mut x = sys.initial_state(params);
-    let opts = closed_loop::options(spec.rtol);
+    let offset = sys.start;
     let mut run = NlRun::default();
+    let mut opened = false;
     let mut ends: Vec<f64> = stairs.iter().map(|s| s.0).filter(|&t| t > 0.0).collect();
     ends.push(spec.t_final);
     let mut start = 0.0;
     let mut prev_r = 0.0;
     for end in ends {
         let r = stair_value(stairs, start);
-        sys.setpoint = r;
-        sys.y0 = prev_r;
+        sys.setpoint = base + r;
+        if start > 0.0 {
+            sys.start = base + prev_r;
+        }
         prev_r = r;
-        let (resp, sol) = closed_loop::simulate(&mut sys, &x, end - start, &opts)?;
+        let (resp, sol, o) = piece(&mut sys, &x, end - start)?;
         let skip = usize::from(!run.t.is_empty());
         run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
-        run.y.extend(resp.y.iter().skip(skip));
-        run.v.extend(sol.x.iter().skip(skip).map(|s| s[1]));
+        let points = sol.t.iter().zip(&sol.x).skip(skip);
+        for (&t, s) in points {
+            run.y.push(sys.measured.output(s) - offset);
+            run.v.push(sys.output_rate(t, s));
+        }
         run.u.extend(resp.u.iter().skip(skip));
         run.p1.extend(resp.p1.iter().skip(skip));
         run.p2.extend(resp.p2.iter().skip(skip));
@@ -637,21 +722,16 @@ fn nonlinear_run(params: &Params, spec: &Spec, stairs: &[(f64, f64)]) -> Result<
         run.air_mass_kg = resp.air_mass_kg;
         run.settling_time = resp.settling_time.map(|t| t + start);
         run.steps += resp.stats.steps;
+        opened |= o;
         x.copy_from_slice(&resp.x_end);
         start = end;
     }
-    Ok(run)
+    Ok((run, opened))
 }
 
 fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
     let stairs = spec.setpoint.staircase(spec.t_final);
-    let (run, contact_opened) = match spec.loop_kind {
-        Loop::Position => (nonlinear_run(params, spec, &stairs)?, None),
-        Loop::Force(_) => {
-            let (run, opened) = force_run(params, spec)?;
-            (run, Some(opened))
-        }
-    };
+    let (run, contact_opened) = nonlinear_run(params, spec, &stairs)?;
     let t = grid_times(spec.t_final)?;
     let y = hermite_on(&run, &t);
     let u = linear_on(&run.t, &run.u, &t);
@@ -684,51 +764,6 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
             p: Some((p1, p2)),
         },
     })
-}
-
-/// The nonlinear force loop on a step of `a` N from the preload (module docs): the run with
-/// y = F_c − F0 (N) and v = dF_c/dt = Ke·δ̇ + Ce·δ̈ in contact (0 out of it), and whether
-/// the contact opened.
-fn force_run(params: &Params, spec: &Spec) -> Result<(NlRun, bool)> {
-    let a = spec.setpoint.step().unwrap_or(0.0);
-    let mut sys = ForceLoop::new(params, spec.cylinder, drive(params, spec)?, 0.0);
-    sys.setpoint = sys.f0 + a;
-    let x0 = sys.initial_state(params);
-    let f0 = sys.f0;
-    let opts = closed_loop::options(spec.rtol);
-    let (fr, sol) = closed_loop::force::simulate(&mut sys, &x0, spec.t_final, &opts)?;
-    let mut dx = vec![0.0; closed_loop::STATES];
-    let c = sys.contact;
-    let v: Vec<f64> = sol
-        .t
-        .iter()
-        .zip(&sol.x)
-        .zip(&fr.force)
-        .map(|((&t, x), &f)| {
-            if f > 0.0 {
-                sys.rhs(t, x, &mut dx);
-                c.stiffness * x[1] + c.damping * dx[1]
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let r = &fr.response;
-    let run = NlRun {
-        t: r.t.clone(),
-        y: fr.force.iter().map(|f| f - f0).collect(),
-        v,
-        u: r.u.clone(),
-        p1: r.p1.clone(),
-        p2: r.p2.clone(),
-        saturated_s: r.saturated_s,
-        hit_end_stop: r.hit_end_stop,
-        peak: r.peak_pressure,
-        air_mass_kg: r.air_mass_kg,
-        settling_time: r.settling_time,
-        steps: r.stats.steps,
-    };
-    Ok((run, fr.contact_opened))
 }
 
 /// The cubic Hermite interpolant of (y, v) on [t0, t1] at `t`.
@@ -937,47 +972,81 @@ fn rel(a: Option<f64>, b: Option<f64>) -> f64 {
     }
 }
 
-fn amplitude_sweep(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Vec<SweepRow>> {
-    sweep_amplitudes(&spec.cylinder)
-        .par_iter()
-        .map(|&a| {
-            let s = Spec {
-                setpoint: Setpoint::Step(a),
-                t_final: spec.sweep_t_final,
-                ..spec.clone()
-            };
-            let stairs = s.setpoint.staircase(s.t_final);
-            let lin = linear_metrics(plant, Loop::Position, &s.pid, a)?;
-            let lt = linear_trace(plant, Loop::Position, &s.pid, &stairs, s.t_final)?;
-            let run = nonlinear_run(params, &s, &stairs)?;
-            let nl = trajectory_metrics(&run, a, DEFAULT_BAND);
-            let traj = max_diff(&lt.y, &hermite_on(&run, &lt.t)) / a.abs();
-            let d = Differences {
-                settling_time: rel(lin.settling_time, nl.settling_time),
-                rise_time: rel(lin.rise_time, nl.rise_time),
-                overshoot: match (lin.overshoot, nl.overshoot) {
-                    (Some(x), Some(y)) => (x - y).abs() / 100.0,
-                    (None, None) => 0.0,
-                    _ => f64::INFINITY,
-                },
-                trajectory: traj,
-            };
-            Ok(SweepRow {
-                amplitude: a,
-                amplitude_mm: super::mm(a),
-                linear: lin,
-                nonlinear: nl,
-                difference: d
-                    .settling_time
-                    .max(d.rise_time)
-                    .max(d.overshoot)
-                    .max(d.trajectory),
-                differences: d,
-                saturated_s: run.saturated_s,
-                hit_end_stop: run.hit_end_stop,
-            })
-        })
+/// The force loop's sweep: [`SWEEP_AMPLITUDES`] steps geometrically spaced in size from
+/// [`FORCE_SWEEP_SMALLEST`] to [`FORCE_SWEEP_LARGEST`] times the limit in their direction
+/// (N): pushes (`push`) up to the supply's headroom (Ps − Pa)·A1 − F0 (P1 = Ps, P2 = Pa
+/// at rest), releases (negative) down to the contact opening at −F0. Both ends are the
+/// physical limits of the force a pneumatic cylinder can put on the part; the valve's
+/// voltage limit is far: a P controller of Kp on the K_s sensor asks Kp·K_s·ΔF volts.
+pub fn force_sweep_amplitudes(params: &Params, c: &Cylinder, push: bool) -> Vec<f64> {
+    let f0 = crate::pneumatic::operating::held_force(params, c);
+    let (limit, sign) = if push {
+        ((params.ps() - params.pa()) * c.a1() - f0, 1.0)
+    } else {
+        (f0, -1.0)
+    };
+    let (a, b) = (FORCE_SWEEP_SMALLEST, FORCE_SWEEP_LARGEST * limit);
+    let n = SWEEP_AMPLITUDES;
+    (0..n)
+        .map(|k| sign * a * (b / a).powf(k as f64 / (n - 1) as f64))
         .collect()
+}
+
+/// The amplitudes of the spec's loop: [`sweep_amplitudes`], or [`force_sweep_amplitudes`]
+/// in the direction of the setpoint ([`Setpoint::pushes`]).
+fn amplitudes(params: &Params, spec: &Spec) -> Vec<f64> {
+    match spec.loop_kind {
+        Loop::Position => sweep_amplitudes(&spec.cylinder),
+        Loop::Force(_) => force_sweep_amplitudes(params, &spec.cylinder, spec.setpoint.pushes()),
+    }
+}
+
+fn amplitude_sweep(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Vec<SweepRow>> {
+    amplitudes(params, spec)
+        .par_iter()
+        .map(|&a| sweep_row(params, plant, spec, a))
+        .collect()
+}
+
+/// One amplitude `a` of the sweep: a step of `a` on both models over the sweep's horizon.
+fn sweep_row(params: &Params, plant: &CylinderPlant, spec: &Spec, a: f64) -> Result<SweepRow> {
+    let s = Spec {
+        setpoint: Setpoint::Step(a),
+        t_final: spec.sweep_t_final,
+        ..spec.clone()
+    };
+    let l = s.loop_kind;
+    let stairs = s.setpoint.staircase(s.t_final);
+    let lin = linear_metrics(plant, l, &s.pid, a)?;
+    let lt = linear_trace(plant, l, &s.pid, &stairs, s.t_final)?;
+    let (run, opened) = nonlinear_run(params, &s, &stairs)?;
+    let nl = trajectory_metrics(&run, a, DEFAULT_BAND);
+    let traj = max_diff(&lt.y, &hermite_on(&run, &lt.t)) / a.abs();
+    let d = Differences {
+        settling_time: rel(lin.settling_time, nl.settling_time),
+        rise_time: rel(lin.rise_time, nl.rise_time),
+        overshoot: match (lin.overshoot, nl.overshoot) {
+            (Some(x), Some(y)) => (x - y).abs() / 100.0,
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        },
+        trajectory: traj,
+    };
+    Ok(SweepRow {
+        amplitude: a,
+        amplitude_mm: (l == Loop::Position).then(|| super::mm(a)),
+        linear: lin,
+        nonlinear: nl,
+        difference: d
+            .settling_time
+            .max(d.rise_time)
+            .max(d.overshoot)
+            .max(d.trajectory),
+        differences: d,
+        saturated_s: run.saturated_s,
+        hit_end_stop: run.hit_end_stop,
+        contact_opened: opened,
+    })
 }
 
 /// An optional list of numbers by [`crate::num::Num`] (`null` when absent).
@@ -1118,8 +1187,9 @@ mod tests {
         );
     }
 
-    /// The force loop takes a finite non-zero force step (not bound by the stroke: 400 N is
-    /// no length) through the contact; pulses, a zero step and no contact are refused.
+    /// The force loop takes a finite non-zero force step or pulse height, or a finite profile
+    /// (not bound by the stroke: 400 N is no length) through the contact; a zero step, an
+    /// infinite row and no contact are refused.
     #[test]
     fn force_spec_validation() {
         let spec = |l: Loop, s: Setpoint| Spec {
@@ -1144,7 +1214,15 @@ mod tests {
         assert!(spec(f, Setpoint::Step(-400.0)).validate().is_ok());
         assert!(spec(f, Setpoint::Step(0.0)).validate().is_err());
         assert!(spec(f, Setpoint::Step(f64::NAN)).validate().is_err());
-        assert!(spec(f, Setpoint::fig19(1.0)).validate().is_err());
+        assert!(spec(f, Setpoint::fig19(1.0)).validate().is_ok());
+        assert!(spec(f, Setpoint::fig19(0.0)).validate().is_err());
+        assert!(
+            spec(f, Setpoint::Profile(vec![(0.0, -5e3)]))
+                .validate()
+                .is_ok()
+        );
+        let inf = Setpoint::Profile(vec![(0.0, 1.0), (1.0, f64::INFINITY)]);
+        assert!(spec(f, inf).validate().is_err());
         let none = Loop::Force(Contact::None);
         assert!(spec(none, Setpoint::Step(1.0)).validate().is_err());
         // The same 400 leaves the stroke as a position.
@@ -1153,6 +1231,33 @@ mod tests {
                 .validate()
                 .is_err()
         );
+    }
+
+    /// D = 80 at the defaults (Ps = 0.7, Pa = 0.1 MPa, Δp = 0.02 MPa): the push headroom is
+    /// Δp·(A1 + A2) = 2e4 · π/4 · (0.08² + 0.08² − 0.025²) = 191.25 N, the preload
+    /// (Ps − Pa)·A1 − 191.25 = 2824.68 N; each sweep ends at 1.2 × its limit, from 0.1 N.
+    #[test]
+    fn force_sweep_spans_small_to_past_each_limit() {
+        let p = Params::defaults().unwrap();
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let pi4 = std::f64::consts::FRAC_PI_4;
+        let headroom = 2e4 * pi4 * (2.0 * 0.08f64.powi(2) - 0.025f64.powi(2));
+        let preload = 0.6e6 * pi4 * 0.08f64.powi(2) - headroom;
+        assert!((preload - 2824.68).abs() < 0.01, "{preload}");
+        for (push, limit, sign) in [(true, headroom, 1.0), (false, preload, -1.0)] {
+            let a = force_sweep_amplitudes(&p, &c, push);
+            assert_eq!(a.len(), SWEEP_AMPLITUDES);
+            assert!((a[0] - sign * 0.1).abs() < 1e-15, "{a:?}");
+            let last = a[a.len() - 1];
+            assert!((last / (sign * 1.2 * limit) - 1.0).abs() < 1e-9, "{a:?}");
+            assert!(
+                a.windows(2)
+                    .all(|w| w[1].abs() > w[0].abs() && w[0] * sign > 0.0)
+            );
+        }
+        assert!(Setpoint::Step(1.0).pushes() && !Setpoint::Step(-1.0).pushes());
+        assert!(!Setpoint::Profile(vec![(0.0, 5.0), (1.0, -8.0)]).pushes());
+        assert!(Setpoint::Profile(vec![(0.0, 0.0)]).pushes());
     }
 
     #[test]

@@ -119,7 +119,7 @@ fn sweep(r: &mut Report, o: &Outcome) {
         .iter()
         .map(|s| {
             vec![
-                opt4(Some(s.amplitude_mm)),
+                opt4(s.amplitude_mm),
                 opt4(s.linear.settling_time),
                 opt4(s.nonlinear.settling_time),
                 format!("{:.3}", 100.0 * s.difference),
@@ -134,7 +134,10 @@ fn sweep(r: &mut Report, o: &Outcome) {
         ),
         None => format!(
             "Amplitude sweep of the position loop: no step up to {} mm makes a metric differ by more than {} % over the horizon of {} s. The horizon matters: over longer runs the nonlinear loop ends in a small limit cycle that the linear one does not have (the valve's gains differ between flow directions; docs/model.md).",
-            o.amplitude_sweep.last().map_or(0.0, |s| s.amplitude_mm),
+            o.amplitude_sweep
+                .last()
+                .and_then(|s| s.amplitude_mm)
+                .unwrap_or(0.0),
             100.0 * HOLDS_WITHIN,
             sci(o.sweep_t_final)
         ),
@@ -151,7 +154,12 @@ fn sweep(r: &mut Report, o: &Outcome) {
         ],
         rows,
     );
-    let x: Vec<f64> = o.amplitude_sweep.iter().map(|s| s.amplitude_mm).collect();
+    // The position loop's sweep: every amplitude has its mm.
+    let x: Vec<f64> = o
+        .amplitude_sweep
+        .iter()
+        .filter_map(|s| s.amplitude_mm)
+        .collect();
     let y: Vec<f64> = o
         .amplitude_sweep
         .iter()

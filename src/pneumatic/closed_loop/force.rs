@@ -38,28 +38,19 @@
 //!
 //! States and their order are the position loop's ([`super::STATES`]).
 
-use ctrlkit::ode::{self, Action, Event, EventKind, Options, Output, Solution, System};
+use ctrlkit::ode::{EventKind, Options, Solution};
 
-use super::{
-    Drive, I, Response, STATES, UH, V, Y, Z, last_crossing, next_sample, plant_state, reduce,
-    scaled_jacobian_times, time_where,
-};
+use super::{ClosedLoop, Drive, Measured, OUTPUT_EVENTS, Response, STATES, V, Y, time_where};
 use crate::error::Result;
 use crate::pneumatic::Cylinder;
 use crate::pneumatic::nonlinear::NonlinearPlant;
 use crate::pneumatic::operating::held_force;
 use crate::pneumatic::params::Params;
 
-const EV_UPPER: usize = 0;
-const EV_LOWER: usize = 1;
-const EV_SIGN: usize = 2;
-const EV_STOP_OUT: usize = 3;
-const EV_STOP_IN: usize = 4;
-const EV_TOUCH: usize = 5;
-const EV_PULL: usize = 6;
-const EV_BAND_HI: usize = 7;
-const EV_BAND_LO: usize = 8;
-const EVENTS: usize = 9;
+/// The contact's events: the head touching or leaving the surface (δ = 0), the damper
+/// clipped (Ke·δ + Ce·δ̇ = 0).
+const EV_TOUCH: usize = OUTPUT_EVENTS;
+const EV_PULL: usize = OUTPUT_EVENTS + 1;
 
 /// The contact between the grinding head and the workpiece.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,189 +80,86 @@ impl Contact {
     }
 }
 
-/// The force loop on the nonlinear plant, as an [`ode::System`] (module docs).
-#[derive(Debug, Clone)]
-pub struct ForceLoop {
-    /// The plant.
-    pub plant: NonlinearPlant,
+/// The force loop's output: the contact force F_c, measured by a sensor of gain K_s; the
+/// contact force is also the load on the piston.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForce {
     /// The contact.
     pub contact: Contact,
-    /// The controller (or an open-loop voltage profile).
-    pub drive: Drive,
     /// The force sensor's gain K_s, V/N.
     pub sensor_gain: f64,
-    /// The force setpoint F_ref, N.
-    pub setpoint: f64,
-    /// The settling band as a fraction of the step |F_ref − F0|.
-    pub band: f64,
-    /// The initial contact force F0, N (set by [`Self::initial_state`]).
-    pub f0: f64,
 }
 
-impl ForceLoop {
+impl Measured for ContactForce {
+    const EVENTS: usize = 2;
+    fn gain(&self) -> f64 {
+        self.sensor_gain
+    }
+    fn output(&self, x: &[f64]) -> f64 {
+        self.contact.force(x[Y], x[V])
+    }
+    /// dF_c/dt = Ke·δ̇ + Ce·δ̈ in contact, 0 out of it.
+    fn rate(&self, x: &[f64], dv: impl FnOnce() -> f64) -> f64 {
+        if self.output(x) > 0.0 {
+            self.contact.stiffness * x[V] + self.contact.damping * dv()
+        } else {
+            0.0
+        }
+    }
+    fn load(&self, x: &[f64]) -> f64 {
+        self.output(x)
+    }
+    fn events(&self, x: &[f64], g: &mut [f64]) {
+        let c = &self.contact;
+        let d = c.penetration(x[Y]);
+        g[EV_TOUCH - OUTPUT_EVENTS] = d;
+        // Continuous everywhere; its zero matters only with δ > 0 (the damper would pull).
+        g[EV_PULL - OUTPUT_EVENTS] = c.stiffness * d + c.damping * x[V];
+    }
+}
+
+/// The force loop on the nonlinear plant (module docs); its [`ClosedLoop::start`] is the
+/// initial contact force F0.
+pub type ForceLoop = ClosedLoop<ContactForce>;
+
+impl ClosedLoop<ContactForce> {
     /// The loop of `cylinder` under `params` driven by `drive` towards the force `setpoint`
     /// (N), starting in contact at rest under the preload [`held_force`] (module docs), with
     /// Ke, Ce and K_s of `params` and a 2 % band.
     pub fn new(params: &Params, cylinder: Cylinder, drive: Drive, setpoint: f64) -> ForceLoop {
         let ke = params.contact_stiffness();
         let f0 = held_force(params, &cylinder);
-        ForceLoop {
+        ClosedLoop {
             plant: NonlinearPlant::new(params, cylinder),
-            contact: Contact {
-                stiffness: ke,
-                damping: params.contact_damping(),
-                surface: -f0 / ke,
-            },
             drive,
-            sensor_gain: params.force_sensor_gain(),
+            measured: ContactForce {
+                contact: Contact {
+                    stiffness: ke,
+                    damping: params.contact_damping(),
+                    surface: -f0 / ke,
+                },
+                sensor_gain: params.force_sensor_gain(),
+            },
             setpoint,
             band: ctrlkit::sim::DEFAULT_BAND,
-            f0,
+            start: f0,
         }
     }
 
     /// The same loop started `gap` (m) before the surface: y_w = gap (module docs).
     pub fn with_gap(mut self, gap: f64) -> ForceLoop {
-        self.contact.surface = gap;
+        self.measured.contact.surface = gap;
         self
+    }
+
+    /// The contact.
+    pub fn contact(&self) -> &Contact {
+        &self.measured.contact
     }
 
     /// The contact force at state `x`, N.
     pub fn contact_force(&self, x: &[f64]) -> f64 {
-        self.contact.force(x[Y], x[V])
-    }
-
-    /// The initial state: the balance point at rest, the controller's integral zero and its
-    /// derivative filter settled on the measured force; a sampled controller takes its first
-    /// sample here. Sets [`Self::f0`] to the contact force there.
-    pub fn initial_state(&mut self, params: &Params) -> [f64; STATES] {
-        let b = NonlinearPlant::balance_state(params);
-        let mut x = [b.y, b.v, b.p1, b.p2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        self.f0 = self.contact_force(&x);
-        let (r, m) = (self.sensor_gain * self.setpoint, self.sensor_gain * self.f0);
-        match &mut self.drive {
-            Drive::Continuous(law) => {
-                let s = law.initial_state(0.0, r, m);
-                x[I] = s[0];
-                x[Z] = s[1];
-            }
-            Drive::Sampled(s) => {
-                x[UH] = s.update(r, m).u;
-                x[I] = s.state()[0];
-                x[Z] = s.state()[1];
-            }
-            Drive::Voltage(f) => x[UH] = f(0.0),
-        }
-        x
-    }
-
-    /// The controller's output at (t, x): (unlimited, limited) voltage.
-    fn voltage(&self, t: f64, x: &[f64]) -> (f64, f64) {
-        let (r, m) = (
-            self.sensor_gain * self.setpoint,
-            self.sensor_gain * self.contact_force(x),
-        );
-        match &self.drive {
-            Drive::Continuous(law) => {
-                let o = law.output(&[x[I], x[Z]], r, m);
-                (o.unlimited, o.u)
-            }
-            Drive::Sampled(_) => (x[UH], x[UH]),
-            Drive::Voltage(f) => {
-                let u = f(t);
-                let lim = self.plant.voltage_limit;
-                (u, u.clamp(-lim, lim))
-            }
-        }
-    }
-
-    fn step_size(&self) -> f64 {
-        self.band * (self.setpoint - self.f0).abs()
-    }
-}
-
-impl System for ForceLoop {
-    fn dim(&self) -> usize {
-        STATES
-    }
-
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        let s = plant_state(x);
-        let (_, u) = self.voltage(t, x);
-        let fc = self.contact_force(x);
-        let Ok((d, q)) = self.plant.rhs_and_flows(&s, u, fc) else {
-            dx.iter_mut().for_each(|d| *d = f64::NAN);
-            return;
-        };
-        dx[..4].copy_from_slice(&d.to_array());
-        dx[4] = q.into_1;
-        dx[5] = q.into_2;
-        dx[6] = q.from_supply;
-        let [di, dz] = match &self.drive {
-            Drive::Continuous(law) => law.rhs(
-                &[x[I], x[Z]],
-                self.sensor_gain * self.setpoint,
-                self.sensor_gain * fc,
-            ),
-            _ => [0.0, 0.0],
-        };
-        dx[I] = di;
-        dx[Z] = dz;
-        dx[UH] = 0.0;
-    }
-
-    fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
-        scaled_jacobian_times(self, t, x, v, out);
-    }
-
-    fn event_count(&self) -> usize {
-        EVENTS
-    }
-
-    fn events(&self, t: f64, x: &[f64], g: &mut [f64]) {
-        let (unlimited, u) = self.voltage(t, x);
-        let umax = self.plant.voltage_limit;
-        let h = self.plant.cylinder.stroke() / 2.0;
-        let c = &self.contact;
-        let d = c.penetration(x[Y]);
-        let e = self.contact_force(x) - self.setpoint;
-        let b = self.step_size();
-        g[EV_UPPER] = umax - unlimited;
-        g[EV_LOWER] = unlimited + umax;
-        g[EV_SIGN] = u;
-        g[EV_STOP_OUT] = h - x[Y];
-        g[EV_STOP_IN] = x[Y] + h;
-        g[EV_TOUCH] = d;
-        // Continuous everywhere; its zero matters only with δ > 0 (the damper would pull).
-        g[EV_PULL] = c.stiffness * d + c.damping * x[V];
-        g[EV_BAND_HI] = b - e;
-        g[EV_BAND_LO] = e + b;
-    }
-
-    fn observe_only(&self, index: usize) -> bool {
-        index == EV_BAND_HI || index == EV_BAND_LO
-    }
-
-    fn next_time_event(&self, t: f64) -> Option<f64> {
-        let Drive::Sampled(s) = &self.drive else {
-            return None;
-        };
-        next_sample(s.period(), t)
-    }
-
-    fn on_event(&mut self, event: &Event, x: &mut [f64]) -> Action {
-        if let (EventKind::Time, Drive::Sampled(_)) = (event.kind, &self.drive) {
-            let (r, m) = (
-                self.sensor_gain * self.setpoint,
-                self.sensor_gain * self.contact_force(x),
-            );
-            if let Drive::Sampled(s) = &mut self.drive {
-                x[UH] = s.update(r, m).u;
-                x[I] = s.state()[0];
-                x[Z] = s.state()[1];
-            }
-        }
-        Action::Continue
+        self.measured.output(x)
     }
 }
 
@@ -306,16 +194,10 @@ pub fn simulate(
     t_final: f64,
     opts: &Options,
 ) -> Result<(ForceResponse, Solution)> {
-    let sol = ode::integrate(sys, 0.0, x0, t_final, &Output::Steps, opts)?;
-    let h = sys.plant.cylinder.stroke() / 2.0;
-    let mut response = reduce(&sol, |t, x| sys.voltage(t, x), sys.plant.voltage_limit, h);
+    let (response, sol) = super::simulate(sys, x0, t_final, opts)?;
     let force: Vec<f64> = sol.x.iter().map(|x| sys.contact_force(x)).collect();
-    let end_force = sys.contact_force(&sol.x_end);
-    if (end_force - sys.setpoint).abs() < sys.step_size() {
-        response.settling_time = Some(last_crossing(&sol, &[EV_BAND_HI, EV_BAND_LO]));
-    }
     // In contact from the start, or from the first located touch (δ = 0 rising).
-    let first_contact = if sys.contact.penetration(x0[Y]) > 0.0 {
+    let first_contact = if sys.contact().penetration(x0[Y]) > 0.0 {
         Some(0.0)
     } else {
         sol.events
@@ -340,7 +222,7 @@ pub fn simulate(
     let r = ForceResponse {
         response,
         force,
-        initial_force: sys.f0,
+        initial_force: sys.start,
         first_contact,
         contact_opened,
         time_in_contact,

@@ -48,7 +48,11 @@ fn at_rest_at_the_balance_point() {
             assert_eq!(*d, 0.0, "state {i}");
         }
     }
-    assert!(dx[V].abs() < 1e-12 * sys.load / sys.plant.mass, "{}", dx[V]);
+    assert!(
+        dx[V].abs() < 1e-12 * sys.measured.load / sys.plant.mass,
+        "{}",
+        dx[V]
+    );
 }
 
 fn profile(t: f64) -> f64 {

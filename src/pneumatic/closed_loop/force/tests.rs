@@ -1,8 +1,9 @@
 use super::*;
 use crate::control::Pid;
-use crate::pneumatic::closed_loop::{P1, P2, options};
+use crate::pneumatic::closed_loop::{P1, P2, last_crossing, options};
 use crate::pneumatic::operating::params_for_load;
 use crate::pneumatic::params::ParamSet;
+use ctrlkit::ode::{self, Output, System};
 use ctrlkit::runtime::{AntiWindup, DerivativeOn, Law};
 
 /// A preload a grinding cell uses (the issue's `--load 373N`): δ0 = 373 N / Ke = 3.73 mm.
@@ -54,9 +55,15 @@ fn at_rest_in_contact_under_the_preload() {
     let mut sys = ForceLoop::new(&p, c, Drive::Continuous(law(&p, FORCE_PID)), PRELOAD);
     let x0 = sys.initial_state(&p);
     // The contact holds the balance pressures' force (to the rounding of Ke·(F0/Ke)).
-    assert!((sys.f0 - PRELOAD).abs() < 1e-9 * PRELOAD, "{}", sys.f0);
-    sys.setpoint = sys.f0;
-    assert!((sys.contact.penetration(0.0) - PRELOAD / p.contact_stiffness()).abs() < 1e-15);
+    assert!(
+        (sys.start - PRELOAD).abs() < 1e-9 * PRELOAD,
+        "{}",
+        sys.start
+    );
+    sys.setpoint = sys.start;
+    assert!(
+        (sys.measured.contact.penetration(0.0) - PRELOAD / p.contact_stiffness()).abs() < 1e-15
+    );
     let mut dx = [1.0; STATES];
     sys.rhs(0.0, &x0, &mut dx);
     assert_eq!(sys.voltage(0.0, &x0), (0.0, 0.0));
@@ -130,7 +137,7 @@ fn closed_valve_under_the_contact_force_is_adiabatic() {
     // the contact spring and settles. Each chamber is closed: P·V^n stays constant.
     let (p, c) = setup(PRELOAD);
     let mut sys = ForceLoop::new(&p, c, Drive::Voltage(|_| 0.0), PRELOAD);
-    sys.contact.surface += 2e-3;
+    sys.measured.contact.surface += 2e-3;
     let x0 = sys.initial_state(&p);
     let (r, sol) = simulate(&mut sys, &x0, 0.2, &options(1e-11)).unwrap();
     let n = sys.plant.n;
@@ -159,7 +166,7 @@ fn closed_valve_under_the_contact_force_is_adiabatic() {
 fn linearise(sys: &ForceLoop, x0: &[f64; STATES]) -> ([[f64; 4]; 4], [f64; 4]) {
     let f = |x: [f64; 4], u: f64| {
         let s = crate::pneumatic::nonlinear::State::from_array(x);
-        let fc = sys.contact.force(x[0], x[1]);
+        let fc = sys.measured.contact.force(x[0], x[1]);
         sys.plant.rhs(&s, u, fc).unwrap().to_array()
     };
     let base = [x0[Y], x0[V], x0[P1], x0[P2]];
@@ -234,10 +241,10 @@ fn linear_settling(sys: &ForceLoop, x0: &[f64; STATES], law: Law, t_final: f64) 
         a,
         b,
         law,
-        ks: sys.sensor_gain,
-        ke: sys.contact.stiffness,
-        ce: sys.contact.damping,
-        f0: sys.f0,
+        ks: sys.measured.sensor_gain,
+        ke: sys.measured.contact.stiffness,
+        ce: sys.measured.contact.damping,
+        f0: sys.start,
         fref: sys.setpoint,
         band: sys.band,
     };
@@ -332,5 +339,10 @@ fn a_fast_approach_bounces_off_the_part() {
         ) && e.event.t > t1
     });
     assert!(opened);
-    assert!(r.response.y.iter().all(|y| *y < sys.contact.surface + 0.02));
+    assert!(
+        r.response
+            .y
+            .iter()
+            .all(|y| *y < sys.measured.contact.surface + 0.02)
+    );
 }
