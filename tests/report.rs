@@ -813,3 +813,55 @@ fn physical_section_matches_simulate_json() {
     }
     assert!(shared().dir.join("figures/amplitude_sweep.svg").is_file());
 }
+
+/// Table 3's tuned PIs on the nonlinear plant (the report's "physical" section): one row per
+/// bore at L = 100 mm; the design's settling time is `tune`'s for that cylinder, and the
+/// nonlinear settling time the one `simulate` gives with `tune`'s gains (full precision)
+/// over four design settling times (at least 2 s).
+#[test]
+fn table3_rows_on_the_nonlinear_plant_match_tune_and_simulate() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(
+        &md,
+        "| D (mm) | d (mm) | L (mm) | PI Kp, Ki | design settling (s) |",
+    );
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    for row in &rows {
+        assert_eq!(row[2], "100");
+        let (d, l) = (row[0].as_str(), "100");
+        let t = json_of(&["tune", "--bore", d, "--stroke", l, "--json"]);
+        let r = &t["results"][0];
+        let ts = r["step_info"]["settling_time"].as_f64().unwrap();
+        assert!(close(&row[4], ts, 4), "{row:?} vs {ts}");
+        let pid = format!(
+            "{},{},0",
+            r["pid"]["kp"].as_f64().unwrap(),
+            r["pid"]["ki"].as_f64().unwrap()
+        );
+        let horizon = format!("{}s", (4.0 * ts).max(2.0));
+        let s = json_of(&[
+            "simulate",
+            "--bore",
+            d,
+            "--stroke",
+            l,
+            "--pid",
+            &pid,
+            "--t-final",
+            &horizon,
+            "--no-sweep",
+            "--json",
+        ]);
+        let nl = &s["cases"][1]["step_info"];
+        match nl["settling_time"].as_f64() {
+            Some(x) => {
+                assert!(close(&row[6], x, 4), "{row:?} vs {x}");
+                assert_eq!(row[8], "yes");
+                assert!(close(&row[7], 100.0 * (x - ts).abs() / ts, 2), "{row:?}");
+            }
+            None => assert_eq!((row[6].as_str(), row[8].as_str()), ("—", "no")),
+        }
+        let lin = s["cases"][0]["step_info"]["settling_time"].as_f64();
+        assert_eq!(row[5], lin.map_or("—".into(), |x| format!("{x:.4}")));
+    }
+}

@@ -602,35 +602,7 @@ fn figure(out: &Outcome) -> Figure {
         panel("Valve voltage", "voltage u (V)", volt, limits),
     ];
     if !out.amplitude_sweep.is_empty() {
-        let mut p = panel(
-            "Amplitude sweep",
-            "difference nonlinear vs linear (%)",
-            vec![Series {
-                label: "largest relative metric difference".into(),
-                x: out
-                    .amplitude_sweep
-                    .iter()
-                    .map(|r| r.amplitude_mm.unwrap_or(r.amplitude.abs()))
-                    .collect(),
-                y: out
-                    .amplitude_sweep
-                    .iter()
-                    .map(|r| (100.0 * r.difference).min(1e4))
-                    .collect(),
-                dashed: false,
-            }],
-            vec![HLine {
-                y: 100.0 * out.threshold,
-                label: Some("10 %".into()),
-            }],
-        );
-        p.x_label = if force {
-            "force release |ΔF| (N)".into()
-        } else {
-            "step amplitude (mm)".into()
-        };
-        p.log_x = true;
-        panels.push(p);
+        panels.push(sweep_panel(out, force));
     }
     let title = out
         .cases
@@ -643,4 +615,37 @@ fn figure(out: &Outcome) -> Figure {
         panel_width: 1000,
         panel_height: 380,
     }
+}
+
+/// The sweep's largest difference (%) against the amplitude (mm, or |ΔF| in N), log x.
+fn sweep_panel(out: &Outcome, force: bool) -> Panel {
+    let mut p = panel(
+        "Amplitude sweep",
+        "difference nonlinear vs linear (%)",
+        vec![Series {
+            label: "largest relative metric difference".into(),
+            x: out
+                .amplitude_sweep
+                .iter()
+                .map(|r| r.amplitude_mm.unwrap_or(r.amplitude.abs()))
+                .collect(),
+            y: out
+                .amplitude_sweep
+                .iter()
+                .map(|r| (100.0 * r.difference).min(1e4))
+                .collect(),
+            dashed: false,
+        }],
+        vec![HLine {
+            y: 100.0 * out.threshold,
+            label: Some("10 %".into()),
+        }],
+    );
+    p.x_label = if force {
+        "force step |ΔF| (N)".into()
+    } else {
+        "step amplitude (mm)".into()
+    };
+    p.log_x = true;
+    p
 }

@@ -1,6 +1,7 @@
 //! "Linear design vs physical system" (issue 11, item 7): the D = 80/L = 100 loops, tuned on
 //! the corrected variant, simulated on the nonlinear plant beside their linearisation
-//! (`study::simulate`), and the amplitude sweep of the position loop as a figure.
+//! (`study::simulate`), the amplitude sweep of the position loop as a figure, and Table 3's
+//! tuned PIs (the report's variant) of a few cylinders on the nonlinear plant.
 
 use ctrlkit::runtime::AntiWindup;
 use pumpgrind::Params;
@@ -9,6 +10,8 @@ use pumpgrind::study::metrics::StepMetrics;
 use pumpgrind::study::simulate::{
     self as sim, HOLDS_WITHIN, Models, Outcome, Setpoint, Spec, simulate_loop,
 };
+use pumpgrind::study::tuning::table3;
+use rayon::prelude::*;
 
 use super::Report;
 use super::common::{figure, opt4};
@@ -22,6 +25,8 @@ const STROKE_MM: f64 = 100.0;
 /// The position step, m, and the force step, N.
 const POSITION_STEP: f64 = 1e-3;
 const FORCE_STEP: f64 = 10.0;
+/// The cylinders whose Table 3 PI runs on the nonlinear plant: every bore at L = 100 mm.
+const TABLE3_STROKE_MM: f64 = 100.0;
 
 /// The section; nothing when the cylinder set has no D = 80/L = 100.
 pub(super) fn section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Result<()> {
@@ -43,6 +48,98 @@ pub(super) fn section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Resu
     )?;
     cases_table(r, &position, &force);
     sweep(r, &position);
+    table3_on_nonlinear(r, cx, params)?;
+    Ok(())
+}
+
+/// Table 3's tuned PI of each bore at L = [`TABLE3_STROKE_MM`] (tuned on the report's
+/// variant to the report's target), a 1 mm step on the nonlinear plant beside the tuned
+/// design's own settling time and the corrected variant's with the same PI.
+fn table3_on_nonlinear(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Result<()> {
+    let chosen: Vec<_> = cx
+        .plants
+        .iter()
+        .filter(|p| p.dims.stroke_mm == TABLE3_STROKE_MM)
+        .cloned()
+        .collect();
+    if chosen.is_empty() {
+        return Ok(());
+    }
+    let t3 = table3(&chosen, cx.target())?;
+    let runs: Vec<Outcome> = t3
+        .rows
+        .par_iter()
+        .zip(&chosen)
+        .map(|(row, p)| {
+            let pid = *row.tuned.controller();
+            // Four of the design's settling times (at least 2 s; 10 s if it does not settle).
+            let t = row
+                .tuned
+                .step_info
+                .settling_time
+                .map_or(10.0, |t| (4.0 * t).max(2.0));
+            let spec = Spec {
+                cylinder: p.cylinder,
+                loop_kind: Loop::Position,
+                models: Models::Both,
+                setpoint: Setpoint::Step(POSITION_STEP),
+                pid,
+                anti_windup: AntiWindup::Clamping,
+                rate_hz: None,
+                rtol: 1e-7,
+                t_final: t,
+                sweep: false,
+                sweep_t_final: t,
+            };
+            Ok(simulate_loop(params, &spec)?)
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut rows = Vec::new();
+    for ((row, p), o) in t3.rows.iter().zip(&chosen).zip(&runs) {
+        let ts = |model: &str| {
+            o.cases
+                .iter()
+                .find(|c| c.model == model)
+                .and_then(|c| c.step_info.as_ref())
+                .and_then(|m| m.settling_time)
+        };
+        let (design, nl) = (row.tuned.step_info.settling_time, ts("nonlinear"));
+        let diff = match (design, nl) {
+            (Some(a), Some(b)) => format!("{:.2}", 100.0 * (b - a).abs() / a),
+            _ => "—".into(),
+        };
+        let mut cells = super::sections::dims(p);
+        cells.extend([
+            format!("{}, {}", sci(row.tuned.pid.kp), sci(row.tuned.pid.ki)),
+            opt4(design),
+            opt4(ts("linear")),
+            opt4(nl),
+            diff,
+            if nl.is_some() { "yes" } else { "no" }.into(),
+        ]);
+        rows.push(cells);
+    }
+    r.p(format!(
+        "Table 3's tuned PIs ({} variant, tuned to the report's target) of each bore at L = {TABLE3_STROKE_MM} mm, a {} mm step on the nonlinear plant (continuous PID limited to ±u_max, clamping anti-windup, rtol 1e-7, over four of the design's settling times): the design's own settling time, the same PI on the corrected variant (the nonlinear plant's linearisation), and on the nonlinear plant; \"difference\" is |nonlinear − design| / design, \"settled\" whether the nonlinear run ends inside the 2 % band.",
+        t3.rows.first().map_or("", |r| r.tuned.variant),
+        POSITION_STEP * 1e3
+    ));
+    table_csv(
+        r,
+        "table3_on_nonlinear",
+        &[
+            "D (mm)",
+            "d (mm)",
+            "L (mm)",
+            "PI Kp, Ki",
+            "design settling (s)",
+            "corrected settling (s)",
+            "nonlinear settling (s)",
+            "difference (%)",
+            "settled",
+        ],
+        rows,
+    );
     Ok(())
 }
 
