@@ -1,7 +1,9 @@
-//! The nonlinear position loop: the plant of [`super::nonlinear`] (Eq. 2–19) under the PID
+//! The nonlinear closed loops: the plant of [`super::nonlinear`] (Eq. 2–19) under the PID
 //! as it runs on hardware ([`ctrlkit::runtime`]: output limited to ±u_max, anti-windup,
 //! derivative on the measurement, optionally sampled with a zero-order hold), integrated by
-//! [`ctrlkit::ode`].
+//! [`ctrlkit::ode`]. One [`ClosedLoop`] serves every loop; what a loop measures, and the
+//! force that puts on the piston, is its [`Measured`] output: the position y against a
+//! static load ([`PositionLoop`], described here), or the contact force ([`force`]).
 //!
 //! States, in the solver's order ([`STATES`]):
 //!
@@ -22,9 +24,9 @@
 //! stepping over a kink): the controller output reaching or leaving ±u_max (the clamp, and
 //! the clamping anti-windup's switch), u changing sign (the valve switches metering edges,
 //! and the flow is not differentiable at u = 0), the piston reaching ±L/2 (the end stops'
-//! force starts), and the settling band |y − r| = band·|r − y0| (located crossings give the
-//! settling time to the solver's accuracy, not to an output grid). The sampled controller's
-//! instants k·h are time events.
+//! force starts), the output's own events ([`Measured::events`]), and the settling band
+//! |y − r| = band·|r − y0| (located crossings give the settling time to the solver's
+//! accuracy, not to an output grid). The sampled controller's instants k·h are time events.
 
 use ctrlkit::ode::{
     self, Action, Event, EventKind, Method, Options, Output, Solution, Stats, System,
