@@ -3,8 +3,8 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::ParamSet;
 use pumpgrind::pneumatic::params::{BoreRod, Entry, Origin};
+use pumpgrind::{ParamKey, ParamSet};
 use serde::Serialize;
 
 use super::cli::ParamsArgs;
@@ -14,13 +14,9 @@ use super::{params_file, render};
 pub fn run(a: &ParamsArgs) -> anyhow::Result<String> {
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let derived = |e: &Entry| -> Option<f64> {
-        match (e.key, e.value) {
-            ("rodless_pressure_mpa", None) => Some(params.p10() / 1e6),
-            ("rod_pressure_mpa", None) => Some(params.p20() / 1e6),
-            ("polytropic_index", None) => Some(params.polytropic_index()),
-            ("sonic_conductance_m3_per_s_pa", None) => Some(params.sonic_conductance()),
-            ("critical_pressure_ratio", None) => Some(params.iso_critical_ratio()),
-            _ => None,
+        match e.value {
+            None => ParamKey::from_key(e.key).and_then(|k| params.derived(k)),
+            Some(_) => None,
         }
     };
     if a.common.json {

@@ -1093,6 +1093,20 @@ impl Params {
         self.sonic_conductance.is_none()
     }
 
+    /// The value a parameter left `null` takes, in the unit its key names (MPa for the
+    /// balance pressures): `None` for a key that is never derived. What `params` and the
+    /// report print beside "derived".
+    pub fn derived(&self, key: ParamKey) -> Option<f64> {
+        match key {
+            ParamKey::RodlessPressure => Some(self.p10() / 1e6),
+            ParamKey::RodPressure => Some(self.p20() / 1e6),
+            ParamKey::PolytropicIndex => Some(self.polytropic_index()),
+            ParamKey::SonicConductance => Some(self.sonic_conductance()),
+            ParamKey::CriticalPressureRatio => Some(self.iso_critical_ratio()),
+            _ => None,
+        }
+    }
+
     /// ISO 6358 critical ratio b: the parameter if given, else k's critical ratio.
     pub fn iso_critical_ratio(&self) -> f64 {
         self.critical_pressure_ratio

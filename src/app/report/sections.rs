@@ -18,7 +18,7 @@ use pumpgrind::study::steps::closed_responses;
 use pumpgrind::study::tuning::{Table3, fig13_responses, table3};
 use pumpgrind::study::{CylinderPlant, plants::bores, plants_at};
 use pumpgrind::tune::Target;
-use pumpgrind::{ParamSet, Params, Variant};
+use pumpgrind::{ParamKey, ParamSet, Params, Variant};
 
 use super::Report;
 use super::common::{Plotted, Y_FORCE, Y_POS, f4, figure, opt4, panel, plotted, series_of};
@@ -174,14 +174,11 @@ fn parameters(r: &mut Report, set: &ParamSet, params: &Params) {
         .entries()
         .iter()
         .map(|e| {
-            let value = match (e.value, e.key) {
+            let derived = ParamKey::from_key(e.key).and_then(|k| params.derived(k));
+            let value = match (e.value, derived) {
                 (Some(x), _) => format!("{x}"),
-                (None, "rodless_pressure_mpa") => format!("{} (derived)", params.p10() / 1e6),
-                (None, "rod_pressure_mpa") => format!("{} (derived)", params.p20() / 1e6),
-                (None, "polytropic_index") => {
-                    format!("{} (derived)", params.polytropic_index())
-                }
-                (None, _) => "derived".into(),
+                (None, Some(x)) => format!("{x} (derived)"),
+                (None, None) => "derived".into(),
             };
             let source = match &e.origin {
                 Origin::Default => e.source.to_string(),
