@@ -186,6 +186,21 @@ fn every_plant_command_at_a_load_equals_the_same_balance_drop_given_directly() {
     assert_eq!(a["exhaust_edge"], b["exhaust_edge"]);
     assert!((f(&a["operating_point"]["held_force_n"]) - 373.0).abs() < 1e-6);
     assert!(b["operating_point"].is_null());
+    // The text prints the derived balance to 6 decimals, as tf does: Δp = ((Ps − Pa)·A1 −
+    // F)/(A1 + A2) = 0.276393 MPa for D = 80/d = 25 at 373 N, P10 = 0.7 − Δp, P20 = 0.1 + Δp.
+    let text = stdout(&[
+        "linearize",
+        "--bore",
+        "80",
+        "--stroke",
+        "100",
+        "--load",
+        "373N",
+    ]);
+    assert!(
+        text.contains("P10 = 0.423607 MPa (Ps − Δp), P20 = 0.376393 MPa (Pa + Δp)"),
+        "{text}"
+    );
 }
 
 #[test]

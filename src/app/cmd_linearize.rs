@@ -66,9 +66,9 @@ pub fn run(a: &LinearizeArgs) -> anyhow::Result<String> {
         o,
         "  balance: Ps = {} MPa, P10 = {} MPa{}, P20 = {} MPa{}, Pa = {} MPa",
         num(p.ps() / 1e6),
-        num(p.p10() / 1e6),
+        num(derived_mpa(p.p10(), p.p10_derived())),
         if p.p10_derived() { " (Ps − Δp)" } else { "" },
-        num(p.p20() / 1e6),
+        num(derived_mpa(p.p20(), p.p20_derived())),
         if p.p20_derived() { " (Pa + Δp)" } else { "" },
         num(p.pa() / 1e6)
     )?;
@@ -364,4 +364,15 @@ struct ExhaustEdge {
     k4: f64,
     #[serde(serialize_with = "pumpgrind::num::f64")]
     flow_at_voltage_limit_kg_s: f64,
+}
+
+/// A balance pressure in MPa as printed: a given one as it was given, a derived one (Ps − Δp,
+/// Pa + Δp, also after `--load`) to the Pa, 6 decimals, as `tf` prints it.
+fn derived_mpa(pa: f64, derived: bool) -> f64 {
+    let mpa = pa / 1e6;
+    if derived {
+        (mpa * 1e6).round() / 1e6
+    } else {
+        mpa
+    }
 }
