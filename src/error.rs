@@ -106,6 +106,19 @@ pub enum Param {
     PlantState(PlantVar),
     /// The static load the operating point is set from, `load (N)`.
     Load,
+    /// An input of the cylinder sizing (`study::sizing`).
+    Sizing(SizingField),
+}
+
+/// An input of the cylinder sizing ([`Param::Sizing`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SizingField {
+    /// The force the cylinder must give, `required force (N)`.
+    Force,
+    /// The largest load factor F/F_theoretical accepted, `load factor limit`.
+    LoadFactor,
+    /// Double strokes per minute of the air-use figure, `cycles per minute`.
+    CycleRate,
 }
 
 /// A cylinder dimension ([`Param::Cylinder`]).
@@ -195,6 +208,11 @@ impl std::fmt::Display for Param {
                 PlantVar::State => "nonlinear state",
             }),
             Param::Load => f.write_str("load (N)"),
+            Param::Sizing(z) => f.write_str(match z {
+                SizingField::Force => "required force (N)",
+                SizingField::LoadFactor => "load factor limit",
+                SizingField::CycleRate => "cycles per minute",
+            }),
         }
     }
 }

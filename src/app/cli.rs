@@ -44,6 +44,9 @@ pub enum Command {
     /// The design report: the paper's figures and tables regenerated and compared, as
     /// Markdown and self-contained HTML with PNG/SVG figures and the data behind them.
     Report(ReportArgs),
+    /// Choose the cylinder for a grinding force: theoretical force, load factor, operating
+    /// pressures, the force loop tuned there through the contact, air use, and a verdict.
+    Size(SizeArgs),
 }
 
 /// A signal of the closed loop.
@@ -602,6 +605,57 @@ pub struct ReportArgs {
     /// Print a JSON summary (the files written) instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `pumpgrind size`.
+#[derive(Debug, Args)]
+pub struct SizeArgs {
+    /// The force the cylinder must give, e.g. 373N, 0.4kN (a bare number is N); or give the
+    /// grinding conditions of Eq. 1 instead.
+    #[arg(
+        long,
+        value_name = "FORCE",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["depth_mm", "feed_m_min", "speed_m_min", "ratio"]
+    )]
+    pub force: Option<String>,
+    /// Grinding (radial) depth f_r, mm (Eq. 1, with --feed-m-min and --speed-m-min).
+    #[arg(long, value_name = "MM", allow_hyphen_values = true, requires_all = ["feed_m_min", "speed_m_min"])]
+    pub depth_mm: Option<f64>,
+    /// Axial feed speed f_av, m/min (Eq. 1).
+    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "speed_m_min"])]
+    pub feed_m_min: Option<f64>,
+    /// Linear speed of workpiece rotation v_w, m/min (Eq. 1).
+    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "feed_m_min"])]
+    pub speed_m_min: Option<f64>,
+    /// Grinding ratio F_n/F_t in [1.5, 3] (default: 3, the largest force of the paper's range).
+    #[arg(long, allow_hyphen_values = true, requires = "depth_mm")]
+    pub ratio: Option<f64>,
+    /// Largest load factor F/F_th accepted, in (0, 1], e.g. 0.5 or 50%: 0.5 for a dynamic
+    /// load (the vendors' rule), 0.7 for a static one.
+    #[arg(long, default_value = "0.5", allow_hyphen_values = true)]
+    pub load_factor: String,
+    /// Settling target of the force loop (2 % band), e.g. 2s.
+    #[arg(
+        long,
+        value_name = "DURATION",
+        default_value = "2s",
+        allow_hyphen_values = true
+    )]
+    pub target_settle: String,
+    /// Double strokes per minute for the air use per minute, in (0, 10000].
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    pub cycles_per_min: f64,
+    /// Model variant.
+    #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
+    pub variant: VariantArg,
+    #[command(flatten)]
+    pub cyl: CylinderArgs,
+    /// Write the table as CSV (one row per cylinder, the JSON's keys as columns).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: Common,
 }
 
 /// `--points N`: a whole number; its range is checked by `bode`. A negative or fractional

@@ -9,6 +9,7 @@ mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
 mod cmd_simulate;
+mod cmd_size;
 // The input property tests check `simulate`'s flags without running it.
 #[cfg(test)]
 use cmd_simulate::check as check_simulate;
@@ -28,6 +29,7 @@ use ctrlkit::plot;
 mod polyarg;
 mod render;
 mod report;
+mod size_table;
 mod units;
 
 use std::process::ExitCode;
@@ -327,7 +329,7 @@ pub(crate) fn pid_part(p: CoreParam) -> Option<&'static str> {
 /// The flag that sets a domain parameter: a cylinder dimension, a field of the disturbance
 /// scenario or of the grinding conditions. Params-file keys have no flag.
 pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
-    use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S};
+    use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S, SizingField};
     match p {
         DomainParam::Cylinder(Dimension::Bore) => Some("--bore"),
         DomainParam::Cylinder(Dimension::Rod) => Some("--rod"),
@@ -352,6 +354,11 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         | DomainParam::CylinderAndSet
         | DomainParam::PlantState(_) => None,
         DomainParam::Load => Some("--load"),
+        DomainParam::Sizing(z) => Some(match z {
+            SizingField::Force => "--force",
+            SizingField::LoadFactor => "--load-factor",
+            SizingField::CycleRate => "--cycles-per-min",
+        }),
     }
 }
 
@@ -363,6 +370,9 @@ fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
             Some("the sample step that --t-final and the pulse width imply")
         }
         ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
+        ("size", DomainParam::Sizing(pumpgrind::error::SizingField::Force)) => {
+            Some("the Eq. 1 force F_n = ratio·F_t")
+        }
         _ => None,
     }
 }
@@ -431,6 +441,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Disturb(a) => cmd_disturb::run(&a),
         Command::Simulate(a) => cmd_simulate::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Size(a) => cmd_size::run(&a),
     }
 }
 

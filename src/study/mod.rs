@@ -17,6 +17,7 @@
 //! | [`frequency`] | margins of the loops | [`frequency::loop_response`] |
 //! | [`compare`] | the paper's numbers vs ours | [`compare::paper_vs_ours`] |
 //! | [`simulate`](mod@simulate) | the linear design vs the nonlinear plant (issue 11 item 6) | [`simulate::simulate_loop`] |
+//! | [`sizing`] | choosing the cylinder for a force (issue 12 item 1) | [`sizing::size`] |
 
 pub mod compare;
 pub mod fig19;
@@ -25,6 +26,7 @@ pub mod frequency;
 pub mod metrics;
 pub mod plants;
 pub mod simulate;
+pub mod sizing;
 pub mod stability;
 pub mod steps;
 pub mod tuning;

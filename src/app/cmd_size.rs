@@ -1,0 +1,213 @@
+//! `pumpgrind size`: which cylinder for a grinding force (issue 12, item 1): the sizing
+//! study (`study::sizing`) over the cylinder set or one cylinder, as a table with the
+//! recommendation and why each other cylinder fails, as JSON, or as CSV.
+
+use std::fmt::Write as _;
+
+use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
+use pumpgrind::pneumatic;
+use pumpgrind::study::sizing::{CylinderSizing, Sizing, Spec, size};
+use pumpgrind::tune::Target;
+
+use super::cli::SizeArgs;
+use super::fmt::num;
+use super::output::OutputTarget;
+use super::{InputError, Unmet, cylinder, params_file, render, size_table, units, variant};
+
+/// Where the required force came from.
+enum Source {
+    /// `--force`.
+    Given,
+    /// Eq. 1 from the grinding conditions: the conditions, F_t, the ratio and whether the
+    /// ratio was given (else the top of the paper's range).
+    Eq1(Conditions, f64, f64, bool),
+}
+
+/// The required force: `--force`, or Eq. 1's F_n = ratio·F_t (the ratio 3 of the top of the
+/// paper's range when `--ratio` is not given: the largest force).
+fn required_force(a: &SizeArgs) -> anyhow::Result<(f64, Source)> {
+    if let Some(t) = &a.force {
+        return Ok((
+            units::force("--force", t).map_err(InputError)?,
+            Source::Given,
+        ));
+    }
+    let (Some(depth_mm), Some(feed_m_min), Some(speed_m_min)) =
+        (a.depth_mm, a.feed_m_min, a.speed_m_min)
+    else {
+        return Err(InputError(
+            "give the required force with --force (e.g. 373N), or the grinding conditions of Eq. 1 with --depth-mm, --feed-m-min and --speed-m-min (and --ratio)".into(),
+        )
+        .into());
+    };
+    let c = Conditions {
+        depth_mm,
+        feed_m_min,
+        speed_m_min,
+    };
+    let s = setpoint(&c, Some(a.ratio.unwrap_or(RATIO_RANGE.1)))?;
+    Ok((
+        s.normal_n.0,
+        Source::Eq1(c, s.tangential_n, s.ratio.0, a.ratio.is_some()),
+    ))
+}
+
+pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
+    let csv_out = a
+        .csv
+        .as_deref()
+        .map(|p| OutputTarget::parse("--csv", p))
+        .transpose()?;
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (force_n, source) = required_force(a)?;
+    let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
+    let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(InputError)?;
+    let spec = Spec {
+        force_n,
+        load_factor,
+        cycles_per_min: a.cycles_per_min,
+        variant: variant(a.variant),
+        target: Target {
+            settling_time: settle,
+            ..Target::default()
+        },
+    };
+    let cylinders = match cylinder(&a.cyl, &set)? {
+        Some(c) => vec![c],
+        None => pneumatic::table2(&set)?,
+    };
+    let s = size(&set, &params, &cylinders, &spec)?;
+    if let Some(t) = &csv_out {
+        let csv = render::csv(size_table::HEADER, size_table::rows(&s))?;
+        t.write(csv.as_bytes())?;
+    }
+    let out = if a.common.json {
+        render::json(&s)?
+    } else {
+        text(&s, &source)?
+    };
+    if s.recommended.is_some() {
+        return Ok(out);
+    }
+    Err(Unmet {
+        output: out,
+        summary: format!(
+            "no cylinder of the {} meets the load factor {} and the settling target {} s",
+            s.cylinders.len(),
+            num(s.load_factor_limit),
+            num(s.settling_target_s)
+        ),
+    }
+    .into())
+}
+
+/// The text: what was sized for, the table, the recommendation and every other reason.
+fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
+    let mut o = String::new();
+    write!(o, "Cylinder sizing for F = {:.2} N", s.required_force_n)?;
+    match source {
+        Source::Given => writeln!(o, " (--force)")?,
+        Source::Eq1(c, ft, ratio, given) => writeln!(
+            o,
+            " (Eq. 1: f_r = {} mm, f_av = {} m/min, v_w = {} m/min, F_t = {ft:.2} N, F_n = {}·F_t{})",
+            num(c.depth_mm),
+            num(c.feed_m_min),
+            num(c.speed_m_min),
+            num(*ratio),
+            if *given {
+                ""
+            } else {
+                ", the top of the paper's ratio range: give --ratio"
+            }
+        )?,
+    }
+    writeln!(
+        o,
+        "Supply Ps = {} MPa (absolute); load factor limit {}; force loop through the contact (variant {}), PI tuned to settle in {} s; air per double stroke and at {} double strokes/min, in normal litres (ANR: 20 °C, 100 kPa), dead volume included",
+        num(s.supply_pressure_mpa),
+        num(s.load_factor_limit),
+        s.variant,
+        num(s.settling_target_s),
+        num(s.cycles_per_min)
+    )?;
+    writeln!(
+        o,
+        "{:>5} {:>4} {:>5} {:>9} {:>6} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9}  verdict",
+        "D mm",
+        "d mm",
+        "L mm",
+        "F_th (N)",
+        "η",
+        "P1 (MPa)",
+        "P2 (MPa)",
+        "t_s (s)",
+        "OS (%)",
+        "GM (dB)",
+        "PM (°)",
+        "NL/cycle",
+        "NL/min"
+    )?;
+    for r in &s.cylinders {
+        row_line(&mut o, r)?;
+    }
+    match &s.recommended {
+        Some(r) => writeln!(
+            o,
+            "\nRecommended: D = {} mm, d = {} mm, L = {} mm: load factor {:.3}, settles in {} s, {} NL per double stroke, {} NL/min.",
+            r.dims.bore_mm,
+            r.dims.rod_mm,
+            r.dims.stroke_mm,
+            r.load_factor,
+            opt(r.settling_time_s, 3),
+            opt(r.air_nl_per_cycle, 4),
+            opt(r.air_nl_per_min, 3)
+        )?,
+        None => writeln!(o, "\nNo cylinder passes.")?,
+    }
+    writeln!(o, "Why not the others:")?;
+    for r in s.cylinders.iter().filter(|r| !is_recommended(s, r)) {
+        let why: Vec<String> = r.reasons.iter().map(ToString::to_string).collect();
+        writeln!(
+            o,
+            "  D = {} mm, L = {} mm: {}",
+            r.dims.bore_mm,
+            r.dims.stroke_mm,
+            why.join("; ")
+        )?;
+    }
+    Ok(o)
+}
+
+fn is_recommended(s: &Sizing, r: &CylinderSizing) -> bool {
+    s.recommended.as_ref().is_some_and(|b| b.dims == r.dims)
+}
+
+/// A number to `digits` decimals, `—` for none, `inf` for ∞.
+fn opt(x: Option<f64>, digits: usize) -> String {
+    match x {
+        None => "—".into(),
+        Some(v) if v.is_infinite() => "inf".into(),
+        Some(v) => format!("{v:.digits$}"),
+    }
+}
+
+fn row_line(o: &mut String, r: &CylinderSizing) -> std::fmt::Result {
+    writeln!(
+        o,
+        "{:>5} {:>4} {:>5} {:>9.2} {:>6.3} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9}  {}",
+        r.dims.bore_mm,
+        r.dims.rod_mm,
+        r.dims.stroke_mm,
+        r.theoretical_force_n,
+        r.load_factor,
+        opt(r.p1_mpa, 4),
+        opt(r.p2_mpa, 4),
+        opt(r.settling_time_s, 4),
+        opt(r.overshoot_pct, 3),
+        opt(r.gain_margin_db, 2),
+        opt(r.phase_margin_deg, 2),
+        opt(r.air_nl_per_cycle, 4),
+        opt(r.air_nl_per_min, 3),
+        if r.ok { "ok" } else { "fails" }
+    )
+}
