@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use pumpgrind::pneumatic;
-use pumpgrind::study::sizing::{CylinderSizing, Sizing, Spec, size};
+use pumpgrind::study::sizing::{self, CylinderSizing, Sizing, Spec, size};
 use pumpgrind::tune::Target;
 
 use super::cli::SizeArgs;
@@ -52,13 +52,11 @@ fn required_force(a: &SizeArgs) -> anyhow::Result<(f64, Source)> {
     ))
 }
 
-pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
-    let csv_out = a
-        .csv
-        .as_deref()
-        .map(|p| OutputTarget::parse("--csv", p))
-        .transpose()?;
-    let (set, params) = params_file::load(a.common.params.as_deref())?;
+/// The validated inputs: the spec, where the force came from, the cylinders.
+fn inputs(
+    a: &SizeArgs,
+    set: &pumpgrind::ParamSet,
+) -> anyhow::Result<(Spec, Source, Vec<pumpgrind::Cylinder>)> {
     let (force_n, source) = required_force(a)?;
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
     let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(InputError)?;
@@ -72,10 +70,28 @@ pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
             ..Target::default()
         },
     };
-    let cylinders = match cylinder(&a.cyl, &set)? {
+    let cylinders = match cylinder(&a.cyl, set)? {
         Some(c) => vec![c],
-        None => pneumatic::table2(&set)?,
+        None => pneumatic::table2(set)?,
     };
+    sizing::check(&set.resolve()?, &cylinders, &spec)?;
+    Ok((spec, source, cylinders))
+}
+
+/// The checks of [`run`] without the tuner (for the input property tests).
+#[cfg(test)]
+pub(super) fn check(a: &SizeArgs, set: &pumpgrind::ParamSet) -> anyhow::Result<()> {
+    inputs(a, set).map(|_| ())
+}
+
+pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
+    let csv_out = a
+        .csv
+        .as_deref()
+        .map(|p| OutputTarget::parse("--csv", p))
+        .transpose()?;
+    let (set, params) = params_file::load(a.common.params.as_deref())?;
+    let (spec, source, cylinders) = inputs(a, &set)?;
     let s = size(&set, &params, &cylinders, &spec)?;
     if let Some(t) = &csv_out {
         let csv = render::csv(size_table::HEADER, size_table::rows(&s))?;

@@ -9,7 +9,7 @@ use super::{
 use pumpgrind::ParamKey;
 use pumpgrind::error::{
     CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError, ScenarioField as S,
-    SignalField as F, SignalName,
+    SignalField as F, SignalName, SizingField as Z,
 };
 
 fn argv(words: &[&str]) -> Vec<String> {
@@ -122,6 +122,9 @@ fn every_domain_key_maps_to_its_flag() {
             (DomainParam::Grinding(G::TangentialForce), None),
             (DomainParam::Grinding(G::Ratio), Some("--ratio")),
             (DomainParam::Load, Some("--load")),
+            (DomainParam::Sizing(Z::Force), Some("--force")),
+            (DomainParam::Sizing(Z::LoadFactor), Some("--load-factor")),
+            (DomainParam::Sizing(Z::CycleRate), Some("--cycles-per-min")),
         ])
         .collect();
     for (p, flag) in &cases {
@@ -164,10 +167,41 @@ fn mapped_flags_exist() {
         "--speed-m-min",
         "--ratio",
         "--pid",
+        "--force",
+        "--load-factor",
+        "--cycles-per-min",
     ];
     for f in flags {
         assert!(longs.iter().any(|l| l == f), "{f} is not a flag");
     }
+}
+
+/// `size`: a sizing input is named by its flag when given; the force derived from the
+/// grinding conditions by what it is; without either, by its key.
+#[test]
+fn size_names_the_force_by_where_it_came_from() {
+    let force = || -> anyhow::Error {
+        pumpgrind::Error::invalid(DomainParam::Sizing(Z::Force), "5000", "too large").into()
+    };
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "size", "--force", "5kN"])),
+        "--force = 5000: too large"
+    );
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "size", "--depth-mm", "3"])),
+        "the Eq. 1 force F_n = ratio·F_t = 5000: too large"
+    );
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "tune"])),
+        "parameter `required force (N)` = 5000: too large"
+    );
+    let lf: anyhow::Error =
+        pumpgrind::Error::invalid(DomainParam::Sizing(Z::LoadFactor), "2", "(0, 1]").into();
+    assert_eq!(
+        error_line(&lf, &argv(&["pumpgrind", "size", "--load-factor", "2"])),
+        "--load-factor = 2: (0, 1]"
+    );
+    assert_eq!(exit_code(&lf), 2);
 }
 
 /// A refused parameter is named by its flag when the user gave it, by its key otherwise,

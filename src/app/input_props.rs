@@ -253,6 +253,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
             dur("--target-settle", &a.target_settle)?;
         }
         Command::Simulate(a) => super::check_simulate(a, &set)?,
+        Command::Size(a) => super::check_size(a, &set)?,
     }
     Ok(())
 }

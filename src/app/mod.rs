@@ -10,6 +10,8 @@ mod cmd_linearize;
 mod cmd_params;
 mod cmd_simulate;
 mod cmd_size;
+#[cfg(test)]
+use cmd_size::check as check_size;
 // The input property tests check `simulate`'s flags without running it.
 #[cfg(test)]
 use cmd_simulate::check as check_simulate;

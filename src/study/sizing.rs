@@ -260,8 +260,7 @@ pub fn size(
     cylinders: &[Cylinder],
     spec: &Spec,
 ) -> Result<Sizing> {
-    spec.validate()?;
-    reachable(params, cylinders, spec.force_n)?;
+    check(params, cylinders, spec)?;
     let mut rows = cylinders
         .par_iter()
         .map(|c| size_one(set, params, c, spec))
@@ -277,6 +276,13 @@ pub fn size(
         cylinders: rows,
         recommended,
     })
+}
+
+/// What [`size`] refuses before any tuning: a bad spec ([`Spec::validate`]) and a force
+/// above the largest any of `cylinders` holds.
+pub fn check(params: &Params, cylinders: &[Cylinder], spec: &Spec) -> Result<()> {
+    spec.validate()?;
+    reachable(params, cylinders, spec.force_n)
 }
 
 /// Refuse a force above the largest any cylinder holds.
