@@ -27,10 +27,13 @@ enum Source {
 /// paper's range when `--ratio` is not given: the largest force).
 fn required_force(a: &SizeArgs) -> anyhow::Result<(f64, Source)> {
     if let Some(t) = &a.force {
-        return Ok((
-            units::force("--force", t).map_err(InputError)?,
-            Source::Given,
-        ));
+        // A refused force names the range, whatever the parser objected to.
+        let f = units::force("--force", t).map_err(|_| {
+            InputError(format!(
+                "--force = {t:?}: must be a finite force > 0 N (write e.g. 373N or 0.4kN)"
+            ))
+        })?;
+        return Ok((f, Source::Given));
     }
     let (Some(depth_mm), Some(feed_m_min), Some(speed_m_min)) =
         (a.depth_mm, a.feed_m_min, a.speed_m_min)
@@ -59,7 +62,12 @@ fn inputs(
 ) -> anyhow::Result<(Spec, Source, Vec<pumpgrind::Cylinder>)> {
     let (force_n, source) = required_force(a)?;
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
-    let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(InputError)?;
+    let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(|_| {
+        InputError(format!(
+            "--load-factor = {:?}: must be in (0, 1] (e.g. 0.5 or 50%)",
+            a.load_factor
+        ))
+    })?;
     let spec = Spec {
         force_n,
         load_factor,

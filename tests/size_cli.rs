@@ -1,0 +1,384 @@
+//! `pumpgrind size` (issue 12, item 1): the Eq. 1 example of the issue by hand, the air use of
+//! one cylinder by hand, the tuned loop against `tune --loop force --load`, the CSV against
+//! the JSON, determinism, and bad input.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::f64::consts::PI;
+
+fn pumpgrind() -> Command {
+    Command::cargo_bin("pumpgrind").expect("binary builds")
+}
+
+/// stdout and exit code of a run that completed (0, or 1 when no cylinder passes).
+fn completed(args: &[&str]) -> (String, i32) {
+    let out = pumpgrind().args(args).output().expect("runs");
+    let code = out.status.code().expect("exited");
+    assert!(
+        code == 0 || code == 1,
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (String::from_utf8(out.stdout).expect("UTF-8"), code)
+}
+
+fn json(args: &[&str]) -> Value {
+    let mut a = args.to_vec();
+    a.push("--json");
+    let (out, code) = completed(&a);
+    assert_eq!(code, 0, "{args:?}");
+    serde_json::from_str(&out).expect("stdout is JSON")
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
+}
+
+fn row(v: &Value, d: f64, l: f64) -> &Value {
+    v["cylinders"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| f(&r["bore_mm"]) == d && f(&r["stroke_mm"]) == l)
+        .unwrap_or_else(|| panic!("no D = {d}, L = {l}"))
+}
+
+/// Exit 2, one line on stderr naming every needle, nothing on stdout.
+fn bad(args: &[&str], needles: &[&str]) {
+    let out = pumpgrind().args(args).assert().code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert_eq!(err.lines().count(), 1, "{err:?}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
+    }
+    assert!(out.get_output().stdout.is_empty());
+}
+
+const EQ1: [&str; 9] = [
+    "size",
+    "--depth-mm",
+    "0.02",
+    "--feed-m-min",
+    "1.5",
+    "--speed-m-min",
+    "30",
+    "--ratio",
+    "2",
+];
+
+/// The issue's example. By hand: F_t = 169·0.02^0.62·1.5^0.44·30^0.69
+/// = 169·0.088188·1.195514·10.45199 = 186.73 N; F_n = 2·F_t = 373.46 N. The default supply is
+/// Ps = 0.7 MPa absolute (Pa = 0.1 MPa), so Ps − Pa = 0.6 MPa and F_th = 0.6e6·π·D²/4:
+/// D = 25: 0.6e6·4.908739e-4 = 294.52 N < F (too small);
+/// D = 32: 0.6e6·8.042477e-4 = 482.55 N, η = 373.46/482.55 = 0.774 > 0.5 (fails);
+/// D = 50: 0.6e6·1.963495e-3 = 1178.10 N, η = 0.317 (passes);
+/// D = 80: 0.6e6·5.026548e-3 = 3015.93 N, η = 0.124 (passes, but more air than D = 50).
+/// The recommendation: D = 50 at the shortest stroke, 25 mm (the least air).
+#[test]
+fn the_eq1_example_recommends_d50() {
+    let v = json(&EQ1);
+    let ft = 169.0 * 0.02_f64.powf(0.62) * 1.5_f64.powf(0.44) * 30_f64.powf(0.69);
+    assert!((ft - 186.73).abs() < 0.01, "{ft}");
+    let force = f(&v["required_force_n"]);
+    assert!((force - 2.0 * ft).abs() < 1e-9 && (force - 373.46).abs() < 0.01);
+    assert_eq!(f(&v["supply_pressure_mpa"]), 0.7, "the issue's 0.7 MPa");
+    assert_eq!(f(&v["load_factor_limit"]), 0.5);
+    assert_eq!(v["cylinders"].as_array().unwrap().len(), 16);
+    for (d, th, eta, ok, why) in [
+        (25.0, 294.52, 1.268, false, "too small"),
+        (
+            32.0,
+            482.55,
+            0.774,
+            false,
+            "load factor 0.774 above the limit 0.5",
+        ),
+        (50.0, 1178.10, 0.317, true, ""),
+        (80.0, 3015.93, 0.124, true, "passes, but uses"),
+    ] {
+        for l in [100.0, 80.0, 50.0, 25.0] {
+            let r = row(&v, d, l);
+            let by_hand = 0.6e6 * PI * (d / 1e3).powi(2) / 4.0;
+            assert!((f(&r["theoretical_force_n"]) - by_hand).abs() < 1e-9);
+            assert!((by_hand - th).abs() < 0.01, "{d}: {by_hand}");
+            assert!((f(&r["load_factor"]) - force / by_hand).abs() < 1e-12);
+            assert!((f(&r["load_factor"]) - eta).abs() < 1e-3, "{d}");
+            assert_eq!(r["ok"], ok, "{d}/{l}");
+            assert!(r["reason"].as_str().unwrap().contains(why), "{r}");
+        }
+    }
+    // D = 25 cannot hold the force: no operating point, no loop, no air.
+    for key in ["p1_mpa", "p2_mpa", "settling_time_s", "air_nl_per_cycle"] {
+        assert!(row(&v, 25.0, 100.0)[key].is_null(), "{key}");
+    }
+    let rec = &v["recommended"];
+    assert_eq!((f(&rec["bore_mm"]), f(&rec["stroke_mm"])), (50.0, 25.0));
+    assert_eq!(rec, row(&v, 50.0, 25.0));
+    assert!(rec["reason"].as_str().unwrap().starts_with("recommended"));
+    let ts = f(&rec["settling_time_s"]);
+    assert!(
+        (1.8..=2.0).contains(&ts),
+        "within the 2 s target's window: {ts}"
+    );
+    // The text says the same, and why each other cylinder fails.
+    let (text, code) = completed(&EQ1);
+    assert_eq!(code, 0);
+    assert!(
+        text.contains("Recommended: D = 50 mm, d = 20 mm, L = 25 mm"),
+        "{text}"
+    );
+    assert!(text.contains("D = 25 mm, L = 100 mm: too small"), "{text}");
+    assert!(
+        text.contains("D = 32 mm, L = 25 mm: load factor 0.774"),
+        "{text}"
+    );
+}
+
+/// The air of D = 50/d = 20/L = 25 at F = 373.4643 N, by hand (dead length l0 = 3 mm):
+/// A1 = π·0.05²/4 = 1.963495e-3 m², A2 = π·(0.05² − 0.02²)/4 = 1.649336e-3 m²;
+/// Δp = (0.6e6·A1 − F)/(A1 + A2) = (1178.097 − 373.464)/3.612832e-3 = 222 716 Pa,
+/// P1 = 0.7 MPa − Δp = 0.477284 MPa, P2 = 0.1 MPa + Δp = 0.322716 MPa;
+/// V_N = [(P1 − Pa)·A1 + (P2 − Pa)·A2]·(L + l0)/100 kPa
+///     = (377 284·1.963495e-3 + 222 716·1.649336e-3)·0.028/1e5 = 1108.13·0.028/1e5
+///     = 3.1028e-4 m³ = 0.31028 NL per double stroke; at 6 double strokes/min, 1.8617 NL/min.
+#[test]
+fn air_use_by_hand() {
+    let v = json(&[
+        "size",
+        "--force",
+        "373.4643N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--cycles-per-min",
+        "6",
+    ]);
+    let r = &v["cylinders"][0];
+    assert_eq!(f(&r["rod_mm"]), 20.0);
+    let (a1, a2) = (
+        PI * 0.05 * 0.05 / 4.0,
+        PI * (0.05 * 0.05 - 0.02 * 0.02) / 4.0,
+    );
+    let dp = (0.6e6 * a1 - 373.4643) / (a1 + a2);
+    assert!((dp - 222_716.0).abs() < 1.0, "{dp}");
+    assert!((f(&r["p1_mpa"]) - (0.7 - dp / 1e6)).abs() < 1e-12);
+    assert!((f(&r["p2_mpa"]) - (0.1 + dp / 1e6)).abs() < 1e-12);
+    let air = f(&r["air_nl_per_cycle"]);
+    let by_hand = ((0.6e6 - dp) * a1 + dp * a2) * (0.025 + 0.003) / 1e5 * 1e3;
+    assert!((air - by_hand).abs() < 1e-12, "{air} vs {by_hand}");
+    assert!((air - 0.31028).abs() < 1e-4, "{air}");
+    assert!((f(&r["air_nl_per_min"]) - 6.0 * air).abs() < 1e-12);
+    assert!((f(&r["air_nl_per_min"]) - 1.8617).abs() < 1e-3);
+    // A longer dead length, from a params file, adds A·Δl of the same pressures.
+    let dir = std::env::temp_dir().join(format!("pumpgrind-size-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("dead.json");
+    std::fs::write(&file, r#"{"dead_length_mm": 5}"#).unwrap();
+    let w = json(&[
+        "size",
+        "--force",
+        "373.4643N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--params",
+        file.to_str().unwrap(),
+    ]);
+    let more = f(&w["cylinders"][0]["air_nl_per_cycle"]);
+    assert!((more - by_hand * 30.0 / 28.0).abs() < 1e-12, "{more}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The loop figures are those of `tune --loop force --load F` on the same cylinder: the same
+/// tuner on the same plant (force loop through the contact, paper variant, PI, 2 s).
+#[test]
+fn the_tuned_loop_is_tunes() {
+    // η = 373/482.55 = 0.773: fails the default 0.5, so the limit is raised to 1 here.
+    let v = json(&[
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "32",
+        "--stroke",
+        "50",
+        "--load-factor",
+        "1",
+    ]);
+    let t = json(&[
+        "tune", "--loop", "force", "--load", "373N", "--bore", "32", "--stroke", "50",
+    ]);
+    let (r, t) = (&v["cylinders"][0], &t["results"][0]);
+    assert_eq!(r["settling_time_s"], t["step_info"]["settling_time"]);
+    assert_eq!(r["overshoot_pct"], t["step_info"]["overshoot"]);
+    assert_eq!(r["gain_margin_db"], t["margins"]["gain_margin_db"]);
+    assert_eq!(r["phase_margin_deg"], t["margins"]["phase_margin"]);
+    // --variant reaches the plant: the corrected variant tunes another loop.
+    let c = json(&[
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "32",
+        "--stroke",
+        "50",
+        "--load-factor",
+        "1",
+        "--variant",
+        "corrected",
+    ]);
+    assert_eq!(c["variant"], "corrected");
+    assert_ne!(c["cylinders"][0]["phase_margin_deg"], r["phase_margin_deg"]);
+}
+
+/// A looser load factor lets D = 32 pass (η = 0.774 ≤ 0.8), and its shortest stroke uses the
+/// least air; "80%" is the same limit as 0.8.
+#[test]
+fn a_looser_load_factor_recommends_d32() {
+    let mut a = EQ1.to_vec();
+    a.extend(["--load-factor", "80%"]);
+    let v = json(&a);
+    assert_eq!(f(&v["load_factor_limit"]), 0.8);
+    let rec = &v["recommended"];
+    assert_eq!((f(&rec["bore_mm"]), f(&rec["stroke_mm"])), (32.0, 25.0));
+}
+
+/// No cylinder meets a 1 ms settling target: the table is printed, `recommended` is null,
+/// exit code 1 with one line on stderr.
+#[test]
+fn no_cylinder_passes_exit_1() {
+    let args = [
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--target-settle",
+        "1ms",
+        "--json",
+    ];
+    let out = pumpgrind().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["recommended"].is_null());
+    assert_eq!(v["cylinders"][0]["ok"], false);
+    assert!(
+        v["cylinders"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("settling target missed")
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("not met: no cylinder"), "{err}");
+}
+
+#[test]
+fn deterministic_json_and_csv_equal_to_it() {
+    let a = pumpgrind().args(EQ1).arg("--json").output().unwrap();
+    let b = pumpgrind().args(EQ1).arg("--json").output().unwrap();
+    assert_eq!(a.stdout, b.stdout, "byte-identical JSON");
+    let v: Value = serde_json::from_slice(&a.stdout).unwrap();
+    let out = pumpgrind().args(EQ1).args(["--csv", "-"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let mut r = csv::Reader::from_reader(out.stdout.as_slice());
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let keys: Vec<String> = v["cylinders"][0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect();
+    assert_eq!(header, keys, "the JSON's keys, in order");
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 16);
+    for (rec, j) in rows.iter().zip(v["cylinders"].as_array().unwrap()) {
+        for (k, cell) in header.iter().zip(rec.iter()) {
+            match &j[k] {
+                Value::Null => assert_eq!(cell, "", "{k}"),
+                // serde_json reads a float to within an ulp; the CSV cell is the same digits.
+                Value::Number(n) => {
+                    let (c, j) = (cell.parse::<f64>().unwrap(), n.as_f64().unwrap());
+                    assert!((c - j).abs() <= 1e-15 * j.abs(), "{k}: {c} vs {j}");
+                }
+                Value::Bool(b) => assert_eq!(cell, b.to_string()),
+                Value::String(s) => assert_eq!(cell, s),
+                other => panic!("{other}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused_in_one_line() {
+    let range = "must be a finite force > 0 N";
+    bad(&["size", "--force", "0"], &["--force = 0", range]);
+    bad(&["size", "--force", "-3N"], &["--force = -3", range]);
+    bad(&["size", "--force", "NaN"], &["--force", range]);
+    bad(&["size", "--force", "inf"], &["--force", range]);
+    bad(&["size", "--force", "5 lbf"], &["--force", range]);
+    for lf in ["0", "1.5", "-0.2", "150%", "NaN"] {
+        bad(
+            &["size", "--force", "373N", "--load-factor", lf],
+            &["--load-factor =", "must be in (0, 1]"],
+        );
+    }
+    for c in ["0", "-1", "1e5", "NaN"] {
+        bad(
+            &["size", "--force", "373N", "--cycles-per-min", c],
+            &["--cycles-per-min =", "(0, 10000]"],
+        );
+    }
+    // Above what any cylinder gives: the largest is named with its force.
+    bad(
+        &["size", "--force", "5kN"],
+        &[
+            "--force = 5000",
+            "above what any cylinder of the set can give",
+            "D = 80 mm",
+            "3015.93 N",
+            "accepted: (0, 3015.91] N",
+        ],
+    );
+    // One cylinder: its own force is the largest.
+    bad(
+        &["size", "--force", "400N", "--bore", "25", "--stroke", "50"],
+        &["--force = 400", "D = 25 mm", "294.52 N"],
+    );
+    // From Eq. 1: the derived force is named as such.
+    bad(
+        &[
+            "size",
+            "--depth-mm",
+            "3",
+            "--feed-m-min",
+            "100",
+            "--speed-m-min",
+            "3000",
+            "--ratio",
+            "2",
+        ],
+        &["the Eq. 1 force F_n = ratio·F_t", "D = 80 mm"],
+    );
+    bad(
+        &EQ1[..7]
+            .iter()
+            .copied()
+            .chain(["--ratio", "5"])
+            .collect::<Vec<_>>(),
+        &["--ratio = 5"],
+    );
+    bad(&["size"], &["--force", "--depth-mm"]);
+    bad(
+        &["size", "--force", "373N", "--target-settle", "0s"],
+        &["--target-settle"],
+    );
+    bad(
+        &["size", "--force", "373N", "--depth-mm", "0.02"],
+        &["--force", "cannot be used with"],
+    );
+}
