@@ -578,6 +578,7 @@ fn every_json_section_is_checked() {
         "`pumpgrind tune --json`",
         "`pumpgrind disturb --json`",
         "`pumpgrind simulate --json`",
+        "`pumpgrind size --json`",
         "`pumpgrind report --json`",
     ];
     for s in sections() {
@@ -724,6 +725,13 @@ fn simulate() {
             "0.5s",
         ],
     );
+}
+
+/// The Eq. 1 example over the 16 cylinders: failing rows with null figures, passing rows,
+/// and a recommendation.
+#[test]
+fn size() {
+    contract("size --json", &["size", "--force", "373N"]);
 }
 
 /// The report's summary (its files are checked against the folder in tests/report.rs).

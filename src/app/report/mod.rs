@@ -7,6 +7,7 @@ mod contact;
 mod doc;
 mod physical;
 mod sections;
+mod sizing;
 
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};

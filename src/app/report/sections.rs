@@ -131,6 +131,7 @@ pub fn build(
         Contact::None => None,
     };
     super::physical::section(&mut r, &cx, params)?;
+    super::sizing::section(&mut r, &cx, (set, params), v)?;
     tick();
     bode(&mut r, &cx, &t3)?;
     tick();

@@ -1,0 +1,148 @@
+//! "Choosing the cylinder" (issue 12, item 4): the sizing study (`study::sizing`) at the
+//! Eq. 1 example force over the report's cylinders: the table, the recommendation and its
+//! air use, and why each other cylinder fails.
+
+use pumpgrind::grinding::{Conditions, setpoint};
+use pumpgrind::study::sizing::{
+    CylinderSizing, DEFAULT_CYCLES_PER_MIN, DYNAMIC_LOAD_FACTOR, Sizing, Spec, size,
+};
+use pumpgrind::{ParamSet, Params, Variant};
+
+use super::Report;
+use super::common::opt4;
+use super::sections::Ctx;
+use crate::app::size_table;
+
+/// The Eq. 1 example: f_r = 0.02 mm, f_av = 1.5 m/min, v_w = 30 m/min, ratio 2 (373.46 N).
+const EXAMPLE: Conditions = Conditions {
+    depth_mm: 0.02,
+    feed_m_min: 1.5,
+    speed_m_min: 30.0,
+};
+const RATIO: f64 = 2.0;
+
+/// The section. A parameter set the sizing refuses (a force no cylinder can give, explicit
+/// balance pressures) is said in a paragraph instead of a table.
+pub(super) fn section(
+    r: &mut Report,
+    cx: &Ctx,
+    (set, params): (&ParamSet, &Params),
+    v: Variant,
+) -> anyhow::Result<()> {
+    r.h(1, "Choosing the cylinder: sizing at the Eq. 1 force");
+    let force_n = setpoint(&EXAMPLE, Some(RATIO))?.normal_n.0;
+    let spec = Spec {
+        force_n,
+        load_factor: DYNAMIC_LOAD_FACTOR,
+        cycles_per_min: DEFAULT_CYCLES_PER_MIN,
+        variant: v,
+        target: cx.target(),
+    };
+    let cylinders: Vec<_> = cx.plants.iter().map(|p| p.cylinder).collect();
+    let s = match size(set, params, &cylinders, &spec) {
+        Ok(s) => s,
+        Err(e) if e.is_bad_input() => {
+            r.p(format!("Not sized with this parameter set: {e}."));
+            return Ok(());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    r.p(format!(
+        "`pumpgrind size --depth-mm 0.02 --feed-m-min 1.5 --speed-m-min 30 --ratio 2`: the Eq. 1 force F_n = {RATIO}·F_t = {force_n:.2} N over every cylinder (docs/model.md, \"Sizing\"). Theoretical force F_th = (Ps − Pa)·A1 at Ps = {} MPa; load factor η = F/F_th against {} (a dynamic load: pneumatic vendors' sizing guides keep half the theoretical force in reserve for a moving load, 70 % for a static one); P1, P2 the chamber pressures that hold F with the paper's equal drops; the force loop through the contact PI-tuned there to settle in {} s (variant `{}`); air per double stroke, each chamber (swept and dead volume) filled from Pa to its operating pressure, in normal litres (ANR: 20 °C, 100 kPa), and per minute at {} double strokes per minute.",
+        s.supply_pressure_mpa,
+        s.load_factor_limit,
+        s.settling_target_s,
+        s.variant,
+        s.cycles_per_min
+    ));
+    table(r, &s);
+    r.p(recommendation(&s));
+    let why: Vec<String> = s
+        .cylinders
+        .iter()
+        .filter(|c| !is_recommended(&s, c))
+        .map(|c| {
+            format!(
+                "D = {}, L = {}: {}",
+                c.dims.bore_mm,
+                c.dims.stroke_mm,
+                reason(c)
+            )
+        })
+        .collect();
+    if !why.is_empty() {
+        r.p("Why not the others:");
+        r.list(why);
+    }
+    Ok(())
+}
+
+fn reason(c: &CylinderSizing) -> String {
+    let r: Vec<String> = c.reasons.iter().map(ToString::to_string).collect();
+    r.join("; ")
+}
+
+fn is_recommended(s: &Sizing, c: &CylinderSizing) -> bool {
+    s.recommended.as_ref().is_some_and(|b| b.dims == c.dims)
+}
+
+/// The table (4 decimals) and its full-precision CSV, `data/sizing.csv`.
+fn table(r: &mut Report, s: &Sizing) {
+    let rows = s
+        .cylinders
+        .iter()
+        .map(|c| {
+            vec![
+                format!("{}", c.dims.bore_mm),
+                format!("{}", c.dims.rod_mm),
+                format!("{}", c.dims.stroke_mm),
+                format!("{:.2}", c.theoretical_force_n),
+                format!("{:.3}", c.load_factor),
+                opt4(c.p1_mpa),
+                opt4(c.p2_mpa),
+                opt4(c.settling_time_s),
+                opt4(c.overshoot_pct),
+                opt4(c.gain_margin_db),
+                opt4(c.phase_margin_deg),
+                opt4(c.air_nl_per_cycle),
+                opt4(c.air_nl_per_min),
+                if c.ok { "ok" } else { "fails" }.into(),
+            ]
+        })
+        .collect();
+    let head = [
+        "D (mm)",
+        "d (mm)",
+        "L (mm)",
+        "F_th (N)",
+        "η",
+        "P1 (MPa)",
+        "P2 (MPa)",
+        "t_s (s)",
+        "OS (%)",
+        "GM (dB)",
+        "PM (°)",
+        "air (NL/cycle)",
+        "air (NL/min)",
+        "verdict",
+    ];
+    r.table(&head, rows);
+    r.data("sizing.csv", &size_table::HEADER, &size_table::rows(s));
+}
+
+fn recommendation(s: &Sizing) -> String {
+    match &s.recommended {
+        Some(c) => format!(
+            "Recommended: D = {} mm, d = {} mm, L = {} mm, the passing cylinder with the least air: load factor {:.3}, settling time {} s, {} NL per double stroke, {} NL/min at {} double strokes per minute.",
+            c.dims.bore_mm,
+            c.dims.rod_mm,
+            c.dims.stroke_mm,
+            c.load_factor,
+            opt4(c.settling_time_s),
+            opt4(c.air_nl_per_cycle),
+            opt4(c.air_nl_per_min),
+            s.cycles_per_min
+        ),
+        None => "No cylinder of the set meets the load factor and the settling target.".into(),
+    }
+}
