@@ -382,3 +382,24 @@ fn bad_inputs_are_refused_in_one_line() {
         &["--force", "cannot be used with"],
     );
 }
+
+/// Without `--ratio` the top of the paper's range, 3, sizes for the largest force:
+/// F = 3·186.73 = 560.19 N; D = 32 (482.55 N) is then too small, D = 50 has η = 0.476.
+#[test]
+fn without_a_ratio_the_largest_force_of_the_range() {
+    let v = json(&EQ1[..7]);
+    let ft = 169.0 * 0.02_f64.powf(0.62) * 1.5_f64.powf(0.44) * 30_f64.powf(0.69);
+    assert!((f(&v["required_force_n"]) - 3.0 * ft).abs() < 1e-9);
+    assert!(
+        row(&v, 32.0, 50.0)["reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("too small")
+    );
+    assert!((f(&row(&v, 50.0, 50.0)["load_factor"]) - 0.4755).abs() < 1e-3);
+    let (text, _) = completed(&EQ1[..7]);
+    assert!(
+        text.contains("F_n = 3·F_t, the top of the paper's ratio range"),
+        "{text}"
+    );
+}
