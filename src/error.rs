@@ -112,6 +112,8 @@ pub enum Param {
     CatalogueEntry(usize, CatalogueField),
     /// A datasheet's nominal flow, `nominal_flow_l_min` (l/min ANR, 6 → 5 bar gauge).
     NominalFlow,
+    /// An input of the cylinder sizing (`study::sizing`).
+    Sizing(SizingField),
 }
 
 /// A field of a valve catalogue entry ([`Param::CatalogueEntry`]).
@@ -125,6 +127,17 @@ pub enum CatalogueField {
     CriticalRatio,
     /// Subsonic index, `subsonic_index`.
     SubsonicIndex,
+}
+
+/// An input of the cylinder sizing ([`Param::Sizing`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SizingField {
+    /// The force the cylinder must give, `required force (N)`.
+    Force,
+    /// The largest load factor F/F_theoretical accepted, `load factor limit`.
+    LoadFactor,
+    /// Double strokes per minute of the air-use figure, `cycles per minute`.
+    CycleRate,
 }
 
 /// A cylinder dimension ([`Param::Cylinder`]).
@@ -226,6 +239,11 @@ impl std::fmt::Display for Param {
                 }
             ),
             Param::NominalFlow => f.write_str("nominal_flow_l_min"),
+            Param::Sizing(z) => f.write_str(match z {
+                SizingField::Force => "required force (N)",
+                SizingField::LoadFactor => "load factor limit",
+                SizingField::CycleRate => "cycles per minute",
+            }),
         }
     }
 }

@@ -9,7 +9,7 @@ use super::{
 use pumpgrind::ParamKey;
 use pumpgrind::error::{
     CatalogueField as C, CoreInputError, Dimension, GrindingField as G, Matrix, NumericalError,
-    ScenarioField as S, SignalField as F, SignalName,
+    ScenarioField as S, SignalField as F, SignalName, SizingField as Z,
 };
 
 fn argv(words: &[&str]) -> Vec<String> {
@@ -133,6 +133,9 @@ fn every_domain_key_maps_to_its_flag() {
             (DomainParam::CatalogueEntry(2, C::NominalFlow), None),
             (DomainParam::CatalogueEntry(0, C::Name), None),
             (DomainParam::NominalFlow, Some("--nominal-flow")),
+            (DomainParam::Sizing(Z::Force), Some("--force")),
+            (DomainParam::Sizing(Z::LoadFactor), Some("--load-factor")),
+            (DomainParam::Sizing(Z::CycleRate), Some("--cycles-per-min")),
         ])
         .collect();
     for (p, flag) in &cases {
@@ -180,10 +183,41 @@ fn mapped_flags_exist() {
         "--subsonic-index",
         "--nominal-flow",
         "--valve-model",
+        "--force",
+        "--load-factor",
+        "--cycles-per-min",
     ];
     for f in flags {
         assert!(longs.iter().any(|l| l == f), "{f} is not a flag");
     }
+}
+
+/// `size`: a sizing input is named by its flag when given; the force derived from the
+/// grinding conditions by what it is; without either, by its key.
+#[test]
+fn size_names_the_force_by_where_it_came_from() {
+    let force = || -> anyhow::Error {
+        pumpgrind::Error::invalid(DomainParam::Sizing(Z::Force), "5000", "too large").into()
+    };
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "size", "--force", "5kN"])),
+        "--force = 5000: too large"
+    );
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "size", "--depth-mm", "3"])),
+        "the Eq. 1 force F_n = ratio·F_t = 5000: too large"
+    );
+    assert_eq!(
+        error_line(&force(), &argv(&["pumpgrind", "tune"])),
+        "parameter `required force (N)` = 5000: too large"
+    );
+    let lf: anyhow::Error =
+        pumpgrind::Error::invalid(DomainParam::Sizing(Z::LoadFactor), "2", "(0, 1]").into();
+    assert_eq!(
+        error_line(&lf, &argv(&["pumpgrind", "size", "--load-factor", "2"])),
+        "--load-factor = 2: (0, 1]"
+    );
+    assert_eq!(exit_code(&lf), 2);
 }
 
 /// A refused parameter is named by its flag when the user gave it, by its key otherwise,

@@ -254,6 +254,7 @@ fn validate(cli: &Cli) -> anyhow::Result<()> {
         }
         Command::Simulate(a) => super::check_simulate(a, &set)?,
         Command::Valve(a) => super::check_valve(a)?,
+        Command::Size(a) => super::check_size(a, &set)?,
     }
     Ok(())
 }

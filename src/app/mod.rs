@@ -9,6 +9,9 @@ mod cmd_hurwitz;
 mod cmd_linearize;
 mod cmd_params;
 mod cmd_simulate;
+mod cmd_size;
+#[cfg(test)]
+use cmd_size::check as check_size;
 // The input property tests check `simulate`'s flags without running it.
 #[cfg(test)]
 use cmd_simulate::check as check_simulate;
@@ -31,6 +34,7 @@ use ctrlkit::plot;
 mod polyarg;
 mod render;
 mod report;
+mod size_table;
 mod units;
 
 use std::process::ExitCode;
@@ -331,7 +335,7 @@ pub(crate) fn pid_part(p: CoreParam) -> Option<&'static str> {
 /// scenario or of the grinding conditions. Params-file keys have no flag.
 pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
     use pumpgrind::ParamKey;
-    use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S};
+    use pumpgrind::error::{Dimension, GrindingField as G, ScenarioField as S, SizingField};
     match p {
         DomainParam::Cylinder(Dimension::Bore) => Some("--bore"),
         DomainParam::Cylinder(Dimension::Rod) => Some("--rod"),
@@ -363,6 +367,11 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
         | DomainParam::Catalogue
         | DomainParam::CatalogueEntry(..) => None,
         DomainParam::Load => Some("--load"),
+        DomainParam::Sizing(z) => Some(match z {
+            SizingField::Force => "--force",
+            SizingField::LoadFactor => "--load-factor",
+            SizingField::CycleRate => "--cycles-per-min",
+        }),
     }
 }
 
@@ -374,6 +383,9 @@ fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
             Some("the sample step that --t-final and the pulse width imply")
         }
         ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
+        ("size", DomainParam::Sizing(pumpgrind::error::SizingField::Force)) => {
+            Some("the Eq. 1 force F_n = ratio·F_t")
+        }
         _ => None,
     }
 }
@@ -443,6 +455,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
         Command::Disturb(a) => cmd_disturb::run(&a),
         Command::Simulate(a) => cmd_simulate::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Size(a) => cmd_size::run(&a),
     }
 }
 
