@@ -138,6 +138,8 @@ pub enum SizingField {
     LoadFactor,
     /// Double strokes per minute of the air-use figure, `cycles per minute`.
     CycleRate,
+    /// The piston speed the valve must give, `required piston speed (mm/s)`.
+    Speed,
 }
 
 /// A cylinder dimension ([`Param::Cylinder`]).
@@ -243,6 +245,7 @@ impl std::fmt::Display for Param {
                 SizingField::Force => "required force (N)",
                 SizingField::LoadFactor => "load factor limit",
                 SizingField::CycleRate => "cycles per minute",
+                SizingField::Speed => "required piston speed (mm/s)",
             }),
         }
     }

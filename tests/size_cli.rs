@@ -266,11 +266,12 @@ fn no_cylinder_passes_exit_1() {
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["recommended"].is_null());
     assert_eq!(v["cylinders"][0]["ok"], false);
+    // (25 mm in 1 ms is also beyond every valve: both reasons are given.)
+    let why = v["cylinders"][0]["reason"].as_str().unwrap();
+    assert!(why.contains("settling target missed"), "{why}");
     assert!(
-        v["cylinders"][0]["reason"]
-            .as_str()
-            .unwrap()
-            .starts_with("settling target missed")
+        why.contains("no valve of the catalogue gives 25000.0 mm/s"),
+        "{why}"
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -307,6 +308,8 @@ fn deterministic_json_and_csv_equal_to_it() {
                 }
                 Value::Bool(b) => assert_eq!(cell, b.to_string()),
                 Value::String(s) => assert_eq!(cell, s),
+                // The valve: its name in the CSV.
+                Value::Object(o) => assert_eq!(cell, o["name"].as_str().unwrap(), "{k}"),
                 other => panic!("{other}"),
             }
         }
@@ -402,4 +405,115 @@ fn without_a_ratio_the_largest_force_of_the_range() {
         text.contains("F_n = 3·F_t, the top of the paper's ratio range"),
         "{text}"
     );
+}
+
+/// The valve: the smallest of the generic catalogue whose steady speed at the operating
+/// pressures reaches the required speed. By default L/t_s (25 mm in 2 s = 12.5 mm/s for the
+/// recommended D50/L25): the smallest valve. Asked for more, a larger one, and every valve
+/// smaller than the chosen one falls short (its speed grows with the nominal flow, checked
+/// on the chosen ones); past what the largest gives, no valve, and the cylinder fails.
+#[test]
+fn the_valve_is_the_smallest_that_gives_the_speed() {
+    let v = json(&["size", "--force", "373N"]);
+    let rec = &v["recommended"];
+    assert_eq!(rec["bore_mm"], 50.0);
+    assert_eq!(rec["valve"]["name"], "generic-100");
+    assert!((f(&rec["valve"]["required_speed_mm_s"]) - 12.5).abs() < 1e-9);
+    let slowest = f(&rec["valve"]["speed_mm_s"]);
+    assert!(slowest > 12.5);
+    // Between the smallest valve's speed and the next, the next size; each chosen valve
+    // reaches the speed asked and the order of choices follows the nominal flow.
+    let mut last_flow = 0.0;
+    for speed in [0.5 * slowest, 1.5 * slowest, 3.0 * slowest, 6.0 * slowest] {
+        let s = format!("{speed}");
+        let w = json(&[
+            "size",
+            "--force",
+            "373N",
+            "--bore",
+            "50",
+            "--stroke",
+            "25",
+            "--speed-mm-s",
+            &s,
+        ]);
+        let c = &w["cylinders"][0]["valve"];
+        assert!(f(&c["speed_mm_s"]) >= speed, "{c}");
+        assert!((f(&c["required_speed_mm_s"]) - speed).abs() < 1e-9 * speed);
+        let flow = f(&c["nominal_flow_l_min"]);
+        assert!(flow >= last_flow, "{c}");
+        last_flow = flow;
+    }
+    assert!(last_flow > 100.0, "a faster piston needs a larger valve");
+    // 9 m/s: no generic valve, the cylinder fails and says what the largest gives.
+    let (out, code) = completed(&[
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--speed-mm-s",
+        "9000",
+    ]);
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains(
+            "no valve of the catalogue gives 9000.0 mm/s: the largest, generic-2000, gives"
+        ),
+        "{out}"
+    );
+}
+
+/// A catalogue file: one valve that is enough, chosen by its name; a malformed or missing
+/// file, or a speed outside (0, 10000] mm/s, is refused in one line (exit 2).
+#[test]
+fn a_catalogue_file_and_its_refusals() {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-size-cat-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("valves.json");
+    std::fs::write(
+        &good,
+        r#"{"valves": [{"name": "mine-300", "nominal_flow_l_min": 300.0, "critical_pressure_ratio": 0.3, "subsonic_index": 0.5}]}"#,
+    )
+    .unwrap();
+    let g = good.to_str().unwrap();
+    let v = json(&[
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--catalogue",
+        g,
+    ]);
+    assert_eq!(v["cylinders"][0]["valve"]["name"], "mine-300");
+    let broken = dir.join("broken.json");
+    std::fs::write(&broken, "{\"valves\": [1]}").unwrap();
+    let b = broken.to_str().unwrap();
+    bad(
+        &["size", "--force", "373N", "--catalogue", b],
+        &["--catalogue", "broken.json"],
+    );
+    let missing = dir.join("missing.json");
+    bad(
+        &[
+            "size",
+            "--force",
+            "373N",
+            "--catalogue",
+            missing.to_str().unwrap(),
+        ],
+        &["--catalogue", "cannot read it"],
+    );
+    for sp in ["0", "-5", "1e5", "NaN", "inf"] {
+        bad(
+            &["size", "--force", "373N", "--speed-mm-s", sp],
+            &["--speed-mm-s", "must be in (0, 10000] mm/s"],
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -715,6 +715,14 @@ pub struct SizeArgs {
     /// Double strokes per minute for the air use per minute, in (0, 10000].
     #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
     pub cycles_per_min: f64,
+    /// Piston speed the valve must give, mm/s, in (0, 10000] (default: the stroke in the
+    /// settling target, L/t_s).
+    #[arg(long, value_name = "MM_PER_S", allow_hyphen_values = true)]
+    pub speed_mm_s: Option<f64>,
+    /// The valve catalogue to choose from (JSON in the format of data/valves.json; default:
+    /// the built-in generic catalogue).
+    #[arg(long, value_name = "FILE")]
+    pub catalogue: Option<PathBuf>,
     /// Model variant.
     #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
     pub variant: VariantArg,

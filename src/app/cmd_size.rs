@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use pumpgrind::pneumatic;
+use pumpgrind::pneumatic::catalogue::{CatalogueValve, DEFAULT_CATALOGUE};
 use pumpgrind::study::sizing::{self, CylinderSizing, Sizing, Spec, size};
 use pumpgrind::tune::Target;
 
@@ -77,6 +78,7 @@ fn inputs(
             settling_time: settle,
             ..Target::default()
         },
+        speed_m_s: a.speed_mm_s.map(|v| v / 1e3),
     };
     let cylinders = match cylinder(&a.cyl, set)? {
         Some(c) => vec![c],
@@ -100,7 +102,8 @@ pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
         .transpose()?;
     let (set, params) = params_file::load(a.common.params.as_deref())?;
     let (spec, source, cylinders) = inputs(a, &set)?;
-    let s = size(&set, &params, &cylinders, &spec)?;
+    let valves = catalogue(a.catalogue.as_deref())?;
+    let s = size(&set, &params, &cylinders, &spec, &valves)?;
     if let Some(t) = &csv_out {
         let csv = render::csv(size_table::HEADER, size_table::rows(&s))?;
         t.write(csv.as_bytes())?;
@@ -123,6 +126,19 @@ pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
         ),
     }
     .into())
+}
+
+/// The valve catalogue: `--catalogue FILE`, or the built-in generic one. A file that cannot be
+/// read or parsed is refused naming it.
+fn catalogue(path: Option<&std::path::Path>) -> anyhow::Result<Vec<CatalogueValve>> {
+    let Some(path) = path else {
+        return Ok(pumpgrind::pneumatic::catalogue::parse(DEFAULT_CATALOGUE)?);
+    };
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("--catalogue {shown}: cannot read it: {e}")))?;
+    pumpgrind::pneumatic::catalogue::parse(&text)
+        .map_err(|e| InputError(format!("--catalogue {shown}: {e}")).into())
 }
 
 /// The text: what was sized for, the table, the recommendation and every other reason.
@@ -156,7 +172,7 @@ fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
     )?;
     writeln!(
         o,
-        "{:>5} {:>4} {:>5} {:>9} {:>6} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9}  verdict",
+        "{:>5} {:>4} {:>5} {:>9} {:>6} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13}  verdict",
         "D mm",
         "d mm",
         "L mm",
@@ -169,7 +185,8 @@ fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
         "GM (dB)",
         "PM (°)",
         "NL/cycle",
-        "NL/min"
+        "NL/min",
+        "valve"
     )?;
     for r in &s.cylinders {
         row_line(&mut o, r)?;
@@ -177,14 +194,21 @@ fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
     match &s.recommended {
         Some(r) => writeln!(
             o,
-            "\nRecommended: D = {} mm, d = {} mm, L = {} mm: load factor {:.3}, settles in {} s, {} NL per double stroke, {} NL/min.",
+            "\nRecommended: D = {} mm, d = {} mm, L = {} mm: load factor {:.3}, settles in {} s, {} NL per double stroke, {} NL/min, valve {}.",
             r.dims.bore_mm,
             r.dims.rod_mm,
             r.dims.stroke_mm,
             r.load_factor,
             opt(r.settling_time_s, 3),
             opt(r.air_nl_per_cycle, 4),
-            opt(r.air_nl_per_min, 3)
+            opt(r.air_nl_per_min, 3),
+            r.valve.as_ref().map_or("—".into(), |v| format!(
+                "{} ({} l/min: {:.1} mm/s at the operating pressures, {:.1} mm/s required)",
+                v.name,
+                num(v.nominal_flow_l_min),
+                v.speed_mm_s,
+                v.required_speed_mm_s
+            ))
         )?,
         None => writeln!(o, "\nNo cylinder passes.")?,
     }
@@ -218,7 +242,7 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 fn row_line(o: &mut String, r: &CylinderSizing) -> std::fmt::Result {
     writeln!(
         o,
-        "{:>5} {:>4} {:>5} {:>9.2} {:>6.3} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9}  {}",
+        "{:>5} {:>4} {:>5} {:>9.2} {:>6.3} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13}  {}",
         r.dims.bore_mm,
         r.dims.rod_mm,
         r.dims.stroke_mm,
@@ -232,6 +256,7 @@ fn row_line(o: &mut String, r: &CylinderSizing) -> std::fmt::Result {
         opt(r.phase_margin_deg, 2),
         opt(r.air_nl_per_cycle, 4),
         opt(r.air_nl_per_min, 3),
+        r.valve.as_ref().map_or("—", |v| v.name.as_str()),
         if r.ok { "ok" } else { "fails" }
     )
 }

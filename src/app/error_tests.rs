@@ -136,6 +136,7 @@ fn every_domain_key_maps_to_its_flag() {
             (DomainParam::Sizing(Z::Force), Some("--force")),
             (DomainParam::Sizing(Z::LoadFactor), Some("--load-factor")),
             (DomainParam::Sizing(Z::CycleRate), Some("--cycles-per-min")),
+            (DomainParam::Sizing(Z::Speed), Some("--speed-mm-s")),
         ])
         .collect();
     for (p, flag) in &cases {
@@ -186,6 +187,8 @@ fn mapped_flags_exist() {
         "--force",
         "--load-factor",
         "--cycles-per-min",
+        "--speed-mm-s",
+        "--catalogue",
     ];
     for f in flags {
         assert!(longs.iter().any(|l| l == f), "{f} is not a flag");

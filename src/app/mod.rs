@@ -371,6 +371,7 @@ pub(crate) fn domain_flag(p: DomainParam) -> Option<&'static str> {
             SizingField::Force => "--force",
             SizingField::LoadFactor => "--load-factor",
             SizingField::CycleRate => "--cycles-per-min",
+            SizingField::Speed => "--speed-mm-s",
         }),
     }
 }

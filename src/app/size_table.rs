@@ -4,7 +4,7 @@
 use pumpgrind::study::sizing::{CylinderSizing, Sizing};
 
 /// The columns: the keys of a cylinder of `size --json` (docs/json.md).
-pub const HEADER: [&str; 15] = [
+pub const HEADER: [&str; 16] = [
     "bore_mm",
     "rod_mm",
     "stroke_mm",
@@ -18,6 +18,7 @@ pub const HEADER: [&str; 15] = [
     "phase_margin_deg",
     "air_nl_per_cycle",
     "air_nl_per_min",
+    "valve",
     "ok",
     "reason",
 ];
@@ -52,6 +53,7 @@ pub fn row(r: &CylinderSizing) -> Vec<String> {
     .into_iter()
     .map(cell)
     .collect();
+    v.push(r.valve.as_ref().map_or(String::new(), |c| c.name.clone()));
     v.push(r.ok.to_string());
     v.push(reason.join("; "));
     v

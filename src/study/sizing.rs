@@ -11,6 +11,9 @@
 //! - The force loop K_s·F_c/U of the plant linearised there, with a PI from the tuner
 //!   ([`tuned_rows`], the one `tune --loop force --load F` runs).
 //! - Air per double stroke ([`air_nl_per_cycle`]), in normal litres (ANR: 20 °C, 100 kPa).
+//! - The valve: the smallest of a catalogue whose steady piston speed at the operating
+//!   pressures reaches the required speed ([`smallest_for_speed`]); by default the stroke in
+//!   the settling target, L/t_s. The loop itself is tuned with the parameter set's valve.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -20,6 +23,7 @@ use super::{CylinderPlant, Dimensions};
 use crate::control::Form;
 use crate::error::{Error, Param, Result, SizingField, number};
 use crate::pneumatic::Cylinder;
+use crate::pneumatic::catalogue::{CatalogueValve, smallest_for_speed, steady_speed};
 use crate::pneumatic::loops::{Contact, Loop};
 use crate::pneumatic::operating::{load_range, params_for_load};
 use crate::tune::Target;
@@ -34,6 +38,9 @@ pub const STATIC_LOAD_FACTOR: f64 = 0.7;
 pub const DEFAULT_CYCLES_PER_MIN: f64 = 10.0;
 /// The accepted cycle rate, double strokes per minute: (0, this].
 pub const MAX_CYCLES_PER_MIN: f64 = 1e4;
+/// The largest piston speed accepted as a requirement, m/s (pneumatic cylinders run below
+/// ≈ 3 m/s; 10 m/s leaves room and refuses nonsense).
+pub const MAX_SPEED_M_S: f64 = 10.0;
 /// Normal (ANR) reference pressure of the air figures, Pa (ISO 8778: 100 kPa).
 pub const ANR_PRESSURE: f64 = 100e3;
 /// Normal (ANR) reference temperature of the air figures, K (ISO 8778: 20 °C).
@@ -54,10 +61,19 @@ pub struct Spec {
     pub variant: Variant,
     /// The tuning target of the force loop (its settling time is the settling target).
     pub target: Target,
+    /// The piston speed the valve must give, m/s; `None`: the stroke in the settling
+    /// target, L/t_s ([`Spec::speed_for`]).
+    pub speed_m_s: Option<f64>,
 }
 
 impl Spec {
-    /// Refuse a force, load factor or cycle rate outside its accepted range.
+    /// The required piston speed for cylinder `c`, m/s.
+    pub fn speed_for(&self, c: &Cylinder) -> f64 {
+        self.speed_m_s
+            .unwrap_or(c.stroke() / self.target.settling_time)
+    }
+
+    /// Refuse a force, load factor, cycle rate or speed outside its accepted range.
     pub fn validate(&self) -> Result<()> {
         let bad = |f, x: f64, accepted: &str| Error::invalid(Param::Sizing(f), number(x), accepted);
         if !(self.force_n.is_finite() && self.force_n > 0.0) {
@@ -82,6 +98,15 @@ impl Spec {
                     "must be in (0, {}] double strokes per minute",
                     number(MAX_CYCLES_PER_MIN)
                 ),
+            ));
+        }
+        if let Some(v) = self.speed_m_s
+            && !(v > 0.0 && v <= MAX_SPEED_M_S)
+        {
+            return Err(bad(
+                SizingField::Speed,
+                v * 1e3,
+                &format!("must be in (0, {}] mm/s", number(MAX_SPEED_M_S * 1e3)),
             ));
         }
         self.target.validate()?;
@@ -116,6 +141,13 @@ pub enum Reason {
     Untunable(String),
     /// The recommendation: passes with the least air.
     Recommended,
+    /// No valve of the catalogue gives the required piston speed.
+    NoValve {
+        /// The required speed, mm/s.
+        required_mm_s: f64,
+        /// The catalogue's largest valve (by nominal flow) and the speed it gives, mm/s.
+        largest: Option<(String, f64)>,
+    },
     /// Passes, but uses more air than the recommended cylinder.
     MoreAir {
         /// Air per double stroke beyond the recommended one's, NL.
@@ -143,6 +175,16 @@ impl std::fmt::Display for Reason {
             ),
             Reason::Target(t) => write!(f, "settling target missed: {t}"),
             Reason::Untunable(t) => write!(f, "force loop not tunable: {t}"),
+            Reason::NoValve {
+                required_mm_s,
+                largest,
+            } => match largest {
+                Some((name, v)) => write!(
+                    f,
+                    "no valve of the catalogue gives {required_mm_s:.1} mm/s: the largest, {name}, gives {v:.1} mm/s"
+                ),
+                None => f.write_str("no valve: the catalogue is empty"),
+            },
             Reason::Recommended => f.write_str(
                 "recommended: meets the load factor and the settling target with the least air",
             ),
@@ -199,6 +241,9 @@ pub struct CylinderSizing {
     /// Air per minute at the cycle rate, NL/min (ANR).
     #[serde(serialize_with = "crate::num::opt_f64")]
     pub air_nl_per_min: Option<f64>,
+    /// The smallest catalogue valve that gives the required speed (`None`: none does, or the
+    /// cylinder cannot hold the force).
+    pub valve: Option<ValveChoice>,
     /// `true` when it meets the load factor and the settling target.
     pub ok: bool,
     /// Why it fails, or why it passes.
@@ -207,6 +252,23 @@ pub struct CylinderSizing {
     /// The tuned force loop (`None` when not tuned).
     #[serde(skip)]
     pub tuning: Option<TuningRow>,
+}
+
+/// The valve chosen for a cylinder: the smallest of the catalogue whose steady piston speed,
+/// fully open at the operating pressures, reaches the required speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValveChoice {
+    /// Its name in the catalogue.
+    pub name: String,
+    /// Its nominal flow, l/min ANR (6 → 5 bar gauge).
+    #[serde(serialize_with = "crate::num::f64")]
+    pub nominal_flow_l_min: f64,
+    /// The speed required, mm/s.
+    #[serde(serialize_with = "crate::num::f64")]
+    pub required_speed_mm_s: f64,
+    /// The steady speed it gives, mm/s ([`steady_speed`]).
+    #[serde(serialize_with = "crate::num::f64")]
+    pub speed_mm_s: f64,
 }
 
 /// The sizing of a set of cylinders (docs/json.md, `size`).
@@ -251,19 +313,21 @@ pub fn air_nl_per_cycle(params: &Params, c: &Cylinder, p1: f64, p2: f64) -> f64 
     pv / ANR_PRESSURE * (ANR_TEMPERATURE / params.t0()) * 1e3
 }
 
-/// Size every cylinder of `cylinders` for `spec` (`params` is `set` resolved), in parallel.
-/// Refuses a bad spec, and a force above what any of the cylinders can hold (naming the
-/// largest and its force).
+/// Size every cylinder of `cylinders` for `spec` (`params` is `set` resolved), in parallel,
+/// each with the smallest valve of `catalogue` that gives the required speed. Refuses a bad
+/// spec, and a force above what any of the cylinders can hold (naming the largest and its
+/// force).
 pub fn size(
     set: &ParamSet,
     params: &Params,
     cylinders: &[Cylinder],
     spec: &Spec,
+    catalogue: &[CatalogueValve],
 ) -> Result<Sizing> {
     check(params, cylinders, spec)?;
     let mut rows = cylinders
         .par_iter()
-        .map(|c| size_one(set, params, c, spec))
+        .map(|c| size_one(set, params, c, spec, catalogue))
         .collect::<Result<Vec<_>>>()?;
     let recommended = recommend(&mut rows);
     Ok(Sizing {
@@ -314,7 +378,13 @@ fn reachable(params: &Params, cylinders: &[Cylinder], f: f64) -> Result<()> {
 
 /// One cylinder: its force figures, and where it can hold F its operating point, air use and
 /// tuned force loop.
-fn size_one(set: &ParamSet, params: &Params, c: &Cylinder, spec: &Spec) -> Result<CylinderSizing> {
+fn size_one(
+    set: &ParamSet,
+    params: &Params,
+    c: &Cylinder,
+    spec: &Spec,
+    catalogue: &[CatalogueValve],
+) -> Result<CylinderSizing> {
     let f = spec.force_n;
     let th = theoretical_force(params, c);
     let mut row = CylinderSizing {
@@ -329,6 +399,7 @@ fn size_one(set: &ParamSet, params: &Params, c: &Cylinder, spec: &Spec) -> Resul
         phase_margin_deg: None,
         air_nl_per_cycle: None,
         air_nl_per_min: None,
+        valve: None,
         ok: false,
         reasons: Vec::new(),
         tuning: None,
@@ -368,8 +439,38 @@ fn size_one(set: &ParamSet, params: &Params, c: &Cylinder, spec: &Spec) -> Resul
         Err(e) if e.is_bad_input() => return Err(e),
         Err(e) => row.reasons.push(Reason::Untunable(e.to_string())),
     }
+    match choose_valve(catalogue, &p, c, spec.speed_for(c)) {
+        Ok(v) => row.valve = Some(v),
+        Err(why) => row.reasons.push(why),
+    }
     row.ok = row.reasons.is_empty();
     Ok(row)
+}
+
+/// The smallest valve of `catalogue` for `speed` (m/s) at the operating point of `p`, or why
+/// there is none (with the largest valve's speed).
+fn choose_valve(
+    catalogue: &[CatalogueValve],
+    p: &Params,
+    c: &Cylinder,
+    speed: f64,
+) -> std::result::Result<ValveChoice, Reason> {
+    let (p1, p2) = (p.p10(), p.p20());
+    match smallest_for_speed(catalogue, p, c, p1, p2, speed) {
+        Some((v, reached)) => Ok(ValveChoice {
+            name: v.name.clone(),
+            nominal_flow_l_min: v.nominal_flow_l_min,
+            required_speed_mm_s: speed * 1e3,
+            speed_mm_s: reached * 1e3,
+        }),
+        None => Err(Reason::NoValve {
+            required_mm_s: speed * 1e3,
+            largest: catalogue
+                .iter()
+                .max_by(|a, b| a.nominal_flow_l_min.total_cmp(&b.nominal_flow_l_min))
+                .map(|v| (v.name.clone(), steady_speed(v, p, c, p1, p2) * 1e3)),
+        }),
+    }
 }
 
 /// The force loop of cylinder `c` at the operating point of `p`, PI-tuned to the target.
@@ -424,14 +525,68 @@ mod tests {
             cycles_per_min: DEFAULT_CYCLES_PER_MIN,
             variant: Variant::Paper,
             target: Target::default(),
+            speed_m_s: None,
         }
+    }
+
+    /// Every chosen valve gives the speed asked at its cylinder's operating pressures, and
+    /// every smaller valve of the catalogue does not (recomputed from the steady speed, for
+    /// several required speeds over the whole set).
+    #[test]
+    fn each_valve_is_the_smallest_that_gives_the_speed() {
+        let set = ParamSet::defaults();
+        let params = set.resolve().unwrap();
+        let cyl = crate::pneumatic::table2(&set).unwrap();
+        let cat = generic();
+        for speed in [None, Some(0.2), Some(0.8), Some(2.0)] {
+            let s = Spec {
+                speed_m_s: speed,
+                ..spec(373.0)
+            };
+            let out = size(&set, &params, &cyl, &s, &cat).unwrap();
+            for (r, c) in out.cylinders.iter().zip(&cyl) {
+                let Some(p1) = r.p1_mpa else { continue };
+                let (p1, p2) = (p1 * 1e6, r.p2_mpa.unwrap() * 1e6);
+                let p = crate::pneumatic::operating::params_for_load(&set, c, 373.0, "t").unwrap();
+                let need = s.speed_for(c);
+                let gives = |v: &CatalogueValve| steady_speed(v, &p, c, p1, p2);
+                match &r.valve {
+                    Some(v) => {
+                        let chosen = cat.iter().find(|x| x.name == v.name).unwrap();
+                        assert!(
+                            gives(chosen) >= need
+                                && (v.speed_mm_s - gives(chosen) * 1e3).abs() < 1e-9
+                        );
+                        for smaller in cat
+                            .iter()
+                            .filter(|x| x.nominal_flow_l_min < chosen.nominal_flow_l_min)
+                        {
+                            assert!(gives(smaller) < need, "{} for {:?}", smaller.name, r.dims);
+                        }
+                    }
+                    None => {
+                        assert!(cat.iter().all(|x| gives(x) < need));
+                        assert!(
+                            r.reasons
+                                .iter()
+                                .any(|w| matches!(w, Reason::NoValve { .. }))
+                        );
+                        assert!(!r.ok);
+                    }
+                }
+            }
+        }
+    }
+
+    fn generic() -> Vec<CatalogueValve> {
+        crate::pneumatic::catalogue::parse(crate::pneumatic::catalogue::DEFAULT_CATALOGUE).unwrap()
     }
 
     fn table(force_n: f64) -> Sizing {
         let set = ParamSet::defaults();
         let params = set.resolve().unwrap();
         let cyl = crate::pneumatic::table2(&set).unwrap();
-        size(&set, &params, &cyl, &spec(force_n)).unwrap()
+        size(&set, &params, &cyl, &spec(force_n), &generic()).unwrap()
     }
 
     fn row(s: &Sizing, d: f64, l: f64) -> &CylinderSizing {
@@ -540,7 +695,7 @@ mod tests {
         let set = ParamSet::defaults();
         let params = set.resolve().unwrap();
         let cyl = crate::pneumatic::table2(&set).unwrap();
-        let run = |s: Spec| size(&set, &params, &cyl, &s).unwrap_err();
+        let run = |s: Spec| size(&set, &params, &cyl, &s, &generic()).unwrap_err();
         let param = |e: &Error| match e {
             Error::Input(crate::error::InputError::Invalid { param, .. }) => *param,
             other => panic!("{other:?}"),
@@ -570,7 +725,7 @@ mod tests {
             "{e}"
         );
         // Between the largest held force and F_th (a ppm band) is still refused.
-        assert!(size(&set, &params, &cyl, &spec(3015.925)).is_err());
+        assert!(size(&set, &params, &cyl, &spec(3015.925), &generic()).is_err());
     }
 
     #[test]
@@ -585,7 +740,7 @@ mod tests {
             },
             ..spec(373.0)
         };
-        let out = size(&set, &params, &c, &s).unwrap();
+        let out = size(&set, &params, &c, &s, &generic()).unwrap();
         let r = &out.cylinders[0];
         assert!(!r.ok && out.recommended.is_none());
         assert!(matches!(r.reasons[0], Reason::Target(_)), "{:?}", r.reasons);

@@ -3,6 +3,7 @@
 //! air use, and why each other cylinder fails.
 
 use pumpgrind::grinding::{Conditions, setpoint};
+use pumpgrind::pneumatic::catalogue;
 use pumpgrind::study::sizing::{
     CylinderSizing, DEFAULT_CYCLES_PER_MIN, DYNAMIC_LOAD_FACTOR, Sizing, Spec, size,
 };
@@ -37,9 +38,11 @@ pub(super) fn section(
         cycles_per_min: DEFAULT_CYCLES_PER_MIN,
         variant: v,
         target: cx.target(),
+        speed_m_s: None,
     };
     let cylinders: Vec<_> = cx.plants.iter().map(|p| p.cylinder).collect();
-    let s = match size(set, params, &cylinders, &spec) {
+    let valves = catalogue::parse(catalogue::DEFAULT_CATALOGUE).map_err(anyhow::Error::from)?;
+    let s = match size(set, params, &cylinders, &spec, &valves) {
         Ok(s) => s,
         Err(e) if e.is_bad_input() => {
             r.p(format!("Not sized with this parameter set: {e}."));
