@@ -865,3 +865,61 @@ fn table3_rows_on_the_nonlinear_plant_match_tune_and_simulate() {
         assert_eq!(row[5], lin.map_or("—".into(), |x| format!("{x:.4}")));
     }
 }
+
+/// The sizing section holds what `size` computes for the Eq. 1 example (ratio 2) over the
+/// report's cylinders — load factor, verdict and the chosen valve of each — and the valve
+/// table the gains of `valve --json` under both laws.
+#[test]
+fn sizing_and_valve_sections_match_size_and_valve_json() {
+    let md = std::fs::read_to_string(shared().dir.join("report.md")).unwrap();
+    let rows = md_table(&md, "| D (mm) | d (mm) | L (mm) | F_th (N) | η |");
+    let size = json_of(&[
+        "size",
+        "--depth-mm",
+        "0.02",
+        "--feed-m-min",
+        "1.5",
+        "--speed-m-min",
+        "30",
+        "--ratio",
+        "2",
+        "--json",
+    ]);
+    let cyl = size["cylinders"].as_array().unwrap();
+    assert_eq!(rows.len(), cyl.len());
+    assert_eq!(rows.len(), 16);
+    for (row, c) in rows.iter().zip(cyl) {
+        assert_eq!(num(&row[0]), c["bore_mm"].as_f64().unwrap());
+        assert_eq!(num(&row[2]), c["stroke_mm"].as_f64().unwrap());
+        assert!(
+            close(&row[4], c["load_factor"].as_f64().unwrap(), 3),
+            "{row:?}"
+        );
+        let valve = c["valve"]["name"].as_str().unwrap_or("—");
+        assert_eq!(row[13], valve, "{row:?}");
+        assert_eq!(row[14], if c["ok"] == true { "ok" } else { "fails" });
+    }
+    let rec = &size["recommended"];
+    assert!(md.contains(&format!(
+        "Recommended: D = {} mm, d = {} mm, L = {} mm",
+        rec["bore_mm"].as_f64().unwrap(),
+        rec["rod_mm"].as_f64().unwrap(),
+        rec["stroke_mm"].as_f64().unwrap()
+    )));
+    let valve = json_of(&["valve", "--json"]);
+    let laws = md_table(&md, "| law | b | laminar above |");
+    assert_eq!(laws.len(), 2);
+    for (row, law) in laws.iter().zip(["sanville", "iso6358"]) {
+        assert_eq!(row[0], law);
+        let g = &valve[law]["gains"];
+        for (cell, key) in [(&row[4], "k1"), (&row[6], "k3")] {
+            let printed = num(cell.split(' ').next().unwrap());
+            let x = g[key].as_f64().unwrap();
+            assert!(
+                (printed - x).abs() <= 6e-5 * x.abs(),
+                "{law} {key}: {cell} vs {x}"
+            );
+        }
+    }
+    assert!(shared().dir.join("figures/valve_flow.svg").is_file());
+}

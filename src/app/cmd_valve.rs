@@ -12,8 +12,7 @@ use pumpgrind::{ParamKey, ParamSet, Params};
 
 use super::cli::ValveCmdArgs;
 use super::fmt::{num, sci};
-use super::plot::{Figure, Panel, Series, VLine};
-use super::{InputError, cylinder, operating, output, plant_params, render};
+use super::{InputError, cylinder, operating, output, plant_params, render, valve_figure};
 
 /// Runs `pumpgrind valve`.
 pub fn run(a: &ValveCmdArgs) -> anyhow::Result<String> {
@@ -37,7 +36,7 @@ pub fn run(a: &ValveCmdArgs) -> anyhow::Result<String> {
     };
     let s = valve_study(&params, a.points)?;
     if let Some(t) = &plot_out {
-        t.write(&super::plot::render(&figure(&s), t.format())?)?;
+        t.write(&super::plot::render(&valve_figure::figure(&s), t.format())?)?;
     }
     if let Some(t) = &csv_out {
         t.write(csv(&s)?.as_bytes())?;
@@ -209,61 +208,4 @@ fn csv(s: &ValveStudy) -> anyhow::Result<String> {
         ],
         rows,
     )
-}
-
-fn figure(s: &ValveStudy) -> Figure {
-    let xs: Vec<f64> = s.curve.iter().map(|c| c.ratio).collect();
-    let series = |label: &str, y: Vec<f64>, dashed| Series {
-        label: label.into(),
-        x: xs.clone(),
-        y,
-        dashed,
-    };
-    let mut vlines = vec![
-        VLine {
-            x: s.sanville.critical_ratio,
-            label: Some(format!("b (Sanville) = {:.4}", s.sanville.critical_ratio)),
-        },
-        VLine {
-            x: s.iso6358.critical_ratio,
-            label: Some(format!("b (ISO 6358) = {:.4}", s.iso6358.critical_ratio)),
-        },
-    ];
-    if let Some(l) = s.iso6358.laminar_start {
-        vlines.push(VLine {
-            x: l,
-            label: Some(format!("laminar above {}", num(l))),
-        });
-    }
-    Figure {
-        title: format!(
-            "Valve flow at full opening from Ps = {} MPa",
-            num(s.upstream_mpa)
-        ),
-        panels: vec![Panel {
-            title: "q_m(P_d/P_u)".into(),
-            x_label: "pressure ratio P_d/P_u".into(),
-            y_label: "mass flow q_m (kg/s)".into(),
-            series: vec![
-                series(
-                    "Sanville (Eq. 12–16)",
-                    s.curve.iter().map(|c| c.sanville_kg_s).collect(),
-                    false,
-                ),
-                series(
-                    "ISO 6358",
-                    s.curve.iter().map(|c| c.iso6358_kg_s).collect(),
-                    true,
-                ),
-            ],
-            hlines: Vec::new(),
-            vlines,
-            log_x: false,
-            x_range: Some((0.0, 1.0)),
-            y_range: None,
-        }],
-        columns: 1,
-        panel_width: 1000,
-        panel_height: 560,
-    }
 }

@@ -36,6 +36,7 @@ mod render;
 mod report;
 mod size_table;
 mod units;
+mod valve_figure;
 
 use std::process::ExitCode;
 

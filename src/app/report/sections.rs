@@ -178,7 +178,7 @@ fn parameters(r: &mut Report, set: &ParamSet, params: &Params) {
             let derived = ParamKey::from_key(e.key).and_then(|k| params.derived(k));
             let value = match (e.value, derived) {
                 (Some(x), _) => format!("{x}"),
-                (None, Some(x)) => format!("{x} (derived)"),
+                (None, Some(x)) => format!("{} (derived)", num(x)),
                 (None, None) => "derived".into(),
             };
             let source = match &e.origin {

@@ -9,10 +9,12 @@ use pumpgrind::study::sizing::{
 };
 use pumpgrind::{ParamSet, Params, Variant};
 
+use pumpgrind::study::valve::{Law, valve_study};
+
 use super::Report;
 use super::common::opt4;
 use super::sections::Ctx;
-use crate::app::size_table;
+use crate::app::{size_table, valve_figure};
 
 /// The Eq. 1 example: f_r = 0.02 mm, f_av = 1.5 m/min, v_w = 30 m/min, ratio 2 (373.46 N).
 const EXAMPLE: Conditions = Conditions {
@@ -77,8 +79,63 @@ pub(super) fn section(
         r.p("Why not the others:");
         r.list(why);
     }
+    valve_curves(r, params)
+}
+
+/// The configured valve under both flow laws (`pumpgrind valve`): its flow curve, the
+/// regimes and the gains at the report's operating point.
+fn valve_curves(r: &mut Report, params: &Params) -> anyhow::Result<()> {
+    let s = valve_study(params, CURVE_POINTS)?;
+    r.h(2, "The valve under Sanville's law and ISO 6358");
+    r.p(format!(
+        "`pumpgrind valve`: the parameter set's valve (configured law: {}) at full opening from Ps = {} MPa, under the paper's Sanville law (Eq. 12–16, area μ·π·d_v·K_u·u_max = {:.4e} m²) and under ISO 6358 with C = {:.4e} m³/(s·Pa) ANR{}, b = {:.6}, m = {} (nominal flow {:.0} l/min ANR, 6 → 5 bar gauge; docs/model.md, \"ISO 6358 valve\"). Choked below b the two laws agree exactly; above it they differ by at most {:.4} % (at r = {}): the ellipse of ISO 6358 is not the isentropic Φ of Eq. 12.",
+        s.configured.name(),
+        s.upstream_mpa,
+        s.sanville_area_m2,
+        s.sonic_conductance_m3_per_s_pa,
+        if s.conductance_derived { " (the Sanville valve's equivalent)" } else { "" },
+        s.iso6358.critical_ratio,
+        s.subsonic_index,
+        s.nominal_flow_l_min,
+        s.largest_relative_difference * 100.0,
+        s.largest_difference_at_ratio
+    ));
+    r.figure(
+        "valve_flow",
+        "Valve mass flow q_m against the pressure ratio P_d/P_u, both laws",
+        valve_figure::figure(&s),
+    );
+    let row = |l: &Law| {
+        let g = &l.gains;
+        vec![
+            l.model.name().to_string(),
+            format!("{:.6}", l.critical_ratio),
+            l.laminar_start.map_or("—".into(), |x| format!("{x}")),
+            format!("{:.4e}", l.choked_flow_kg_s),
+            format!("{:.4e} ({})", g.k1, g.regime_supply.name()),
+            format!("{:.4e}", g.k2),
+            format!("{:.4e} ({})", g.k3, g.regime_exhaust.name()),
+            format!("{:.4e}", g.k4),
+        ]
+    };
+    r.table(
+        &[
+            "law",
+            "b",
+            "laminar above",
+            "choked q_m (kg/s)",
+            "K1 (kg/(s·V))",
+            "K2 (kg/(s·Pa))",
+            "K3 (kg/(s·V))",
+            "K4 (kg/(s·Pa))",
+        ],
+        vec![row(&s.sanville), row(&s.iso6358)],
+    );
     Ok(())
 }
+
+/// Points of the report's flow curve (r from 0 to 1).
+const CURVE_POINTS: usize = 201;
 
 fn reason(c: &CylinderSizing) -> String {
     let r: Vec<String> = c.reasons.iter().map(ToString::to_string).collect();
@@ -109,6 +166,7 @@ fn table(r: &mut Report, s: &Sizing) {
                 opt4(c.phase_margin_deg),
                 opt4(c.air_nl_per_cycle),
                 opt4(c.air_nl_per_min),
+                c.valve.as_ref().map_or("—".into(), |v| v.name.clone()),
                 if c.ok { "ok" } else { "fails" }.into(),
             ]
         })
@@ -127,6 +185,7 @@ fn table(r: &mut Report, s: &Sizing) {
         "PM (°)",
         "air (NL/cycle)",
         "air (NL/min)",
+        "valve",
         "verdict",
     ];
     r.table(&head, rows);
@@ -136,7 +195,7 @@ fn table(r: &mut Report, s: &Sizing) {
 fn recommendation(s: &Sizing) -> String {
     match &s.recommended {
         Some(c) => format!(
-            "Recommended: D = {} mm, d = {} mm, L = {} mm, the passing cylinder with the least air: load factor {:.3}, settling time {} s, {} NL per double stroke, {} NL/min at {} double strokes per minute.",
+            "Recommended: D = {} mm, d = {} mm, L = {} mm, the passing cylinder with the least air: load factor {:.3}, settling time {} s, {} NL per double stroke, {} NL/min at {} double strokes per minute; valve {}.",
             c.dims.bore_mm,
             c.dims.rod_mm,
             c.dims.stroke_mm,
@@ -144,7 +203,11 @@ fn recommendation(s: &Sizing) -> String {
             opt4(c.settling_time_s),
             opt4(c.air_nl_per_cycle),
             opt4(c.air_nl_per_min),
-            s.cycles_per_min
+            s.cycles_per_min,
+            c.valve.as_ref().map_or("— (none of the catalogue gives the speed)".into(), |v| format!(
+                "{} of the generic catalogue ({} l/min ANR): {:.1} mm/s fully open at P1, P2, for the {:.1} mm/s of the stroke in the settling target",
+                v.name, v.nominal_flow_l_min, v.speed_mm_s, v.required_speed_mm_s
+            ))
         ),
         None => "No cylinder of the set meets the load factor and the settling target.".into(),
     }
