@@ -182,6 +182,15 @@ fn every_csv_reads_back_with_its_header_as_wide_as_its_rows() {
         .filter(|p| p.extension().is_some_and(|e| e == "csv"))
         .collect();
     assert!(csvs.len() >= 8);
+    // Every table and every figure's points under data/ is a .csv (a name without its
+    // extension was written as a bare file once).
+    for f in files(&shared().dir.join("data")) {
+        assert!(
+            f.extension().is_some_and(|e| e == "csv"),
+            "{} is not a .csv",
+            f.display()
+        );
+    }
     for p in csvs {
         let mut r = csv::ReaderBuilder::new()
             .flexible(true)

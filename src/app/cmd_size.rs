@@ -191,6 +191,23 @@ fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
     for r in &s.cylinders {
         row_line(&mut o, r)?;
     }
+    recommendation(&mut o, s)?;
+    writeln!(o, "Why not the others:")?;
+    for r in s.cylinders.iter().filter(|r| !is_recommended(s, r)) {
+        let why: Vec<String> = r.reasons.iter().map(ToString::to_string).collect();
+        writeln!(
+            o,
+            "  D = {} mm, L = {} mm: {}",
+            r.dims.bore_mm,
+            r.dims.stroke_mm,
+            why.join("; ")
+        )?;
+    }
+    Ok(o)
+}
+
+/// The recommendation line (or that none passes).
+fn recommendation(o: &mut String, s: &Sizing) -> std::fmt::Result {
     match &s.recommended {
         Some(r) => writeln!(
             o,
@@ -209,21 +226,9 @@ fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
                 v.speed_mm_s,
                 v.required_speed_mm_s
             ))
-        )?,
-        None => writeln!(o, "\nNo cylinder passes.")?,
+        ),
+        None => writeln!(o, "\nNo cylinder passes."),
     }
-    writeln!(o, "Why not the others:")?;
-    for r in s.cylinders.iter().filter(|r| !is_recommended(s, r)) {
-        let why: Vec<String> = r.reasons.iter().map(ToString::to_string).collect();
-        writeln!(
-            o,
-            "  D = {} mm, L = {} mm: {}",
-            r.dims.bore_mm,
-            r.dims.stroke_mm,
-            why.join("; ")
-        )?;
-    }
-    Ok(o)
 }
 
 fn is_recommended(s: &Sizing, r: &CylinderSizing) -> bool {

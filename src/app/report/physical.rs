@@ -6,11 +6,12 @@
 use ctrlkit::runtime::AntiWindup;
 use pumpgrind::Params;
 use pumpgrind::pneumatic::loops::{Contact, Loop};
+use pumpgrind::study::CylinderPlant;
 use pumpgrind::study::metrics::StepMetrics;
 use pumpgrind::study::simulate::{
     self as sim, HOLDS_WITHIN, Models, Outcome, Setpoint, Spec, simulate_loop,
 };
-use pumpgrind::study::tuning::table3;
+use pumpgrind::study::tuning::{Table3, Table3Row};
 use rayon::prelude::*;
 
 use super::Report;
@@ -29,7 +30,12 @@ const FORCE_STEP: f64 = 10.0;
 const TABLE3_STROKE_MM: f64 = 100.0;
 
 /// The section; nothing when the cylinder set has no D = 80/L = 100.
-pub(super) fn section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Result<()> {
+pub(super) fn section(
+    r: &mut Report,
+    cx: &Ctx,
+    params: &Params,
+    t3: &Table3,
+) -> anyhow::Result<()> {
     let Some(p) = cx.plants.iter().find(|p| p.is(BORE_MM, STROKE_MM)) else {
         return Ok(());
     };
@@ -48,54 +54,36 @@ pub(super) fn section(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Resu
     )?;
     cases_table(r, &position, &force);
     sweep(r, &position);
-    table3_on_nonlinear(r, cx, params)?;
+    table3_on_nonlinear(r, cx, params, t3)?;
     Ok(())
 }
 
 /// Table 3's tuned PI of each bore at L = [`TABLE3_STROKE_MM`] (tuned on the report's
 /// variant to the report's target), a 1 mm step on the nonlinear plant beside the tuned
 /// design's own settling time and the corrected variant's with the same PI.
-fn table3_on_nonlinear(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Result<()> {
-    let chosen: Vec<_> = cx
-        .plants
+fn table3_on_nonlinear(
+    r: &mut Report,
+    cx: &Ctx,
+    params: &Params,
+    t3: &Table3,
+) -> anyhow::Result<()> {
+    // Table 3 of the report (one row per plant, in order), its rows at L = 100 mm.
+    let (rows3, chosen): (Vec<&Table3Row>, Vec<&CylinderPlant>) = t3
+        .rows
         .iter()
-        .filter(|p| p.dims.stroke_mm == TABLE3_STROKE_MM)
-        .cloned()
-        .collect();
+        .zip(cx.plants)
+        .filter(|(_, p)| p.dims.stroke_mm == TABLE3_STROKE_MM)
+        .unzip();
     if chosen.is_empty() {
         return Ok(());
     }
-    let t3 = table3(&chosen, cx.target())?;
-    let runs: Vec<Outcome> = t3
-        .rows
+    let runs: Vec<Outcome> = rows3
         .par_iter()
         .zip(&chosen)
-        .map(|(row, p)| {
-            let pid = *row.tuned.controller();
-            // Four of the design's settling times (at least 2 s; 10 s if it does not settle).
-            let t = row
-                .tuned
-                .step_info
-                .settling_time
-                .map_or(10.0, |t| (4.0 * t).max(2.0));
-            let spec = Spec {
-                cylinder: p.cylinder,
-                loop_kind: Loop::Position,
-                models: Models::Both,
-                setpoint: Setpoint::Step(POSITION_STEP),
-                pid,
-                anti_windup: AntiWindup::Clamping,
-                rate_hz: None,
-                rtol: 1e-7,
-                t_final: t,
-                sweep: false,
-                sweep_t_final: t,
-            };
-            Ok(simulate_loop(params, &spec)?)
-        })
+        .map(|(row, p)| on_nonlinear(params, row, p))
         .collect::<anyhow::Result<_>>()?;
     let mut rows = Vec::new();
-    for ((row, p), o) in t3.rows.iter().zip(&chosen).zip(&runs) {
+    for ((row, p), o) in rows3.iter().zip(&chosen).zip(&runs) {
         let ts = |model: &str| {
             o.cases
                 .iter()
@@ -121,12 +109,12 @@ fn table3_on_nonlinear(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Res
     }
     r.p(format!(
         "Table 3's tuned PIs ({} variant, tuned to the report's target) of each bore at L = {TABLE3_STROKE_MM} mm, a {} mm step on the nonlinear plant (continuous PID limited to ±u_max, clamping anti-windup, rtol 1e-7, over four of the design's settling times): the design's own settling time, the same PI on the corrected variant (the nonlinear plant's linearisation), and on the nonlinear plant; \"difference\" is |nonlinear − design| / design, \"settled\" whether the nonlinear run ends inside the 2 % band.",
-        t3.rows.first().map_or("", |r| r.tuned.variant),
+        rows3.first().map_or("", |r| r.tuned.variant),
         POSITION_STEP * 1e3
     ));
     table_csv(
         r,
-        "table3_on_nonlinear",
+        "table3_on_nonlinear.csv",
         &[
             "D (mm)",
             "d (mm)",
@@ -141,6 +129,31 @@ fn table3_on_nonlinear(r: &mut Report, cx: &Ctx, params: &Params) -> anyhow::Res
         rows,
     );
     Ok(())
+}
+
+/// A 1 mm step of Table 3's tuned PI of plant `p` on the nonlinear plant and the corrected
+/// variant, over four of the design's settling times (at least 2 s; 10 s if it does not
+/// settle).
+fn on_nonlinear(params: &Params, row: &Table3Row, p: &CylinderPlant) -> anyhow::Result<Outcome> {
+    let t = row
+        .tuned
+        .step_info
+        .settling_time
+        .map_or(10.0, |t| (4.0 * t).max(2.0));
+    let spec = Spec {
+        cylinder: p.cylinder,
+        loop_kind: Loop::Position,
+        models: Models::Both,
+        setpoint: Setpoint::Step(POSITION_STEP),
+        pid: *row.tuned.controller(),
+        anti_windup: AntiWindup::Clamping,
+        rate_hz: None,
+        rtol: 1e-7,
+        t_final: t,
+        sweep: false,
+        sweep_t_final: t,
+    };
+    Ok(simulate_loop(params, &spec)?)
 }
 
 /// One loop, both models (and the sweep for the position loop).
@@ -192,7 +205,7 @@ fn cases_table(r: &mut Report, position: &Outcome, force: &Outcome) {
     }
     table_csv(
         r,
-        "linear_vs_nonlinear",
+        "linear_vs_nonlinear.csv",
         &[
             "loop",
             "model",
@@ -241,7 +254,7 @@ fn sweep(r: &mut Report, o: &Outcome) {
     });
     table_csv(
         r,
-        "amplitude_sweep",
+        "amplitude_sweep_table.csv",
         &[
             "step (mm)",
             "linear settling (s)",

@@ -130,7 +130,7 @@ pub fn build(
         Contact::SpringDamper => Some(super::contact::section(&mut r, &cx)?),
         Contact::None => None,
     };
-    super::physical::section(&mut r, &cx, params)?;
+    super::physical::section(&mut r, &cx, params, &t3)?;
     super::sizing::section(&mut r, &cx, (set, params), v)?;
     tick();
     bode(&mut r, &cx, &t3)?;
