@@ -303,11 +303,13 @@ fn responses_that_do_not_settle() {
     let i = step(&tf(&[1.0], &[1.0, 0.0, 4.0])).info;
     assert_eq!(i.not_settled(), Some(NotSettled::Undamped));
     assert!(!i.is_settled());
-    // So lightly damped (ζ = 5e-7) that resolving it until it settles would need ~1e8
-    // samples: no metric rather than an aliased one.
+    // So lightly damped (ζ = 5e-7) that a grid resolving it until it settles would need
+    // ~1e8 samples: its modal form answers it exactly (overshoot e^{−πζ/√(1−ζ²)}), and
+    // the trajectory is still plotted on its bounded grid.
     let i = step(&tf(&[1.0], &[1.0, 1e-6, 1.0])).info;
-    assert_eq!(i.not_settled(), Some(NotSettled::Unresolved));
-    assert_eq!((i.rise_time(), i.peak()), (None, None));
+    assert!(i.is_settled());
+    let os = 100.0 * (-std::f64::consts::PI * 5e-7 / (1.0 - 2.5e-13_f64).sqrt()).exp();
+    assert!((i.overshoot().unwrap() - os).abs() < 1e-10, "{i:?}");
     assert_eq!(i.steady_state(), Some(1.0));
     // A user horizon shorter than the settling time sets the trajectory only: the metrics
     // are those of the continuous response (they used to be cut off at t_final).

@@ -6,7 +6,9 @@
 
 use proptest::prelude::*;
 use pumpgrind::sim::ss::StateSpace;
-use pumpgrind::sim::stepinfo::{NotSettled, StepInfo, StepWorkspace, step_metrics};
+use pumpgrind::sim::stepinfo::{
+    NotSettled, StepInfo, StepWorkspace, step_metrics, step_metrics_on_grid,
+};
 use pumpgrind::sim::{StepOptions, step_response};
 use pumpgrind::{C64, Cylinder, Params, Plant, Tf, Variant};
 
@@ -227,18 +229,75 @@ fn large_slow_cylinder_settles_and_metrics_do_not_depend_on_the_horizon() {
 }
 
 #[test]
-fn lightly_damped_beyond_the_budget_is_refused_not_aliased() {
-    // ζ = 5e-7: ≈ 4e8 grid points to follow until it has decayed: unresolved, no numbers.
-    let g = tf(&[1.0], &[1.0, 1e-6, 1.0]);
-    let i = default_info(&g);
-    assert_eq!(i.not_settled(), Some(NotSettled::Unresolved));
-    assert_eq!((i.settling_time(), i.peak()), (None, None));
-    // ζ = 1e-4 is within it: overshoot e^{−πζ/√(1−ζ²)} exactly.
+fn lightly_damped_is_answered_by_the_modal_form_and_refused_by_the_grid() {
+    // ζ = 5e-7: the grid would need ≈ 4e8 points to follow it until it has decayed, so the
+    // grid path refuses it (unresolved, no numbers rather than aliased ones) ...
+    let zeta: f64 = 5e-7;
+    let g = tf(&[1.0], &[1.0, 2.0 * zeta, 1.0]);
+    let ss = StateSpace::from_tf(&g).unwrap();
+    let grid = step_metrics_on_grid(&ss, 0, 0, &g, 0.02, &mut StepWorkspace::default()).unwrap();
+    assert_eq!(grid.not_settled(), Some(NotSettled::Unresolved));
+    assert_eq!((grid.settling_time(), grid.peak()), (None, None));
+    // ... and the modal form answers it exactly: y − 1 = −e^{−ζt}·cos(ω_d·t − φ)/ω_d with
+    // ω_d = √(1 − ζ²), tan φ = ζ/ω_d. Overshoot e^{−πζ/ω_d} at t = π/ω_d; the last time
+    // |y − 1| = 0.02 lies within half a period before the envelope e^{−ζt}/ω_d falls to 0.02.
+    let mut ws = StepWorkspace::default();
+    let i = step_metrics(&ss, 0, 0, &g, 0.02, &mut ws).unwrap();
+    assert!(ws.used_modal_form());
+    let wd = (1.0 - zeta * zeta).sqrt();
+    let pi = std::f64::consts::PI;
+    assert!(rel(i.overshoot().unwrap(), 100.0 * (-pi * zeta / wd).exp()) < 1e-12, "{i:?}");
+    assert!(rel(i.peak_time().unwrap(), pi / wd) < 1e-12, "{i:?}");
+    let envelope_end = (50.0 / wd).ln() / zeta;
+    let ts = i.settling_time().unwrap();
+    assert!(ts <= envelope_end && ts >= envelope_end - pi / wd, "{ts} vs {envelope_end}");
+    let phi = (zeta / wd).atan();
+    let dev = (-zeta * ts).exp() * (wd * ts - phi).cos() / wd;
+    assert!((dev.abs() - 0.02).abs() < 1e-8, "|y(ts) − 1| = {}", dev.abs());
+    // ζ = 1e-4, within the grid's budget: both paths give overshoot e^{−πζ/√(1−ζ²)}.
     let zeta: f64 = 1e-4;
     let g = tf(&[1.0], &[1.0, 2.0 * zeta, 1.0]);
-    let i = default_info(&g);
     let os = 100.0 * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
-    assert!(rel(i.overshoot().unwrap(), os) < 1e-9, "{i:?}");
+    let ss = StateSpace::from_tf(&g).unwrap();
+    let grid = step_metrics_on_grid(&ss, 0, 0, &g, 0.02, &mut StepWorkspace::default()).unwrap();
+    assert!(rel(grid.overshoot().unwrap(), os) < 1e-9, "{grid:?}");
+    assert!(rel(default_info(&g).overshoot().unwrap(), os) < 1e-12);
+}
+
+/// Where the modal form and the grid differ most on random systems (a seventh-order loop
+/// with three lightly damped pairs, ζ ≈ 0.006), the modal form's rise time agrees with a
+/// 50-digit evaluation of the partial fractions (mpmath: t10 = 57.456397310864194,
+/// t90 = 101.06259912092187, rise 43.60620181005768) to 1e-14; the grid's is 1.3e-9 off.
+#[test]
+fn a_seventh_order_rise_matches_its_50_digit_reference() {
+    let g = tf(
+        &[
+            1.304851517015836,
+            -80.50845509143626,
+            638.8758162208775,
+            6216.699686541752,
+            -4841.555919504921,
+            -24256.455413243828,
+            -2458.4979119302834,
+        ],
+        &[
+            1.0,
+            0.9116726487315837,
+            0.02205768512499067,
+            0.0060492817227449135,
+            9.848335456898893e-5,
+            6.531780837823432e-6,
+            6.655446998711468e-8,
+            1.7573423283306117e-9,
+        ],
+    );
+    let ss = StateSpace::from_tf(&g).unwrap();
+    let mut ws = StepWorkspace::default();
+    let i = step_metrics(&ss, 0, 0, &g, 0.02, &mut ws).unwrap();
+    assert!(ws.used_modal_form());
+    assert!(rel(i.rise_time().unwrap(), 43.60620181005768) < 1e-14, "{i:?}");
+    let grid = step_metrics_on_grid(&ss, 0, 0, &g, 0.02, &mut StepWorkspace::default()).unwrap();
+    assert!(rel(grid.rise_time().unwrap(), 43.60620181005768) < 1e-8, "{grid:?}");
 }
 
 #[test]

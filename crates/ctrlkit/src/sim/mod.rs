@@ -3,6 +3,7 @@
 //! continuous response between samples ([`interval`]) and step metrics ([`stepinfo`]).
 
 pub mod interval;
+mod modal;
 pub mod signal;
 pub mod simulate;
 pub mod ss;

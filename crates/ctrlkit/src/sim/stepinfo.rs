@@ -14,6 +14,7 @@
 
 use super::Modes;
 use super::interval::{Interval, Model, bracketed_root};
+use super::modal::{Anchor, ModalForm};
 use super::ss::StateSpace;
 use crate::C64;
 use crate::error::Result;
@@ -284,6 +285,19 @@ pub struct StepWorkspace {
     plan: Vec<Segment>,
     /// The modal form of the response, one [`Mode`] per pole ([`Envelope`]).
     modal: Vec<Mode>,
+    /// The Markov parameters and the modal form of the fast path ([`super::modal`]).
+    markov: Vec<f64>,
+    form: ModalForm,
+    /// The last call's metrics came from the modal form.
+    modal_path: bool,
+}
+
+impl StepWorkspace {
+    /// Whether the last [`step_metrics`] with this workspace answered from the modal form
+    /// (`false`: from its grid, or it returned before either).
+    pub fn used_modal_form(&self) -> bool {
+        self.modal_path
+    }
 }
 
 /// One uniform piece of the metrics' grid: step h = h0·2^k, `count` steps from `start`, `w`
@@ -324,26 +338,56 @@ pub fn step_metrics(
     band: f64,
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
+    metrics(sys, (input, output), channel, band, ws, true)
+}
+
+/// [`step_metrics`] on its grid alone, never from the modal form: the independent path the
+/// modal form's metrics are checked against (tests, benchmarks). Same definitions, same
+/// results to rounding.
+pub fn step_metrics_on_grid(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    channel: &Tf,
+    band: f64,
+    ws: &mut StepWorkspace,
+) -> Result<StepInfo> {
+    metrics(sys, (input, output), channel, band, ws, false)
+}
+
+fn metrics(
+    sys: &StateSpace,
+    (input, output): (usize, usize),
+    channel: &Tf,
+    band: f64,
+    ws: &mut StepWorkspace,
+    modal: bool,
+) -> Result<StepInfo> {
+    ws.modal_path = false;
     sys.check_channel(input, output)?;
     let poles = sys.poles()?;
     let yf = match steady_state(&poles, channel) {
         Ok(yf) => yf,
         Err((reason, steady)) => return Ok(StepInfo::unsettled(reason, steady, band)),
     };
-    if !plan_grid(&poles, ws) {
-        return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
-    }
     let n = sys.states();
     let mut u = vec![0.0; sys.inputs()];
     u[input] = 1.0;
     ws.c.clear();
     ws.c.extend((0..n).map(|j| sys.c()[(output, j)]));
-    let ca = sys.c().row(output) * sys.a();
-    ws.ca.clear();
-    ws.ca.extend(ca.iter().copied());
     let bu: Vec<f64> = (0..n).map(|i| sys.b()[(i, input)]).collect();
     let a: Vec<f64> = (0..n * n).map(|e| sys.a()[(e / n, e % n)]).collect();
     let du = sys.d()[(output, input)];
+    if modal && let Some(info) = from_modal_form(ws, (&a, &bu, du), &poles, channel, yf, band) {
+        ws.modal_path = true;
+        return Ok(info);
+    }
+    if !plan_grid(&poles, ws) {
+        return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
+    }
+    let ca = sys.c().row(output) * sys.a();
+    ws.ca.clear();
+    ws.ca.extend(ca.iter().copied());
     let cbu = dot(&ws.c, &bu);
     let eval = Evaluator {
         sys,
@@ -379,6 +423,66 @@ pub fn step_metrics(
     let tr = follow(ws, &eval, &start, scale, envelope.as_ref());
     ws.modal = modal;
     Ok(tr.finish(&eval, &ws.exit_x, band))
+}
+
+/// The metrics from the modal form ([`super::modal`]), when it can be trusted and its searches
+/// stay within their budget; `None` sends the response to the grid. `(a, bu, du)`: A
+/// row-major, B·u and D·u of the channel (C is `ws.c`).
+fn from_modal_form(
+    ws: &mut StepWorkspace,
+    (a, bu, du): (&[f64], &[f64], f64),
+    poles: &[C64],
+    channel: &Tf,
+    yf: f64,
+    band: f64,
+) -> Option<StepInfo> {
+    let n = bu.len();
+    let delta = yf - du;
+    if delta == 0.0 || n == 0 {
+        return None;
+    }
+    // Markov parameters m_0..m_{n+8}: m_0 = y(0) − y_f, m_k = C·A^{k−1}·B·u; the first n + 1
+    // determine the form (they are checked), the others bound y' near t = 0.
+    ws.markov.clear();
+    ws.markov.push(du - yf);
+    ws.tmp.clear();
+    ws.tmp.extend_from_slice(bu);
+    ws.nx.clear();
+    ws.nx.resize(n, 0.0);
+    for _ in 0..n + MARKOV_EXTRA {
+        ws.markov.push(dot(&ws.c, &ws.tmp));
+        for (i, o) in ws.nx.iter_mut().enumerate() {
+            *o = dot(&a[i * n..(i + 1) * n], &ws.tmp);
+        }
+        std::mem::swap(&mut ws.tmp, &mut ws.nx);
+    }
+    let mut form = std::mem::take(&mut ws.form);
+    let anchor = Anchor {
+        y0: du,
+        yf,
+        markov: &ws.markov,
+        checked: n + 1,
+    };
+    let scale = delta.abs();
+    let found = if form.build(channel.num(), channel.den(), poles, &anchor) {
+        let mut tr = Tracker::new(du, yf, delta, band * scale, true, scale);
+        // Excursions within the form's rounding are none.
+        tr.eps = tr.eps.max(form.noise());
+        form.metrics(&anchor, band * scale, tr.eps).map(|f| (f, tr))
+    } else {
+        None
+    };
+    ws.form = form;
+    let (f, mut tr) = found?;
+    tr.t10 = Some(f.t10);
+    tr.t90 = Some(f.t90);
+    (tr.gmax, tr.gmin, tr.smax, tr.smin) = (f.gmax, f.gmin, f.smax, f.smin);
+    Some(StepInfo::Settled {
+        settling_time: f.settling_time,
+        steady_state: yf,
+        shape: tr.shape(),
+        band,
+    })
 }
 
 /// y_final of a response that settles, or why it does not (unstable, integrating, undamped)
@@ -486,6 +590,10 @@ struct Start {
     first_sign: f64,
     band: f64,
 }
+
+/// Markov parameters beyond the n + 1 that determine the modal form, for its bound on y'
+/// near t = 0.
+const MARKOV_EXTRA: usize = 8;
 
 /// How often (grid points) the grid asks the modal bound whether it may stop.
 const STOP_CHECK: usize = 64;
