@@ -246,14 +246,24 @@ fn lightly_damped_is_answered_by_the_modal_form_and_refused_by_the_grid() {
     assert!(ws.used_modal_form());
     let wd = (1.0 - zeta * zeta).sqrt();
     let pi = std::f64::consts::PI;
-    assert!(rel(i.overshoot().unwrap(), 100.0 * (-pi * zeta / wd).exp()) < 1e-12, "{i:?}");
+    assert!(
+        rel(i.overshoot().unwrap(), 100.0 * (-pi * zeta / wd).exp()) < 1e-12,
+        "{i:?}"
+    );
     assert!(rel(i.peak_time().unwrap(), pi / wd) < 1e-12, "{i:?}");
     let envelope_end = (50.0 / wd).ln() / zeta;
     let ts = i.settling_time().unwrap();
-    assert!(ts <= envelope_end && ts >= envelope_end - pi / wd, "{ts} vs {envelope_end}");
+    assert!(
+        ts <= envelope_end && ts >= envelope_end - pi / wd,
+        "{ts} vs {envelope_end}"
+    );
     let phi = (zeta / wd).atan();
     let dev = (-zeta * ts).exp() * (wd * ts - phi).cos() / wd;
-    assert!((dev.abs() - 0.02).abs() < 1e-8, "|y(ts) − 1| = {}", dev.abs());
+    assert!(
+        (dev.abs() - 0.02).abs() < 1e-8,
+        "|y(ts) − 1| = {}",
+        dev.abs()
+    );
     // ζ = 1e-4, within the grid's budget: both paths give overshoot e^{−πζ/√(1−ζ²)}.
     let zeta: f64 = 1e-4;
     let g = tf(&[1.0], &[1.0, 2.0 * zeta, 1.0]);
@@ -295,9 +305,15 @@ fn a_seventh_order_rise_matches_its_50_digit_reference() {
     let mut ws = StepWorkspace::default();
     let i = step_metrics(&ss, 0, 0, &g, 0.02, &mut ws).unwrap();
     assert!(ws.used_modal_form());
-    assert!(rel(i.rise_time().unwrap(), 43.60620181005768) < 1e-14, "{i:?}");
+    assert!(
+        rel(i.rise_time().unwrap(), 43.60620181005768) < 1e-14,
+        "{i:?}"
+    );
     let grid = step_metrics_on_grid(&ss, 0, 0, &g, 0.02, &mut StepWorkspace::default()).unwrap();
-    assert!(rel(grid.rise_time().unwrap(), 43.60620181005768) < 1e-8, "{grid:?}");
+    assert!(
+        rel(grid.rise_time().unwrap(), 43.60620181005768) < 1e-8,
+        "{grid:?}"
+    );
 }
 
 #[test]
