@@ -324,7 +324,7 @@ fn valve_law_and_paper_lookups_answer_without_panic() {
             });
         }
     }
-    let cat = catalogue::parse(catalogue::DEFAULT_CATALOGUE).unwrap();
+    let cat = catalogue::default().unwrap();
     let cyl = pumpgrind::Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
     for &p1 in &xs {
         for &p2 in &xs {

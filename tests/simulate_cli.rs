@@ -53,6 +53,27 @@ fn f_inf(v: &Value) -> f64 {
     if v == "inf" { f64::INFINITY } else { f(v) }
 }
 
+/// A rate that is not a finite number (`inf`, `nan`, one that overflows to inf, with or
+/// without a unit) is refused in the one line that every bad rate gets: the flag, the value
+/// as typed and the accepted range, exit 2 (not a simulation at an infinite rate, not NaN).
+#[test]
+fn a_non_finite_rate_is_refused_naming_the_flag_its_value_and_the_range() {
+    for rate in [
+        "inf", "-inf", "nan", "NaN", "infinity", "1e400", "infkHz", "nan Hz",
+    ] {
+        let out = pumpgrind()
+            .args(["simulate", "--pid", PI, "--rate", rate])
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert_eq!(
+            err,
+            format!("error: --rate = {rate}: accepted: (0, 1 MHz]\n"),
+            "--rate {rate}"
+        );
+    }
+}
+
 #[test]
 fn bad_inputs_are_refused_with_one_line() {
     let p = ["--pid", PI];

@@ -3,30 +3,15 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::num::Num;
-use pumpgrind::pneumatic::loops::{self, Contact, Loop, Margins};
-use pumpgrind::stability::{
-    RootCheck, RouthSpecial, Split, Stability, SteadyState, Verdict, analyze, root_check,
-    steady_state,
-};
-use pumpgrind::study::Dimensions;
-use pumpgrind::{Plant, Poly, Tf, Variant, pneumatic};
-use serde::Serialize;
+use pumpgrind::pneumatic::loops::{Contact, Loop, Margins};
+use pumpgrind::stability::{RouthSpecial, Stability, SteadyState, Verdict};
+use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::hurwitz::{HurwitzCase, HurwitzStudy, Subject, hurwitz, minor_text};
+use pumpgrind::{Plant, pneumatic};
 
 use super::cli::HurwitzArgs;
 use super::fmt::{mm, sci};
-use super::{InputError, cylinder, loop_kind, operating, plant_params, polyarg, render, variant};
-
-/// One analysed case: the polynomial's stability, and for loops the steady state.
-struct Case {
-    label: String,
-    stability: Stability,
-    /// The counts cross-checked against the roots (`None` when the roots could not be
-    /// computed).
-    check: Option<RootCheck>,
-    steady: Option<SteadyState>,
-    cylinder: Option<(Plant, Loop, Margins)>,
-}
+use super::{InputError, cylinder, loop_kind, operating, polyarg, render, variant};
 
 pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     if !a.amplitude.is_finite() || a.amplitude == 0.0 {
@@ -39,28 +24,11 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     if let Some(text) = &a.poly {
         let p = polyarg::parse("--poly", text, false)?;
-        let stability = analyze(&p)?;
-        let case = Case {
-            label: "polynomial".into(),
-            check: root_check(&stability).ok(),
-            stability,
-            steady: None,
-            cylinder: None,
-        };
-        return output(a, &[case], false);
+        return output(a, &hurwitz(Subject::Polynomial(&p), a.amplitude)?, false);
     }
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
         let g = polyarg::transfer_function(n, d)?;
-        let one = Tf::one();
-        let stability = analyze(&pumpgrind::stability::characteristic(&g, &one))?;
-        let case = Case {
-            label: format!("unity feedback of G = {g}"),
-            check: root_check(&stability).ok(),
-            stability,
-            steady: Some(steady_state(&g, &one, a.amplitude)?),
-            cylinder: None,
-        };
-        return output(a, &[case], false);
+        return output(a, &hurwitz(Subject::OpenLoop(&g), a.amplitude)?, false);
     }
     let v = variant(a.model.variant);
     let op = operating(&a.model.operating)?;
@@ -70,282 +38,29 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         None => pneumatic::table2(&set)?,
     };
     let all = cylinders.len() > 1 || a.cyl.bore.is_none();
-    let mut cases = Vec::with_capacity(cylinders.len());
-    for c in cylinders {
-        let plant = Plant::build(&plant_params(&set, &params, &c, op)?, c, v)?;
-        let g = l.open_loop(&plant).clone();
-        let chi = loops::characteristic(&plant, l, 1.0);
-        let m = loops::margins(&plant, l);
-        let stability = analyze(&chi)?;
-        cases.push(Case {
-            check: root_check(&stability).ok(),
-            label: format!(
-                "{} loop, {}, variant {}",
-                l.name(),
-                super::fmt::cylinder(&c),
-                v.name()
-            ),
-            stability,
-            steady: Some(steady_state(&g, &Tf::one(), a.amplitude)?),
-            cylinder: Some((plant, l, m)),
-        });
-    }
-    output(a, &cases, all)
-}
-
-fn output(a: &HurwitzArgs, cases: &[Case], table: bool) -> anyhow::Result<String> {
-    if a.common.json {
-        let mut list: Vec<Shown> = cases.iter().map(|c| shown(c, a.amplitude)).collect();
-        return if cases.iter().any(|c| c.cylinder.is_some()) {
-            #[derive(Serialize)]
-            struct Cylinders<'a> {
-                cylinders: Vec<Shown<'a>>,
-            }
-            render::json(&Cylinders { cylinders: list })
-        } else if list.len() == 1 {
-            render::json(&list.remove(0))
-        } else {
-            anyhow::bail!("internal error: {} cases without a cylinder", list.len())
-        };
-    }
-    if table {
-        return summary_table(cases, a.amplitude);
-    }
-    let mut o = String::new();
-    for c in cases {
-        detail(&mut o, c, a.amplitude)?;
-    }
-    Ok(o)
-}
-
-/// One case of `hurwitz --json` (docs/json.md).
-#[derive(Serialize)]
-struct Shown<'a> {
-    label: &'a str,
-    #[serde(flatten, skip_serializing_if = "Option::is_none")]
-    cylinder: Option<CylinderShown>,
-    #[serde(serialize_with = "pumpgrind::num::poly")]
-    characteristic: &'a Poly,
-    #[serde(serialize_with = "pumpgrind::num::poly")]
-    normalized: &'a Poly,
-    scaling: Scaling,
-    #[serde(serialize_with = "rows")]
-    hurwitz_matrix: &'a [Vec<f64>],
-    #[serde(serialize_with = "minors")]
-    minors: &'a [Split],
-    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
-    relative_minors: &'a [f64],
-    stable: bool,
-    marginal: bool,
-    verdict: &'static str,
-    #[serde(serialize_with = "pumpgrind::num::display")]
-    reason: pumpgrind::stability::Reason,
-    #[serde(serialize_with = "count")]
-    rhp_roots: Option<usize>,
-    #[serde(serialize_with = "count")]
-    imag_roots: Option<usize>,
-    count_method: &'static str,
-    root_check: Option<RootCheckShown>,
-    #[serde(serialize_with = "rows")]
-    routh: &'a [Vec<f64>],
-    routh_special: Vec<Special<'a>>,
-    steady_state: Option<SteadyShown>,
-}
-
-/// The keys a cylinder's loop adds to its case.
-#[derive(Serialize)]
-struct CylinderShown {
-    #[serde(flatten)]
-    dims: Dimensions,
-    #[serde(rename = "loop")]
-    loop_: &'static str,
-    variant: Variant,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    f_min: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    k_crit: f64,
-    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
-    w_crit: Option<f64>,
-}
-
-#[derive(Serialize)]
-struct Scaling {
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    alpha: f64,
-    exponent: i64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    leading: f64,
-    note: &'static str,
-}
-
-#[derive(Serialize)]
-struct RootCheckShown {
-    rhp: usize,
-    lhp: usize,
-    near_axis: usize,
-    agrees: bool,
-}
-
-#[derive(Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-enum Special<'a> {
-    Epsilon {
-        power: usize,
-        #[serde(serialize_with = "pumpgrind::num::f64")]
-        epsilon: f64,
-    },
-    ZeroRow {
-        power: usize,
-        #[serde(serialize_with = "pumpgrind::num::poly")]
-        auxiliary: &'a Poly,
-    },
-}
-
-#[derive(Serialize)]
-struct SteadyShown {
-    #[serde(rename = "type")]
-    system_type: usize,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    kp: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    kv: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    ka: f64,
-    #[serde(serialize_with = "pumpgrind::num::f64")]
-    amplitude: f64,
-    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
-    step: Option<f64>,
-    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
-    ramp: Option<f64>,
-    #[serde(serialize_with = "pumpgrind::num::opt_f64")]
-    parabola: Option<f64>,
-    final_value_theorem: String,
-}
-
-/// Rows of numbers (the Hurwitz matrix, the Routh array).
-fn rows<S: serde::Serializer>(rows: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
-    s.collect_seq(
-        rows.iter()
-            .map(|r| r.iter().map(|&x| Num(x)).collect::<Vec<_>>()),
+    let plants = cylinders
+        .into_iter()
+        .map(|c| CylinderPlant::build_at(&set, &params, c, v, op, "--load"))
+        .collect::<pumpgrind::Result<Vec<_>>>()?;
+    output(
+        a,
+        &hurwitz(Subject::Cylinders(&plants, l), a.amplitude)?,
+        all,
     )
 }
 
-/// A root count, or `"undecided"`.
-fn count<S: serde::Serializer>(c: &Option<usize>, s: S) -> Result<S::Ok, S::Error> {
-    match c {
-        Some(n) => s.serialize_u64(*n as u64),
-        None => s.serialize_str("undecided"),
+fn output(a: &HurwitzArgs, study: &HurwitzStudy, table: bool) -> anyhow::Result<String> {
+    if a.common.json {
+        return render::json(study);
     }
-}
-
-/// The Hurwitz minors: a number in the f64 range, else its decimal text (documented in
-/// docs/json.md), never inf or 0 for a minor that is neither.
-fn minors<S: serde::Serializer>(ms: &[Split], s: S) -> Result<S::Ok, S::Error> {
-    #[derive(Serialize)]
-    #[serde(untagged)]
-    enum Minor {
-        Number(Num),
-        Text(String),
+    if table {
+        return summary_table(study.cases(), a.amplitude);
     }
-    s.collect_seq(ms.iter().map(|&m| {
-        if m.in_range() {
-            Minor::Number(Num(m.value()))
-        } else {
-            Minor::Text(minor_text(m))
-        }
-    }))
-}
-
-fn shown(c: &Case, amplitude: f64) -> Shown<'_> {
-    let s = &c.stability;
-    Shown {
-        label: &c.label,
-        cylinder: c.cylinder.as_ref().map(|(plant, l, mg)| {
-            let cy = plant.cylinder;
-            CylinderShown {
-                dims: Dimensions::of(&cy),
-                loop_: l.name(),
-                variant: plant.variant,
-                f_min: mg.f_min,
-                k_crit: mg.k_crit,
-                w_crit: mg.w_crit,
-            }
-        }),
-        characteristic: &s.characteristic,
-        normalized: &s.normalization.poly,
-        scaling: Scaling {
-            alpha: s.normalization.alpha,
-            exponent: s.normalization.exponent,
-            leading: s.normalization.leading,
-            note: "normalized(z) = characteristic(alpha·z) / (leading·alpha^n); matrix, minors and Routh array are of the normalized polynomial",
-        },
-        hurwitz_matrix: &s.hurwitz_matrix,
-        minors: &s.minors_split,
-        relative_minors: &s.relative_minors,
-        stable: s.verdict == Verdict::Stable,
-        marginal: s.verdict == Verdict::Marginal,
-        verdict: s.verdict.name(),
-        reason: s.reason(),
-        rhp_roots: s.rhp_roots,
-        imag_roots: s.imag_roots,
-        count_method: s.method.name(),
-        root_check: c.check.map(|k| RootCheckShown {
-            rhp: k.rhp,
-            lhp: k.lhp,
-            near_axis: k.near_axis,
-            agrees: k.agrees,
-        }),
-        routh: &s.routh.rows,
-        routh_special: s
-            .routh
-            .specials
-            .iter()
-            .map(|sp| match sp {
-                RouthSpecial::Epsilon { power, epsilon } => Special::Epsilon {
-                    power: *power,
-                    epsilon: *epsilon,
-                },
-                RouthSpecial::ZeroRow { power, auxiliary } => Special::ZeroRow {
-                    power: *power,
-                    auxiliary,
-                },
-            })
-            .collect(),
-        steady_state: c.steady.as_ref().map(|e| steady(e, amplitude)),
+    let mut o = String::new();
+    for c in study.cases() {
+        detail(&mut o, c, a.amplitude)?;
     }
-}
-
-fn steady(e: &SteadyState, amplitude: f64) -> SteadyShown {
-    let final_value_theorem = if e.step.is_some() {
-        "applies: closed loop stable".to_string()
-    } else {
-        format!(
-            "does not apply: the closed loop is {}",
-            e.closed_loop.name()
-        )
-    };
-    SteadyShown {
-        system_type: e.constants.system_type,
-        kp: e.constants.kp,
-        kv: e.constants.kv,
-        ka: e.constants.ka,
-        amplitude,
-        step: e.step,
-        ramp: e.ramp,
-        parabola: e.parabola,
-        final_value_theorem,
-    }
-}
-
-/// A Hurwitz minor as text: [`sci`] in the f64 range, the same notation from its split form
-/// beyond it (a degree-60 minor can exceed 1e308).
-fn minor_text(m: Split) -> String {
-    if m.in_range() {
-        sci(m.value())
-    } else {
-        let (d, k) = m.decimal();
-        format!("{d:.4}e{k}")
-    }
+    Ok(o)
 }
 
 fn opt_sci(x: Option<f64>) -> String {
@@ -362,7 +77,7 @@ fn num_text(x: f64) -> String {
 
 /// The text block of one case: polynomial, Hurwitz minors, Routh array, root counts,
 /// verdict, and for cylinders the margins and steady state, then a blank line.
-fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
+fn detail(o: &mut String, c: &HurwitzCase, amplitude: f64) -> anyhow::Result<()> {
     let s = &c.stability;
     writeln!(o, "{}", c.label)?;
     writeln!(o, "  characteristic polynomial: {}", s.characteristic)?;
@@ -370,10 +85,10 @@ fn detail(o: &mut String, c: &Case, amplitude: f64) -> anyhow::Result<()> {
     hurwitz_text(o, s)?;
     routh_text(o, s)?;
     verdict_text(o, c)?;
-    if let Some((plant, l, m)) = &c.cylinder {
-        margins_text(o, plant, *l, m, s.verdict)?;
+    if let Some(k) = &c.cylinder {
+        margins_text(o, &k.plant.plant, k.loop_, &k.margins, s.verdict)?;
     }
-    if let Some(e) = &c.steady {
+    if let Some(e) = &c.steady_state {
         steady_text(o, e, amplitude)?;
     }
     writeln!(o)?;
@@ -462,7 +177,7 @@ fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
 
 /// The root counts and how they were obtained, the cross-check against the computed
 /// roots, and the verdict.
-fn verdict_text(o: &mut String, c: &Case) -> anyhow::Result<()> {
+fn verdict_text(o: &mut String, c: &HurwitzCase) -> anyhow::Result<()> {
     let s = &c.stability;
     let count = |c: Option<usize>| c.map_or("undecided".to_string(), |n| n.to_string());
     writeln!(
@@ -478,7 +193,7 @@ fn verdict_text(o: &mut String, c: &Case) -> anyhow::Result<()> {
             pumpgrind::stability::CountMethod::Undecided => "nothing: undecided",
         }
     )?;
-    if let Some(k) = &c.check {
+    if let Some(k) = &c.root_check {
         writeln!(
             o,
             "  cross-check with the computed roots: {} right, {} left, {} within {:e}·|s| of the axis: {}",
@@ -656,11 +371,11 @@ fn steady_text(o: &mut String, e: &SteadyState, amplitude: f64) -> anyhow::Resul
     Ok(())
 }
 
-fn summary_table(cases: &[Case], amplitude: f64) -> anyhow::Result<String> {
+fn summary_table(cases: &[HurwitzCase], amplitude: f64) -> anyhow::Result<String> {
     let mut o = String::new();
     let first = cases.first().and_then(|c| c.cylinder.as_ref());
-    let (l, v) = first.map_or(("position", "paper"), |(p, l, _)| {
-        (l.name(), p.variant.name())
+    let (l, v) = first.map_or(("position", "paper"), |k| {
+        (k.loop_.name(), k.plant.plant.variant.name())
     });
     writeln!(
         o,
@@ -682,17 +397,16 @@ fn summary_table(cases: &[Case], amplitude: f64) -> anyhow::Result<String> {
         "e_ss step"
     )?;
     for c in cases {
-        let Some((plant, _, m)) = &c.cylinder else {
+        let Some(k) = &c.cylinder else {
             continue;
         };
-        let s = &c.stability;
-        let cy = plant.cylinder;
+        let (m, s, cy) = (&k.margins, &c.stability, k.plant.cylinder);
         let minor = |k: usize| {
             s.minors_split
                 .get(k)
                 .map_or("—".to_string(), |&x| minor_text(x))
         };
-        let step = c.steady.as_ref().and_then(|e| e.step);
+        let step = c.steady_state.as_ref().and_then(|e| e.step);
         writeln!(
             o,
             "{:>5} {:>4} {:>5}  {:>10} {:>10} {:>10}  {:<9} {:>10} {:>10} {:>10}  {:>9}  {}",

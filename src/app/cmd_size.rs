@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use pumpgrind::pneumatic;
-use pumpgrind::pneumatic::catalogue::{CatalogueValve, DEFAULT_CATALOGUE};
+use pumpgrind::pneumatic::catalogue::CatalogueValve;
 use pumpgrind::study::sizing::{self, CylinderSizing, Sizing, Spec, size};
 use pumpgrind::tune::Target;
 
@@ -132,7 +132,7 @@ pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
 /// read or parsed is refused naming it.
 fn catalogue(path: Option<&std::path::Path>) -> anyhow::Result<Vec<CatalogueValve>> {
     let Some(path) = path else {
-        return Ok(pumpgrind::pneumatic::catalogue::parse(DEFAULT_CATALOGUE)?);
+        return Ok(pumpgrind::pneumatic::catalogue::default()?);
     };
     let shown = path.display();
     let text = std::fs::read_to_string(path)

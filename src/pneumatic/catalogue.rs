@@ -21,6 +21,13 @@ use crate::error::{CatalogueField, Error, Param, Result};
 /// The default catalogue (generic sizes, not a vendor's data), compiled in.
 pub const DEFAULT_CATALOGUE: &str = include_str!("../../data/valves.json");
 
+/// The default catalogue ([`DEFAULT_CATALOGUE`]) parsed: the valves every caller without a
+/// catalogue of its own chooses from (`size`, the report, the tests). Its text is compiled
+/// in and checked by the tests, so the error is only that of [`parse`] on a broken build.
+pub fn default() -> Result<Vec<CatalogueValve>> {
+    parse(DEFAULT_CATALOGUE)
+}
+
 /// Accepted nominal flow of a catalogue valve, l/min ANR.
 pub const NOMINAL_FLOW_RANGE: (f64, f64) = (1e-3, 1e7);
 

@@ -10,6 +10,7 @@
 //! |---|---|---|
 //! | [`plants`](mod@plants) | Table 2, Eq. 20–27 | [`plants::plants`] |
 //! | [`stability`] | Eq. 28–42 | [`stability::stability`] |
+//! | [`hurwitz`](mod@hurwitz) | Eq. 28–42 of any polynomial, open loop or cylinder (`hurwitz`) | [`hurwitz::hurwitz`] |
 //! | [`steps`] | Fig. 7–10 | [`steps::step_case`], [`steps::closed_responses`] |
 //! | [`tuning`] | Table 3, Fig. 13–14 | [`tuning::paper_rows`], [`tuning::tuned_rows`], [`tuning::table3`] |
 //! | [`force`] | Fig. 16–18, Table 4 | [`force::force_loops`], [`force::table4`] |
@@ -24,6 +25,7 @@ pub mod compare;
 pub mod fig19;
 pub mod force;
 pub mod frequency;
+pub mod hurwitz;
 pub mod metrics;
 pub mod plants;
 pub mod simulate;

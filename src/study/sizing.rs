@@ -579,7 +579,7 @@ mod tests {
     }
 
     fn generic() -> Vec<CatalogueValve> {
-        crate::pneumatic::catalogue::parse(crate::pneumatic::catalogue::DEFAULT_CATALOGUE).unwrap()
+        crate::pneumatic::catalogue::default().unwrap()
     }
 
     fn table(force_n: f64) -> Sizing {

@@ -23,6 +23,7 @@ use pumpgrind::sim::ss::StateSpace;
 use pumpgrind::sim::stepinfo::{StepWorkspace, step_metrics};
 use pumpgrind::sim::{StepOptions, step_response};
 use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::hurwitz::Subject;
 use pumpgrind::study::metrics::{MarginSummary, StepMetrics};
 use pumpgrind::tune::Target;
 use pumpgrind::{ParamSet, Params, Poly, Tf, Variant};
@@ -287,21 +288,61 @@ fn transfer_function(num: &[f64], den: &[f64]) -> Res<Tf> {
     Tf::new(poly("num", num, true)?, poly("den", den, false)?).map_err(errors::core)
 }
 
-/// Hurwitz and Routh analysis of a polynomial (descending powers), as `hurwitz --poly`.
-#[pyfunction]
-fn hurwitz_poly_json(coefficients: Vec<f64>) -> Res<String> {
-    let p = poly("poly", &coefficients, false)?;
-    let s = pumpgrind::stability::analyze(&p).map_err(errors::core)?;
-    json(&views::HurwitzView::of(&s))
+fn amplitude(a: f64) -> Res<f64> {
+    if !a.is_finite() || a == 0.0 {
+        return Err(errors::input(format!(
+            "amplitude = {}: must be a finite non-zero number",
+            pumpgrind::error::number(a)
+        )));
+    }
+    Ok(a)
 }
 
-/// Hurwitz and Routh analysis of the unity-feedback loop of num/den, as `hurwitz --num --den`.
+fn hurwitz_json(subject: Subject<'_>, amplitude: f64) -> Res<String> {
+    json(&pumpgrind::study::hurwitz::hurwitz(subject, amplitude).map_err(errors::domain)?)
+}
+
+/// The Hurwitz study of a polynomial (descending powers), as `hurwitz --poly --json`
+/// (`amplitude` is checked as the CLI's `--amplitude`; a polynomial has no steady state).
 #[pyfunction]
-fn hurwitz_tf_json(num: Vec<f64>, den: Vec<f64>) -> Res<String> {
+#[pyo3(signature = (coefficients, amplitude=1.0))]
+fn hurwitz_poly_json(coefficients: Vec<f64>, amplitude: f64) -> Res<String> {
+    let a = self::amplitude(amplitude)?;
+    let p = poly("poly", &coefficients, false)?;
+    hurwitz_json(Subject::Polynomial(&p), a)
+}
+
+/// The Hurwitz study of the unity-feedback loop of num/den with its steady-state errors
+/// for inputs of amplitude `amplitude`, as `hurwitz --num --den --amplitude --json`.
+#[pyfunction]
+#[pyo3(signature = (num, den, amplitude=1.0))]
+fn hurwitz_tf_json(num: Vec<f64>, den: Vec<f64>, amplitude: f64) -> Res<String> {
+    let a = self::amplitude(amplitude)?;
     let g = transfer_function(&num, &den)?;
-    let chi = pumpgrind::stability::characteristic(&g, &Tf::one());
-    let s = pumpgrind::stability::analyze(&chi).map_err(errors::core)?;
-    json(&views::HurwitzView::of(&s))
+    hurwitz_json(Subject::OpenLoop(&g), a)
+}
+
+/// The Hurwitz study of the cylinders' loops (one cylinder, or with `bore_mm` None every
+/// cylinder of the table), as `hurwitz [--bore --stroke] --loop --contact --variant --json`.
+#[pyfunction]
+#[pyo3(signature = (bore_mm, stroke_mm, rod_mm, variant, loop_, contact, amplitude=1.0, file=None, overrides=None))]
+#[allow(clippy::too_many_arguments)]
+fn hurwitz_plants_json(
+    bore_mm: Option<f64>,
+    stroke_mm: Option<f64>,
+    rod_mm: Option<f64>,
+    variant: &str,
+    loop_: &str,
+    contact: &str,
+    amplitude: f64,
+    file: Option<&str>,
+    overrides: Option<&str>,
+) -> Res<String> {
+    let a = self::amplitude(amplitude)?;
+    let (v, l) = (self::variant(variant)?, loop_kind(loop_, contact)?);
+    let (set, params) = load(file, overrides)?;
+    let ps = plants(&set, &params, bore_mm, stroke_mm, rod_mm, v)?;
+    hurwitz_json(Subject::Cylinders(&ps, l), a)
 }
 
 /// The exact step metrics of num/den (settling band `band`, a fraction), as the
@@ -650,6 +691,7 @@ fn _pumpgrind(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant_json, m)?)?;
     m.add_function(wrap_pyfunction!(hurwitz_poly_json, m)?)?;
     m.add_function(wrap_pyfunction!(hurwitz_tf_json, m)?)?;
+    m.add_function(wrap_pyfunction!(hurwitz_plants_json, m)?)?;
     m.add_function(wrap_pyfunction!(step_info_json, m)?)?;
     m.add_function(wrap_pyfunction!(step_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(margins_json, m)?)?;

@@ -2,8 +2,6 @@
 //! private to the binary): the same keys and the same number serialisers
 //! ([`pumpgrind::num`]), so the Python dicts carry the numbers `--json` prints.
 
-use pumpgrind::num::Num;
-use pumpgrind::stability::{RouthSpecial, Stability, Verdict};
 use pumpgrind::study::metrics::{Gains, MarginSummary, StepMetrics};
 use pumpgrind::tf::Tf;
 use pumpgrind::tune::Tuned;
@@ -28,82 +26,6 @@ impl<'a> TfView<'a> {
             den: tf.den(),
             poles: tf.poles()?,
         })
-    }
-}
-
-/// The stability keys of one case of `hurwitz --json` (docs/json.md).
-#[derive(Serialize)]
-pub struct HurwitzView<'a> {
-    #[serde(serialize_with = "pumpgrind::num::poly")]
-    pub characteristic: &'a Poly,
-    #[serde(serialize_with = "pumpgrind::num::poly")]
-    pub normalized: &'a Poly,
-    #[serde(serialize_with = "rows")]
-    pub hurwitz_matrix: &'a [Vec<f64>],
-    #[serde(serialize_with = "pumpgrind::num::vec_f64")]
-    pub relative_minors: &'a [f64],
-    pub stable: bool,
-    pub marginal: bool,
-    pub verdict: &'static str,
-    #[serde(serialize_with = "pumpgrind::num::display")]
-    pub reason: pumpgrind::stability::Reason,
-    #[serde(serialize_with = "count")]
-    pub rhp_roots: Option<usize>,
-    #[serde(serialize_with = "count")]
-    pub imag_roots: Option<usize>,
-    pub count_method: &'static str,
-    #[serde(serialize_with = "rows")]
-    pub routh: &'a [Vec<f64>],
-    pub routh_special: Vec<Special<'a>>,
-}
-
-/// A special case of the Routh array (`routh_special`).
-#[derive(Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Special<'a> {
-    Epsilon {
-        power: usize,
-        #[serde(serialize_with = "pumpgrind::num::f64")]
-        epsilon: f64,
-    },
-    ZeroRow {
-        power: usize,
-        #[serde(serialize_with = "pumpgrind::num::poly")]
-        auxiliary: &'a Poly,
-    },
-}
-
-impl<'a> HurwitzView<'a> {
-    pub fn of(s: &'a Stability) -> HurwitzView<'a> {
-        HurwitzView {
-            characteristic: &s.characteristic,
-            normalized: &s.normalization.poly,
-            hurwitz_matrix: &s.hurwitz_matrix,
-            relative_minors: &s.relative_minors,
-            stable: s.verdict == Verdict::Stable,
-            marginal: s.verdict == Verdict::Marginal,
-            verdict: s.verdict.name(),
-            reason: s.reason(),
-            rhp_roots: s.rhp_roots,
-            imag_roots: s.imag_roots,
-            count_method: s.method.name(),
-            routh: &s.routh.rows,
-            routh_special: s
-                .routh
-                .specials
-                .iter()
-                .map(|sp| match sp {
-                    RouthSpecial::Epsilon { power, epsilon } => Special::Epsilon {
-                        power: *power,
-                        epsilon: *epsilon,
-                    },
-                    RouthSpecial::ZeroRow { power, auxiliary } => Special::ZeroRow {
-                        power: *power,
-                        auxiliary,
-                    },
-                })
-                .collect(),
-        }
     }
 }
 
@@ -133,21 +55,5 @@ impl TunedView {
             stop_reason: t.stop,
             evaluations: t.evaluations,
         }
-    }
-}
-
-/// Rows of numbers (the Hurwitz matrix, the Routh array).
-fn rows<S: serde::Serializer>(rows: &[Vec<f64>], s: S) -> Result<S::Ok, S::Error> {
-    s.collect_seq(
-        rows.iter()
-            .map(|r| r.iter().map(|&x| Num(x)).collect::<Vec<_>>()),
-    )
-}
-
-/// A root count, or `"undecided"`.
-fn count<S: serde::Serializer>(c: &Option<usize>, s: S) -> Result<S::Ok, S::Error> {
-    match c {
-        Some(n) => s.serialize_u64(*n as u64),
-        None => s.serialize_str("undecided"),
     }
 }

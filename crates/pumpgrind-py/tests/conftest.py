@@ -41,10 +41,10 @@ def cli():
 @pytest.fixture
 def cli_error():
     """`cli_error(args...)`: the CLI's one-line message (after `error: `) for bad input,
-    checking the exit code 2."""
+    checking the exit code 2 (`code=1`: for a numerical failure)."""
 
-    def go(*args: str) -> str:
-        p = run(*args, code=2)
+    def go(*args: str, code: int = 2) -> str:
+        p = run(*args, code=code)
         line = p.stderr.strip()
         assert line.count("\n") == 0, line
         assert line.startswith("error: "), line

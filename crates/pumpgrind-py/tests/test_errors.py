@@ -15,6 +15,7 @@ KEYWORDS = [
     ("--stroke", "stroke_mm"),
     ("--settle-band", "band"),
     ("--poly", "poly"),
+    ("--amplitude", "amplitude"),
     ("--num", "num"),
     ("--den", "den"),
 ]
@@ -41,6 +42,9 @@ CASES = [
     (["hurwitz", "--poly", "1 NaN"], lambda: pg.hurwitz([1, float("nan")])),
     (["hurwitz", "--poly", "1 inf"], lambda: pg.hurwitz([1, float("inf")])),
     (["hurwitz", "--num", "1", "--den", "0 1"], lambda: pg.hurwitz([1], [0, 1])),
+    (["hurwitz", "--num", "1", "--den", "1 1", "--amplitude", "0"], lambda: pg.hurwitz([1], [1, 1], amplitude=0)),
+    (["hurwitz", "--poly", "1 1", "--amplitude", "inf"], lambda: pg.hurwitz([1, 1], amplitude=float("inf"))),
+    (["hurwitz", "--amplitude", "NaN"], lambda: pg.hurwitz(amplitude=float("nan"))),
     (["step", "--num", "1", "--den", "1 1", "--settle-band=0.9"], lambda: pg.step_info([1], [1, 1], band=0.9)),
     (["bode", "--num", "1", "--den", "1 1", "--pid", "1,0,1,-1"], lambda: pg.closed_loop([1], [1, 1], pid=(1, 0, 1, -1))),
 ]
@@ -116,3 +120,28 @@ def test_the_exception_classes_are_exported():
     assert issubclass(pg.PumpgrindInputError, ValueError)
     assert issubclass(pg.PumpgrindNumericalError, RuntimeError)
     assert not issubclass(pg.PumpgrindNumericalError, ValueError)
+
+
+# G = 1/(1e300·s² + 1e-300): every coefficient finite, but its scaled companion realisation
+# leaves the f64 range (ω_n = √(1e-300/1e300) = 1e-300 rad/s needs the time scale
+# α = 2^-997, and α² = 2^-1994 is below the smallest f64), so the core refuses to simulate
+# it: a numerical failure (exit 1), not a bad input.
+OVERFLOW = (["1"], ["1e300", "0", "1e-300"])
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: pg.step_info([1], [1e300, 0, 1e-300]),
+        lambda: pg.step([1], [1e300, 0, 1e-300]),
+    ],
+    ids=["step_info", "step"],
+)
+def test_a_numerical_failure_has_the_clis_message(cli_error, call):
+    num, den = OVERFLOW
+    want = cli_error("step", "--num", " ".join(num), "--den", " ".join(den), code=1)
+    assert "f64 range" in want
+    with pytest.raises(pg.PumpgrindNumericalError) as e:
+        call()
+    assert str(e.value) == want
+    assert isinstance(e.value, RuntimeError) and not isinstance(e.value, ValueError)

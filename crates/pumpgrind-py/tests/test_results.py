@@ -74,30 +74,74 @@ def test_plant_arrays_are_float64_and_poles_complex128():
     assert p.position.den.shape == (4,)  # third order: M·V1·V2 s³ + … + a1·s (Eq. 24)
 
 
-HURWITZ_KEYS = [
-    "characteristic", "normalized", "hurwitz_matrix", "relative_minors", "stable",
-    "marginal", "verdict", "reason", "rhp_roots", "imag_roots", "count_method", "routh",
-    "routh_special",
-]
+# Every key of one case of `hurwitz --json` (docs/json.md): the Python dict has them all.
+HURWITZ_KEYS = {
+    "label", "characteristic", "normalized", "scaling", "hurwitz_matrix", "minors",
+    "relative_minors", "stable", "marginal", "verdict", "reason", "rhp_roots", "imag_roots",
+    "count_method", "root_check", "routh", "routh_special", "steady_state",
+}
+CYLINDER_KEYS = {"bore_mm", "rod_mm", "stroke_mm", "loop", "variant", "f_min", "k_crit", "w_crit"}
 
 
-@pytest.mark.parametrize("poly", ["1 2 3 4", "1 2 8 12 20 16 16", "1,2,2,4,11,10", "1 0 1", "1 1 -2"])
-def test_hurwitz_poly_matches_the_cli(cli, poly):
+@pytest.mark.parametrize(
+    "poly", ["1 2 3", "1 2 3 4", "1 2 8 12 20 16 16", "1,2,2,4,11,10", "1 0 1", "1 1 -2", "1 -1 2"]
+)
+def test_hurwitz_poly_is_the_clis_json(cli, poly):
     want = cli("hurwitz", "--poly", poly)
     coeffs = [float(x) for x in poly.replace(",", " ").split()]
     got = pg.hurwitz(coeffs)
-    for k in HURWITZ_KEYS:
-        assert got[k] == want[k], k
+    assert set(got) == HURWITZ_KEYS
+    assert got == want
+    assert got["steady_state"] is None and got["root_check"] is not None
     rows = pg.routh(np.array(coeffs))
     assert rows.dtype == np.float64 and rows.shape[0] == len(coeffs)
     assert [r[: len(w)].tolist() for r, w in zip(rows, want["routh"])] == want["routh"]
 
 
-def test_hurwitz_of_a_loop_matches_num_den(cli):
-    want = cli("hurwitz", "--num", "4", "--den", "1 2 0")
-    for got in (pg.hurwitz([4], [1, 2, 0]), pg.hurwitz(pg.TransferFunction([4], [1, 2, 0]))):
-        for k in HURWITZ_KEYS:
-            assert got[k] == want[k], k
+@pytest.mark.parametrize(
+    "num,den,amplitude", [("4", "1 2 0", 1.0), ("1 5", "1 2 3 0 0", 2.0), ("1", "1 0 0 0", -0.5)]
+)
+def test_hurwitz_of_a_loop_is_the_clis_json(cli, num, den, amplitude):
+    want = cli("hurwitz", "--num", num, "--den", den, "--amplitude", str(amplitude))
+    n = [float(x) for x in num.split()]
+    d = [float(x) for x in den.split()]
+    for got in (
+        pg.hurwitz(n, d, amplitude=amplitude),
+        pg.hurwitz(pg.TransferFunction(n, d), amplitude=amplitude),
+    ):
+        assert set(got) == HURWITZ_KEYS
+        assert got == want
+    assert want["steady_state"]["amplitude"] == amplitude
+
+
+@pytest.mark.parametrize(
+    "args,kw",
+    [
+        ([], {}),
+        (["--loop", "force", "--variant", "corrected"], dict(loop="force", variant="corrected")),
+        (["--loop", "force", "--contact", "none"], dict(loop="force", contact="none")),
+    ],
+)
+def test_hurwitz_of_every_cylinder_is_the_clis_json(cli, args, kw):
+    want = cli("hurwitz", *args)
+    got = pg.hurwitz(**kw)
+    assert got == want
+    assert len(got["cylinders"]) == 16
+    for case in got["cylinders"]:
+        assert set(case) == HURWITZ_KEYS | CYLINDER_KEYS
+
+
+def test_hurwitz_of_a_plant_is_the_clis_json(cli, tmp_path):
+    want = cli("hurwitz", "--bore", "80", "--stroke", "100", "--amplitude", "3")
+    assert pg.hurwitz(pg.plant(80, 100), amplitude=3) == want
+    want = cli("hurwitz", "--bore", "63", "--rod", "20", "--stroke", "150", "--loop", "force")
+    assert pg.hurwitz(pg.plant(63, 150, rod_mm=20), loop="force") == want
+    f = tmp_path / "p.json"
+    f.write_text('{"load_mass_kg": 5, "supply_pressure_mpa": 0.6}')
+    want = cli("hurwitz", "--params", str(f), "--bore", "50", "--stroke", "80", "--variant", "corrected")
+    p = pg.plant(50, 80, variant="corrected", params=pg.params(file=str(f)))
+    assert pg.hurwitz(p) == want
+    assert want["cylinders"][0]["variant"] == "corrected"
 
 
 @pytest.mark.parametrize("band", [0.02, 0.05])

@@ -43,7 +43,7 @@ pub(super) fn section(
         speed_m_s: None,
     };
     let cylinders: Vec<_> = cx.plants.iter().map(|p| p.cylinder).collect();
-    let valves = catalogue::parse(catalogue::DEFAULT_CATALOGUE).map_err(anyhow::Error::from)?;
+    let valves = catalogue::default().map_err(anyhow::Error::from)?;
     let s = match size(set, params, &cylinders, &spec, &valves) {
         Ok(s) => s,
         Err(e) if e.is_bad_input() => {

@@ -7,6 +7,7 @@ fn cyl() -> Cylinder {
 #[test]
 fn default_catalogue_parses_sorted_with_c_from_the_nominal_flow() {
     let c = parse(DEFAULT_CATALOGUE).unwrap();
+    assert_eq!(default().unwrap(), c);
     let flows: Vec<f64> = c.iter().map(|v| v.nominal_flow_l_min).collect();
     assert_eq!(flows, [100.0, 250.0, 500.0, 700.0, 1000.0, 2000.0]);
     // generic-700: b = 0.3, m = 0.5: C = 2.75298e-8 m³/(s·Pa) (by hand in iso6358's tests).
@@ -25,7 +26,7 @@ fn default_catalogue_parses_sorted_with_c_from_the_nominal_flow() {
 #[test]
 fn steady_speed_by_hand() {
     let p = Params::defaults().unwrap();
-    let c = parse(DEFAULT_CATALOGUE).unwrap();
+    let c = default().unwrap();
     let v = steady_speed(&c[3], &p, &cyl(), 0.5e6, 0.2e6);
     assert!((v / 0.581_661 - 1.0).abs() < 1e-5, "{v}");
     // No drop the right way: no speed.
@@ -36,7 +37,7 @@ fn steady_speed_by_hand() {
 #[test]
 fn smallest_for_speed_picks_the_first_that_reaches() {
     let p = Params::defaults().unwrap();
-    let c = parse(DEFAULT_CATALOGUE).unwrap();
+    let c = default().unwrap();
     let speeds: Vec<f64> = c
         .iter()
         .map(|v| steady_speed(v, &p, &cyl(), 0.5e6, 0.2e6))

@@ -239,28 +239,69 @@ def _numden(num: Any, den: Any = None) -> Tuple[list, list]:
     return _coeffs("num", num), _coeffs("den", den)
 
 
-def hurwitz(poly_or_tf: Any, den: Any = None) -> Dict[str, Any]:
-    """Hurwitz and Routh stability analysis (Eq. 28–42).
+def hurwitz(
+    poly_or_tf: Any = None,
+    den: Any = None,
+    amplitude: float = 1.0,
+    loop: str = "position",
+    contact: str = "spring-damper",
+    variant: str = "paper",
+    params: Optional[Params] = None,
+) -> Dict[str, Any]:
+    """Hurwitz and Routh stability analysis (Eq. 28–42): the dict ``pumpgrind hurwitz
+    --json`` prints for the same input, every key (docs/json.md).
 
-    ``hurwitz([1, 2, 3, 4])``: of a polynomial (descending powers), as
-    ``pumpgrind hurwitz --poly``. ``hurwitz(num, den)`` or ``hurwitz(tf)``: of the loop closed
-    with unity feedback, as ``pumpgrind hurwitz --num --den``. Returns the keys of
-    ``hurwitz --json`` about stability: ``characteristic``, ``normalized``,
-    ``hurwitz_matrix``, ``relative_minors``, ``stable``, ``marginal``, ``verdict``,
-    ``reason``, ``rhp_roots``, ``imag_roots``, ``count_method``, ``routh``, ``routh_special``.
+    ``hurwitz([1, 2, 3, 4])``: of a polynomial (descending powers), as ``hurwitz --poly``.
+    ``hurwitz(num, den)`` or ``hurwitz(tf)``: of the loop closed with unity feedback, with
+    its steady-state errors for inputs of amplitude ``amplitude``, as ``hurwitz --num --den
+    --amplitude``. Keys: ``label``, ``characteristic``, ``normalized``, ``scaling``,
+    ``hurwitz_matrix``, ``minors``, ``relative_minors``, ``stable``, ``marginal``,
+    ``verdict``, ``reason``, ``rhp_roots``, ``imag_roots``, ``count_method``, ``root_check``,
+    ``routh``, ``routh_special``, ``steady_state`` (``None`` for a polynomial).
+
+    ``hurwitz(plant)`` (a :class:`Plant`) or ``hurwitz()`` (every cylinder of the table,
+    ``variant`` and ``params`` apply): the ``loop`` (``"position"`` or ``"force"``, through
+    ``contact``) closed with unity feedback, as ``hurwitz [--bore --stroke] --loop
+    --contact --variant``: ``{"cylinders": [...]}``, each case with the keys above and the
+    cylinder's ``bore_mm``, ``rod_mm``, ``stroke_mm``, ``loop``, ``variant``, ``f_min``
+    (N·s/m), ``k_crit`` and ``w_crit`` (rad/s).
     """
+    a = float(amplitude)
+    if isinstance(poly_or_tf, Plant) or (poly_or_tf is None and den is None):
+        p = poly_or_tf
+        if p is not None:
+            params = p.params if params is None else params
+            variant = p.variant
+        file, ov = _pargs(params)
+        text = _core.hurwitz_plants_json(
+            None if p is None else p.bore_mm,
+            None if p is None else p.stroke_mm,
+            None if p is None else p.rod_mm,
+            variant,
+            loop,
+            contact,
+            a,
+            file,
+            ov,
+        )
+        return _json.loads(text)
     if den is None and not isinstance(poly_or_tf, TransferFunction) and not _is_control(
         poly_or_tf
     ):
-        return _json.loads(_core.hurwitz_poly_json(_coeffs("poly", poly_or_tf)))
+        return _json.loads(_core.hurwitz_poly_json(_coeffs("poly", poly_or_tf), a))
     num, d = _numden(poly_or_tf, den)
-    return _json.loads(_core.hurwitz_tf_json(num, d))
+    return _json.loads(_core.hurwitz_tf_json(num, d, a))
 
 
 def routh(poly_or_tf: Any, den: Any = None) -> _np.ndarray:
     """The Routh array (rows from s^n down to s^0) of :func:`hurwitz`'s polynomial, as a 2-D
     float64 array, each row padded with zeros (of the normalized polynomial, see
-    docs/json.md)."""
+    docs/json.md). ``poly_or_tf``: a polynomial, (num, den) or a transfer function."""
+    if poly_or_tf is None or isinstance(poly_or_tf, Plant):
+        raise PumpgrindInputError(
+            "routh: give a polynomial, num and den or a transfer function (for a cylinder's "
+            "loop: hurwitz(plant)['cylinders'][0]['routh'])"
+        )
     rows = hurwitz(poly_or_tf, den)["routh"]
     width = max(len(r) for r in rows)
     return _np.array([[_num(x) for x in r] + [0.0] * (width - len(r)) for r in rows])
