@@ -10,6 +10,7 @@ pub mod loops;
 pub mod nonlinear;
 pub mod operating;
 pub mod params;
+pub mod params_text;
 pub mod plant;
 pub mod valve;
 

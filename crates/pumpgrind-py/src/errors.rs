@@ -76,17 +76,3 @@ pub fn domain(e: pumpgrind::Error) -> PyErr {
 pub fn core(e: ctrlkit::Error) -> PyErr {
     domain(e.into())
 }
-
-/// The exception of an error of the params-file reader (the CLI's own code), or of anything
-/// it wraps: bad input unless a numerical failure is in its chain.
-pub fn any(e: anyhow::Error) -> PyErr {
-    for cause in e.chain() {
-        if let Some(d) = cause.downcast_ref::<pumpgrind::Error>() {
-            return domain(d.clone());
-        }
-        if let Some(c) = cause.downcast_ref::<ctrlkit::Error>() {
-            return core(c.clone());
-        }
-    }
-    input(format!("{e:#}"))
-}

@@ -7,7 +7,6 @@
 //! in %, margins in degrees and dB. Long computations (tuning, Fig. 19) run with the GIL
 //! released.
 
-use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -18,6 +17,7 @@ use serde::Serialize;
 use pumpgrind::control::{Form, Pid};
 use pumpgrind::pneumatic::loops::{Contact, Loop};
 use pumpgrind::pneumatic::params::Origin;
+use pumpgrind::pneumatic::params_text;
 use pumpgrind::pneumatic::{self, BORE_RANGE_MM, check_dimension};
 use pumpgrind::sim::ss::StateSpace;
 use pumpgrind::sim::stepinfo::{StepWorkspace, step_metrics};
@@ -30,17 +30,6 @@ use pumpgrind::{ParamSet, Params, Poly, Tf, Variant};
 
 mod errors;
 mod views;
-
-// The CLI's params-file reader, compiled here as it is in the binary, so `params(file=…)`
-// accepts and refuses exactly what `--params FILE` does, with the same messages.
-#[path = "../../../src/app/params_file.rs"]
-#[allow(dead_code)]
-mod params_file;
-
-/// The error type the params-file reader returns for bad input (as in the CLI's app).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct InputError(pub String);
 
 use errors::{PumpgrindInputError, PumpgrindNumericalError};
 
@@ -57,7 +46,13 @@ fn json<T: Serialize>(x: &T) -> Res<String> {
 /// then `overrides` (a JSON object of key → number or null), validated.
 fn load(file: Option<&str>, overrides: Option<&str>) -> Res<(ParamSet, Params)> {
     let (mut set, params) = match file {
-        Some(f) => params_file::load(Some(Path::new(f))).map_err(errors::any)?,
+        // Read as the CLI's `--params FILE` reads it, parsed by the same library function,
+        // so `params(file=…)` accepts and refuses exactly what the CLI does, in its words.
+        Some(f) => {
+            let bytes =
+                std::fs::read(f).map_err(|e| errors::input(format!("{f}: cannot read: {e}")))?;
+            params_text::parse(&bytes, f).map_err(|e| errors::input(e.to_string()))?
+        }
         None => {
             let set = ParamSet::defaults();
             let p = set.resolve().map_err(errors::domain)?;

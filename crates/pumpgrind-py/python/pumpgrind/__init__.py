@@ -221,6 +221,17 @@ def plant(
     return Plant(doc, params)
 
 
+def _cylinders(
+    p: Optional[Plant], params: Optional[Params], variant: str
+) -> Tuple[Tuple[Optional[float], Optional[float], Optional[float]], str, Tuple[Optional[str], Optional[str]]]:
+    """What the plants' studies take for a :class:`Plant` (its dimensions, variant and
+    parameters unless ``params`` is given) or for ``None`` (every cylinder of the table):
+    ``((bore_mm, stroke_mm, rod_mm), variant, (file, overrides))``."""
+    if p is None:
+        return (None, None, None), variant, _pargs(params)
+    return (p.bore_mm, p.stroke_mm, p.rod_mm), p.variant, _pargs(p.params if params is None else params)
+
+
 def _opt(x: Optional[float]) -> Optional[float]:
     return None if x is None else float(x)
 
@@ -268,23 +279,8 @@ def hurwitz(
     """
     a = float(amplitude)
     if isinstance(poly_or_tf, Plant) or (poly_or_tf is None and den is None):
-        p = poly_or_tf
-        if p is not None:
-            params = p.params if params is None else params
-            variant = p.variant
-        file, ov = _pargs(params)
-        text = _core.hurwitz_plants_json(
-            None if p is None else p.bore_mm,
-            None if p is None else p.stroke_mm,
-            None if p is None else p.rod_mm,
-            variant,
-            loop,
-            contact,
-            a,
-            file,
-            ov,
-        )
-        return _json.loads(text)
+        dims, variant, (file, ov) = _cylinders(poly_or_tf, params, variant)
+        return _json.loads(_core.hurwitz_plants_json(*dims, variant, loop, contact, a, file, ov))
     if den is None and not isinstance(poly_or_tf, TransferFunction) and not _is_control(
         poly_or_tf
     ):
@@ -389,15 +385,9 @@ def tune(
     total)`` is called after each cylinder (from worker threads)."""
     target = (float(target_settle), float(overshoot), float(phase_margin), float(gain_margin_db), float(band))
     if isinstance(plant_or_tf, Plant) or plant_or_tf is None:
-        p = plant_or_tf
-        if p is not None:
-            params = p.params if params is None else params
-            variant = p.variant
-        file, ov = _pargs(params)
+        dims, variant, (file, ov) = _cylinders(plant_or_tf, params, variant)
         text = _core.tune_plants_json(
-            None if p is None else p.bore_mm,
-            None if p is None else p.stroke_mm,
-            None if p is None else p.rod_mm,
+            *dims,
             variant,
             loop,
             contact,

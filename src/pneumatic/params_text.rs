@@ -879,7 +879,10 @@ mod tests {
         let e = parse(br#"{"load_mass_kg": 5, "load_mass_kg": 6}"#, "dir/p.json").unwrap_err();
         assert_eq!(e.file, "dir/p.json");
         assert_eq!(e.to_string(), format!("dir/p.json{}", e.detail));
-        assert!(e.detail.starts_with(':') && e.detail.contains("twice"), "{e}");
+        assert!(
+            e.detail.starts_with(':') && e.detail.contains("twice"),
+            "{e}"
+        );
         let (set, _) = parse(b"{}", "p.json").unwrap();
         assert_eq!(set, ParamSet::defaults());
     }
