@@ -32,8 +32,8 @@ pub enum Subject<'a> {
 /// (serialised as the case itself, or as `{"cylinders": [cases]}`).
 #[derive(Debug, Clone)]
 pub enum HurwitzStudy {
-    /// A polynomial or an open loop.
-    One(HurwitzCase),
+    /// A polynomial or an open loop (boxed: a case is large, a list of cases is not).
+    One(Box<HurwitzCase>),
     /// The cylinders' loops, in the order given.
     Cylinders(Vec<HurwitzCase>),
 }
@@ -42,7 +42,7 @@ impl HurwitzStudy {
     /// The cases, in order.
     pub fn cases(&self) -> &[HurwitzCase] {
         match self {
-            HurwitzStudy::One(c) => std::slice::from_ref(c),
+            HurwitzStudy::One(c) => std::slice::from_ref(&**c),
             HurwitzStudy::Cylinders(cs) => cs,
         }
     }
@@ -83,24 +83,24 @@ pub struct CylinderLoop {
 /// amplitude `amplitude` (finite and non-zero: the caller's flag or argument checks it).
 pub fn hurwitz(subject: Subject<'_>, amplitude: f64) -> Result<HurwitzStudy> {
     match subject {
-        Subject::Polynomial(p) => Ok(HurwitzStudy::One(case(
+        Subject::Polynomial(p) => Ok(HurwitzStudy::One(Box::new(case(
             "polynomial".into(),
             p,
             None,
             amplitude,
             None,
-        )?)),
+        )?))),
         Subject::OpenLoop(g) => {
             let one = Tf::one();
             let chi = crate::stability::characteristic(g, &one);
             let steady = steady_state(g, &one, amplitude)?;
-            Ok(HurwitzStudy::One(case(
+            Ok(HurwitzStudy::One(Box::new(case(
                 format!("unity feedback of G = {g}"),
                 &chi,
                 Some(steady),
                 amplitude,
                 None,
-            )?))
+            )?)))
         }
         Subject::Cylinders(plants, l) => plants
             .iter()
@@ -436,7 +436,11 @@ mod tests {
     fn cylinders_carry_their_margins_and_serialise_as_a_list() {
         let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
         let p = CylinderPlant::build(&Params::defaults().unwrap(), c, Variant::Paper).unwrap();
-        let st = hurwitz(Subject::Cylinders(&[p.clone()], Loop::Position), 1.0).unwrap();
+        let st = hurwitz(
+            Subject::Cylinders(std::slice::from_ref(&p), Loop::Position),
+            1.0,
+        )
+        .unwrap();
         let case = &st.cases()[0];
         assert_eq!(
             case.label,
