@@ -228,6 +228,12 @@ impl ModalForm {
         self.sizes.clear();
         self.nodes.clear();
         let m = self.terms.len();
+        // A typical response needs 100–300 points: allocate once for that.
+        self.nodes.reserve(512);
+        self.t.reserve(256);
+        self.f.reserve(256);
+        self.sizes.reserve(256);
+        self.v.reserve(256 * STRIDE * m);
         self.t.push(f64::INFINITY);
         self.f.push([0.0; KEPT]);
         self.sizes.push([0.0; 6]);
