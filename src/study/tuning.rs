@@ -154,6 +154,7 @@ pub fn paper_rows(
         let ev = Evaluator::new(l.simulated(&c.plant), target)?;
         for (pid, source) in controllers {
             let pid = refer_force_pid(pid, &c.plant, l);
+            let before = ev.work();
             let e: Evaluation = ev.evaluate(&pid)?;
             let stop = if e.meets() {
                 StopReason::Met
@@ -167,6 +168,7 @@ pub fn paper_rows(
                 stop,
                 evaluations: 1,
                 infeasibility: None,
+                work: ev.work() - before,
             };
             let mut row = TuningRow::new(c, l, &target, tuned);
             row.peak_control = amplitude.map(|a| ev.peak_control(&pid, a)).transpose()?;

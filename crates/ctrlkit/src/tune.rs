@@ -144,8 +144,20 @@ pub enum StopReason {
     IterationLimit,
 }
 
-/// Designs the tuner evaluates at most for one plant.
+/// Designs the tuner evaluates at most for one plant, all its searches together: the search
+/// at the target, the scan of the settling time of an infeasible one, the exact
+/// re-evaluations and the search for the limit that binds.
 pub const MAX_EVALUATIONS: usize = 5000;
+
+/// Work ([`Tuned::work`]) after which the searches stop starting new evaluations. One
+/// evaluation during a search costs at most 2·10^4 samples of at most `MAX_PIECES` pieces
+/// each, or two modal tails of `TAIL_BUDGET` samples, so the whole tuning stays within a
+/// few times this.
+pub const WORK_BUDGET: usize = 200_000_000;
+
+/// Evaluations kept back from the searches for the exact re-evaluations (at most three) and
+/// the search for the limit that binds ([`cause_at`]: at most 22).
+const RESERVED: usize = 25;
 
 impl StopReason {
     /// As printed and in JSON: the `Display` text.
@@ -211,10 +223,14 @@ pub struct Tuned {
     pub best: Evaluation,
     /// Why the tuner stopped.
     pub stop: StopReason,
-    /// Designs evaluated.
+    /// Designs evaluated, at most [`MAX_EVALUATIONS`].
     pub evaluations: usize,
     /// Why the target is not met (when it is not and the tuner could tell).
     pub infeasibility: Option<Infeasibility>,
+    /// Work done, in grid points: each simulated sample weighted by the series pieces its
+    /// step costs, plus the samples of the modal tails; the searches stop starting new
+    /// evaluations at [`WORK_BUDGET`].
+    pub work: usize,
 }
 
 /// The evaluator of controllers on one plant: every candidate judged alike and exactly — the
@@ -226,6 +242,11 @@ pub struct Evaluator<'a> {
     plant_ss: StateSpace,
     target: Target,
     count: std::cell::Cell<usize>,
+    /// Work done so far ([`Tuned::work`]): grid points simulated (each weighted by the
+    /// series pieces a step's continuous response costs) and modal tail samples.
+    work: std::cell::Cell<usize>,
+    /// ‖A‖∞ of the closed loop of the last controller evaluated, for the cost of its steps.
+    norm_a: std::cell::Cell<f64>,
     /// Resolve only the oscillatory modes (and real ones up to 40/T): for the search, where
     /// a derivative filter's fast real pole would otherwise set the grid. The chosen design is
     /// always re-evaluated with every mode resolved.
@@ -239,6 +260,10 @@ pub const TAIL_TOLERANCE: f64 = 1e-10;
 /// The same during the search (the winner is re-evaluated with [`TAIL_TOLERANCE`]).
 const SEARCH_TOLERANCE: f64 = 1e-6;
 
+/// During the search, the series pieces one grid step may cost at most (see
+/// [`Evaluator::step_metrics`]); a costlier grid is replaced by the modal form.
+const MAX_PIECES: f64 = 16.0;
+
 impl<'a> Evaluator<'a> {
     /// An evaluator for `plant` (proper) and `target`.
     pub fn new(plant: &'a Tf, target: Target) -> Result<Evaluator<'a>> {
@@ -248,6 +273,8 @@ impl<'a> Evaluator<'a> {
             plant_ss: StateSpace::from_tf(plant)?,
             target,
             count: std::cell::Cell::new(0),
+            work: std::cell::Cell::new(0),
+            norm_a: std::cell::Cell::new(0.0),
             search: false,
         })
     }
@@ -281,7 +308,13 @@ impl<'a> Evaluator<'a> {
         // When the grid would need more than 2·10^4 samples: the modal form, if it reproduces
         // the realisation's y(0+) = D and y'(0+) = C·B — the whole response, each mode
         // resolved only while it lives.
-        let stiff = horizon * omega / 0.25 > 20_000.0;
+        //
+        // During the search the grid resolves only the slower modes (`fastest_resolved`), but
+        // every step of the windowed metrics is still followed in continuous time in pieces
+        // of ‖A‖·length ≤ 4: a step longer than [`MAX_PIECES`] of them (a fast mode, a
+        // time-scale separation, a long target) makes the grid as costly as a fine one.
+        let pieces = self.pieces_per_step(cl, horizon, omega);
+        let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
         if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
             return Ok(i);
         }
@@ -289,11 +322,34 @@ impl<'a> Evaluator<'a> {
             // Not worth a fine simulation for steering the search.
             return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
         }
+        self.spend(samples_for(horizon, omega).saturating_mul(pieces.ceil().max(1.0) as usize));
         let (head, y_end) = self.simulate(cl, channel, horizon, omega)?;
         if head.not_settled() == Some(NotSettled::Unresolved) || !exact {
             return Ok(head);
         }
         self.with_modal_tail(cl, channel, poles, head, (horizon, y_end))
+    }
+
+    /// The series pieces of one step of the grid over `horizon` resolving `omega`: ‖A‖∞·h/4,
+    /// the pieces the continuous response between two samples is cut into.
+    fn pieces_per_step(&self, cl: &StateSpace, horizon: f64, omega: f64) -> f64 {
+        let a = cl.a();
+        let norm = (0..a.nrows())
+            .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        self.norm_a.set(norm);
+        let h = horizon / (samples_for(horizon, omega) - 1) as f64;
+        norm * h / 4.0
+    }
+
+    /// Count `units` of work.
+    fn spend(&self, units: usize) {
+        self.work.set(self.work.get().saturating_add(units));
+    }
+
+    /// Work done so far (see [`Tuned::work`]).
+    pub fn work(&self) -> usize {
+        self.work.get()
     }
 
     /// The fastest mode the simulation grid must resolve, rad/s: every mode's when judging,
@@ -361,7 +417,9 @@ impl<'a> Evaluator<'a> {
         }
         let dir = delta.signum();
         let tol = self.tolerance(delta.abs());
-        m.whole(t.band * delta.abs(), dir, delta, tol, t.band)
+        let whole = m.whole(t.band * delta.abs(), dir, delta, tol, t.band);
+        self.spend(m.samples.get());
+        whole
     }
 
     /// The simulated `head` (over [0, horizon], ending at `y_end`) completed beyond the
@@ -407,6 +465,7 @@ impl<'a> Evaluator<'a> {
             (delta.abs(), -os)
         };
         let tail = modal.tail(horizon, limit, [f64::NEG_INFINITY; 2], dir, tol, known);
+        self.spend(modal.samples.get());
         let Some(tail) = tail else {
             return Ok(StepInfo::unsettled(
                 NotSettled::Unresolved,
@@ -417,11 +476,12 @@ impl<'a> Evaluator<'a> {
         if head.rise_time().is_none() && delta != 0.0 {
             // The 90 % level is reached only in the tail: the whole response from the modal
             // form.
-            return Ok(modal
-                .whole(limit, dir, delta, tol, t.band)
-                .unwrap_or_else(|| {
-                    StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
-                }));
+            let before = modal.samples.get();
+            let whole = modal.whole(limit, dir, delta, tol, t.band);
+            self.spend(modal.samples.get() - before);
+            return Ok(whole.unwrap_or_else(|| {
+                StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
+            }));
         }
         Ok(merge(head, &tail, y0, modal.yf, true))
     }
@@ -549,6 +609,8 @@ fn samples_for(horizon: f64, omega: f64) -> usize {
 struct Modal {
     yf: f64,
     terms: Vec<(C64, C64)>,
+    /// Tail samples taken so far (the evaluator's work).
+    samples: std::cell::Cell<usize>,
 }
 
 /// Extremes of the tail of a response beyond a horizon, as deviations y − y_f.
@@ -586,7 +648,11 @@ impl Modal {
             }
             terms.push((p, r));
         }
-        yf.is_finite().then_some(Modal { yf, terms })
+        yf.is_finite().then_some(Modal {
+            yf,
+            terms,
+            samples: std::cell::Cell::new(0),
+        })
     }
 
     /// y(t) − y_f.
@@ -743,6 +809,7 @@ impl Modal {
             let part = Modal {
                 yf: self.yf,
                 terms: alive,
+                samples: std::cell::Cell::new(0),
             };
             let h = 0.25 / omega;
             let steps = ((end - start) / h).ceil().max(1.0);
@@ -750,6 +817,7 @@ impl Modal {
                 return None;
             }
             budget -= steps as usize;
+            self.samples.set(self.samples.get() + steps as usize);
             part.phase(
                 start,
                 end,
@@ -1085,7 +1153,7 @@ impl Found {
 }
 
 /// The search at the target of `ev`, shapes and aims scaled to its settling time.
-fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> Result<Found> {
+fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: Budget) -> Result<Found> {
     let t = ev.target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
@@ -1102,15 +1170,28 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
     let k0 = start_gain(plant, t);
     for &wi_rel in wis {
         for &td_rel in tds {
-            if ev.evaluations() >= budget {
-                found.exhausted = true;
+            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
+            search_shape(ev, plant, (sign, wi, td), k0, budget, &mut found)?;
+            if found.exhausted {
                 return Ok(found);
             }
-            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
-            search_shape(ev, plant, (sign, wi, td), k0, &mut found)?;
         }
     }
     Ok(found)
+}
+
+/// What one search may still spend: evaluations and work ([`Tuned::work`]) of its evaluator.
+#[derive(Debug, Clone, Copy)]
+struct Budget {
+    evaluations: usize,
+    work: usize,
+}
+
+impl Budget {
+    /// `true` when `ev` has spent it.
+    fn spent(&self, ev: &Evaluator) -> bool {
+        ev.evaluations() >= self.evaluations || ev.work() >= self.work
+    }
 }
 
 /// An analytic start: the |Kp| of a first-order closed loop of time constant T/4 (settling
@@ -1131,6 +1212,7 @@ fn search_shape(
     plant: &Tf,
     (sign, wi, td): (f64, f64, f64),
     k0: f64,
+    budget: Budget,
     found: &mut Found,
 ) -> Result<()> {
     let t = ev.target.settling_time;
@@ -1149,6 +1231,10 @@ fn search_shape(
         let (mut lo, mut hi) = ((k0 * 1e-4).min(top * 1e-3), top);
         let mut in_window = false;
         for _ in 0..60 {
+            if budget.spent(ev) {
+                found.exhausted = true;
+                return Ok(());
+            }
             let kp = (lo * hi).sqrt();
             let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
             let faster = !e.stable || e.step.settling_time().is_some_and(|ts| ts < aim);
@@ -1165,6 +1251,10 @@ fn search_shape(
             if hi / lo < 1.0 + 2e-4 {
                 break;
             }
+        }
+        if budget.spent(ev) {
+            found.exhausted = true;
+            return Ok(());
         }
         found.consider(ev.evaluate(&shaped(sign * lo, wi, td))?);
         if in_window {
@@ -1330,16 +1420,23 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     let sign = plant_sign(plant)?;
     let exact = Evaluator::new(plant, target)?;
     let ev = Evaluator::new(plant, target)?.for_search();
-    let found = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
-    let used = ev.evaluations();
+    let budget = Budget {
+        evaluations: MAX_EVALUATIONS - RESERVED,
+        work: WORK_BUDGET,
+    };
+    let found = search(&ev, plant, form, sign, budget)?;
+    let (used, work) = (ev.evaluations(), ev.work());
+    let spent = |used: usize, work: usize| (used + exact.evaluations(), work + exact.work());
     if let Some(b) = &found.best {
         let e = exact.evaluate(&b.pid)?;
         if e.meets() {
+            let (evaluations, work) = spent(used, work);
             return Ok(Tuned {
                 best: e,
                 stop: StopReason::Met,
-                evaluations: used + 1,
+                evaluations,
                 infeasibility: None,
+                work,
             });
         }
     }
@@ -1352,11 +1449,13 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     })?;
     if found.exhausted {
         let e = exact.evaluate(&closest.pid)?;
+        let (evaluations, work) = spent(used, work);
         return Ok(Tuned {
             best: e,
             stop: StopReason::IterationLimit,
-            evaluations: used + 1,
+            evaluations,
             infeasibility: None,
+            work,
         });
     }
     let scan = Scan {
@@ -1364,25 +1463,31 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         form,
         sign,
         target,
-        used,
+        used: used + exact.evaluations(),
+        work: work + exact.work(),
+        exhausted: false,
     };
-    scan.nearest_met(&exact, &closest)
+    scan.nearest_met(&closest)
 }
 
-/// The scan of the settling time of an infeasible target, and the designs it has evaluated.
+/// The scan of the settling time of an infeasible target, and what it has spent so far
+/// (evaluations and work of every evaluator, the first search's included).
 struct Scan<'a> {
     plant: &'a Tf,
     form: Form,
     sign: f64,
     target: Target,
     used: usize,
+    work: usize,
+    /// A search ran out of the budget: the scan ends.
+    exhausted: bool,
 }
 
 impl Scan<'_> {
     /// Infeasible at T: scan the settling time away from T (up when the `closest` design is
     /// too slow or breaks a limit, down when it is too fast) for the nearest T' that is met;
-    /// the design met there, re-evaluated by `exact`, and why T itself is not.
-    fn nearest_met(mut self, exact: &Evaluator, closest: &Evaluation) -> Result<Tuned> {
+    /// the design met there, re-evaluated exactly, and why T itself is not.
+    fn nearest_met(mut self, closest: &Evaluation) -> Result<Tuned> {
         let target = self.target;
         let down = closest.binding() == Limit::TooFast;
         let factor: f64 = if down { 1.0 / 8.0 } else { 8.0 };
@@ -1391,7 +1496,7 @@ impl Scan<'_> {
         let mut far: Option<(f64, Evaluation)> = None;
         let mut ts = target.settling_time;
         for _ in 0..steps {
-            if self.used >= SCAN_BUDGET {
+            if self.used >= SCAN_BUDGET || self.exhausted {
                 break;
             }
             ts *= factor;
@@ -1402,25 +1507,30 @@ impl Scan<'_> {
             near = ts;
         }
         let Some(far) = far else {
-            let e = exact.evaluate(&closest.pid)?;
+            let e = self.exact(target, &closest.pid)?;
             let missed = e.binding();
+            let stop = if self.exhausted {
+                StopReason::IterationLimit
+            } else {
+                StopReason::Infeasible { binding: missed }
+            };
             return Ok(Tuned {
                 best: e,
-                stop: StopReason::Infeasible { binding: missed },
-                evaluations: self.used + 1,
+                stop,
+                evaluations: self.used,
                 infeasibility: Some(Infeasibility {
                     missed,
                     cause: None,
                     achievable_settling_time: None,
                     scanned: (target.settling_time, near),
                 }),
+                work: self.work,
             });
         };
         let (far_t, far_e) = self.bisect(near, far)?;
-        let e = exact.evaluate(&far_e.pid)?;
-        let mut used = self.used + 1;
+        let e = self.exact(target, &far_e.pid)?;
         let missed = e.binding();
-        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut used)?;
+        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut self)?;
         Ok(Tuned {
             infeasibility: Some(Infeasibility {
                 missed,
@@ -1430,19 +1540,39 @@ impl Scan<'_> {
             }),
             best: e,
             stop: StopReason::Infeasible { binding: missed },
-            evaluations: used,
+            evaluations: self.used,
+            work: self.work,
         })
+    }
+
+    /// `pid` evaluated exactly against `target`, counted.
+    fn exact(&mut self, target: Target, pid: &Pid) -> Result<Evaluation> {
+        let ev = Evaluator::new(self.plant, target)?;
+        let e = ev.evaluate(pid)?;
+        self.count(&ev);
+        Ok(e)
+    }
+
+    /// Add what `ev` has spent.
+    fn count(&mut self, ev: &Evaluator) {
+        self.used += ev.evaluations();
+        self.work = self.work.saturating_add(ev.work());
     }
 
     /// The best design of a search at settling time `ts`, if one meets every limit.
     fn met_at(&mut self, ts: f64) -> Result<Option<Evaluation>> {
+        let budget = Budget {
+            evaluations: (MAX_EVALUATIONS - RESERVED).saturating_sub(self.used),
+            work: WORK_BUDGET.saturating_sub(self.work),
+        };
         let t2 = Target {
             settling_time: ts,
             ..self.target
         };
         let ev = Evaluator::new(self.plant, t2)?.for_search();
-        let f = search(&ev, self.plant, self.form, self.sign, MAX_EVALUATIONS)?;
-        self.used += ev.evaluations();
+        let f = search(&ev, self.plant, self.form, self.sign, budget)?;
+        self.count(&ev);
+        self.exhausted |= f.exhausted;
         Ok(f.best)
     }
 
@@ -1455,7 +1585,7 @@ impl Scan<'_> {
         (mut far_t, mut far_e): (f64, Evaluation),
     ) -> Result<(f64, Evaluation)> {
         for _ in 0..10 {
-            if self.used >= SCAN_BUDGET {
+            if self.used >= SCAN_BUDGET || self.exhausted {
                 break;
             }
             let mid = (near * far_t).sqrt();
@@ -1476,7 +1606,7 @@ fn cause_at(
     t_met: f64,
     target: Target,
     down: bool,
-    used: &mut usize,
+    spent: &mut Scan,
 ) -> Result<Cause> {
     if down {
         return Ok(Cause::Slowest);
@@ -1533,7 +1663,7 @@ fn cause_at(
         }
         None => Cause::Form,
     };
-    *used += ev.evaluations();
+    spent.count(&ev);
     Ok(result)
 }
 
