@@ -562,3 +562,80 @@ fn unstable_or_past_the_horizon_scenarios_are_flagged() {
         "{err}"
     );
 }
+
+/// The position loop's plant of cylinder `bore`/`rod`/`stroke` (mm) with the parameters
+/// `over` set, variant paper.
+fn plant_with(over: &[(&str, f64)], (bore, rod, stroke): (f64, f64, f64)) -> pumpgrind::Tf {
+    use pumpgrind::pneumatic::params::Origin;
+    let mut set = ParamSet::defaults();
+    for &(k, v) in over {
+        set.set(k, Some(v), Origin::Override("test".into())).unwrap();
+    }
+    let params = set.resolve().unwrap();
+    let c = Cylinder::from_mm(bore, rod, stroke).unwrap();
+    Plant::build(&params, c, Variant::Paper).unwrap().position.tf
+}
+
+/// The reported metrics are those of the reported controller: the closed loop multiplied out
+/// here, realised afresh and measured by the core's exact step metrics
+/// (`sim::stepinfo::step_metrics`, not the tuner's modal tail); where every pole is stable
+/// also against this file's partial fractions.
+fn recheck_any(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str) {
+    use pumpgrind::sim::ss::StateSpace;
+    use pumpgrind::sim::stepinfo::{StepWorkspace, step_metrics};
+    let (n, d) = closed(g, &t.best.pid);
+    let cl = pumpgrind::Tf::from_descending(&n, &d).unwrap();
+    let ss = StateSpace::from_tf(&cl).unwrap();
+    let m = step_metrics(&ss, 0, 0, &cl, band, &mut StepWorkspace::default()).unwrap();
+    let own = &t.best.step;
+    assert_eq!(m.is_settled(), own.is_settled(), "{what}: {m:?} vs {own:?}");
+    if let (Some(a), Some(b)) = (m.settling_time(), own.settling_time()) {
+        assert!((a - b).abs() <= 1e-4 * a.max(1e-12), "{what}: settling {b} vs {a}");
+    }
+    if let (Some(a), Some(b)) = (m.overshoot(), own.overshoot()) {
+        assert!((a - b).abs() <= 1e-4 * a.max(1.0), "{what}: overshoot {b} vs {a}");
+    }
+    if t.best.stable && own.is_settled() && roots(&d).iter().all(|p| p.re < 0.0) {
+        recheck(g, t, band, what);
+    }
+}
+
+#[test]
+fn tuning_cost_is_bounded_on_extreme_plants() {
+    // Issue 9: with viscous damping 1e6 N·s/m `tune --all` ran for more than 10 minutes:
+    // the air-spring pole at 2e5 rad/s made every step of the search's coarse grid cost up
+    // to 1e5 series pieces, more the further the scan of the settling time went. Each case
+    // must stay within the stated budget of evaluations AND of work (grid points weighted by
+    // their pieces, tail samples) — far within it, so removing the bound on the cost of one
+    // evaluation fails here — and answer with the form asked for and its exact metrics.
+    use pumpgrind::tune::{MAX_EVALUATIONS, WORK_BUDGET};
+    let std = (80.0, 25.0, 100.0);
+    let cases: &[(&str, &[(&str, f64)], (f64, f64, f64), Form, f64)] = &[
+        ("damping 1e6", &[("viscous_damping_n_s_per_m", 1e6)], std, Form::Pi, 2.0),
+        ("damping 1e6 pid", &[("viscous_damping_n_s_per_m", 1e6)], std, Form::Pid, 2.0),
+        ("damping 1e7", &[("viscous_damping_n_s_per_m", 1e7)], std, Form::Pi, 2.0),
+        ("reversed", &[("rodless_pressure_mpa", 0.699)], std, Form::Pi, 2.0),
+        ("reversed pid", &[("rodless_pressure_mpa", 0.699)], std, Form::Pid, 2.0),
+        ("1e-9 s pid", &[], std, Form::Pid, 1e-9),
+        ("mass 1e-3", &[("load_mass_kg", 1e-3)], std, Form::Pi, 2.0),
+        ("mass 1e4", &[("load_mass_kg", 1e4)], std, Form::Pi, 2.0),
+        ("bore 1000", &[], (1000.0, 50.0, 25.0), Form::Pi, 2.0),
+    ];
+    for &(what, over, dims, form, ts) in cases {
+        let g = plant_with(over, dims);
+        let target = Target {
+            settling_time: ts,
+            ..Target::default()
+        };
+        let t = tune(&g, form, target).unwrap();
+        assert!(t.evaluations <= MAX_EVALUATIONS, "{what}: {}", t.evaluations);
+        assert!(t.work <= WORK_BUDGET / 2, "{what}: work {}", t.work);
+        println!("{what}: {} evaluations, work {}, {}", t.evaluations, t.work, t.stop);
+        assert_ne!(t.stop, StopReason::IterationLimit, "{what}");
+        assert_eq!(t.best.pid.form(), form, "{what}");
+        if t.stop != StopReason::Met {
+            assert!(t.infeasibility.is_some(), "{what}: no reason");
+        }
+        recheck_any(&g, &t, target.band, what);
+    }
+}

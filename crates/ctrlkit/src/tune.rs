@@ -150,10 +150,10 @@ pub enum StopReason {
 pub const MAX_EVALUATIONS: usize = 5000;
 
 /// Work ([`Tuned::work`]) after which the searches stop starting new evaluations. One
-/// evaluation during a search costs at most 2·10^4 samples of at most `MAX_PIECES` pieces
-/// each, or two modal tails of `TAIL_BUDGET` samples, so the whole tuning stays within a
-/// few times this.
-pub const WORK_BUDGET: usize = 200_000_000;
+/// evaluation during a search costs at most 2·10^4 samples of at most 16 pieces each, or
+/// two modal tails of 10^5 samples, so the searches stay within this plus one evaluation;
+/// the exact re-evaluations (at most 25) add at most 2·10^6 tail samples each.
+pub const WORK_BUDGET: usize = 20_000_000;
 
 /// Evaluations kept back from the searches for the exact re-evaluations (at most three) and
 /// the search for the limit that binds ([`cause_at`]: at most 22).
@@ -166,15 +166,16 @@ impl StopReason {
     }
 }
 
-/// `met`, `infeasible: <limit>`, `iteration limit (5000 designs)`.
+/// `met`, `infeasible: <limit>`, `iteration limit (5000 designs or 2e7 work units)`.
 impl std::fmt::Display for StopReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StopReason::Met => f.write_str("met"),
             StopReason::Infeasible { binding } => write!(f, "infeasible: {}", binding.name()),
-            StopReason::IterationLimit => {
-                write!(f, "iteration limit ({MAX_EVALUATIONS} designs)")
-            }
+            StopReason::IterationLimit => write!(
+                f,
+                "iteration limit ({MAX_EVALUATIONS} designs or {WORK_BUDGET:.0e} work units)"
+            ),
         }
     }
 }
@@ -342,6 +343,15 @@ impl<'a> Evaluator<'a> {
         norm * h / 4.0
     }
 
+    /// The modal form of the unit step of `channel`, with the tail budget of this evaluator.
+    fn modal(&self, channel: &Tf, poles: &[C64]) -> Option<Modal> {
+        let mut m = Modal::of(channel, poles, 1.0)?;
+        if self.search {
+            m.budget = SEARCH_TAIL_BUDGET;
+        }
+        Some(m)
+    }
+
     /// Count `units` of work.
     fn spend(&self, units: usize) {
         self.work.set(self.work.get().saturating_add(units));
@@ -405,7 +415,7 @@ impl<'a> Evaluator<'a> {
     /// realisation's y(0+) = D and y'(0+) = C·B (and the step changes the output).
     fn modal_whole(&self, cl: &StateSpace, channel: &Tf, poles: &[C64]) -> Option<StepInfo> {
         let t = &self.target;
-        let m = Modal::of(channel, poles, 1.0)?;
+        let m = self.modal(channel, poles)?;
         let delta = -m.dev(0.0);
         let d = cl.d()[(0, 0)];
         let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
@@ -434,7 +444,7 @@ impl<'a> Evaluator<'a> {
         (horizon, y_end): (f64, f64),
     ) -> Result<StepInfo> {
         let t = &self.target;
-        let Some(modal) = Modal::of(channel, poles, 1.0) else {
+        let Some(modal) = self.modal(channel, poles) else {
             return self.fallback(cl, channel, head);
         };
         let y0 = modal.yf + modal.dev(0.0);
@@ -611,6 +621,8 @@ struct Modal {
     terms: Vec<(C64, C64)>,
     /// Tail samples taken so far (the evaluator's work).
     samples: std::cell::Cell<usize>,
+    /// Tail samples allowed for one tail ([`TAIL_BUDGET`], [`SEARCH_TAIL_BUDGET`]).
+    budget: usize,
 }
 
 /// Extremes of the tail of a response beyond a horizon, as deviations y − y_f.
@@ -629,6 +641,10 @@ struct Tail {
 
 /// Tail samples at most (beyond it the tail is reported as unresolved).
 const TAIL_BUDGET: usize = 2_000_000;
+
+/// The same during the search: a candidate whose tail needs more only steers the search as
+/// unresolved (the design returned is re-evaluated with [`TAIL_BUDGET`]).
+const SEARCH_TAIL_BUDGET: usize = 100_000;
 
 impl Modal {
     /// The modal form from the channel and its poles; `None` when a pole is repeated (to
@@ -652,6 +668,7 @@ impl Modal {
             yf,
             terms,
             samples: std::cell::Cell::new(0),
+            budget: TAIL_BUDGET,
         })
     }
 
@@ -766,7 +783,7 @@ impl Modal {
             return None;
         }
         let mut start = t0;
-        let mut budget = TAIL_BUDGET;
+        let mut budget = self.budget;
         loop {
             // What the rest may still change: modes above this size.
             let pending = tail.first_level.iter().any(Option::is_none);
@@ -810,6 +827,7 @@ impl Modal {
                 yf: self.yf,
                 terms: alive,
                 samples: std::cell::Cell::new(0),
+                budget: self.budget,
             };
             let h = 0.25 / omega;
             let steps = ((end - start) / h).ceil().max(1.0);

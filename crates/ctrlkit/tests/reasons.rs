@@ -91,7 +91,7 @@ fn stop_reasons_print_as_before() {
     );
     assert_eq!(
         StopReason::IterationLimit.to_string(),
-        format!("iteration limit ({MAX_EVALUATIONS} designs)")
+        format!("iteration limit ({MAX_EVALUATIONS} designs or 2e7 work units)")
     );
     assert_eq!(StopReason::Met.describe(), "met");
 }
