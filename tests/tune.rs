@@ -610,6 +610,9 @@ fn recheck_any(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &
     }
 }
 
+/// (name, parameters set, cylinder D/d/L in mm, form, target settling time in s).
+type Case<'a> = (&'a str, &'a [(&'a str, f64)], (f64, f64, f64), Form, f64);
+
 #[test]
 fn tuning_cost_is_bounded_on_extreme_plants() {
     // Issue 9: with viscous damping 1e6 N·s/m `tune --all` ran for more than 10 minutes:
@@ -620,7 +623,7 @@ fn tuning_cost_is_bounded_on_extreme_plants() {
     // evaluation fails here — and answer with the form asked for and its exact metrics.
     use pumpgrind::tune::{MAX_EVALUATIONS, WORK_BUDGET};
     let std = (80.0, 25.0, 100.0);
-    let cases: &[(&str, &[(&str, f64)], (f64, f64, f64), Form, f64)] = &[
+    let cases: &[Case] = &[
         (
             "damping 1e6",
             &[("viscous_damping_n_s_per_m", 1e6)],
