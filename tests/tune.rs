@@ -583,7 +583,7 @@ fn plant_with(over: &[(&str, f64)], (bore, rod, stroke): (f64, f64, f64)) -> pum
 /// The reported metrics are those of the reported controller: the closed loop multiplied out
 /// here, realised afresh and measured by the core's exact step metrics
 /// (`sim::stepinfo::step_metrics`, not the tuner's modal tail); where every pole is stable
-/// also against this file's partial fractions.
+/// and the poles span less than six decades also against this file's partial fractions.
 fn recheck_any(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &str) {
     use pumpgrind::sim::ss::StateSpace;
     use pumpgrind::sim::stepinfo::{StepWorkspace, step_metrics};
@@ -605,7 +605,13 @@ fn recheck_any(g: &pumpgrind::Tf, t: &pumpgrind::tune::Tuned, band: f64, what: &
             "{what}: overshoot {b} vs {a}"
         );
     }
-    if t.best.stable && own.is_settled() && roots(&d).iter().all(|p| p.re < 0.0) {
+    // The partial fractions' reference samples densely up to 40 s only: used where the poles
+    // span less than six decades (beyond, e.g. an integral pole at 5e-8 rad/s beside a lag of
+    // 52 s, its coarse tail steps miss the overshoot; `step_metrics` covers those).
+    let poles = roots(&d);
+    let size = |f: fn(f64, f64) -> f64, init| poles.iter().map(|p| p.norm()).fold(init, f);
+    let spread = size(f64::max, 0.0) / size(f64::min, f64::INFINITY);
+    if t.best.stable && own.is_settled() && poles.iter().all(|p| p.re < 0.0) && spread < 1e6 {
         recheck(g, t, band, what);
     }
 }

@@ -323,7 +323,14 @@ impl<'a> Evaluator<'a> {
             // Not worth a fine simulation for steering the search.
             return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
         }
-        self.spend(samples_for(horizon, omega).saturating_mul(pieces.ceil().max(1.0) as usize));
+        // The windowed metrics of the search follow steps in pieces; the exact ones
+        // (`step_metrics`) follow a grid of their own, bounded by `RESOLVE_BUDGET`.
+        let weight = if self.search {
+            pieces.ceil().max(1.0)
+        } else {
+            1.0
+        };
+        self.spend(samples_for(horizon, omega).saturating_mul(weight as usize));
         let (head, y_end) = self.simulate(cl, channel, horizon, omega)?;
         if head.not_settled() == Some(NotSettled::Unresolved) || !exact {
             return Ok(head);
@@ -1143,7 +1150,6 @@ fn plant_sign(plant: &Tf) -> Result<f64> {
 }
 
 /// What one search at one settling time found.
-#[derive(Default)]
 struct Found {
     /// The design meeting every limit with the largest phase margin.
     best: Option<Evaluation>,
@@ -1151,11 +1157,56 @@ struct Found {
     closest: Option<Evaluation>,
     /// The evaluation budget ran out.
     exhausted: bool,
+    /// The original target's settling time T (of `tune`, not of this search), s.
+    goal: f64,
+    /// The stable design meeting every limit but the settling window whose settling time is
+    /// nearest the window of `goal` ([`window_distance`]).
+    admissible: Option<Evaluation>,
+}
+
+/// How far settling time `ts` lies from the window [0.9·T, T], as a log ratio (0 inside).
+fn window_distance(ts: f64, t: f64) -> f64 {
+    if ts > t {
+        (ts / t).ln()
+    } else if ts < 0.9 * t {
+        (0.9 * t / ts).ln()
+    } else {
+        0.0
+    }
+}
+
+/// The settling time of `e` when it is stable and meets every limit but the settling window.
+fn admissible_settling(e: &Evaluation) -> Option<f64> {
+    let only_window = e
+        .violations
+        .iter()
+        .all(|v| matches!(v.0, Limit::TooSlow | Limit::TooFast));
+    if e.stable && only_window {
+        e.step.settling_time().filter(|ts| *ts > 0.0)
+    } else {
+        None
+    }
+}
+
+/// Keep in `slot` whichever of it and `e` settles nearer the window of `goal` (admissible
+/// designs only; the earlier on a tie).
+fn keep_nearest(slot: &mut Option<Evaluation>, e: &Evaluation, goal: f64) {
+    let Some(ts) = admissible_settling(e) else {
+        return;
+    };
+    let nearer = slot.as_ref().is_none_or(|k| {
+        admissible_settling(k)
+            .is_none_or(|tk| window_distance(ts, goal) < window_distance(tk, goal))
+    });
+    if nearer {
+        *slot = Some(e.clone());
+    }
 }
 
 impl Found {
     /// Keep `e` if it is the best design meeting every limit, or the closest one so far.
     fn consider(&mut self, e: Evaluation) {
+        keep_nearest(&mut self.admissible, &e, self.goal);
         if e.meets() {
             if self
                 .best
@@ -1171,7 +1222,13 @@ impl Found {
 }
 
 /// The search at the target of `ev`, shapes and aims scaled to its settling time.
-fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: Budget) -> Result<Found> {
+fn search(
+    ev: &Evaluator,
+    plant: &Tf,
+    form: Form,
+    sign: f64,
+    (budget, goal): (Budget, f64),
+) -> Result<Found> {
     let t = ev.target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
@@ -1184,7 +1241,13 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: Budget) -> 
     } else {
         &[0.0]
     };
-    let mut found = Found::default();
+    let mut found = Found {
+        best: None,
+        closest: None,
+        exhausted: false,
+        goal,
+        admissible: None,
+    };
     let k0 = start_gain(plant, t);
     for &wi_rel in wis {
         for &td_rel in tds {
@@ -1442,7 +1505,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         evaluations: MAX_EVALUATIONS - RESERVED,
         work: WORK_BUDGET,
     };
-    let found = search(&ev, plant, form, sign, budget)?;
+    let found = search(&ev, plant, form, sign, (budget, target.settling_time))?;
     let (used, work) = (ev.evaluations(), ev.work());
     let spent = |used: usize, work: usize| (used + exact.evaluations(), work + exact.work());
     if let Some(b) = &found.best {
@@ -1484,6 +1547,8 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         used: used + exact.evaluations(),
         work: work + exact.work(),
         exhausted: false,
+        admissible: found.admissible,
+        farthest: target.settling_time,
     };
     scan.nearest_met(&closest)
 }
@@ -1499,6 +1564,11 @@ struct Scan<'a> {
     work: usize,
     /// A search ran out of the budget: the scan ends.
     exhausted: bool,
+    /// The design of any search so far settling nearest the target's window with every
+    /// other limit met ([`Found::admissible`]).
+    admissible: Option<Evaluation>,
+    /// The scanned settling time farthest from the target's, s.
+    farthest: f64,
 }
 
 impl Scan<'_> {
@@ -1524,7 +1594,28 @@ impl Scan<'_> {
             }
             near = ts;
         }
-        let Some(far) = far else {
+        let far = match far {
+            Some(f) => Some(self.bisect(near, f)?),
+            None => None,
+        };
+        // The searches at different settling times try different shapes, so a design of an
+        // earlier search may settle nearer the target's window, with every other limit met,
+        // than the one met at the nearest scanned settling time: the nearer one is returned.
+        let goal = target.settling_time;
+        let far_distance = far
+            .as_ref()
+            .and_then(|(_, e)| admissible_settling(e))
+            .map(|ts| window_distance(ts, goal));
+        if let Some(a) = self.admissible.take()
+            && let Some(ts_a) = admissible_settling(&a)
+            && far_distance.is_none_or(|d| window_distance(ts_a, goal) < d)
+        {
+            let e = self.exact(target, &a.pid)?;
+            if let Some(ts) = admissible_settling(&e) {
+                return self.finish(e, ts, ts < goal);
+            }
+        }
+        let Some((far_t, far_e)) = far else {
             let e = self.exact(target, &closest.pid)?;
             let missed = e.binding();
             let stop = if self.exhausted {
@@ -1545,7 +1636,6 @@ impl Scan<'_> {
                 work: self.work,
             });
         };
-        let (far_t, far_e) = self.bisect(near, far)?;
         let e = self.exact(target, &far_e.pid)?;
         let missed = e.binding();
         let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut self)?;
@@ -1555,6 +1645,27 @@ impl Scan<'_> {
                 cause: Some(cause),
                 achievable_settling_time: e.step.settling_time(),
                 scanned: (target.settling_time, far_t),
+            }),
+            best: e,
+            stop: StopReason::Infeasible { binding: missed },
+            evaluations: self.used,
+            work: self.work,
+        })
+    }
+
+    /// The answer with design `e` (exact, against the target), which meets every limit but
+    /// the window at settling time `t_met`, faster than the window when `down`: why no
+    /// design gets closer ([`cause_at`]).
+    fn finish(mut self, e: Evaluation, t_met: f64, down: bool) -> Result<Tuned> {
+        let target = self.target;
+        let missed = e.binding();
+        let cause = cause_at(self.plant, &e, t_met, target, down, &mut self)?;
+        Ok(Tuned {
+            infeasibility: Some(Infeasibility {
+                missed,
+                cause: Some(cause),
+                achievable_settling_time: e.step.settling_time(),
+                scanned: (target.settling_time, self.farthest),
             }),
             best: e,
             stop: StopReason::Infeasible { binding: missed },
@@ -1587,10 +1698,23 @@ impl Scan<'_> {
             settling_time: ts,
             ..self.target
         };
+        let goal = self.target.settling_time;
+        if (ts / goal).ln().abs() > (self.farthest / goal).ln().abs() {
+            self.farthest = ts;
+        }
         let ev = Evaluator::new(self.plant, t2)?.for_search();
-        let f = search(&ev, self.plant, self.form, self.sign, budget)?;
+        let f = search(
+            &ev,
+            self.plant,
+            self.form,
+            self.sign,
+            (budget, self.target.settling_time),
+        )?;
         self.count(&ev);
         self.exhausted |= f.exhausted;
+        if let Some(a) = &f.admissible {
+            keep_nearest(&mut self.admissible, a, self.target.settling_time);
+        }
         Ok(f.best)
     }
 
