@@ -144,8 +144,20 @@ pub enum StopReason {
     IterationLimit,
 }
 
-/// Designs the tuner evaluates at most for one plant.
+/// Designs the tuner evaluates at most for one plant, all its searches together: the search
+/// at the target, the scan of the settling time of an infeasible one, the exact
+/// re-evaluations and the search for the limit that binds.
 pub const MAX_EVALUATIONS: usize = 5000;
+
+/// Work ([`Tuned::work`]) after which the searches stop starting new evaluations. One
+/// evaluation during a search costs at most 2·10^4 samples of at most 16 pieces each, or
+/// two modal tails of 10^5 samples, so the searches stay within this plus one evaluation;
+/// the exact re-evaluations (at most 25) add at most 2·10^6 tail samples each.
+pub const WORK_BUDGET: usize = 20_000_000;
+
+/// Evaluations kept back from the searches for the exact re-evaluations (at most three) and
+/// the search for the limit that binds ([`cause_at`]: at most 22).
+const RESERVED: usize = 25;
 
 impl StopReason {
     /// As printed and in JSON: the `Display` text.
@@ -154,15 +166,16 @@ impl StopReason {
     }
 }
 
-/// `met`, `infeasible: <limit>`, `iteration limit (5000 designs)`.
+/// `met`, `infeasible: <limit>`, `iteration limit (5000 designs or 2e7 work units)`.
 impl std::fmt::Display for StopReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             StopReason::Met => f.write_str("met"),
             StopReason::Infeasible { binding } => write!(f, "infeasible: {}", binding.name()),
-            StopReason::IterationLimit => {
-                write!(f, "iteration limit ({MAX_EVALUATIONS} designs)")
-            }
+            StopReason::IterationLimit => write!(
+                f,
+                "iteration limit ({MAX_EVALUATIONS} designs or {WORK_BUDGET:.0e} work units)"
+            ),
         }
     }
 }
@@ -211,10 +224,14 @@ pub struct Tuned {
     pub best: Evaluation,
     /// Why the tuner stopped.
     pub stop: StopReason,
-    /// Designs evaluated.
+    /// Designs evaluated, at most [`MAX_EVALUATIONS`].
     pub evaluations: usize,
     /// Why the target is not met (when it is not and the tuner could tell).
     pub infeasibility: Option<Infeasibility>,
+    /// Work done, in grid points: each simulated sample weighted by the series pieces its
+    /// step costs, plus the samples of the modal tails; the searches stop starting new
+    /// evaluations at [`WORK_BUDGET`].
+    pub work: usize,
 }
 
 /// The evaluator of controllers on one plant: every candidate judged alike and exactly — the
@@ -226,6 +243,11 @@ pub struct Evaluator<'a> {
     plant_ss: StateSpace,
     target: Target,
     count: std::cell::Cell<usize>,
+    /// Work done so far ([`Tuned::work`]): grid points simulated (each weighted by the
+    /// series pieces a step's continuous response costs) and modal tail samples.
+    work: std::cell::Cell<usize>,
+    /// ‖A‖∞ of the closed loop of the last controller evaluated, for the cost of its steps.
+    norm_a: std::cell::Cell<f64>,
     /// Resolve only the oscillatory modes (and real ones up to 40/T): for the search, where
     /// a derivative filter's fast real pole would otherwise set the grid. The chosen design is
     /// always re-evaluated with every mode resolved.
@@ -239,6 +261,10 @@ pub const TAIL_TOLERANCE: f64 = 1e-10;
 /// The same during the search (the winner is re-evaluated with [`TAIL_TOLERANCE`]).
 const SEARCH_TOLERANCE: f64 = 1e-6;
 
+/// During the search, the series pieces one grid step may cost at most (see
+/// [`Evaluator::step_metrics`]); a costlier grid is replaced by the modal form.
+const MAX_PIECES: f64 = 16.0;
+
 impl<'a> Evaluator<'a> {
     /// An evaluator for `plant` (proper) and `target`.
     pub fn new(plant: &'a Tf, target: Target) -> Result<Evaluator<'a>> {
@@ -248,6 +274,8 @@ impl<'a> Evaluator<'a> {
             plant_ss: StateSpace::from_tf(plant)?,
             target,
             count: std::cell::Cell::new(0),
+            work: std::cell::Cell::new(0),
+            norm_a: std::cell::Cell::new(0.0),
             search: false,
         })
     }
@@ -281,7 +309,13 @@ impl<'a> Evaluator<'a> {
         // When the grid would need more than 2·10^4 samples: the modal form, if it reproduces
         // the realisation's y(0+) = D and y'(0+) = C·B — the whole response, each mode
         // resolved only while it lives.
-        let stiff = horizon * omega / 0.25 > 20_000.0;
+        //
+        // During the search the grid resolves only the slower modes (`fastest_resolved`), but
+        // every step of the windowed metrics is still followed in continuous time in pieces
+        // of ‖A‖·length ≤ 4: a step longer than [`MAX_PIECES`] of them (a fast mode, a
+        // time-scale separation, a long target) makes the grid as costly as a fine one.
+        let pieces = self.pieces_per_step(cl, horizon, omega);
+        let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
         if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
             return Ok(i);
         }
@@ -289,11 +323,50 @@ impl<'a> Evaluator<'a> {
             // Not worth a fine simulation for steering the search.
             return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
         }
+        // The windowed metrics of the search follow steps in pieces; the exact ones
+        // (`step_metrics`) follow a grid of their own, bounded by `RESOLVE_BUDGET`.
+        let weight = if self.search {
+            pieces.ceil().max(1.0)
+        } else {
+            1.0
+        };
+        self.spend(samples_for(horizon, omega).saturating_mul(weight as usize));
         let (head, y_end) = self.simulate(cl, channel, horizon, omega)?;
         if head.not_settled() == Some(NotSettled::Unresolved) || !exact {
             return Ok(head);
         }
         self.with_modal_tail(cl, channel, poles, head, (horizon, y_end))
+    }
+
+    /// The series pieces of one step of the grid over `horizon` resolving `omega`: ‖A‖∞·h/4,
+    /// the pieces the continuous response between two samples is cut into.
+    fn pieces_per_step(&self, cl: &StateSpace, horizon: f64, omega: f64) -> f64 {
+        let a = cl.a();
+        let norm = (0..a.nrows())
+            .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        self.norm_a.set(norm);
+        let h = horizon / (samples_for(horizon, omega) - 1) as f64;
+        norm * h / 4.0
+    }
+
+    /// The modal form of the unit step of `channel`, with the tail budget of this evaluator.
+    fn modal(&self, channel: &Tf, poles: &[C64]) -> Option<Modal> {
+        let mut m = Modal::of(channel, poles, 1.0)?;
+        if self.search {
+            m.budget = SEARCH_TAIL_BUDGET;
+        }
+        Some(m)
+    }
+
+    /// Count `units` of work.
+    fn spend(&self, units: usize) {
+        self.work.set(self.work.get().saturating_add(units));
+    }
+
+    /// Work done so far (see [`Tuned::work`]).
+    pub fn work(&self) -> usize {
+        self.work.get()
     }
 
     /// The fastest mode the simulation grid must resolve, rad/s: every mode's when judging,
@@ -349,7 +422,7 @@ impl<'a> Evaluator<'a> {
     /// realisation's y(0+) = D and y'(0+) = C·B (and the step changes the output).
     fn modal_whole(&self, cl: &StateSpace, channel: &Tf, poles: &[C64]) -> Option<StepInfo> {
         let t = &self.target;
-        let m = Modal::of(channel, poles, 1.0)?;
+        let m = self.modal(channel, poles)?;
         let delta = -m.dev(0.0);
         let d = cl.d()[(0, 0)];
         let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
@@ -361,7 +434,9 @@ impl<'a> Evaluator<'a> {
         }
         let dir = delta.signum();
         let tol = self.tolerance(delta.abs());
-        m.whole(t.band * delta.abs(), dir, delta, tol, t.band)
+        let whole = m.whole(t.band * delta.abs(), dir, delta, tol, t.band);
+        self.spend(m.samples.get());
+        whole
     }
 
     /// The simulated `head` (over [0, horizon], ending at `y_end`) completed beyond the
@@ -376,7 +451,7 @@ impl<'a> Evaluator<'a> {
         (horizon, y_end): (f64, f64),
     ) -> Result<StepInfo> {
         let t = &self.target;
-        let Some(modal) = Modal::of(channel, poles, 1.0) else {
+        let Some(modal) = self.modal(channel, poles) else {
             return self.fallback(cl, channel, head);
         };
         let y0 = modal.yf + modal.dev(0.0);
@@ -407,6 +482,7 @@ impl<'a> Evaluator<'a> {
             (delta.abs(), -os)
         };
         let tail = modal.tail(horizon, limit, [f64::NEG_INFINITY; 2], dir, tol, known);
+        self.spend(modal.samples.get());
         let Some(tail) = tail else {
             return Ok(StepInfo::unsettled(
                 NotSettled::Unresolved,
@@ -417,11 +493,12 @@ impl<'a> Evaluator<'a> {
         if head.rise_time().is_none() && delta != 0.0 {
             // The 90 % level is reached only in the tail: the whole response from the modal
             // form.
-            return Ok(modal
-                .whole(limit, dir, delta, tol, t.band)
-                .unwrap_or_else(|| {
-                    StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
-                }));
+            let before = modal.samples.get();
+            let whole = modal.whole(limit, dir, delta, tol, t.band);
+            self.spend(modal.samples.get() - before);
+            return Ok(whole.unwrap_or_else(|| {
+                StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
+            }));
         }
         Ok(merge(head, &tail, y0, modal.yf, true))
     }
@@ -549,6 +626,10 @@ fn samples_for(horizon: f64, omega: f64) -> usize {
 struct Modal {
     yf: f64,
     terms: Vec<(C64, C64)>,
+    /// Tail samples taken so far (the evaluator's work).
+    samples: std::cell::Cell<usize>,
+    /// Tail samples allowed for one tail ([`TAIL_BUDGET`], [`SEARCH_TAIL_BUDGET`]).
+    budget: usize,
 }
 
 /// Extremes of the tail of a response beyond a horizon, as deviations y − y_f.
@@ -568,6 +649,10 @@ struct Tail {
 /// Tail samples at most (beyond it the tail is reported as unresolved).
 const TAIL_BUDGET: usize = 2_000_000;
 
+/// The same during the search: a candidate whose tail needs more only steers the search as
+/// unresolved (the design returned is re-evaluated with [`TAIL_BUDGET`]).
+const SEARCH_TAIL_BUDGET: usize = 100_000;
+
 impl Modal {
     /// The modal form from the channel and its poles; `None` when a pole is repeated (to
     /// rounding) or at the origin, or the residues are not finite.
@@ -586,7 +671,12 @@ impl Modal {
             }
             terms.push((p, r));
         }
-        yf.is_finite().then_some(Modal { yf, terms })
+        yf.is_finite().then_some(Modal {
+            yf,
+            terms,
+            samples: std::cell::Cell::new(0),
+            budget: TAIL_BUDGET,
+        })
     }
 
     /// y(t) − y_f.
@@ -700,7 +790,7 @@ impl Modal {
             return None;
         }
         let mut start = t0;
-        let mut budget = TAIL_BUDGET;
+        let mut budget = self.budget;
         loop {
             // What the rest may still change: modes above this size.
             let pending = tail.first_level.iter().any(Option::is_none);
@@ -743,6 +833,8 @@ impl Modal {
             let part = Modal {
                 yf: self.yf,
                 terms: alive,
+                samples: std::cell::Cell::new(0),
+                budget: self.budget,
             };
             let h = 0.25 / omega;
             let steps = ((end - start) / h).ceil().max(1.0);
@@ -750,6 +842,7 @@ impl Modal {
                 return None;
             }
             budget -= steps as usize;
+            self.samples.set(self.samples.get() + steps as usize);
             part.phase(
                 start,
                 end,
@@ -1057,7 +1150,6 @@ fn plant_sign(plant: &Tf) -> Result<f64> {
 }
 
 /// What one search at one settling time found.
-#[derive(Default)]
 struct Found {
     /// The design meeting every limit with the largest phase margin.
     best: Option<Evaluation>,
@@ -1065,11 +1157,56 @@ struct Found {
     closest: Option<Evaluation>,
     /// The evaluation budget ran out.
     exhausted: bool,
+    /// The original target's settling time T (of `tune`, not of this search), s.
+    goal: f64,
+    /// The stable design meeting every limit but the settling window whose settling time is
+    /// nearest the window of `goal` ([`window_distance`]).
+    admissible: Option<Evaluation>,
+}
+
+/// How far settling time `ts` lies from the window [0.9·T, T], as a log ratio (0 inside).
+fn window_distance(ts: f64, t: f64) -> f64 {
+    if ts > t {
+        (ts / t).ln()
+    } else if ts < 0.9 * t {
+        (0.9 * t / ts).ln()
+    } else {
+        0.0
+    }
+}
+
+/// The settling time of `e` when it is stable and meets every limit but the settling window.
+fn admissible_settling(e: &Evaluation) -> Option<f64> {
+    let only_window = e
+        .violations
+        .iter()
+        .all(|v| matches!(v.0, Limit::TooSlow | Limit::TooFast));
+    if e.stable && only_window {
+        e.step.settling_time().filter(|ts| *ts > 0.0)
+    } else {
+        None
+    }
+}
+
+/// Keep in `slot` whichever of it and `e` settles nearer the window of `goal` (admissible
+/// designs only; the earlier on a tie).
+fn keep_nearest(slot: &mut Option<Evaluation>, e: &Evaluation, goal: f64) {
+    let Some(ts) = admissible_settling(e) else {
+        return;
+    };
+    let nearer = slot.as_ref().is_none_or(|k| {
+        admissible_settling(k)
+            .is_none_or(|tk| window_distance(ts, goal) < window_distance(tk, goal))
+    });
+    if nearer {
+        *slot = Some(e.clone());
+    }
 }
 
 impl Found {
     /// Keep `e` if it is the best design meeting every limit, or the closest one so far.
     fn consider(&mut self, e: Evaluation) {
+        keep_nearest(&mut self.admissible, &e, self.goal);
         if e.meets() {
             if self
                 .best
@@ -1085,7 +1222,13 @@ impl Found {
 }
 
 /// The search at the target of `ev`, shapes and aims scaled to its settling time.
-fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> Result<Found> {
+fn search(
+    ev: &Evaluator,
+    plant: &Tf,
+    form: Form,
+    sign: f64,
+    (budget, goal): (Budget, f64),
+) -> Result<Found> {
     let t = ev.target.settling_time;
     // Shapes, relative to the target: integral corner ω_i·T/4 and derivative time T_d/T.
     let wis: &[f64] = if form.has_integral() {
@@ -1098,19 +1241,38 @@ fn search(ev: &Evaluator, plant: &Tf, form: Form, sign: f64, budget: usize) -> R
     } else {
         &[0.0]
     };
-    let mut found = Found::default();
+    let mut found = Found {
+        best: None,
+        closest: None,
+        exhausted: false,
+        goal,
+        admissible: None,
+    };
     let k0 = start_gain(plant, t);
     for &wi_rel in wis {
         for &td_rel in tds {
-            if ev.evaluations() >= budget {
-                found.exhausted = true;
+            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
+            search_shape(ev, plant, (sign, wi, td), k0, budget, &mut found)?;
+            if found.exhausted {
                 return Ok(found);
             }
-            let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
-            search_shape(ev, plant, (sign, wi, td), k0, &mut found)?;
         }
     }
     Ok(found)
+}
+
+/// What one search may still spend: evaluations and work ([`Tuned::work`]) of its evaluator.
+#[derive(Debug, Clone, Copy)]
+struct Budget {
+    evaluations: usize,
+    work: usize,
+}
+
+impl Budget {
+    /// `true` when `ev` has spent it.
+    fn spent(&self, ev: &Evaluator) -> bool {
+        ev.evaluations() >= self.evaluations || ev.work() >= self.work
+    }
 }
 
 /// An analytic start: the |Kp| of a first-order closed loop of time constant T/4 (settling
@@ -1131,6 +1293,7 @@ fn search_shape(
     plant: &Tf,
     (sign, wi, td): (f64, f64, f64),
     k0: f64,
+    budget: Budget,
     found: &mut Found,
 ) -> Result<()> {
     let t = ev.target.settling_time;
@@ -1149,6 +1312,10 @@ fn search_shape(
         let (mut lo, mut hi) = ((k0 * 1e-4).min(top * 1e-3), top);
         let mut in_window = false;
         for _ in 0..60 {
+            if budget.spent(ev) {
+                found.exhausted = true;
+                return Ok(());
+            }
             let kp = (lo * hi).sqrt();
             let e = ev.evaluate(&shaped(sign * kp, wi, td))?;
             let faster = !e.stable || e.step.settling_time().is_some_and(|ts| ts < aim);
@@ -1165,6 +1332,10 @@ fn search_shape(
             if hi / lo < 1.0 + 2e-4 {
                 break;
             }
+        }
+        if budget.spent(ev) {
+            found.exhausted = true;
+            return Ok(());
         }
         found.consider(ev.evaluate(&shaped(sign * lo, wi, td))?);
         if in_window {
@@ -1330,16 +1501,23 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     let sign = plant_sign(plant)?;
     let exact = Evaluator::new(plant, target)?;
     let ev = Evaluator::new(plant, target)?.for_search();
-    let found = search(&ev, plant, form, sign, MAX_EVALUATIONS)?;
-    let used = ev.evaluations();
+    let budget = Budget {
+        evaluations: MAX_EVALUATIONS - RESERVED,
+        work: WORK_BUDGET,
+    };
+    let found = search(&ev, plant, form, sign, (budget, target.settling_time))?;
+    let (used, work) = (ev.evaluations(), ev.work());
+    let spent = |used: usize, work: usize| (used + exact.evaluations(), work + exact.work());
     if let Some(b) = &found.best {
         let e = exact.evaluate(&b.pid)?;
         if e.meets() {
+            let (evaluations, work) = spent(used, work);
             return Ok(Tuned {
                 best: e,
                 stop: StopReason::Met,
-                evaluations: used + 1,
+                evaluations,
                 infeasibility: None,
+                work,
             });
         }
     }
@@ -1352,11 +1530,13 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     })?;
     if found.exhausted {
         let e = exact.evaluate(&closest.pid)?;
+        let (evaluations, work) = spent(used, work);
         return Ok(Tuned {
             best: e,
             stop: StopReason::IterationLimit,
-            evaluations: used + 1,
+            evaluations,
             infeasibility: None,
+            work,
         });
     }
     let scan = Scan {
@@ -1364,25 +1544,38 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         form,
         sign,
         target,
-        used,
+        used: used + exact.evaluations(),
+        work: work + exact.work(),
+        exhausted: false,
+        admissible: found.admissible,
+        farthest: target.settling_time,
     };
-    scan.nearest_met(&exact, &closest)
+    scan.nearest_met(&closest)
 }
 
-/// The scan of the settling time of an infeasible target, and the designs it has evaluated.
+/// The scan of the settling time of an infeasible target, and what it has spent so far
+/// (evaluations and work of every evaluator, the first search's included).
 struct Scan<'a> {
     plant: &'a Tf,
     form: Form,
     sign: f64,
     target: Target,
     used: usize,
+    work: usize,
+    /// A search ran out of the budget: the scan ends.
+    exhausted: bool,
+    /// The design of any search so far settling nearest the target's window with every
+    /// other limit met ([`Found::admissible`]).
+    admissible: Option<Evaluation>,
+    /// The scanned settling time farthest from the target's, s.
+    farthest: f64,
 }
 
 impl Scan<'_> {
     /// Infeasible at T: scan the settling time away from T (up when the `closest` design is
     /// too slow or breaks a limit, down when it is too fast) for the nearest T' that is met;
-    /// the design met there, re-evaluated by `exact`, and why T itself is not.
-    fn nearest_met(mut self, exact: &Evaluator, closest: &Evaluation) -> Result<Tuned> {
+    /// the design met there, re-evaluated exactly, and why T itself is not.
+    fn nearest_met(mut self, closest: &Evaluation) -> Result<Tuned> {
         let target = self.target;
         let down = closest.binding() == Limit::TooFast;
         let factor: f64 = if down { 1.0 / 8.0 } else { 8.0 };
@@ -1391,7 +1584,7 @@ impl Scan<'_> {
         let mut far: Option<(f64, Evaluation)> = None;
         let mut ts = target.settling_time;
         for _ in 0..steps {
-            if self.used >= SCAN_BUDGET {
+            if self.used >= SCAN_BUDGET || self.exhausted {
                 break;
             }
             ts *= factor;
@@ -1401,26 +1594,51 @@ impl Scan<'_> {
             }
             near = ts;
         }
-        let Some(far) = far else {
-            let e = exact.evaluate(&closest.pid)?;
+        let far = match far {
+            Some(f) => Some(self.bisect(near, f)?),
+            None => None,
+        };
+        // The searches at different settling times try different shapes, so a design of an
+        // earlier search may settle nearer the target's window, with every other limit met,
+        // than the one met at the nearest scanned settling time: the nearer one is returned.
+        let goal = target.settling_time;
+        let far_distance = far
+            .as_ref()
+            .and_then(|(_, e)| admissible_settling(e))
+            .map(|ts| window_distance(ts, goal));
+        if let Some(a) = self.admissible.take()
+            && let Some(ts_a) = admissible_settling(&a)
+            && far_distance.is_none_or(|d| window_distance(ts_a, goal) < d)
+        {
+            let e = self.exact(target, &a.pid)?;
+            if let Some(ts) = admissible_settling(&e) {
+                return self.finish(e, ts, ts < goal);
+            }
+        }
+        let Some((far_t, far_e)) = far else {
+            let e = self.exact(target, &closest.pid)?;
             let missed = e.binding();
+            let stop = if self.exhausted {
+                StopReason::IterationLimit
+            } else {
+                StopReason::Infeasible { binding: missed }
+            };
             return Ok(Tuned {
                 best: e,
-                stop: StopReason::Infeasible { binding: missed },
-                evaluations: self.used + 1,
+                stop,
+                evaluations: self.used,
                 infeasibility: Some(Infeasibility {
                     missed,
                     cause: None,
                     achievable_settling_time: None,
                     scanned: (target.settling_time, near),
                 }),
+                work: self.work,
             });
         };
-        let (far_t, far_e) = self.bisect(near, far)?;
-        let e = exact.evaluate(&far_e.pid)?;
-        let mut used = self.used + 1;
+        let e = self.exact(target, &far_e.pid)?;
         let missed = e.binding();
-        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut used)?;
+        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut self)?;
         Ok(Tuned {
             infeasibility: Some(Infeasibility {
                 missed,
@@ -1430,19 +1648,73 @@ impl Scan<'_> {
             }),
             best: e,
             stop: StopReason::Infeasible { binding: missed },
-            evaluations: used,
+            evaluations: self.used,
+            work: self.work,
         })
+    }
+
+    /// The answer with design `e` (exact, against the target), which meets every limit but
+    /// the window at settling time `t_met`, faster than the window when `down`: why no
+    /// design gets closer ([`cause_at`]).
+    fn finish(mut self, e: Evaluation, t_met: f64, down: bool) -> Result<Tuned> {
+        let target = self.target;
+        let missed = e.binding();
+        let cause = cause_at(self.plant, &e, t_met, target, down, &mut self)?;
+        Ok(Tuned {
+            infeasibility: Some(Infeasibility {
+                missed,
+                cause: Some(cause),
+                achievable_settling_time: e.step.settling_time(),
+                scanned: (target.settling_time, self.farthest),
+            }),
+            best: e,
+            stop: StopReason::Infeasible { binding: missed },
+            evaluations: self.used,
+            work: self.work,
+        })
+    }
+
+    /// `pid` evaluated exactly against `target`, counted.
+    fn exact(&mut self, target: Target, pid: &Pid) -> Result<Evaluation> {
+        let ev = Evaluator::new(self.plant, target)?;
+        let e = ev.evaluate(pid)?;
+        self.count(&ev);
+        Ok(e)
+    }
+
+    /// Add what `ev` has spent.
+    fn count(&mut self, ev: &Evaluator) {
+        self.used += ev.evaluations();
+        self.work = self.work.saturating_add(ev.work());
     }
 
     /// The best design of a search at settling time `ts`, if one meets every limit.
     fn met_at(&mut self, ts: f64) -> Result<Option<Evaluation>> {
+        let budget = Budget {
+            evaluations: (MAX_EVALUATIONS - RESERVED).saturating_sub(self.used),
+            work: WORK_BUDGET.saturating_sub(self.work),
+        };
         let t2 = Target {
             settling_time: ts,
             ..self.target
         };
+        let goal = self.target.settling_time;
+        if (ts / goal).ln().abs() > (self.farthest / goal).ln().abs() {
+            self.farthest = ts;
+        }
         let ev = Evaluator::new(self.plant, t2)?.for_search();
-        let f = search(&ev, self.plant, self.form, self.sign, MAX_EVALUATIONS)?;
-        self.used += ev.evaluations();
+        let f = search(
+            &ev,
+            self.plant,
+            self.form,
+            self.sign,
+            (budget, self.target.settling_time),
+        )?;
+        self.count(&ev);
+        self.exhausted |= f.exhausted;
+        if let Some(a) = &f.admissible {
+            keep_nearest(&mut self.admissible, a, self.target.settling_time);
+        }
         Ok(f.best)
     }
 
@@ -1455,7 +1727,7 @@ impl Scan<'_> {
         (mut far_t, mut far_e): (f64, Evaluation),
     ) -> Result<(f64, Evaluation)> {
         for _ in 0..10 {
-            if self.used >= SCAN_BUDGET {
+            if self.used >= SCAN_BUDGET || self.exhausted {
                 break;
             }
             let mid = (near * far_t).sqrt();
@@ -1476,7 +1748,7 @@ fn cause_at(
     t_met: f64,
     target: Target,
     down: bool,
-    used: &mut usize,
+    spent: &mut Scan,
 ) -> Result<Cause> {
     if down {
         return Ok(Cause::Slowest);
@@ -1533,7 +1805,7 @@ fn cause_at(
         }
         None => Cause::Form,
     };
-    *used += ev.evaluations();
+    spent.count(&ev);
     Ok(result)
 }
 
