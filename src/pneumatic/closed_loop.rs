@@ -301,6 +301,12 @@ impl<M: Measured> System for ClosedLoop<M> {
         self.band_events().contains(&index)
     }
 
+    /// On an end stop (|y| ≥ L/2, located by its events): the stop's spring of 1e8 N/m
+    /// on the moving mass and the chamber at its dead volume are stiff.
+    fn stiff(&self, _t: f64, x: &[f64]) -> bool {
+        x[Y].abs() >= self.plant.cylinder.stroke() / 2.0
+    }
+
     fn next_time_event(&self, t: f64) -> Option<f64> {
         let Drive::Sampled(s) = &self.drive else {
             return None;
@@ -368,19 +374,23 @@ pub(crate) fn scaled_jacobian_times<S: System>(
 }
 
 /// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by
-/// [`SCALE`] times `rtol`, ESDIRK3(4) (stiff: the end stops' and chambers' sub-millisecond
-/// time constants; one-step, so the frequent event restarts cost nothing).
+/// [`SCALE`] times `rtol`, [`Method::Auto`]: Tsitouras 5(4) (explicit) while the loop is not
+/// stiff, ESDIRK3(4) (implicit, L-stable, one-step, so the frequent event restarts cost
+/// nothing) on an end stop ([`System::stiff`]: the stop's 1e8 N/m and the chamber at its
+/// dead volume) and wherever the explicit method's own stiffness test finds its step held
+/// by stability.
 ///
 /// What costs time is following the loop's oscillation: the tuned PI leaves the D = 80 loop
 /// in a small limit cycle (≈ 13 Hz, u crossing zero ≈ 26 times a second) because the valve's
-/// gain differs 4.2× between the two flow directions. Tsitouras 5(4) ([`Method::Tsit45`])
-/// follows it with 4× fewer steps and no Newton iterations (docs/benchmarks.md) but fails
-/// diffsol's error test at the end-stop impact, so it is not the default.
+/// gain differs 4.2× between the two flow directions. The explicit method follows it with 4×
+/// fewer steps than ESDIRK3(4) and no Newton iterations (docs/benchmarks.md), and more
+/// accurately (the 0.1 mm step's settling time at rtol 1e-8 is within 1.1e-6 of its
+/// converged value, ESDIRK3(4)'s within 1.6e-5).
 pub fn options(rtol: f64) -> Options {
     Options {
         rtol,
         atol: SCALE.iter().map(|s| s * rtol).collect(),
-        method: Method::Esdirk34,
+        method: Method::Auto,
         max_steps: 2_000_000,
         max_step: None,
     }

@@ -69,13 +69,13 @@
 
 use std::cell::RefCell;
 
-use diffsol::{
-    FaerContext, FaerLU, FaerMat, FaerVec, OdeBuilder, OdeEquations, OdeSolverMethod,
-    OdeSolverStopReason, Vector,
-};
+use diffsol::{FaerContext, FaerLU, FaerMat, FaerVec, OdeBuilder};
 
 use crate::error::{NumericalError, OdeParam, Param};
+
+mod stepper;
 use crate::{Error, Result};
+use stepper::{StageProbe, Stepper, Switching, single};
 
 type M = FaerMat<f64>;
 type LS = FaerLU<f64>;
@@ -141,6 +141,14 @@ pub trait System {
     /// instant at or before `t`, or not finite, is an error (it would never be reached).
     fn next_time_event(&self, _t: f64) -> Option<f64> {
         None
+    }
+
+    /// Whether the system is stiff from (t, x) on, as far as it knows (default: no): a hint
+    /// for [`Method::Auto`], asked at the start and after every event's reset, for a mode
+    /// the system knows to be stiff (a mechanism pressed into a stiff stop). While it says
+    /// so, the implicit method steps; otherwise the method follows its own stiffness test.
+    fn stiff(&self, _t: f64, _x: &[f64]) -> bool {
+        false
     }
 
     /// Called at every event with the state at the event (left limit) in `x`: the system may
@@ -216,6 +224,13 @@ pub enum Method {
     TrBdf2,
     /// Tsitouras 5(4), explicit: non-stiff systems.
     Tsit45,
+    /// Tsitouras 5(4) while the system is not stiff, ESDIRK3(4) while it is: stiffness
+    /// detected on the explicit steps as in Hairer's DOPRI5 (h·ρ over the step's last two
+    /// stages beyond the stability limit on 15 steps), and the explicit method taken back
+    /// when the implicit step h satisfies h·ρ(J) < half that limit (ρ by power iteration on
+    /// J·v, every 10 implicit steps). For systems stiff only part of the time, such as a
+    /// mechanism that meets a stiff stop now and then.
+    Auto,
 }
 
 /// Where the solution is reported.
@@ -294,6 +309,10 @@ pub struct Stats {
     pub jacobians: usize,
     /// Newton iterations, summed.
     pub newton_iterations: usize,
+    /// Hand-overs between the explicit and the implicit method ([`Method::Auto`]; else 0).
+    pub switches: usize,
+    /// Accepted steps taken by the implicit method under [`Method::Auto`] (else 0).
+    pub implicit_steps: usize,
 }
 
 /// The solution of an integration.
@@ -439,6 +458,30 @@ fn failure(t: f64, x: &[f64], why: impl std::fmt::Display) -> Error {
     })
 }
 
+/// The finite value an explicit method is given for a non-finite derivative
+/// ([`stand_in_for_non_finite`]).
+const NON_FINITE_STAND_IN: f64 = 1e100;
+
+/// Replaces each non-finite derivative by [`NON_FINITE_STAND_IN`], for the explicit method.
+///
+/// diffsol 0.20.3's explicit Runge–Kutta stores each stage's increment as
+/// k_i = h·f_i + 0·k_i (an axpy with β = 0 over the previous attempt's k_i), so a NaN that a
+/// rejected attempt put into a stage (a stage point outside the system's domain, e.g. a
+/// piston driven past its dead volume by a too-long step) survives into every later
+/// attempt: the step then fails its error test whatever its size, 40 times, and the
+/// integration ends there. A large finite stand-in fails that attempt's error test just as
+/// surely (the estimate is ~h·1e100) and shrinks the step as any rejection does, without
+/// poisoning the next attempt. A system that is non-finite on both sides of a time still
+/// ends in an error there (the step size collapses), and the accepted steps never see the
+/// stand-in (their error test passes only with the true, finite f).
+fn stand_in_for_non_finite(y: &mut [f64]) {
+    for v in y.iter_mut() {
+        if !v.is_finite() {
+            *v = NON_FINITE_STAND_IN;
+        }
+    }
+}
+
 /// Integrates `sys` from (t0, x0) to t_final, reporting the solution at `output`, acting on
 /// events as the system says.
 ///
@@ -476,12 +519,23 @@ pub fn integrate<S: System>(
         opts.atol.clone()
     };
     let x_init = x0.to_vec();
+    let explicit = matches!(opts.method, Method::Tsit45 | Method::Auto);
+    let auto = opts.method == Method::Auto;
+    let probe = RefCell::new(StageProbe::new(n));
     let builder = OdeBuilder::<M>::new()
         .t0(t0)
         .rtol(opts.rtol)
         .atol(atol)
         .rhs_implicit(
-            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| cell.borrow().rhs(t, x, y),
+            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
+                cell.borrow().rhs(t, x, y);
+                if explicit {
+                    stand_in_for_non_finite(y);
+                }
+                if auto {
+                    probe.borrow_mut().record(x, y);
+                }
+            },
             |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
                 cell.borrow().jacobian_times(t, x, v, y)
             },
@@ -505,6 +559,7 @@ pub fn integrate<S: System>(
     drive_method(
         &mut problem,
         &cell,
+        &probe,
         nroots,
         t0,
         x0,
@@ -520,6 +575,7 @@ pub fn integrate<S: System>(
 fn drive_method<Eqn, S>(
     problem: &mut diffsol::OdeSolverProblem<Eqn>,
     cell: &RefCell<&mut S>,
+    probe: &RefCell<StageProbe>,
     nroots: usize,
     t0: f64,
     x0: &[f64],
@@ -534,6 +590,7 @@ where
 {
     // Our own budget is the one that counts (with a clear message); diffsol's is set above it.
     problem.ode_options.max_number_timesteps = opts.max_steps.saturating_add(1);
+    let problem = &*problem;
     let setup = |e: diffsol::DiffsolError| failure(t0, x0, format!("starting the solver: {e}"));
     let d = Driver {
         cell,
@@ -543,15 +600,27 @@ where
         opts,
     };
     match opts.method {
-        Method::Bdf => d.run(problem.bdf::<LS>().map_err(setup)?, sol),
-        Method::Esdirk34 => d.run(problem.esdirk34::<LS>().map_err(setup)?, sol),
-        Method::TrBdf2 => d.run(problem.tr_bdf2::<LS>().map_err(setup)?, sol),
-        Method::Tsit45 => d.run(problem.tsit45().map_err(setup)?, sol),
+        Method::Bdf => d.run(single(problem.bdf::<LS>().map_err(setup)?), sol),
+        Method::Esdirk34 => d.run(single(problem.esdirk34::<LS>().map_err(setup)?), sol),
+        Method::TrBdf2 => d.run(single(problem.tr_bdf2::<LS>().map_err(setup)?), sol),
+        Method::Tsit45 => d.run(single(problem.tsit45().map_err(setup)?), sol),
+        Method::Auto => {
+            let atol = if opts.atol.len() == 1 {
+                vec![opts.atol[0]; x0.len()]
+            } else {
+                opts.atol.clone()
+            };
+            let stepper = Switching::new(
+                problem.tsit45().map_err(setup)?,
+                problem.esdirk34::<LS>().map_err(setup)?,
+                cell,
+                probe,
+                atol,
+                opts.rtol,
+            );
+            d.run(stepper, sol)
+        }
     }
-}
-
-fn to_vec<V: Vector<T = f64>>(v: &V) -> Vec<f64> {
-    v.clone_as_vec()
 }
 
 /// The sign of an event function value: −1, 0 or 1.
@@ -574,15 +643,11 @@ struct Driver<'c, 's, S: System> {
 }
 
 impl<S: System> Driver<'_, '_, S> {
-    fn g_at<'a, Eqn, Sol>(&self, solver: &Sol, t: f64, g: &mut [f64]) -> Result<()>
-    where
-        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
-        Sol: OdeSolverMethod<'a, Eqn>,
-    {
+    fn g_at<St: Stepper>(&self, solver: &St, t: f64, g: &mut [f64]) -> Result<()> {
         let y = solver
             .interpolate(t)
-            .map_err(|e| failure(t, &to_vec(solver.state().y), e))?;
-        events_at(&**self.cell.borrow(), t, &to_vec(&y), g)
+            .map_err(|e| failure(t, &solver.y(), e))?;
+        events_at(&**self.cell.borrow(), t, &y, g)
     }
 
     /// The first accepted event crossing in the step (ta, tb] just taken, if any: its time
@@ -590,19 +655,15 @@ impl<S: System> Driver<'_, '_, S> {
     /// observe-only crossings before it (or in the whole step) go into `observed`.
     /// `g_a` holds g at ta (zeros are looked at just after ta: a function that starts at 0,
     /// as after a reset onto the surface, is watched from the sign it leaves 0 with).
-    fn find_event<'a, Eqn, Sol>(
+    fn find_event<St: Stepper>(
         &self,
-        solver: &Sol,
+        solver: &St,
         ta: f64,
         g_a: &[f64],
         tb: f64,
         g_b: &[f64],
         observed: &mut Vec<(f64, usize, bool)>,
-    ) -> Result<Option<(f64, usize, bool)>>
-    where
-        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
-        Sol: OdeSolverMethod<'a, Eqn>,
-    {
+    ) -> Result<Option<(f64, usize, bool)>> {
         observed.clear();
         let h = tb - ta;
         if self.nroots == 0 || h <= 0.0 {
@@ -715,11 +776,7 @@ impl<S: System> Driver<'_, '_, S> {
     /// and splitting it would thread five `&mut` through each piece; the parts that need
     /// no loop state are [`Self::next_stop`] and [`Self::find_event`].
     #[allow(clippy::too_many_lines)]
-    fn run<'a, Eqn, Sol>(&self, mut solver: Sol, sol: &mut Solution) -> Result<()>
-    where
-        Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
-        Sol: OdeSolverMethod<'a, Eqn>,
-    {
+    fn run<St: Stepper>(&self, mut solver: St, sol: &mut Solution) -> Result<()> {
         let cell = self.cell;
         let times: &[f64] = match self.output {
             Output::Times(ts) => ts,
@@ -733,8 +790,8 @@ impl<S: System> Driver<'_, '_, S> {
             }
         };
         let mut next_out = 0usize;
-        let mut t = solver.state().t;
-        let mut x = to_vec(solver.state().y);
+        let mut t = solver.t();
+        let mut x = solver.y();
         // Output times at t0 are the initial state.
         while next_out < times.len() && times[next_out] <= t {
             sol.t.push(times[next_out]);
@@ -766,21 +823,19 @@ impl<S: System> Driver<'_, '_, S> {
                     ),
                 ));
             }
-            let reason = solver.step().map_err(|e| {
-                let st = solver.state();
-                failure(st.t, &to_vec(st.y), e)
-            })?;
+            let tstop = solver
+                .step()
+                .map_err(|e| failure(solver.t(), &solver.y(), e))?;
             steps += 1;
-            let t_step = solver.state().t;
-            let x_step = to_vec(solver.state().y);
+            let t_step = solver.t();
+            let x_step = solver.y();
             check_state(t_step, &x_step)?;
             events_at(&**cell.borrow(), t_step, &x_step, &mut g_step)?;
             let found = self.find_event(&solver, t, &g_prev, t_step, &g_step, &mut observed)?;
             for &(to, index, rising) in &observed {
-                let y = solver
+                let xo = solver
                     .interpolate(to)
                     .map_err(|e| failure(to, &x_step, e))?;
-                let xo = to_vec(&y);
                 sol.stats.observed += 1;
                 sol.events.push(EventRecord {
                     event: Event {
@@ -798,16 +853,15 @@ impl<S: System> Driver<'_, '_, S> {
                     .interpolate(times[next_out])
                     .map_err(|e| failure(t_step, &x_step, e))?;
                 sol.t.push(times[next_out]);
-                sol.x.push(to_vec(&y));
+                sol.x.push(y);
                 next_out += 1;
             }
             let event = if let Some((tr, index, rising)) = found {
-                let y = solver
+                x = solver
                     .interpolate(tr)
                     .map_err(|e| failure(tr, &x_step, e))?;
-                x = to_vec(&y);
                 solver
-                    .state_mut_back(tr)
+                    .move_back(tr)
                     .map_err(|e| failure(tr, &x, format!("moving back to the event: {e}")))?;
                 t = tr;
                 stop = None;
@@ -818,7 +872,6 @@ impl<S: System> Driver<'_, '_, S> {
             } else {
                 t = t_step;
                 x = x_step;
-                let tstop = matches!(reason, OdeSolverStopReason::TstopReached);
                 if tstop {
                     stop = None;
                 }
@@ -852,11 +905,11 @@ impl<S: System> Driver<'_, '_, S> {
             }
             events_at(&**cell.borrow(), t, &x, &mut g_prev)?;
         }
-        let stats = solver.get_statistics();
-        sol.stats.steps = stats.number_of_steps;
-        sol.stats.rejected = stats.number_of_error_test_failures;
-        sol.stats.jacobians = stats.number_of_linear_solver_setups;
-        sol.stats.newton_iterations = stats.number_of_nonlinear_solver_iterations;
+        sol.stats = Stats {
+            restarts: sol.stats.restarts,
+            observed: sol.stats.observed,
+            ..solver.stats()
+        };
         sol.t_end = t;
         sol.x_end = x;
         Ok(())
@@ -885,17 +938,12 @@ fn check_state(t: f64, x: &[f64]) -> Result<()> {
 }
 
 /// Hands the event to the system, writes its reset into the solver and restarts it there.
-fn act<'a, Eqn, Sol, S>(
-    solver: &mut Sol,
+fn act<St: Stepper, S: System>(
+    solver: &mut St,
     cell: &RefCell<&mut S>,
     event: Event,
     x: &[f64],
-) -> Result<(Vec<f64>, Action)>
-where
-    Eqn: OdeEquations<M = M, V = FaerVec<f64>, T = f64, C = FaerContext> + 'a,
-    Sol: OdeSolverMethod<'a, Eqn>,
-    S: System,
-{
+) -> Result<(Vec<f64>, Action)> {
     let mut after = x.to_vec();
     let action = cell.borrow_mut().on_event(&event, &mut after);
     if after.iter().any(|v| !v.is_finite()) {
@@ -917,13 +965,6 @@ where
             ),
         ));
     }
-    // Writing through state_mut marks the state modified: the solver restarts from it (for
-    // BDF at order 1), so the mode change at the event is not stepped over.
-    let st = solver.state_mut();
-    for (i, (&a, &d)) in after.iter().zip(&dy).enumerate() {
-        st.y.set_index(i, a);
-        st.dy.set_index(i, d);
-    }
-    *st.t = event.t;
+    solver.restart(event.t, &after, &dy);
     Ok((after, action))
 }

@@ -11,11 +11,12 @@ use ctrlkit::ode::{
 };
 use proptest::prelude::*;
 
-const METHODS: [Method; 4] = [
+const METHODS: [Method; 5] = [
     Method::Bdf,
     Method::Esdirk34,
     Method::TrBdf2,
     Method::Tsit45,
+    Method::Auto,
 ];
 
 fn opts(rtol: f64, atol: f64, method: Method) -> Options {
@@ -130,7 +131,7 @@ fn harmonic_oscillator_matches_cos_and_sin_over_ten_periods() {
 #[test]
 fn stiff_linear_system_is_solved_in_few_steps_by_the_implicit_methods() {
     let ts = vec![1e-7, 1e-6, 1e-5, 1e-3, 0.1, 1.0, 5.0, 10.0];
-    for m in [Method::Bdf, Method::Esdirk34, Method::TrBdf2] {
+    for m in [Method::Bdf, Method::Esdirk34, Method::TrBdf2, Method::Auto] {
         let sol = integrate(
             &mut StiffLinear,
             0.0,
@@ -153,6 +154,55 @@ fn stiff_linear_system_is_solved_in_few_steps_by_the_implicit_methods() {
         }
         // An explicit method is held to h < 2.8e-6 s by stability: 10 s take > 3e6 steps.
         assert!(sol.stats.steps < 5_000, "{m:?}: {} steps", sol.stats.steps);
+        if m == Method::Auto {
+            // It starts explicit, finds its step held by stability and hands over.
+            assert!(sol.stats.switches >= 1, "{:?}", sol.stats);
+            assert!(sol.stats.implicit_steps > 0, "{:?}", sol.stats);
+        } else {
+            assert_eq!((sol.stats.switches, sol.stats.implicit_steps), (0, 0));
+        }
+    }
+}
+
+/// x' = −1 from x = 1 on the domain x ≥ 0 (f is NaN below it), stopped at the event
+/// x = 1/4, i.e. t = 3/4. The error estimate is zero on a straight line, so the step doubles
+/// until a stage point lands below x = 0: that attempt is rejected, and the next, shorter
+/// one must succeed (diffsol's explicit stages used to keep the rejected attempt's NaN and
+/// fail 40 times).
+struct Domain;
+impl System for Domain {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = if x[0] < 0.0 { f64::NAN } else { -1.0 };
+    }
+    fn event_count(&self) -> usize {
+        1
+    }
+    fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        g[0] = x[0] - 0.25;
+    }
+    fn on_event(&mut self, _e: &Event, _x: &mut [f64]) -> Action {
+        Action::Stop
+    }
+}
+
+#[test]
+fn a_rejected_step_outside_the_domain_does_not_poison_the_next_one() {
+    for m in METHODS {
+        let sol = integrate(
+            &mut Domain,
+            0.0,
+            &[1.0],
+            10.0,
+            &Output::Steps,
+            &opts(1e-8, 1e-10, m),
+        )
+        .unwrap_or_else(|e| panic!("{m:?}: {e}"));
+        assert_eq!(sol.termination, Termination::Stopped, "{m:?}");
+        assert!((sol.t_end - 0.75).abs() < 1e-9, "{m:?}: {}", sol.t_end);
+        assert!(sol.x.iter().all(|x| x[0] >= 0.0), "{m:?}");
     }
 }
 

@@ -11,11 +11,12 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use ctrlkit::Error;
 use ctrlkit::ode::{Method, Options, Output, System, integrate};
 
-const METHODS: [Method; 4] = [
+const METHODS: [Method; 5] = [
     Method::Bdf,
     Method::Esdirk34,
     Method::TrBdf2,
     Method::Tsit45,
+    Method::Auto,
 ];
 
 /// How a test system misbehaves.
