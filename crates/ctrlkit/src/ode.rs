@@ -467,7 +467,7 @@ const NON_FINITE_STAND_IN: f64 = 1e100;
 /// diffsol 0.20.3's explicit Runge–Kutta stores each stage's increment as
 /// k_i = h·f_i + 0·k_i (an axpy with β = 0 over the previous attempt's k_i), so a NaN that a
 /// rejected attempt put into a stage (a stage point outside the system's domain, e.g. a
-/// piston driven past its dead volume by a too-long step) survives into every later
+/// body driven through a wall by a too-long step) survives into every later
 /// attempt: the step then fails its error test whatever its size, 40 times, and the
 /// integration ends there. A large finite stand-in fails that attempt's error test just as
 /// surely (the estimate is ~h·1e100) and shrinks the step as any rejection does, without
