@@ -3,9 +3,10 @@
 //! time events (instants known in advance, such as a controller's sample instants).
 //!
 //! The stepping is done by [`diffsol`] (variable-order BDF, ESDIRK3(4), TR-BDF2 or Tsitouras
-//! 5(4), with the Jacobian and the linear solves in faer's dense LU); this module owns the
-//! contract: validated tolerances, a step budget, output times, event directions and resets,
-//! and a failure that says where it happened. See `docs/solver.md` for why this crate.
+//! 5(4), with the Jacobian and the linear solves in faer's dense LU; or [`Method::Auto`],
+//! Tsitouras 5(4) and ESDIRK3(4) switched on stiffness); this module owns the contract:
+//! validated tolerances, a step budget, output times, event directions and resets, and a
+//! failure that says where it happened. See `docs/solver.md` for why this crate.
 //!
 //! # Tolerances and error control
 //!

@@ -148,9 +148,9 @@ impl StageProbe {
     fn ratio(&self, w: &[f64]) -> Option<f64> {
         let (a, b) = (self.last ^ 1, self.last);
         let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..w.len() {
-            num += ((self.f[b][i] - self.f[a][i]) / w[i]).powi(2);
-            den += ((self.x[b][i] - self.x[a][i]) / w[i]).powi(2);
+        for (i, wi) in w.iter().enumerate() {
+            num += ((self.f[b][i] - self.f[a][i]) / wi).powi(2);
+            den += ((self.x[b][i] - self.x[a][i]) / wi).powi(2);
         }
         (den > 0.0 && num.is_finite()).then(|| (num / den).sqrt())
     }
@@ -303,7 +303,7 @@ where
     /// method would be stable at the implicit method's step.
     fn judge_implicit(&mut self) {
         self.implicit_count += 1;
-        if self.hinted || self.implicit_count % IMPLICIT_CHECK_EVERY != 0 {
+        if self.hinted || !self.implicit_count.is_multiple_of(IMPLICIT_CHECK_EVERY) {
             return;
         }
         let (t, x, h) = (self.implicit.t(), self.implicit.y(), self.implicit.h());
