@@ -340,7 +340,7 @@ pub(crate) fn next_sample(h: f64, t: f64) -> Option<f64> {
     Some((k + 1.0) * h)
 }
 
-/// J·v by a forward difference with a step scaled per state ([`SCALE`]): the states span
+/// J·v by a forward difference with a step scaled per state (`SCALE`): the states span
 /// eleven orders of magnitude (m and Pa), so the solver's default of one σ for all would
 /// perturb y by millimetres.
 pub(crate) fn scaled_jacobian_times<S: System>(
@@ -374,7 +374,7 @@ pub(crate) fn scaled_jacobian_times<S: System>(
 }
 
 /// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by
-/// [`SCALE`] times `rtol`, [`Method::Auto`]: Tsitouras 5(4) (explicit) while the loop is not
+/// `SCALE` times `rtol`, [`Method::Auto`]: Tsitouras 5(4) (explicit) while the loop is not
 /// stiff, ESDIRK3(4) (implicit, L-stable, one-step, so the frequent event restarts cost
 /// nothing) on an end stop ([`System::stiff`]: the stop's 1e8 N/m and the chamber at its
 /// dead volume) and wherever the explicit method's own stiffness test finds its step held

@@ -9,7 +9,7 @@
 //! - The linear case is the unity-feedback loop C·G of the corrected variant with the same
 //!   PID and no voltage limit (the linear design); its step metrics are the core's exact ones
 //!   ([`crate::sim::step_response`]).
-//! - The nonlinear case's metrics come from its trajectory ([`trajectory_metrics`]): the
+//! - The nonlinear case's metrics come from its trajectory (`trajectory_metrics`): the
 //!   settling time is the last located crossing of the band around the setpoint (an event of
 //!   the solver, exact to its tolerance); rise, extremes and peak are read off the solver's
 //!   steps with the cubic Hermite interpolant of (y, v = dy/dt), so an extremum between two
