@@ -29,10 +29,18 @@ fn bad(args: &[&str], needles: &[&str]) {
 }
 
 /// [`bad`] for a params file: the error starts with the file's name.
-fn bad_file(cmd: &[&str], name: &str, content: &[u8], needles: &[&str]) {
-    let dir = std::env::temp_dir().join(format!("pumpgrind-cli-{}", std::process::id()));
+/// A fresh folder for one test's files: tests run in parallel threads and some use the same
+/// file name (two wrote `unit.json` into one shared folder, and one read the other's).
+fn scratch_dir() -> std::path::PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("pumpgrind-cli-{}-{n}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+    dir
+}
+
+fn bad_file(cmd: &[&str], name: &str, content: &[u8], needles: &[&str]) {
+    let p = scratch_dir().join(name);
     std::fs::write(&p, content).unwrap();
     let path = p.to_str().unwrap();
     let mut args = cmd.to_vec();
@@ -55,9 +63,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 }
 
 fn temp_file(name: &str, content: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("pumpgrind-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+    let p = scratch_dir().join(name);
     std::fs::write(&p, content).unwrap();
     p
 }

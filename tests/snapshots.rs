@@ -253,6 +253,20 @@ fn tf_all_text() {
             i += 1;
         }
     }
+    // The force loop's default goes through the contact: its F_c/U is named below the table
+    // with the default contact (Ke = 1e5 N/m, Ce = 150 N·s/m, K_s = 1e-3 V/N); not with
+    // --contact none, where the force loop is Eq. 27 alone.
+    let note = text
+        .lines()
+        .find(|l| l.starts_with("Force through the contact"))
+        .expect("the contact's line below the table");
+    assert!(
+        note.contains("Ke = 1.0000e5 N/m, Ce = 1.5000e2 N·s/m, K_s = 1.0000e-3 V/N"),
+        "{note}"
+    );
+    assert!(note.contains("b0·(Ce·s + Ke)/(V1·V2·s·(M·s² + (f + Ce)·s + K_p + Ke))"));
+    let none = run(&["tf", "--all", "--contact", "none"]);
+    assert!(!none.contains("Force through the contact"), "{none}");
     let v = run_json(&["tf", "--all", "--json"]);
     let mut i = 0;
     for (d, rod) in BORES {

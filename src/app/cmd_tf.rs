@@ -39,7 +39,7 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
                 .collect::<anyhow::Result<_>>()?;
             render::json(&All { cylinders })
         } else {
-            table(&plants, v, &super::fmt::cylinder_table(&set))
+            table(&plants, v, k, &super::fmt::cylinder_table(&set))
         };
     }
     let Some(c) = cylinder(&a.cyl, &set)? else {
@@ -432,7 +432,12 @@ fn reduced(o: &mut String, title: &str, unit: &str, r: &Reduced) -> anyhow::Resu
     Ok(())
 }
 
-fn table(plants: &[(Plant, Params)], v: Variant, title: &str) -> anyhow::Result<String> {
+fn table(
+    plants: &[(Plant, Params)],
+    v: Variant,
+    k: Contact,
+    title: &str,
+) -> anyhow::Result<String> {
     let mut o = String::new();
     writeln!(
         o,
@@ -493,11 +498,46 @@ fn table(plants: &[(Plant, Params)], v: Variant, title: &str) -> anyhow::Result<
         o,
         "F_L held = P10·A1 − P20·A2 − Pa·(A1 − A2): the static load the balance pressures hold at rest (set it with --load)."
     )?;
+    if k == Contact::SpringDamper {
+        contact_note(&mut o, plants)?;
+    }
     writeln!(o, "Deviations in force ({}):", v.name())?;
     for d in v.deviations() {
         writeln!(o, "  - {d}")?;
     }
     Ok(o)
+}
+
+/// The force through the contact (the force loop's default) below the table: its transfer
+/// function from the table's columns and the contact's parameters, and where each cylinder's
+/// reduced form is printed.
+fn contact_note(o: &mut String, plants: &[(Plant, Params)]) -> anyhow::Result<()> {
+    let Some((first, _)) = plants.first() else {
+        return Ok(());
+    };
+    let c = &first.contact;
+    let same = plants.iter().all(|(p, _)| {
+        (
+            p.contact.stiffness,
+            p.contact.damping,
+            p.contact.sensor_gain,
+        ) == (c.stiffness, c.damping, c.sensor_gain)
+    });
+    let values = if same {
+        format!(
+            "Ke = {} N/m, Ce = {} N·s/m, K_s = {} V/N",
+            sci(c.stiffness),
+            sci(c.damping),
+            sci(c.sensor_gain)
+        )
+    } else {
+        "Ke, Ce, K_s differ between the cylinders".to_string()
+    };
+    writeln!(
+        o,
+        "Force through the contact (the force loop's default; {values}): F_c/U = b0·(Ce·s + Ke)/(V1·V2·s·(M·s² + (f + Ce)·s + K_p + Ke)) with this table's b0, V1, V2, K_p; each cylinder's reduced F_c/U, poles and DC gain: tf --bore D --stroke L, or tf --all --json (\"contact\")."
+    )?;
+    Ok(())
 }
 
 fn resonance(a3: f64, a2: f64, a1: f64) -> (f64, f64) {
