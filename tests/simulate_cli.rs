@@ -236,10 +236,13 @@ fn both_models_with_the_sweep_deterministic_keys_and_growth() {
     assert!((amp[amp.len() - 1] - 0.04).abs() < 1e-12, "0.8·L/2");
     assert!(amp.windows(2).all(|w| w[0] < w[1]));
     let diff: Vec<f64> = rows.iter().map(|r| f(&r["difference"])).collect();
-    // Grows: the largest step differs at least 10× more than the smallest (at 0.01 mm the
-    // models agree to the valve's one-sided linearisation, a few 1e-3).
-    assert!(diff[diff.len() - 1] > 10.0 * diff[0], "{diff:?}");
-    assert!(diff[0] < 0.01, "{diff:?}");
+    // Grows: the largest step differs at least 4× more than the smallest. At 0.01 mm the
+    // models still differ by ≈ 2.1 %: the loop crosses u = 0, where the valve's gain differs
+    // 4.2× between the flow directions and the one-sided linearisation holds for one of
+    // them only (converged: 2.136 % at rtol 1e-10 and 1e-11; the untightened default
+    // tolerance once printed 0.05–0.14 % here).
+    assert!(diff[diff.len() - 1] > 4.0 * diff[0], "{diff:?}");
+    assert!(diff[0] > 0.015 && diff[0] < 0.03, "{diff:?}");
     let first = diff.iter().position(|&x| x > 0.1);
     match first {
         Some(i) => assert_eq!(f(&v["linear_fails_from"]), amp[i]),

@@ -626,7 +626,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = AntiWindupArg::Clamping)]
     pub anti_windup: AntiWindupArg,
     /// Relative tolerance of the nonlinear solver, in (0, 1e-2].
-    #[arg(long, default_value_t = 1e-7, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
     pub rtol: f64,
     /// Simulated horizon, e.g. 5s (default: 4 linear settling times, at least 2 s; 200 s for
     /// --pulses; the last profile row plus that for --profile).

@@ -649,7 +649,7 @@ fn nonlinear_run(
     stairs: &[(f64, f64)],
 ) -> Result<(NlRun, Option<bool>)> {
     let drive = drive(params, spec)?;
-    let opts = closed_loop::options(spec.rtol);
+    let opts = closed_loop::options(scaled_rtol(spec, stairs));
     match spec.loop_kind {
         Loop::Position => {
             let sys = PositionLoop::new(params, spec.cylinder, drive, 0.0);
@@ -670,6 +670,25 @@ fn nonlinear_run(
             Ok((run, Some(opened)))
         }
     }
+}
+
+/// The size of step at which the requested tolerance holds the metrics to ≈ 1e-6: 1 mm for
+/// the position loop, 100 N for the force loop.
+const TOLERANCE_STEP: (f64, f64) = (1e-3, 100.0);
+
+/// The solver's relative tolerance for a staircase: `spec.rtol` for steps of
+/// [`TOLERANCE_STEP`] and above, tightened in proportion below (at most 1e4×, not below
+/// 1e-13). The states are absolute (pressures ≈ 5e5 Pa, positions from mid-stroke), so a
+/// step 100× smaller is a response 100× smaller against the same tolerance: the 0.01 mm
+/// step's settling time moved by 1e-4 between rtol 1e-7 and 1e-10.
+fn scaled_rtol(spec: &Spec, stairs: &[(f64, f64)]) -> f64 {
+    let size = stairs.iter().fold(0.0_f64, |m, s| m.max(s.1.abs()));
+    let reference = match spec.loop_kind {
+        Loop::Position => TOLERANCE_STEP.0,
+        Loop::Force(_) => TOLERANCE_STEP.1,
+    };
+    let factor = (size / reference).clamp(1e-4, 1.0);
+    (spec.rtol * factor).max(1e-13)
 }
 
 /// The loop `sys` on the staircase, piece by piece, the state carried across each change.
@@ -1258,6 +1277,57 @@ mod tests {
         assert!(Setpoint::Step(1.0).pushes() && !Setpoint::Step(-1.0).pushes());
         assert!(!Setpoint::Profile(vec![(0.0, 5.0), (1.0, -8.0)]).pushes());
         assert!(Setpoint::Profile(vec![(0.0, 0.0)]).pushes());
+    }
+
+    /// Issue 11's convergence at the tolerance the tool uses: halving the default rtol moves
+    /// the settling time and overshoot of a small and a default step by less than 1e-6
+    /// relative, for both loops (the tolerance is tightened below 1 mm or 100 N; before that,
+    /// the 0.01 mm step's settling time moved by 1e-4 between rtol 1e-7 and 1e-10).
+    #[test]
+    fn small_and_default_steps_converge_at_the_default_tolerance() {
+        let params = Params::defaults().unwrap();
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let force = Loop::Force(Contact::SpringDamper);
+        for (l, step) in [
+            (Loop::Position, 1e-5),
+            (Loop::Position, 1e-3),
+            (force, 0.1),
+            (force, 10.0),
+        ] {
+            let pid = tuned_pid_for(&params, c, l).unwrap();
+            let run = |rtol: f64| {
+                let spec = Spec {
+                    cylinder: c,
+                    loop_kind: l,
+                    models: Models::Nonlinear,
+                    setpoint: Setpoint::Step(step),
+                    pid,
+                    anti_windup: AntiWindup::Clamping,
+                    rate_hz: None,
+                    rtol,
+                    t_final: 4.0,
+                    sweep: false,
+                    sweep_t_final: 4.0,
+                };
+                let out = simulate_loop(&params, &spec).unwrap();
+                let m = out.cases[0].step_info.clone().unwrap();
+                (m.settling_time.unwrap(), m.overshoot.unwrap())
+            };
+            let (a, b) = (run(1e-9), run(5e-10));
+            let rel = |x: f64, y: f64| ((x - y) / y).abs();
+            assert!(
+                rel(a.0, b.0) < 1e-6,
+                "{l:?} {step}: settling {} vs {}",
+                a.0,
+                b.0
+            );
+            assert!(
+                rel(a.1, b.1) < 1e-6,
+                "{l:?} {step}: overshoot {} vs {}",
+                a.1,
+                b.1
+            );
+        }
     }
 
     #[test]

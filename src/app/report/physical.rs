@@ -108,7 +108,7 @@ fn table3_on_nonlinear(
         rows.push(cells);
     }
     r.p(format!(
-        "Table 3's tuned PIs ({} variant, tuned to the report's target) of each bore at L = {TABLE3_STROKE_MM} mm, a {} mm step on the nonlinear plant (continuous PID limited to ±u_max, clamping anti-windup, rtol 1e-7, over four of the design's settling times): the design's own settling time, the same PI on the corrected variant (the nonlinear plant's linearisation), and on the nonlinear plant; \"difference\" is |nonlinear − design| / design, \"settled\" whether the nonlinear run ends inside the 2 % band.",
+        "Table 3's tuned PIs ({} variant, tuned to the report's target) of each bore at L = {TABLE3_STROKE_MM} mm, a {} mm step on the nonlinear plant (continuous PID limited to ±u_max, clamping anti-windup, rtol 1e-9 (tightened for steps below 1 mm or 100 N), over four of the design's settling times): the design's own settling time, the same PI on the corrected variant (the nonlinear plant's linearisation), and on the nonlinear plant; \"difference\" is |nonlinear − design| / design, \"settled\" whether the nonlinear run ends inside the 2 % band.",
         rows3.first().map_or("", |r| r.tuned.variant),
         POSITION_STEP * 1e3
     ));
@@ -148,7 +148,7 @@ fn on_nonlinear(params: &Params, row: &Table3Row, p: &CylinderPlant) -> anyhow::
         pid: *row.tuned.controller(),
         anti_windup: AntiWindup::Clamping,
         rate_hz: None,
-        rtol: 1e-7,
+        rtol: 1e-9,
         t_final: t,
         sweep: false,
         sweep_t_final: t,
@@ -174,7 +174,7 @@ fn run(
         pid,
         anti_windup: AntiWindup::Clamping,
         rate_hz: None,
-        rtol: 1e-7,
+        rtol: 1e-9,
         t_final: t,
         sweep,
         sweep_t_final: t,
