@@ -61,6 +61,34 @@ fn overdamped_y(p1: f64, p2: f64, t: f64) -> f64 {
 }
 
 #[test]
+fn a_slow_lightly_damped_pair_next_to_a_fast_pole_settles() {
+    // Poles −ζ ± j·√(1 − ζ²) (ζ = 1e-3, ω_n = 1) and −1e7: the pair decays at 1e-3/s, a
+    // rate 1e10 times below the fastest pole. A classification within 1e-9·ω_max = 1e-2 of
+    // the axis called it undamped ("does not settle"). It settles: its overshoot is that of
+    // the pair, 100·e^{−πζ/√(1−ζ²)} (the fast pole delays the response by 1e-7 s and moves
+    // the peak by ~1e-7 relative), its peak at π/ω_d, and the band of 2 % is reached last
+    // where the envelope e^{−ζt}/√(1−ζ²) is 0.02, within one period before.
+    let zeta: f64 = 1e-3;
+    let wd = (1.0 - zeta * zeta).sqrt();
+    // (s² + 2ζs + 1)·(s + 1e7), numerator 1e7: unit DC gain.
+    let g = tf(&[1e7], &[1.0, 1e7 + 2.0 * zeta, 1.0 + 2e7 * zeta, 1e7]);
+    let i = default_info(&g);
+    assert!(i.is_settled(), "{i:?}");
+    let os = 100.0 * (-std::f64::consts::PI * zeta / wd).exp();
+    assert!((i.overshoot().unwrap() - os).abs() < 1e-4, "{i:?} vs {os}");
+    assert!(
+        rel(i.peak_time().unwrap(), std::f64::consts::PI / wd) < 1e-5,
+        "{i:?}"
+    );
+    let envelope = (0.02 * wd).ln() / -zeta;
+    let ts = i.settling_time().unwrap();
+    assert!(
+        ts <= envelope && ts >= envelope - 2.0 * std::f64::consts::PI / wd,
+        "{ts} vs envelope {envelope}"
+    );
+}
+
+#[test]
 fn stiff_overdamped_responses_settle_with_their_slow_mode() {
     // Issue 9: ζ = 500 was "too lightly damped", 1e6 picked an 8.2e-4 s horizon. Time-scale
     // separations (p2/p1 = b² roughly) of 1e6, 1e12 and 1e24.

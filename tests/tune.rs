@@ -154,8 +154,20 @@ fn exact_metrics(n: &[f64], d: &[f64], band: f64) -> (f64, f64) {
     };
     let dense_end = t_end.min(40.0);
     scan(0.0, dense_end, (0.02 / w).max(dense_end / 4e6));
-    if t_end > dense_end {
-        scan(dense_end, t_end, (t_end - dense_end) / 400_000.0);
+    // Beyond, in segments [a, 2a]: steps of 0.02/ω for the fastest mode still above
+    // 1e-12·|Δ| at a (a lightly damped mode may outlive the first 40 s by hours: a mass of
+    // 1e4 kg rings at 4.4 rad/s for 1e4 s), at most 4e6 steps per segment.
+    let mut a = dense_end;
+    while a < t_end {
+        let b = (2.0 * a).min(t_end);
+        let alive = res
+            .iter()
+            .filter(|&&(p, r)| r.norm() * (p.re * a).exp() > 1e-12 * delta.abs())
+            .map(|&(p, _)| p.norm())
+            .fold(0.0, f64::max);
+        let h = if alive > 0.0 { 0.02 / alive } else { b - a };
+        scan(a, b, h.max((b - a) / 4e6));
+        a = b;
     }
     // Refine the last exit by bisection on the exact expression.
     let ts = match last_out {

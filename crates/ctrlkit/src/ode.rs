@@ -693,43 +693,8 @@ impl<S: System> Driver<'_, '_, S> {
             if !self.cell.borrow().direction(i).accepts(rising) {
                 continue;
             }
-            // Illinois-modified regula falsi on the interpolant, with a bisection whenever
-            // the bracket fails to halve: converges in ≤ ~2·log2(h/tol) ≈ 110 evaluations.
-            let (mut a, mut fa, mut b, mut fb) = (ta, start[i], tb, g_b[i]);
-            let mut side = 0i8;
-            let mut width = f64::INFINITY;
-            for _ in 0..200 {
-                if b - a <= tol {
-                    break;
-                }
-                let mut m = b - fb * (b - a) / (fb - fa);
-                if !(m > a && m < b) || b - a > 0.5 * width {
-                    m = 0.5 * (a + b);
-                }
-                width = b - a;
-                self.g_at(solver, m, &mut g_mid)?;
-                let fm = g_mid[i];
-                if fm == 0.0 {
-                    b = m;
-                    break;
-                }
-                if sign(fm) == sign(fa) {
-                    a = m;
-                    fa = fm;
-                    if side == -1 {
-                        fb *= 0.5;
-                    }
-                    side = -1;
-                } else {
-                    b = m;
-                    fb = fm;
-                    if side == 1 {
-                        fa *= 0.5;
-                    }
-                    side = 1;
-                }
-            }
-            let t_cross = b;
+            let t_cross =
+                self.crossing(solver, i, (ta, start[i]), (tb, g_b[i]), tol, &mut g_mid)?;
             if self.cell.borrow().observe_only(i) {
                 observed.push((t_cross, i, rising));
             } else if best.is_none_or(|(tb_, _, _)| t_cross < tb_) {
@@ -742,6 +707,56 @@ impl<S: System> Driver<'_, '_, S> {
         }
         observed.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(best)
+    }
+
+    /// The crossing of event function `i` in (ta, tb], where it changes sign from `fa` to
+    /// `fb`: Illinois-modified regula falsi on the interpolant, with a bisection whenever
+    /// the bracket fails to halve, to `tol` (converges in ≤ ~2·log2(h/tol) ≈ 110
+    /// evaluations); the far side of the bracket. `g_mid` is scratch for all functions.
+    fn crossing<St: Stepper>(
+        &self,
+        solver: &St,
+        i: usize,
+        (ta, fa): (f64, f64),
+        (tb, fb): (f64, f64),
+        tol: f64,
+        g_mid: &mut [f64],
+    ) -> Result<f64> {
+        let (mut a, mut fa, mut b, mut fb) = (ta, fa, tb, fb);
+        let mut side = 0i8;
+        let mut width = f64::INFINITY;
+        for _ in 0..200 {
+            if b - a <= tol {
+                break;
+            }
+            let mut m = b - fb * (b - a) / (fb - fa);
+            if !(m > a && m < b) || b - a > 0.5 * width {
+                m = 0.5 * (a + b);
+            }
+            width = b - a;
+            self.g_at(solver, m, g_mid)?;
+            let fm = g_mid[i];
+            if fm == 0.0 {
+                b = m;
+                break;
+            }
+            if sign(fm) == sign(fa) {
+                a = m;
+                fa = fm;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            } else {
+                b = m;
+                fb = fm;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        Ok(b)
     }
 
     /// The next stop after `t`: t_final, the system's next time event, or the step bound

@@ -26,7 +26,7 @@ use crate::freq::{Margins, margins};
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use crate::sim::stepinfo::{NotSettled, Shape, StepInfo};
+use crate::sim::stepinfo::{NotSettled, Shape, StepInfo, StepWorkspace, step_metrics_modal};
 use crate::sim::{Modes, StepOptions, step_response};
 use crate::tf::Tf;
 
@@ -252,6 +252,8 @@ pub struct Evaluator<'a> {
     /// a derivative filter's fast real pole would otherwise set the grid. The chosen design is
     /// always re-evaluated with every mode resolved.
     search: bool,
+    /// The buffers of the certified modal form ([`step_metrics_modal`]).
+    ws: std::cell::RefCell<StepWorkspace>,
 }
 
 /// The precision of the metrics beyond the simulated horizon, relative to the step's change:
@@ -265,6 +267,10 @@ const SEARCH_TOLERANCE: f64 = 1e-6;
 /// [`Evaluator::step_metrics`]); a costlier grid is replaced by the modal form.
 const MAX_PIECES: f64 = 16.0;
 
+/// The work one certified modal-form evaluation is counted as ([`Tuned::work`]): about the
+/// cost of 1,000 grid points (tens of µs).
+const MODAL_WORK: usize = 1_000;
+
 impl<'a> Evaluator<'a> {
     /// An evaluator for `plant` (proper) and `target`.
     pub fn new(plant: &'a Tf, target: Target) -> Result<Evaluator<'a>> {
@@ -277,6 +283,7 @@ impl<'a> Evaluator<'a> {
             work: std::cell::Cell::new(0),
             norm_a: std::cell::Cell::new(0.0),
             search: false,
+            ws: std::cell::RefCell::new(StepWorkspace::default()),
         })
     }
 
@@ -316,6 +323,16 @@ impl<'a> Evaluator<'a> {
         // time-scale separation, a long target) makes the grid as costly as a fine one.
         let pieces = self.pieces_per_step(cl, horizon, omega);
         let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
+        // First the certified modal form (exact over [0, ∞), its cost that of the response's
+        // turns, not of its time scales), then the sampled one.
+        if stiff {
+            self.spend(MODAL_WORK);
+            let certified =
+                step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
+            if let Some(i) = certified {
+                return Ok(i);
+            }
+        }
         if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
             return Ok(i);
         }
@@ -1249,6 +1266,12 @@ fn search(
         admissible: None,
     };
     let k0 = start_gain(plant, t);
+    // When none of those shapes meets the target, a nearly proportional one: with a slow
+    // plant pole (time constant far above T) the integral mode's tail, of relative size
+    // about ω_i/ω_c (2–15 % for the corners above), sits at the settling band, so the
+    // settling time jumps with Kp across the window; a corner 4 times lower keeps its tail
+    // inside the band and the settling time continuous in Kp.
+    // (One such shape: with the middle derivative time when the form has one.)
     for &wi_rel in wis {
         for &td_rel in tds {
             let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
@@ -1257,6 +1280,10 @@ fn search(
                 return Ok(found);
             }
         }
+    }
+    if found.best.is_none() && form.has_integral() {
+        let (wi, td) = (0.005 * 4.0 / t, tds[tds.len() / 2] * t);
+        search_shape(ev, plant, (sign, wi, td), k0, budget, &mut found)?;
     }
     Ok(found)
 }
@@ -1427,14 +1454,14 @@ impl std::fmt::Display for Explanation {
                 };
                 write!(
                     f,
-                    "{what} caps |Kp| at {}; the fastest settling with {limits} is {ach} s (target {} s)",
+                    "{what} caps |Kp| at {}; the fastest settling the search found with {limits} is {ach} s (target {} s)",
                     sig(kp_cap),
                     target.settling_time
                 )
             }
             Some(Cause::Form) => write!(
                 f,
-                "a higher |Kp| no longer settles faster; the fastest settling of this form with {limits} is {ach} s (target {} s)",
+                "a higher |Kp| no longer settles faster; the fastest settling the search found for this form with {limits} is {ach} s (target {} s)",
                 target.settling_time
             ),
             Some(Cause::Slowest) => write!(
@@ -1445,7 +1472,7 @@ impl std::fmt::Display for Explanation {
             ),
             None => write!(
                 f,
-                "no design of this form meets {limits} together at any settling time tried, from {} to {} s",
+                "the search found no design of this form meeting {limits} together at any settling time it tried, from {} to {} s",
                 sig(i.scanned.0.min(i.scanned.1)),
                 sig(i.scanned.0.max(i.scanned.1))
             ),
@@ -1611,12 +1638,18 @@ impl Scan<'_> {
             && far_distance.is_none_or(|d| window_distance(ts_a, goal) < d)
         {
             let e = self.exact(target, &a.pid)?;
+            if e.meets() {
+                return Ok(self.met(e));
+            }
             if let Some(ts) = admissible_settling(&e) {
                 return self.finish(e, ts, ts < goal);
             }
         }
         let Some((far_t, far_e)) = far else {
             let e = self.exact(target, &closest.pid)?;
+            if e.meets() {
+                return Ok(self.met(e));
+            }
             let missed = e.binding();
             let stop = if self.exhausted {
                 StopReason::IterationLimit
@@ -1637,6 +1670,9 @@ impl Scan<'_> {
             });
         };
         let e = self.exact(target, &far_e.pid)?;
+        if e.meets() {
+            return Ok(self.met(e));
+        }
         let missed = e.binding();
         let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut self)?;
         Ok(Tuned {
@@ -1672,6 +1708,18 @@ impl Scan<'_> {
             evaluations: self.used,
             work: self.work,
         })
+    }
+
+    /// The answer with design `e`, which meets the target (evaluated exactly): a design of
+    /// another search of the scan may settle inside the target's window after all.
+    fn met(self, e: Evaluation) -> Tuned {
+        Tuned {
+            best: e,
+            stop: StopReason::Met,
+            evaluations: self.used,
+            infeasibility: None,
+            work: self.work,
+        }
     }
 
     /// `pid` evaluated exactly against `target`, counted.
@@ -1850,13 +1898,13 @@ mod tests {
         assert_eq!(
             text(Some(caps), Some(0.75), (2.0, 0.5)),
             format!(
-                "GM ≥ 6 dB caps |Kp| at 12.50; the fastest settling with {lim} is 0.7500 s (target 2 s)"
+                "GM ≥ 6 dB caps |Kp| at 12.50; the fastest settling the search found with {lim} is 0.7500 s (target 2 s)"
             )
         );
         assert_eq!(
             text(Some(Cause::Form), None, (2.0, 0.5)),
             format!(
-                "a higher |Kp| no longer settles faster; the fastest settling of this form with {lim} is — s (target 2 s)"
+                "a higher |Kp| no longer settles faster; the fastest settling the search found for this form with {lim} is — s (target 2 s)"
             )
         );
         assert_eq!(
@@ -1868,7 +1916,7 @@ mod tests {
         assert_eq!(
             text(None, None, (20.0, 2.0)),
             format!(
-                "no design of this form meets {lim} together at any settling time tried, from 2.000 to 20.00 s"
+                "the search found no design of this form meeting {lim} together at any settling time it tried, from 2.000 to 20.00 s"
             )
         );
     }

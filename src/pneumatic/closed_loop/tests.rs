@@ -56,7 +56,8 @@ fn at_rest_at_the_balance_point() {
 }
 
 fn profile(t: f64) -> f64 {
-    // Both valve directions (a 10 Hz sine off-centre), small enough to stay off the stops.
+    // Both valve directions (a 10 Hz sine off-centre). The piston drifts onto the inner stop
+    // near t = 0.18 s, so the mass balance below is checked through a stop contact too.
     0.3 * (2.0 * std::f64::consts::PI * 10.0 * t).sin() - 0.05
 }
 

@@ -1,18 +1,20 @@
 //! Time-domain simulation: state-space realisation ([`ss`]), exact zero-order-hold
 //! simulation of piecewise-constant and ramp inputs ([`simulate`](mod@simulate), [`signal`]), the
-//! continuous response between samples ([`interval`]) and step metrics ([`stepinfo`]).
+//! continuous response between samples ([`interval`]), step metrics ([`stepinfo`]) and the
+//! classification of poles into integrators, undamped, decaying and growing modes ([`Modes`]).
 
 pub mod interval;
 mod modal;
+mod modes;
 pub mod signal;
 pub mod simulate;
 pub mod ss;
 pub mod stepinfo;
 pub mod window;
 
-use crate::C64;
 use crate::error::{Error, Param, Result};
 use crate::tf::{DcGain, Tf};
+pub use modes::Modes;
 use signal::Signal;
 use simulate::{Grid, Trajectory, simulate};
 use ss::StateSpace;
@@ -93,75 +95,6 @@ impl StepOptions {
             ));
         }
         Ok(())
-    }
-}
-
-/// Pole-based facts about a system: how fast, how slow, stable or not.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Modes {
-    /// Largest |pole|, rad/s.
-    pub omega_max: f64,
-    /// Slowest decay rate among the stable poles, 1/s (`None` if there are none).
-    pub slowest_decay: Option<f64>,
-    /// Largest real part among the non-zero poles.
-    pub max_real: f64,
-    /// A non-zero pole on the imaginary axis.
-    pub undamped: bool,
-    /// Slowest non-zero frequency on the imaginary axis, rad/s.
-    pub undamped_frequency: Option<f64>,
-}
-
-impl Modes {
-    /// Classify poles; a real part within 1e-9·ω_max of zero counts as on the axis, a pole
-    /// within 1e-9·ω_max of the origin as an integrator.
-    pub fn of(poles: &[C64]) -> Modes {
-        let omega_max = poles.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let tol = 1e-9 * omega_max.max(f64::MIN_POSITIVE);
-        let mut m = Modes {
-            omega_max,
-            slowest_decay: None,
-            max_real: f64::NEG_INFINITY,
-            undamped: false,
-            undamped_frequency: None,
-        };
-        for z in poles {
-            if z.norm() <= tol {
-                continue;
-            }
-            let re = if z.re.abs() <= tol { 0.0 } else { z.re };
-            m.max_real = m.max_real.max(re);
-            if re < 0.0 {
-                m.slowest_decay = Some(m.slowest_decay.map_or(-re, |s: f64| s.min(-re)));
-            } else if re == 0.0 {
-                m.undamped = true;
-                let w = z.im.abs();
-                m.undamped_frequency = Some(m.undamped_frequency.map_or(w, |u: f64| u.min(w)));
-            }
-        }
-        m
-    }
-
-    /// A horizon long enough to settle into `band` and a grid fine enough for the fastest
-    /// mode: t_final = 1.5·ln(100/band)/σ_slow (σ_slow the slowest decay rate), steps of at
-    /// most 0.25/ω_max, between 1001 and 1,000,001 samples.
-    pub fn horizon(&self, band: f64) -> (f64, usize) {
-        let w = self.omega_max.max(1e-12);
-        let t_final = if self.max_real > 0.0 {
-            6.0 / self.max_real
-        } else if let Some(wu) = self.undamped_frequency {
-            10.0 * 2.0 * std::f64::consts::PI / wu
-        } else if let Some(s) = self.slowest_decay {
-            1.5 * (100.0 / band).ln() / s
-        } else {
-            10.0 / w.max(1.0)
-        };
-        let t_final = if t_final.is_finite() && t_final > 0.0 {
-            t_final
-        } else {
-            10.0
-        };
-        let samples = ((t_final * w / 0.25).ceil() + 1.0).clamp(1001.0, 1_000_001.0) as usize;
-        (t_final, samples)
     }
 }
 

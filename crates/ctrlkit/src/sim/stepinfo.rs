@@ -338,7 +338,7 @@ pub fn step_metrics(
     band: f64,
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
-    metrics(sys, (input, output), channel, band, ws, true)
+    metrics(sys, (input, output), channel, band, ws, Path::Either)
 }
 
 /// [`step_metrics`] on its grid alone, never from the modal form: the independent path the
@@ -352,7 +352,38 @@ pub fn step_metrics_on_grid(
     band: f64,
     ws: &mut StepWorkspace,
 ) -> Result<StepInfo> {
-    metrics(sys, (input, output), channel, band, ws, false)
+    metrics(sys, (input, output), channel, band, ws, Path::Grid)
+}
+
+/// [`step_metrics`] from the modal form alone: `None` when the form cannot be trusted (where
+/// `step_metrics` would follow its grid). A response that does not settle (unstable,
+/// integrating, undamped) is answered as such. The cost is that of the form's searches,
+/// whatever the time scales: for a caller that would rather skip a response than follow a
+/// fine grid (a tuner's search).
+pub fn step_metrics_modal(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    channel: &Tf,
+    band: f64,
+    ws: &mut StepWorkspace,
+) -> Result<Option<StepInfo>> {
+    match metrics(sys, (input, output), channel, band, ws, Path::ModalOnly) {
+        Ok(i) if i.not_settled() == Some(NotSettled::Unresolved) && !ws.modal_path => Ok(None),
+        Ok(i) => Ok(Some(i)),
+        Err(e) => Err(e),
+    }
+}
+
+/// Which way [`metrics`] may answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Path {
+    /// The modal form when trusted, else the grid.
+    Either,
+    /// The grid only.
+    Grid,
+    /// The modal form only (else Unresolved, with `modal_path` false).
+    ModalOnly,
 }
 
 fn metrics(
@@ -361,7 +392,7 @@ fn metrics(
     channel: &Tf,
     band: f64,
     ws: &mut StepWorkspace,
-    modal: bool,
+    path: Path,
 ) -> Result<StepInfo> {
     ws.modal_path = false;
     sys.check_channel(input, output)?;
@@ -378,9 +409,14 @@ fn metrics(
     let bu: Vec<f64> = (0..n).map(|i| sys.b()[(i, input)]).collect();
     let a: Vec<f64> = (0..n * n).map(|e| sys.a()[(e / n, e % n)]).collect();
     let du = sys.d()[(output, input)];
-    if modal && let Some(info) = from_modal_form(ws, (&a, &bu, du), &poles, channel, yf, band) {
+    if path != Path::Grid
+        && let Some(info) = from_modal_form(ws, (&a, &bu, du), &poles, channel, yf, band)
+    {
         ws.modal_path = true;
         return Ok(info);
+    }
+    if path == Path::ModalOnly {
+        return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
     }
     if !plan_grid(&poles, ws) {
         return Ok(StepInfo::unsettled(NotSettled::Unresolved, Some(yf), band));
