@@ -96,8 +96,36 @@ fn positive_root_candidates(p: &Poly) -> Vec<f64> {
 }
 
 /// A crossing is verified when |L(jω)| = 1 (gain) resp. Im L/|L| = 0 (phase) to this
-/// relative accuracy at the reported frequency.
+/// relative accuracy at the reported frequency, or ([`verified`]) where no float is that
+/// close, when the crossing lies between the reported frequency and an adjacent float.
 pub const CROSSING_VERIFY_REL: f64 = 1e-9;
+
+/// The largest |Im L/|L|| at a phase crossing verified by a sign change to an adjacent
+/// float: a jump of the phase at a pole or zero on the axis changes that sign too, with
+/// |Im L/|L|| far from 0.
+const PHASE_JUMP_CAP: f64 = 1e-6;
+
+/// Whether ω is a verified root of `f` (ln|L| or Im L/|L|): |f(ω)| ≤ [`CROSSING_VERIFY_REL`],
+/// or |f(ω)| ≤ `cap` and f changes sign between ω and an adjacent float (f evaluated in
+/// double-double, so the sign is that of the exact response at those floats). The second
+/// case arises beside a pole on the imaginary axis, where |L| changes by more than 1e-9
+/// from one float to the next: the crossing is then known to one ulp, the best a float
+/// can hold. ln|L| changes sign only at a crossing (it tends to +∞ either side of a pole
+/// and to −∞ either side of a zero), so for it `cap` is ∞.
+fn verified(f: &impl Fn(f64) -> f64, w: f64, cap: f64) -> bool {
+    let v = f(w);
+    if !(w.is_finite() && w > 0.0 && v.is_finite()) {
+        return false;
+    }
+    if v.abs() <= CROSSING_VERIFY_REL {
+        return true;
+    }
+    v.abs() <= cap
+        && [w.next_down(), w.next_up()].into_iter().any(|u| {
+            let fu = f(u);
+            fu.is_finite() && (fu == 0.0 || (fu > 0.0) != (v > 0.0))
+        })
+}
 
 /// The open loop evaluated through its frequency-scaled, power-of-two normalised
 /// polynomials, so that neither huge nor tiny ω nor huge coefficients overflow.
@@ -135,11 +163,183 @@ impl Scaled {
         }
     }
 
-    /// L(jω) (ω in rad/s).
+    /// L(jω) (ω in rad/s), in double-double arithmetic: each part to about one rounding of
+    /// its own size even where N(jω) or D(jω) is a cancellation of terms (beside a pole or zero
+    /// on the axis, where the crossings |L| = 1 lie within 1e-7 relative of it and the f64
+    /// evaluation is off by 1e-9). Where double-double overflows (powers of huge ω), the f64
+    /// evaluation.
     fn at(&self, w: f64) -> C64 {
-        let z = C64::new(0.0, w / self.alpha);
+        let y = w / self.alpha;
+        let (en, on) = dd::on_axis(self.n.coeffs(), y);
+        let (ed, od) = dd::on_axis(self.d.coeffs(), y);
+        // N = En + j·y·On, D = Ed + j·y·Od; L = N·conj(D)/|D|².
+        let yy = dd::mul(dd::Dd::from(y), dd::Dd::from(y));
+        let re = dd::add(dd::mul(en, ed), dd::mul(yy, dd::mul(on, od)));
+        let im = dd::mul(
+            dd::Dd::from(y),
+            dd::add(dd::mul(on, ed), dd::neg(dd::mul(en, od))),
+        );
+        let den = dd::add(dd::mul(ed, ed), dd::mul(yy, dd::mul(od, od)));
+        let v = C64::new(dd::div(re, den), dd::div(im, den));
+        if v.re.is_finite() && v.im.is_finite() {
+            return v;
+        }
+        let z = C64::new(0.0, y);
         self.n.eval_complex(z) / self.d.eval_complex(z)
     }
+}
+
+/// Double-double arithmetic (an unevaluated sum hi + lo, about 106 bits), by Dekker's
+/// products and Knuth's sums: no fused multiply-add needed.
+mod dd {
+    /// hi + lo, |lo| ≤ ulp(hi)/2.
+    #[derive(Debug, Clone, Copy)]
+    pub struct Dd(pub f64, pub f64);
+
+    impl From<f64> for Dd {
+        fn from(x: f64) -> Dd {
+            Dd(x, 0.0)
+        }
+    }
+
+    fn two_sum(a: f64, b: f64) -> (f64, f64) {
+        let s = a + b;
+        let bb = s - a;
+        (s, (a - (s - bb)) + (b - bb))
+    }
+
+    fn quick_two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        Dd(s, b - (s - a))
+    }
+
+    fn split(a: f64) -> (f64, f64) {
+        let c = 134_217_729.0 * a; // 2^27 + 1
+        let hi = c - (c - a);
+        (hi, a - hi)
+    }
+
+    fn two_prod(a: f64, b: f64) -> (f64, f64) {
+        let p = a * b;
+        let ((ah, al), (bh, bl)) = (split(a), split(b));
+        (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+    }
+
+    pub fn add(x: Dd, y: Dd) -> Dd {
+        let (s, e) = two_sum(x.0, y.0);
+        quick_two_sum(s, e + x.1 + y.1)
+    }
+
+    pub fn neg(x: Dd) -> Dd {
+        Dd(-x.0, -x.1)
+    }
+
+    pub fn mul(x: Dd, y: Dd) -> Dd {
+        let (p, e) = two_prod(x.0, y.0);
+        quick_two_sum(p, e + (x.0 * y.1 + x.1 * y.0))
+    }
+
+    /// x/y rounded to f64.
+    pub fn div(x: Dd, y: Dd) -> f64 {
+        let q = x.0 / y.0;
+        // One correction step: r = x − q·y.
+        let r = add(x, neg(mul(Dd::from(q), y)));
+        q + (r.0 + r.1) / y.0
+    }
+
+    /// p(jy) = E + j·y·O for ascending coefficients c: E(t) = Σ c_2m·(−t)^m and
+    /// O(t) = Σ c_2m+1·(−t)^m with t = y², by Horner's scheme.
+    pub fn on_axis(c: &[f64], y: f64) -> (Dd, Dd) {
+        let mt = neg(mul(Dd::from(y), Dd::from(y)));
+        let horner = |start: usize| {
+            c.iter()
+                .skip(start)
+                .step_by(2)
+                .rev()
+                .fold(Dd(0.0, 0.0), |acc, &a| add(mul(acc, mt), Dd::from(a)))
+        };
+        (horner(0), horner(1))
+    }
+}
+
+/// A pole or zero of L on the imaginary axis, or so near it that the coefficients as stored
+/// do not tell it from one there: its real part is within the root's backward error
+/// ([`AXIS_BACKWARD_ERROR`] relative in the coefficients). |L| is 0 or ∞ at its frequency and
+/// the phase jumps there: a singularity of the response, not a crossing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AxisRoot {
+    /// Its frequency |r|, rad/s.
+    w: f64,
+    /// Relative half-width around `w` whose phase-polynomial roots are the singularity's:
+    /// the root's real part, or its backward-error bound when larger, times
+    /// [`AXIS_WINDOW_FACTOR`], at most [`AXIS_WINDOW_MAX`].
+    window: f64,
+}
+
+/// The relative coefficient perturbation within which a root may sit on the imaginary axis:
+/// 8·(n + 1)·ε for a polynomial of degree n (products and sums of a few roundings each).
+const AXIS_BACKWARD_ERROR: f64 = 8.0 * f64::EPSILON;
+
+/// How many times the distance of a near-axis root from the axis (or its uncertainty) the
+/// window around its frequency spans: the phase of L turns by 180° across the root within a
+/// few of those distances.
+const AXIS_WINDOW_FACTOR: f64 = 256.0;
+
+/// The widest window, relative: a near-axis root's window never reaches a crossing more than
+/// 1e-6 relative away from it.
+const AXIS_WINDOW_MAX: f64 = 1e-6;
+
+/// The poles and zeros of the scaled loop `s` on (or within rounding of) the imaginary
+/// axis, ω > 0, sorted by frequency. A polynomial whose roots cannot be computed gives none
+/// (the exact count then decides alone).
+fn axis_roots(s: &Scaled) -> Vec<AxisRoot> {
+    let mut out = Vec::new();
+    for p in [&s.n, &s.d] {
+        let Some(n) = p.degree().filter(|&d| d >= 1) else {
+            continue;
+        };
+        let dp = p.derivative();
+        for r in p.roots().unwrap_or_default() {
+            let norm = r.norm();
+            if !(r.im > 0.0 && norm.is_finite()) {
+                continue;
+            }
+            // First-order root perturbation of a relative η change in every coefficient:
+            // η·Σ|p_k|·|r|^k / |p'(r)|.
+            let size: f64 = p
+                .coeffs()
+                .iter()
+                .rev()
+                .fold(0.0, |acc, c| acc * norm + c.abs());
+            let slope = dp.eval_complex(r).norm();
+            let eta = AXIS_BACKWARD_ERROR * (n + 1) as f64;
+            let tol = if slope > 0.0 {
+                eta * size / slope
+            } else {
+                f64::INFINITY
+            };
+            if r.re.abs() <= tol {
+                out.push(AxisRoot {
+                    w: norm * s.alpha,
+                    window: (AXIS_WINDOW_FACTOR * r.re.abs().max(tol.min(norm)) / norm)
+                        .min(AXIS_WINDOW_MAX),
+                });
+            }
+        }
+    }
+    out.sort_by(|a, b| a.w.total_cmp(&b.w));
+    out
+}
+
+/// Whether some axis root lies strictly between a and b.
+fn barrier_between(axis: &[AxisRoot], a: f64, b: f64) -> bool {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    axis.iter().any(|r| r.w > lo && r.w < hi)
+}
+
+/// Whether ω lies in the window of an axis root (its own frequency included).
+fn in_axis_window(axis: &[AxisRoot], w: f64) -> bool {
+    axis.iter().any(|r| (w - r.w).abs() <= r.window * r.w)
 }
 
 /// ln|L(jω)|: zero at a gain crossover.
@@ -153,12 +353,17 @@ fn phase_fn(s: &Scaled, w: f64) -> f64 {
     v.im / v.norm()
 }
 
-/// The root of `f` in the bracket [a, b] (f(a)·f(b) < 0), by bisection in ln ω down to
-/// adjacent floats; the end with the smaller |f|.
+/// The root of `f` in the bracket [a, b] (f(a)·f(b) < 0), by bisection in ln ω while the
+/// bracket spans more than a factor 2, then in ω (exp∘ln is off by a few ulps, the
+/// arithmetic midpoint is not) down to adjacent floats; the end with the smaller |f|.
 fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     let mut fa = f(a);
-    for _ in 0..200 {
-        let m = (a.ln() * 0.5 + b.ln() * 0.5).exp();
+    for _ in 0..300 {
+        let m = if b > 2.0 * a {
+            (a.ln() * 0.5 + b.ln() * 0.5).exp()
+        } else {
+            a + 0.5 * (b - a)
+        };
         if !(m > a && m < b) {
             break;
         }
@@ -179,7 +384,9 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// Refine a candidate ω of f = 0: find a sign change in widening brackets around it, then
 /// bisect; `None` when there is none and f(ω) itself is not zero to the verification
 /// accuracy.
-fn refine(f: &impl Fn(f64) -> f64, w: f64) -> Option<f64> {
+/// A bracket never reaches across an axis root (`axis`): L is singular there, and a sign
+/// change across it may belong to a crossing on its other side.
+fn refine(f: &impl Fn(f64) -> f64, w: f64, axis: &[AxisRoot], cap: f64) -> Option<f64> {
     let f0 = f(w);
     if !f0.is_finite() {
         return None;
@@ -188,25 +395,36 @@ fn refine(f: &impl Fn(f64) -> f64, w: f64) -> Option<f64> {
     for k in [1e-12, 1e-9, 1e-6, 1e-4, 1e-2, 5e-2] {
         let (a, b) = (w * (1.0 - k), w * (1.0 + k));
         let (fa, fb) = (f(a), f(b));
-        if fa.is_finite() && fb.is_finite() {
-            if (fa > 0.0) != (f0 > 0.0) && fa != 0.0 {
-                best = Some(bisect(f, a, w));
-                break;
-            }
-            if (fb > 0.0) != (f0 > 0.0) && fb != 0.0 {
-                best = Some(bisect(f, w, b));
-                break;
-            }
+        let (open_a, open_b) = (
+            !barrier_between(axis, a, w) && fa.is_finite(),
+            !barrier_between(axis, w, b) && fb.is_finite(),
+        );
+        if open_a && (fa > 0.0) != (f0 > 0.0) && fa != 0.0 {
+            best = Some(bisect(f, a, w));
+            break;
+        }
+        if open_b && (fb > 0.0) != (f0 > 0.0) && fb != 0.0 {
+            best = Some(bisect(f, w, b));
+            break;
         }
     }
-    best.or((f0.abs() <= CROSSING_VERIFY_REL).then_some(w))
+    best.or(verified(f, w, cap).then_some(w))
 }
 
 /// Roots of `f` over ω > 0: candidates from the crossing polynomial plus a scan of the exact
 /// response on a log grid (the pole and zero frequencies and their neighbours included),
-/// each refined, verified (|f| ≤ [`CROSSING_VERIFY_REL`]) and de-duplicated.
-fn crossings(f: &impl Fn(f64) -> f64, candidates: &[f64], grid: &[f64]) -> Vec<f64> {
-    let mut found: Vec<f64> = candidates.iter().filter_map(|&w| refine(f, w)).collect();
+/// each refined, [`verified`] (`cap` its bound on |f| for a sign change to an adjacent
+/// float) and de-duplicated.
+fn crossings(
+    f: &impl Fn(f64) -> f64,
+    candidates: &[f64],
+    grid: &[f64],
+    (axis, cap): (&[AxisRoot], f64),
+) -> Vec<f64> {
+    let mut found: Vec<f64> = candidates
+        .iter()
+        .filter_map(|&w| refine(f, w, axis, cap))
+        .collect();
     let mut prev: Option<(f64, f64)> = None;
     for &w in grid {
         let v = f(w);
@@ -224,22 +442,32 @@ fn crossings(f: &impl Fn(f64) -> f64, candidates: &[f64], grid: &[f64]) -> Vec<f
         }
         prev = Some((w, v));
     }
-    found.retain(|&w| w.is_finite() && w > 0.0 && f(w).abs() <= CROSSING_VERIFY_REL);
+    found.retain(|&w| verified(f, w, cap));
     found.sort_by(f64::total_cmp);
-    found.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    // Two roots 1e-9 apart are one, unless an axis root separates them (the two crossings
+    // either side of a pole of L on the axis).
+    found.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs() && !barrier_between(axis, *a, *b));
     found
 }
 
 /// The scan grid: `per_decade` log-spaced points over two decades beyond the slowest and
-/// fastest pole or zero, plus each pole and zero frequency's neighbours at ±1e-6 relative.
+/// fastest pole or zero, plus each pole and zero frequency's neighbours at ±1e-6 relative,
+/// and, around each of a lightly damped one (|Re r| ≤ 1e-3·|r|, the axis roots among them),
+/// a ladder ω_r·(1 ± 2^−k), k = 1 … 52, down to the adjacent floats: the two crossings
+/// either side of an axis pole may lie any distance from it, each is then bracketed on its
+/// own side.
 fn scan_grid(s: &Scaled, per_decade: usize) -> Vec<f64> {
     let mut mags: Vec<f64> = Vec::new();
+    let mut sharp: Vec<f64> = Vec::new();
     for p in [&s.n, &s.d] {
         if p.degree().is_some_and(|d| d >= 1) {
             for r in p.roots().unwrap_or_default() {
                 let m = r.norm() * s.alpha;
                 if m > 0.0 && m.is_finite() {
                     mags.push(m);
+                    if r.im > 0.0 && r.re.abs() <= 1e-3 * r.norm() {
+                        sharp.push(m);
+                    }
                 }
             }
         }
@@ -254,6 +482,13 @@ fn scan_grid(s: &Scaled, per_decade: usize) -> Vec<f64> {
         .collect();
     for m in mags {
         ws.extend([m * (1.0 - 1e-6), m, m * (1.0 + 1e-6)]);
+    }
+    for m in sharp {
+        for k in 1..=52 {
+            let h = crate::poly::ldexp(1.0, -k);
+            ws.extend([m * (1.0 - h), m * (1.0 + h)]);
+        }
+        ws.extend([m.next_down(), m.next_up()]);
     }
     ws.retain(|w| w.is_finite() && *w > 0.0);
     ws.sort_by(f64::total_cmp);
@@ -325,8 +560,9 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     let s = Scaled::new(l);
     let gain_eq = &abs_squared_in_w2(&s.n) - &abs_squared_in_w2(&s.d);
     let phase_eq = imag_over_w_in_w2(&s.n, &s.d);
-    let (want, count) = crossing_counts(&s);
-    let (gains, phases) = find_crossings(&s, &gain_eq, &phase_eq, want)?;
+    let axis = axis_roots(&s);
+    let (want, count) = crossing_counts(&s, &axis);
+    let (gains, phases) = find_crossings(&s, (&gain_eq, &phase_eq), &axis, want)?;
     let mut m = no_margins();
     (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(&s, &gains);
     // Phase crossovers on the negative real axis. With L real at every ω (phase
@@ -360,13 +596,30 @@ fn no_margins() -> Margins {
 /// in floating point when that decides them, else exactly with big integers (`None`: over
 /// the exact cost bound; then the search stands unverified in count, every reported
 /// crossing still verified in value).
-fn crossing_counts(s: &Scaled) -> (Option<CrossingCounts>, Count) {
+///
+/// A pole or zero within rounding of the imaginary axis (`axis`) but not on it in the
+/// coefficients as stored (a loop multiplied out from a plant with an undamped pair) leaves
+/// a root of the phase polynomial beside its frequency, where the phase turns through 180°
+/// within a few ulps and |L| is 0 or astronomically large: the roots inside its window are
+/// the singularity's, not counted (the windows in x = (ω/α)² are twice the relative
+/// windows in ω). The floating-point certification does not know the windows: with axis
+/// roots the count is exact.
+fn crossing_counts(s: &Scaled, axis: &[AxisRoot]) -> (Option<CrossingCounts>, Count) {
     let (n, d) = (s.n.coeffs(), s.d.coeffs());
-    if let Some(f) = exact::float_crossing_counts(n, d) {
+    if axis.is_empty()
+        && let Some(f) = exact::float_crossing_counts(n, d)
+    {
         return (Some(f), Count::Float);
     }
+    let windows: Vec<(f64, f64)> = axis
+        .iter()
+        .map(|r| {
+            let x = (r.w / s.alpha).powi(2);
+            (x * (1.0 - 2.0 * r.window), x * (1.0 + 2.0 * r.window))
+        })
+        .collect();
     match exact::crossing_polys(n, d) {
-        Some(c) => (Some(c.counts()), Count::Exact),
+        Some(c) => (Some(c.counts_excluding(&windows)), Count::Exact),
         None => (None, Count::Unverified),
     }
 }
@@ -376,8 +629,8 @@ fn crossing_counts(s: &Scaled) -> (Option<CrossingCounts>, Count) {
 /// [`Error::Unresolved`] when the densest scan still finds a different number.
 fn find_crossings(
     s: &Scaled,
-    gain_eq: &Poly,
-    phase_eq: &Poly,
+    (gain_eq, phase_eq): (&Poly, &Poly),
+    axis: &[AxisRoot],
     want: Option<CrossingCounts>,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let to_w = |x: f64| s.alpha * x.sqrt();
@@ -400,8 +653,10 @@ fn find_crossings(
         } else {
             scan_grid(s, per_decade)
         };
-        let gains = crossings(&gf, &gain_cand, &grid);
-        let phases = crossings(&pf, &phase_cand, &grid);
+        let gains = crossings(&gf, &gain_cand, &grid, (axis, f64::INFINITY));
+        let mut phases = crossings(&pf, &phase_cand, &grid, (axis, PHASE_JUMP_CAP));
+        // As in the count: a phase root in an axis root's window is the singularity's.
+        phases.retain(|&w| !in_axis_window(axis, w));
         let complete = want.is_none_or(|c| {
             c.gain.is_none_or(|g| g == gains.len()) && c.phase.is_none_or(|p| p == phases.len())
         });

@@ -483,6 +483,17 @@ impl CrossingPolys {
                 .then(|| distinct_positive_not_in(&self.phase, &self.singular)),
         }
     }
+
+    /// [`counts`](Self::counts), the phase roots inside `windows` (open intervals of x
+    /// around the frequencies of poles and zeros within rounding of the imaginary axis)
+    /// not counted either ([`distinct_positive_not_in_outside`]).
+    pub fn counts_excluding(&self, windows: &[(f64, f64)]) -> CrossingCounts {
+        CrossingCounts {
+            gain: (!self.gain.is_zero()).then(|| distinct_positive(&self.gain)),
+            phase: (!self.phase.is_zero())
+                .then(|| distinct_positive_not_in_outside(&self.phase, &self.singular, windows)),
+        }
+    }
 }
 
 fn mul(a: &[BigInt], b: &[BigInt]) -> Vec<BigInt> {
@@ -577,6 +588,99 @@ pub fn distinct_positive(p: &IPoly) -> usize {
 pub fn distinct_positive_not_in(p: &IPoly, q: &IPoly) -> usize {
     let g = gcd(p, q);
     distinct_positive(p) - distinct_positive(&g).min(distinct_positive(p))
+}
+
+/// Distinct roots of `p` in (0, ∞) that are neither roots of `q` nor inside one of the
+/// `windows` (open intervals (lo, hi) of positive f64 values, exact dyadic rationals):
+/// [`distinct_positive_not_in`] less the roots of `p` in the windows that `q` does not
+/// share.
+pub fn distinct_positive_not_in_outside(p: &IPoly, q: &IPoly, windows: &[(f64, f64)]) -> usize {
+    let g = gcd(p, q);
+    let mut n = distinct_positive(p) - distinct_positive(&g).min(distinct_positive(p));
+    for (lo, hi) in merged(windows) {
+        let inside = distinct_in(p, lo, hi).saturating_sub(distinct_in(&g, lo, hi));
+        n = n.saturating_sub(inside);
+    }
+    n
+}
+
+/// The valid windows (0 < lo < hi < ∞) of `w`, sorted and overlapping ones merged.
+fn merged(w: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = w
+        .iter()
+        .copied()
+        .filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && *lo > 0.0 && lo < hi)
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(v.len());
+    for (lo, hi) in v {
+        match out.last_mut() {
+            Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+            _ => out.push((lo, hi)),
+        }
+    }
+    out
+}
+
+/// x = m·2^e exactly (x finite).
+fn dyadic(x: f64) -> (BigInt, i64) {
+    if x == 0.0 {
+        return (BigInt::zero(), 0);
+    }
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), exp - 1075)
+    };
+    let m = BigInt::from(m);
+    (if x < 0.0 { -m } else { m }, e)
+}
+
+/// The sign of p(x), exactly (x finite): with x = m·2^e and e < 0, 2^(−e·n)·p(x) =
+/// Σ c_i·m^i·2^(−e·(n − i)) is an integer of the same sign, by Horner's scheme.
+fn sign_at(p: &IPoly, x: f64) -> i8 {
+    let Some(n) = p.degree() else { return 0 };
+    let (m, e) = dyadic(x);
+    let (m, k) = if e >= 0 {
+        (m << (e as usize), 0usize)
+    } else {
+        (m, (-e) as usize)
+    };
+    let mut acc = p.0[n].clone();
+    for i in (0..n).rev() {
+        acc = acc * &m + (&p.0[i] << (k * (n - i)));
+    }
+    if acc.is_positive() {
+        1
+    } else if acc.is_negative() {
+        -1
+    } else {
+        0
+    }
+}
+
+/// Distinct roots of `p` in the open interval (lo, hi), 0 < lo < hi finite: Sturm's
+/// theorem, V(lo) − V(hi) counting the roots in (lo, hi], an end that is a root moved
+/// outwards by one ulp (a root at hi is then inside; the windows are tiny, so a root of
+/// `p` at an end is one the window is meant to hold).
+fn distinct_in(p: &IPoly, mut lo: f64, mut hi: f64) -> usize {
+    if p.degree().is_none_or(|d| d == 0) {
+        return 0;
+    }
+    for _ in 0..4 {
+        if sign_at(p, lo) == 0 {
+            lo = lo.next_down();
+        }
+        if sign_at(p, hi) == 0 {
+            hi = hi.next_up();
+        }
+    }
+    let chain = sturm_chain(p.clone(), p.derivative());
+    let v = |x: f64| variations(chain.iter().map(|f| sign_at(f, x)));
+    (v(lo) - v(hi)).max(0) as usize
 }
 
 /// Whether `p` is the zero polynomial.
