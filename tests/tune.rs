@@ -696,3 +696,97 @@ fn tuning_cost_is_bounded_on_extreme_plants() {
         recheck_any(&g, &t, target.band, what);
     }
 }
+
+/// Issue 9: with viscous damping 0 the position plant is b0/(s·(a3·s² + a1)), an integrator and
+/// an undamped pair, and `tune` failed with an unresolved margin. No controller of the tuner's
+/// forms can stabilise it, shown here by Routh on the closed loop multiplied out by hand, with
+/// C = Kp + Ki/s + Kd·s/(Tf·s + 1) and the plant's own a3, a1, b0 (a2 = f·V1·V2 = 0):
+/// * P: a3·s³ + 0·s² + a1·s + Kp·b0 — no s² term: never Hurwitz;
+/// * PI: s·(a3·s³ + a1·s) + b0·(Kp·s + Ki) = a3·s⁴ + 0·s³ + a1·s² + … — no s³ term;
+/// * PID: a3·Tf·s⁵ + a3·s⁴ + a1·Tf·s³ + (a1 + b0·(Kp·Tf + Kd))·s² + …, whose second Hurwitz
+///   determinant a4·a3 − a5·a2 = a3·a1·Tf − a3·Tf·(a1 + b0·(Kp·Tf + Kd)) = −a3·Tf·b0·(Kp·Tf + Kd)
+///   is negative for gains of one sign (the tuner's: Kd = Kp·T_d ≥ 0).
+///
+/// For every Table 2 cylinder and each form the tuner must answer (no error) "infeasible:
+/// stability" with that reason, its design of the requested form, which is unstable on this
+/// file's own root finder.
+#[test]
+fn undamped_plant_is_infeasible_by_stability_with_the_routh_reason() {
+    use pumpgrind::tune::NeverStable;
+    let set = {
+        use pumpgrind::pneumatic::params::Origin;
+        let mut s = ParamSet::defaults();
+        s.set(
+            "viscous_damping_n_s_per_m",
+            Some(0.0),
+            Origin::Override("test".into()),
+        )
+        .unwrap();
+        s
+    };
+    let params = set.resolve().unwrap();
+    let mut cylinders = 0;
+    for c in pneumatic::table2(&set).unwrap() {
+        let g = Plant::build(&params, c, Variant::Paper)
+            .unwrap()
+            .position
+            .tf;
+        // b0/(a3·s³ + 0·s² + a1·s + 0), descending.
+        let (gn, gd) = (g.num().descending(), g.den().descending());
+        assert_eq!((gn.len(), gd.len()), (1, 4), "{c:?}: {g}");
+        assert_eq!((gd[1], gd[3]), (0.0, 0.0), "{c:?}: {g}");
+        let (a3, a1, b0) = (gd[0], gd[2], gn[0]);
+        for form in [Form::P, Form::Pi, Form::Pid] {
+            let what = format!("{c:?} {form:?}");
+            let t = tune(&g, form, Target::default()).unwrap();
+            assert_eq!(
+                t.stop,
+                StopReason::Infeasible {
+                    binding: Limit::Stability
+                },
+                "{what}"
+            );
+            assert_eq!(t.best.pid.form(), form, "{what}");
+            assert!(!t.best.stable, "{what}");
+            let p = t.best.pid;
+            let (_, d) = closed(&g, &p);
+            // The design's own characteristic polynomial, by hand (descending).
+            let want: Vec<f64> = match form {
+                Form::P => vec![a3, 0.0, a1, p.kp * b0],
+                Form::Pi => vec![a3, 0.0, a1, p.kp * b0, p.ki * b0],
+                _ => vec![
+                    a3 * p.tf,
+                    a3,
+                    a1 * p.tf,
+                    a1 + b0 * (p.kp * p.tf + p.kd),
+                    b0 * (p.kp + p.ki * p.tf),
+                    b0 * p.ki,
+                ],
+            };
+            assert_eq!(d.len(), want.len(), "{what}: {d:?}");
+            for (x, y) in d.iter().zip(&want) {
+                assert!(
+                    (x - y).abs() <= 1e-12 * y.abs().max(a1),
+                    "{what}: {d:?} vs {want:?}"
+                );
+            }
+            let reason = t.infeasibility.unwrap().never_stable;
+            match form {
+                Form::P => assert_eq!(reason, Some(NeverStable::ZeroCoefficient { power: 2 })),
+                Form::Pi => assert_eq!(reason, Some(NeverStable::ZeroCoefficient { power: 3 })),
+                _ => {
+                    assert!(-a3 * p.tf * b0 * (p.kp * p.tf + p.kd) < 0.0, "{what}");
+                    assert_eq!(reason, Some(NeverStable::SecondDeterminant), "{what}");
+                }
+            }
+            // Unstable (or on the axis) on the independent root finder.
+            let worst = roots(&d).iter().map(|r| r.re).fold(f64::MIN, f64::max);
+            assert!(worst >= -1e-9 * (a1 / a3).sqrt(), "{what}: {worst}");
+            // Its margins are those of an undamped loop: no phase crossover (Im L ≠ 0
+            // away from the pole: C(jω) has Re C > 0 and the plant is imaginary).
+            assert_eq!(t.best.margins.phase_crossover, None, "{what}");
+        }
+        cylinders += 1;
+    }
+    assert_eq!(cylinders, 16);
+}

@@ -1162,6 +1162,9 @@ struct Found {
     /// The stable design meeting every limit but the settling window whose settling time is
     /// nearest the window of `goal` ([`window_distance`]).
     admissible: Option<Evaluation>,
+    /// Every shape of the search failed a necessary condition of Hurwitz for every gain
+    /// ([`never_stable`]): the first shape's reason; `None` when some shape may be stable.
+    never_stable: Option<NeverStable>,
 }
 
 /// How far settling time `ts` lies from the window [0.9·T, T], as a log ratio (0 inside).
@@ -1247,18 +1250,128 @@ fn search(
         exhausted: false,
         goal,
         admissible: None,
+        never_stable: None,
     };
     let k0 = start_gain(plant, t);
+    let mut all_unstable = true;
     for &wi_rel in wis {
         for &td_rel in tds {
             let (wi, td) = (wi_rel * 4.0 / t, td_rel * t);
+            // A shape no gain of which can be stable is not searched: its gains would only
+            // be bisected down towards zero. The first such shape's design at the start gain
+            // stands for it when nothing else is found (the closest design returned).
+            if let Some(why) = never_stable(plant, (sign, wi, td), k0)? {
+                found.never_stable.get_or_insert(why);
+                if found.closest.is_none() && found.best.is_none() && goal == t {
+                    found.consider(ev.evaluate(&shaped(sign * k0, wi, td))?);
+                }
+                continue;
+            }
+            all_unstable = false;
             search_shape(ev, plant, (sign, wi, td), k0, budget, &mut found)?;
             if found.exhausted {
+                found.never_stable = None;
                 return Ok(found);
             }
         }
     }
+    if !all_unstable {
+        found.never_stable = None;
+    }
     Ok(found)
+}
+
+/// Which necessary condition of Hurwitz no gain of a controller shape meets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NeverStable {
+    /// The closed loop's characteristic polynomial has a zero coefficient of s^power for
+    /// every gain (plant and controller both lack the term).
+    ZeroCoefficient {
+        /// The power of s.
+        power: usize,
+    },
+    /// No gain gives every coefficient of the characteristic polynomial one sign.
+    CoefficientSigns,
+    /// Where every coefficient has one sign, the second Hurwitz determinant
+    /// a_{n−1}·a_{n−2} − a_n·a_{n−3} of the characteristic polynomial a_n·s^n + … is ≤ 0
+    /// (to 1e-12 of its terms, the rounding of the products).
+    SecondDeterminant,
+}
+
+/// Whether no gain K > 0 of the shape (the sign of the gains, ω_i, T_d; see [`shaped`])
+/// can make the unity-feedback loop stable, by two necessary conditions of Hurwitz on its
+/// characteristic polynomial c(K) = A + K·B (A = D·D_c, B = N·N_c of the unit-gain shape):
+/// every coefficient of one sign, and Δ₂ = c_{n−1}·c_{n−2} − c_n·c_{n−3} > 0. The first
+/// holds on an interval of K, computed exactly from the affine coefficients; Δ₂ is a
+/// quadratic in K, tried at its vertex, near the ends of the interval and on a log grid of
+/// 24 decades around `k0`. `None`: the shape may be stable (the search decides).
+fn never_stable(
+    plant: &Tf,
+    (sign, wi, td): (f64, f64, f64),
+    k0: f64,
+) -> Result<Option<NeverStable>> {
+    let c = shaped(sign, wi, td).tf()?;
+    let a = plant.den() * c.den();
+    let b = plant.num() * c.num();
+    let n = a.coeffs().len().max(b.coeffs().len());
+    let (ak, bk) = (|k: usize| a.coeff(k), |k: usize| b.coeff(k));
+    if let Some(power) = (0..n).find(|&k| ak(k) == 0.0 && bk(k) == 0.0) {
+        return Ok(Some(NeverStable::ZeroCoefficient { power }));
+    }
+    let mut best = Some(NeverStable::CoefficientSigns);
+    for sigma in [1.0, -1.0] {
+        // σ·(A_k + K·B_k) > 0 for every k: K in (lo, hi).
+        let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
+        for k in 0..n {
+            let (x, y) = (sigma * ak(k), sigma * bk(k));
+            if y == 0.0 {
+                if x <= 0.0 {
+                    hi = -1.0;
+                }
+            } else if y > 0.0 {
+                lo = lo.max(-x / y);
+            } else {
+                hi = hi.min(-x / y);
+            }
+        }
+        if !(lo < hi) {
+            continue;
+        }
+        if n < 4 {
+            return Ok(None);
+        }
+        let c = |k: usize, g: f64| ak(k) + g * bk(k);
+        let m = n - 1;
+        let delta2 = |g: f64| {
+            let (p, q) = (c(m - 1, g) * c(m - 2, g), c(m, g) * c(m - 3, g));
+            p - q > 1e-12 * (p.abs() + q.abs())
+        };
+        let (qa, qb) = {
+            // Δ₂(K) = q0 + q1·K + q2·K²: its vertex.
+            let f = |k: usize| (ak(k), bk(k));
+            let ((a1, b1), (a2, b2), (a0, b0), (a3, b3)) = (f(m - 1), f(m - 2), f(m), f(m - 3));
+            (a1 * b2 + b1 * a2 - a0 * b3 - b0 * a3, b1 * b2 - b0 * b3)
+        };
+        let mut tries: Vec<f64> = (-120..=120)
+            .map(|i| k0 * 10f64.powf(i as f64 / 10.0))
+            .collect();
+        if qb != 0.0 {
+            tries.push(-qa / (2.0 * qb));
+        }
+        tries.extend([
+            lo * (1.0 + 1e-9),
+            (lo + hi.min(lo * 2.0 + k0)) * 0.5,
+            hi * (1.0 - 1e-9),
+        ]);
+        if tries
+            .into_iter()
+            .any(|g| g.is_finite() && g > lo && g < hi && delta2(g))
+        {
+            return Ok(None);
+        }
+        best = Some(NeverStable::SecondDeterminant);
+    }
+    Ok(best)
 }
 
 /// What one search may still spend: evaluations and work ([`Tuned::work`]) of its evaluator.
@@ -1359,6 +1472,9 @@ pub struct Infeasibility {
     pub achievable_settling_time: Option<f64>,
     /// The settling times searched (the target and the farthest one the scan reached), s.
     pub scanned: (f64, f64),
+    /// Every controller shape of every search failed a necessary condition of Hurwitz for
+    /// every gain (the first one's reason): no design of the form tried can be stable.
+    pub never_stable: Option<NeverStable>,
 }
 
 /// What stops the design from settling closer to the target.
@@ -1443,6 +1559,24 @@ impl std::fmt::Display for Explanation {
                 target.settling_time,
                 sig(0.9 * target.settling_time)
             ),
+            None if i.never_stable.is_some() => {
+                let why = match i.never_stable {
+                    Some(NeverStable::ZeroCoefficient { power }) => format!(
+                        "the closed loop's characteristic polynomial has no s^{power} term for any gain"
+                    ),
+                    Some(NeverStable::CoefficientSigns) => {
+                        "no gain gives the characteristic polynomial's coefficients one sign"
+                            .to_string()
+                    }
+                    _ => "the characteristic polynomial's second Hurwitz determinant a(n−1)·a(n−2) − a(n)·a(n−3) is ≤ 0 for every gain".to_string(),
+                };
+                write!(
+                    f,
+                    "no design of this form is stable: {why} (every shape tried, settling times {} to {} s)",
+                    sig(i.scanned.0.min(i.scanned.1)),
+                    sig(i.scanned.0.max(i.scanned.1))
+                )
+            }
             None => write!(
                 f,
                 "no design of this form meets {limits} together at any settling time tried, from {} to {} s",
@@ -1549,6 +1683,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
         exhausted: false,
         admissible: found.admissible,
         farthest: target.settling_time,
+        never_stable: found.never_stable,
     };
     scan.nearest_met(&closest)
 }
@@ -1569,6 +1704,8 @@ struct Scan<'a> {
     admissible: Option<Evaluation>,
     /// The scanned settling time farthest from the target's, s.
     farthest: f64,
+    /// Every search so far found no shape that can be stable ([`Found::never_stable`]).
+    never_stable: Option<NeverStable>,
 }
 
 impl Scan<'_> {
@@ -1632,6 +1769,7 @@ impl Scan<'_> {
                     cause: None,
                     achievable_settling_time: None,
                     scanned: (target.settling_time, near),
+                    never_stable: self.never_stable,
                 }),
                 work: self.work,
             });
@@ -1645,6 +1783,7 @@ impl Scan<'_> {
                 cause: Some(cause),
                 achievable_settling_time: e.step.settling_time(),
                 scanned: (target.settling_time, far_t),
+                never_stable: None,
             }),
             best: e,
             stop: StopReason::Infeasible { binding: missed },
@@ -1666,6 +1805,7 @@ impl Scan<'_> {
                 cause: Some(cause),
                 achievable_settling_time: e.step.settling_time(),
                 scanned: (target.settling_time, self.farthest),
+                never_stable: None,
             }),
             best: e,
             stop: StopReason::Infeasible { binding: missed },
@@ -1712,6 +1852,9 @@ impl Scan<'_> {
         )?;
         self.count(&ev);
         self.exhausted |= f.exhausted;
+        if f.never_stable.is_none() {
+            self.never_stable = None;
+        }
         if let Some(a) = &f.admissible {
             keep_nearest(&mut self.admissible, a, self.target.settling_time);
         }
@@ -1838,6 +1981,7 @@ mod tests {
                 cause,
                 achievable_settling_time: ach,
                 scanned,
+                never_stable: None,
             }
             .explain(&t)
             .to_string()

@@ -1,0 +1,239 @@
+//! Stability margins of loops with poles on the imaginary axis (issue 9): the frequency of an
+//! axis pole is a singularity (|L| = ∞), not a crossing; the crossings either side of it are
+//! found however close they lie, each verified, and none missed. Every reference is a closed
+//! form written out here; python-control 0.10.2's `stability_margins(L, returnall=True)`
+//! agrees where quoted.
+
+use ctrlkit::freq::{CROSSING_VERIFY_REL, Count, margins, margins_counted};
+use ctrlkit::poly::exact::crossing_polys;
+use ctrlkit::{C64, Tf};
+
+fn tf(n: &[f64], d: &[f64]) -> Tf {
+    Tf::from_descending(n, d).unwrap()
+}
+
+fn at(l: &Tf, w: f64) -> C64 {
+    l.eval(C64::new(0.0, w))
+}
+
+/// The three real roots of t³ + p·t + q = 0 (4p³ + 27q² < 0), by the trigonometric form
+/// t_k = 2·√(−p/3)·cos(⅓·acos((3q/2p)·√(−3/p)) − 2πk/3), descending.
+fn cubic_roots(p: f64, q: f64) -> [f64; 3] {
+    let r = 2.0 * (-p / 3.0).sqrt();
+    let phi = ((3.0 * q / (2.0 * p)) * (-3.0 / p).sqrt()).acos() / 3.0;
+    let t = |k: f64| r * (phi - 2.0 * std::f64::consts::PI * k / 3.0).cos();
+    let mut v = [t(0.0), t(1.0), t(2.0)];
+    v.sort_by(|a, b| b.total_cmp(a));
+    v
+}
+
+/// PM = 180° + ∠L(jω), wrapped into (−180°, 180°].
+fn pm_at(l: &Tf, w: f64) -> f64 {
+    let mut pm = 180.0 + at(l, w).arg().to_degrees();
+    while pm > 180.0 {
+        pm -= 360.0;
+    }
+    while pm <= -180.0 {
+        pm += 360.0;
+    }
+    pm
+}
+
+/// The reported gain crossover is a true one: |L| = 1 to 1e-9 relative, or, beside an axis
+/// pole where no float is that close, |L| − 1 changes sign between it and an adjacent float.
+fn assert_gain_crossing(l: &Tf, w: f64) {
+    let g = |w: f64| at(l, w).norm() - 1.0;
+    let ok = g(w).abs() <= 2.0 * CROSSING_VERIFY_REL
+        || [w.next_down(), w.next_up()]
+            .iter()
+            .any(|&u| (g(u) > 0.0) != (g(w) > 0.0));
+    assert!(ok, "|L({w})| = {}", g(w) + 1.0);
+}
+
+/// The position plant of the 50 mm × 100 mm cylinder with viscous damping 0, as stored
+/// (`pumpgrind tf --bore 50 --stroke 100` with f = 0): b0/(a3·s³ + a1·s), ω_p = √(a1/a3) =
+/// 122.29 rad/s. L(jω) = −j·b0/(ω·(a1 − a3·ω²)) is imaginary: ∠L = −90° below ω_p, +90° above,
+/// never −180° (python-control reports a phase crossover of GM 8e-14 at ω_p: the pole itself).
+/// |L| = 1 where ω·|a1 − a3·ω²| = b0: the cubic a3·ω³ − a1·ω ∓ b0 = 0, i.e. ω³ − ω_p²·ω ∓ b0/a3,
+/// one root above ω_p (−b0) and two below (+b0). python-control: 0.5008084, 122.0388267,
+/// 122.5396351 rad/s (for the rounded 0.5008/(s·(s²/122.29² + 1))), PMs 90°, 90°, −90°.
+#[test]
+fn undamped_pair_with_an_integrator() {
+    let (b0, a3, a1): (f64, f64, f64) = (
+        3.031330554636656e-4,
+        4.048079930134309e-8,
+        6.053491048755411e-4,
+    );
+    let l = tf(&[b0], &[a3, 0.0, a1, 0.0]);
+    let (m, count) = margins_counted(&l).unwrap();
+    assert_eq!(count, Count::Exact);
+    let c = crossing_polys(l.num().coeffs(), l.den().coeffs())
+        .unwrap()
+        .counts();
+    assert_eq!((c.gain, c.phase), (Some(3), Some(0)));
+    let p = -a1 / a3;
+    let above = cubic_roots(p, -b0 / a3)[0];
+    let below = cubic_roots(p, b0 / a3);
+    assert!(above > (a1 / a3).sqrt() && below[0] < (a1 / a3).sqrt());
+    assert!((below[1] - 0.5008).abs() < 1e-3 && (below[0] - 122.04).abs() < 1e-2);
+    // The margin nearest instability: −90° (the tie with +90° goes to the negative one) at
+    // the crossing above the pole.
+    assert!((m.phase_margin + 90.0).abs() < 1e-9, "{m:?}");
+    let w = m.gain_crossover.unwrap();
+    assert!((w / above - 1.0).abs() < 1e-12, "{w} vs {above}");
+    assert_gain_crossing(&l, w);
+    assert_eq!((m.phase_crossover, m.gain_margin_db), (None, f64::INFINITY));
+    assert_eq!(m.delay_margin, 0.0);
+}
+
+/// The same plant at a tiny gain K: the two crossings beside the pole close in on it,
+/// ω = ω_p·(1 ± u) with (1 ± u)·u·(2 ± u) = K/(a1·ω_p) (from a3·ω³ − a1·ω = ±K with
+/// ω_p² = a1/a3), solved here by fixed-point iteration. At u ≈ 1e-8 |L| changes by 1e-8 from
+/// one float to the next: the crossing is reported to one ulp. Reported: the one above the
+/// pole (PM −90°), within 2 ulps of the closed form.
+#[test]
+fn crossings_a_few_ulps_wide_beside_the_pole() {
+    let (a3, a1): (f64, f64) = (4.048079930134309e-8, 6.053491048755411e-4);
+    let wp = (a1 / a3).sqrt();
+    for rel in [1e-3, 1e-6, 1e-8, 1e-10] {
+        let k = 2.0 * rel * a1 * wp;
+        let l = tf(&[k], &[a3, 0.0, a1, 0.0]);
+        let m = margins(&l).unwrap();
+        let c = k / (a1 * wp);
+        let mut u = c / 2.0;
+        for _ in 0..60 {
+            u = c / ((1.0 + u) * (2.0 + u));
+        }
+        let above = wp * (1.0 + u);
+        let w = m.gain_crossover.unwrap();
+        assert!((w / above - 1.0).abs() < 5e-16, "rel {rel}: {w} vs {above}");
+        assert!((m.phase_margin + 90.0).abs() < 1e-6, "rel {rel}: {m:?}");
+        assert_gain_crossing(&l, w);
+        assert_eq!(m.phase_crossover, None);
+    }
+}
+
+/// python-control: (s + 1)/(s³ + 4s) has gain crossings 0.26305589, 1.68435096, 2.25693674
+/// rad/s with PMs 104.738°, 149.302°, −23.897° and no phase crossover. By hand: L(jω) =
+/// (ω − j)/(ω·(4 − ω²)) never real (Im = −1/(ω·(4 − ω²))); |L| = 1 where 1 + x = x·(4 − x)²,
+/// x = ω²: x³ − 8x² + 15x − 1 = 0, i.e. with x = t + 8/3: t³ − (19/3)·t + 29/27 = 0. The
+/// nearest instability is the crossing above ω = 2, PM = 180° + (atan ω − 90° − 180°).
+#[test]
+fn integrator_zero_and_undamped_pair() {
+    let l = tf(&[1.0, 1.0], &[1.0, 0.0, 4.0, 0.0]);
+    let m = margins(&l).unwrap();
+    // x³ + b·x² + c·x + d with b = −8, c = 15, d = −1: x = t − b/3,
+    // p = c − b²/3, q = 2b³/27 − b·c/3 + d.
+    let (b, c, d) = (-8.0, 15.0, -1.0);
+    let (p, q) = (c - b * b / 3.0, 2.0 * b * b * b / 27.0 - b * c / 3.0 + d);
+    let xs = cubic_roots(p, q).map(|t| t - b / 3.0);
+    let ws = xs.map(f64::sqrt);
+    for (w, want) in ws.iter().zip([2.25693674, 1.68435096, 0.26305589]) {
+        assert!((w - want).abs() < 1e-7, "{ws:?}");
+    }
+    let w = m.gain_crossover.unwrap();
+    assert!((w / ws[0] - 1.0).abs() < 1e-12, "{w} vs {}", ws[0]);
+    let pm = w.atan().to_degrees() - 90.0;
+    assert!((m.phase_margin - pm).abs() < 1e-9, "{m:?}");
+    assert!((pm + 23.897_099_24).abs() < 1e-6);
+    assert!((pm_at(&l, w) - pm).abs() < 1e-9);
+    assert_eq!((m.phase_crossover, m.gain_margin_db), (None, f64::INFINITY));
+}
+
+/// A double pair on the axis, L = 1/(s² + 1)²: real and ≥ 0 at every ω, so never on the
+/// negative real axis (GM = ∞, as python-control); |L| = 1 where (1 − ω²)² = 1, ω = √2, with
+/// L = +1: PM = ±180°, reported +180° (wrapped into (−180°, 180°]; python-control, which
+/// unwraps the phase to −360°, says −180°).
+#[test]
+fn double_pair_on_the_axis() {
+    let l = tf(&[1.0], &[1.0, 0.0, 2.0, 0.0, 1.0]);
+    let m = margins(&l).unwrap();
+    assert!(
+        (m.gain_crossover.unwrap() - 2f64.sqrt()).abs() < 1e-12,
+        "{m:?}"
+    );
+    assert!((m.phase_margin - 180.0).abs() < 1e-9, "{m:?}");
+    assert_eq!((m.phase_crossover, m.gain_margin_db), (None, f64::INFINITY));
+}
+
+/// A PID with its filter on the undamped plant, multiplied out in floating point: the
+/// product's denominator s²·(a3·s² + a1)·(Tf·s + 1) is rounded, so its pair lies a rounding
+/// off the axis and the exact phase polynomial has a root beside ω_p that the pole's own
+/// (the phase turns through 180° within ulps there, |L| ~ 1e16). It is not a crossing: with
+/// positive gains Re C(jω) = Kp + Kd·Tf·ω²/(1 + Tf²ω²) > 0 and the plant is imaginary, so
+/// Im L ≠ 0 at every other ω: no phase crossover. The reported PM is 180° + ∠C(jω) ∓ 90°
+/// at a verified gain crossover.
+#[test]
+fn rounded_product_with_a_near_axis_pair() {
+    let (b0, a3, a1): (f64, f64, f64) = (
+        3.031330554636656e-4,
+        4.048079930134309e-8,
+        6.053491048755411e-4,
+    );
+    let plant = tf(&[b0], &[a3, 0.0, a1, 0.0]);
+    for (kp, ki, kd, tff) in [
+        (
+            3.99394981157441,
+            0.1597579924629764,
+            0.00399394981157441,
+            1e-4,
+        ),
+        (1e-6, 1e-7, 1e-9, 1e-4),
+        (40.0, 2.0, 0.04, 1e-3),
+    ] {
+        let c = ctrlkit::control::Pid {
+            kp,
+            ki,
+            kd,
+            tf: tff,
+        }
+        .tf()
+        .unwrap();
+        let l = c.series(&plant).unwrap();
+        let m = margins(&l).unwrap();
+        assert_eq!(m.phase_crossover, None, "{kp}: {m:?}");
+        assert_eq!(m.gain_margin_db, f64::INFINITY);
+        let w = m.gain_crossover.unwrap();
+        assert_gain_crossing(&l, w);
+        let cw = c.eval(C64::new(0.0, w)).arg().to_degrees();
+        let side = if w < (a1 / a3).sqrt() { -90.0 } else { 90.0 };
+        let mut pm = 180.0 + cw + side;
+        while pm > 180.0 {
+            pm -= 360.0;
+        }
+        assert!((m.phase_margin - pm).abs() < 1e-6, "{kp}: {m:?} vs {pm}");
+    }
+}
+
+/// Exact counting at dyadic points: roots of p = (x − 1)(x − 2)(x − 3) inside windows,
+/// shared roots with q, and an end of a window that is itself a root.
+#[test]
+fn windows_of_the_exact_count() {
+    use ctrlkit::poly::exact::{distinct_positive_not_in_outside, from_f64};
+    let p = from_f64(&[-6.0, 11.0, -6.0, 1.0]).unwrap();
+    let one = from_f64(&[1.0]).unwrap();
+    assert_eq!(distinct_positive_not_in_outside(&p, &one, &[]), 3);
+    assert_eq!(distinct_positive_not_in_outside(&p, &one, &[(1.9, 2.1)]), 2);
+    // Overlapping windows are merged: 1 and 2 excluded once each.
+    assert_eq!(
+        distinct_positive_not_in_outside(&p, &one, &[(0.5, 1.5), (1.4, 2.5), (1.45, 1.6)]),
+        1
+    );
+    // A window ending on a root holds it.
+    assert_eq!(distinct_positive_not_in_outside(&p, &one, &[(2.5, 3.0)]), 2);
+    // q = x − 3 shares the root 3; a window around it removes nothing more.
+    let q = from_f64(&[-3.0, 1.0]).unwrap();
+    assert_eq!(distinct_positive_not_in_outside(&p, &q, &[]), 2);
+    assert_eq!(distinct_positive_not_in_outside(&p, &q, &[(2.9, 3.1)]), 2);
+    // Exactness: x − 0.1 (the f64 nearest 0.1) vanishes at that f64 and no other.
+    let r = from_f64(&[-0.1, 1.0]).unwrap();
+    let x = 0.1f64;
+    assert_eq!(
+        distinct_positive_not_in_outside(&r, &one, &[(x.next_up(), 1.0)]),
+        1
+    );
+    assert_eq!(
+        distinct_positive_not_in_outside(&r, &one, &[(x.next_down(), x.next_up())]),
+        0
+    );
+}
