@@ -96,7 +96,7 @@ fn positive_root_candidates(p: &Poly) -> Vec<f64> {
 }
 
 /// A crossing is verified when |L(jω)| = 1 (gain) resp. Im L/|L| = 0 (phase) to this
-/// relative accuracy at the reported frequency, or ([`verified`]) where no float is that
+/// relative accuracy at the reported frequency, or (`verified`) where no float is that
 /// close, when the crossing lies between the reported frequency and an adjacent float.
 pub const CROSSING_VERIFY_REL: f64 = 1e-9;
 
@@ -507,7 +507,9 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 /// python-control and MATLAB do; the delay margin is the smallest over all gain crossovers.
 ///
 /// Every reported crossover is verified on the exact response: |L(jω)| = 1 resp.
-/// Im L/|L| = 0 with Re L < 0 to [`CROSSING_VERIFY_REL`]. None is missed: the number of
+/// Im L/|L| = 0 with Re L < 0 to [`CROSSING_VERIFY_REL`], or, where no float is that close
+/// (beside a pole on the imaginary axis), with the sign change between it and an adjacent
+/// float. None is missed: the number of
 /// distinct positive roots of the crossing polynomials, counted without error (certified in
 /// interval arithmetic by Descartes' rule of signs with bisection when that decides, else by
 /// Sturm sequences in integer arithmetic on the coefficients as stored), must equal the
@@ -515,7 +517,24 @@ pub fn response(l: &Tf, w: f64) -> C64 {
 /// otherwise the search is repeated on a denser grid, and a remaining difference is an
 /// [`NumericalError::Unresolved`] rather than a margin that may be wrong. A pole or zero on the
 /// imaginary axis is a singularity, not a crossing: the phase polynomial's roots there are
-/// not counted.
+/// not counted, nor, for one a rounding off the axis in the coefficients as stored (a
+/// product with an undamped plant), those within a few such roundings of it; the gain
+/// crossings either side of it are searched on a ladder that closes in on it to the
+/// adjacent floats, no bracket reaching across it.
+///
+/// ```
+/// use ctrlkit::Tf;
+/// use ctrlkit::freq::margins;
+/// // L = 1/(s·(s² + 1)) = j/(ω·(ω² − 1)): imaginary, ∠L = −90° below ω = 1 and +90° above,
+/// // never −180° (the pole at ω = 1 is no phase crossover). |L| = 1 where
+/// // ω·|1 − ω²| = 1; above the pole ω³ − ω − 1 = 0 (the plastic number), PM = −90° there.
+/// let m = margins(&Tf::from_descending(&[1.0], &[1.0, 0.0, 1.0, 0.0])?)?;
+/// let w = m.gain_crossover.unwrap();
+/// assert!((w * w * w - w - 1.0).abs() < 1e-12);
+/// assert!((m.phase_margin + 90.0).abs() < 1e-9);
+/// assert_eq!(m.phase_crossover, None);
+/// # Ok::<(), ctrlkit::Error>(())
+/// ```
 ///
 /// ```
 /// use ctrlkit::Tf;

@@ -1334,7 +1334,7 @@ fn never_stable(
                 hi = hi.min(-x / y);
             }
         }
-        if !(lo < hi) {
+        if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
             continue;
         }
         if n < 4 {

@@ -50,8 +50,8 @@ fn assert_gain_crossing(l: &Tf, w: f64) {
     assert!(ok, "|L({w})| = {}", g(w) + 1.0);
 }
 
-/// The position plant of the 50 mm × 100 mm cylinder with viscous damping 0, as stored
-/// (`pumpgrind tf --bore 50 --stroke 100` with f = 0): b0/(a3·s³ + a1·s), ω_p = √(a1/a3) =
+/// A plant with an integrator and an undamped pair (a mass on an air spring without
+/// damping), coefficients as a caller stores them: b0/(a3·s³ + a1·s), ω_p = √(a1/a3) =
 /// 122.29 rad/s. L(jω) = −j·b0/(ω·(a1 − a3·ω²)) is imaginary: ∠L = −90° below ω_p, +90° above,
 /// never −180° (python-control reports a phase crossover of GM 8e-14 at ω_p: the pole itself).
 /// |L| = 1 where ω·|a1 − a3·ω²| = b0: the cubic a3·ω³ − a1·ω ∓ b0 = 0, i.e. ω³ − ω_p²·ω ∓ b0/a3,
