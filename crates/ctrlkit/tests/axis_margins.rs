@@ -90,12 +90,12 @@ fn undamped_pair_with_an_integrator() {
 /// ω = ω_p·(1 ± u) with (1 ± u)·u·(2 ± u) = K/(a1·ω_p) (from a3·ω³ − a1·ω = ±K with
 /// ω_p² = a1/a3), solved here by fixed-point iteration. At u ≈ 1e-8 |L| changes by 1e-8 from
 /// one float to the next: the crossing is reported to one ulp. Reported: the one above the
-/// pole (PM −90°), within 2 ulps of the closed form.
+/// pole (PM −90°), within about 2 ulps of the closed form (5e-16 relative).
 #[test]
 fn crossings_a_few_ulps_wide_beside_the_pole() {
     let (a3, a1): (f64, f64) = (4.048079930134309e-8, 6.053491048755411e-4);
     let wp = (a1 / a3).sqrt();
-    for rel in [1e-3, 1e-6, 1e-8, 1e-10] {
+    for rel in [1e-3, 1e-6, 1e-8, 1e-10, 1e-13] {
         let k = 2.0 * rel * a1 * wp;
         let l = tf(&[k], &[a3, 0.0, a1, 0.0]);
         let m = margins(&l).unwrap();
@@ -111,6 +111,20 @@ fn crossings_a_few_ulps_wide_beside_the_pole() {
         assert_gain_crossing(&l, w);
         assert_eq!(m.phase_crossover, None);
     }
+    // At u = 1e-17, a tenth of an ulp, the two crossings and the pole share one float: the
+    // three crossings cannot all be found, and the margin is refused, not guessed.
+    let k = 2.0 * 1e-17 * a1 * wp;
+    let l = tf(&[k], &[a3, 0.0, a1, 0.0]);
+    assert!(
+        matches!(
+            margins(&l),
+            Err(ctrlkit::Error::Numerical(
+                ctrlkit::error::NumericalError::Unresolved { .. }
+            ))
+        ),
+        "{:?}",
+        margins(&l)
+    );
 }
 
 /// python-control: (s + 1)/(s³ + 4s) has gain crossings 0.26305589, 1.68435096, 2.25693674
