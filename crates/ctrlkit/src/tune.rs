@@ -2057,4 +2057,39 @@ mod tests {
             .is_err()
         );
     }
+
+    /// The Hurwitz pre-check against Routh by hand. 1/(s·(s² + 1)): P gives s³ + s + K (no s²
+    /// term), PI s⁴ + s² + K·s + K·ω_i (no s³), PID with Tf: Tf·s⁵ + s⁴ + Tf·s³ + (1 + K·(Tf +
+    /// T_d))·s² + … with Δ₂ = 1·Tf − Tf·(1 + K·(Tf + T_d)) = −K·Tf·(Tf + T_d) < 0. With damping,
+    /// 1/(s·(s² + 0.1·s + 1)) under PI: s⁴ + 0.1·s³ + s² + K·s + K·ω_i, Δ₂ = 0.1·1 − 1·K > 0 for
+    /// K < 0.1: may be stable.
+    #[test]
+    fn shapes_that_can_never_be_stable() {
+        let undamped = Tf::from_descending(&[1.0], &[1.0, 0.0, 1.0, 0.0]).unwrap();
+        let damped = Tf::from_descending(&[1.0], &[1.0, 0.1, 1.0, 0.0]).unwrap();
+        let ns = |g: &Tf, wi: f64, td: f64| never_stable(g, (1.0, wi, td), 1.0).unwrap();
+        assert_eq!(
+            ns(&undamped, 0.0, 0.0),
+            Some(NeverStable::ZeroCoefficient { power: 2 })
+        );
+        assert_eq!(
+            ns(&undamped, 0.1, 0.0),
+            Some(NeverStable::ZeroCoefficient { power: 3 })
+        );
+        assert_eq!(
+            ns(&undamped, 0.1, 0.02),
+            Some(NeverStable::SecondDeterminant)
+        );
+        assert_eq!(ns(&damped, 0.1, 0.0), None);
+        assert_eq!(ns(&damped, 0.0, 0.0), None);
+        // −1/(s + 1)² under a positive P gain: (s + 1)² − K, stable for K < 1 (degree 2: the
+        // coefficients' signs decide); with the constant −K·ω_i of a PI added and no s²
+        // term gained, s³ + 2s² + (1 − K)·s − K·ω_i never has one sign.
+        let reversed = Tf::from_descending(&[-1.0], &[1.0, 2.0, 1.0]).unwrap();
+        assert_eq!(never_stable(&reversed, (1.0, 0.0, 0.0), 1.0).unwrap(), None);
+        assert_eq!(
+            never_stable(&reversed, (1.0, 0.5, 0.0), 1.0).unwrap(),
+            Some(NeverStable::CoefficientSigns)
+        );
+    }
 }
