@@ -497,6 +497,13 @@ fn scale_exponent(a: &[f64], n: usize) -> i64 {
 }
 
 /// Root estimates of `a` (degree `n >= 2`, `a[0] != 0`) from the companion matrix.
+///
+/// nalgebra's Schur iteration has no exceptional shifts, so on the companion matrices of
+/// polynomials such as s⁴ + 1 or (s² + 1)² (orthogonal-like: the Francis shifts stall) it
+/// does not converge. The roots are then taken from the polynomial shifted by c, b(w + c)
+/// (a Taylor shift in the scaled variable, where the roots are of order 1, which breaks the
+/// symmetry), and shifted back; the Newton polish that follows works on the unshifted
+/// coefficients, so the shift's rounding does not stay in the roots.
 fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
     let fail = Error::Numerical(NumericalError::RootsDidNotConverge { degree: n });
     let e = scale_exponent(a, n);
@@ -508,6 +515,45 @@ fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
     if b.iter().any(|v| !v.is_finite()) {
         return Err(fail);
     }
+    let alpha = ldexp(1.0, e);
+    for shift in [0.0, 0.375, -0.8125] {
+        let shifted = if shift == 0.0 {
+            b.clone()
+        } else {
+            taylor_shift(&b, shift)
+        };
+        if let Some(est) = schur_estimates(&shifted, shift, alpha)
+            && est.iter().all(|e| match e {
+                Est::Real(x) => x.is_finite(),
+                Est::Pair(z) => z.re.is_finite() && z.im.is_finite(),
+            })
+        {
+            return Ok(est);
+        }
+    }
+    Err(fail)
+}
+
+/// The ascending coefficients (leading 1 implied) of b(w + c), b monic ascending with its
+/// leading 1 implied: repeated synthetic division, O(n²).
+fn taylor_shift(b: &[f64], c: f64) -> Vec<f64> {
+    let n = b.len();
+    // Descending, leading 1 first.
+    let mut d: Vec<f64> = std::iter::once(1.0)
+        .chain(b.iter().rev().copied())
+        .collect();
+    for i in 0..n {
+        for j in 1..=n - i {
+            d[j] += c * d[j - 1];
+        }
+    }
+    d[1..].iter().rev().copied().collect()
+}
+
+/// The eigenvalues of the companion matrix of the monic `b` (ascending, leading 1 implied),
+/// each plus `shift`, times `alpha`; `None` when the Schur iteration does not converge.
+fn schur_estimates(b: &[f64], shift: f64, alpha: f64) -> Option<Vec<Est>> {
+    let n = b.len();
     let mut m = DMatrix::<f64>::zeros(n, n);
     for i in 0..n - 1 {
         m[(i + 1, i)] = 1.0;
@@ -523,9 +569,8 @@ fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
     } else {
         balance_parlett_reinsch(&mut m);
     }
-    let schur = Schur::try_new(m, f64::EPSILON, 100 * n + 100).ok_or(fail.clone())?;
+    let schur = Schur::try_new(m, f64::EPSILON, 100 * n + 100)?;
     let (_, t) = schur.unpack();
-    let alpha = ldexp(1.0, e);
     let mut est = Vec::with_capacity(n);
     let mut i = 0;
     while i < n {
@@ -541,24 +586,18 @@ fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
                 let big = half_tr + disc.sqrt().copysign(half_tr);
                 let det = p * s - q * r;
                 let small = if big != 0.0 { det / big } else { 0.0 };
-                est.push(Est::Real(big * alpha));
-                est.push(Est::Real(small * alpha));
+                est.push(Est::Real((big + shift) * alpha));
+                est.push(Est::Real((small + shift) * alpha));
             } else {
-                est.push(Est::Pair(C64::new(half_tr, (-disc).sqrt()) * alpha));
+                est.push(Est::Pair(C64::new(half_tr + shift, (-disc).sqrt()) * alpha));
             }
             i += 2;
         } else {
-            est.push(Est::Real(t[(i, i)] * alpha));
+            est.push(Est::Real((t[(i, i)] + shift) * alpha));
             i += 1;
         }
     }
-    if est.iter().any(|e| match e {
-        Est::Real(x) => !x.is_finite(),
-        Est::Pair(z) => !(z.re.is_finite() && z.im.is_finite()),
-    }) {
-        return Err(fail);
-    }
-    Ok(est)
+    Some(est)
 }
 
 /// `(p(z), p'(z))` by Horner.

@@ -200,3 +200,52 @@ fn roots_accuracy_sweep() {
          {n_over} roots above 1e-10, max err/(eps·κ) {worst_kappa_free:.1}"
     );
 }
+
+#[test]
+fn symmetric_companions_converge() {
+    // nalgebra's Schur stalls on the companion matrices of s^n + 1 and of repeated pairs on
+    // the axis (orthogonal-like); the shifted polynomial answers them.
+    for n in [4usize, 8, 12] {
+        let mut c = vec![0.0; n + 1];
+        c[0] = 1.0;
+        c[n] = 1.0;
+        let r = Poly::from_descending(&c).unwrap().roots().unwrap();
+        assert_eq!(r.len(), n);
+        // The roots of s^n = −1: e^{jπ(2k+1)/n}, each found once.
+        for k in 0..n {
+            let th = std::f64::consts::PI * (2 * k + 1) as f64 / n as f64;
+            let want = ctrlkit::C64::new(th.cos(), th.sin());
+            let near = r.iter().filter(|z| (**z - want).norm() < 1e-13).count();
+            assert_eq!(near, 1, "s^{n} + 1: {want} in {r:?}");
+        }
+    }
+    // (s² + ω²)^k and s·(s² + ω²)²: k roots within the rounding spread ε^{1/k}·ω (times a
+    // margin of 8) of each of ±jω.
+    for w in [1.0, 2.0f64.sqrt(), 1e3] {
+        let pair = Poly::from_descending(&[1.0, 0.0, w * w]).unwrap();
+        for k in [2usize, 3] {
+            let mut p = pair.clone();
+            for _ in 1..k {
+                p = &p * &pair;
+            }
+            for with_integrator in [false, true] {
+                let q = if with_integrator {
+                    &p * &Poly::from_descending(&[1.0, 0.0]).unwrap()
+                } else {
+                    p.clone()
+                };
+                let r = q.roots().unwrap();
+                let spread = 8.0 * f64::EPSILON.powf(1.0 / k as f64) * w;
+                for sign in [1.0, -1.0] {
+                    let at = ctrlkit::C64::new(0.0, sign * w);
+                    let near = r.iter().filter(|z| (**z - at).norm() < spread).count();
+                    assert_eq!(near, k, "(s² + {w}²)^{k}: {r:?}");
+                }
+                assert_eq!(
+                    r.iter().filter(|z| z.norm() == 0.0).count(),
+                    usize::from(with_integrator)
+                );
+            }
+        }
+    }
+}

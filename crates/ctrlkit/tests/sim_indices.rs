@@ -221,3 +221,38 @@ fn step_info_states_are_consistent() {
     assert!((w.peak().unwrap() - y2).abs() < 1e-12, "{w:?}");
     assert_eq!(w.overshoot(), Some(0.0));
 }
+
+#[test]
+fn symmetric_realisations_have_poles_and_repeated_axis_pairs_grow() {
+    // nalgebra's Schur stalls on the companion of s⁴ + 1 (orthogonal); the similar matrix
+    // answers. Its poles e^{±jπ/4}, e^{±j3π/4}: two in the right half-plane.
+    let g = Tf::from_descending(&[1.0], &[1.0, 0.0, 0.0, 0.0, 1.0]).unwrap();
+    let sys = StateSpace::from_tf(&g).unwrap();
+    let p = sys.poles().unwrap();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    for (re, im) in [(h, h), (h, -h), (-h, h), (-h, -h)] {
+        assert!(
+            p.iter()
+                .any(|z| (z.re - re).abs() < 1e-12 && (z.im - im).abs() < 1e-12),
+            "{p:?}"
+        );
+    }
+    let i = step_response(&sys, 0, 0, &g, &StepOptions::default())
+        .unwrap()
+        .info;
+    assert_eq!(i.not_settled(), Some(NotSettled::Unstable));
+    // (s² + 1)²: y = 1 − cos t − (t/2)·sin t grows without bound: unstable, not undamped
+    // (which is kept for a simple pair, whose response stays bounded).
+    let g = Tf::from_descending(&[1.0], &[1.0, 0.0, 2.0, 0.0, 1.0]).unwrap();
+    let sys = StateSpace::from_tf(&g).unwrap();
+    let i = step_response(&sys, 0, 0, &g, &StepOptions::default())
+        .unwrap()
+        .info;
+    assert_eq!(i.not_settled(), Some(NotSettled::Unstable));
+    let g = Tf::from_descending(&[1.0], &[1.0, 0.0, 1.0]).unwrap();
+    let sys = StateSpace::from_tf(&g).unwrap();
+    let i = step_response(&sys, 0, 0, &g, &StepOptions::default())
+        .unwrap()
+        .info;
+    assert_eq!(i.not_settled(), Some(NotSettled::Undamped));
+}

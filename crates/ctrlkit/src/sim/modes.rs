@@ -43,6 +43,10 @@ pub struct Modes {
     pub undamped_frequency: Option<f64>,
     /// Poles at the origin (integrators), with multiplicity.
     pub integrators: usize,
+    /// A multiple pole on the imaginary axis (not at the origin): its modes grow like
+    /// t^{m−1}·sin(ωt), so the response is unbounded although no pole is in the right
+    /// half-plane.
+    pub repeated_on_axis: bool,
 }
 
 /// The tolerance κ of the module doc for `n` poles at scale `omega_max`.
@@ -60,11 +64,6 @@ impl Tolerance {
             relative: KAPPA_PER_POLE * n.max(1) as f64 * f64::EPSILON,
             scale: omega_max,
         }
-    }
-
-    /// κ·ω_max: how far rounding may move a simple pole.
-    fn simple(&self) -> f64 {
-        self.relative * self.scale
     }
 
     /// κ^{1/m}·ω_max: how far rounding may move the members of an m-fold pole.
@@ -126,15 +125,14 @@ impl Modes {
             undamped: false,
             undamped_frequency: None,
             integrators: at_origin.iter().filter(|&&b| b).count(),
+            repeated_on_axis: false,
         };
         let rest: Vec<usize> = (0..poles.len()).filter(|&i| !at_origin[i]).collect();
         for &i in &rest {
             let z = poles[i];
-            let re = if on_axis(poles, &rest, i, tol) {
-                0.0
-            } else {
-                z.re
-            };
+            let multiplicity = on_axis(poles, &rest, i, tol);
+            m.repeated_on_axis |= multiplicity > 1;
+            let re = if multiplicity > 0 { 0.0 } else { z.re };
             m.max_real = m.max_real.max(re);
             if re < 0.0 {
                 m.slowest_decay = Some(m.slowest_decay.map_or(-re, |s: f64| s.min(-re)));
@@ -184,19 +182,17 @@ fn integrators(poles: &[C64], tol: Tolerance) -> Vec<bool> {
     out
 }
 
-/// Whether pole `i` lies on the imaginary axis: it is, among the poles `rest`, part of a
-/// (possibly multiple) pole at jω, ω the mean imaginary part of its members.
-fn on_axis(poles: &[C64], rest: &[usize], i: usize, tol: Tolerance) -> bool {
+/// Whether pole `i` lies on the imaginary axis: the multiplicity m of the pole at jω (ω the
+/// mean imaginary part of its members) that it is part of, among the poles `rest`; 0 when
+/// it is off the axis.
+fn on_axis(poles: &[C64], rest: &[usize], i: usize, tol: Tolerance) -> usize {
     let z = poles[i];
     if !z.is_finite() || tol.scale == 0.0 {
-        return false;
-    }
-    if z.re.abs() <= tol.simple() {
-        return true;
+        return 0;
     }
     // A member of an m-fold pole lies within 2·κ^{1/m}·ω_max of it.
     if z.re.abs() > 2.0 * tol.spread(rest.len().max(1)) {
-        return false;
+        return 0;
     }
     let mut near: Vec<usize> = rest
         .iter()
@@ -209,7 +205,7 @@ fn on_axis(poles: &[C64], rest: &[usize], i: usize, tol: Tolerance) -> bool {
         let im = set.iter().map(|&j| poles[j].im).sum::<f64>() / set.len() as f64;
         C64::new(0.0, im)
     });
-    !near.is_empty()
+    near.len()
 }
 
 #[cfg(test)]
@@ -269,12 +265,12 @@ mod tests {
         // (s² + 1)² split by rounding into re = ±√ε: on the axis, not unstable.
         let e = f64::EPSILON.sqrt();
         let m = Modes::of(&[c(e, 1.0), c(-e, 1.0), c(e, -1.0), c(-e, -1.0)]);
-        assert!(m.undamped);
+        assert!(m.undamped && m.repeated_on_axis);
         assert_eq!(m.max_real, 0.0);
         assert_eq!(m.undamped_frequency, Some(1.0));
         // A simple pair with a rounding-size real part, next to a stable pole.
         let m = Modes::of(&[c(1e-17, 2.0), c(1e-17, -2.0), c(-3.0, 0.0)]);
-        assert!(m.undamped);
+        assert!(m.undamped && !m.repeated_on_axis);
         assert_eq!((m.max_real, m.slowest_decay), (0.0, Some(3.0)));
         // Mirror pairs ±0.01 ± j are two distinct pairs, one growing.
         let m = Modes::of(&[c(0.01, 1.0), c(0.01, -1.0), c(-0.01, 1.0), c(-0.01, -1.0)]);

@@ -277,16 +277,41 @@ impl StateSpace {
     }
 
     /// Eigenvalues of A (the poles of the realisation, hidden modes included).
+    ///
+    /// nalgebra's Schur iteration has no exceptional shifts: on orthogonal-like matrices
+    /// (the companion of s⁴ + 1, of (s² + 1)²) its Francis shifts stall. Then A is replaced by
+    /// the similar T·A·T⁻¹, T = I + τ·e_{r+1}·e_rᵀ (T⁻¹ = I − τ·e_{r+1}·e_rᵀ: the same
+    /// eigenvalues, to the rounding ε·‖A‖ of one row and one column operation), which is no
+    /// longer orthogonal.
     pub fn poles(&self) -> Result<Vec<crate::C64>> {
         let n = self.states();
         if n == 0 {
             return Ok(Vec::new());
         }
-        let schur = nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, 100 * n + 100)
-            .ok_or(Error::Numerical(NumericalError::RootsDidNotConverge {
+        let tries = [None, Some((0, 0.5)), Some((n / 2, -0.75))];
+        for t in tries {
+            let mut a = self.a.clone();
+            if let Some((r, tau)) = t {
+                if n < 2 {
+                    break;
+                }
+                let r = r.min(n - 2);
+                for j in 0..n {
+                    let v = a[(r, j)];
+                    a[(r + 1, j)] += tau * v;
+                }
+                for i in 0..n {
+                    let v = a[(i, r + 1)];
+                    a[(i, r)] -= tau * v;
+                }
+            }
+            if let Some(schur) = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, 100 * n + 100) {
+                return Ok(schur.complex_eigenvalues().iter().copied().collect());
+            }
+        }
+        Err(Error::Numerical(NumericalError::RootsDidNotConverge {
             degree: n,
-        }))?;
-        Ok(schur.complex_eigenvalues().iter().copied().collect())
+        }))
     }
 }
 

@@ -528,7 +528,7 @@ fn steady_state(
     channel: &Tf,
 ) -> std::result::Result<f64, (NotSettled, Option<f64>)> {
     let modes = Modes::of(poles);
-    if modes.max_real > 0.0 {
+    if modes.max_real > 0.0 || modes.repeated_on_axis {
         return Err((NotSettled::Unstable, None));
     }
     let yf = match channel.dc_gain() {
