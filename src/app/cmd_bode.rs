@@ -27,7 +27,12 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
         let g = polyarg::transfer_function(n, d)?;
         let label = format!("L(s) = {g}");
         let l = match &controller {
-            Some(pid) => pid.tf()?.series(&g)?,
+            Some(pid) => pid.tf()?.series(&g).map_err(|_| {
+                InputError(format!(
+                    "--pid {} with --num/--den: the loop C(s)·L(s) leaves the f64 range (a coefficient of the product overflows): give smaller gains or scale --num",
+                    a.pid.as_deref().unwrap_or_default()
+                ))
+            })?,
             None => g,
         };
         (frequency_response(&l, a.points, None)?, label)

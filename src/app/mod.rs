@@ -634,5 +634,14 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
             None => InputError(format!("--pid: {e}")),
         }
     })?;
+    // Finite gains whose transfer function (Kp·Tf + Kd, Kp + Ki·Tf over Tf·s² + s) leaves f64
+    // are refused here, naming --pid, not later as "polynomial coefficient 1 is inf".
+    if pid.tf().is_err() {
+        return Err(InputError(format!(
+            "--pid {text}: the controller's transfer function leaves the f64 range (Kp·Tf + Kd = {}, Kp + Ki·Tf = {}): give smaller gains",
+            fmt::num(pid.kp * pid.tf + pid.kd),
+            fmt::num(pid.kp + pid.ki * pid.tf)
+        )));
+    }
     Ok(pid)
 }

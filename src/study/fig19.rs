@@ -7,7 +7,7 @@ use super::CylinderPlant;
 use super::metrics::Gains;
 use crate::control::Pid;
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
-use crate::error::Result;
+use crate::error::{Error, Param, Result, ScenarioField, number};
 use crate::paper;
 use crate::pneumatic::loops::{Contact, Loop, refer_force_pid};
 
@@ -75,10 +75,14 @@ pub fn fig19(
     let specs = [(None, true), (Some(pid), true), (Some(pid), false)];
     let mut cases = Vec::new();
     for ((ctrl, disturbed), p) in specs.into_iter().zip(paper::FIG19_AVERAGE_ERROR) {
+        let outcome = simulate_scenario(g, ctrl.as_ref(), scenario, disturbed)?;
+        if disturbed {
+            check_last_recovery(scenario, &outcome)?;
+        }
         cases.push(Fig19Case {
             controller: ctrl.as_ref().map(Gains::from),
             disturbed,
-            outcome: simulate_scenario(g, ctrl.as_ref(), scenario, disturbed)?,
+            outcome,
             paper_average_error_pct: paper_applies.then_some(p),
         });
     }
@@ -86,4 +90,46 @@ pub fn fig19(
         pid: Gains::from(&pid),
         cases,
     })
+}
+
+/// A horizon that cuts the last pulse's period short while the error is still outside the
+/// band would report the time to the horizon as that pulse's recovery (the loop has not
+/// recovered): refused, with the horizon that shows the whole period. A stable loop only (an
+/// unstable one has no recovery figures).
+fn check_last_recovery(s: &Scenario, o: &Outcome) -> Result<()> {
+    let (Some(&t_end), Some(&y_end)) = (o.t.last(), o.y.last()) else {
+        return Ok(());
+    };
+    if !o.stable || s.delay >= t_end {
+        return Ok(());
+    }
+    let last_start = s.delay + ((t_end - s.delay) / s.period).floor() * s.period;
+    let last_start = if last_start >= t_end {
+        last_start - s.period
+    } else {
+        last_start
+    };
+    let whole = last_start + s.period;
+    let error_pct = 100.0 * (s.reference - y_end).abs() / s.reference.abs();
+    if t_end >= whole || error_pct <= 100.0 * s.band {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        Param::Scenario(ScenarioField::TFinal),
+        format!("{} s", number(s.t_final)),
+        format!(
+            "ends {} s into the period of the pulse at {} s while the error is still {} % (outside the {} % band): that pulse's recovery is not known; give a horizon of at least {} s (its whole period) or at most {} s (before it)",
+            number(round_to(t_end - last_start, 4)),
+            number(last_start),
+            number(round_to(error_pct, 4)),
+            number(100.0 * s.band),
+            number(whole),
+            number(last_start)
+        ),
+    ))
+}
+
+/// `x` to `digits` significant digits, for a message.
+fn round_to(x: f64, digits: usize) -> f64 {
+    format!("{x:.*e}", digits.saturating_sub(1)).parse().unwrap_or(x)
 }

@@ -57,7 +57,7 @@ pub fn frequency_response(
     w_floor: Option<f64>,
 ) -> Result<FrequencyResponse> {
     let m = freq::margins(l)?;
-    let closed = analyze(&characteristic(l, &Tf::one()))?;
+    let closed = analyze(&characteristic(&super::closable(l)?, &Tf::one()))?;
     let (w0, w1) = freq::default_range(l, &m)?;
     let w0 = w_floor.map_or(w0, |f| w0.max(f));
     let frequency = freq::bode(l, w0, w1, points)?

@@ -92,10 +92,18 @@ pub fn hurwitz(subject: Subject<'_>, amplitude: f64) -> Result<HurwitzStudy> {
         )?))),
         Subject::OpenLoop(g) => {
             let one = Tf::one();
-            let chi = crate::stability::characteristic(g, &one);
-            let steady = steady_state(g, &one, amplitude)?;
+            let closed = super::closable(g)?;
+            let chi = crate::stability::characteristic(&closed, &one);
+            let steady = steady_state(&closed, &one, amplitude)?;
+            let label = if closed == *g {
+                format!("unity feedback of G = {g}")
+            } else {
+                format!(
+                    "unity feedback of G = {g} (numerator and denominator divided by 4 first: den + num leaves f64)"
+                )
+            };
             Ok(HurwitzStudy::One(Box::new(case(
-                format!("unity feedback of G = {g}"),
+                label,
                 &chi,
                 Some(steady),
                 amplitude,

@@ -47,6 +47,20 @@ pub fn mm(x: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
+/// `g` with numerator and denominator scaled by the same power of two (exact: the transfer
+/// function is unchanged) when its unity-feedback characteristic polynomial den + num would
+/// leave f64 although every coefficient is finite (1e308/(1e308·s + 1e308) closes to
+/// 1e308·s + 2e308): the loop is then closed from the scaled form, whose sum is finite.
+pub(crate) fn closable(g: &crate::Tf) -> crate::error::Result<crate::Tf> {
+    let (n, d) = (g.num().coeffs(), g.den().coeffs());
+    let overflows = (0..n.len().max(d.len()))
+        .any(|k| !(n.get(k).unwrap_or(&0.0) + d.get(k).unwrap_or(&0.0)).is_finite());
+    if !overflows {
+        return Ok(g.clone());
+    }
+    Ok(crate::Tf::new(g.num().scale(0.25), g.den().scale(0.25))?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::tuning::{paper_controllers, table3};
