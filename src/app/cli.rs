@@ -735,19 +735,35 @@ pub struct SizeArgs {
     pub common: Common,
 }
 
+/// A count given as a whole number, also in exponent form (`1e3`, `400.0`); its range is
+/// checked by the command, so `--points 1e9` is refused with the range, not as "not a whole
+/// number". Counts beyond 1e15 saturate there (still out of every range).
+fn whole_count(text: &str) -> Option<usize> {
+    let t = text.trim();
+    if let Ok(n) = t.parse::<usize>() {
+        return Some(n);
+    }
+    let x: f64 = t.parse().ok()?;
+    (x.is_finite() && x >= 0.0 && x.fract() == 0.0).then(|| x.min(1e15) as usize)
+}
+
 /// `--points N`: a whole number; its range is checked by `bode`. A negative or fractional
 /// value is named with what was expected, instead of Rust's "invalid digit".
 fn points(text: &str) -> Result<usize, String> {
-    let t = text.trim();
-    t.parse::<usize>().map_err(|_| {
-        format!("{t:?} is not a whole number of frequency points (write e.g. 400; at least 2)")
+    whole_count(text).ok_or_else(|| {
+        format!(
+            "{:?} is not a whole number of frequency points (write e.g. 400; accepted: [2, 100000])",
+            text.trim()
+        )
     })
 }
 
 /// `valve --points N`: a whole number; its range is checked by the study.
 fn curve_points(text: &str) -> Result<usize, String> {
-    let t = text.trim();
-    t.parse::<usize>().map_err(|_| {
-        format!("{t:?} is not a whole number of curve points (write e.g. 101; at least 2)")
+    whole_count(text).ok_or_else(|| {
+        format!(
+            "{:?} is not a whole number of curve points (write e.g. 101; accepted: [2, 100001])",
+            text.trim()
+        )
     })
 }

@@ -241,8 +241,15 @@ fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
         let i = &c.response.info;
         writeln!(o, "{}", c.label)?;
         if !i.is_settled() {
-            let why = i.not_settled().map_or("", |n| n.name());
-            writeln!(o, "  does not settle: {why}")?;
+            let n = i.not_settled();
+            let why = n.map_or("", |n| n.name());
+            // Unresolved is a stable response (every mode decays) whose metrics are not
+            // given: "does not settle" would say the opposite of the truth.
+            if n == Some(pumpgrind::sim::stepinfo::NotSettled::Unresolved) {
+                writeln!(o, "  no metrics (stable: it settles, but {why})")?;
+            } else {
+                writeln!(o, "  does not settle: {why}")?;
+            }
         }
         writeln!(
             o,

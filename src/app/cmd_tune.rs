@@ -226,7 +226,7 @@ fn header(
 ) -> std::fmt::Result {
     writeln!(
         o,
-        "{} ({} loop, variant {}): target settling {} s (window {:.3}–{} s, {}% band), overshoot ≤ {}%, PM ≥ {}°, GM ≥ {} dB",
+        "{} ({} loop, variant {}): target settling {} s (window {}–{} s, {}% band), overshoot ≤ {}%, PM ≥ {}°, GM ≥ {} dB",
         if paper {
             "The paper's controllers on our model"
         } else {
@@ -234,9 +234,9 @@ fn header(
         },
         l.name(),
         v.name(),
-        t.settling_time,
-        0.9 * t.settling_time,
-        t.settling_time,
+        super::fmt::num(t.settling_time),
+        window_low(0.9 * t.settling_time),
+        super::fmt::num(t.settling_time),
         t.band * 100.0,
         t.overshoot,
         t.phase_margin,
@@ -370,4 +370,14 @@ fn figure(
         panel_width: 720,
         panel_height: 440,
     })
+}
+
+/// The window's lower end: three decimals as always from 0.1 s up; below, in [`super::fmt::num`]'s
+/// form (a target of 1e-6 s has the window 9e-7–1e-6 s, not "0.000–0.000001 s").
+fn window_low(x: f64) -> String {
+    if x >= 0.1 {
+        format!("{x:.3}")
+    } else {
+        super::fmt::num(x)
+    }
 }

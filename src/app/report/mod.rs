@@ -219,6 +219,12 @@ impl OutFolder {
         if out.as_os_str().is_empty() {
             return Err(InputError("--out: the path is empty; give a folder".into()));
         }
+        if out.as_os_str() == "-" {
+            return Err(InputError(
+                "--out -: a report is a folder of files, it cannot go to stdout; give a folder, e.g. --out report"
+                    .into(),
+            ));
+        }
         let real = match std::fs::metadata(out) {
             Ok(m) if m.is_dir() => std::fs::canonicalize(out)
                 .map_err(|e| say(format!("cannot resolve the path: {e}")))?,
