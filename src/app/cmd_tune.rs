@@ -381,3 +381,13 @@ fn window_low(x: f64) -> String {
         super::fmt::num(x)
     }
 }
+
+#[cfg(test)]
+mod probe_tests {
+    /// `tune --target-settle 1e-6s` printed "window 0.000–0.000001 s".
+    #[test]
+    fn window_low_is_readable_below_a_tenth_of_a_second() {
+        assert_eq!(super::window_low(1.8), "1.800");
+        assert_eq!(super::window_low(0.9e-6), "9e-7");
+    }
+}

@@ -8,6 +8,12 @@ use super::InputError;
 /// Parse `text` given to `flag`. `allow_zero` accepts the single coefficient "0" (a zero
 /// numerator); otherwise the leading coefficient must be non-zero.
 pub fn parse(flag: &str, text: &str, allow_zero: bool) -> Result<Poly, InputError> {
+    // "1,,2" is a coefficient left out, not s + 2: refused rather than guessed.
+    if text.contains(',') && text.split(',').any(|f| f.trim().is_empty()) {
+        return Err(InputError(format!(
+            "{flag} {text:?}: a coefficient is missing between commas (or after the last); give every coefficient, 0 included, e.g. {flag} \"1,0,2\""
+        )));
+    }
     let tokens: Vec<&str> = text
         .split(|c: char| c.is_whitespace() || c == ',')
         .filter(|t| !t.is_empty())

@@ -131,5 +131,7 @@ fn check_last_recovery(s: &Scenario, o: &Outcome) -> Result<()> {
 
 /// `x` to `digits` significant digits, for a message.
 fn round_to(x: f64, digits: usize) -> f64 {
-    format!("{x:.*e}", digits.saturating_sub(1)).parse().unwrap_or(x)
+    format!("{x:.*e}", digits.saturating_sub(1))
+        .parse()
+        .unwrap_or(x)
 }

@@ -1,0 +1,175 @@
+//! Regressions of the issue-9 re-probe with new values of its classes (2 output files, 3
+//! numerical extremes, 4 disturbance truth, 5 messages): one test per fixed finding, each
+//! failing without its fix. The library is called in-process where it can be; the CLI cases
+//! are refused before any work (one short process each).
+
+use assert_cmd::Command;
+use pumpgrind::disturbance::Scenario;
+use pumpgrind::pneumatic::loops::Contact;
+use pumpgrind::stability::Verdict;
+use pumpgrind::study::CylinderPlant;
+use pumpgrind::study::fig19::fig19;
+use pumpgrind::study::frequency::frequency_response;
+use pumpgrind::study::hurwitz::{HurwitzStudy, Subject, hurwitz};
+use pumpgrind::{Cylinder, Params, Tf, Variant};
+
+fn pumpgrind() -> Command {
+    Command::cargo_bin("pumpgrind").expect("binary builds")
+}
+
+/// Exit code 2, one line on stderr containing every needle, nothing on stdout.
+fn refused(args: &[&str], needles: &[&str]) -> String {
+    let out = pumpgrind().args(args).assert().code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    for n in needles {
+        assert!(stderr.contains(n), "stderr {stderr:?} lacks {n:?}");
+    }
+    assert_eq!(stderr.lines().count(), 1, "{stderr:?}");
+    assert!(out.get_output().stdout.is_empty());
+    stderr
+}
+
+/// 1e308/(1e308·s + 1e308) = 1/(s + 1): closing it with unity feedback sums den + num to
+/// 2e308 (beyond f64). Before the fix `hurwitz --num 1e308 --den "1e308 1e308"` was refused
+/// with "polynomial coefficient of s^0 (inf)", a value the user never wrote. The closed loop
+/// is 1/(s + 2): stable, step error 1/(1 + K_p) = 1/2.
+#[test]
+fn open_loop_whose_closing_sum_overflows_is_closed_exactly() {
+    let g = Tf::from_descending(&[1e308], &[1e308, 1e308]).unwrap();
+    let HurwitzStudy::One(c) = hurwitz(Subject::OpenLoop(&g), 1.0).unwrap() else {
+        panic!("one case")
+    };
+    assert_eq!(c.stability.verdict, Verdict::Stable);
+    let chi = c.stability.characteristic.descending();
+    // A positive multiple of s + 2.
+    assert!((chi[1] / chi[0] - 2.0).abs() < 1e-12, "{chi:?}");
+    let e = c.steady_state.as_ref().unwrap().step.unwrap();
+    assert!((e - 0.5).abs() < 1e-12, "e_ss = {e}");
+    // bode's closed-loop verdict goes the same way.
+    let fr = frequency_response(&g, 20, None).unwrap();
+    assert_eq!(fr.closed_loop, "stable");
+    // A loop that does not overflow is closed unscaled (the label carries no note).
+    let small = Tf::from_descending(&[1.0], &[1.0, 1.0]).unwrap();
+    let HurwitzStudy::One(c) = hurwitz(Subject::OpenLoop(&small), 1.0).unwrap() else {
+        panic!("one case")
+    };
+    assert_eq!(c.stability.characteristic.descending(), vec![1.0, 2.0]);
+    assert!(!c.label.contains("divided"), "{}", c.label);
+}
+
+/// `disturb --delay 150s --t-final 150.2s` reported a recovery of 0.199 s (the time to the
+/// horizon) for a pulse whose error was still outside the band at t_final. A horizon that
+/// cuts the last pulse's period before it recovered is refused with the horizons that work;
+/// a whole period, or a cut period in which the loop has recovered, is answered.
+#[test]
+fn disturb_horizon_cutting_an_unrecovered_pulse_is_refused() {
+    let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+    let p = CylinderPlant::build(&Params::defaults().unwrap(), c, Variant::Paper).unwrap();
+    let at = |delay: f64, t_final: f64| Scenario {
+        delay,
+        t_final,
+        ..Scenario::default()
+    };
+    let e = fig19(&p, Contact::SpringDamper, None, &at(150.0, 150.5))
+        .unwrap_err()
+        .to_string();
+    for n in ["recovery is not known", "at least 170 s", "pulse at 150 s"] {
+        assert!(e.contains(n), "{e}");
+    }
+    // The whole period after the pulse: every recovery is inside the horizon.
+    let ok = fig19(&p, Contact::SpringDamper, None, &at(150.0, 170.0)).unwrap();
+    for case in ok.cases.iter().filter(|c| c.disturbed) {
+        let r = case.outcome.recovery_times[0].unwrap();
+        assert!(150.0 + r < 170.0 - 1e-3, "recovery {r} s");
+    }
+}
+
+/// `--pid 1e308,1e308,1e308,1`: finite gains whose C(s) overflows (Kp·Tf + Kd = inf) were
+/// refused as "polynomial coefficient 1 is inf"; the error names --pid now (every command
+/// that takes it parses it the same way: bode, disturb, simulate).
+#[test]
+fn pid_whose_transfer_function_overflows_names_pid() {
+    refused(
+        &[
+            "bode",
+            "--num",
+            "1",
+            "--den",
+            "1 2 1",
+            "--pid",
+            "1e308,1e308,1e308,1",
+        ],
+        &["--pid 1e308,1e308,1e308,1", "leaves the f64 range"],
+    );
+}
+
+/// `bode --num 1e10 --den "1 1" --pid 1e300,0,0,0`: C·L overflows; it said "polynomial
+/// coefficient 0 is inf".
+#[test]
+fn pid_times_loop_overflow_names_pid_and_num() {
+    let e = refused(
+        &[
+            "bode",
+            "--num",
+            "1e10",
+            "--den",
+            "1 1",
+            "--pid",
+            "1e300,0,0,0",
+        ],
+        &["--pid 1e300,0,0,0 with --num/--den", "f64 range"],
+    );
+    assert!(!e.contains("polynomial coefficient"), "{e}");
+}
+
+/// `report --out -` wrote a folder named `-` (the class of "--csv - writes a file named -").
+#[test]
+fn report_out_dash_is_refused_before_work() {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = pumpgrind()
+        .current_dir(&dir)
+        .args(["report", "--out", "-"])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        stderr.contains("--out -") && stderr.contains("folder"),
+        "{stderr}"
+    );
+    assert!(!dir.join("-").exists(), "a folder named - was created");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `bode --points 1e9` said "\"1e9\" is not a whole number"; it is one, out of range.
+#[test]
+fn points_in_exponent_form_get_the_range() {
+    refused(
+        &["bode", "--num", "1", "--den", "1 1", "--points", "1e9"],
+        &["--points = 1000000000", "[2, 100000]"],
+    );
+}
+
+/// `hurwitz --poly "1,,2"` was read as s + 2 (the empty field dropped).
+#[test]
+fn empty_coefficient_between_commas_is_refused() {
+    refused(
+        &["hurwitz", "--poly", "1,,2"],
+        &["--poly", "missing between commas"],
+    );
+}
+
+/// `step --num "1 1" --den "1 1e-3 1e6"` (ζ = 5e-7, stable) printed "does not settle"; its
+/// metrics are not resolved, but it settles.
+#[test]
+fn unresolved_stable_step_is_not_called_unsettled() {
+    let out = pumpgrind()
+        .args(["step", "--num", "1 1", "--den", "1 1e-3 1e6"])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(!text.contains("does not settle"), "{text}");
+    if text.contains("no metrics") {
+        assert!(text.contains("stable: it settles"), "{text}");
+    }
+}
