@@ -173,3 +173,26 @@ fn unresolved_stable_step_is_not_called_unsettled() {
         assert!(text.contains("stable: it settles"), "{text}");
     }
 }
+
+/// `tune --step-amplitude 1e300` (m, in a 100 mm stroke) printed "met (exceeds ±5 V)" with a
+/// peak voltage of 9e300 V; `-1mm` was "invalid float literal". A position step takes a unit
+/// and must stay inside the stroke.
+#[test]
+fn tune_step_amplitude_stays_inside_the_stroke() {
+    refused(
+        &[
+            "tune",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+            "--step-amplitude",
+            "1e300",
+        ],
+        &["--step-amplitude = 1e300", "|step| < L/2 = 50 mm"],
+    );
+    refused(
+        &["tune", "--all", "--step-amplitude", "20mm"],
+        &["--step-amplitude = 20mm", "L/2 = 12.5 mm"],
+    );
+}

@@ -464,11 +464,12 @@ pub struct TuneArgs {
     /// Evaluate the paper's controllers (Table 3, Fig. 13, Fig. 16–17) instead of tuning.
     #[arg(long)]
     pub paper: bool,
-    /// Step for the peak valve voltage, in m (position loop) or N (force loop); default
-    /// 10 mm, or the Eq. 1 setpoint F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min,
-    /// v_w = 30 m/min (373.5 N).
+    /// Step for the peak valve voltage: a length for the position loop (10mm, 0.01m, 500um;
+    /// a bare number is m), inside the stroke (|step| < L/2), or a force for the force loop
+    /// (373N, 0.4kN; a bare number is N); default 10 mm, or the Eq. 1 setpoint
+    /// F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min, v_w = 30 m/min (373.5 N).
     #[arg(long, allow_hyphen_values = true)]
-    pub step_amplitude: Option<f64>,
+    pub step_amplitude: Option<String>,
     /// Write the step responses of the tuned loops: .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,

@@ -74,15 +74,12 @@ fn target(a: &TuneArgs) -> anyhow::Result<Target> {
 }
 
 /// The step of the peak-voltage check: `--step-amplitude`, or 10 mm for position and the
-/// grinding force of Eq. 1 (a_p = 0.02 mm, v_w = 1.5 m/min, v_s = 30 m/min) for force.
-fn amplitude(a: &TuneArgs, l: Loop) -> anyhow::Result<f64> {
-    match a.step_amplitude {
-        Some(x) if x.is_finite() && x != 0.0 => Ok(x),
-        Some(x) => Err(InputError(format!(
-            "--step-amplitude = {x}: must be finite and non-zero"
-        ))
-        .into()),
-        None => match l {
+/// grinding force of Eq. 1 (a_p = 0.02 mm, v_w = 1.5 m/min, v_s = 30 m/min) for force. A
+/// position step must stay inside every tuned cylinder's stroke, |step| < L/2 (a step of
+/// 1e300 m printed a peak voltage of 9e300 V).
+fn amplitude(a: &TuneArgs, l: Loop, cylinders: &[pumpgrind::Cylinder]) -> anyhow::Result<f64> {
+    let Some(text) = a.step_amplitude.as_deref() else {
+        return match l {
             Loop::Position => Ok(0.01),
             Loop::Force(_) => {
                 let c = pumpgrind::grinding::Conditions {
@@ -92,8 +89,60 @@ fn amplitude(a: &TuneArgs, l: Loop) -> anyhow::Result<f64> {
                 };
                 Ok(pumpgrind::grinding::setpoint(&c, Some(2.0))?.normal_n.0)
             }
-        },
+        };
+    };
+    let flag = "--step-amplitude";
+    let x = match l {
+        Loop::Position => step_length(text)?,
+        Loop::Force(_) => units::force(flag, text).map_err(InputError)?,
+    };
+    if x == 0.0 {
+        return Err(InputError(format!("{flag} = {text}: must be finite and non-zero")).into());
     }
+    if let Loop::Position = l
+        && let Some(c) = cylinders
+            .iter()
+            .min_by(|p, q| p.stroke().total_cmp(&q.stroke()))
+        && x.abs() >= c.stroke() / 2.0
+    {
+        return Err(InputError(format!(
+            "{flag} = {text}: the step must stay inside the stroke: |step| < L/2 = {} mm (D = {} mm, L = {} mm)",
+            super::fmt::num(super::fmt::mm(c.stroke() / 2.0)),
+            super::fmt::num(super::fmt::mm(c.bore())),
+            super::fmt::num(super::fmt::mm(c.stroke()))
+        ))
+        .into());
+    }
+    Ok(x)
+}
+
+/// A position step in m from `10mm`, `1cm`, `500um`, `0.01m` (a bare number is m, as the
+/// flag always took it).
+fn step_length(text: &str) -> Result<f64, InputError> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("mm") {
+        (v, 1e-3)
+    } else if let Some(v) = t.strip_suffix("cm") {
+        (v, 1e-2)
+    } else if let Some(v) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
+        (v, 1e-6)
+    } else if let Some(v) = t.strip_suffix('m') {
+        (v, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    let x: f64 = number.trim().parse().map_err(|_| {
+        InputError(format!(
+            "--step-amplitude = {text:?}: not a length (write e.g. 10mm, -5mm, 0.01m)"
+        ))
+    })?;
+    let m = x * factor;
+    if !m.is_finite() {
+        return Err(InputError(format!(
+            "--step-amplitude = {text:?}: must be a finite length"
+        )));
+    }
+    Ok(m)
 }
 
 pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
@@ -103,11 +152,11 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
     let v = variant(a.model.variant);
     let op = operating(&a.model.operating)?;
     let l = loop_kind(a.loop_, &a.model);
-    let amplitude = amplitude(a, l)?;
     let cylinders = match cylinder(&a.cyl, &set)? {
         Some(c) => vec![c],
         None => pneumatic::table2(&set)?,
     };
+    let amplitude = amplitude(a, l, &cylinders)?;
     let plants = cylinders
         .iter()
         .map(|&c| CylinderPlant::build_at(&set, &params, c, v, op, "--load"))
