@@ -196,3 +196,22 @@ fn tune_step_amplitude_stays_inside_the_stroke() {
         &["--step-amplitude = 20mm", "L/2 = 12.5 mm"],
     );
 }
+
+/// `valve --nominal-flow 1e7` (inside the flag's documented range) was refused as
+/// "parameter `sonic_conductance_m3_per_s_pa` = 0.0002380952380952381": a key the user did
+/// not give, in 19 digits. It names --nominal-flow and the flows that fit C's range.
+#[test]
+fn nominal_flow_outside_conductance_range_names_the_flag() {
+    let e = refused(
+        &["valve", "--nominal-flow", "1e7"],
+        &[
+            "--nominal-flow = 1e7",
+            "accepted: [0.003014, 3.008e6] l/min",
+        ],
+    );
+    assert!(!e.contains("sonic_conductance"), "{e}");
+    refused(
+        &["valve", "--nominal-flow", "0.001"],
+        &["--nominal-flow = 0.001", "[1e-13, 0.0001]"],
+    );
+}

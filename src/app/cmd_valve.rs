@@ -92,6 +92,28 @@ fn apply_flags(a: &ValveCmdArgs, set: &mut ParamSet) -> anyhow::Result<()> {
             .into());
         }
         let c = conductance_from_nominal_flow(q, set.resolve()?.iso_shape());
+        // C ∝ Q_N for the set's b and m: a flow inside --nominal-flow's own range may still
+        // give a C outside C's; refused naming --nominal-flow, with the flows that fit.
+        if let Accepted::Closed(c_lo, c_hi) = ParamKey::SonicConductance.spec().accepted
+            && !(c_lo..=c_hi).contains(&c)
+        {
+            let n = num;
+            let round4 = |x: f64| format!("{x:.3e}").parse().unwrap_or(x);
+            let lo = round4((q * c_lo / c).max(NOMINAL_FLOW_RANGE.0) * (1.0 + 1e-3));
+            let hi = round4((q * c_hi / c).min(NOMINAL_FLOW_RANGE.1) * (1.0 - 1e-3));
+            return Err(InputError(format!(
+                "--nominal-flow = {}: gives C = {} m³/(s·Pa) ANR, outside C's range [{}, {}]; with b = {}, m = {} accepted: [{}, {}] l/min ANR",
+                n(q),
+                num(round4(c)),
+                n(c_lo),
+                n(c_hi),
+                num(round4(set.resolve()?.iso_shape().b)),
+                num(round4(set.resolve()?.iso_shape().m)),
+                n(lo),
+                n(hi)
+            ))
+            .into());
+        }
         set.set(
             ParamKey::SonicConductance.as_str(),
             Some(c),
@@ -105,8 +127,8 @@ fn law_line(o: &mut String, name: &str, l: &Law) -> anyhow::Result<()> {
     let g = &l.gains;
     writeln!(
         o,
-        "  {name:<9} b = {:.6}  laminar above {:<6}  choked q_m = {} kg/s  K1 = {} kg/(s·V) ({})  K3 = {} kg/(s·V) ({})  K2 = {}  K4 = {}",
-        l.critical_ratio,
+        "  {name:<9} b = {}  laminar above {:<6}  choked q_m = {} kg/s  K1 = {} kg/(s·V) ({})  K3 = {} kg/(s·V) ({})  K2 = {}  K4 = {}",
+        ratio_text(l.critical_ratio),
         l.laminar_start.map_or("-".to_string(), num),
         sci(l.choked_flow_kg_s),
         sci(g.k1),
@@ -128,7 +150,7 @@ fn text(s: &ValveStudy, p: &Params) -> anyhow::Result<String> {
     )?;
     writeln!(
         o,
-        "  Sanville: μ·π·d_v·K_u·u_max = {} m² (Eq. 12–16);  ISO 6358: C = {} m³/(s·Pa) ANR{}, b = {:.6}, m = {}, nominal flow {} l/min ANR (6 → 5 bar gauge)",
+        "  Sanville: μ·π·d_v·K_u·u_max = {} m² (Eq. 12–16);  ISO 6358: C = {} m³/(s·Pa) ANR{}, b = {}, m = {}, nominal flow {} l/min ANR (6 → 5 bar gauge)",
         sci(s.sanville_area_m2),
         sci(s.sonic_conductance_m3_per_s_pa),
         if s.conductance_derived {
@@ -136,9 +158,9 @@ fn text(s: &ValveStudy, p: &Params) -> anyhow::Result<String> {
         } else {
             ""
         },
-        s.iso6358.critical_ratio,
+        ratio_text(s.iso6358.critical_ratio),
         num(s.subsonic_index),
-        num((s.nominal_flow_l_min * 10.0).round() / 10.0)
+        flow_text(s.nominal_flow_l_min)
     )?;
     writeln!(
         o,
@@ -208,4 +230,31 @@ fn csv(s: &ValveStudy) -> anyhow::Result<String> {
         ],
         rows,
     )
+}
+
+/// A critical ratio: six decimals as always from 1e-3 up; below, in [`num`]'s form (b = 1e-9
+/// printed "b = 0.000000").
+fn ratio_text(b: f64) -> String {
+    if b >= 1e-3 { format!("{b:.6}") } else { num(b) }
+}
+
+/// A nominal flow, l/min: to 0.1 l/min as always from 1 l/min up; below, to 4 significant
+/// digits (a pinhole's flow printed "0 l/min").
+fn flow_text(q: f64) -> String {
+    if q >= 1.0 || q == 0.0 {
+        num((q * 10.0).round() / 10.0)
+    } else {
+        num(format!("{q:.3e}").parse().unwrap_or(q))
+    }
+}
+
+#[cfg(test)]
+mod probe_tests {
+    #[test]
+    fn small_ratios_and_flows_are_not_printed_as_zero() {
+        assert_eq!(super::ratio_text(0.528282), "0.528282");
+        assert_eq!(super::ratio_text(1e-9), "1e-9");
+        assert_eq!(super::flow_text(13520.63), "13520.6");
+        assert_eq!(super::flow_text(2.5e-6), "2.5e-6");
+    }
 }
