@@ -215,3 +215,38 @@ fn nominal_flow_outside_conductance_range_names_the_flag() {
         &["--nominal-flow = 0.001", "[1e-13, 0.0001]"],
     );
 }
+
+/// `disturb --at input --amplitude 50 --reference 373`: the PID case's error never came back
+/// into the band before the next pulse, printed as a recovery of "19.999 s".
+#[test]
+fn disturb_pulse_not_recovered_within_its_period_is_said() {
+    let out = pumpgrind()
+        .args([
+            "disturb",
+            "--at",
+            "input",
+            "--amplitude",
+            "50",
+            "--reference",
+            "373",
+        ])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(
+        text.contains("not back in the band before the next pulse (> 19.999 s)"),
+        "{text}"
+    );
+    assert!(!text.contains(", 19.999 s"), "{text}");
+}
+
+/// `disturb --pid 1e-3,0,0,0` (settles in 304 s, beyond the default 200 s horizon) said
+/// "parameter `t_final` = 200 s": a key the user never wrote.
+#[test]
+fn disturb_default_horizon_is_named_as_the_default_flag() {
+    let e = refused(
+        &["disturb", "--pid", "1e-3,0,0,0"],
+        &["the default --t-final = 200 s", "304.4"],
+    );
+    assert!(!e.contains("parameter `t_final`"), "{e}");
+}

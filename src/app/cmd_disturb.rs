@@ -156,7 +156,14 @@ fn text(
             let r: Vec<String> = out
                 .recovery_times
                 .iter()
-                .map(|r| r.map_or("never left the band".into(), |x| format!("{x:.3} s")))
+                .enumerate()
+                .map(|(i, r)| match r {
+                    None => "never left the band".into(),
+                    Some(x) if unrecovered(scenario, i, *x) => {
+                        format!("not back in the band before the next pulse (> {x:.3} s)")
+                    }
+                    Some(x) => format!("{x:.3} s"),
+                })
                 .collect();
             writeln!(o, "    recovery after each pulse: {}", r.join(", "))?;
         }
@@ -257,4 +264,13 @@ fn figure(label: &str, cases: &[(String, &Fig19Case)]) -> Figure {
         panel_width: 1400,
         panel_height: 520,
     }
+}
+
+/// `true` when pulse `i`'s recovery time `x` is its whole period (up to the horizon): the
+/// error was still outside the band at the period's last sample, so the loop did not recover
+/// before the next pulse (a bare "19.999 s" read as a recovery).
+fn unrecovered(s: &Scenario, i: usize, x: f64) -> bool {
+    let start = s.delay + i as f64 * s.period;
+    let len = s.period.min(s.t_final - start);
+    x >= len - 1.5 * s.step
 }

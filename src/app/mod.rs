@@ -385,6 +385,8 @@ fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
             Some("the sample step that --t-final and the pulse width imply")
         }
         ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
+        // The default horizon, which the user did not write (it said "parameter `t_final`").
+        ("disturb", DomainParam::Scenario(S::TFinal)) => Some("the default --t-final"),
         ("size", DomainParam::Sizing(pumpgrind::error::SizingField::Force)) => {
             Some("the Eq. 1 force F_n = ratio·F_t")
         }
