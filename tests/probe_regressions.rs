@@ -250,3 +250,18 @@ fn disturb_default_horizon_is_named_as_the_default_flag() {
     );
     assert!(!e.contains("parameter `t_final`"), "{e}");
 }
+
+/// `hurwitz --poly` of degree 2000 (2001 ones) ran for more than a minute (`step` and `bode`
+/// with such a `--den` too): the degree is capped, and the cap is said.
+#[test]
+fn polynomial_degree_is_bounded() {
+    let ones = vec!["1"; 2001].join(" ");
+    refused(
+        &["hurwitz", "--poly", &ones],
+        &["--poly: degree 2000 is above 200"],
+    );
+    refused(
+        &["bode", "--num", "1", "--den", &ones],
+        &["--den: degree 2000 is above 200"],
+    );
+}

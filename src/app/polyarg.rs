@@ -5,6 +5,11 @@ use pumpgrind::Poly;
 
 use super::InputError;
 
+/// The largest degree of a polynomial given on the command line: every command answers
+/// degree 200 within seconds (the control loops here are of degree ≤ 6; degree 2000 took
+/// minutes in `hurwitz`, `step` and `bode`).
+pub const MAX_DEGREE: usize = 200;
+
 /// Parse `text` given to `flag`. `allow_zero` accepts the single coefficient "0" (a zero
 /// numerator); otherwise the leading coefficient must be non-zero.
 pub fn parse(flag: &str, text: &str, allow_zero: bool) -> Result<Poly, InputError> {
@@ -24,6 +29,11 @@ pub fn parse(flag: &str, text: &str, allow_zero: bool) -> Result<Poly, InputErro
         )));
     }
     let n = tokens.len() - 1;
+    if n > MAX_DEGREE {
+        return Err(InputError(format!(
+            "{flag}: degree {n} is above {MAX_DEGREE}, the largest accepted (the analyses' cost grows with the cube of the degree: degree 2000 ran for minutes)"
+        )));
+    }
     let mut coeffs = Vec::with_capacity(tokens.len());
     for (i, t) in tokens.iter().enumerate() {
         let power = n - i;
