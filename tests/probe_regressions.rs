@@ -265,3 +265,26 @@ fn polynomial_degree_is_bounded() {
         &["--den: degree 2000 is above 200"],
     );
 }
+
+/// `tf --bore 63 --stroke 150 --params cyl.json` (a params file whose cylinder table is
+/// D = 63/d = 20, L = 150) called it "a Table 2 cylinder".
+#[test]
+fn a_params_file_cylinder_is_not_labelled_table_2() {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-probe-cyl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("cyl.json");
+    std::fs::write(
+        &file,
+        r#"{"cylinders": {"bores": [{"bore_mm": 63, "rod_mm": 20}], "strokes_mm": [150]}}"#,
+    )
+    .unwrap();
+    let out = pumpgrind()
+        .args(["tf", "--bore", "63", "--stroke", "150", "--params"])
+        .arg(&file)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(!text.contains("Table 2 cylinder"), "{text}");
+    assert!(text.contains("a cylinder of the table of"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -53,7 +53,14 @@ pub fn run(a: &TfArgs) -> anyhow::Result<String> {
     if a.common.json {
         render::json(&shown(&plant, &params, op, k)?)
     } else {
-        detail(&plant, &params, op, in_table(&c, &set), k)
+        // A cylinder of a params file's table is not "a Table 2 cylinder".
+        let table = in_table(&c, &set).then(|| match &set.cylinders_origin {
+            pumpgrind::pneumatic::params::Origin::Default => "a Table 2 cylinder".to_string(),
+            pumpgrind::pneumatic::params::Origin::Override(f) => {
+                format!("a cylinder of the table of {f}")
+            }
+        });
+        detail(&plant, &params, op, table.as_deref(), k)
     }
 }
 
@@ -196,7 +203,7 @@ fn detail(
     p: &Plant,
     params: &Params,
     op: OperatingPoint,
-    in_table: bool,
+    in_table: Option<&str>,
     k: Contact,
 ) -> anyhow::Result<String> {
     let c = &p.cylinder;
@@ -227,10 +234,15 @@ fn detail(
 }
 
 /// The cylinder's areas and mid-stroke volumes.
-fn geometry_text(o: &mut String, p: &Plant, params: &Params, in_table: bool) -> anyhow::Result<()> {
+fn geometry_text(
+    o: &mut String,
+    p: &Plant,
+    params: &Params,
+    in_table: Option<&str>,
+) -> anyhow::Result<()> {
     let c = &p.cylinder;
-    if in_table {
-        writeln!(o, "Geometry (a Table 2 cylinder; mid-stroke volumes)")?;
+    if let Some(table) = in_table {
+        writeln!(o, "Geometry ({table}; mid-stroke volumes)")?;
     } else {
         writeln!(
             o,
