@@ -288,3 +288,22 @@ fn a_params_file_cylinder_is_not_labelled_table_2() {
     assert!(text.contains("a cylinder of the table of"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `size --depth-mm 10 --feed-m-min 100 --speed-m-min 10000` printed the Eq. 1 force as
+/// "9.225883353152608e6".
+#[test]
+fn derived_sizing_force_is_readable() {
+    let e = refused(
+        &[
+            "size",
+            "--depth-mm",
+            "10",
+            "--feed-m-min",
+            "100",
+            "--speed-m-min",
+            "10000",
+        ],
+        &["F_n = ratio·F_t = 9.225883e6", "accepted: (0, 3015.91] N"],
+    );
+    assert!(!e.contains("9.225883353"), "{e}");
+}

@@ -361,7 +361,9 @@ fn reachable(params: &Params, cylinders: &[Cylinder], f: f64) -> Result<()> {
     match largest {
         Some((c, hi)) if f > hi => Err(Error::invalid(
             Param::Sizing(SizingField::Force),
-            number(f),
+            // 7 significant digits: a force the user wrote prints as written; the Eq. 1
+            // force derived from the grinding conditions printed "9.225883353152608e6".
+            number(format!("{f:.6e}").parse().unwrap_or(f)),
             format!(
                 "above what any cylinder of the set can give: the largest, D = {} mm, d = {} mm, gives (Ps − Pa)·A1 = {:.2} N at Ps = {} MPa and holds at most {} N; accepted: (0, {}] N",
                 super::mm(c.bore()),
