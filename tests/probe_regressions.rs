@@ -307,3 +307,26 @@ fn derived_sizing_force_is_readable() {
     );
     assert!(!e.contains("9.225883353"), "{e}");
 }
+
+/// A profile row outside the stroke was the one profile error without the file's name
+/// ("--profile: setpoint 1e308 mm (data row 2) …"; every other starts "--profile FILE:").
+#[test]
+fn profile_stroke_error_names_the_file() {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-probe-prof-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("far.csv");
+    std::fs::write(&file, "time,setpoint\n0,1\n2,1e308\n").unwrap();
+    let shown = file.display().to_string();
+    refused(
+        &[
+            "simulate",
+            "--no-sweep",
+            "--model",
+            "linear",
+            "--profile",
+            &shown,
+        ],
+        &[&format!("--profile {shown}: data row 2"), "L/2 = 50 mm"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

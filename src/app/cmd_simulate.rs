@@ -281,9 +281,12 @@ fn check_setpoint(s: &Setpoint, stroke: f64, a: &SimulateArgs) -> Result<(), Inp
         }
         Setpoint::Profile(rows) => match rows.iter().position(|r| r.1.abs() >= h) {
             Some(i) => Err(InputError(format!(
-                "--profile: setpoint {} mm (data row {}) leaves the stroke; {range}",
-                mm(rows[i].1),
-                i + 1
+                "--profile {}: data row {}: setpoint {} mm leaves the stroke; {range}",
+                a.profile
+                    .as_deref()
+                    .map_or(String::new(), |p| p.display().to_string()),
+                i + 1,
+                mm(rows[i].1)
             ))),
             None => Ok(()),
         },
