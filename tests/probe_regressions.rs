@@ -198,7 +198,7 @@ fn tune_step_amplitude_stays_inside_the_stroke() {
 }
 
 /// `valve --nominal-flow 1e7` (inside the flag's documented range) was refused as
-/// "parameter `sonic_conductance_m3_per_s_pa` = 0.0002380952380952381": a key the user did
+/// "parameter `sonic_conductance_m3_per_s_pa` = 0.00033210865991686514": a key the user did
 /// not give, in 19 digits. It names --nominal-flow and the flows that fit C's range.
 #[test]
 fn nominal_flow_outside_conductance_range_names_the_flag() {
