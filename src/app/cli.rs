@@ -464,11 +464,12 @@ pub struct TuneArgs {
     /// Evaluate the paper's controllers (Table 3, Fig. 13, Fig. 16–17) instead of tuning.
     #[arg(long)]
     pub paper: bool,
-    /// Step for the peak valve voltage, in m (position loop) or N (force loop); default
-    /// 10 mm, or the Eq. 1 setpoint F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min,
-    /// v_w = 30 m/min (373.5 N).
+    /// Step for the peak valve voltage: a length for the position loop (10mm, 0.01m, 500um;
+    /// a bare number is m), inside the stroke (|step| < L/2), or a force for the force loop
+    /// (373N, 0.4kN; a bare number is N); default 10 mm, or the Eq. 1 setpoint
+    /// F_n = 2·F_t at f_r = 0.02 mm, f_av = 1.5 m/min, v_w = 30 m/min (373.5 N).
     #[arg(long, allow_hyphen_values = true)]
-    pub step_amplitude: Option<f64>,
+    pub step_amplitude: Option<String>,
     /// Write the step responses of the tuned loops: .svg or .png.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
@@ -735,19 +736,35 @@ pub struct SizeArgs {
     pub common: Common,
 }
 
+/// A count given as a whole number, also in exponent form (`1e3`, `400.0`); its range is
+/// checked by the command, so `--points 1e9` is refused with the range, not as "not a whole
+/// number". Counts beyond 1e15 saturate there (still out of every range).
+fn whole_count(text: &str) -> Option<usize> {
+    let t = text.trim();
+    if let Ok(n) = t.parse::<usize>() {
+        return Some(n);
+    }
+    let x: f64 = t.parse().ok()?;
+    (x.is_finite() && x >= 0.0 && x.fract() == 0.0).then(|| x.min(1e15) as usize)
+}
+
 /// `--points N`: a whole number; its range is checked by `bode`. A negative or fractional
 /// value is named with what was expected, instead of Rust's "invalid digit".
 fn points(text: &str) -> Result<usize, String> {
-    let t = text.trim();
-    t.parse::<usize>().map_err(|_| {
-        format!("{t:?} is not a whole number of frequency points (write e.g. 400; at least 2)")
+    whole_count(text).ok_or_else(|| {
+        format!(
+            "{:?} is not a whole number of frequency points (write e.g. 400; accepted: [2, 100000])",
+            text.trim()
+        )
     })
 }
 
 /// `valve --points N`: a whole number; its range is checked by the study.
 fn curve_points(text: &str) -> Result<usize, String> {
-    let t = text.trim();
-    t.parse::<usize>().map_err(|_| {
-        format!("{t:?} is not a whole number of curve points (write e.g. 101; at least 2)")
+    whole_count(text).ok_or_else(|| {
+        format!(
+            "{:?} is not a whole number of curve points (write e.g. 101; accepted: [2, 100001])",
+            text.trim()
+        )
     })
 }

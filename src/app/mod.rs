@@ -385,6 +385,8 @@ fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
             Some("the sample step that --t-final and the pulse width imply")
         }
         ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
+        // The default horizon, which the user did not write (it said "parameter `t_final`").
+        ("disturb", DomainParam::Scenario(S::TFinal)) => Some("the default --t-final"),
         ("size", DomainParam::Sizing(pumpgrind::error::SizingField::Force)) => {
             Some("the Eq. 1 force F_n = ratio·F_t")
         }
@@ -634,5 +636,14 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
             None => InputError(format!("--pid: {e}")),
         }
     })?;
+    // Finite gains whose transfer function (Kp·Tf + Kd, Kp + Ki·Tf over Tf·s² + s) leaves f64
+    // are refused here, naming --pid, not later as "polynomial coefficient 1 is inf".
+    if pid.tf().is_err() {
+        return Err(InputError(format!(
+            "--pid {text}: the controller's transfer function leaves the f64 range (Kp·Tf + Kd = {}, Kp + Ki·Tf = {}): give smaller gains",
+            fmt::num(pid.kp * pid.tf + pid.kd),
+            fmt::num(pid.kp + pid.ki * pid.tf)
+        )));
+    }
     Ok(pid)
 }
