@@ -193,7 +193,7 @@ pub fn simulate_scenario(
             format!("{} s", crate::error::number(s.t_final)),
             format!(
                 "must be at least the undisturbed loop's settling time, {} s (the error is averaged from then)",
-                crate::error::number(settle_from)
+                crate::error::bound(settle_from, true)
             ),
         ));
     }

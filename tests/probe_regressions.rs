@@ -330,3 +330,33 @@ fn profile_stroke_error_names_the_file() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `simulate --step 1mm --no-sweep --t-final 1e6s` ran for 12 s (release; over a minute in
+/// debug) and then failed at the solver's step limit with a dump of the state. The horizon
+/// is bounded (the nonlinear solver's time and memory grow with it): refused before any
+/// work, naming the flag and the range; the default horizon stays inside it.
+#[test]
+fn nonlinear_horizon_beyond_its_bound_is_refused_before_work() {
+    refused(
+        &[
+            "simulate",
+            "--step",
+            "1mm",
+            "--no-sweep",
+            "--t-final",
+            "1e6s",
+        ],
+        &["--t-final = 1e6 s", "(0, 1000] s"],
+    );
+    refused(
+        &[
+            "simulate",
+            "--step",
+            "1mm",
+            "--no-sweep",
+            "--t-final",
+            "1001s",
+        ],
+        &["--t-final = 1001 s", "(0, 1000] s"],
+    );
+}

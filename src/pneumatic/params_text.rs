@@ -641,6 +641,18 @@ fn unit_spellings(unit: &str) -> &'static [&'static str] {
         "N·s/m" => &["ns/m", "n/(m/s)", "nsm-1", "kg/s"],
         "N" => &["n"],
         "V" => &["v"],
+        "N/m" => &["n/m", "nm-1"],
+        "V/N" => &["v/n", "vn-1"],
+        "m³/(s·Pa) ANR" => &[
+            "m3/(spa)",
+            "m3/(pas)",
+            "m3/s/pa",
+            "m3/(spa)anr",
+            "m3/(spa)(anr)",
+            "m3/s/paanr",
+            "m3s-1pa-1",
+            "m3s-1pa-1anr",
+        ],
         _ => &[],
     }
 }
@@ -929,9 +941,14 @@ mod tests {
             ("isentropic_index", ""),
             ("temperature_k", "K"),
             ("valve_gain_m_per_v", "m/V"),
+            ("sonic_conductance_m3_per_s_pa", "m3/(s·Pa)"),
+            ("sonic_conductance_m3_per_s_pa", "m³/(s·Pa)"),
+            ("sonic_conductance_m3_per_s_pa", "m^3/(s Pa)"),
+            ("sonic_conductance_m3_per_s_pa", "m3/s/Pa ANR"),
         ] {
             // The default value of each key, so only the unit is under test.
-            let value = ParamSet::defaults().get(key).unwrap().unwrap();
+            // (The conductance defaults to null, derived: any value in its range will do.)
+            let value = ParamSet::defaults().get(key).unwrap().unwrap_or(4.49e-7);
             let t = format!(r#"{{"{key}": {{"value": {value}, "unit": "{unit}"}}}}"#);
             assert!(load_bytes("p.json", t.as_bytes()).is_ok(), "{key} {unit}");
         }

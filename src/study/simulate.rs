@@ -55,6 +55,10 @@ use crate::sim::{DEFAULT_BAND, StepOptions};
 use crate::{Params, Variant};
 use ctrlkit::ode::Solution;
 
+/// The longest horizon of the nonlinear simulation, s: its cost grows with the horizon (≈ 0.8 s
+/// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
+/// longer one is refused before any work rather than run into the solver's step limit.
+pub const MAX_T_FINAL: f64 = 1000.0;
 /// Points of the common time grid the models are compared (and plotted, and written) on.
 pub const GRID_POINTS: usize = 2001;
 
@@ -267,15 +271,19 @@ impl Spec {
                 ),
             ));
         }
-        if !(self.t_final.is_finite()
-            && self.t_final > 0.0
-            && self.sweep_t_final.is_finite()
-            && self.sweep_t_final > 0.0)
-        {
+        let ok = |t: f64| t.is_finite() && t > 0.0 && t <= MAX_T_FINAL;
+        if !(ok(self.t_final) && ok(self.sweep_t_final)) {
+            let bad = if ok(self.t_final) {
+                self.sweep_t_final
+            } else {
+                self.t_final
+            };
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::TFinal),
-                crate::error::number(self.t_final),
-                "must be a finite duration > 0",
+                format!("{} s", crate::error::number(bad)),
+                format!(
+                    "a duration in (0, {MAX_T_FINAL}] s (the nonlinear solver's time and memory grow with the horizon)"
+                ),
             ));
         }
         Ok(())
@@ -1095,11 +1103,13 @@ pub fn tuned_pid_for(params: &Params, c: Cylinder, l: Loop) -> Result<Pid> {
 }
 
 /// The default horizon of a step: four settling times of the linear loop `l` of `c` under `pid`
-/// (the corrected variant), at least 2 s; 10 s when the linear loop does not settle.
+/// (the corrected variant), at least 2 s and at most [`MAX_T_FINAL`]; 10 s when the linear
+/// loop does not settle.
 pub fn default_horizon(params: &Params, c: Cylinder, l: Loop, pid: &Pid) -> Result<f64> {
     let plant = CylinderPlant::build(params, c, Variant::Corrected)?;
     let m = linear_metrics(&plant, l, pid, 1.0)?;
-    Ok(m.settling_time.map_or(10.0, |t| (4.0 * t).max(2.0)))
+    Ok(m.settling_time
+        .map_or(10.0, |t| (4.0 * t).clamp(2.0, MAX_T_FINAL)))
 }
 
 #[cfg(test)]

@@ -436,6 +436,22 @@ pub enum Cause {
 /// Result alias of the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// A computed limit of an accepted range, readable: six significant digits, rounded to the
+/// accepted side (`up`: the printed value is ≥ `x`, for a "≥" bound; else ≤ `x`), so the
+/// value printed is itself accepted (`period >= 0.000100001 s`, not 0.0001000001000001).
+pub fn bound(x: f64, up: bool) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return number(x);
+    }
+    let six = |v: f64| -> f64 { format!("{v:.5e}").parse().unwrap_or(v) };
+    let mut v = six(x);
+    if (up && v < x) || (!up && v > x) {
+        let unit = 10f64.powi(x.abs().log10().floor() as i32 - 5);
+        v = six(if up { v + unit } else { v - unit });
+    }
+    number(v)
+}
+
 /// A number as it is echoed to the user, readable at any magnitude: shortest round-trip
 /// digits, positional between 1e-4 and 1e6 (`0.02`, `80`, `186.73`), scientific outside
 /// (`1e308`, `1.5e-10`), `NaN`, `inf`, `-inf`. Never hundreds of digits, never a `-0`.
@@ -458,7 +474,21 @@ pub fn number(x: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::number;
+    use super::{bound, number};
+
+    #[test]
+    fn bounds_read_in_six_digits_on_the_accepted_side() {
+        assert_eq!(bound(0.0001000001000001, true), "0.000100001");
+        assert_eq!(bound(304.47866249966194, true), "304.479");
+        assert_eq!(bound(304.47866249966194, false), "304.478");
+        assert_eq!(bound(2.0, true), "2");
+        assert_eq!(bound(1.2345678e-9, true), "1.23457e-9");
+        assert_eq!(bound(-1.2345678e-9, false), "-1.23457e-9");
+        for x in [0.1 + 0.2, 1.0 / 3.0, 7.0e12 / 3.0, 2.5e-300 / 3.0] {
+            assert!(bound(x, true).parse::<f64>().unwrap() >= x);
+            assert!(bound(x, false).parse::<f64>().unwrap() <= x);
+        }
+    }
 
     #[test]
     fn input_errors_are_bad_input() {

@@ -1575,18 +1575,18 @@ impl std::fmt::Display for Explanation {
                     f,
                     "{what} caps |Kp| at {}; the fastest settling the search found with {limits} is {ach} s (target {} s)",
                     sig(kp_cap),
-                    target.settling_time
+                    plain(target.settling_time)
                 )
             }
             Some(Cause::Form) => write!(
                 f,
                 "a higher |Kp| no longer settles faster; the fastest settling the search found for this form with {limits} is {ach} s (target {} s)",
-                target.settling_time
+                plain(target.settling_time)
             ),
             Some(Cause::Slowest) => write!(
                 f,
                 "the slowest settling found with {limits} is {ach} s (target {} s, window from {} s)",
-                target.settling_time,
+                plain(target.settling_time),
                 sig(0.9 * target.settling_time)
             ),
             None if i.never_stable.is_some() => {
@@ -1617,7 +1617,17 @@ impl std::fmt::Display for Explanation {
     }
 }
 
-/// Four significant digits.
+/// `x` as written when that is short (2, 0.5, 120), else as [`sig`] (1.000e-6, not 0.000001).
+fn plain(x: f64) -> String {
+    let s = format!("{x}");
+    if s.len() <= 8 && (1e-3..1e6).contains(&x.abs()) {
+        s
+    } else {
+        sig(x)
+    }
+}
+
+/// `x` to four significant digits, in exponent form beyond [1e-3, 1e6).
 fn sig(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
@@ -2066,6 +2076,23 @@ mod tests {
                 "the search found no design of this form meeting {lim} together at any settling time it tried, from 2.000 to 20.00 s"
             )
         );
+        // Targets far from seconds read in exponent form, not as 0.000001 or 1000000000.
+        for (ts, shown) in [(1e-6, "1.000e-6"), (1e9, "1.000e9"), (0.5, "0.5")] {
+            let tt = Target {
+                settling_time: ts,
+                ..t
+            };
+            let e = Infeasibility {
+                missed: Limit::TooSlow,
+                cause: Some(Cause::Form),
+                achievable_settling_time: None,
+                scanned: (ts, ts),
+                never_stable: None,
+            }
+            .explain(&tt)
+            .to_string();
+            assert!(e.ends_with(&format!("(target {shown} s)")), "{e}");
+        }
     }
 
     #[test]

@@ -210,7 +210,7 @@ impl Signal {
                 format!(
                     "at most {} pulses between the delay and the end of the simulation: period >= {} s",
                     crate::error::number(MAX_PULSES),
-                    crate::error::number((t_end - delay) / (MAX_PULSES - 1.0))
+                    crate::error::bound((t_end - delay) / (MAX_PULSES - 1.0), true)
                 ),
             ));
         }
