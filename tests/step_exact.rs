@@ -173,7 +173,7 @@ fn an_undershoot_inside_the_first_grid_interval_is_found() {
 #[test]
 fn a_time_constant_of_1e_minus_200_s_is_answered() {
     // Hung for > 10 minutes (balancing looped on squared norms that overflowed).
-    for tau in [1e-200, 1e-155, 1e150] {
+    for tau in [1e-300, 1e-200, 1e-155, 1e150] {
         let g = tf(&[1.0], &[tau, 1.0]);
         let i = default_info(&g);
         assert!(
@@ -185,6 +185,19 @@ fn a_time_constant_of_1e_minus_200_s_is_answered() {
             "τ = {tau}"
         );
     }
+    // Faster than 1e-300 s the times approach the subnormal numbers (a pole at 1e308 rad/s
+    // was reported "too lightly damped to resolve"): refused as bad input, naming the limit.
+    let g = tf(&[1.0], &[1.0, 1e308]);
+    let e = step_response(
+        &StateSpace::from_tf(&g).unwrap(),
+        0,
+        0,
+        &g,
+        &StepOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.is_bad_input(), "{e}");
+    assert!(e.to_string().contains("at most 1e300 rad/s"), "{e}");
 }
 
 #[test]
@@ -587,4 +600,39 @@ fn a_slow_mode_approaching_from_above_after_a_late_peak_matches_its_closed_form(
         "{i:?}"
     );
     assert_eq!(i.undershoot(), Some(0.0));
+}
+
+#[test]
+fn a_45_fold_pole_does_not_overshoot() {
+    // (3/(s + 3))^45, expanded: its step is the Erlang CDF y(t) = 1 − e^{−3t}·Σ_{j<45}
+    // (3t)^j/j!, increasing, so no overshoot and the peak is the limit (it printed an
+    // overshoot of 2.15e-12 % at "39 s", the rounding of the 45-state propagation). The rise
+    // and settling times are the CDF's crossings, by bisection on that sum here.
+    let n = 45;
+    let binom = |k: u64| (0..k).fold(1.0, |c, i| c * (n - i) as f64 / (i + 1) as f64);
+    let den: Vec<f64> = (0..=n).map(|k| binom(k) * 3f64.powi(k as i32)).collect();
+    let g = tf(&[3f64.powi(n as i32)], &den);
+    let i = default_info(&g);
+    assert_eq!(i.overshoot(), Some(0.0), "{i:?}");
+    assert_eq!(i.undershoot(), Some(0.0), "{i:?}");
+    assert_eq!((i.peak(), i.peak_time()), (Some(1.0), None), "{i:?}");
+    let y = |t: f64| {
+        let x = 3.0 * t;
+        let (mut term, mut sum) = (1.0, 1.0);
+        for j in 1..n {
+            term *= x / j as f64;
+            sum += term;
+        }
+        1.0 - (-x).exp() * sum
+    };
+    let t10 = bisect(|t| y(t) - 0.1, 0.0, 60.0);
+    let t90 = bisect(|t| y(t) - 0.9, 0.0, 60.0);
+    let ts = bisect(|t| y(t) - 0.98, 0.0, 60.0);
+    // The grid path's accuracy at this order (a 45-fold pole's realisation is ill-conditioned).
+    assert!(
+        rel(i.rise_time().unwrap(), t90 - t10) < 1e-6,
+        "{i:?} vs {}",
+        t90 - t10
+    );
+    assert!(rel(i.settling_time().unwrap(), ts) < 1e-6, "{i:?} vs {ts}");
 }

@@ -24,6 +24,11 @@ use stepinfo::{NotSettled, Shape, StepInfo, StepWorkspace, step_metrics};
 /// [`stepinfo::METRIC_BUDGET`]); beyond it a response is reported as unresolved.
 pub const RESOLVE_BUDGET: usize = stepinfo::METRIC_BUDGET;
 
+/// The largest pole magnitude of a step response, rad/s: the step's times are about 1/|p|,
+/// and below 1e-300 s they approach the subnormal numbers (below 2.2e-308), where f64 keeps
+/// only a few digits.
+pub const MAX_POLE: f64 = 1e300;
+
 /// The default settling band: 2 %.
 pub const DEFAULT_BAND: f64 = 0.02;
 
@@ -236,8 +241,18 @@ pub fn step_response_with(
     if opts.resolve.is_some() {
         return windowed_step_response(sys, input, output, channel, opts);
     }
-    let unit = step_metrics(sys, input, output, channel, opts.band, ws)?;
     let modes = Modes::of(&sys.poles()?);
+    if modes.omega_max > MAX_POLE {
+        return Err(Error::invalid(
+            Param::TransferFunction,
+            channel,
+            format!(
+                "poles of magnitude at most {MAX_POLE:e} rad/s (this one has one of {:.3e}: its times, about 1/|p| s, would be subnormal numbers, with only a few digits)",
+                modes.omega_max
+            ),
+        ));
+    }
+    let unit = step_metrics(sys, input, output, channel, opts.band, ws)?;
     // The automatic horizon from the poles, doubled (up to 6 times) until it passes the
     // settling time, or twice the settling time when that is not enough (stiff systems).
     let (mut auto_t, mut auto_n) = modes.horizon(opts.band);

@@ -646,6 +646,10 @@ fn follow(
     let n = eval.bu.len();
     let (y0, yf, delta) = (s.y0, s.yf, s.yf - s.y0);
     let mut tr = Tracker::new(y0, yf, delta, s.band * scale, delta != 0.0, scale);
+    // Each grid value is C·x of an n-state propagation: its rounding grows with n (a
+    // 45-fold pole's step showed an "overshoot" of 2e-14 of the step), so an excursion
+    // within 8·n·ε of the scale is none.
+    tr.eps *= n.max(1) as f64;
     ws.x.clear();
     ws.x.resize(n, 0.0);
     ws.nx.clear();
