@@ -505,6 +505,78 @@ fn scale_exponent(a: &[f64], n: usize) -> i64 {
 /// symmetry), and shifted back; the Newton polish that follows works on the unshifted
 /// coefficients, so the shift's rounding does not stay in the roots.
 fn companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
+    let groups = magnitude_groups(a);
+    if groups.len() <= 1 {
+        return scaled_companion_estimates(a, n);
+    }
+    // Roots of magnitudes far apart (the Newton polygon of the coefficients has spans whose
+    // radii differ by more than GROUP_SEPARATION): one companion matrix holds them all at
+    // one scale, and the small ones are lost in the rounding of the large (s³ + 1e20·s² +
+    // 1e20·s + 1e20 gave −7.9e-11 and +325.7 for −0.5 ± 0.866j). Near |s| ≈ r of a span
+    // from s^lo to s^hi the other terms are negligible, so the span's own coefficients
+    // a_lo..a_hi give its roots to about 1/GROUP_SEPARATION; the polish on the whole
+    // polynomial then refines them.
+    let mut est = Vec::with_capacity(n);
+    for (lo, hi) in groups {
+        let sub = &a[lo..=hi];
+        let m = hi - lo;
+        if m == 1 {
+            est.push(Est::Real(-sub[0] / sub[1]));
+        } else {
+            est.extend(scaled_companion_estimates(sub, m)?);
+        }
+    }
+    Ok(est)
+}
+
+/// Radii of neighbouring spans of the Newton polygon further apart than this are roots of
+/// separate groups ([`magnitude_groups`]).
+const GROUP_SEPARATION: f64 = 1e6;
+
+/// The spans (lo, hi) of coefficient indices of the upper convex hull of (k, ln|a_k|) (the
+/// Newton polygon; `a` ascending, `a[0]` and the last non-zero): each hull edge from k_i to
+/// k_j holds k_j − k_i roots of magnitude about (|a_i|/|a_j|)^{1/(k_j − k_i)}, the radii
+/// growing with k; neighbouring edges whose radii are within [`GROUP_SEPARATION`] are one
+/// span.
+fn magnitude_groups(a: &[f64]) -> Vec<(usize, usize)> {
+    let pts: Vec<(usize, f64)> = a
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(k, v)| (k, v.abs().ln()))
+        .collect();
+    // Upper hull, left to right.
+    let mut hull: Vec<(usize, f64)> = Vec::with_capacity(pts.len());
+    for &p in &pts {
+        while hull.len() >= 2 {
+            let (o, q) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // q is below the segment o–p (or on it): not a vertex of the upper hull.
+            let cross = (q.0 - o.0) as f64 * (p.1 - o.1) - (q.1 - o.1) * (p.0 - o.0) as f64;
+            if cross >= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(p);
+    }
+    let ln_sep = GROUP_SEPARATION.ln();
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut last_radius = f64::NEG_INFINITY;
+    for w in hull.windows(2) {
+        let ((ki, li), (kj, lj)) = (w[0], w[1]);
+        let radius = (li - lj) / (kj - ki) as f64;
+        match groups.last_mut() {
+            Some(g) if radius - last_radius <= ln_sep => g.1 = kj,
+            _ => groups.push((ki, kj)),
+        }
+        last_radius = radius;
+    }
+    groups
+}
+
+/// [`companion_estimates`] at one frequency scale (for roots of comparable magnitudes).
+fn scaled_companion_estimates(a: &[f64], n: usize) -> Result<Vec<Est>> {
     let fail = Error::Numerical(NumericalError::RootsDidNotConverge { degree: n });
     let e = scale_exponent(a, n);
     let an = a[n];
@@ -674,10 +746,14 @@ fn polish_real(a: &[f64], mut x: f64, max_step: f64) -> f64 {
 fn polish_complex(a: &[f64], mut z: C64, max_step: f64) -> C64 {
     let (mut p, mut dp) = horner_c(a, z);
     for _ in 0..POLISH_STEPS {
-        if p.norm_sqr() == 0.0 || dp.norm_sqr() == 0.0 {
+        // |p| and |p'| may be far below 1e-154 (roots near 1e-50 of a polynomial whose
+        // constant term is 1e-277): their squares underflow, and so would the quotient's
+        // denominator, so p/p' is taken with both scaled by a power of two near 1/|p'|.
+        if p.norm() == 0.0 || dp.norm() == 0.0 {
             break;
         }
-        let step = p / dp;
+        let k = ldexp(1.0, -frexp(dp.norm()).1);
+        let step = (p * k) / (dp * k);
         if step.norm().is_nan() || step.norm() > max_step {
             break;
         }

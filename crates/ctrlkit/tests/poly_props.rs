@@ -249,3 +249,73 @@ fn symmetric_companions_converge() {
         }
     }
 }
+
+#[test]
+fn roots_in_groups_of_far_apart_magnitudes_are_each_accurate() {
+    // s³ + 1e20·s² + 1e20·s + 1e20 came out as −1e20, −7.9e-11 and +325.7 (the pair
+    // −0.5 ± 0.866j lost in the rounding of the large root): now each root of 400+ random
+    // polynomials with 2–4 groups of roots, the groups 1e8 to 1e20 apart in magnitude
+    // (up to 1e±60), within 1e-9 relative of a root the polynomial was built from.
+    let mut state: u64 = 0x6A09_E667_F3BC_C909;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut tried = 0;
+    for case in 0..600 {
+        let groups = 2 + (next() * 3.0) as usize;
+        let mut e = -60.0 + next() * 20.0;
+        let mut roots: Vec<C64> = Vec::new();
+        for _ in 0..groups {
+            let r = 10f64.powf(e);
+            let count = 1 + (next() * 3.0) as usize;
+            let mut k = 0;
+            while k < count {
+                let m = r * (0.5 + 1.5 * next());
+                if count - k >= 2 && next() < 0.5 {
+                    let th = 0.2 + 2.7 * next();
+                    roots.push(C64::new(m * th.cos(), m * th.sin()));
+                    roots.push(C64::new(m * th.cos(), -m * th.sin()));
+                    k += 2;
+                } else {
+                    roots.push(C64::new(if next() < 0.8 { -m } else { m }, 0.0));
+                    k += 1;
+                }
+            }
+            e += 8.0 + next() * 12.0;
+        }
+        // Descending coefficients of Π(s − p).
+        let mut c = vec![C64::new(1.0, 0.0)];
+        for &p in &roots {
+            let mut nx = vec![C64::new(0.0, 0.0); c.len() + 1];
+            for (i, &a) in c.iter().enumerate() {
+                nx[i] += a;
+                nx[i + 1] -= a * p;
+            }
+            c = nx;
+        }
+        let desc: Vec<f64> = c.iter().map(|z| z.re).collect();
+        // A coefficient beyond the normal f64 range (a product of many tiny roots) is not
+        // the polynomial the roots were built into: such cases are not counted.
+        if desc.iter().any(|v| !(v.abs() > 1e-290 && v.abs() < 1e290)) {
+            continue;
+        }
+        tried += 1;
+        let got = Poly::from_descending(&desc).unwrap().roots().unwrap();
+        assert_eq!(got.len(), roots.len(), "case {case}");
+        for p in &roots {
+            let best = got
+                .iter()
+                .map(|z| (*z - p).norm() / p.norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best < 1e-9,
+                "case {case}: {p} not found in {got:?} (built {roots:?})"
+            );
+        }
+    }
+    assert!(tried >= 400, "{tried}");
+}
