@@ -127,65 +127,130 @@ fn verified(f: &impl Fn(f64) -> f64, w: f64, cap: f64) -> bool {
         })
 }
 
-/// The open loop evaluated through its frequency-scaled, power-of-two normalised
-/// polynomials, so that neither huge nor tiny ω nor huge coefficients overflow.
+/// The open loop through its frequency-scaled, power-of-two normalised polynomials (`n`,
+/// `d`, s = α·z: the source of the crossing polynomials), and through the unscaled ones
+/// normalised the same way (`n0`, `d0`: the response at any ω, [`Scaled::at_ext`]).
 struct Scaled {
     n: Poly,
     d: Poly,
     alpha: f64,
+    /// log2 α.
+    e: i64,
+    /// The unscaled numerator and denominator, each normalised by its own power of two,
+    /// and the exponent that restores their ratio: N/D = 2^e0·n0/d0.
+    n0: Vec<f64>,
+    d0: Vec<f64>,
+    e0: i64,
+    /// The unscaled coefficients as given.
+    orig: (Vec<f64>, Vec<f64>),
+    /// Whether the scaled coefficients span more than 2^[`LOSSY_SPREAD`] (or lost one to
+    /// underflow): then products of two of them (the crossing polynomials) may underflow
+    /// and the f64 crossing polynomials are candidates only, never counted on.
+    lossy: bool,
+}
+
+/// See [`Scaled::lossy`]: products of two coefficients within 2^−1000 of the largest stay
+/// normal floats.
+const LOSSY_SPREAD: i64 = 500;
+
+/// The ascending coefficients of n(2^e·z) and d(2^e·z), shifted by one common power of two
+/// so that the largest is in [0.5, 1): exact, the ratio unchanged, computed from mantissa
+/// and exponent apart so no coefficient overflows on the way (one far below the largest
+/// may underflow: it is then below 2^−1074 of it).
+fn scaled_pair(n: &Poly, d: &Poly, e: i64) -> (Vec<f64>, Vec<f64>) {
+    let parts = |p: &Poly| -> Vec<(f64, i64)> {
+        p.coeffs()
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| {
+                let (m, ec) = crate::poly::frexp(c);
+                (m, (k as i64).saturating_mul(e).saturating_add(ec))
+            })
+            .collect()
+    };
+    let (pn, pd) = (parts(n), parts(d));
+    let top = pn
+        .iter()
+        .chain(&pd)
+        .filter(|(m, _)| *m != 0.0)
+        .map(|(_, x)| *x)
+        .max()
+        .unwrap_or(0);
+    let apply = |v: &[(f64, i64)]| -> Vec<f64> {
+        v.iter()
+            .map(|&(m, x)| crate::poly::ldexp(m, x.saturating_sub(top)))
+            .collect()
+    };
+    (apply(&pn), apply(&pd))
 }
 
 impl Scaled {
     fn new(l: &Tf) -> Scaled {
-        let e = l.den().balancing_exponent().clamp(-1000, 1000);
-        let scale = |p: &Poly| -> Vec<f64> {
-            p.coeffs()
+        Scaled::with_exponent(l, l.den().balancing_exponent().clamp(-1000, 1000))
+    }
+
+    /// The loop scaled by α = 2^e.
+    fn with_exponent(l: &Tf, e: i64) -> Scaled {
+        let (n, d) = scaled_pair(l.num(), l.den(), e);
+        let lossy = l
+            .num()
+            .coeffs()
+            .iter()
+            .zip(&n)
+            .chain(l.den().coeffs().iter().zip(&d))
+            .any(|(&c, &v)| c != 0.0 && !(v.is_normal() && crate::poly::frexp(v).1 > -LOSSY_SPREAD));
+        let alone = |p: &Poly| -> (Vec<f64>, i64) {
+            let top = p
+                .coeffs()
                 .iter()
-                .enumerate()
-                .map(|(k, &c)| crate::poly::ldexp(c, k as i64 * e))
-                .collect()
+                .filter(|c| **c != 0.0)
+                .map(|c| crate::poly::frexp(*c).1)
+                .max()
+                .unwrap_or(0);
+            let v = p.coeffs().iter().map(|&c| crate::poly::ldexp(c, -top)).collect();
+            (v, top)
         };
-        let (mut n, mut d) = (scale(l.num()), scale(l.den()));
-        // One power of two for both, so the ratio is exact and the largest is O(1).
-        let big = d.iter().chain(&n).fold(0.0_f64, |m, c| m.max(c.abs()));
-        let shift = if big.is_finite() && big > 0.0 {
-            -crate::poly::frexp(big).1
-        } else {
-            0
-        };
-        for c in n.iter_mut().chain(d.iter_mut()) {
-            *c = crate::poly::ldexp(*c, shift);
-        }
+        let ((n0, en), (d0, ed)) = (alone(l.num()), alone(l.den()));
         Scaled {
             n: Poly::from_coeffs_unchecked(n),
             d: Poly::from_coeffs_unchecked(d),
             alpha: crate::poly::ldexp(1.0, e),
+            e,
+            n0,
+            d0,
+            e0: en - ed,
+            orig: (l.num().coeffs().to_vec(), l.den().coeffs().to_vec()),
+            lossy,
         }
     }
 
-    /// L(jω) (ω in rad/s), in double-double arithmetic: each part to about one rounding of
-    /// its own size even where N(jω) or D(jω) is a cancellation of terms (beside a pole or zero
-    /// on the axis, where the crossings |L| = 1 lie within 1e-7 relative of it and the f64
-    /// evaluation is off by 1e-9). Where double-double overflows (powers of huge ω), the f64
-    /// evaluation.
-    fn at(&self, w: f64) -> C64 {
-        let y = w / self.alpha;
-        let (en, on) = dd::on_axis(self.n.coeffs(), y);
-        let (ed, od) = dd::on_axis(self.d.coeffs(), y);
-        // N = En + j·y·On, D = Ed + j·y·Od; L = N·conj(D)/|D|².
-        let yy = dd::mul(dd::Dd::from(y), dd::Dd::from(y));
-        let re = dd::add(dd::mul(en, ed), dd::mul(yy, dd::mul(on, od)));
-        let im = dd::mul(
-            dd::Dd::from(y),
-            dd::add(dd::mul(on, ed), dd::neg(dd::mul(en, od))),
-        );
-        let den = dd::add(dd::mul(ed, ed), dd::mul(yy, dd::mul(od, od)));
+    /// L(jω) = v·2^e with max(|Re v|, |Im v|) in [0.5, 1) (v = 0 at a zero, non-finite at a
+    /// pole), in double-double arithmetic with a separate exponent: each part to about one
+    /// rounding of its own size even where N(jω) or D(jω) is a cancellation of terms (beside
+    /// a pole or zero on the axis, where the crossings |L| = 1 lie within 1e-7 relative of
+    /// it), and neither huge nor tiny ω nor coefficients spread over the whole f64 range
+    /// overflow (|L| itself may be far beyond it).
+    fn at_ext(&self, w: f64) -> (C64, i64) {
+        let (na, nb, ne) = dd::poly_on_axis(&self.n0, w);
+        let (da, db, de) = dd::poly_on_axis(&self.d0, w);
+        // L = N·conj(D)/|D|², both parts O(1).
+        let re = dd::add(dd::mul(na, da), dd::mul(nb, db));
+        let im = dd::add(dd::mul(nb, da), dd::neg(dd::mul(na, db)));
+        let den = dd::add(dd::mul(da, da), dd::mul(db, db));
         let v = C64::new(dd::div(re, den), dd::div(im, den));
-        if v.re.is_finite() && v.im.is_finite() {
-            return v;
+        let big = v.re.abs().max(v.im.abs());
+        if !(big.is_finite() && big > 0.0) {
+            return (v, 0);
         }
-        let z = C64::new(0.0, y);
-        self.n.eval_complex(z) / self.d.eval_complex(z)
+        let f = crate::poly::frexp(big).1;
+        let v = C64::new(crate::poly::ldexp(v.re, -f), crate::poly::ldexp(v.im, -f));
+        (v, (ne - de).saturating_add(f).saturating_add(self.e0))
+    }
+
+    /// ln|L(jω)|, finite wherever L(jω) is neither 0 nor ∞.
+    fn ln_abs(&self, w: f64) -> f64 {
+        let (v, e) = self.at_ext(w);
+        v.norm().ln() + e as f64 * std::f64::consts::LN_2
     }
 }
 
@@ -249,8 +314,8 @@ mod dd {
 
     /// p(jy) = E + j·y·O for ascending coefficients c: E(t) = Σ c_2m·(−t)^m and
     /// O(t) = Σ c_2m+1·(−t)^m with t = y², by Horner's scheme.
-    pub fn on_axis(c: &[f64], y: f64) -> (Dd, Dd) {
-        let mt = neg(mul(Dd::from(y), Dd::from(y)));
+    fn on_axis(c: &[f64], y: Dd) -> (Dd, Dd) {
+        let mt = neg(mul(y, y));
         let horner = |start: usize| {
             c.iter()
                 .skip(start)
@@ -259,6 +324,71 @@ mod dd {
                 .fold(Dd(0.0, 0.0), |acc, &a| add(mul(acc, mt), Dd::from(a)))
         };
         (horner(0), horner(1))
+    }
+
+    /// 1/y to double-double accuracy.
+    fn recip(y: f64) -> Dd {
+        let q = 1.0 / y;
+        let r = add(Dd::from(1.0), neg(mul(Dd::from(q), Dd::from(y))));
+        quick_two_sum(q, (r.0 + r.1) / y)
+    }
+
+    /// x·2^e, both parts.
+    fn ldexp(x: Dd, e: i64) -> Dd {
+        Dd(crate::poly::ldexp(x.0, e), crate::poly::ldexp(x.1, e))
+    }
+
+    /// p(jy) = (a + j·b)·2^e for ascending coefficients c (largest |c| ≤ 1) and any y > 0,
+    /// max(|a|, |b|) in [0.5, 1) (a = b = 0 for the zero polynomial): p = (jy)^k·q(jy) with
+    /// q(0) ≠ 0, q evaluated by Horner's scheme in y when y ≤ 1 and as (jy)^m·q̃(1/(jy)) (q̃
+    /// the reversed q of degree m) when y > 1, so no power of y is ever formed in f64 and
+    /// the terms dropped to underflow are below 2^−1074 of the constant one.
+    pub fn poly_on_axis(c: &[f64], y: f64) -> (Dd, Dd, i64) {
+        let zero = (Dd(0.0, 0.0), Dd(0.0, 0.0), 0);
+        let (Some(k), Some(last)) = (
+            c.iter().position(|&x| x != 0.0),
+            c.iter().rposition(|&x| x != 0.0),
+        ) else {
+            return zero;
+        };
+        let q = &c[k..=last];
+        let (a, b, kk) = if y <= 1.0 {
+            let (e, o) = on_axis(q, Dd::from(y));
+            (e, mul(Dd::from(y), o), k)
+        } else {
+            let r: Vec<f64> = q.iter().rev().copied().collect();
+            let v = recip(y);
+            let (e, o) = on_axis(&r, v);
+            (e, neg(mul(v, o)), k + q.len() - 1)
+        };
+        // (jy)^kk = j^kk·my^kk·2^(ey·kk), my in [0.5, 1).
+        let (my, ey) = crate::poly::frexp(y);
+        let (mut m, mut me) = (Dd::from(1.0), 0i64);
+        for _ in 0..kk {
+            m = mul(m, Dd::from(my));
+            if m.0 < 1e-100 {
+                let f = crate::poly::frexp(m.0).1;
+                m = ldexp(m, -f);
+                me += f;
+            }
+        }
+        let (a, b) = (mul(a, m), mul(b, m));
+        let (a, b) = match kk % 4 {
+            0 => (a, b),
+            1 => (neg(b), a),
+            2 => (neg(a), neg(b)),
+            _ => (b, neg(a)),
+        };
+        let big = a.0.abs().max(b.0.abs());
+        if !(big.is_finite() && big > 0.0) {
+            return zero;
+        }
+        let f = crate::poly::frexp(big).1;
+        let e = ey
+            .saturating_mul(kk as i64)
+            .saturating_add(me)
+            .saturating_add(f);
+        (ldexp(a, -f), ldexp(b, -f), e)
     }
 }
 
@@ -344,12 +474,12 @@ fn in_axis_window(axis: &[AxisRoot], w: f64) -> bool {
 
 /// ln|L(jω)|: zero at a gain crossover.
 fn gain_fn(s: &Scaled, w: f64) -> f64 {
-    s.at(w).norm().ln()
+    s.ln_abs(w)
 }
 
 /// Im L/|L| = sin∠L: zero at a phase crossover (and at ∠L = 0).
 fn phase_fn(s: &Scaled, w: f64) -> f64 {
-    let v = s.at(w);
+    let v = s.at_ext(w).0;
     v.im / v.norm()
 }
 
@@ -577,11 +707,10 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
         return Ok((no_margins(), Count::Float));
     }
     let s = Scaled::new(l);
-    let gain_eq = &abs_squared_in_w2(&s.n) - &abs_squared_in_w2(&s.d);
-    let phase_eq = imag_over_w_in_w2(&s.n, &s.d);
+    let (gain_eq, phase_eq) = crossing_eqs(&s);
     let axis = axis_roots(&s);
-    let (want, count) = crossing_counts(&s, &axis);
-    let (gains, phases) = find_crossings(&s, (&gain_eq, &phase_eq), &axis, want)?;
+    let (want, count, scales) = crossing_counts(&s, &axis);
+    let (gains, phases) = find_crossings(l, &s, (&gain_eq, &phase_eq), &axis, (want, &scales))?;
     let mut m = no_margins();
     (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(&s, &gains);
     // Phase crossovers on the negative real axis. With L real at every ω (phase
@@ -623,39 +752,95 @@ fn no_margins() -> Margins {
 /// the singularity's, not counted (the windows in x = (ω/α)² are twice the relative
 /// windows in ω). The floating-point certification does not know the windows: with axis
 /// roots the count is exact.
-fn crossing_counts(s: &Scaled, axis: &[AxisRoot]) -> (Option<CrossingCounts>, Count) {
+///
+/// When the scaled coefficients are [lossy](Scaled::lossy) the count is exact on the
+/// coefficients as given (no scaling). Also returned: the log2 of the frequencies around
+/// which the exact crossing polynomials' Newton polygons put their roots (empty on the
+/// floating-point path), to search there too.
+fn crossing_counts(s: &Scaled, axis: &[AxisRoot]) -> (Option<CrossingCounts>, Count, Vec<f64>) {
     let (n, d) = (s.n.coeffs(), s.d.coeffs());
     if axis.is_empty()
+        && !s.lossy
         && let Some(f) = exact::float_crossing_counts(n, d)
     {
-        return (Some(f), Count::Float);
+        return (Some(f), Count::Float, Vec::new());
     }
+    // x = (ω/2^e)² for the polynomials counted.
+    let (n, d, e) = if s.lossy {
+        (&s.orig.0[..], &s.orig.1[..], 0)
+    } else {
+        (n, d, s.e)
+    };
     let windows: Vec<(f64, f64)> = axis
         .iter()
         .map(|r| {
-            let x = (r.w / s.alpha).powi(2);
+            let x = crate::poly::ldexp(r.w, -e).powi(2);
             (x * (1.0 - 2.0 * r.window), x * (1.0 + 2.0 * r.window))
         })
+        .filter(|(a, b)| a.is_finite() && b.is_finite() && *a > 0.0)
         .collect();
     match exact::crossing_polys(n, d) {
-        Some(c) => (Some(c.counts_excluding(&windows)), Count::Exact),
-        None => (None, Count::Unverified),
+        Some(c) => {
+            let scales = [&c.gain, &c.phase]
+                .into_iter()
+                .flat_map(exact::newton_log2_scales)
+                .map(|lx| 0.5 * lx + e as f64)
+                .collect();
+            (Some(c.counts_excluding(&windows)), Count::Exact, scales)
+        }
+        None => (None, Count::Unverified, Vec::new()),
     }
+}
+
+/// The gain and phase crossing polynomials of the scaled loop, in x = (ω/α)².
+fn crossing_eqs(s: &Scaled) -> (Poly, Poly) {
+    (
+        &abs_squared_in_w2(&s.n) - &abs_squared_in_w2(&s.d),
+        imag_over_w_in_w2(&s.n, &s.d),
+    )
+}
+
+/// `per_decade` log-spaced points over three decades either side of each frequency 2^lw.
+fn scale_grid(scales: &[f64], per_decade: usize) -> Vec<f64> {
+    let k = 3 * per_decade as i64;
+    scales
+        .iter()
+        .flat_map(|&lw| {
+            let l10 = lw * std::f64::consts::LOG10_2;
+            (-k..=k).map(move |i| 10f64.powf(l10 + i as f64 / per_decade as f64))
+        })
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .collect()
 }
 
 /// The gain crossings (|L| = 1) and phase crossings (Im L = 0) of the loop, searched until
 /// as many are found as `want` counts (`None`: one scan, unverified in count); an
 /// [`Error::Unresolved`] when the densest scan still finds a different number.
 fn find_crossings(
+    l: &Tf,
     s: &Scaled,
     (gain_eq, phase_eq): (&Poly, &Poly),
     axis: &[AxisRoot],
-    want: Option<CrossingCounts>,
+    (want, scales): (Option<CrossingCounts>, &[f64]),
 ) -> Result<(Vec<f64>, Vec<f64>)> {
-    let to_w = |x: f64| s.alpha * x.sqrt();
-    let candidates =
-        |eq: &Poly| -> Vec<f64> { positive_root_candidates(eq).into_iter().map(to_w).collect() };
-    let (gain_cand, phase_cand) = (candidates(gain_eq), candidates(phase_eq));
+    let candidates = |t: &Scaled, eq: &Poly| -> Vec<f64> {
+        positive_root_candidates(eq)
+            .into_iter()
+            .map(|x| t.alpha * x.sqrt())
+            .collect()
+    };
+    let (mut gain_cand, mut phase_cand) = (candidates(s, gain_eq), candidates(s, phase_eq));
+    // Frequencies where the Newton polygons put crossings: representable ones (a margin of
+    // 2^8 either side for the grid) searched on the loop scaled there too, whose f64
+    // crossing polynomials are accurate for the roots of that size.
+    let (inside, outside): (Vec<f64>, Vec<f64>) =
+        scales.iter().partition(|&&lw| lw > -1060.0 && lw < 1015.0);
+    for &lw in &inside {
+        let t = Scaled::with_exponent(l, lw.round() as i64);
+        let (g, p) = crossing_eqs(&t);
+        gain_cand.extend(candidates(&t, &g));
+        phase_cand.extend(candidates(&t, &p));
+    }
     let gf = |w: f64| gain_fn(s, w);
     let pf = |w: f64| phase_fn(s, w);
     // With the counts known, the roots of the crossing polynomials alone are tried first:
@@ -670,7 +855,11 @@ fn find_crossings(
         let grid = if per_decade == 0 {
             Vec::new()
         } else {
-            scan_grid(s, per_decade)
+            let mut g = scan_grid(s, per_decade);
+            g.extend(scale_grid(&inside, per_decade));
+            g.sort_by(f64::total_cmp);
+            g.dedup();
+            g
         };
         let gains = crossings(&gf, &gain_cand, &grid, (axis, f64::INFINITY));
         let mut phases = crossings(&pf, &phase_cand, &grid, (axis, PHASE_JUMP_CAP));
@@ -683,6 +872,16 @@ fn find_crossings(
         if complete {
             return Ok(found);
         }
+    }
+    if let Some(&lw) = outside.first() {
+        return Err(Error::invalid(
+            Param::TransferFunction,
+            l,
+            format!(
+                "a loop whose crossings lie within the f64 range of ω (one is near ω ≈ 1e{:.0} rad/s)",
+                lw * std::f64::consts::LOG10_2
+            ),
+        ));
     }
     // Incomplete only with counts to compare with.
     let (gains, phases) = found;
@@ -704,13 +903,11 @@ fn find_crossings(
 fn phase_and_delay_margins(s: &Scaled, gains: &[f64]) -> (f64, Option<f64>, f64) {
     let (mut best_pm, mut crossover, mut delay) = (f64::INFINITY, None, f64::INFINITY);
     for &w in gains {
-        let phase = s.at(w).arg().to_degrees();
-        // PM = 180° + ∠L, wrapped into (−180°, 180°].
-        let mut pm = 180.0 + phase;
-        while pm > 180.0 {
-            pm -= 360.0;
-        }
-        while pm <= -180.0 {
+        // PM = 180° + ∠L wrapped into (−180°, 180°] = ∠(−L): formed as the angle of −L, so
+        // a margin near 0 keeps its relative accuracy (180° + ∠L would cancel to 0).
+        let v = s.at_ext(w).0;
+        let mut pm = (-v.im).atan2(-v.re).to_degrees();
+        if pm <= -180.0 {
             pm += 360.0;
         }
         // Ties (±90° of an undamped loop) go to the negative margin.
@@ -733,9 +930,9 @@ fn phase_and_delay_margins(s: &Scaled, gains: &[f64]) -> (f64, Option<f64>, f64)
 fn gain_margin(s: &Scaled, on_axis: &[f64]) -> (f64, Option<f64>) {
     let (mut best_gm, mut crossover) = (f64::INFINITY, None);
     for &w in on_axis {
-        let v = s.at(w);
+        let v = s.at_ext(w).0;
         if v.re < 0.0 {
-            let gm_db = -20.0 * v.norm().log10();
+            let gm_db = -20.0 * s.ln_abs(w) / std::f64::consts::LN_10;
             if gm_db.abs() < best_gm.abs() {
                 best_gm = gm_db;
                 crossover = Some(w);
@@ -799,15 +996,15 @@ pub fn bode(l: &Tf, w_min: f64, w_max: f64, points: usize) -> Result<Vec<Point>>
     Ok(ws
         .into_iter()
         .filter_map(|w| {
-            let mag = scaled.at(w).norm();
-            if !(mag.is_finite() && mag > 0.0) {
+            let ln_mag = scaled.ln_abs(w);
+            if !ln_mag.is_finite() {
                 return None;
             }
             let phase = gain_sign + zeros.iter().map(|z| angle(z, w)).sum::<f64>()
                 - poles.iter().map(|p| angle(p, w)).sum::<f64>();
             phase.is_finite().then_some(Point {
                 w,
-                magnitude_db: 20.0 * mag.log10(),
+                magnitude_db: 20.0 * ln_mag / std::f64::consts::LN_10,
                 phase_deg: phase,
             })
         })

@@ -986,3 +986,34 @@ pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<CrossingCounts> {
     }
     Some(CrossingCounts { gain, phase })
 }
+
+/// The magnitudes of the roots of `p` as its Newton polygon estimates them, as log2|x|: one
+/// per edge of the upper convex hull of the points (k, log2|p_k|), the slope of the edge
+/// (the roots of a polynomial lie in annuli around these, within a factor of about twice
+/// the degree). Empty for a polynomial with fewer than two non-zero coefficients.
+pub fn newton_log2_scales(p: &IPoly) -> Vec<f64> {
+    // log2|p_k| to within a bit: the bit length (a root scale estimate needs no more).
+    let pts: Vec<(f64, f64)> = p
+        .0
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| !c.is_zero())
+        .map(|(k, c)| (k as f64, c.bits() as f64))
+        .collect();
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for &q in &pts {
+        while hull.len() >= 2 {
+            let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // Drop b when it lies on or below the segment a–q.
+            if (b.1 - a.1) * (q.0 - a.0) <= (q.1 - a.1) * (b.0 - a.0) {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(q);
+    }
+    hull.windows(2)
+        .map(|w| (w[0].1 - w[1].1) / (w[1].0 - w[0].0))
+        .collect()
+}
