@@ -110,8 +110,10 @@ const PHASE_JUMP_CAP: f64 = 1e-6;
 /// double-double, so the sign is that of the exact response at those floats). The second
 /// case arises beside a pole on the imaginary axis, where |L| changes by more than 1e-9
 /// from one float to the next: the crossing is then known to one ulp, the best a float
-/// can hold. ln|L| changes sign only at a crossing (it tends to +∞ either side of a pole
-/// and to −∞ either side of a zero), so for it `cap` is ∞.
+/// can hold (the adjacent float may be the axis pole or zero itself, ln|L| = ±∞ there: a
+/// zero at 2j with a loop gain of 1e300 puts two crossings within 1e-300 of ω = 2). ln|L|
+/// changes sign only at a crossing (it tends to +∞ either side of a pole and to −∞ either
+/// side of a zero), so for it `cap` is ∞.
 fn verified(f: &impl Fn(f64) -> f64, w: f64, cap: f64) -> bool {
     let v = f(w);
     if !(w.is_finite() && w > 0.0 && v.is_finite()) {
@@ -123,7 +125,7 @@ fn verified(f: &impl Fn(f64) -> f64, w: f64, cap: f64) -> bool {
     v.abs() <= cap
         && [w.next_down(), w.next_up()].into_iter().any(|u| {
             let fu = f(u);
-            fu.is_finite() && (fu == 0.0 || (fu > 0.0) != (v > 0.0))
+            !fu.is_nan() && (fu == 0.0 || (fu > 0.0) != (v > 0.0))
         })
 }
 
@@ -198,7 +200,9 @@ impl Scaled {
             .iter()
             .zip(&n)
             .chain(l.den().coeffs().iter().zip(&d))
-            .any(|(&c, &v)| c != 0.0 && !(v.is_normal() && crate::poly::frexp(v).1 > -LOSSY_SPREAD));
+            .any(|(&c, &v)| {
+                c != 0.0 && !(v.is_normal() && crate::poly::frexp(v).1 > -LOSSY_SPREAD)
+            });
         let alone = |p: &Poly| -> (Vec<f64>, i64) {
             let top = p
                 .coeffs()
@@ -207,7 +211,11 @@ impl Scaled {
                 .map(|c| crate::poly::frexp(*c).1)
                 .max()
                 .unwrap_or(0);
-            let v = p.coeffs().iter().map(|&c| crate::poly::ldexp(c, -top)).collect();
+            let v = p
+                .coeffs()
+                .iter()
+                .map(|&c| crate::poly::ldexp(c, -top))
+                .collect();
             (v, top)
         };
         let ((n0, en), (d0, ed)) = (alone(l.num()), alone(l.den()));
@@ -237,6 +245,15 @@ impl Scaled {
         let re = dd::add(dd::mul(na, da), dd::mul(nb, db));
         let im = dd::add(dd::mul(nb, da), dd::neg(dd::mul(na, db)));
         let den = dd::add(dd::mul(da, da), dd::mul(db, db));
+        if den.0 == 0.0 {
+            // Exactly on a pole: |L| = ∞ (no phase); NaN on a common root.
+            let inf = if na.0 == 0.0 && nb.0 == 0.0 {
+                f64::NAN
+            } else {
+                f64::INFINITY
+            };
+            return (C64::new(inf, inf), 0);
+        }
         let v = C64::new(dd::div(re, den), dd::div(im, den));
         let big = v.re.abs().max(v.im.abs());
         if !(big.is_finite() && big > 0.0) {
@@ -498,7 +515,7 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
             break;
         }
         let fm = f(m);
-        if !fm.is_finite() {
+        if fm.is_nan() {
             break;
         }
         if (fm > 0.0) == (fa > 0.0) {
@@ -526,8 +543,8 @@ fn refine(f: &impl Fn(f64) -> f64, w: f64, axis: &[AxisRoot], cap: f64) -> Optio
         let (a, b) = (w * (1.0 - k), w * (1.0 + k));
         let (fa, fb) = (f(a), f(b));
         let (open_a, open_b) = (
-            !barrier_between(axis, a, w) && fa.is_finite(),
-            !barrier_between(axis, w, b) && fb.is_finite(),
+            !barrier_between(axis, a, w) && !fa.is_nan(),
+            !barrier_between(axis, w, b) && !fb.is_nan(),
         );
         if open_a && (fa > 0.0) != (f0 > 0.0) && fa != 0.0 {
             best = Some(bisect(f, a, w));
@@ -558,7 +575,9 @@ fn crossings(
     let mut prev: Option<(f64, f64)> = None;
     for &w in grid {
         let v = f(w);
-        if !v.is_finite() {
+        // ln|L| = ±∞ exactly on an axis pole or zero still has its sign: a crossing beside
+        // it lies between it and the float next to it.
+        if v.is_nan() {
             prev = None;
             continue;
         }

@@ -251,3 +251,64 @@ fn windows_of_the_exact_count() {
         0
     );
 }
+
+/// The real root of x³ + a·x² + b·x + c = 0 with one real root (Cardano).
+fn cubic_one_real_root(a: f64, b: f64, c: f64) -> f64 {
+    let p = b - a * a / 3.0;
+    let q = 2.0 * a * a * a / 27.0 - a * b / 3.0 + c;
+    let disc = (q / 2.0).powi(2) + (p / 3.0).powi(3);
+    assert!(disc > 0.0);
+    (-q / 2.0 + disc.sqrt()).cbrt() + (-q / 2.0 - disc.sqrt()).cbrt() - a / 3.0
+}
+
+/// A notch: L = (s² + 4)/(s·(s² + s + 4)), a zero pair on the axis at ±2j where |L| = 0 and
+/// the phase jumps by 180°. L(jω) = (4 − ω²)/(−ω² + jω(4 − ω²)), so Im L = −ω(4 − ω²)²/|·|²
+/// ≤ 0 vanishes only at the notch (no phase crossover: ∠L reaches −180° only where |L| = 0,
+/// GM = ∞). |L|² = (4 − ω²)²/(ω²((4 − ω²)² + ω²)) = 1 ⇔ (4 − x)²(1 − x) = x² (x = ω² < 1)
+/// ⇔ x³ − 8x² + 24x − 16 = 0, one real root; there PM = atan((4 − ω²)/ω).
+/// python-control 0.10.2: pm 72.80661592° at 0.9553125 rad/s, no gm.
+#[test]
+fn notch_on_the_axis_is_no_crossing() {
+    let l = tf(&[1.0, 0.0, 4.0], &[1.0, 1.0, 4.0, 0.0]);
+    let x = cubic_one_real_root(-8.0, 24.0, -16.0);
+    let w = x.sqrt();
+    let (m, count) = margins_counted(&l).unwrap();
+    assert_eq!(count, Count::Exact);
+    assert_eq!(m.phase_crossover, None);
+    assert_eq!(m.gain_margin_db, f64::INFINITY);
+    let wc = m.gain_crossover.unwrap();
+    assert!((wc - w).abs() <= 1e-12 * w, "{wc} vs {w}");
+    assert_gain_crossing(&l, wc);
+    let pm = ((4.0 - x) / w).atan().to_degrees();
+    assert!(
+        (m.phase_margin - pm).abs() < 1e-9,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    assert!((m.phase_margin - 72.80661592).abs() < 1e-7);
+    assert!((pm_at(&l, wc) - m.phase_margin).abs() < 1e-9);
+    assert!((m.delay_margin - pm.to_radians() / w).abs() < 1e-12);
+}
+
+/// The notch with a gain: L = k·(s² + 4)/(s·(s² + s + 4)). |L| = 1 ⇔ k²(4 − x)² =
+/// x(4 − x)² + x² ⇔ x³ − (7 + k²)·x² + (16 + 8k²)·x − 16k² = 0 (x = ω²), one real root for
+/// each k below (x < 4, so PM = atan((4 − x)/ω)); no phase crossover away from the notch.
+/// python-control 0.10.2: k = 3: pm 34.24842196° at 1.68834648; k = 0.5: 82.47844367° at
+/// 0.49569784; k = 2: 48.90586491° at 1.50726136.
+#[test]
+fn notch_with_gain_has_one_crossing_below_the_notch() {
+    for (k, pc_pm) in [(3.0, 34.24842196), (0.5, 82.47844367), (2.0, 48.90586491)] {
+        let l = tf(&[k, 0.0, 4.0 * k], &[1.0, 1.0, 4.0, 0.0]);
+        let x = cubic_one_real_root(-(7.0 + k * k), 16.0 + 8.0 * k * k, -16.0 * k * k);
+        let w = x.sqrt();
+        let m = margins(&l).unwrap();
+        let wc = m.gain_crossover.unwrap();
+        assert!((wc - w).abs() < 1e-12 * w, "k = {k}: {wc} vs {w}");
+        assert_gain_crossing(&l, wc);
+        let pm = ((4.0 - x) / w).atan().to_degrees();
+        assert!((m.phase_margin - pm).abs() < 1e-9, "k = {k}");
+        assert!((m.phase_margin - pc_pm).abs() < 1e-7, "k = {k}");
+        assert_eq!(m.phase_crossover, None);
+        assert_eq!(m.gain_margin_db, f64::INFINITY);
+    }
+}

@@ -14,22 +14,57 @@ fn at(l: &Tf, w: f64) -> C64 {
     l.eval(C64::new(0.0, w))
 }
 
+/// ln|p(jω)| and p(jω)/|p(jω)| for descending-or-ascending-agnostic coefficients `c`
+/// (ascending here), every term c_k·(jω)^k formed as exp(ln|c_k| + k·ln ω − m) with m the
+/// largest such exponent, so neither huge ω nor coefficients over the whole f64 range
+/// overflow (relative error about m·ε ≤ 2e-13).
+fn log_eval(c: &[f64], w: f64) -> (f64, C64) {
+    let t: Vec<Option<f64>> = c
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| (a != 0.0).then(|| a.abs().ln() + k as f64 * w.ln()))
+        .collect();
+    let m = t.iter().flatten().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    let mut sum = C64::new(0.0, 0.0);
+    for (k, (&a, tk)) in c.iter().zip(&t).enumerate() {
+        if let Some(tk) = tk {
+            let jk = [
+                C64::new(1.0, 0.0),
+                C64::new(0.0, 1.0),
+                C64::new(-1.0, 0.0),
+                C64::new(0.0, -1.0),
+            ][k % 4];
+            sum += jk * (a.signum() * (tk - m).exp());
+        }
+    }
+    (m + sum.norm().ln(), sum / sum.norm())
+}
+
+/// ln|L(jω)| and L/|L|: from [`Tf::eval`] where that is finite and non-zero, else through
+/// [`log_eval`] (its terms are not summed by Horner's scheme: less accurate under
+/// cancellation, e.g. (s + 1)^60).
+fn log_at(l: &Tf, w: f64) -> (f64, C64) {
+    let v = at(l, w);
+    if v.norm().is_normal() {
+        return (v.norm().ln(), v / v.norm());
+    }
+    let (ln, un) = log_eval(l.num().coeffs(), w);
+    let (ld, ud) = log_eval(l.den().coeffs(), w);
+    (ln - ld, un / ud)
+}
+
 /// Every reported crossing is a true one: |L| = 1 at the gain crossover, Im L = 0 with
-/// Re L < 0 at the phase crossover, to 1e-9 relative.
+/// Re L < 0 at the phase crossover, to 1e-9 relative (evaluated in logs, [`log_at`]).
 fn assert_verified(l: &Tf, m: &ctrlkit::freq::Margins) {
     if let Some(w) = m.gain_crossover {
-        let v = at(l, w);
-        assert!(
-            (v.norm() - 1.0).abs() <= 2.0 * CROSSING_VERIFY_REL,
-            "|L({w})| = {}",
-            v.norm()
-        );
+        let (lm, _) = log_at(l, w);
+        assert!(lm.abs() <= 2.0 * CROSSING_VERIFY_REL, "ln|L({w})| = {lm}");
     }
     if let Some(w) = m.phase_crossover {
-        let v = at(l, w);
+        let (_, u) = log_at(l, w);
         assert!(
-            v.re < 0.0 && v.im.abs() <= 2.0 * CROSSING_VERIFY_REL * v.norm(),
-            "L({w}) = {v}"
+            u.re < 0.0 && u.im.abs() <= 2.0 * CROSSING_VERIFY_REL,
+            "L({w})/|L| = {u}"
         );
     }
 }
@@ -313,4 +348,98 @@ fn fast_and_exact_counts_agree_on_well_conditioned_loops() {
         decided.get(),
         total.get()
     );
+}
+
+/// Extreme coefficient scales (issue 9): the crossings lie where no single frequency scaling
+/// makes every coefficient O(1), or the squares of the coefficients leave the f64 range; the
+/// margins are still found and verified. Closed forms:
+/// - 1/(1e-300·s² + s): |L|² = 1/(ω²(1 + 1e-600·ω²)) = 1 at ω = 1 (to 1e-600), PM = 90° −
+///   atan(1e-300) = 90°, no phase crossover.
+/// - 1e200/(s + 1)²: 1 + ω² = 1e100, ω_c = 1e100 (to 1e-200); PM = 180° − 2·atan ω_c =
+///   2·atan(1/ω_c) = 2e-100 rad (kept to full relative accuracy, not cancelled to 0), delay
+///   margin 2e-200 s; the phase never reaches −180°.
+/// - 1e300/(s + 1e-300): ω_c² + 1e-600 = 1e600, ω_c = 1e300, PM = 90°, delay margin
+///   (π/2)·1e-300 s.
+#[test]
+fn extreme_scales_have_margins() {
+    let l = tf(&[1.0], &[1e-300, 1.0, 0.0]);
+    let m = margins(&l).unwrap();
+    assert_verified(&l, &m);
+    assert!((m.gain_crossover.unwrap() - 1.0).abs() < 1e-12);
+    assert!((m.phase_margin - 90.0).abs() < 1e-12);
+    assert_eq!(m.phase_crossover, None);
+
+    let l = tf(&[1e200], &[1.0, 2.0, 1.0]);
+    let m = margins(&l).unwrap();
+    assert_verified(&l, &m);
+    let wc = m.gain_crossover.unwrap();
+    assert!((wc / 1e100 - 1.0).abs() < 1e-12, "{wc}");
+    let pm = (2.0 / wc).to_degrees();
+    assert!(
+        (m.phase_margin / pm - 1.0).abs() < 1e-9,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    assert!((m.delay_margin / (2.0 / wc / wc) - 1.0).abs() < 1e-9);
+    assert_eq!(m.phase_crossover, None);
+    assert_eq!(m.gain_margin_db, f64::INFINITY);
+
+    let l = tf(&[1e300], &[1.0, 1e-300]);
+    let m = margins(&l).unwrap();
+    assert_verified(&l, &m);
+    let wc = m.gain_crossover.unwrap();
+    assert!((wc / 1e300 - 1.0).abs() < 1e-12, "{wc}");
+    assert!((m.phase_margin - 90.0).abs() < 1e-12);
+    assert!((m.delay_margin / (std::f64::consts::FRAC_PI_2 / 1e300) - 1.0).abs() < 1e-12);
+}
+
+/// A gain k over k = 1e-300 … 1e300 on L = k/(s(s + 1)(s + 2)): the phase crosses −180° at
+/// ω = √2 where |L| = k/6 (GM = 20·log10(6/k) dB, 6000 dB apart at the ends); the gain
+/// crossover solves ω²(1 + ω²)(4 + ω²) = k², i.e. ω ≈ k/2 for tiny k (PM → 90°) and
+/// ω ≈ k^(1/3) for huge k (PM = 90° − atan ω − atan(ω/2) → −90° + 3/ω rad).
+#[test]
+fn loop_gains_over_the_whole_range_have_margins() {
+    for e in [-300, -200, -100, -20, 0, 20, 100, 200, 300] {
+        let k = 10f64.powi(e);
+        let l = tf(&[k], &[1.0, 3.0, 2.0, 0.0]);
+        let m = margins(&l).unwrap_or_else(|err| panic!("k = {k}: {err}"));
+        assert_verified(&l, &m);
+        assert!(
+            (m.phase_crossover.unwrap() - 2f64.sqrt()).abs() < 1e-12,
+            "k = {k}"
+        );
+        let gm = 20.0 * (6.0f64.log10() - e as f64);
+        assert!(
+            (m.gain_margin_db - gm).abs() < 1e-9 * gm.abs().max(1.0),
+            "k = {k}"
+        );
+        let w = m.gain_crossover.unwrap();
+        // The crossover equation, relative (the product in logs: no overflow).
+        let lhs = 2.0 * w.ln() + (1.0 + w * w).ln() + (4.0 + w * w).ln();
+        assert!(
+            (lhs - 2.0 * k.ln()).abs() < 1e-9 * (2.0 * k.ln()).abs().max(1.0),
+            "k = {k}"
+        );
+        let pm = 90.0 - w.atan().to_degrees() - (w / 2.0).atan().to_degrees();
+        assert!(
+            (m.phase_margin - pm).abs() < 1e-9,
+            "k = {k}: {} vs {pm}",
+            m.phase_margin
+        );
+    }
+}
+
+/// A crossing beyond the f64 range of ω: 1e300/(1e-300·s + 1) crosses |L| = 1 at ω ≈ 1e600
+/// rad/s. Refused as an input naming the transfer function, never a margin of "none".
+#[test]
+fn crossing_beyond_the_f64_range_is_refused() {
+    let l = tf(&[1e300], &[1e-300, 1.0]);
+    let err = margins(&l).unwrap_err();
+    assert!(matches!(err, ctrlkit::Error::Input(_)), "{err}");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("transfer function") && msg.contains("1e600"),
+        "{msg}"
+    );
+    assert!(!msg.contains('\n'));
 }

@@ -993,13 +993,12 @@ pub fn float_crossing_counts(n: &[f64], d: &[f64]) -> Option<CrossingCounts> {
 /// the degree). Empty for a polynomial with fewer than two non-zero coefficients.
 pub fn newton_log2_scales(p: &IPoly) -> Vec<f64> {
     // log2|p_k| to within a bit: the bit length (a root scale estimate needs no more).
-    let pts: Vec<(f64, f64)> = p
-        .0
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| !c.is_zero())
-        .map(|(k, c)| (k as f64, c.bits() as f64))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        p.0.iter()
+            .enumerate()
+            .filter(|(_, c)| !c.is_zero())
+            .map(|(k, c)| (k as f64, c.bits() as f64))
+            .collect();
     let mut hull: Vec<(f64, f64)> = Vec::new();
     for &q in &pts {
         while hull.len() >= 2 {
