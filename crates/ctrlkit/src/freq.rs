@@ -421,6 +421,8 @@ struct AxisRoot {
     /// the root's real part, or its backward-error bound when larger, times
     /// [`AXIS_WINDOW_FACTOR`], at most [`AXIS_WINDOW_MAX`].
     window: f64,
+    /// A zero of L (|L| = 0 there), not a pole.
+    zero: bool,
 }
 
 /// The relative coefficient perturbation within which a root may sit on the imaginary axis:
@@ -441,7 +443,7 @@ const AXIS_WINDOW_MAX: f64 = 1e-6;
 /// (the exact count then decides alone).
 fn axis_roots(s: &Scaled) -> Vec<AxisRoot> {
     let mut out = Vec::new();
-    for p in [&s.n, &s.d] {
+    for (p, zero) in [(&s.n, true), (&s.d, false)] {
         let Some(n) = p.degree().filter(|&d| d >= 1) else {
             continue;
         };
@@ -467,6 +469,7 @@ fn axis_roots(s: &Scaled) -> Vec<AxisRoot> {
             };
             if r.re.abs() <= tol {
                 out.push(AxisRoot {
+                    zero,
                     w: norm * s.alpha,
                     window: (AXIS_WINDOW_FACTOR * r.re.abs().max(tol.min(norm)) / norm)
                         .min(AXIS_WINDOW_MAX),
@@ -730,6 +733,7 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     let axis = axis_roots(&s);
     let (want, count, scales) = crossing_counts(&s, &axis);
     let (gains, phases) = find_crossings(l, &s, (&gain_eq, &phase_eq), &axis, (want, &scales))?;
+    refuse_crossing_on_a_zero(l, &s, &gains)?;
     let mut m = no_margins();
     (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(&s, &gains);
     // Phase crossovers on the negative real axis. With L real at every ω (phase
@@ -746,6 +750,32 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     };
     (m.gain_margin_db, m.phase_crossover) = gain_margin(&s, &on_axis);
     Ok((m, count))
+}
+
+/// A gain crossover verified only by the sign change to an adjacent float where L = 0 (an
+/// axis zero at that very float, the crossing closer to it than the float spacing: a gain of
+/// 1e300 on a notch puts it 1e-300 away). There ∠L turns by 180° and the phase margin is
+/// O(distance to the zero), which no float beside the zero gives: refused, not a margin
+/// (and a delay margin) that is off by orders of magnitude.
+fn refuse_crossing_on_a_zero(l: &Tf, s: &Scaled, gains: &[f64]) -> Result<()> {
+    for &w in gains {
+        if gain_fn(s, w).abs() <= CROSSING_VERIFY_REL {
+            continue;
+        }
+        if let Some(u) = [w.next_down(), w.next_up()]
+            .into_iter()
+            .find(|&u| gain_fn(s, u) == f64::NEG_INFINITY)
+        {
+            return Err(Error::invalid(
+                Param::TransferFunction,
+                l,
+                format!(
+                    "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (one lies within one of the zero at ω = {u:e} rad/s, where its phase margin is not determined in f64)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The margins of a loop without crossings: every one infinite, no crossover.
@@ -809,6 +839,18 @@ fn crossing_counts(s: &Scaled, axis: &[AxisRoot]) -> (Option<CrossingCounts>, Co
         }
         None => (None, Count::Unverified, Vec::new()),
     }
+}
+
+/// Whether the gain crossings beside an axis zero at ω0 lie closer to it than the float
+/// spacing: |L| grows linearly away from the zero, |L(ω0·(1 ± h))| ≈ |L'|·ω0·h, so the
+/// crossings sit at δ ≈ ω0·h/|L(ω0(1 ± h))| from it; closer than ω0·ε on both sides when
+/// |L| exceeds h/ε there (h = 2^−30, well outside the rounding of ω0 itself).
+fn crossings_within_an_ulp(s: &Scaled, w0: f64) -> bool {
+    let h = crate::poly::ldexp(1.0, -30);
+    let bound = (h / f64::EPSILON).ln();
+    [w0 * (1.0 - h), w0 * (1.0 + h)]
+        .into_iter()
+        .all(|w| gain_fn(s, w) > bound)
 }
 
 /// The gain and phase crossing polynomials of the scaled loop, in x = (ω/α)².
@@ -891,6 +933,19 @@ fn find_crossings(
         if complete {
             return Ok(found);
         }
+    }
+    if let Some(z) = axis
+        .iter()
+        .find(|r| r.zero && crossings_within_an_ulp(s, r.w))
+    {
+        return Err(Error::invalid(
+            Param::TransferFunction,
+            l,
+            format!(
+                "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (two lie within one of the zero at ω = {:e} rad/s, where no float tells them apart)",
+                z.w
+            ),
+        ));
     }
     if let Some(&lw) = outside.first() {
         return Err(Error::invalid(

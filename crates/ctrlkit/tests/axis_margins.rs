@@ -312,3 +312,45 @@ fn notch_with_gain_has_one_crossing_below_the_notch() {
         assert_eq!(m.gain_margin_db, f64::INFINITY);
     }
 }
+
+/// A notch under a gain k: beside the zero at ω0 the crossings lie at |ω0² − ω²| ≈ c/k
+/// (c = 4 above: 4 − x = x/√(k² − x)). For k = 1e10 that is 4e-10, resolvable: PM =
+/// atan((4 − x)/ω) ≈ 2/k rad = 1.1459156e-8°, delay margin PM/ω ≈ 1e-10 s. For k = 1e300
+/// the crossings lie within 1e-300 of the zero, inside one float spacing: refused (exit 2),
+/// never a phase margin read off the float beside the zero (which would be 2.5e-14°, not
+/// 1.1e-298°) — whether the zero is exactly a float (ω0 = 2) or not (ω0 = √2).
+#[test]
+fn notch_under_huge_gain_is_resolved_or_refused() {
+    let k = 1e10;
+    let l = tf(&[k, 0.0, 4.0 * k], &[1.0, 1.0, 4.0, 0.0]);
+    let m = margins(&l).unwrap();
+    let wc = m.gain_crossover.unwrap();
+    assert_gain_crossing(&l, wc);
+    // 4 − ω² as (2 − ω)(2 + ω): 2 − ω exact (Sterbenz), no cancellation.
+    let (x, gap) = (wc * wc, (2.0 - wc) * (2.0 + wc));
+    // The crossing to one float spacing of ω = 2 (|L| changes by 5e-7 relative from one
+    // float to the next there: verified by the sign change, assert_gain_crossing).
+    let exact_gap = x / (k * k - x).sqrt();
+    assert!(
+        (gap - exact_gap).abs() <= 4.0 * 2.0 * f64::EPSILON,
+        "{wc:e} {gap:e} {exact_gap:e}"
+    );
+    let pm = (gap / wc).atan().to_degrees();
+    assert!(
+        (m.phase_margin / pm - 1.0).abs() < 1e-9,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    // … and of the crossing itself, 2/k rad, to the float spacing (5e-6 relative of the gap).
+    assert!((pm / (2.0 / k).to_degrees() - 1.0).abs() < 1e-5);
+    for num in [[1e300, 0.0, 4e300], [1e300, 0.0, 2e300]] {
+        let l = tf(&num, &[1.0, 1.0, 4.0, 0.0]);
+        let err = margins(&l).unwrap_err();
+        assert!(matches!(err, ctrlkit::Error::Input(_)), "{err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("transfer function") && msg.contains("zero at ω"),
+            "{msg}"
+        );
+    }
+}
