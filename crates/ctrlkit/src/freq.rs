@@ -343,11 +343,13 @@ mod dd {
         (horner(0), horner(1))
     }
 
-    /// 1/y to double-double accuracy.
+    /// 1/y to double-double accuracy (y > 0 finite), formed on y's mantissa in [0.5, 1) so
+    /// Dekker's split (which overflows above ~1e300) never sees a huge operand.
     fn recip(y: f64) -> Dd {
-        let q = 1.0 / y;
-        let r = add(Dd::from(1.0), neg(mul(Dd::from(q), Dd::from(y))));
-        quick_two_sum(q, (r.0 + r.1) / y)
+        let (m, e) = crate::poly::frexp(y);
+        let q = 1.0 / m;
+        let r = add(Dd::from(1.0), neg(mul(Dd::from(q), Dd::from(m))));
+        ldexp(quick_two_sum(q, (r.0 + r.1) / m), -e)
     }
 
     /// x·2^e, both parts.

@@ -391,6 +391,14 @@ fn extreme_scales_have_margins() {
     assert!((wc / 1e300 - 1.0).abs() < 1e-12, "{wc}");
     assert!((m.phase_margin - 90.0).abs() < 1e-12);
     assert!((m.delay_margin / (std::f64::consts::FRAC_PI_2 / 1e300) - 1.0).abs() < 1e-12);
+
+    // 1e305/(s + 1): ω_c = √(1e610 − 1) = 1e305 (the double-double reciprocal of ω formed on
+    // its mantissa: Dekker's split of 1e305 itself overflows), PM = 180° − atan ω_c = 90°.
+    let l = tf(&[1e305], &[1.0, 1.0]);
+    let m = margins(&l).unwrap();
+    assert_verified(&l, &m);
+    assert!((m.gain_crossover.unwrap() / 1e305 - 1.0).abs() < 1e-12);
+    assert!((m.phase_margin - 90.0).abs() < 1e-12);
 }
 
 /// A gain k over k = 1e-300 … 1e300 on L = k/(s(s + 1)(s + 2)): the phase crosses −180° at
