@@ -876,6 +876,36 @@ fn scale_grid(scales: &[f64], per_decade: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Why the crossings the count demands cannot be found in f64, when that is the input's
+/// doing: two beside an axis zero closer to it than the float spacing, or one at a frequency
+/// beyond the f64 range (`outside`: the Newton-polygon scales there, log2 ω).
+fn unrepresentable(l: &Tf, s: &Scaled, axis: &[AxisRoot], outside: &[f64]) -> Option<Error> {
+    if let Some(z) = axis
+        .iter()
+        .find(|r| r.zero && crossings_within_an_ulp(s, r.w))
+    {
+        return Some(Error::invalid(
+            Param::TransferFunction,
+            l,
+            format!(
+                "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (two lie within one of the zero at ω = {:e} rad/s, where no float tells them apart)",
+                z.w
+            ),
+        ));
+    }
+    if let Some(&lw) = outside.first() {
+        return Some(Error::invalid(
+            Param::TransferFunction,
+            l,
+            format!(
+                "a loop whose crossings lie within the f64 range of ω (one is near ω ≈ 1e{:.0} rad/s)",
+                lw * std::f64::consts::LOG10_2
+            ),
+        ));
+    }
+    None
+}
+
 /// The gain crossings (|L| = 1) and phase crossings (Im L = 0) of the loop, searched until
 /// as many are found as `want` counts (`None`: one scan, unverified in count); an
 /// [`Error::Unresolved`] when the densest scan still finds a different number.
@@ -936,28 +966,8 @@ fn find_crossings(
             return Ok(found);
         }
     }
-    if let Some(z) = axis
-        .iter()
-        .find(|r| r.zero && crossings_within_an_ulp(s, r.w))
-    {
-        return Err(Error::invalid(
-            Param::TransferFunction,
-            l,
-            format!(
-                "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (two lie within one of the zero at ω = {:e} rad/s, where no float tells them apart)",
-                z.w
-            ),
-        ));
-    }
-    if let Some(&lw) = outside.first() {
-        return Err(Error::invalid(
-            Param::TransferFunction,
-            l,
-            format!(
-                "a loop whose crossings lie within the f64 range of ω (one is near ω ≈ 1e{:.0} rad/s)",
-                lw * std::f64::consts::LOG10_2
-            ),
-        ));
+    if let Some(err) = unrepresentable(l, s, axis, &outside) {
+        return Err(err);
     }
     // Incomplete only with counts to compare with.
     let (gains, phases) = found;
