@@ -251,3 +251,106 @@ fn windows_of_the_exact_count() {
         0
     );
 }
+
+/// The real root of x³ + a·x² + b·x + c = 0 with one real root (Cardano).
+fn cubic_one_real_root(a: f64, b: f64, c: f64) -> f64 {
+    let p = b - a * a / 3.0;
+    let q = 2.0 * a * a * a / 27.0 - a * b / 3.0 + c;
+    let disc = (q / 2.0).powi(2) + (p / 3.0).powi(3);
+    assert!(disc > 0.0);
+    (-q / 2.0 + disc.sqrt()).cbrt() + (-q / 2.0 - disc.sqrt()).cbrt() - a / 3.0
+}
+
+/// A notch: L = (s² + 4)/(s·(s² + s + 4)), a zero pair on the axis at ±2j where |L| = 0 and
+/// the phase jumps by 180°. L(jω) = (4 − ω²)/(−ω² + jω(4 − ω²)), so Im L = −ω(4 − ω²)²/|·|²
+/// ≤ 0 vanishes only at the notch (no phase crossover: ∠L reaches −180° only where |L| = 0,
+/// GM = ∞). |L|² = (4 − ω²)²/(ω²((4 − ω²)² + ω²)) = 1 ⇔ (4 − x)²(1 − x) = x² (x = ω² < 1)
+/// ⇔ x³ − 8x² + 24x − 16 = 0, one real root; there PM = atan((4 − ω²)/ω).
+/// python-control 0.10.2: pm 72.80661592° at 0.9553125 rad/s, no gm.
+#[test]
+fn notch_on_the_axis_is_no_crossing() {
+    let l = tf(&[1.0, 0.0, 4.0], &[1.0, 1.0, 4.0, 0.0]);
+    let x = cubic_one_real_root(-8.0, 24.0, -16.0);
+    let w = x.sqrt();
+    let (m, count) = margins_counted(&l).unwrap();
+    assert_eq!(count, Count::Exact);
+    assert_eq!(m.phase_crossover, None);
+    assert_eq!(m.gain_margin_db, f64::INFINITY);
+    let wc = m.gain_crossover.unwrap();
+    assert!((wc - w).abs() <= 1e-12 * w, "{wc} vs {w}");
+    assert_gain_crossing(&l, wc);
+    let pm = ((4.0 - x) / w).atan().to_degrees();
+    assert!(
+        (m.phase_margin - pm).abs() < 1e-9,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    assert!((m.phase_margin - 72.80661592).abs() < 1e-7);
+    assert!((pm_at(&l, wc) - m.phase_margin).abs() < 1e-9);
+    assert!((m.delay_margin - pm.to_radians() / w).abs() < 1e-12);
+}
+
+/// The notch with a gain: L = k·(s² + 4)/(s·(s² + s + 4)). |L| = 1 ⇔ k²(4 − x)² =
+/// x(4 − x)² + x² ⇔ x³ − (7 + k²)·x² + (16 + 8k²)·x − 16k² = 0 (x = ω²), one real root for
+/// each k below (x < 4, so PM = atan((4 − x)/ω)); no phase crossover away from the notch.
+/// python-control 0.10.2: k = 3: pm 34.24842196° at 1.68834648; k = 0.5: 82.47844367° at
+/// 0.49569784; k = 2: 48.90586491° at 1.50726136.
+#[test]
+fn notch_with_gain_has_one_crossing_below_the_notch() {
+    for (k, pc_pm) in [(3.0, 34.24842196), (0.5, 82.47844367), (2.0, 48.90586491)] {
+        let l = tf(&[k, 0.0, 4.0 * k], &[1.0, 1.0, 4.0, 0.0]);
+        let x = cubic_one_real_root(-(7.0 + k * k), 16.0 + 8.0 * k * k, -16.0 * k * k);
+        let w = x.sqrt();
+        let m = margins(&l).unwrap();
+        let wc = m.gain_crossover.unwrap();
+        assert!((wc - w).abs() < 1e-12 * w, "k = {k}: {wc} vs {w}");
+        assert_gain_crossing(&l, wc);
+        let pm = ((4.0 - x) / w).atan().to_degrees();
+        assert!((m.phase_margin - pm).abs() < 1e-9, "k = {k}");
+        assert!((m.phase_margin - pc_pm).abs() < 1e-7, "k = {k}");
+        assert_eq!(m.phase_crossover, None);
+        assert_eq!(m.gain_margin_db, f64::INFINITY);
+    }
+}
+
+/// A notch under a gain k: beside the zero at ω0 the crossings lie at |ω0² − ω²| ≈ c/k
+/// (c = 4 above: 4 − x = x/√(k² − x)). For k = 1e10 that is 4e-10, resolvable: PM =
+/// atan((4 − x)/ω) ≈ 2/k rad = 1.1459156e-8°, delay margin PM/ω ≈ 1e-10 s. For k = 1e300
+/// the crossings lie within 1e-300 of the zero, inside one float spacing: refused (exit 2),
+/// never a phase margin read off the float beside the zero (which would be 2.5e-14°, not
+/// 1.1e-298°) — whether the zero is exactly a float (ω0 = 2) or not (ω0 = √2).
+#[test]
+fn notch_under_huge_gain_is_resolved_or_refused() {
+    let k = 1e10;
+    let l = tf(&[k, 0.0, 4.0 * k], &[1.0, 1.0, 4.0, 0.0]);
+    let m = margins(&l).unwrap();
+    let wc = m.gain_crossover.unwrap();
+    assert_gain_crossing(&l, wc);
+    // 4 − ω² as (2 − ω)(2 + ω): 2 − ω exact (Sterbenz), no cancellation.
+    let (x, gap) = (wc * wc, (2.0 - wc) * (2.0 + wc));
+    // The crossing to one float spacing of ω = 2 (|L| changes by 5e-7 relative from one
+    // float to the next there: verified by the sign change, assert_gain_crossing).
+    let exact_gap = x / (k * k - x).sqrt();
+    assert!(
+        (gap - exact_gap).abs() <= 4.0 * 2.0 * f64::EPSILON,
+        "{wc:e} {gap:e} {exact_gap:e}"
+    );
+    let pm = (gap / wc).atan().to_degrees();
+    assert!(
+        (m.phase_margin / pm - 1.0).abs() < 1e-9,
+        "{} vs {pm}",
+        m.phase_margin
+    );
+    // … and of the crossing itself, 2/k rad, to the float spacing (5e-6 relative of the gap).
+    assert!((pm / (2.0 / k).to_degrees() - 1.0).abs() < 1e-5);
+    for num in [[1e300, 0.0, 4e300], [1e300, 0.0, 2e300]] {
+        let l = tf(&num, &[1.0, 1.0, 4.0, 0.0]);
+        let err = margins(&l).unwrap_err();
+        assert!(matches!(err, ctrlkit::Error::Input(_)), "{err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("transfer function") && msg.contains("zero at ω"),
+            "{msg}"
+        );
+    }
+}
