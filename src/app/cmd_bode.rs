@@ -116,6 +116,10 @@ fn text(label: &str, fr: &FrequencyResponse) -> anyhow::Result<String> {
 
 fn write_margins(o: &mut String, m: &Margins) -> std::fmt::Result {
     let f = |x: f64| {
+        // A margin below 1e-3 keeps its digits (1.1459e-98°, not 0.0000°).
+        if x != 0.0 && x.abs() < 1e-3 {
+            return sci(x);
+        }
         // No "-0.0000": a margin that rounds to zero is zero.
         let t = format!("{x:.4}");
         if t.trim_start_matches('-')
