@@ -184,27 +184,10 @@ struct SimulateJson<'a> {
     outcome: &'a Outcome,
 }
 
-/// A length in m from `1mm`, `0.5cm`, `200um`, `0.001m` (a bare number is mm).
+/// A length in m from `1mm`, `0.5cm`, `200um`, `0.001m` (a bare number is mm), non-zero.
 fn length(flag: &str, text: &str) -> Result<f64, InputError> {
-    let t = text.trim();
-    let (number, factor) = if let Some(v) = t.strip_suffix("mm") {
-        (v, 1e-3)
-    } else if let Some(v) = t.strip_suffix("cm") {
-        (v, 1e-2)
-    } else if let Some(v) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
-        (v, 1e-6)
-    } else if let Some(v) = t.strip_suffix('m') {
-        (v, 1.0)
-    } else {
-        (t, 1e-3)
-    };
-    let x: f64 = number.trim().parse().map_err(|_| {
-        InputError(format!(
-            "{flag} = {text:?}: not a length (write e.g. 1mm, -2.5mm, 200um)"
-        ))
-    })?;
-    let m = x * factor;
-    if !(m.is_finite() && m != 0.0) {
+    let m = units::length(flag, text, 1e-3).map_err(InputError)?;
+    if m == 0.0 {
         return Err(InputError(format!(
             "{flag} = {text:?}: must be a finite, non-zero length"
         )));

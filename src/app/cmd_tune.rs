@@ -119,30 +119,7 @@ fn amplitude(a: &TuneArgs, l: Loop, cylinders: &[pumpgrind::Cylinder]) -> anyhow
 /// A position step in m from `10mm`, `1cm`, `500um`, `0.01m` (a bare number is m, as the
 /// flag always took it).
 fn step_length(text: &str) -> Result<f64, InputError> {
-    let t = text.trim();
-    let (number, factor) = if let Some(v) = t.strip_suffix("mm") {
-        (v, 1e-3)
-    } else if let Some(v) = t.strip_suffix("cm") {
-        (v, 1e-2)
-    } else if let Some(v) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
-        (v, 1e-6)
-    } else if let Some(v) = t.strip_suffix('m') {
-        (v, 1.0)
-    } else {
-        (t, 1.0)
-    };
-    let x: f64 = number.trim().parse().map_err(|_| {
-        InputError(format!(
-            "--step-amplitude = {text:?}: not a length (write e.g. 10mm, -5mm, 0.01m)"
-        ))
-    })?;
-    let m = x * factor;
-    if !m.is_finite() {
-        return Err(InputError(format!(
-            "--step-amplitude = {text:?}: must be a finite length"
-        )));
-    }
-    Ok(m)
+    units::length("--step-amplitude", text, 1.0).map_err(InputError)
 }
 
 pub fn run(a: &TuneArgs) -> anyhow::Result<String> {

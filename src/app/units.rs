@@ -1,5 +1,5 @@
 //! Parsing quantities given on the command line: durations ("2s", "500ms", "1.5min", a bare
-//! number is seconds) and fractions ("2%", "0.02").
+//! number is seconds), forces, lengths and fractions ("2%", "0.02").
 
 /// Parse a duration in seconds for `flag`; it must be finite and > 0.
 pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
@@ -48,6 +48,33 @@ pub fn force(flag: &str, text: &str) -> Result<f64, String> {
         return Err(format!("{flag} = {text:?}: must be a finite force"));
     }
     Ok(f)
+}
+
+/// Parse a length in metres for `flag` ("10mm", "1cm", "500um", "0.01m"; a bare number is
+/// in `bare` metres: 1e-3 for a flag documented in mm); it must be finite (its range is the
+/// cylinder's, checked where the cylinder is known).
+pub fn length(flag: &str, text: &str, bare: f64) -> Result<f64, String> {
+    let t = text.trim();
+    let (number, factor) = if let Some(v) = t.strip_suffix("mm") {
+        (v, 1e-3)
+    } else if let Some(v) = t.strip_suffix("cm") {
+        (v, 1e-2)
+    } else if let Some(v) = t.strip_suffix("um").or_else(|| t.strip_suffix("µm")) {
+        (v, 1e-6)
+    } else if let Some(v) = t.strip_suffix('m') {
+        (v, 1.0)
+    } else {
+        (t, bare)
+    };
+    let x: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{flag} = {text:?}: not a length (write e.g. 10mm, -2.5mm, 200um)"))?;
+    let m = x * factor;
+    if !m.is_finite() {
+        return Err(format!("{flag} = {text:?}: must be a finite length"));
+    }
+    Ok(m)
 }
 
 /// Parse a fraction for `flag`: "2%" is 0.02, a bare number is taken as is.

@@ -11,35 +11,8 @@ use ctrlkit::sim::Modes;
 use ctrlkit::sim::ss::StateSpace;
 use ctrlkit::{C64, Tf};
 
-/// SplitMix64: the same cases on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn log(&mut self, lo: f64, hi: f64) -> f64 {
-        (lo.ln() + self.next() * (hi.ln() - lo.ln())).exp()
-    }
-}
-
-/// Descending coefficients of Π (s − p) (real: the roots come in conjugate pairs).
-fn from_roots(roots: &[C64]) -> Vec<f64> {
-    let mut c = vec![C64::new(1.0, 0.0)];
-    for &p in roots {
-        let mut next = vec![C64::new(0.0, 0.0); c.len() + 1];
-        for (i, &a) in c.iter().enumerate() {
-            next[i] += a;
-            next[i + 1] -= a * p;
-        }
-        c = next;
-    }
-    c.iter().map(|z| z.re).collect()
-}
+mod common;
+use common::{Rng, from_roots};
 
 /// What a system was built with.
 struct Truth {
@@ -113,7 +86,7 @@ fn random_systems_are_classified_as_built() {
     let n = 3000;
     for k in 0..n {
         let (poles, truth) = case(&mut rng);
-        let den = from_roots(&poles);
+        let den = from_roots(&poles, 1.0);
         let g = Tf::from_descending(&[1.0], &den).unwrap();
         let computed = StateSpace::from_tf(&g).unwrap().poles().unwrap();
         let m = Modes::of(&computed);
