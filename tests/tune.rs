@@ -782,7 +782,12 @@ fn undamped_plant_is_infeasible_by_stability_with_the_routh_reason() {
                     "{what}: {d:?} vs {want:?}"
                 );
             }
-            let reason = t.infeasibility.unwrap().never_stable;
+            let inf = t.infeasibility.unwrap();
+            // The JSON names the cause too, not only the text.
+            let summary =
+                pumpgrind::study::metrics::InfeasibilitySummary::new(&inf, &Target::default());
+            assert_eq!(summary.cause, "never_stable", "{what}");
+            let reason = inf.never_stable;
             match form {
                 Form::P => assert_eq!(reason, Some(NeverStable::ZeroCoefficient { power: 2 })),
                 Form::Pi => assert_eq!(reason, Some(NeverStable::ZeroCoefficient { power: 3 })),

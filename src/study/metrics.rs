@@ -175,7 +175,7 @@ impl From<&Target> for TargetSummary {
 pub struct InfeasibilitySummary {
     /// The limit missed.
     pub missed: &'static str,
-    /// `caps_kp`, `form`, `slowest` or `none_met`.
+    /// `caps_kp`, `form`, `slowest`, `never_stable` or `none_met`.
     pub cause: &'static str,
     /// The limit that caps Kp (for `caps_kp`).
     pub binding_limit: Option<&'static str>,
@@ -207,6 +207,7 @@ impl InfeasibilitySummary {
             }) => ("caps_kp", Some(limit.name()), Some(value), Some(kp_cap)),
             Some(Cause::Form) => ("form", None, None, None),
             Some(Cause::Slowest) => ("slowest", None, None, None),
+            None if i.never_stable.is_some() => ("never_stable", None, None, None),
             None => ("none_met", None, None, None),
         };
         InfeasibilitySummary {
