@@ -221,7 +221,7 @@ fn a_load_the_cylinder_cannot_hold_is_refused_with_its_range() {
         &[
             "hurwitz", "--bore", "80", "--stroke", "100", "--load", "1e400",
         ],
-        &["--load", "finite"],
+        &["--load", "1e400", "beyond the largest f64"],
     );
     // Table 2 as a whole: the D = 25 cylinder holds at most 294.523 N.
     bad(

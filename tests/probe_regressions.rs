@@ -360,3 +360,27 @@ fn nonlinear_horizon_beyond_its_bound_is_refused_before_work() {
         &["--t-final = 1001 s", "(0, 1000] s"],
     );
 }
+
+/// `--amplitude 1e-400` (a literal f64 rounds to 0) was refused as "--amplitude = 0", a
+/// value the user never wrote; `size --force 1e-400` likewise. The literal is refused as
+/// written, saying it underflows (or overflows, for 1e400).
+#[test]
+fn literals_beyond_f64_are_refused_as_written() {
+    refused(
+        &[
+            "step",
+            "--bore",
+            "50",
+            "--stroke",
+            "100",
+            "--amplitude",
+            "1e-400",
+        ],
+        &["--amplitude", "1e-400", "read as 0"],
+    );
+    refused(
+        &["bode", "--bore", "50", "--stroke", "1e400"],
+        &["--stroke", "1e400", "beyond the largest f64"],
+    );
+    refused(&["size", "--force", "1e-400"], &["--force", "1e-400"]);
+}

@@ -151,7 +151,7 @@ pub struct ValveArgs {
 #[derive(Debug, Args)]
 pub struct CylinderArgs {
     /// Cylinder bore D, mm.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "MM",
         requires = "stroke",
@@ -159,10 +159,10 @@ pub struct CylinderArgs {
     )]
     pub bore: Option<f64>,
     /// Stroke L, mm.
-    #[arg(long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
     pub stroke: Option<f64>,
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", requires = "bore", allow_hyphen_values = true)]
     pub rod: Option<f64>,
 }
 
@@ -237,10 +237,10 @@ pub struct ValveCmdArgs {
     #[command(flatten)]
     pub valve: ValveArgs,
     /// ISO 6358 sonic conductance C at full opening, m³/(s·Pa) ANR (1 l/(s·bar) = 1e-8).
-    #[arg(long, value_name = "M3_PER_S_PA", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "M3_PER_S_PA", allow_hyphen_values = true)]
     pub conductance: Option<f64>,
     /// The datasheet's nominal flow, l/min ANR from 6 to 5 bar gauge: sets C for b and m.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "L_PER_MIN",
         allow_hyphen_values = true,
@@ -248,10 +248,10 @@ pub struct ValveCmdArgs {
     )]
     pub nominal_flow: Option<f64>,
     /// ISO 6358 critical pressure ratio b, in (0, 1).
-    #[arg(long, value_name = "B", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "B", allow_hyphen_values = true)]
     pub critical_ratio: Option<f64>,
     /// ISO 6358 subsonic index m, in (0, 10].
-    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "M", allow_hyphen_values = true)]
     pub subsonic_index: Option<f64>,
     /// Number of points of the flow curve, r = P_d/P_u from 0 to 1 in equal steps.
     #[arg(long, default_value_t = 101, allow_hyphen_values = true, value_parser = curve_points)]
@@ -270,16 +270,16 @@ pub struct ValveCmdArgs {
 #[derive(Debug, Args)]
 pub struct ForceArgs {
     /// Grinding (radial) depth f_r, mm.
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", allow_hyphen_values = true)]
     pub depth_mm: f64,
     /// Axial feed speed f_av, m/min.
-    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
     pub feed_m_min: f64,
     /// Linear speed of workpiece rotation v_w, m/min.
-    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "M_PER_MIN", allow_hyphen_values = true)]
     pub speed_m_min: f64,
     /// Grinding ratio F_n/F_t in [1.5, 3]; without it, the whole range is printed.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, allow_hyphen_values = true)]
     pub ratio: Option<f64>,
     #[command(flatten)]
     pub common: Common,
@@ -315,7 +315,7 @@ pub struct HurwitzArgs {
     )]
     pub den: Option<String>,
     /// Amplitude A of the step, ramp and parabola inputs for the steady-state errors.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -373,7 +373,7 @@ pub struct StepArgs {
     )]
     pub settle_band: String,
     /// Step amplitude.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     /// Write a plot: .svg or .png by the extension.
     #[arg(long, value_name = "FILE")]
@@ -442,7 +442,7 @@ pub struct TuneArgs {
     #[arg(long, default_value = "2%", allow_hyphen_values = true)]
     pub overshoot: String,
     /// Smallest phase margin, degrees.
-    #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 45.0, allow_hyphen_values = true)]
     pub phase_margin: f64,
     /// Smallest gain margin, e.g. 6dB.
     #[arg(long, default_value = "6dB", allow_hyphen_values = true)]
@@ -483,7 +483,7 @@ pub struct TuneArgs {
 #[derive(Debug, Args)]
 pub struct DisturbArgs {
     /// Cylinder bore D, mm.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "MM",
         default_value_t = 80.0,
@@ -491,7 +491,7 @@ pub struct DisturbArgs {
     )]
     pub bore: f64,
     /// Stroke L, mm.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "MM",
         default_value_t = 100.0,
@@ -499,17 +499,17 @@ pub struct DisturbArgs {
     )]
     pub stroke: f64,
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", allow_hyphen_values = true)]
     pub rod: Option<f64>,
     /// The controller KP,KI,KD,TF (default: the paper's force PID of Fig. 16–17,
     /// 1e-4,1e-6,1e-6 with Tf = 0.01 s assumed).
     #[arg(long, value_name = "KP,KI,KD,TF", allow_hyphen_values = true)]
     pub pid: Option<String>,
     /// Force setpoint r, N.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub reference: f64,
     /// Pulse amplitude.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     /// Pulse period.
     #[arg(long, default_value = "20s", allow_hyphen_values = true)]
@@ -570,7 +570,7 @@ pub struct SimulateArgs {
     #[arg(long = "loop", value_enum, default_value_t = LoopArg::Position)]
     pub loop_: LoopArg,
     /// Cylinder bore D, mm.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "MM",
         default_value_t = 80.0,
@@ -578,7 +578,7 @@ pub struct SimulateArgs {
     )]
     pub bore: f64,
     /// Stroke L, mm.
-    #[arg(
+    #[arg(value_parser = literal_f64,
         long,
         value_name = "MM",
         default_value_t = 100.0,
@@ -586,7 +586,7 @@ pub struct SimulateArgs {
     )]
     pub stroke: f64,
     /// Piston-rod diameter d, mm (default: Table 2's rod for a standard bore).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", allow_hyphen_values = true)]
     pub rod: Option<f64>,
     /// Setpoint step from mid-stroke, e.g. 1mm, -2.5mm, 0.5cm, 200um (a bare number is mm);
     /// with `--loop force` a force step from the preload, e.g. 10N, -0.1kN (a bare number is N).
@@ -627,7 +627,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = AntiWindupArg::Clamping)]
     pub anti_windup: AntiWindupArg,
     /// Relative tolerance of the nonlinear solver, in (0, 1e-2].
-    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 1e-9, allow_hyphen_values = true)]
     pub rtol: f64,
     /// Simulated horizon, e.g. 5s (default: 4 linear settling times, at least 2 s; 200 s for
     /// --pulses; the last profile row plus that for --profile).
@@ -690,16 +690,16 @@ pub struct SizeArgs {
     )]
     pub force: Option<String>,
     /// Grinding (radial) depth f_r, mm (Eq. 1, with --feed-m-min and --speed-m-min).
-    #[arg(long, value_name = "MM", allow_hyphen_values = true, requires_all = ["feed_m_min", "speed_m_min"])]
+    #[arg(value_parser = literal_f64, long, value_name = "MM", allow_hyphen_values = true, requires_all = ["feed_m_min", "speed_m_min"])]
     pub depth_mm: Option<f64>,
     /// Axial feed speed f_av, m/min (Eq. 1).
-    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "speed_m_min"])]
+    #[arg(value_parser = literal_f64, long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "speed_m_min"])]
     pub feed_m_min: Option<f64>,
     /// Linear speed of workpiece rotation v_w, m/min (Eq. 1).
-    #[arg(long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "feed_m_min"])]
+    #[arg(value_parser = literal_f64, long, value_name = "M_PER_MIN", allow_hyphen_values = true, requires_all = ["depth_mm", "feed_m_min"])]
     pub speed_m_min: Option<f64>,
     /// Grinding ratio F_n/F_t in [1.5, 3] (default: 3, the largest force of the paper's range).
-    #[arg(long, allow_hyphen_values = true, requires = "depth_mm")]
+    #[arg(value_parser = literal_f64, long, allow_hyphen_values = true, requires = "depth_mm")]
     pub ratio: Option<f64>,
     /// Largest load factor F/F_th accepted, in (0, 1], e.g. 0.5 or 50%: 0.5 for a dynamic
     /// load (the vendors' rule), 0.7 for a static one.
@@ -714,11 +714,11 @@ pub struct SizeArgs {
     )]
     pub target_settle: String,
     /// Double strokes per minute for the air use per minute, in (0, 10000].
-    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, default_value_t = 10.0, allow_hyphen_values = true)]
     pub cycles_per_min: f64,
     /// Piston speed the valve must give, mm/s, in (0, 10000] (default: the stroke in the
     /// settling target, L/t_s).
-    #[arg(long, value_name = "MM_PER_S", allow_hyphen_values = true)]
+    #[arg(value_parser = literal_f64, long, value_name = "MM_PER_S", allow_hyphen_values = true)]
     pub speed_mm_s: Option<f64>,
     /// The valve catalogue to choose from (JSON in the format of data/valves.json; default:
     /// the built-in generic catalogue).
@@ -767,4 +767,9 @@ fn curve_points(text: &str) -> Result<usize, String> {
             text.trim()
         )
     })
+}
+
+/// An f64 option from its literal ([`super::units::literal`]).
+fn literal_f64(s: &str) -> Result<f64, String> {
+    super::units::literal(s)
 }

@@ -1,6 +1,34 @@
 //! Parsing quantities given on the command line: durations ("2s", "500ms", "1.5min", a bare
 //! number is seconds), forces, lengths and fractions ("2%", "0.02").
 
+/// A number from its literal, refusing one that f64 rounds to 0 or to ±∞ although it is
+/// neither (`1e-400`, `1e400`): the validators would otherwise see, and echo, a value the
+/// user never wrote ("= 0"). Words like `inf` and `nan` pass, for the validators to refuse
+/// with their ranges.
+pub fn literal(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let x: f64 = t.parse().map_err(|_| format!("{t:?} is not a number"))?;
+    let mantissa = t.split(['e', 'E']).next().unwrap_or("");
+    if x == 0.0 && mantissa.chars().any(|c| c.is_ascii_digit() && c != '0') {
+        return Err(format!(
+            "{t} is below the smallest f64 (about 4.9e-324): it would be read as 0"
+        ));
+    }
+    if x.is_infinite() && !t.to_ascii_lowercase().contains("inf") {
+        return Err(format!("{t} is beyond the largest f64 (about 1.8e308)"));
+    }
+    Ok(x)
+}
+
+/// The number of a quantity's literal for `flag`: [`literal`], or `what` when it is none.
+fn quantity(flag: &str, text: &str, number: &str, what: &str) -> Result<f64, String> {
+    match literal(number) {
+        Ok(x) => Ok(x),
+        Err(e) if number.trim().parse::<f64>().is_ok() => Err(format!("{flag} = {text:?}: {e}")),
+        Err(_) => Err(format!("{flag} = {text:?}: {what}")),
+    }
+}
+
 /// Parse a duration in seconds for `flag`; it must be finite and > 0.
 pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
     let t = text.trim();
@@ -17,10 +45,12 @@ pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
     } else {
         (t, 1.0)
     };
-    let x: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| format!("{flag} = {text:?}: not a duration (write e.g. 2s, 500ms, 1.5min)"))?;
+    let x = quantity(
+        flag,
+        text,
+        number,
+        "not a duration (write e.g. 2s, 500ms, 1.5min)",
+    )?;
     let s = x * factor;
     if !(s.is_finite() && s > 0.0) {
         return Err(format!("{flag} = {text:?}: must be a finite duration > 0"));
@@ -39,10 +69,7 @@ pub fn force(flag: &str, text: &str) -> Result<f64, String> {
     } else {
         (t, 1.0)
     };
-    let x: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| format!("{flag} = {text:?}: not a force (write e.g. 373N or 0.4kN)"))?;
+    let x = quantity(flag, text, number, "not a force (write e.g. 373N or 0.4kN)")?;
     let f = x * factor;
     if !f.is_finite() {
         return Err(format!("{flag} = {text:?}: must be a finite force"));
@@ -66,10 +93,12 @@ pub fn length(flag: &str, text: &str, bare: f64) -> Result<f64, String> {
     } else {
         (t, bare)
     };
-    let x: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| format!("{flag} = {text:?}: not a length (write e.g. 10mm, -2.5mm, 200um)"))?;
+    let x = quantity(
+        flag,
+        text,
+        number,
+        "not a length (write e.g. 10mm, -2.5mm, 200um)",
+    )?;
     let m = x * factor;
     if !m.is_finite() {
         return Err(format!("{flag} = {text:?}: must be a finite length"));
@@ -84,10 +113,7 @@ pub fn fraction(flag: &str, text: &str) -> Result<f64, String> {
         Some(v) => (v, 0.01),
         None => (t, 1.0),
     };
-    let x: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| format!("{flag} = {text:?}: not a number (write e.g. 2% or 0.02)"))?;
+    let x = quantity(flag, text, number, "not a number (write e.g. 2% or 0.02)")?;
     if !x.is_finite() {
         return Err(format!("{flag} = {text:?}: must be finite"));
     }
@@ -97,6 +123,26 @@ pub fn fraction(flag: &str, text: &str) -> Result<f64, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn literals_that_f64_would_round_to_zero_or_infinity_are_refused() {
+        assert_eq!(literal("1e-300"), Ok(1e-300));
+        assert_eq!(literal("0"), Ok(0.0));
+        assert_eq!(literal("0.000e-999"), Ok(0.0));
+        assert_eq!(literal("-inf"), Ok(f64::NEG_INFINITY));
+        assert!(literal("nan").unwrap().is_nan());
+        assert!(literal("1e-400").unwrap_err().contains("read as 0"));
+        assert!(literal("-2.5e-330").unwrap_err().contains("read as 0"));
+        assert!(literal("1e400").unwrap_err().contains("beyond the largest"));
+        assert!(literal("x").is_err());
+        let e = duration("--t-final", "1e-400s").unwrap_err();
+        assert!(
+            e.starts_with("--t-final = \"1e-400s\": 1e-400 is below"),
+            "{e}"
+        );
+        let e = length("--step", "1e999mm", 1e-3).unwrap_err();
+        assert!(e.contains("beyond the largest"), "{e}");
+    }
 
     #[test]
     fn durations() {
@@ -118,7 +164,11 @@ mod tests {
         assert_eq!(force("--load", "0.5kN"), Ok(500.0));
         assert_eq!(force("--load", " 12 "), Ok(12.0));
         assert_eq!(force("--load", "-3 N"), Ok(-3.0));
-        assert!(force("--load", "1e309N").unwrap_err().contains("finite"));
+        assert!(
+            force("--load", "1e309N")
+                .unwrap_err()
+                .contains("beyond the largest f64")
+        );
         assert!(force("--load", "NaN").is_err());
         assert!(force("--load", "5 lbf").unwrap_err().contains("--load"));
     }
