@@ -208,6 +208,38 @@ fn every_csv_reads_back_with_its_header_as_wide_as_its_rows() {
     assert!(table3.starts_with("D,d,L,paper Kp (Table 3),\"t_s, paper Kp (s)\",tuned,"));
 }
 
+/// Regression: every step response of Fig. 13 was drawn as two points, (0, 0) and
+/// (63,879 s, 1): a slow closed-loop mode of negligible amplitude set the trajectory's
+/// horizon. Each time-domain series of the figures' data must show its step: hundreds of
+/// points, the last within 20 settling times of 4 s (the figures clip at twice the settling).
+#[test]
+fn time_series_of_the_figures_show_their_steps() {
+    for name in [
+        "fig13_position_pid_paper",
+        "fig14_position_pid_tuned",
+        "fig16_17_force_pid_paper",
+    ] {
+        let p = shared().dir.join(format!("data/{name}.csv"));
+        let mut r = csv::Reader::from_path(&p).unwrap();
+        let mut series: std::collections::BTreeMap<(String, String), (usize, f64)> =
+            Default::default();
+        for rec in r.records() {
+            let rec = rec.unwrap();
+            let x: f64 = rec[2].parse().unwrap();
+            let e = series
+                .entry((rec[0].to_string(), rec[1].to_string()))
+                .or_default();
+            e.0 += 1;
+            e.1 = e.1.max(x);
+        }
+        assert!(series.len() >= 4, "{name}");
+        for (k, (n, last)) in series {
+            assert!(n >= 200, "{name} {k:?}: {n} points");
+            assert!(last > 0.5 && last < 80.0, "{name} {k:?}: ends at {last} s");
+        }
+    }
+}
+
 /// A rerun over a previous report replaces it in place with byte-identical files (nothing of
 /// the previous folder survives), and removes the working folders a crashed run left.
 #[test]

@@ -256,3 +256,34 @@ fn symmetric_realisations_have_poles_and_repeated_axis_pairs_grow() {
         .info;
     assert_eq!(i.not_settled(), Some(NotSettled::Undamped));
 }
+
+#[test]
+fn a_negligible_slow_mode_does_not_stretch_the_trajectory() {
+    // T(s) = (s + a)/((s + 1.001·a)·(s + 1)), a = 1e-5: a slow pole beside its zero, its
+    // step residue (p + a)/(p·(p + 1)) ≈ 1e-3 inside the band, so the step settles with the
+    // fast mode: 1 − e^{−t} + 1e-3 within 2 % at t = −ln(0.021) = 3.86 s. The pole-based horizon,
+    // 1.5·ln(5000)/1e-5 = 1.3e6 s, drew the response as two points (the report's Fig. 13);
+    // the trajectory now spans 10 times the settling or peak time.
+    let a = 1e-5;
+    let g = Tf::from_descending(&[1.0, a], &[1.0, 1.0 + 1.001 * a, 1.001 * a]).unwrap();
+    let sys = StateSpace::from_tf(&g).unwrap();
+    let r = step_response(&sys, 0, 0, &g, &StepOptions::default()).unwrap();
+    let ts = r.info.settling_time().unwrap();
+    // e^{−ts}·1.00000001 = 0.02 + 9.99e-4·e^{−1.001e-5·ts}, solved by fixed point here.
+    let mut want = 4.0f64;
+    for _ in 0..50 {
+        want = -((0.02 + 9.99e-4 * (-1.001e-5 * want).exp()) / 1.000_000_01).ln();
+    }
+    assert!((ts - want).abs() < 1e-3, "{ts} vs {want}");
+    let grid = r.trajectory.grid();
+    let t_end = grid.time(grid.samples() - 1);
+    // Ten times what there is to see: the settling time or the peak (the 1e-3 tail peaks
+    // after the fast mode has gone, near 18 s).
+    let seen = ts.max(r.info.peak_time().unwrap_or(0.0));
+    assert!(
+        (t_end - 10.0 * seen).abs() <= 1e-9 * t_end,
+        "{t_end} vs {seen}"
+    );
+    assert!(t_end < 1e3, "{t_end}");
+    assert!(grid.samples() >= 1001);
+}

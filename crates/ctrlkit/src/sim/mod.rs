@@ -258,6 +258,16 @@ pub fn step_response_with(
     let (mut auto_t, mut auto_n) = modes.horizon(opts.band);
     let pole_n = auto_n;
     if let Some(ts) = unit.settling_time() {
+        // A slow mode of negligible amplitude (a closed-loop pole beside its zero) sets a
+        // pole-based horizon far beyond the settling (63,879 s for a loop settled at 4 s,
+        // whose step then showed as two points): beyond 100 times the settling time (or the
+        // peak time), the horizon is 10 times it.
+        let seen = ts.max(unit.peak_time().unwrap_or(0.0));
+        if seen > 0.0 && auto_t > 100.0 * seen {
+            auto_t = 10.0 * seen;
+            auto_n = ((auto_t * modes.omega_max / 0.25).ceil() + 1.0).clamp(1001.0, 1_000_001.0)
+                as usize;
+        }
         let mut doublings = 0;
         while ts >= auto_t && doublings < 6 {
             auto_t *= 2.0;
