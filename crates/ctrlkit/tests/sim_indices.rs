@@ -262,7 +262,7 @@ fn a_negligible_slow_mode_does_not_stretch_the_trajectory() {
     // T(s) = (s + a)/((s + 1.001·a)·(s + 1)), a = 1e-5: a slow pole beside its zero, its
     // step residue (p + a)/(p·(p + 1)) ≈ 1e-3 inside the band, so the step settles with the
     // fast mode: 1 − e^{−t} + 1e-3 within 2 % at t = −ln(0.021) = 3.86 s. The pole-based horizon,
-    // 1.5·ln(5000)/1e-5 = 1.3e6 s, drew the response as two points (the report's Fig. 13);
+    // 1.5·ln(5000)/1e-5 = 1.3e6 s, drew the response in a plot as two points;
     // the trajectory now spans 10 times the settling or peak time.
     let a = 1e-5;
     let g = Tf::from_descending(&[1.0, a], &[1.0, 1.0 + 1.001 * a, 1.001 * a]).unwrap();
