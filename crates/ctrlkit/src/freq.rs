@@ -505,17 +505,45 @@ fn phase_fn(s: &Scaled, w: f64) -> f64 {
     v.im / v.norm()
 }
 
-/// The root of `f` in the bracket [a, b] (f(a)·f(b) < 0), by bisection in ln ω while the
-/// bracket spans more than a factor 2, then in ω (exp∘ln is off by a few ulps, the
-/// arithmetic midpoint is not) down to adjacent floats; the end with the smaller |f|.
-fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let mut fa = f(a);
-    for _ in 0..300 {
-        let m = if b > 2.0 * a {
+/// The root of `f` in the bracket [a, b], given f at both ends (of opposite signs), by
+/// bisection in ln ω while the bracket spans more than a factor 2, then by the Illinois
+/// variant of regula falsi in ω (the secant through the ends, the value kept at an end that
+/// stays twice in a row halved), safeguarded: a bisection step whenever the bracket has not
+/// halved over the last three steps, every trial point strictly inside. It stops, as
+/// bisection does, at two adjacent floats with a sign change between them (so it ends on
+/// the same pair as bisection wherever `f` changes sign once in the bracket), and returns the
+/// one with the smaller |f|. Near a smooth root it needs a handful of evaluations where
+/// bisection needs one per bit of the bracket: the margins evaluate `f` in double-double.
+fn bracketed(
+    f: &impl Fn(f64) -> f64,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+) -> f64 {
+    // The values at the ends as evaluated (`fa`, `fb`) and as weighted by Illinois (`wa`, `wb`).
+    let (mut wa, mut wb) = (fa, fb);
+    // Which end the last step moved (−1: a, +1: b), and the widths of the last steps.
+    let mut side = 0i8;
+    let mut widths = [f64::INFINITY; 3];
+    for _ in 0..400 {
+        let width = b - a;
+        let log_phase = b > 2.0 * a;
+        let halving = widths[2] <= 0.5 * widths[0] || !widths[0].is_finite();
+        let mid = if log_phase {
             (a.ln() * 0.5 + b.ln() * 0.5).exp()
         } else {
-            a + 0.5 * (b - a)
+            a + 0.5 * width
         };
+        let secant = b - wb * (width / (wb - wa));
+        let mut m = if log_phase || !halving || !(wa.is_finite() && wb.is_finite()) {
+            mid
+        } else if secant.is_finite() {
+            secant
+        } else {
+            mid
+        };
+        if !(m > a && m < b) {
+            m = if m <= a { a.next_up() } else { b.next_down() };
+        }
         if !(m > a && m < b) {
             break;
         }
@@ -524,13 +552,25 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
             break;
         }
         if (fm > 0.0) == (fa > 0.0) {
-            a = m;
-            fa = fm;
+            (a, fa, wa) = (m, fm, fm);
+            if side == -1 {
+                wb *= 0.5;
+            }
+            side = -1;
         } else {
-            b = m;
+            (b, fb, wb) = (m, fm, fm);
+            if side == 1 {
+                wa *= 0.5;
+            }
+            side = 1;
+        }
+        widths = [widths[1], widths[2], b - a];
+        if !log_phase && !halving {
+            // The bisection step just taken restarts the count.
+            widths = [f64::INFINITY, f64::INFINITY, b - a];
         }
     }
-    if f(a).abs() <= f(b).abs() { a } else { b }
+    if fa.abs() <= fb.abs() { a } else { b }
 }
 
 /// Refine a candidate ω of f = 0: find a sign change in widening brackets around it, then
@@ -552,11 +592,11 @@ fn refine(f: &impl Fn(f64) -> f64, w: f64, axis: &[AxisRoot], cap: f64) -> Optio
             !barrier_between(axis, w, b) && !fb.is_nan(),
         );
         if open_a && (fa > 0.0) != (f0 > 0.0) && fa != 0.0 {
-            best = Some(bisect(f, a, w));
+            best = Some(bracketed(f, (a, fa), (w, f0)));
             break;
         }
         if open_b && (fb > 0.0) != (f0 > 0.0) && fb != 0.0 {
-            best = Some(bisect(f, w, b));
+            best = Some(bracketed(f, (w, f0), (b, fb)));
             break;
         }
     }
@@ -592,7 +632,7 @@ fn crossings(
             && pv != 0.0
             && (pv > 0.0) != (v > 0.0)
         {
-            found.push(bisect(f, pw, w));
+            found.push(bracketed(f, (pw, pv), (w, v)));
         }
         prev = Some((w, v));
     }
@@ -1131,6 +1171,88 @@ mod tests {
 
     fn tf(n: &[f64], d: &[f64]) -> Tf {
         Tf::from_descending(n, d).unwrap()
+    }
+
+    /// Plain bisection to adjacent floats, the reference `bracketed` must agree with.
+    /// Also returned: its number of evaluations.
+    fn bisection(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64, usize) {
+        let fa = f(a);
+        let mut n = 1;
+        loop {
+            let m = a + 0.5 * (b - a);
+            if !(m > a && m < b) {
+                return (a, b, n);
+            }
+            n += 1;
+            if (f(m) > 0.0) == (fa > 0.0) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+    }
+
+    /// `bracketed` with a counter of evaluations.
+    fn counted(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, usize) {
+        let n = std::cell::Cell::new(0usize);
+        let g = |x: f64| {
+            n.set(n.get() + 1);
+            f(x)
+        };
+        let r = bracketed(&g, (a, f(a)), (b, f(b)));
+        (r, n.get())
+    }
+
+    #[test]
+    fn bracketed_ends_where_bisection_does_in_a_few_evaluations() {
+        // Smooth roots: ln ω − ln r (a gain crossover's shape), sin(ω − r) (a phase
+        // crossover's), a cubic with the root near one end, and one bracket spanning decades
+        // (the log phase). Bisection needs one evaluation per bit (≈ 52 in the linear phase);
+        // the nearly linear ones (`smooth`) must take a handful, the others at most 60 % of
+        // bisection's count (the cubic is far from linear over its bracket: 29 against 53).
+        let cases: [(&dyn Fn(f64) -> f64, f64, f64, bool); 5] = [
+            (&|w: f64| w.ln() - 1.2345f64.ln(), 1.0, 2.0, true),
+            (&|w: f64| (w - 0.987_654_321).sin(), 0.9, 1.05, true),
+            (
+                &|w: f64| (w - 1.000_000_1).powi(3) + 1e-3 * (w - 1.000_000_1),
+                1.0,
+                1.9,
+                false,
+            ),
+            (&|w: f64| w.ln() - 3e4f64.ln(), 1e-3, 1e8, false),
+            (&|w: f64| 1.0 - w * w / 7.0, 2.0, 3.0, true),
+        ];
+        for (i, (f, a, b, smooth)) in cases.into_iter().enumerate() {
+            let (lo, hi, bisections) = bisection(&f, a, b);
+            let (r, n) = counted(f, a, b);
+            let best = if f(lo).abs() <= f(hi).abs() { lo } else { hi };
+            assert_eq!(r, best, "case {i}: {r:e} vs bisection's [{lo:e}, {hi:e}]");
+            assert!(bisections >= 50, "case {i}: bisection took {bisections}");
+            assert!(
+                n as f64 <= 0.6 * bisections as f64 && (!smooth || n <= 10),
+                "case {i}: {n} evaluations, bisection {bisections}"
+            );
+        }
+    }
+
+    #[test]
+    fn bracketed_survives_steps_and_infinite_ends() {
+        // A sign change that is a jump (no root to interpolate), an end at −∞ (ln|L| on an
+        // axis zero) and one at +∞ (on an axis pole): still adjacent floats, at most about
+        // three evaluations per bit.
+        let r = 1.234_567_89;
+        let step = |w: f64| if w < r { -1.0 } else { 1.0 };
+        let (x, n) = counted(step, 1.0, 2.0);
+        assert!(x == r || x == r.next_down(), "{x:e}");
+        assert!(n <= 3 * 53, "{n} evaluations");
+        let log = |w: f64| (w - 1.0).abs().ln() - (0.25f64).ln();
+        let (x, n) = counted(log, 1.0, 1.5);
+        assert!((x - 1.25).abs() <= 4.0 * f64::EPSILON, "{x:e}");
+        assert!(n <= 3 * 53, "{n} evaluations");
+        let pole = |w: f64| -(2.0 - w).abs().ln() - 2f64.ln();
+        let (x, n) = counted(pole, 1.0, 2.0);
+        assert!((x - 1.5).abs() <= 4.0 * f64::EPSILON, "{x:e}");
+        assert!(n <= 3 * 53, "{n} evaluations");
     }
 
     #[test]
