@@ -1210,7 +1210,8 @@ mod tests {
         // (the log phase). Bisection needs one evaluation per bit (≈ 52 in the linear phase);
         // the nearly linear ones (`smooth`) must take a handful, the others at most 60 % of
         // bisection's count (the cubic is far from linear over its bracket: 29 against 53).
-        let cases: [(&dyn Fn(f64) -> f64, f64, f64, bool); 5] = [
+        type Case<'a> = (&'a dyn Fn(f64) -> f64, f64, f64, bool);
+        let cases: [Case; 5] = [
             (&|w: f64| w.ln() - 1.2345f64.ln(), 1.0, 2.0, true),
             (&|w: f64| (w - 0.987_654_321).sin(), 0.9, 1.05, true),
             (
