@@ -101,3 +101,23 @@ fn bode_json_of_poles_on_the_imaginary_axis() {
         "{text}"
     );
 }
+
+/// Gain crossovers closer to an axis pole than one float spacing (1e-300/(s² + 1): at
+/// ω = 1 ± 5e-301) cannot be answered in f64: refused in one line, exit 2, in text and JSON
+/// alike (it printed a gain margin of 5693 dB with exit 0).
+#[test]
+fn bode_crossover_within_a_float_of_an_axis_pole_is_refused() {
+    for json in [false, true] {
+        let mut args = vec!["bode", "--num", "1e-300", "--den", "1 0 1"];
+        if json {
+            args.push("--json");
+        }
+        let (code, text) = run(&args);
+        assert_eq!(code, 2, "{text}");
+        assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+        assert!(
+            text.contains("transfer function") && text.contains("pole at ω = 1e0"),
+            "{text}"
+        );
+    }
+}

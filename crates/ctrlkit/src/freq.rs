@@ -775,9 +775,8 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
     let axis = axis_roots(&s);
     let (want, count, scales) = crossing_counts(&s, &axis);
     let (gains, phases) = find_crossings(l, &s, (&gain_eq, &phase_eq), &axis, (want, &scales))?;
-    refuse_crossing_on_a_zero(l, &s, &gains)?;
     let mut m = no_margins();
-    (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(&s, &gains);
+    (m.phase_margin, m.gain_crossover, m.delay_margin) = phase_and_delay_margins(l, &s, &gains)?;
     // Phase crossovers on the negative real axis. With L real at every ω (phase
     // polynomial identically zero) the locus lies on the real axis and meets −1 exactly at
     // a gain crossover where L < 0: GM = 0 dB there.
@@ -785,39 +784,93 @@ pub fn margins_counted(l: &Tf) -> Result<(Margins, Count)> {
         Some(c) => c.phase.is_none(),
         None => phase_eq.is_zero(),
     };
-    let on_axis: Vec<f64> = if real_locus {
-        m.gain_crossover.into_iter().collect()
+    if real_locus {
+        // L = −1 there exactly (a real L of modulus 1), however closely the float holds it.
+        if let Some(w) = m.gain_crossover
+            && s.at_ext(w).0.re < 0.0
+        {
+            (m.gain_margin_db, m.phase_crossover) = (0.0, Some(w));
+        }
     } else {
-        phases
-    };
-    (m.gain_margin_db, m.phase_crossover) = gain_margin(&s, &on_axis);
+        (m.gain_margin_db, m.phase_crossover) = gain_margin(&s, &phases);
+    }
     Ok((m, count))
 }
 
-/// A gain crossover verified only by the sign change to an adjacent float where L = 0 (an
-/// axis zero at that very float, the crossing closer to it than the float spacing: a gain of
-/// 1e300 on a notch puts it 1e-300 away). There ∠L turns by 180° and the phase margin is
-/// O(distance to the zero), which no float beside the zero gives: refused, not a margin
-/// (and a delay margin) that is off by orders of magnitude.
-fn refuse_crossing_on_a_zero(l: &Tf, s: &Scaled, gains: &[f64]) -> Result<()> {
-    for &w in gains {
-        if gain_fn(s, w).abs() <= CROSSING_VERIFY_REL {
+/// The largest change of the phase margin across the float spacing that holds a gain
+/// crossover (relative) for which the margin is interpolated ([`crossing_pm`]); the
+/// interpolation's error is of its square order, 1e-8 relative at most.
+const PM_SPREAD_MAX: f64 = 1e-4;
+
+/// PM = 180° + ∠L(jω) wrapped into (−180°, 180°], formed as the angle of −L so that a
+/// margin near 0 keeps its relative accuracy (180° + ∠L would cancel to 0).
+fn pm_at(s: &Scaled, w: f64) -> f64 {
+    let v = s.at_ext(w).0;
+    let pm = (-v.im).atan2(-v.re).to_degrees();
+    if pm <= -180.0 { pm + 360.0 } else { pm }
+}
+
+/// The phase margin at the gain crossover `w`. A crossover verified only by the sign change
+/// to an adjacent float (beside a pole or zero on, or within rounding of, the imaginary
+/// axis, |L| changes by more than 1e-9 from one float to the next) is known to one float
+/// spacing: its margin is interpolated between the two floats, linearly in ln|L| (exact
+/// where ∠L is the same at both: a pole exactly on the axis, ∠L constant either side of it;
+/// beside a notch under a gain of 1e10 the margin changes by 2e-6 relative from one float to
+/// the next). Refused, not a margin (and a delay margin) off by up to orders of magnitude,
+/// when the neighbour is the pole or zero itself (L = ∞ or 0: a gain of 1e300 on a notch
+/// puts the crossing 1e-300 from it, a gain of 1e-300 on 1/(s² + 1) as close to the pole),
+/// or when the margin changes across the float spacing by more than [`PM_SPREAD_MAX`]
+/// relative (a pole 1e-20 off the axis under a gain of 1e-15: PM 6.45e-4° at one float,
+/// 4.30e-4° at the next, 5.73e-4° at the crossing).
+fn crossing_pm(l: &Tf, s: &Scaled, w: f64) -> Result<f64> {
+    let pw = pm_at(s, w);
+    let v = gain_fn(s, w);
+    if v.abs() <= CROSSING_VERIFY_REL {
+        return Ok(pw);
+    }
+    let mut why = None;
+    for u in [w.next_down(), w.next_up()] {
+        let fu = gain_fn(s, u);
+        if fu.is_nan() || (fu > 0.0) == (v > 0.0) {
             continue;
         }
-        if let Some(u) = [w.next_down(), w.next_up()]
-            .into_iter()
-            .find(|&u| gain_fn(s, u) == f64::NEG_INFINITY)
-        {
-            return Err(Error::invalid(
-                Param::TransferFunction,
-                l,
-                format!(
-                    "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (one lies within one of the zero at ω = {u:e} rad/s, where its phase margin is not determined in f64)"
-                ),
+        if fu.is_infinite() {
+            let what = if fu < 0.0 { "zero" } else { "pole" };
+            why = Some(format!(
+                "it lies within one float spacing of the {what} at ω = {u:e} rad/s"
             ));
+            continue;
         }
+        let pu = pm_at(s, u);
+        // The change across the spacing, unwrapped (±180° are one margin).
+        let mut d = pu - pw;
+        if d > 180.0 {
+            d -= 360.0;
+        } else if d <= -180.0 {
+            d += 360.0;
+        }
+        if d.abs() <= PM_SPREAD_MAX * pw.abs().max(pu.abs()) {
+            let pm = pw + d * (v / (v - fu));
+            return Ok(if pm > 180.0 {
+                pm - 360.0
+            } else if pm <= -180.0 {
+                pm + 360.0
+            } else {
+                pm
+            });
+        }
+        why = Some(format!(
+            "the phase margin changes from {pw:e}° to {pu:e}° across the float spacing at ω = {w:e} rad/s that holds the crossover"
+        ));
     }
-    Ok(())
+    let why = why.unwrap_or_else(|| format!("no sign change of |L| − 1 next to ω = {w:e} rad/s"));
+    Err(Error::invalid(
+        Param::TransferFunction,
+        l,
+        format!(
+            "a loop whose gain crossovers lie far enough from its poles and zeros on (or within rounding of) the imaginary axis for f64 to fix the phase margin ({why})"
+        ),
+    ))
 }
 
 /// The margins of a loop without crossings: every one infinite, no crossover.
@@ -883,16 +936,21 @@ fn crossing_counts(s: &Scaled, axis: &[AxisRoot]) -> (Option<CrossingCounts>, Co
     }
 }
 
-/// Whether the gain crossings beside an axis zero at ω0 lie closer to it than the float
-/// spacing: |L| grows linearly away from the zero, |L(ω0·(1 ± h))| ≈ |L'|·ω0·h, so the
-/// crossings sit at δ ≈ ω0·h/|L(ω0(1 ± h))| from it; closer than ω0·ε on both sides when
-/// |L| exceeds h/ε there (h = 2^−30, well outside the rounding of ω0 itself).
-fn crossings_within_an_ulp(s: &Scaled, w0: f64) -> bool {
+/// Whether the gain crossings beside an axis root at ω0 lie closer to it than the float
+/// spacing. Beside a zero |L| grows linearly away from it, |L(ω0·(1 ± h))| ≈ |L'|·ω0·h, so
+/// the crossings sit at δ ≈ ω0·h/|L(ω0(1 ± h))| from it: closer than ω0·ε on both sides when
+/// |L| exceeds h/ε there (h = 2^−30, well outside the rounding of ω0 itself). Beside a
+/// (simple) pole |L| falls as 1/δ, the crossings sit at δ ≈ ω0·h·|L(ω0(1 ± h))|: closer than
+/// ω0·ε when |L| is below ε/h on both sides.
+fn crossings_within_an_ulp(s: &Scaled, root: &AxisRoot) -> bool {
     let h = crate::poly::ldexp(1.0, -30);
     let bound = (h / f64::EPSILON).ln();
-    [w0 * (1.0 - h), w0 * (1.0 + h)]
+    [root.w * (1.0 - h), root.w * (1.0 + h)]
         .into_iter()
-        .all(|w| gain_fn(s, w) > bound)
+        .all(|w| {
+            let g = gain_fn(s, w);
+            if root.zero { g > bound } else { g < -bound }
+        })
 }
 
 /// The gain and phase crossing polynomials of the scaled loop, in x = (ω/α)².
@@ -917,18 +975,16 @@ fn scale_grid(scales: &[f64], per_decade: usize) -> Vec<f64> {
 }
 
 /// Why the crossings the count demands cannot be found in f64, when that is the input's
-/// doing: two beside an axis zero closer to it than the float spacing, or one at a frequency
+/// doing: two beside an axis pole or zero closer to it than the float spacing, or one at a frequency
 /// beyond the f64 range (`outside`: the Newton-polygon scales there, log2 ω).
 fn unrepresentable(l: &Tf, s: &Scaled, axis: &[AxisRoot], outside: &[f64]) -> Option<Error> {
-    if let Some(z) = axis
-        .iter()
-        .find(|r| r.zero && crossings_within_an_ulp(s, r.w))
-    {
+    if let Some(z) = axis.iter().find(|r| crossings_within_an_ulp(s, r)) {
         return Some(Error::invalid(
             Param::TransferFunction,
             l,
             format!(
-                "a loop whose gain crossovers lie at least one float spacing from its zeros on the imaginary axis (two lie within one of the zero at ω = {:e} rad/s, where no float tells them apart)",
+                "a loop whose gain crossovers lie at least one float spacing from its poles and zeros on the imaginary axis (two lie within one of the {} at ω = {:e} rad/s, where no float tells them apart)",
+                if z.zero { "zero" } else { "pole" },
                 z.w
             ),
         ));
@@ -1025,17 +1081,12 @@ fn find_crossings(
 
 /// The phase margin nearest instability over the gain crossovers `gains`, its crossover
 /// frequency, and the smallest delay margin PM/ω_gc (0 for a crossover with PM ≤ 0);
-/// (∞, None, ∞) without a crossover.
-fn phase_and_delay_margins(s: &Scaled, gains: &[f64]) -> (f64, Option<f64>, f64) {
+/// (∞, None, ∞) without a crossover; an error where a margin is not determined in f64
+/// ([`crossing_pm`]).
+fn phase_and_delay_margins(l: &Tf, s: &Scaled, gains: &[f64]) -> Result<(f64, Option<f64>, f64)> {
     let (mut best_pm, mut crossover, mut delay) = (f64::INFINITY, None, f64::INFINITY);
     for &w in gains {
-        // PM = 180° + ∠L wrapped into (−180°, 180°] = ∠(−L): formed as the angle of −L, so
-        // a margin near 0 keeps its relative accuracy (180° + ∠L would cancel to 0).
-        let v = s.at_ext(w).0;
-        let mut pm = (-v.im).atan2(-v.re).to_degrees();
-        if pm <= -180.0 {
-            pm += 360.0;
-        }
+        let pm = crossing_pm(l, s, w)?;
         // Ties (±90° of an undamped loop) go to the negative margin.
         let nearer = |a: f64, b: f64| {
             a.abs() < b.abs() - 1e-9 * b.abs() || (a.abs() <= b.abs() + 1e-9 * b.abs() && a < b)
@@ -1047,7 +1098,7 @@ fn phase_and_delay_margins(s: &Scaled, gains: &[f64]) -> (f64, Option<f64>, f64)
         let dm = if pm > 0.0 { pm.to_radians() / w } else { 0.0 };
         delay = delay.min(dm);
     }
-    (best_pm, crossover, delay)
+    Ok((best_pm, crossover, delay))
 }
 
 /// The gain margin nearest instability, −20·log10|L(jω)| dB, over the frequencies `on_axis`

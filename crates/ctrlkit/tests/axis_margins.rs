@@ -112,19 +112,13 @@ fn crossings_a_few_ulps_wide_beside_the_pole() {
         assert_eq!(m.phase_crossover, None);
     }
     // At u = 1e-17, a tenth of an ulp, the two crossings and the pole share one float: the
-    // three crossings cannot all be found, and the margin is refused, not guessed.
+    // three crossings cannot all be found, and the loop is refused as an input f64 cannot
+    // answer (exit 2 in the CLI), naming the pole, not guessed.
     let k = 2.0 * 1e-17 * a1 * wp;
     let l = tf(&[k], &[a3, 0.0, a1, 0.0]);
-    assert!(
-        matches!(
-            margins(&l),
-            Err(ctrlkit::Error::Numerical(
-                ctrlkit::error::NumericalError::Unresolved { .. }
-            ))
-        ),
-        "{:?}",
-        margins(&l)
-    );
+    let err = margins(&l).unwrap_err();
+    assert!(matches!(err, ctrlkit::Error::Input(_)), "{err}");
+    assert!(err.to_string().contains("the pole at ω = 1.22"), "{err}");
 }
 
 /// python-control: (s + 1)/(s³ + 4s) has gain crossings 0.26305589, 1.68435096, 2.25693674
@@ -335,13 +329,25 @@ fn notch_under_huge_gain_is_resolved_or_refused() {
         (gap - exact_gap).abs() <= 4.0 * 2.0 * f64::EPSILON,
         "{wc:e} {gap:e} {exact_gap:e}"
     );
-    let pm = (gap / wc).atan().to_degrees();
+    // The margin of the crossing itself, not of the float that holds it (the margin changes
+    // by 2.2e-6 relative from one float to the next there): 4 − x = x/√(k² − x) by
+    // fixed-point iteration, the gap computed from x directly (no cancellation), PM =
+    // atan(gap/ω).
+    let mut x = 4.0;
+    for _ in 0..50 {
+        x = 4.0 - x / (k * k - x).sqrt();
+    }
+    let exact_gap = x / (k * k - x).sqrt();
+    let pm = (exact_gap / (4.0 - exact_gap).sqrt()).atan().to_degrees();
     assert!(
         (m.phase_margin / pm - 1.0).abs() < 1e-9,
         "{} vs {pm}",
         m.phase_margin
     );
-    // … and of the crossing itself, 2/k rad, to the float spacing (5e-6 relative of the gap).
+    // Read at the float (0.04 of a spacing from the crossing) it would be 8.3e-8 off.
+    let at_float = (gap / wc).atan().to_degrees();
+    assert!((at_float / pm - 1.0).abs() > 1e-8, "{at_float} vs {pm}");
+    // … about 2/k rad.
     assert!((pm / (2.0 / k).to_degrees() - 1.0).abs() < 1e-5);
     for num in [[1e300, 0.0, 4e300], [1e300, 0.0, 2e300]] {
         let l = tf(&num, &[1.0, 1.0, 4.0, 0.0]);
@@ -352,5 +358,48 @@ fn notch_under_huge_gain_is_resolved_or_refused() {
             msg.contains("transfer function") && msg.contains("zero at ω"),
             "{msg}"
         );
+    }
+}
+
+/// Beside a pole on (or within rounding of) the axis under a tiny gain the crossings close in
+/// on the pole: for L = K/(s² + 1), |L| = 1 where |1 − ω²| = K, ω = √(1 ± K) ≈ 1 ± K/2. With
+/// K ≤ 1e-17 they lie within one float spacing of ω = 1 (2.2e-16 above, 1.1e-16 below): the
+/// float beside them is the pole itself, and the loop is refused as one f64 cannot answer
+/// (an input error, exit 2 in the CLI), never a margin read off that float (it was a gain
+/// margin of 5693 dB for K = 1e-300). A pole 1e-20 off the axis (s² + 1e-20·s + 1) with
+/// K = 1e-20 has its peak |L| = K/1e-20 = 1 at the pole: two crossings 5e-41 apart, refused
+/// too ("two lie within one"). With K = 1e-15 the crossings lie 2.25 spacings above 1, but
+/// the phase turns by 1e-20/δ there: PM 6.45e-4° at one float, 4.30e-4° at the next
+/// (5.73e-4° at the crossing), refused rather than read at either.
+#[test]
+fn crossings_within_a_float_spacing_of_a_pole_are_refused() {
+    let refused = |n: f64, d: &[f64], says: &str| {
+        let err = margins(&tf(&[n], d)).unwrap_err();
+        assert!(matches!(err, ctrlkit::Error::Input(_)), "{n:e}: {err}");
+        let msg = err.to_string();
+        assert!(msg.contains(says) && !msg.contains('\n'), "{n:e}: {msg}");
+    };
+    for k in [1e-300, 1e-20, 1e-17] {
+        refused(k, &[1.0, 0.0, 1.0], "within one float spacing of the pole at ω = 1e0");
+    }
+    refused(1e-20, &[1.0, 1e-20, 1.0], "two lie within one of the pole at ω = 1e0");
+    refused(1e-15, &[1.0, 1e-20, 1.0], "the phase margin changes from");
+}
+
+/// L = K/(s² + 1) is real at every ω: it meets −1 exactly where it crosses |L| = 1 with
+/// L < 0 (ω = √(1 + K)), so GM = 0 dB and PM = 0° there however closely a float holds the
+/// crossing. K = 1e-15: ω = 1 + 5e-16, 2.25 float spacings above the pole; the float there
+/// has |L| = 1.126 (1.03 dB), which the gain margin used to be read from (−1.03 dB).
+#[test]
+fn a_real_locus_beside_a_pole_meets_minus_one_exactly() {
+    for k in [1e-15, 1e-12, 1.0] {
+        let m = margins(&tf(&[k], &[1.0, 0.0, 1.0])).unwrap();
+        let w = (1.0 + k).sqrt();
+        let wc = m.gain_crossover.unwrap();
+        assert!((wc - w).abs() <= 2.0 * f64::EPSILON * w, "{k:e}: {wc:e} vs {w:e}");
+        assert_eq!(m.phase_crossover, Some(wc), "{k:e}");
+        assert_eq!(m.gain_margin_db, 0.0, "{k:e}");
+        assert_eq!(m.phase_margin, 0.0, "{k:e}");
+        assert_eq!(m.delay_margin, 0.0, "{k:e}");
     }
 }
