@@ -331,14 +331,16 @@ mod dd {
 
     /// p(jy) = E + j·y·O for ascending coefficients c: E(t) = Σ c_2m·(−t)^m and
     /// O(t) = Σ c_2m+1·(−t)^m with t = y², by Horner's scheme.
-    fn on_axis(c: &[f64], y: Dd) -> (Dd, Dd) {
+    /// With `reversed`, of the reversed coefficients (c read from its end), without a copy.
+    fn on_axis(c: &[f64], reversed: bool, y: Dd) -> (Dd, Dd) {
         let mt = neg(mul(y, y));
+        let n = c.len();
+        let at = |i: usize| if reversed { c[n - 1 - i] } else { c[i] };
         let horner = |start: usize| {
-            c.iter()
-                .skip(start)
+            (start..n)
                 .step_by(2)
                 .rev()
-                .fold(Dd(0.0, 0.0), |acc, &a| add(mul(acc, mt), Dd::from(a)))
+                .fold(Dd(0.0, 0.0), |acc, i| add(mul(acc, mt), Dd::from(at(i))))
         };
         (horner(0), horner(1))
     }
@@ -372,12 +374,11 @@ mod dd {
         };
         let q = &c[k..=last];
         let (a, b, kk) = if y <= 1.0 {
-            let (e, o) = on_axis(q, Dd::from(y));
+            let (e, o) = on_axis(q, false, Dd::from(y));
             (e, mul(Dd::from(y), o), k)
         } else {
-            let r: Vec<f64> = q.iter().rev().copied().collect();
             let v = recip(y);
-            let (e, o) = on_axis(&r, v);
+            let (e, o) = on_axis(q, true, v);
             (e, neg(mul(v, o)), k + q.len() - 1)
         };
         // (jy)^kk = j^kk·my^kk·2^(ey·kk), my in [0.5, 1).

@@ -453,7 +453,9 @@ pub(crate) fn ldexp(mut x: f64, e: i64) -> f64 {
         x *= 2f64.powi(-500);
         e += 500;
     }
-    x * 2f64.powi(e as i32)
+    // 2^e for |e| ≤ 500 from its bits (a normal power of two: the same value as powi, without
+    // its loop; the margins call this in every double-double evaluation).
+    x * f64::from_bits(((e + 1023) as u64) << 52)
 }
 
 /// Binary exponent `e` of the frequency scale `α = 2^e` minimising the spread of
@@ -857,6 +859,40 @@ impl Neg for Poly {
 
 #[cfg(test)]
 mod tests {
+
+    /// `ldexp` builds its last power of two from the bits: the same values as scaling by
+    /// `powi` in chunks of 2^±500 (the reference), over every exponent that can matter,
+    /// results subnormal, zero or infinite included.
+    #[test]
+    fn ldexp_matches_scaling_by_powi() {
+        let reference = |mut x: f64, e: i64| {
+            let mut e = e.clamp(-2300, 2300);
+            while e > 500 {
+                x *= 2f64.powi(500);
+                e -= 500;
+            }
+            while e < -500 {
+                x *= 2f64.powi(-500);
+                e += 500;
+            }
+            x * 2f64.powi(e as i32)
+        };
+        let xs = [
+            1.0,
+            -0.75,
+            0.5000000000000001,
+            1.9999999999999998,
+            3e-310,
+            -7e300,
+            0.0,
+        ];
+        for x in xs {
+            for e in (-2400..=2400).chain([i64::MIN, i64::MAX]) {
+                let (a, b) = (ldexp(x, e), reference(x, e));
+                assert!(a.to_bits() == b.to_bits(), "{x:e}·2^{e}: {a:e} vs {b:e}");
+            }
+        }
+    }
     use super::*;
     use approx::assert_relative_eq;
 

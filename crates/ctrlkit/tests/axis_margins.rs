@@ -380,9 +380,17 @@ fn crossings_within_a_float_spacing_of_a_pole_are_refused() {
         assert!(msg.contains(says) && !msg.contains('\n'), "{n:e}: {msg}");
     };
     for k in [1e-300, 1e-20, 1e-17] {
-        refused(k, &[1.0, 0.0, 1.0], "within one float spacing of the pole at ω = 1e0");
+        refused(
+            k,
+            &[1.0, 0.0, 1.0],
+            "within one float spacing of the pole at ω = 1e0",
+        );
     }
-    refused(1e-20, &[1.0, 1e-20, 1.0], "two lie within one of the pole at ω = 1e0");
+    refused(
+        1e-20,
+        &[1.0, 1e-20, 1.0],
+        "two lie within one of the pole at ω = 1e0",
+    );
     refused(1e-15, &[1.0, 1e-20, 1.0], "the phase margin changes from");
 }
 
@@ -396,7 +404,10 @@ fn a_real_locus_beside_a_pole_meets_minus_one_exactly() {
         let m = margins(&tf(&[k], &[1.0, 0.0, 1.0])).unwrap();
         let w = (1.0 + k).sqrt();
         let wc = m.gain_crossover.unwrap();
-        assert!((wc - w).abs() <= 2.0 * f64::EPSILON * w, "{k:e}: {wc:e} vs {w:e}");
+        assert!(
+            (wc - w).abs() <= 2.0 * f64::EPSILON * w,
+            "{k:e}: {wc:e} vs {w:e}"
+        );
         assert_eq!(m.phase_crossover, Some(wc), "{k:e}");
         assert_eq!(m.gain_margin_db, 0.0, "{k:e}");
         assert_eq!(m.phase_margin, 0.0, "{k:e}");
