@@ -324,8 +324,11 @@ impl<'a> Evaluator<'a> {
         let pieces = self.pieces_per_step(cl, horizon, omega);
         let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
         // First the certified modal form (exact over [0, ∞), its cost that of the response's
-        // turns, not of its time scales), then the sampled one.
-        if stiff {
+        // turns, not of its time scales), then the sampled one. The search's candidates are
+        // all tried on it first: the metrics that steer the search are then the exact ones
+        // the returned design is judged by, and cheaper than the grid's (tune --all, PI:
+        // 390 k instructions per candidate against 530 k; 1059 M → 935 M in all).
+        if stiff || self.search {
             self.spend(MODAL_WORK);
             let certified =
                 step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
