@@ -1046,7 +1046,7 @@ fn core_errors_name_the_users_flags() {
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--settle-band=0.9"],
-        &["--settle-band = 0.9", "(0, 0.5)"],
+        &["--settle-band = 0.9", "[1e-12, 0.5)"],
     );
     bad(
         &["bode", "--num", "1", "--den", "1 1", "--pid", "1,0,1,-1"],

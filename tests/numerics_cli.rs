@@ -121,3 +121,59 @@ fn bode_crossover_within_a_float_of_an_axis_pole_is_refused() {
         );
     }
 }
+
+/// Horizons and bands a sampled step cannot honour are refused before any work, in one line
+/// naming the flag and the range computed for this loop (1/(s + 1): ‖A‖ = 1, so with 1001
+/// samples at most 1000·1e30 = 1e33 s): `--t-final 1e45` ran for minutes, `1e100` wrote NaN
+/// samples, `5e-324` wrote every row at t = 0, `--settle-band 1e-307` said "not settled"
+/// (ln(1e307) = 706.9 s is the truth), a loop with poles 1e400 apart said "not settled".
+/// Just inside the ranges the step answers: the settling time of 1/(s + 1) is −ln 0.02.
+#[test]
+fn step_horizons_and_bands_out_of_reach_are_refused() {
+    let tau = ["step", "--num", "1", "--den", "1 1"];
+    for (extra, says) in [
+        (
+            ["--t-final", "1e45"],
+            "--t-final = 1e45 s: at most 1e33 s with 1001 samples",
+        ),
+        (
+            ["--t-final", "1e100"],
+            "--t-final = 1e100 s: at most 1e33 s",
+        ),
+        (["--t-final", "5e-324"], "--t-final = 5e-324 s: at least"),
+        (
+            ["--settle-band", "1e-307"],
+            "--settle-band = 1e-307: must be in [1e-12, 0.5)",
+        ),
+    ] {
+        let mut args = tau.to_vec();
+        args.extend(extra);
+        let (code, text) = run(&args);
+        assert_eq!(code, 2, "{extra:?}: {text}");
+        assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+        assert!(text.contains(says), "{extra:?}: {text}");
+    }
+    let (code, text) = run(&["step", "--num", "1", "--den", "1e-200 1 1e-200"]);
+    assert_eq!(code, 2, "{text}");
+    assert!(
+        text.contains("transfer function") && text.contains("too far apart"),
+        "{text}"
+    );
+    for extra in [["--t-final", "1e33"], ["--settle-band", "1e-12"]] {
+        let mut args = tau.to_vec();
+        args.extend(extra);
+        args.push("--json");
+        let (code, json) = run(&args);
+        assert_eq!(code, 0, "{extra:?}: {json}");
+        let v: Value = serde_json::from_str(&json).unwrap();
+        let ts = v["cases"][0]["step_info"]["settling_time"]
+            .as_f64()
+            .unwrap();
+        let band: f64 = if extra[0] == "--settle-band" {
+            1e-12
+        } else {
+            0.02
+        };
+        assert!((ts / -band.ln() - 1.0).abs() < 1e-6, "{extra:?}: {ts}");
+    }
+}

@@ -225,7 +225,7 @@ fn bad_inputs() {
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--settle-band", "60%"],
-        &["--settle-band", "(0, 0.5)"],
+        &["--settle-band", "[1e-12, 0.5)"],
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--settle-band", "0"],

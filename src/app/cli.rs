@@ -364,7 +364,7 @@ pub struct StepArgs {
     /// Number of samples (default: chosen from the fastest pole).
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub samples: Option<String>,
-    /// Settling band, e.g. 2% or 0.02, in (0, 0.5).
+    /// Settling band, e.g. 2% or 0.02, in [1e-12, 0.5).
     #[arg(
         long,
         value_name = "BAND",

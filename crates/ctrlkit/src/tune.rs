@@ -57,16 +57,26 @@ impl Default for Target {
     }
 }
 
+/// The shortest target settling time accepted, s.
+pub const MIN_TARGET_SETTLE: f64 = 1e-9;
+
+/// The longest target settling time accepted, s.
+pub const MAX_TARGET_SETTLE: f64 = 1e9;
+
 impl Target {
     /// Check the target.
     pub fn validate(&self) -> Result<()> {
         let bad =
             |name: Param, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
-        if !(self.settling_time.is_finite() && self.settling_time > 0.0) {
+        // Gains scale about as 1/T and 1/T² with the target: far outside this range they
+        // underflow to 0 or overflow (1e300 s returned "P: Kp = 0", 5e-324 s an infinite Ki).
+        if !(self.settling_time.is_finite()
+            && (MIN_TARGET_SETTLE..=MAX_TARGET_SETTLE).contains(&self.settling_time))
+        {
             return Err(bad(
                 Param::TargetSettle,
                 self.settling_time,
-                "must be a finite duration > 0",
+                "must be in [1e-9, 1e9] s",
             ));
         }
         if !(self.overshoot.is_finite() && (0.0..100.0).contains(&self.overshoot)) {
@@ -90,8 +100,8 @@ impl Target {
                 "must be a finite number >= 0 dB",
             ));
         }
-        if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
-            return Err(bad(Param::SettleBand, self.band, "must be in (0, 0.5)"));
+        if !(self.band.is_finite() && self.band >= crate::sim::MIN_BAND && self.band < 0.5) {
+            return Err(bad(Param::SettleBand, self.band, "must be in [1e-12, 0.5)"));
         }
         Ok(())
     }
@@ -2031,6 +2041,36 @@ mod tests {
         assert!((r.best.pid.kp * ts - 50f64.ln()).abs() < 1e-9 * 50f64.ln());
         assert!((r.best.margins.phase_margin - 90.0).abs() < 1e-9);
         assert!(r.evaluations < MAX_EVALUATIONS);
+    }
+
+    /// Targets at the ends of the accepted range are tuned (K/s: the closed form
+    /// Kp = ln 50/t_s holds at both), just outside they are refused as input (at 1e300 s the
+    /// tuner returned a P controller of Kp = 0 for a PI request).
+    #[test]
+    fn target_settling_times_outside_the_range_are_refused() {
+        let g = Tf::from_descending(&[1.0], &[1.0, 0.0]).unwrap();
+        for t in [MIN_TARGET_SETTLE, MAX_TARGET_SETTLE] {
+            let target = Target {
+                settling_time: t,
+                ..Target::default()
+            };
+            let r = tune(&g, Form::P, target).unwrap();
+            assert_eq!(r.stop, StopReason::Met, "{t:e}");
+            let ts = r.best.step.settling_time().unwrap();
+            assert!(
+                (r.best.pid.kp * ts / 50f64.ln() - 1.0).abs() < 1e-9,
+                "{t:e}"
+            );
+        }
+        for t in [5e-324, 0.999e-9, 1.001e9, 1e300] {
+            let target = Target {
+                settling_time: t,
+                ..Target::default()
+            };
+            let err = tune(&g, Form::Pi, target).unwrap_err();
+            assert!(matches!(err, Error::Input(_)), "{t:e}: {err}");
+            assert!(err.to_string().contains("[1e-9, 1e9] s"), "{err}");
+        }
     }
 
     /// The sentence of each cause, written out by hand for the default target

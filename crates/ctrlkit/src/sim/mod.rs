@@ -37,7 +37,7 @@ pub const DEFAULT_BAND: f64 = 0.02;
 pub struct StepOptions {
     /// Step amplitude.
     pub amplitude: f64,
-    /// Settling band as a fraction of the step's total change, in (0, 0.5).
+    /// Settling band as a fraction of the step's total change, in [[`MIN_BAND`], 0.5).
     pub band: f64,
     /// Horizon; `None`: chosen from the poles (and extended until the response settles).
     pub t_final: Option<f64>,
@@ -67,11 +67,13 @@ impl StepOptions {
     pub fn validate(&self) -> Result<()> {
         let bad =
             |name: Param, value: String, accepted: &str| Error::invalid(name, value, accepted);
-        if !(self.band.is_finite() && self.band > 0.0 && self.band < 0.5) {
+        // Below 1e-12 of the step a band is finer than the rounding of most responses, and
+        // below about 1e-300 its products underflow (1e-307 was reported "not settled").
+        if !(self.band.is_finite() && self.band >= MIN_BAND && self.band < 0.5) {
             return Err(bad(
                 Param::SettleBand,
                 format!("{}", self.band),
-                "must be in (0, 0.5)",
+                "must be in [1e-12, 0.5)",
             ));
         }
         if !(self.amplitude.is_finite() && self.amplitude != 0.0) {
@@ -286,6 +288,7 @@ pub fn step_response_with(
         (None, None) => auto_n,
         (None, Some(_)) => pole_n,
     };
+    check_grid_step(sys, channel, (t_final, samples), opts.t_final.is_some())?;
     let mut inputs = vec![Signal::Zero; sys.inputs()];
     inputs[input] = Signal::step(1.0);
     let grid = Grid::new(t_final, samples)?;
@@ -311,6 +314,56 @@ pub fn step_response_with(
         trajectory,
         info: scale_info(&unit, opts.amplitude),
     })
+}
+
+/// The narrowest settling band accepted, relative to the step.
+pub const MIN_BAND: f64 = 1e-12;
+
+/// The largest ‖A‖∞·h of a sampled step. The discretisation exp(A·h) and the continuous
+/// refinement between samples are sound well beyond (a step of 1/(s + 1) answers to
+/// ‖A‖·h = 1e37), but not without limit: at 1e42 the discretisation ran for minutes, at 1e97
+/// every sample was NaN. 1e30 leaves a margin of 12 decades, far beyond any horizon a step
+/// needs (ζ = 500, `1 1e6 1`, uses 4e6).
+pub const MAX_STEP_NORM: f64 = 1e30;
+
+/// Refuse a grid of `samples` points over [0, `t_final`] whose step h times ‖A‖∞ exceeds
+/// [`MAX_STEP_NORM`]: as a horizon too long for its sample count when the horizon was given
+/// (`explicit`), else as a loop whose time scales are too far apart for a sampled step (its
+/// automatic horizon, set by the slowest mode, over the samples that resolve the fastest).
+fn check_grid_step(
+    sys: &StateSpace,
+    channel: &Tf,
+    (t_final, samples): (f64, usize),
+    explicit: bool,
+) -> Result<()> {
+    let a = sys.a();
+    let norm = (0..a.nrows())
+        .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let h = t_final / samples.saturating_sub(1).max(1) as f64;
+    if !(norm * h > MAX_STEP_NORM) {
+        return Ok(());
+    }
+    let most = MAX_STEP_NORM / norm * samples.saturating_sub(1).max(1) as f64;
+    if explicit {
+        Err(Error::invalid(
+            Param::TFinal,
+            format!("{t_final:e} s"),
+            format!(
+                "at most {} s with {samples} samples (a sample step h with ‖A‖·h ≤ {MAX_STEP_NORM:e}, ‖A‖ = {norm:.3e} 1/s here: more samples or a shorter horizon)",
+                crate::error::bound(most, false)
+            ),
+        ))
+    } else {
+        Err(Error::invalid(
+            Param::TransferFunction,
+            channel,
+            format!(
+                "a loop whose time scales a sampled step can span: its automatic horizon {t_final:.3e} s over {samples} samples gives a step h with ‖A‖·h = {:.3e}, above {MAX_STEP_NORM:e} (‖A‖ = {norm:.3e} 1/s: its fastest and slowest modes too far apart)",
+                norm * h
+            ),
+        ))
+    }
 }
 
 /// The windowed metrics of a search ([`StepOptions::resolve`]): the earlier behaviour.

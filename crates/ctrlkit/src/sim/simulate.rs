@@ -55,6 +55,20 @@ impl Grid {
                 format!("must be in [2, {MAX_SAMPLES}]"),
             ));
         }
+        // The step must be a normal float, or the sample times collapse onto 0
+        // (5e-324 s over 1000 samples: every row at t = 0).
+        let h = t_final / (samples - 1) as f64;
+        if !(h >= f64::MIN_POSITIVE) {
+            return Err(Error::invalid(
+                Param::TFinal,
+                format!("{t_final:e} s"),
+                format!(
+                    "at least {:e} s with {samples} samples (a sample step of at least the smallest normal float, {:e} s)",
+                    f64::MIN_POSITIVE * (samples - 1) as f64,
+                    f64::MIN_POSITIVE
+                ),
+            ));
+        }
         Ok(Grid { t_final, samples })
     }
 
