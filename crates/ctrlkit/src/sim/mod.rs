@@ -341,7 +341,8 @@ fn check_grid_step(
         .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let h = t_final / samples.saturating_sub(1).max(1) as f64;
-    if !(norm * h > MAX_STEP_NORM) {
+    let step_norm = norm * h;
+    if step_norm.is_nan() || step_norm <= MAX_STEP_NORM {
         return Ok(());
     }
     let most = MAX_STEP_NORM / norm * samples.saturating_sub(1).max(1) as f64;

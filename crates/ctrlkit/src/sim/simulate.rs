@@ -58,7 +58,7 @@ impl Grid {
         // The step must be a normal float, or the sample times collapse onto 0
         // (5e-324 s over 1000 samples: every row at t = 0).
         let h = t_final / (samples - 1) as f64;
-        if !(h >= f64::MIN_POSITIVE) {
+        if h.is_nan() || h < f64::MIN_POSITIVE {
             return Err(Error::invalid(
                 Param::TFinal,
                 format!("{t_final:e} s"),
