@@ -68,15 +68,11 @@ impl Target {
     pub fn validate(&self) -> Result<()> {
         let bad =
             |name: Param, v: f64, accepted: &str| Error::invalid(name, format!("{v}"), accepted);
-        // Gains scale about as 1/T and 1/T² with the target: far outside this range they
-        // underflow to 0 or overflow (1e300 s returned "P: Kp = 0", 5e-324 s an infinite Ki).
-        if !(self.settling_time.is_finite()
-            && (MIN_TARGET_SETTLE..=MAX_TARGET_SETTLE).contains(&self.settling_time))
-        {
+        if !(self.settling_time.is_finite() && self.settling_time > 0.0) {
             return Err(bad(
                 Param::TargetSettle,
                 self.settling_time,
-                "must be in [1e-9, 1e9] s",
+                "must be a finite duration > 0",
             ));
         }
         if !(self.overshoot.is_finite() && (0.0..100.0).contains(&self.overshoot)) {
@@ -334,11 +330,13 @@ impl<'a> Evaluator<'a> {
         let pieces = self.pieces_per_step(cl, horizon, omega);
         let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
         // First the certified modal form (exact over [0, ∞), its cost that of the response's
-        // turns, not of its time scales), then the sampled one. The search's candidates are
-        // all tried on it first: the metrics that steer the search are then the exact ones
-        // the returned design is judged by, and cheaper than the grid's (tune --all, PI:
-        // 390 k instructions per candidate against 530 k; 1059 M → 935 M in all).
-        if stiff || self.search {
+        // turns, not of its time scales), then the sampled one. Every design is tried on it
+        // first: the returned design's metrics are then those `step` reports for the same
+        // loop (the grid over 4·T with its modal tail read settling_min at the grid's end:
+        // 0.553 for a loop still rising there, at a 0.1-s target), and the metrics that steer
+        // the search the exact ones it is judged by, cheaper than the grid's (tune --all,
+        // PI: 390 k instructions per candidate against 530 k; 1059 M → 935 M in all).
+        {
             self.spend(MODAL_WORK);
             let certified =
                 step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
@@ -1685,6 +1683,16 @@ const SCAN_RANGE: f64 = 1e12;
 /// ```
 pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     target.validate()?;
+    // The caller's target, not the scan's (which moves it by up to 1e12): gains scale about
+    // as 1/T and 1/T² with it, and far outside this range they underflow to 0 or overflow
+    // (1e300 s returned "P: Kp = 0", 5e-324 s an infinite Ki).
+    if !(MIN_TARGET_SETTLE..=MAX_TARGET_SETTLE).contains(&target.settling_time) {
+        return Err(Error::invalid(
+            Param::TargetSettle,
+            format!("{}", target.settling_time),
+            "must be in [1e-9, 1e9] s",
+        ));
+    }
     let sign = plant_sign(plant)?;
     let exact = Evaluator::new(plant, target)?;
     let ev = Evaluator::new(plant, target)?.for_search();
