@@ -36,7 +36,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         None => params,
     };
     let (spec, source) = spec(a, &set, &params)?;
-    let out = study::simulate_loop(&params, &spec)?;
+    let out = study::simulate_loop(&params, &spec).map_err(|e| solver_failure(e, &spec))?;
     if let Some(t) = &plot_out {
         t.write(&super::plot::render(&figure(&out), t.format())?)?;
     }
@@ -58,6 +58,26 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
     text(&out, &spec, source)
 }
 
+/// A nonlinear run the solver could not finish, as one line without the state: what
+/// stopped, when, and what the user can change (exit 1: not bad input). Other errors pass.
+fn solver_failure(e: pumpgrind::Error, spec: &Spec) -> anyhow::Error {
+    use ctrlkit::error::NumericalError;
+    let pumpgrind::Error::Core(ctrlkit::Error::Numerical(NumericalError::SolverFailed {
+        t,
+        why,
+        ..
+    })) = &e
+    else {
+        return e.into();
+    };
+    anyhow::anyhow!(
+        "the nonlinear solver could not finish the {} loop: it stopped at t = {} s ({why}); a looser --rtol (now {}), a shorter --t-final or --no-sweep asks fewer steps",
+        spec.loop_kind.name(),
+        sci(*t),
+        sci(spec.rtol)
+    )
+}
+
 /// The spec the flags ask for, and where the gains come from (`given` or `tuned`).
 fn spec(
     a: &SimulateArgs,
@@ -66,7 +86,7 @@ fn spec(
 ) -> anyhow::Result<(Spec, &'static str)> {
     let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
         .ok_or_else(|| InputError("give a cylinder with --bore MM --stroke MM".into()))?;
-    let (loop_kind, setpoint) = setpoint(a, cylinder.stroke())?;
+    let (loop_kind, setpoint) = setpoint(a, &cylinder, params)?;
     let rate_hz = a.rate.as_deref().map(rate).transpose()?;
     check_rtol(a.rtol)?;
     let (pid, source) = match &a.pid {
@@ -117,8 +137,8 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
     let cylinder = super::cylinder_mm(Some(a.bore), Some(a.stroke), a.rod, set)?
         .ok_or_else(|| InputError("give a cylinder".into()))?;
     let op = super::operating(&a.operating)?;
-    super::plant_params(set, &set.resolve()?, &cylinder, op)?;
-    setpoint(a, cylinder.stroke())?;
+    let params = super::plant_params(set, &set.resolve()?, &cylinder, op)?;
+    setpoint(a, &cylinder, &params)?;
     a.rate.as_deref().map(rate).transpose()?;
     check_rtol(a.rtol)?;
     if let Some(text) = &a.pid {
@@ -132,8 +152,12 @@ pub(super) fn check(a: &SimulateArgs, set: &pumpgrind::ParamSet) -> anyhow::Resu
 
 /// The loop and its setpoint: for the position loop a length (a step, pulses or a profile,
 /// inside the stroke); for the force loop (through the contact) a force change, N, from the
-/// preload (a step, pulses or a profile).
-fn setpoint(a: &SimulateArgs, stroke: f64) -> Result<(Loop, Setpoint), InputError> {
+/// preload (a step, pulses or a profile) inside the reach's accepted range.
+fn setpoint(
+    a: &SimulateArgs,
+    cylinder: &pumpgrind::Cylinder,
+    params: &pumpgrind::Params,
+) -> Result<(Loop, Setpoint), InputError> {
     if a.loop_ == LoopArg::Force {
         let setpoint = match &a.profile {
             Some(p) => Setpoint::Profile(profile(p, "N", 1.0)?),
@@ -152,8 +176,10 @@ fn setpoint(a: &SimulateArgs, stroke: f64) -> Result<(Loop, Setpoint), InputErro
                 }
             }
         };
+        check_force(&setpoint, &study::ForceReach::of(params, cylinder), a)?;
         return Ok((Loop::Force(Contact::SpringDamper), setpoint));
     }
+    let stroke = cylinder.stroke();
     let step = length("--step", &a.step)?;
     let setpoint = match (&a.profile, a.pulses) {
         (Some(p), _) => Setpoint::Profile(profile(p, "mm", 1e-3)?),
@@ -270,6 +296,43 @@ fn check_setpoint(s: &Setpoint, stroke: f64, a: &SimulateArgs) -> Result<(), Inp
                     .map_or(String::new(), |p| p.display().to_string()),
                 i + 1,
                 mm(rows[i].1)
+            ))),
+            None => Ok(()),
+        },
+        _ => Ok(()),
+    }
+}
+
+/// Every force setpoint inside the reach's accepted range (`study::ForceReach`): a step, the
+/// pulses' 2 × the step, each profile row.
+fn check_force(
+    s: &Setpoint,
+    reach: &study::ForceReach,
+    a: &SimulateArgs,
+) -> Result<(), InputError> {
+    let n = super::fmt::num;
+    let range = reach.range_text();
+    let beyond = "beyond what the cylinder can hold on the part";
+    match s {
+        Setpoint::Step(f) if !reach.accepts(*f) => Err(InputError(format!(
+            "--step = {}: {beyond}; {range}",
+            a.step
+        ))),
+        Setpoint::Pulses { amplitude, .. } if !reach.accepts(2.0 * amplitude) => {
+            Err(InputError(format!(
+                "--step = {} with --pulses: the pulses reach 2 × the step, {} N, {beyond}; {range}",
+                a.step,
+                n(2.0 * amplitude)
+            )))
+        }
+        Setpoint::Profile(rows) => match rows.iter().position(|r| !reach.accepts(r.1)) {
+            Some(i) => Err(InputError(format!(
+                "--profile {}: data row {}: setpoint {} N is {beyond}; {range}",
+                a.profile
+                    .as_deref()
+                    .map_or(String::new(), |p| p.display().to_string()),
+                i + 1,
+                n(rows[i].1)
             ))),
             None => Ok(()),
         },
@@ -405,6 +468,32 @@ fn case_text(o: &mut String, c: &Case, umax: f64) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The force loop's reach from the preload and, for a setpoint beyond it, that the cylinder
+/// cannot hold it.
+fn reach_text(o: &mut String, r: &study::ForceReach, beyond: bool) -> anyhow::Result<()> {
+    let by = |stroke: bool| if stroke { "the stroke" } else { "the supply" };
+    writeln!(
+        o,
+        "reach from the preload F0 = {} N: ΔF from −{} N (limited by {}) to +{} N (limited by {})",
+        sci(r.preload_n),
+        sci(r.release_n),
+        if r.release_by_stroke {
+            "the stroke"
+        } else {
+            "the contact opening"
+        },
+        sci(r.push_n),
+        by(r.push_by_stroke)
+    )?;
+    if beyond {
+        writeln!(
+            o,
+            "  the setpoint is BEYOND what the cylinder can produce on the part: the nonlinear loop saturates at the reach (the linear design does not)"
+        )?;
+    }
+    Ok(())
+}
+
 fn text(out: &Outcome, spec: &Spec, source: &str) -> anyhow::Result<String> {
     let mut o = String::new();
     let g = &out.pid;
@@ -423,6 +512,9 @@ fn text(out: &Outcome, spec: &Spec, source: &str) -> anyhow::Result<String> {
         sci(out.t_final),
         sci(spec.rtol)
     )?;
+    if let Some(r) = &out.force_reach {
+        reach_text(&mut o, r, out.beyond_reach == Some(true))?;
+    }
     for c in &out.cases {
         case_text(&mut o, c, out.voltage_limit)?;
     }

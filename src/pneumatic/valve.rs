@@ -24,8 +24,8 @@ pub enum Regime {
     Subsonic,
     /// P_d/P_u at or below the critical ratio: sonic at the throat, Φ is constant.
     Choked,
-    /// P_d/P_u above the laminar start of an ISO 6358 valve: the flow is linear in the drop
-    /// (never under Sanville's law).
+    /// P_d/P_u above the laminar start ([`super::iso6358::LAMINAR_RATIO`] = 0.999, or an ISO
+    /// 6358 valve's b above it): the flow is linear in the drop.
     Laminar,
 }
 
@@ -83,6 +83,39 @@ pub fn dphi_dr(r: f64, k: f64) -> f64 {
     dg / (2.0 * g.sqrt())
 }
 
+/// Φ of the Sanville flow law as the plant uses it: Eq. 12 ([`phi`]) up to the laminar start
+/// r_l = [`super::iso6358::LAMINAR_RATIO`] = 0.999, then the secant to zero at r = 1,
+/// Φ(r_l)·(1 − r)/(1 − r_l), the same laminar end as the ISO 6358 law.
+///
+/// Why: Eq. 12 is an inviscid nozzle; as the drop vanishes Φ ≈ √(2·(1 − r)), so ∂q/∂P grows
+/// as 1/√ΔP without bound. A valve held open against a chamber that has reached the supply
+/// (or the atmosphere) — every force or position the cylinder cannot reach — sits exactly on
+/// that singularity: the loop's Jacobian is unbounded, the explicit solver's step shrinks
+/// with √ΔP and the implicit one's Newton iteration on ±√|ΔP| flips sign every iteration
+/// (docs/model.md, "Valve near zero pressure drop"). A real edge at a drop of 0.1 % of P_u is
+/// viscous, linear in the drop. The change is below 0.1 % of P_u: the balance (P10/Ps =
+/// 0.971, Pa/P20 = 0.833) and every gain of Eq. 18 are untouched.
+pub fn phi_flow(r: f64, k: f64) -> f64 {
+    let rl = super::iso6358::LAMINAR_RATIO;
+    let r = r.clamp(0.0, 1.0);
+    if r <= rl {
+        phi(r, k)
+    } else {
+        phi(rl, k) * (1.0 - r) / (1.0 - rl)
+    }
+}
+
+/// dΦ/dr of [`phi_flow`]: [`dphi_dr`] up to r_l (its left slope there), the laminar slope
+/// −Φ(r_l)/(1 − r_l) above it (finite up to and at r = 1).
+pub fn dphi_flow_dr(r: f64, k: f64) -> f64 {
+    let rl = super::iso6358::LAMINAR_RATIO;
+    if r <= rl {
+        dphi_dr(r, k)
+    } else {
+        -phi(rl, k) / (1.0 - rl)
+    }
+}
+
 /// Which flow law the valve follows (`--valve-model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ValveModel {
@@ -114,7 +147,8 @@ impl Serialize for ValveModel {
 /// The shape of the flow in the pressure ratio: q_m = coefficient·u·P_u·shape(P_d/P_u).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FlowLaw {
-    /// Φ(r) of Eq. 12 for isentropic index k.
+    /// Φ(r) of Eq. 12 for isentropic index k, with its laminar end above r = 0.999
+    /// ([`phi_flow`]).
     Sanville {
         /// Isentropic index k.
         k: f64,
@@ -127,15 +161,15 @@ impl FlowLaw {
     /// The shape at pressure ratio r: Φ(r) or ψ(r).
     pub fn shape(&self, r: f64) -> f64 {
         match self {
-            FlowLaw::Sanville { k } => phi(r, *k),
+            FlowLaw::Sanville { k } => phi_flow(r, *k),
             FlowLaw::Iso6358(s) => s.psi(r),
         }
     }
 
-    /// Its derivative in r: [`dphi_dr`] or [`IsoShape::dpsi_dr`].
+    /// Its derivative in r: [`dphi_flow_dr`] or [`IsoShape::dpsi_dr`].
     pub fn dshape_dr(&self, r: f64) -> f64 {
         match self {
-            FlowLaw::Sanville { k } => dphi_dr(r, *k),
+            FlowLaw::Sanville { k } => dphi_flow_dr(r, *k),
             FlowLaw::Iso6358(s) => s.dpsi_dr(r),
         }
     }
@@ -148,10 +182,11 @@ impl FlowLaw {
         }
     }
 
-    /// Where a laminar region starts (ISO 6358), `None` under Sanville's law.
+    /// Where the laminar region starts: [`super::iso6358::LAMINAR_RATIO`] under Sanville's
+    /// law ([`phi_flow`]), [`IsoShape::laminar_start`] under ISO 6358's.
     pub fn laminar_start(&self) -> Option<f64> {
         match self {
-            FlowLaw::Sanville { .. } => None,
+            FlowLaw::Sanville { .. } => Some(super::iso6358::LAMINAR_RATIO),
             FlowLaw::Iso6358(s) => Some(s.laminar_start()),
         }
     }
@@ -159,6 +194,7 @@ impl FlowLaw {
     /// The regime at pressure ratio r.
     pub fn regime(&self, r: f64) -> Regime {
         match self {
+            FlowLaw::Sanville { .. } if r > super::iso6358::LAMINAR_RATIO => Regime::Laminar,
             FlowLaw::Sanville { k } => Regime::at(r, *k),
             FlowLaw::Iso6358(s) => s.regime(r),
         }
@@ -485,6 +521,41 @@ mod tests {
             "{}",
             g.negative.k3
         );
+    }
+
+    /// Sanville's law as the plant uses it (`phi_flow`): Eq. 12 up to r_l = 0.999, then the
+    /// secant to 0 at r = 1. By hand, k = 1.4: Φ(0.999) = √(3.5·(0.999^(1/0.7) −
+    /// 0.999^(2.4/1.4))) = 0.0316058; the secant's slope −Φ(r_l)/0.001 = −31.6058; halfway,
+    /// Φ(0.9995) = 0.0158029 (Eq. 12 gives 0.0223547). Eq. 12's own slope grows without bound
+    /// (−15.786 at r_l, −15811 at 1 − 1e-9: ≈ −1/(2·√(1 − r))); the laminar one is finite up to
+    /// and at r = 1, which is what keeps the loop's Jacobian bounded at a chamber filled to Ps.
+    #[test]
+    fn sanville_laminar_end_keeps_the_slope_finite() {
+        for r in [0.0, 0.3, 0.528, 0.8, 0.971, 0.99, 0.999] {
+            assert_eq!(phi_flow(r, K), phi(r, K), "{r}");
+            assert_eq!(dphi_flow_dr(r, K), dphi_dr(r, K), "{r}");
+        }
+        assert!((phi(0.999, K) - 0.031_605_8).abs() < 1e-7);
+        assert!((phi_flow(0.9995, K) - 0.015_802_9).abs() < 1e-7);
+        assert!((phi(0.9995, K) - 0.022_354_7).abs() < 1e-7);
+        assert_eq!(phi_flow(1.0, K), 0.0);
+        for r in [0.9991, 0.9995, 1.0 - 1e-9, 1.0] {
+            assert!((dphi_flow_dr(r, K) + 31.605_8).abs() < 1e-3, "{r}");
+        }
+        assert!((dphi_dr(0.999, K) + 15.786).abs() < 1e-3);
+        assert!((dphi_dr(1.0 - 1e-9, K) + 15_811.4).abs() < 0.5);
+        // Continuous at r_l, and the flow's derivative there is finite on both sides.
+        let below = phi_flow(0.999 * (1.0 - 1e-12), K);
+        let above = phi_flow(0.999 * (1.0 + 1e-12), K);
+        assert!((below - above).abs() < 1e-10);
+        let law = FlowLaw::Sanville { k: K };
+        assert_eq!(law.laminar_start(), Some(0.999));
+        assert_eq!(law.regime(0.9995), Regime::Laminar);
+        assert_eq!(law.regime(0.99), Regime::Subsonic);
+        // The orifice: the flow into a chamber 0.05 % below the supply follows the line.
+        let o = Orifice::of(&Params::defaults().unwrap());
+        let q = o.mass_flow(1.0, 0.7e6, 0.7e6 * 0.9995);
+        assert!((q / (o.coefficient * 0.7e6 * 0.015_802_9) - 1.0).abs() < 1e-5);
     }
 
     #[test]

@@ -53,7 +53,10 @@ use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
 use crate::sim::{DEFAULT_BAND, StepOptions};
 use crate::{Params, Variant};
-use ctrlkit::ode::Solution;
+use ctrlkit::ode::{Options, Solution};
+
+mod reach;
+pub use reach::ForceReach;
 
 /// The longest horizon of the nonlinear simulation, s: its cost grows with the horizon (≈ 0.8 s
 /// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
@@ -428,6 +431,12 @@ pub struct Outcome {
     /// The threshold, [`HOLDS_WITHIN`].
     #[serde(serialize_with = "crate::num::f64")]
     pub threshold: f64,
+    /// The force loop's reach and accepted steps ([`ForceReach`]; `None` for the position
+    /// loop).
+    pub force_reach: Option<ForceReach>,
+    /// Whether some value of the force setpoint is beyond the reach (the cylinder cannot
+    /// hold it: the run shows the saturation; `None` for the position loop).
+    pub beyond_reach: Option<bool>,
 }
 
 /// The common grid of a horizon: the times of the linear simulation's grid.
@@ -439,6 +448,13 @@ fn grid_times(t_final: f64) -> Result<Vec<f64>> {
 /// Simulate the spec: the cases it asks for and, for both models, the amplitude sweep.
 pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
     spec.validate()?;
+    let reach = match spec.loop_kind {
+        Loop::Force(_) => Some(ForceReach::of(params, &spec.cylinder)),
+        Loop::Position => None,
+    };
+    if let Some(r) = &reach {
+        check_reach(r, &spec.setpoint)?;
+    }
     let plant = CylinderPlant::build(params, spec.cylinder, Variant::Corrected)?;
     let want_lin = spec.models != Models::Nonlinear;
     let want_nl = spec.models != Models::Linear;
@@ -487,7 +503,34 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
             .filter(|_| spec.loop_kind == Loop::Position)
             .map(super::mm),
         threshold: HOLDS_WITHIN,
+        force_reach: reach,
+        beyond_reach: reach.map(|r| setpoint_values(&spec.setpoint).any(|a| r.beyond(a))),
     })
+}
+
+/// Every value the setpoint takes (the step; the step and the pulses' 2 × it; each profile
+/// row).
+fn setpoint_values(s: &Setpoint) -> Box<dyn Iterator<Item = f64> + '_> {
+    match s {
+        Setpoint::Step(a) => Box::new(std::iter::once(*a)),
+        Setpoint::Pulses { amplitude, .. } => Box::new([*amplitude, 2.0 * amplitude].into_iter()),
+        Setpoint::Profile(rows) => Box::new(rows.iter().map(|r| r.1)),
+    }
+}
+
+/// Refuses a force setpoint with a value outside the reach's accepted range, naming it.
+pub fn check_reach(reach: &ForceReach, s: &Setpoint) -> Result<()> {
+    match s {
+        Setpoint::Step(a) => reach.check(*a, "the step"),
+        Setpoint::Pulses { amplitude, .. } => {
+            reach.check(*amplitude, "the step")?;
+            reach.check(2.0 * amplitude, "the pulses, 2 × the step")
+        }
+        Setpoint::Profile(rows) => rows
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, r)| reach.check(r.1, &format!("profile row {}", i + 1))),
+    }
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -661,20 +704,20 @@ fn nonlinear_run(
     match spec.loop_kind {
         Loop::Position => {
             let sys = PositionLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64| {
-                let (r, sol) = closed_loop::simulate(s, x, t, &opts)?;
+            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64, o: &Options| {
+                let (r, sol) = closed_loop::simulate(s, x, t, o)?;
                 Ok((r, sol, false))
             };
-            let (run, _) = piecewise(params, sys, spec, stairs, piece)?;
+            let (run, _) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, None))
         }
         Loop::Force(_) => {
             let sys = ForceLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64| {
-                let (fr, sol) = closed_loop::force::simulate(s, x, t, &opts)?;
+            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64, o: &Options| {
+                let (fr, sol) = closed_loop::force::simulate(s, x, t, o)?;
                 Ok((fr.response, sol, fr.contact_opened))
             };
-            let (run, opened) = piecewise(params, sys, spec, stairs, piece)?;
+            let (run, opened) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, Some(opened)))
         }
     }
@@ -703,13 +746,22 @@ fn scaled_rtol(spec: &Spec, stairs: &[(f64, f64)]) -> f64 {
 /// The setpoint of each piece is the output at rest before [`ClosedLoop::initial_state`]
 /// (y = 0; the held force) plus the stair; the run's y is the output's change from its
 /// initial value and v its rate (dy/dt, or dF_c/dt). `piece` integrates the loop from a
-/// state over a duration: its response, solution and whether the contact opened.
+/// state over a duration with options: its response, solution and whether the contact
+/// opened. The solver's step limit `opts.max_steps` is the whole run's budget, shared by its
+/// pieces (a profile of many rows gets no more steps than a step), so the run's cost is
+/// bounded whatever the setpoint.
 fn piecewise<M: Measured>(
     params: &Params,
     mut sys: ClosedLoop<M>,
     spec: &Spec,
     stairs: &[(f64, f64)],
-    piece: impl Fn(&mut ClosedLoop<M>, &[f64; STATES], f64) -> Result<(Response, Solution, bool)>,
+    opts: &Options,
+    piece: impl Fn(
+        &mut ClosedLoop<M>,
+        &[f64; STATES],
+        f64,
+        &Options,
+    ) -> Result<(Response, Solution, bool)>,
 ) -> Result<(NlRun, bool)> {
     let first = stairs
         .first()
@@ -731,7 +783,24 @@ fn piecewise<M: Measured>(
             sys.start = base + prev_r;
         }
         prev_r = r;
-        let (resp, sol, o) = piece(&mut sys, &x, end - start)?;
+        if run.steps >= opts.max_steps {
+            return Err(
+                ctrlkit::Error::Numerical(ctrlkit::error::NumericalError::SolverFailed {
+                    t: start,
+                    state: x.to_vec(),
+                    why: format!(
+                        "step limit of {} for the whole run reached before t_final = {}",
+                        opts.max_steps, spec.t_final
+                    ),
+                })
+                .into(),
+            );
+        }
+        let left = Options {
+            max_steps: opts.max_steps - run.steps,
+            ..opts.clone()
+        };
+        let (resp, sol, o) = piece(&mut sys, &x, end - start, &left)?;
         let skip = usize::from(!run.t.is_empty());
         run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
         let points = sol.t.iter().zip(&sol.x).skip(skip);
@@ -1001,16 +1070,17 @@ fn rel(a: Option<f64>, b: Option<f64>) -> f64 {
 
 /// The force loop's sweep: [`SWEEP_AMPLITUDES`] steps geometrically spaced in size from
 /// [`FORCE_SWEEP_SMALLEST`] to [`FORCE_SWEEP_LARGEST`] times the limit in their direction
-/// (N): pushes (`push`) up to the supply's headroom (Ps − Pa)·A1 − F0 (P1 = Ps, P2 = Pa
-/// at rest), releases (negative) down to the contact opening at −F0. Both ends are the
+/// (N), the [`ForceReach`]: pushes (`push`) up to the supply's headroom (Ps − Pa)·A1 − F0
+/// (P1 = Ps, P2 = Pa at rest), releases (negative) down to the contact opening at −F0, each
+/// or the stroke's Ke·L/2 if smaller. Both ends are the
 /// physical limits of the force a pneumatic cylinder can put on the part; the valve's
 /// voltage limit is far: a P controller of Kp on the K_s sensor asks Kp·K_s·ΔF volts.
 pub fn force_sweep_amplitudes(params: &Params, c: &Cylinder, push: bool) -> Vec<f64> {
-    let f0 = crate::pneumatic::operating::held_force(params, c);
+    let reach = ForceReach::of(params, c);
     let (limit, sign) = if push {
-        ((params.ps() - params.pa()) * c.a1() - f0, 1.0)
+        (reach.push_n, 1.0)
     } else {
-        (f0, -1.0)
+        (reach.release_n, -1.0)
     };
     let (a, b) = (FORCE_SWEEP_SMALLEST, FORCE_SWEEP_LARGEST * limit);
     let n = SWEEP_AMPLITUDES;

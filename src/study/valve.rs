@@ -230,11 +230,11 @@ mod tests {
         assert!((s.sanville.choked_flow_kg_s / 0.373_465 - 1.0).abs() < 1e-5);
         assert!((s.iso6358.choked_flow_kg_s / s.sanville.choked_flow_kg_s - 1.0).abs() < 1e-9);
         // On this grid the largest difference is at r = 0.999 (0.303 %, the laminar start);
-        // above it the laminar line falls below Eq. 12's √(1 − r) (at r = 1 both are 0).
+        // above it both laws follow their laminar lines, in the same ratio (at r = 1 both 0).
         assert!(s.largest_relative_difference > 0.003);
         assert_eq!(s.curve[1000].relative_difference, 0.0);
         assert_eq!(s.iso6358.laminar_start, Some(0.999));
-        assert_eq!(s.sanville.laminar_start, None);
+        assert_eq!(s.sanville.laminar_start, Some(0.999));
         // The gains of each law are linearize's.
         assert_eq!(s.sanville.gains.k1, linearize(&p).k1);
         assert!((s.iso6358.gains.k1 / 0.025_600_08 - 1.0).abs() < 1e-5);
