@@ -586,3 +586,174 @@ fn force_loop_pulses_are_followed() {
         }
     }
 }
+
+/// The force loop's reach at the defaults (D = 80, d = 25, L = 100 mm; Ps = 0.7, Pa = 0.1,
+/// Δp = 0.02 MPa; Ke = 1e5 N/m), by hand:
+/// A1 = π/4·0.08² = 5.026548e-3 m², A2 = A1 − π/4·0.025² = 4.535674e-3 m²,
+/// F0 = P10·A1 − P20·A2 − Pa·(A1 − A2) = 0.68e6·A1 − 0.12e6·A2 − 0.1e6·(A1 − A2) = 2824.684 N,
+/// push = (Ps − Pa)·A1 − F0 = 3015.929 − 2824.684 = 191.244 N (Ke·L/2 = 5000 N is not the
+/// bound), release = F0; accepted: [−1.2·2824.684, 1.2·191.244] = [−3389.621, 229.493] N.
+/// Returns (F0, push, accepted min, accepted max).
+fn default_reach() -> (f64, f64, f64, f64) {
+    let pi4 = std::f64::consts::FRAC_PI_4;
+    let a1 = pi4 * 0.08f64.powi(2);
+    let a2 = a1 - pi4 * 0.025f64.powi(2);
+    let f0 = 0.68e6 * a1 - 0.12e6 * a2 - 0.1e6 * (a1 - a2);
+    let push = 0.6e6 * a1 - f0;
+    assert!((f0 - 2824.684).abs() < 1e-3 && (push - 191.244).abs() < 1e-3);
+    (f0, push, -1.2 * f0, 1.2 * push)
+}
+
+/// A force step the cylinder cannot hold on the part, and far beyond (past 1.2 × the reach),
+/// is refused before any work — one line naming the flag, its value and the range computed
+/// from the parameters, exit 2 — instead of the solver chattering at P1 → Ps for 4–24 s and
+/// failing with a 10-number state dump (the code before: `--step 1e4N` exited 1 after the
+/// step limit of 2,000,000). The same for the pulses (2 × the step) and a profile row, and
+/// under `--load 373N` (F0 = 373 N: [−447.6, 1.2·(3015.929 − 373)] = [−447.6, 3171.514] N).
+#[test]
+fn a_force_step_beyond_the_reach_is_refused_with_the_computed_range() {
+    let (_, _, lo, hi) = default_reach();
+    // The message's bounds are rounded inwards to 1 mN.
+    let (lo_text, hi_text) = ("-3389.621 N", "229.493 N");
+    assert!(
+        (lo - -3389.621).abs() < 1e-3 && (hi - 229.493).abs() < 1e-3,
+        "{lo} {hi}"
+    );
+    let start = std::time::Instant::now();
+    for step in [
+        "1e4N",
+        "-1e4N",
+        "1e5N",
+        "1e6N",
+        "1e9N",
+        "229.5N",
+        "-3389.63N",
+        "5kN",
+    ] {
+        for extra in [&[][..], &["--no-sweep"][..]] {
+            let mut args = vec!["--loop", "force", "--step", step];
+            args.extend_from_slice(extra);
+            bad(
+                &args,
+                &[
+                    "--step",
+                    step,
+                    lo_text,
+                    hi_text,
+                    "beyond what the cylinder can hold",
+                ],
+            );
+        }
+    }
+    bad(
+        &["--loop", "force", "--step", "115N", "--pulses"],
+        &["--step", "115N", "--pulses", "230 N", hi_text],
+    );
+    let prof = dir().join("force_profile_beyond.csv");
+    std::fs::write(&prof, "time,force\n0,10\n1,5000\n").unwrap();
+    let p = prof.to_str().unwrap();
+    bad(
+        &["--loop", "force", "--profile", p],
+        &["--profile", "data row 2", "5000 N", lo_text, hi_text],
+    );
+    let push_373 = 0.6e6 * std::f64::consts::PI * 0.04f64.powi(2) - 373.0;
+    assert!((1.2 * push_373 - 3171.5147).abs() < 1e-3, "{push_373}");
+    bad(
+        &["--loop", "force", "--load", "373N", "--step", "3172N"],
+        &["--step", "3172N", "-447.6 N", "3171.514 N", "F0 = 373 N"],
+    );
+    // Refused before any work: 21 refusals, no tuner, no solver.
+    assert!(
+        start.elapsed().as_secs_f64() < 20.0,
+        "{:?}",
+        start.elapsed()
+    );
+}
+
+/// Steps inside the accepted range answer with the physics. Inside the reach (172 N = 0.9 ×
+/// 191.244 N) the tuned PI settles on the setpoint (measured 16.45 s; the valve's gain falls
+/// as P1 nears Ps). Beyond it (210 N) the result says so and the force ends at the reach,
+/// P1 = Ps, P2 = Pa: ΔF = (Ps − Pa)·A1 − F0 = 191.244 N (measured to 1e-9). A release past
+/// F0 (−3389 N, the edge of the range) opens the contact and the force ends at −F0. On the
+/// code before, the Sanville flow's infinite slope at zero drop made the last one chatter to
+/// the step limit (35 s in release, exit 1).
+#[test]
+fn force_steps_inside_the_range_answer_with_the_physics() {
+    let (f0, push, _, _) = default_reach();
+    let csv = dir().join("force_reach.csv");
+    let c = csv.to_str().unwrap();
+    let nl = |step: &'static str, t: &'static str| -> (Value, Vec<Vec<f64>>) {
+        let v = json(&[
+            "--loop",
+            "force",
+            "--step",
+            step,
+            "--t-final",
+            t,
+            "--model",
+            "nonlinear",
+            "--no-sweep",
+            "--csv",
+            c,
+        ]);
+        (v, csv_rows(&csv))
+    };
+    let (v, rows) = nl("172N", "30s");
+    let reach = &v["force_reach"];
+    assert!((f(&reach["push_n"]) - push).abs() < 1e-9 && reach["push_by_stroke"] == false);
+    assert!((f(&reach["release_n"]) - f0).abs() < 1e-9);
+    assert_eq!(v["beyond_reach"], false);
+    let case = &v["cases"][0];
+    assert_eq!(case["step_info"]["settled"], true, "{case}");
+    let last = rows.last().unwrap();
+    assert!((last[2] - 172.0).abs() < 0.02 * 172.0, "{last:?}");
+
+    let (v, rows) = nl("210N", "30s");
+    assert_eq!(v["beyond_reach"], true);
+    assert_eq!(v["cases"][0]["step_info"]["settled"], false);
+    let last = rows.last().unwrap();
+    assert!((last[2] - push).abs() < 1e-3 * push, "{last:?} vs {push}");
+    // The chambers at the supply and the atmosphere (MPa).
+    assert!(
+        (last[4] - 0.7).abs() < 1e-4 && (last[5] - 0.1).abs() < 1e-4,
+        "{last:?}"
+    );
+    let text = pumpgrind()
+        .args([
+            "simulate",
+            "--loop",
+            "force",
+            "--step",
+            "210N",
+            "--model",
+            "nonlinear",
+        ])
+        .args(["--no-sweep", "--t-final", "2s"])
+        .assert()
+        .success();
+    let t = String::from_utf8_lossy(&text.get_output().stdout).to_string();
+    assert!(t.contains("BEYOND what the cylinder can produce"), "{t}");
+    assert!(t.contains("to +1.9124e2 N (limited by the supply)"), "{t}");
+
+    let (v, rows) = nl("-3389N", "7s");
+    assert_eq!(v["beyond_reach"], true);
+    assert_eq!(v["cases"][0]["contact_opened"], true);
+    let last = rows.last().unwrap();
+    assert!((last[2] + f0).abs() < 1e-6 * f0, "{last:?}");
+}
+
+/// The default force command with a release, its sweep down to 1.2·F0 included, answers:
+/// before the laminar end of the flow law the sweep's −3389.6 N row chattered to the step
+/// limit (33 s in release, exit 1).
+#[test]
+fn the_release_sweep_of_the_default_preload_answers() {
+    let v = json(&["--loop", "force", "--step", "-10N"]);
+    let rows = v["amplitude_sweep"].as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    let last = &rows[9];
+    assert!(
+        (f(&last["amplitude"]) - default_reach().2).abs() < 1e-6,
+        "{last}"
+    );
+    assert_eq!(last["contact_opened"], true);
+}

@@ -36,7 +36,8 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
         None => params,
     };
     let (spec, source) = spec(a, &set, &params)?;
-    let out = study::simulate_loop(&params, &spec).map_err(|e| solver_failure(e, &spec))?;
+    let out = study::simulate_loop(&params, &spec)
+        .map_err(|e| solver_failure(e, spec.loop_kind.name(), spec.rtol))?;
     if let Some(t) = &plot_out {
         t.write(&super::plot::render(&figure(&out), t.format())?)?;
     }
@@ -60,7 +61,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<String> {
 
 /// A nonlinear run the solver could not finish, as one line without the state: what
 /// stopped, when, and what the user can change (exit 1: not bad input). Other errors pass.
-fn solver_failure(e: pumpgrind::Error, spec: &Spec) -> anyhow::Error {
+fn solver_failure(e: pumpgrind::Error, loop_name: &str, rtol: f64) -> anyhow::Error {
     use ctrlkit::error::NumericalError;
     let pumpgrind::Error::Core(ctrlkit::Error::Numerical(NumericalError::SolverFailed {
         t,
@@ -71,10 +72,9 @@ fn solver_failure(e: pumpgrind::Error, spec: &Spec) -> anyhow::Error {
         return e.into();
     };
     anyhow::anyhow!(
-        "the nonlinear solver could not finish the {} loop: it stopped at t = {} s ({why}); a looser --rtol (now {}), a shorter --t-final or --no-sweep asks fewer steps",
-        spec.loop_kind.name(),
+        "the nonlinear solver could not finish the {loop_name} loop: it stopped at t = {} s ({why}); a looser --rtol (now {}), a shorter --t-final, other --pid gains or --no-sweep asks fewer steps",
         sci(*t),
-        sci(spec.rtol)
+        sci(rtol)
     )
 }
 
@@ -726,4 +726,47 @@ fn sweep_panel(out: &Outcome, force: bool) -> Panel {
     };
     p.log_x = true;
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::solver_failure;
+    use pumpgrind::error::NumericalError;
+
+    /// A solver that stopped is one line without its 10-number state: what stopped, when,
+    /// what to change; exit 1 (not bad input). Other errors pass through unchanged.
+    #[test]
+    fn a_solver_failure_is_one_line_without_the_state() {
+        let e = pumpgrind::Error::Core(ctrlkit::Error::Numerical(NumericalError::SolverFailed {
+            t: 1.6348,
+            state: vec![1.0e-3, 2.0, 6.8e5, 7.0e5, 1e-4, 2e-4, 3e-4, 0.5, 0.0, 0.0],
+            why: "step limit of 2000000 reached before t_final = 7.32".into(),
+        }));
+        let plain = e.to_string();
+        assert!(plain.contains("x = ["), "{plain}");
+        let e = solver_failure(e, "force", 1e-9);
+        let argv: Vec<String> = ["pumpgrind", "simulate"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let line = super::super::error_line(&e, &argv);
+        assert_eq!(line.lines().count(), 1, "{line}");
+        for needle in [
+            "force loop",
+            "t = 1.6348e0 s",
+            "step limit of 2000000",
+            "--rtol (now 1.0000e-9)",
+            "--t-final",
+        ] {
+            assert!(line.contains(needle), "{line} lacks {needle}");
+        }
+        assert!(
+            !line.contains("x = [") && !line.contains("680000"),
+            "{line}"
+        );
+        assert_eq!(super::super::exit_code(&e), 1);
+        let other = pumpgrind::Error::invalid(pumpgrind::Param::Load, "1 N", "test");
+        let passed = solver_failure(other, "force", 1e-9);
+        assert!(passed.downcast_ref::<pumpgrind::Error>().is_some());
+    }
 }

@@ -70,9 +70,14 @@ impl ForceReach {
         }
     }
 
-    /// Whether a force change `a` (N) is an accepted setpoint.
+    /// Whether a force change `a` (N) is an accepted setpoint: inside the range, its ends
+    /// included up to a relative 1e-12 (so −1.2·373 N typed as −447.6 N is accepted although
+    /// the computed end is −447.59999999999985).
     pub fn accepts(&self, a: f64) -> bool {
-        a.is_finite() && a >= self.accepted_min_n && a <= self.accepted_max_n
+        let slack = |x: f64| 1e-12 * x.abs();
+        a.is_finite()
+            && a >= self.accepted_min_n - slack(self.accepted_min_n)
+            && a <= self.accepted_max_n + slack(self.accepted_max_n)
     }
 
     /// Whether a force change `a` (N) is beyond what the cylinder can hold.
@@ -80,12 +85,23 @@ impl ForceReach {
         a > self.push_n || a < -self.release_n
     }
 
-    /// The accepted range and where it comes from, in words (for a refusal), to 1 mN: the
-    /// bounds rounded inwards (so a printed bound is itself accepted), the reach to nearest.
+    /// The accepted range and where it comes from, in words (for a refusal), to 1 mN: each
+    /// bound to the nearest mN, or the next one inwards if that is not accepted (so a printed
+    /// bound is itself accepted).
     pub fn range_text(&self) -> String {
-        let n = |x: f64| crate::error::number((x * 1e3).round() / 1e3);
-        let lo = crate::error::number((self.accepted_min_n * 1e3).ceil() / 1e3);
-        let hi = crate::error::number((self.accepted_max_n * 1e3).floor() / 1e3);
+        let mn = |x: f64| (x * 1e3).round() / 1e3;
+        let n = |x: f64| crate::error::number(mn(x));
+        let inside = |x: f64, inward: f64| {
+            let r = mn(x);
+            let r = if self.accepts(r) {
+                r
+            } else {
+                ((x * 1e3).round() + inward) / 1e3
+            };
+            crate::error::number(r)
+        };
+        let lo = inside(self.accepted_min_n, 1.0);
+        let hi = inside(self.accepted_max_n, -1.0);
         let push = if self.push_by_stroke {
             "Ke·L/2, the stroke left to the outer stop"
         } else {
@@ -156,7 +172,7 @@ mod tests {
         assert!(!r.beyond(191.24) && r.beyond(191.25) && r.beyond(-2824.69));
         assert!(!r.beyond(-2824.68));
         let e = r.check(1e4, "the step").unwrap_err().to_string();
-        // The printed bounds are rounded inwards to 1 mN, so each is itself accepted.
+        // The printed bounds are to 1 mN, each itself accepted.
         let t = "accepted: -3389.621 N ≤ ΔF ≤ 229.493 N (1.2 × the reach from the preload F0 = 2824.684 N: a push of 191.244 N";
         assert!(e.contains("10000 N (the step)") && e.contains(t), "{e}");
         assert!(r.accepts(-3389.621) && r.accepts(229.493));
