@@ -757,3 +757,42 @@ fn the_release_sweep_of_the_default_preload_answers() {
     );
     assert_eq!(last["contact_opened"], true);
 }
+
+/// A sampled controller whose samples over the horizon exceed the solver's step budget
+/// (2e6: each sample instant is a step) is refused before any work, naming the horizon, the
+/// sample count and the longest horizon at that rate (1 MHz × 1000 s = 1e9 samples; at most
+/// 2e6/1e6 = 2 s). It used to run into the step limit after ≈ 20 s and 1.9 GB.
+#[test]
+fn a_sampled_controller_beyond_the_step_budget_is_refused() {
+    bad(
+        &[
+            "--loop",
+            "force",
+            "--step",
+            "10N",
+            "--rate",
+            "1MHz",
+            "--t-final",
+            "1000s",
+        ],
+        &[
+            "--t-final",
+            "1000 s",
+            "1e9 samples",
+            "≤ 2000000",
+            "horizon ≤ 2 s",
+        ],
+    );
+    bad(
+        &[
+            "--step",
+            "1mm",
+            "--rate",
+            "1MHz",
+            "--t-final",
+            "2.5s",
+            "--no-sweep",
+        ],
+        &["--t-final", "2.5 s", "2.5e6 samples", "horizon ≤ 2 s"],
+    );
+}

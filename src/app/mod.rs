@@ -386,7 +386,7 @@ fn internal_name(sub: &str, p: DomainParam) -> Option<&'static str> {
         }
         ("disturb", DomainParam::Scenario(S::Band)) => Some("the settling band"),
         // The default horizon, which the user did not write (it said "parameter `t_final`").
-        ("disturb", DomainParam::Scenario(S::TFinal)) => Some("the default --t-final"),
+        ("disturb" | "simulate", DomainParam::Scenario(S::TFinal)) => Some("the default --t-final"),
         ("size", DomainParam::Sizing(pumpgrind::error::SizingField::Force)) => {
             Some("the Eq. 1 force F_n = ratio·F_t")
         }

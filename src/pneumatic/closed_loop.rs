@@ -373,6 +373,11 @@ pub(crate) fn scaled_jacobian_times<S: System>(
     }
 }
 
+/// The solver's step budget of a closed-loop run (`simulate` shares it between the pieces
+/// of a staircase setpoint): at ≈ 1–3 µs a step and 88 bytes of trajectory a step (release
+/// build), 2e6 steps bound a run to seconds and ≈ 0.2–0.3 GB.
+pub const MAX_STEPS: usize = 2_000_000;
+
 /// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by
 /// `SCALE` times `rtol`, [`Method::Auto`]: Tsitouras 5(4) (explicit) while the loop is not
 /// stiff, ESDIRK3(4) (implicit, L-stable, one-step, so the frequent event restarts cost
@@ -391,7 +396,7 @@ pub fn options(rtol: f64) -> Options {
         rtol,
         atol: SCALE.iter().map(|s| s * rtol).collect(),
         method: Method::Auto,
-        max_steps: 2_000_000,
+        max_steps: MAX_STEPS,
         max_step: None,
     }
 }

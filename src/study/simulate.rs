@@ -235,7 +235,8 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 
 impl Spec {
     /// Check the spec: setpoints of the position loop inside the stroke, a positive horizon, a
-    /// rate in (0, 1 MHz], a tolerance in (0, 1).
+    /// rate in (0, 1 MHz] whose samples over the horizon fit the solver's step budget, a
+    /// tolerance in (0, 1).
     /// For the force loop: through the contact, a finite non-zero step or pulse height, or a
     /// finite profile (a setpoint below −F0 is a result, the contact opening, not an error).
     pub fn validate(&self) -> Result<()> {
@@ -289,7 +290,39 @@ impl Spec {
                 ),
             ));
         }
-        Ok(())
+        self.check_samples()
+    }
+}
+
+impl Spec {
+    /// Refuses a sampled controller whose samples over the longest horizon that runs exceed
+    /// the solver's step budget ([`closed_loop::MAX_STEPS`]): each sample instant is a
+    /// solver step, so such a run can only fail, after spending the whole budget.
+    fn check_samples(&self) -> Result<()> {
+        let Some(f) = self.rate_hz else {
+            return Ok(());
+        };
+        let sweep = self.sweep && self.models == Models::Both;
+        let t = if sweep {
+            self.t_final.max(self.sweep_t_final)
+        } else {
+            self.t_final
+        };
+        let budget = closed_loop::MAX_STEPS as f64;
+        if f * t <= budget {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            Param::Scenario(ScenarioField::TFinal),
+            format!("{} s", crate::error::number(t)),
+            format!(
+                "with the controller sampled at {} Hz that is {} samples, each a solver step; accepted: rate·horizon ≤ {} (the solver's step budget), here a horizon ≤ {} s",
+                crate::error::number(f),
+                crate::error::number((f * t).round()),
+                closed_loop::MAX_STEPS,
+                crate::error::number(budget / f)
+            ),
+        ))
     }
 }
 
@@ -784,23 +817,19 @@ fn piecewise<M: Measured>(
         }
         prev_r = r;
         if run.steps >= opts.max_steps {
-            return Err(
-                ctrlkit::Error::Numerical(ctrlkit::error::NumericalError::SolverFailed {
-                    t: start,
-                    state: x.to_vec(),
-                    why: format!(
-                        "step limit of {} for the whole run reached before t_final = {}",
-                        opts.max_steps, spec.t_final
-                    ),
-                })
-                .into(),
-            );
+            return Err(budget_spent(
+                start,
+                x.to_vec(),
+                opts.max_steps,
+                spec.t_final,
+            ));
         }
         let left = Options {
             max_steps: opts.max_steps - run.steps,
             ..opts.clone()
         };
-        let (resp, sol, o) = piece(&mut sys, &x, end - start, &left)?;
+        let (resp, sol, o) = piece(&mut sys, &x, end - start, &left)
+            .map_err(|e| in_run(e, start, opts.max_steps, spec.t_final))?;
         let skip = usize::from(!run.t.is_empty());
         run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
         let points = sol.t.iter().zip(&sol.x).skip(skip);
@@ -823,6 +852,40 @@ fn piecewise<M: Measured>(
         start = end;
     }
     Ok((run, opened))
+}
+
+/// The run's step budget `max` spent at `t` (s, in `state`) before `t_final`.
+fn budget_spent(t: f64, state: Vec<f64>, max: usize, t_final: f64) -> Error {
+    ctrlkit::Error::Numerical(ctrlkit::error::NumericalError::SolverFailed {
+        t,
+        state,
+        why: format!(
+            "step limit of {max} for the whole run reached before t_final = {} s",
+            crate::error::number(t_final)
+        ),
+    })
+    .into()
+}
+
+/// A piece's solver failure as the run's: its time from the run's start (the piece began at
+/// `start`), a spent step limit as the run's budget `max`.
+fn in_run(e: Error, start: f64, max: usize, t_final: f64) -> Error {
+    use ctrlkit::error::NumericalError;
+    match e {
+        Error::Core(ctrlkit::Error::Numerical(NumericalError::SolverFailed { t, state, why })) => {
+            if why.starts_with("step limit") {
+                budget_spent(start + t, state, max, t_final)
+            } else {
+                ctrlkit::Error::Numerical(NumericalError::SolverFailed {
+                    t: start + t,
+                    state,
+                    why,
+                })
+                .into()
+            }
+        }
+        other => other,
+    }
 }
 
 fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
