@@ -53,7 +53,10 @@ use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
 use crate::sim::{DEFAULT_BAND, StepOptions};
 use crate::{Params, Variant};
-use ctrlkit::ode::Solution;
+use ctrlkit::ode::{Options, Solution};
+
+mod reach;
+pub use reach::ForceReach;
 
 /// The longest horizon of the nonlinear simulation, s: its cost grows with the horizon (≈ 0.8 s
 /// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
@@ -232,7 +235,8 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 
 impl Spec {
     /// Check the spec: setpoints of the position loop inside the stroke, a positive horizon, a
-    /// rate in (0, 1 MHz], a tolerance in (0, 1).
+    /// rate in (0, 1 MHz] whose samples over the horizon fit the solver's step budget, a
+    /// tolerance in (0, 1).
     /// For the force loop: through the contact, a finite non-zero step or pulse height, or a
     /// finite profile (a setpoint below −F0 is a result, the contact opening, not an error).
     pub fn validate(&self) -> Result<()> {
@@ -286,7 +290,39 @@ impl Spec {
                 ),
             ));
         }
-        Ok(())
+        self.check_samples()
+    }
+}
+
+impl Spec {
+    /// Refuses a sampled controller whose samples over the longest horizon that runs exceed
+    /// the solver's step budget ([`closed_loop::MAX_STEPS`]): each sample instant is a
+    /// solver step, so such a run can only fail, after spending the whole budget.
+    fn check_samples(&self) -> Result<()> {
+        let Some(f) = self.rate_hz else {
+            return Ok(());
+        };
+        let sweep = self.sweep && self.models == Models::Both;
+        let t = if sweep {
+            self.t_final.max(self.sweep_t_final)
+        } else {
+            self.t_final
+        };
+        let budget = closed_loop::MAX_STEPS as f64;
+        if f * t <= budget {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            Param::Scenario(ScenarioField::TFinal),
+            format!("{} s", crate::error::number(t)),
+            format!(
+                "with the controller sampled at {} Hz that is {} samples, each a solver step; accepted: rate·horizon ≤ {} (the solver's step budget), here a horizon ≤ {} s",
+                crate::error::number(f),
+                crate::error::number((f * t).round()),
+                closed_loop::MAX_STEPS,
+                crate::error::number(budget / f)
+            ),
+        ))
     }
 }
 
@@ -428,6 +464,12 @@ pub struct Outcome {
     /// The threshold, [`HOLDS_WITHIN`].
     #[serde(serialize_with = "crate::num::f64")]
     pub threshold: f64,
+    /// The force loop's reach and accepted steps ([`ForceReach`]; `None` for the position
+    /// loop).
+    pub force_reach: Option<ForceReach>,
+    /// Whether some value of the force setpoint is beyond the reach (the cylinder cannot
+    /// hold it: the run shows the saturation; `None` for the position loop).
+    pub beyond_reach: Option<bool>,
 }
 
 /// The common grid of a horizon: the times of the linear simulation's grid.
@@ -439,6 +481,13 @@ fn grid_times(t_final: f64) -> Result<Vec<f64>> {
 /// Simulate the spec: the cases it asks for and, for both models, the amplitude sweep.
 pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
     spec.validate()?;
+    let reach = match spec.loop_kind {
+        Loop::Force(_) => Some(ForceReach::of(params, &spec.cylinder)),
+        Loop::Position => None,
+    };
+    if let Some(r) = &reach {
+        check_reach(r, &spec.setpoint)?;
+    }
     let plant = CylinderPlant::build(params, spec.cylinder, Variant::Corrected)?;
     let want_lin = spec.models != Models::Nonlinear;
     let want_nl = spec.models != Models::Linear;
@@ -487,7 +536,34 @@ pub fn simulate_loop(params: &Params, spec: &Spec) -> Result<Outcome> {
             .filter(|_| spec.loop_kind == Loop::Position)
             .map(super::mm),
         threshold: HOLDS_WITHIN,
+        force_reach: reach,
+        beyond_reach: reach.map(|r| setpoint_values(&spec.setpoint).any(|a| r.beyond(a))),
     })
+}
+
+/// Every value the setpoint takes (the step; the step and the pulses' 2 × it; each profile
+/// row).
+fn setpoint_values(s: &Setpoint) -> Box<dyn Iterator<Item = f64> + '_> {
+    match s {
+        Setpoint::Step(a) => Box::new(std::iter::once(*a)),
+        Setpoint::Pulses { amplitude, .. } => Box::new([*amplitude, 2.0 * amplitude].into_iter()),
+        Setpoint::Profile(rows) => Box::new(rows.iter().map(|r| r.1)),
+    }
+}
+
+/// Refuses a force setpoint with a value outside the reach's accepted range, naming it.
+pub fn check_reach(reach: &ForceReach, s: &Setpoint) -> Result<()> {
+    match s {
+        Setpoint::Step(a) => reach.check(*a, "the step"),
+        Setpoint::Pulses { amplitude, .. } => {
+            reach.check(*amplitude, "the step")?;
+            reach.check(2.0 * amplitude, "the pulses, 2 × the step")
+        }
+        Setpoint::Profile(rows) => rows
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, r)| reach.check(r.1, &format!("profile row {}", i + 1))),
+    }
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -661,20 +737,20 @@ fn nonlinear_run(
     match spec.loop_kind {
         Loop::Position => {
             let sys = PositionLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64| {
-                let (r, sol) = closed_loop::simulate(s, x, t, &opts)?;
+            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64, o: &Options| {
+                let (r, sol) = closed_loop::simulate(s, x, t, o)?;
                 Ok((r, sol, false))
             };
-            let (run, _) = piecewise(params, sys, spec, stairs, piece)?;
+            let (run, _) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, None))
         }
         Loop::Force(_) => {
             let sys = ForceLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64| {
-                let (fr, sol) = closed_loop::force::simulate(s, x, t, &opts)?;
+            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64, o: &Options| {
+                let (fr, sol) = closed_loop::force::simulate(s, x, t, o)?;
                 Ok((fr.response, sol, fr.contact_opened))
             };
-            let (run, opened) = piecewise(params, sys, spec, stairs, piece)?;
+            let (run, opened) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, Some(opened)))
         }
     }
@@ -703,13 +779,22 @@ fn scaled_rtol(spec: &Spec, stairs: &[(f64, f64)]) -> f64 {
 /// The setpoint of each piece is the output at rest before [`ClosedLoop::initial_state`]
 /// (y = 0; the held force) plus the stair; the run's y is the output's change from its
 /// initial value and v its rate (dy/dt, or dF_c/dt). `piece` integrates the loop from a
-/// state over a duration: its response, solution and whether the contact opened.
+/// state over a duration with options: its response, solution and whether the contact
+/// opened. The solver's step limit `opts.max_steps` is the whole run's budget, shared by its
+/// pieces (a profile of many rows gets no more steps than a step), so the run's cost is
+/// bounded whatever the setpoint.
 fn piecewise<M: Measured>(
     params: &Params,
     mut sys: ClosedLoop<M>,
     spec: &Spec,
     stairs: &[(f64, f64)],
-    piece: impl Fn(&mut ClosedLoop<M>, &[f64; STATES], f64) -> Result<(Response, Solution, bool)>,
+    opts: &Options,
+    piece: impl Fn(
+        &mut ClosedLoop<M>,
+        &[f64; STATES],
+        f64,
+        &Options,
+    ) -> Result<(Response, Solution, bool)>,
 ) -> Result<(NlRun, bool)> {
     let first = stairs
         .first()
@@ -731,7 +816,20 @@ fn piecewise<M: Measured>(
             sys.start = base + prev_r;
         }
         prev_r = r;
-        let (resp, sol, o) = piece(&mut sys, &x, end - start)?;
+        if run.steps >= opts.max_steps {
+            return Err(budget_spent(
+                start,
+                x.to_vec(),
+                opts.max_steps,
+                spec.t_final,
+            ));
+        }
+        let left = Options {
+            max_steps: opts.max_steps - run.steps,
+            ..opts.clone()
+        };
+        let (resp, sol, o) = piece(&mut sys, &x, end - start, &left)
+            .map_err(|e| in_run(e, start, opts.max_steps, spec.t_final))?;
         let skip = usize::from(!run.t.is_empty());
         run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
         let points = sol.t.iter().zip(&sol.x).skip(skip);
@@ -754,6 +852,40 @@ fn piecewise<M: Measured>(
         start = end;
     }
     Ok((run, opened))
+}
+
+/// The run's step budget `max` spent at `t` (s, in `state`) before `t_final`.
+fn budget_spent(t: f64, state: Vec<f64>, max: usize, t_final: f64) -> Error {
+    ctrlkit::Error::Numerical(ctrlkit::error::NumericalError::SolverFailed {
+        t,
+        state,
+        why: format!(
+            "step limit of {max} for the whole run reached before t_final = {} s",
+            crate::error::number(t_final)
+        ),
+    })
+    .into()
+}
+
+/// A piece's solver failure as the run's: its time from the run's start (the piece began at
+/// `start`), a spent step limit as the run's budget `max`.
+fn in_run(e: Error, start: f64, max: usize, t_final: f64) -> Error {
+    use ctrlkit::error::NumericalError;
+    match e {
+        Error::Core(ctrlkit::Error::Numerical(NumericalError::SolverFailed { t, state, why })) => {
+            if why.starts_with("step limit") {
+                budget_spent(start + t, state, max, t_final)
+            } else {
+                ctrlkit::Error::Numerical(NumericalError::SolverFailed {
+                    t: start + t,
+                    state,
+                    why,
+                })
+                .into()
+            }
+        }
+        other => other,
+    }
 }
 
 fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result<Case> {
@@ -1001,16 +1133,17 @@ fn rel(a: Option<f64>, b: Option<f64>) -> f64 {
 
 /// The force loop's sweep: [`SWEEP_AMPLITUDES`] steps geometrically spaced in size from
 /// [`FORCE_SWEEP_SMALLEST`] to [`FORCE_SWEEP_LARGEST`] times the limit in their direction
-/// (N): pushes (`push`) up to the supply's headroom (Ps − Pa)·A1 − F0 (P1 = Ps, P2 = Pa
-/// at rest), releases (negative) down to the contact opening at −F0. Both ends are the
+/// (N), the [`ForceReach`]: pushes (`push`) up to the supply's headroom (Ps − Pa)·A1 − F0
+/// (P1 = Ps, P2 = Pa at rest), releases (negative) down to the contact opening at −F0, each
+/// or the stroke's Ke·L/2 if smaller. Both ends are the
 /// physical limits of the force a pneumatic cylinder can put on the part; the valve's
 /// voltage limit is far: a P controller of Kp on the K_s sensor asks Kp·K_s·ΔF volts.
 pub fn force_sweep_amplitudes(params: &Params, c: &Cylinder, push: bool) -> Vec<f64> {
-    let f0 = crate::pneumatic::operating::held_force(params, c);
+    let reach = ForceReach::of(params, c);
     let (limit, sign) = if push {
-        ((params.ps() - params.pa()) * c.a1() - f0, 1.0)
+        (reach.push_n, 1.0)
     } else {
-        (f0, -1.0)
+        (reach.release_n, -1.0)
     };
     let (a, b) = (FORCE_SWEEP_SMALLEST, FORCE_SWEEP_LARGEST * limit);
     let n = SWEEP_AMPLITUDES;
