@@ -346,6 +346,9 @@ fn profile(path: &Path, unit: &str, factor: f64) -> Result<Vec<(f64, f64)>, Inpu
     let shown = path.display();
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("--profile {shown}: cannot read it: {e}")))?;
+    // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first row: left
+    // in, it made that row a "header" and dropped it.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut rows: Vec<(f64, f64)> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -732,6 +735,25 @@ fn sweep_panel(out: &Outcome, force: bool) -> Panel {
 mod tests {
     use super::solver_failure;
     use pumpgrind::error::NumericalError;
+
+    /// A profile saved with a UTF-8 byte-order mark keeps its first row (0 s, 1 mm): the mark
+    /// made it a "header" and the setpoint was 0 until the second row. With a real header
+    /// the BOM is before the header, which is still skipped.
+    #[test]
+    fn a_profile_with_a_byte_order_mark_keeps_its_first_row() {
+        let dir = std::env::temp_dir().join(format!("pumpgrind-bom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (name, text) in [
+            ("bom.csv", "\u{feff}0,1\n5,2\n"),
+            ("bom_header.csv", "\u{feff}time,setpoint\n0,1\n5,2\n"),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).unwrap();
+            let rows = super::profile(&path, "mm", 1e-3).unwrap();
+            assert_eq!(rows, vec![(0.0, 1e-3), (5.0, 2e-3)], "{name}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// A solver that stopped is one line without its 10-number state: what stopped, when,
     /// what to change; exit 1 (not bad input). Other errors pass through unchanged.
