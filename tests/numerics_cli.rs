@@ -177,3 +177,24 @@ fn step_horizons_and_bands_out_of_reach_are_refused() {
         assert!((ts / -band.ln() - 1.0).abs() < 1e-6, "{extra:?}: {ts}");
     }
 }
+
+/// A loop with 1 + L(∞) = 0 (the leading coefficients of N and D cancel) has an improper or
+/// no closed loop: s/(1 − s) closes to T = s, yet den + num = 1 was reported "STABLE — a
+/// constant polynomial has no roots"; −s/(s + 1) was called a stable closed loop by `bode`.
+/// Refused, one line, exit 2; a well-posed neighbour (s/(s + 1)) is analysed.
+#[test]
+fn ill_posed_loops_are_refused() {
+    for args in [
+        ["hurwitz", "--num", "1 0", "--den", "-1 1"],
+        ["hurwitz", "--num", "-1 0 0", "--den", "1 1 1"],
+        ["bode", "--num", "-1 0", "--den", "1 1"],
+    ] {
+        let (code, text) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {text}");
+        assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+        assert!(text.contains("ill-posed") && text.contains("1 + L(∞)"), "{text}");
+    }
+    let (code, text) = run(&["hurwitz", "--num", "1 0", "--den", "1 1"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("STABLE"), "{text}");
+}

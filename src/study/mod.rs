@@ -52,6 +52,11 @@ pub fn mm(x: f64) -> f64 {
 /// leave f64 although every coefficient is finite (1e308/(1e308·s + 1e308) closes to
 /// 1e308·s + 2e308): the loop is then closed from the scaled form, whose sum is finite.
 pub(crate) fn closable(g: &crate::Tf) -> crate::error::Result<crate::Tf> {
+    // Well posed: 1 + G(∞) ≠ 0, or den + num loses the leading term of den (G = s/(1 − s):
+    // den + num = 1, "stable, no roots", while the closed loop is T = s).
+    if (g.num() + g.den()).degree() < g.den().degree() {
+        return Err(ctrlkit::Error::Input(ctrlkit::error::InputError::IllPosedFeedback).into());
+    }
     let (n, d) = (g.num().coeffs(), g.den().coeffs());
     let overflows = (0..n.len().max(d.len()))
         .any(|k| !(n.get(k).unwrap_or(&0.0) + d.get(k).unwrap_or(&0.0)).is_finite());

@@ -47,9 +47,12 @@ pub enum InputError {
         /// What was being attempted.
         what: &'static str,
     },
-    /// A negative feedback loop whose closed-loop denominator `1 + G·H` (times the
-    /// denominators) is identically zero, so the loop has no transfer function.
-    #[error("ill-posed feedback loop: the closed-loop denominator is identically zero")]
+    /// A negative feedback loop with 1 + G·H(∞) = 0: the closed-loop denominator (times the
+    /// denominators) is identically zero or loses its leading term, so the loop has no
+    /// transfer function or an improper one (L = s/(1 − s): T = s).
+    #[error(
+        "ill-posed feedback loop: 1 + L(s) vanishes as s → ∞ (the leading coefficients of numerator and denominator cancel), so the closed loop is improper or undefined; a loop with 1 + L(∞) ≠ 0"
+    )]
     IllPosedFeedback,
     /// A transfer function with more zeros than poles cannot be simulated.
     #[error(

@@ -338,7 +338,8 @@ impl Tf {
     pub fn feedback(&self, h: &Tf) -> Result<Tf> {
         let op = |g: &Tf, h: &Tf| (&g.num * &h.den, &(&g.den * &h.den) + &(&g.num * &h.num));
         let (num, den) = self.combine(h, op);
-        if den.is_zero() {
+        // 1 + G·H(∞) = 0: the leading terms of D_G·D_H and N_G·N_H cancel.
+        if den.is_zero() || den.degree() < (&self.den * &h.den).degree() {
             return Err(Error::Input(InputError::IllPosedFeedback));
         }
         Tf::new(num, den)
@@ -615,6 +616,24 @@ mod tests {
 
     fn tf(num: &[f64], den: &[f64]) -> Tf {
         Tf::from_descending(num, den).unwrap()
+    }
+
+    /// 1 + G·H(∞) = 0 is ill-posed: s/(1 − s) under unity feedback would be T = s (improper),
+    /// and G = −1 with H = 1 has no closed loop at all. A loop whose leading terms do not
+    /// cancel closes: s/(s + 1) gives s/(2s + 1).
+    #[test]
+    fn feedback_with_cancelling_leading_terms_is_ill_posed() {
+        let ill = |g: Tf, h: Tf| {
+            assert!(
+                matches!(g.feedback(&h), Err(Error::Input(InputError::IllPosedFeedback))),
+                "{g} with {h}"
+            );
+        };
+        ill(tf(&[1.0, 0.0], &[-1.0, 1.0]), Tf::one());
+        ill(tf(&[-1.0], &[1.0]), Tf::one());
+        ill(tf(&[2.0, 0.0], &[1.0, 1.0]), tf(&[-0.5], &[1.0]));
+        let t = tf(&[1.0, 0.0], &[1.0, 1.0]).unity_feedback().unwrap();
+        assert_eq!(t, tf(&[1.0, 0.0], &[2.0, 1.0]));
     }
 
     const M: f64 = 5.0;
