@@ -192,9 +192,30 @@ fn ill_posed_loops_are_refused() {
         let (code, text) = run(&args);
         assert_eq!(code, 2, "{args:?}: {text}");
         assert_eq!(text.trim_end().lines().count(), 1, "{text}");
-        assert!(text.contains("ill-posed") && text.contains("1 + L(∞)"), "{text}");
+        assert!(
+            text.contains("ill-posed") && text.contains("1 + L(∞)"),
+            "{text}"
+        );
     }
     let (code, text) = run(&["hurwitz", "--num", "1 0", "--den", "1 1"]);
     assert_eq!(code, 0, "{text}");
     assert!(text.contains("STABLE"), "{text}");
+}
+
+/// An UNDECIDED verdict is a computation not completed on valid input: the whole output, and
+/// exit 1 in text and JSON (it was exit 0). A degree-60 polynomial with 60 well-separated
+/// real roots in [0.1, 10], 3 of them in the right half-plane (the probe's; the float Routh
+/// array is not certified and the exact count is over its cost bound).
+#[test]
+fn an_undecided_verdict_exits_1_with_the_output() {
+    let poly = "1.0 85.971096424216236 3646.51868250858 101713.25847772009 2096712.1071080522 34016887.991935223 451599343.14138382 5036289243.4596987 48079157808.248462 398584227140.65514 2902755648671.6195 18754568722072.422 108468256285842.04 566438255191983.21 2694202414641040.2 11774851598635457.0 47692162264290865.0 1.8037664183233432e+17 6.4050822470382054e+17 2.1406693301510679e+18 6.7283900697134189e+18 1.9819781446612739e+19 5.4440037074069515e+19 1.3867335903028265e+20 3.2592872455467855e+20 7.0381811916647696e+20 1.3917081656556794e+21 2.5134609650260637e+21 4.1379879200721664e+21 6.2008418133513539e+21 8.4476472380092268e+21 1.0451974392224002e+22 1.1733412105179728e+22 1.1939835357303439e+22 1.1002105570546089e+22 9.1697653275589735e+21 6.903492097644151e+21 4.6873360251529245e+21 2.8649120922822573e+21 1.5726257916074804e+21 7.730832153748567e+20 3.3910286850882818e+20 1.3208632867572166e+20 4.5387754780119375e+19 1.3626540568143358e+19 3.5200924886009912e+18 7.6131445534576878e+17 1.2991966508860736e+17 14505496034892847.0 -153501185505006.13 -575036303440444.66 -173277093165511.56 -34272470981315.729 -5150930677330.9183 -610195286288.39947 -57257166573.077948 -4204549609.8636047 -234782687.76215872 -9440499.5926573348 -245015.26949810529 -3097.4598074889767";
+    let (code, text) = run(&["hurwitz", "--poly", poly]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("verdict: UNDECIDED"), "{text}");
+    assert!(text.contains("undecided for 1 of 1"), "{text}");
+    let (code, json) = run(&["hurwitz", "--poly", poly, "--json"]);
+    assert_eq!(code, 1);
+    let json = &json[..json.rfind('}').unwrap() + 1];
+    let v: Value = serde_json::from_str(json).unwrap();
+    assert_eq!(v["verdict"], "undecided");
 }

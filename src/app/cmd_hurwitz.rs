@@ -49,18 +49,39 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
     )
 }
 
+/// The study as text or JSON; an undecided verdict is a computation not completed on valid
+/// input: the output in full, and exit 1 (docs/cli.md, exit codes), in text and JSON alike.
 fn output(a: &HurwitzArgs, study: &HurwitzStudy, table: bool) -> anyhow::Result<String> {
-    if a.common.json {
-        return render::json(study);
+    let out = if a.common.json {
+        render::json(study)?
+    } else if table {
+        summary_table(study.cases(), a.amplitude)?
+    } else {
+        let mut o = String::new();
+        for c in study.cases() {
+            detail(&mut o, c, a.amplitude)?;
+        }
+        o
+    };
+    let undecided: Vec<&str> = study
+        .cases()
+        .iter()
+        .filter(|c| c.stability.verdict == Verdict::Undecided)
+        .map(|c| c.label.as_str())
+        .collect();
+    if undecided.is_empty() {
+        return Ok(out);
     }
-    if table {
-        return summary_table(study.cases(), a.amplitude);
+    Err(super::Unmet {
+        output: out,
+        summary: format!(
+            "a decided stability verdict: undecided for {} of {} (floating point could not decide the root counts and the exact count is over its cost bound): {}",
+            undecided.len(),
+            study.cases().len(),
+            undecided.join("; ")
+        ),
     }
-    let mut o = String::new();
-    for c in study.cases() {
-        detail(&mut o, c, a.amplitude)?;
-    }
-    Ok(o)
+    .into())
 }
 
 fn opt_sci(x: Option<f64>) -> String {

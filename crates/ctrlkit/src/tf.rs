@@ -625,7 +625,10 @@ mod tests {
     fn feedback_with_cancelling_leading_terms_is_ill_posed() {
         let ill = |g: Tf, h: Tf| {
             assert!(
-                matches!(g.feedback(&h), Err(Error::Input(InputError::IllPosedFeedback))),
+                matches!(
+                    g.feedback(&h),
+                    Err(Error::Input(InputError::IllPosedFeedback))
+                ),
                 "{g} with {h}"
             );
         };
