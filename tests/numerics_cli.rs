@@ -219,3 +219,28 @@ fn an_undecided_verdict_exits_1_with_the_output() {
     let v: Value = serde_json::from_str(json).unwrap();
     assert_eq!(v["verdict"], "undecided");
 }
+
+/// A subnormal PID gain (5e-324) made C·G = 0 and the loop was reported "marginal" (its
+/// integrator); refused as the gain, one line, exit 2. The smallest normal gains are analysed:
+/// Kp = 1e-300 on the integrating plant closes a stable loop.
+#[test]
+fn subnormal_pid_gains_are_refused() {
+    let base = ["bode", "--bore", "80", "--stroke", "100", "--pid"];
+    let mut args = base.to_vec();
+    args.push("5e-324,0,0,0");
+    let (code, text) = run(&args);
+    assert_eq!(code, 2, "{text}");
+    assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+    assert!(
+        text.contains("--pid KP = 5e-324") && text.contains("normal float"),
+        "{text}"
+    );
+    let mut args = base.to_vec();
+    args.push("1e-300,0,0,0");
+    let (code, text) = run(&args);
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("closed loop (unity feedback): stable"),
+        "{text}"
+    );
+}

@@ -85,6 +85,15 @@ impl Pid {
             if !v.is_finite() {
                 return Err(Error::invalid(name, v, "must be finite"));
             }
+            // A subnormal gain has lost its digits and its products with a plant underflow
+            // to 0 (Kp = 5e-324: the loop C·G = 0, reported "marginal").
+            if v != 0.0 && !v.is_normal() {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    "must be 0 or at least 2.2250738585072014e-308 in magnitude (a normal float)",
+                ));
+            }
         }
         if self.kd != 0.0 && self.tf <= 0.0 {
             return Err(Error::invalid(

@@ -317,6 +317,18 @@ impl Tf {
     /// ```
     pub fn series(&self, other: &Tf) -> Result<Tf> {
         let (num, den) = self.combine(other, |a, b| (&a.num * &b.num, &a.den * &b.den));
+        // A product of non-zero polynomials whose largest coefficient is not a normal float
+        // has underflowed: its digits are gone (a gain of 1e-300 on a plant of 1e-10 is 0).
+        let largest = |p: &Poly| p.coeffs().iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        for (p, a, b) in [(&num, &self.num, &other.num), (&den, &self.den, &other.den)] {
+            if !a.is_zero() && !b.is_zero() && largest(p) < f64::MIN_POSITIVE {
+                return Err(Error::invalid(
+                    Param::TransferFunction,
+                    format!("({self})·({other})"),
+                    "a series connection whose product keeps its coefficients normal floats (this one underflows below 2.2e-308)",
+                ));
+            }
+        }
         Tf::new(num, den)
     }
 
@@ -616,6 +628,19 @@ mod tests {
 
     fn tf(num: &[f64], den: &[f64]) -> Tf {
         Tf::from_descending(num, den).unwrap()
+    }
+
+    /// A series product that underflows is refused, not returned as 0 (1e-300·1e-10); one
+    /// that stays normal is exact (1e-300·1e-5 = 1e-305).
+    #[test]
+    fn series_products_that_underflow_are_refused() {
+        let a = tf(&[1e-300], &[1.0, 1.0]);
+        let err = a.series(&tf(&[1e-10], &[1.0, 2.0])).unwrap_err();
+        assert!(matches!(err, Error::Input(_)), "{err}");
+        assert!(err.to_string().contains("underflows"), "{err}");
+        let ok = a.series(&tf(&[1e-5], &[1.0, 2.0])).unwrap();
+        assert_eq!(ok.num().coeffs(), &[1e-300 * 1e-5]);
+        assert!(ok.num().coeffs()[0].is_normal());
     }
 
     /// 1 + G·H(∞) = 0 is ill-posed: s/(1 − s) under unity feedback would be T = s (improper),
