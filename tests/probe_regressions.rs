@@ -346,7 +346,7 @@ fn nonlinear_horizon_beyond_its_bound_is_refused_before_work() {
             "--t-final",
             "1e6s",
         ],
-        &["--t-final = 1e6 s", "(0, 1000] s"],
+        &["--t-final = 1e6 s", "[1e-6, 1000] s"],
     );
     refused(
         &[
@@ -357,7 +357,7 @@ fn nonlinear_horizon_beyond_its_bound_is_refused_before_work() {
             "--t-final",
             "1001s",
         ],
-        &["--t-final = 1001 s", "(0, 1000] s"],
+        &["--t-final = 1001 s", "[1e-6, 1000] s"],
     );
 }
 

@@ -62,6 +62,9 @@ pub use reach::ForceReach;
 /// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
 /// longer one is refused before any work rather than run into the solver's step limit.
 pub const MAX_T_FINAL: f64 = 1000.0;
+
+/// The shortest horizon of a nonlinear simulation, s.
+pub const MIN_T_FINAL: f64 = 1e-6;
 /// Points of the common time grid the models are compared (and plotted, and written) on.
 pub const GRID_POINTS: usize = 2001;
 
@@ -275,7 +278,10 @@ impl Spec {
                 ),
             ));
         }
-        let ok = |t: f64| t.is_finite() && t > 0.0 && t <= MAX_T_FINAL;
+        // Below a microsecond the horizon is shorter than anything the valve and the piston
+        // do (5e-324 s reached the solver, which failed: "stop time is at the current state
+        // time").
+        let ok = |t: f64| t.is_finite() && (MIN_T_FINAL..=MAX_T_FINAL).contains(&t);
         if !(ok(self.t_final) && ok(self.sweep_t_final)) {
             let bad = if ok(self.t_final) {
                 self.sweep_t_final
@@ -286,7 +292,7 @@ impl Spec {
                 Param::Scenario(ScenarioField::TFinal),
                 format!("{} s", crate::error::number(bad)),
                 format!(
-                    "a duration in (0, {MAX_T_FINAL}] s (the nonlinear solver's time and memory grow with the horizon)"
+                    "a duration in [{MIN_T_FINAL:e}, {MAX_T_FINAL}] s (the nonlinear solver's time and memory grow with the horizon)"
                 ),
             ));
         }
