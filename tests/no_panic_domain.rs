@@ -7,6 +7,7 @@
 //! numbers where the type promises them.
 
 use std::cell::RefCell;
+use std::collections::HashSet;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use pumpgrind::disturbance::{Scenario, simulate_scenario};
@@ -22,12 +23,22 @@ use pumpgrind::study::plants::CylinderPlant;
 use pumpgrind::study::{frequency, stability, steps};
 use pumpgrind::{ParamSet, Params, Plant, Variant};
 
-/// Calls that panicked (with the panic's message) or answered a non-finite number.
-struct Failures(RefCell<Vec<String>>);
+/// Calls that panicked (with the panic's message) or answered a non-finite number, and the
+/// plants already analysed.
+struct Failures(RefCell<Vec<String>>, RefCell<HashSet<String>>);
 
 impl Failures {
     fn new() -> Failures {
-        Failures(RefCell::new(Vec::new()))
+        Failures(RefCell::new(Vec::new()), RefCell::new(HashSet::new()))
+    }
+
+    /// `true` the first time `key` is seen. The analyses of [`analyse`] are deterministic
+    /// functions of the plant (same inputs, same outputs: a panic or a non-finite number
+    /// would recur), so a plant equal in every field to one already analysed — many values
+    /// of a parameter the linear plant does not depend on give the default plant — is
+    /// built and checked again but not analysed again.
+    fn first(&self, key: String) -> bool {
+        self.1.borrow_mut().insert(key)
     }
 
     /// Run `f`; record `what` if it panics.
@@ -122,6 +133,11 @@ fn analyse(f: &Failures, tag: &str, params: &Params, c: Cylinder, v: Variant, st
             [co.a1, co.a2, co.a3, co.b0].iter().all(|x| x.is_finite()),
         );
         f.run(format!("{tag}: eq24"), || plant.eq24());
+    }
+    // The key: the plant's `Debug` form, every field (f64s as their shortest round-trip
+    // text, so -0.0 and 0.0 differ) — equal keys are bit-identical plants.
+    if !f.first(format!("{cp:?} steps={steps}")) {
+        return;
     }
     for l in [
         Loop::Position,
