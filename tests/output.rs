@@ -303,3 +303,90 @@ fn a_failed_write_exits_1_in_one_line() {
         "{err}"
     );
 }
+
+/// Regression: a command's own text written to a full stdout (`hurwitz ... >/dev/full`) was
+/// dropped silently with exit 0. Every command's text is flushed and checked: one line naming
+/// standard output, exit 1. Skipped, visibly, where /dev/full does not exist.
+#[test]
+fn text_to_a_full_stdout_exits_1_in_one_line() {
+    if std::fs::metadata("/dev/full").is_err() {
+        eprintln!("SKIPPED text_to_a_full_stdout_exits_1_in_one_line: no /dev/full on this system");
+        return;
+    }
+    let cases: [&[&str]; 6] = [
+        &["hurwitz", "--poly", "1 2 3"],
+        &["params", "--json"],
+        &["tf", "--all"],
+        &["step", "--bore", "80", "--stroke", "100", "--json"],
+        &["step", "--bore", "80", "--stroke", "100"],
+        &["--help"],
+    ];
+    for args in cases {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("pumpgrind"))
+            .args(args)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: writing to standard output: ") && err.contains("os error 28"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// Regression: with h2.svg a hard link of h1.svg, `--plot h1.svg --csv h2.svg` was accepted
+/// (only the paths were compared) and one output overwrote the other, breaking the link. An
+/// existing file is identified by its (device, inode) too: refused, exit 2, both flags named,
+/// nothing written.
+#[test]
+fn two_hard_links_to_one_file_are_refused() {
+    use std::os::unix::fs::MetadataExt as _;
+    let d = scratch("hardlink");
+    std::fs::write(d.join("h1.svg"), "keep").unwrap();
+    std::fs::hard_link(d.join("h1.svg"), d.join("h2.svg")).unwrap();
+    let o = pumpgrind()
+        .current_dir(&d)
+        .args(STEP)
+        .args(["--plot", "h1.svg", "--csv", "h2.svg"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("--plot h1.svg") && err.contains("--csv h2.svg"),
+        "{err}"
+    );
+    let (a, b) = (
+        std::fs::metadata(d.join("h1.svg")).unwrap(),
+        std::fs::metadata(d.join("h2.svg")).unwrap(),
+    );
+    assert_eq!(
+        (a.dev(), a.ino()),
+        (b.dev(), b.ino()),
+        "the link was broken"
+    );
+    assert_eq!(std::fs::read_to_string(d.join("h1.svg")).unwrap(), "keep");
+    assert_eq!(names(&d), ["h1.svg", "h2.svg"]);
+    // Two different files are still accepted.
+    let o = pumpgrind()
+        .current_dir(&d)
+        .args(STEP)
+        .args(["--plot", "new.svg", "--csv", "new.csv"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -66,18 +66,37 @@ pub struct WriteError(pub String);
 use pumpgrind::Param as DomainParam;
 use pumpgrind::error::CoreParam;
 
-/// Print a command's output. With `-` as an output target stdout carries that file, so the
-/// summary goes to stderr. A reader that went away (`pumpgrind report | head -0`) is not an
-/// error of ours: `print!` would panic on the broken pipe, so the write error is ignored.
-fn emit(out: &str) {
+/// Print a command's output: the one path by which the command's text reaches the terminal.
+/// With `-` as an output target stdout carries that file, so the text goes to stderr. The
+/// write is flushed and checked: a full disk is an error (exit 1). A reader that went away
+/// (`pumpgrind report | head -0`) is not an error of ours, so a broken pipe is ignored.
+fn emit(text: &str) -> std::io::Result<()> {
     use std::io::Write as _;
-    let text = fmt::readable_numbers(out);
-    let _ = if output::stdout_taken() {
-        std::io::stderr().lock().write_all(text.as_bytes())
+    let written = if output::stdout_taken() {
+        let mut e = std::io::stderr().lock();
+        e.write_all(text.as_bytes()).and_then(|()| e.flush())
     } else {
         let mut o = std::io::stdout().lock();
         o.write_all(text.as_bytes()).and_then(|()| o.flush())
     };
+    match written {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
+}
+
+/// [`emit`] (help and version text as clap renders it, a command's output through
+/// [`fmt::readable_numbers`] first), and on a failed write the one line on stderr; `Err` carries the exit code.
+fn emit_checked(text: &str) -> Result<(), ExitCode> {
+    emit(text).map_err(|e| {
+        let stream = if output::stdout_taken() {
+            "standard error"
+        } else {
+            "standard output"
+        };
+        eprintln!("error: writing to {stream}: {e}");
+        ExitCode::from(1)
+    })
 }
 
 /// Parse the command line, run, print any error as one line on stderr, map it to an exit code.
@@ -91,8 +110,11 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         // Help and version print as clap formats them, on stdout, exit 0.
         Err(Parsed::Help(e)) => {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
+            let text = e.render().to_string();
+            return match emit_checked(&text) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(code) => code,
+            };
         }
         Err(Parsed::Error(line)) => {
             eprintln!("error: {line}");
@@ -100,13 +122,15 @@ pub fn main() -> ExitCode {
         }
     };
     match run(cli) {
-        Ok(out) => {
-            emit(&out);
-            ExitCode::SUCCESS
-        }
+        Ok(out) => match emit_checked(&fmt::readable_numbers(&out)) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(code) => code,
+        },
         Err(e) => {
             if let Some(u) = e.downcast_ref::<Unmet>() {
-                emit(&u.output);
+                if let Err(code) = emit_checked(&fmt::readable_numbers(&u.output)) {
+                    return code;
+                }
                 eprintln!("not met: {}", one_line(&u.summary));
                 return ExitCode::from(1);
             }

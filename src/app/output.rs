@@ -33,8 +33,12 @@ pub fn stdout_taken() -> bool {
 enum Dest {
     /// `-`.
     Stdout,
-    /// A regular file or a new path; `real` has every symlink resolved.
-    File { real: PathBuf },
+    /// A regular file or a new path; `real` has every symlink resolved; `id` is the
+    /// (device, inode) of an existing file, so two hard links to it are one target.
+    File {
+        real: PathBuf,
+        id: Option<(u64, u64)>,
+    },
 }
 
 /// One output named on the command line, validated before the computation starts.
@@ -73,10 +77,11 @@ impl OutputTarget {
         let dir = parent_of(&real);
         probe_dir(&dir).map_err(say)?;
         remove_stale_temps(&real);
+        let id = file_id(&real);
         Ok(OutputTarget {
             flag,
             user,
-            dest: Dest::File { real },
+            dest: Dest::File { real, id },
             format: None,
         })
     }
@@ -127,11 +132,15 @@ impl OutputTarget {
         matches!(self.dest, Dest::Stdout)
     }
 
-    /// What identifies the target: two targets with the same key are the same file.
-    fn key(&self) -> PathBuf {
-        match &self.dest {
-            Dest::Stdout => PathBuf::from("-"),
-            Dest::File { real } => real.clone(),
+    /// Whether two targets are the same file: stdout twice, the same canonical path, or
+    /// (for existing files) the same (device, inode), which also catches hard links.
+    fn same_as(&self, other: &OutputTarget) -> bool {
+        match (&self.dest, &other.dest) {
+            (Dest::Stdout, Dest::Stdout) => true,
+            (Dest::File { real: a, id: ia }, Dest::File { real: b, id: ib }) => {
+                a == b || (ia.is_some() && ia == ib)
+            }
+            _ => false,
         }
     }
 
@@ -148,7 +157,7 @@ impl OutputTarget {
                     .map_err(|e| say(format!("cannot write to stdout: {e}")))?;
                 Ok(())
             }
-            Dest::File { real } => write_atomic(real, bytes).map_err(|e| say(e).into()),
+            Dest::File { real, .. } => write_atomic(real, bytes).map_err(|e| say(e).into()),
         }
     }
 }
@@ -158,7 +167,7 @@ pub fn distinct(targets: &[Option<&OutputTarget>]) -> Result<(), InputError> {
     let list: Vec<&OutputTarget> = targets.iter().flatten().copied().collect();
     for (i, a) in list.iter().enumerate() {
         for b in &list[..i] {
-            if a.key() == b.key() {
+            if a.same_as(b) {
                 return Err(InputError(format!(
                     "{} {} and {} {} name the same {}: give two different targets",
                     b.flag,
@@ -171,6 +180,21 @@ pub fn distinct(targets: &[Option<&OutputTarget>]) -> Result<(), InputError> {
         }
     }
     Ok(())
+}
+
+/// The (device, inode) of an existing file; `None` for a new path (or off Unix, where the
+/// canonical path alone identifies a target).
+fn file_id(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt as _;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
 }
 
 /// The folder a path lives in (`.` for a bare name).
