@@ -102,7 +102,7 @@ pub enum LoopArg {
 #[derive(Debug, Args)]
 pub struct Common {
     /// JSON file overriding any subset of the parameters (see `pumpgrind params --json`).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub params: Option<PathBuf>,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -257,10 +257,10 @@ pub struct ValveCmdArgs {
     #[arg(long, default_value_t = 101, allow_hyphen_values = true, value_parser = curve_points)]
     pub points: usize,
     /// Write the flow curves: .svg or .png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     /// Write the flow curves as CSV.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub common: Common,
@@ -376,10 +376,10 @@ pub struct StepArgs {
     #[arg(value_parser = literal_f64, long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub amplitude: f64,
     /// Write a plot: .svg or .png by the extension.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     /// Write the response as CSV (t, y, u).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -419,7 +419,7 @@ pub struct BodeArgs {
     #[arg(long, default_value_t = 400, allow_hyphen_values = true, value_parser = points)]
     pub points: usize,
     /// Write a Bode plot: .svg or .png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -471,7 +471,7 @@ pub struct TuneArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub step_amplitude: Option<String>,
     /// Write the step responses of the tuned loops: .svg or .png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -527,7 +527,7 @@ pub struct DisturbArgs {
     #[arg(long, value_enum, default_value_t = AtArg::Output)]
     pub at: AtArg,
     /// Write a plot of the three responses: .svg or .png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -605,7 +605,7 @@ pub struct SimulateArgs {
     /// The setpoint from a CSV of time,setpoint rows (s, mm; an optional header), each value
     /// held until the next row's time; with `--loop force` (s, N), the force change from the
     /// preload.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub profile: Option<PathBuf>,
     /// The controller KP,KI,KD[,TF] (default: --tuned).
     #[arg(
@@ -637,10 +637,10 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub no_sweep: bool,
     /// Write a plot (position, voltage and the sweep): .svg or .png.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub plot: Option<PathBuf>,
     /// Write the trajectories on the common grid as CSV.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub operating: OperatingArgs,
@@ -654,7 +654,12 @@ pub struct SimulateArgs {
 #[derive(Debug, Args)]
 pub struct ReportArgs {
     /// Output folder (replaced whole on success).
-    #[arg(long, value_name = "DIR", default_value = "report")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "report",
+        allow_hyphen_values = true
+    )]
     pub out: PathBuf,
     /// Settling-time target of the tuned controllers.
     #[arg(
@@ -670,7 +675,7 @@ pub struct ReportArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// JSON file overriding any subset of the parameters.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub params: Option<PathBuf>,
     /// Print a JSON summary (the files written) instead of text.
     #[arg(long)]
@@ -722,7 +727,7 @@ pub struct SizeArgs {
     pub speed_mm_s: Option<f64>,
     /// The valve catalogue to choose from (JSON in the format of data/valves.json; default:
     /// the built-in generic catalogue).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub catalogue: Option<PathBuf>,
     /// Model variant.
     #[arg(long, value_enum, default_value_t = VariantArg::Paper)]
@@ -730,7 +735,7 @@ pub struct SizeArgs {
     #[command(flatten)]
     pub cyl: CylinderArgs,
     /// Write the table as CSV (one row per cylinder, the JSON's keys as columns).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", allow_hyphen_values = true)]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub common: Common,

@@ -24,7 +24,12 @@ pub fn run(a: &BodeArgs) -> anyhow::Result<String> {
     let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let controller = a.pid.as_deref().map(parse_pid).transpose()?;
     let (fr, label) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = polyarg::transfer_function(n, d)?;
+        // Without a controller the loop closed is G itself: its 1 + G must not vanish.
+        let g = if controller.is_none() {
+            polyarg::open_loop(n, d)?
+        } else {
+            polyarg::transfer_function(n, d)?
+        };
         let label = format!("L(s) = {g}");
         let l = match &controller {
             Some(pid) => pid.tf()?.series(&g).map_err(|_| {

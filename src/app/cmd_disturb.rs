@@ -41,10 +41,32 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
         },
         ..Scenario::default()
     };
+    t_final_in_range(&scenario, &a.t_final, &a.delay)?;
     scenario.validate()?;
     scenario.validate_pulses()?;
     Ok(scenario)
 }
+
+/// `--t-final` within (`--delay`, the longest horizon the grid holds]: named as the user's
+/// flag with both ends (the domain's checks name `delay` and the grid's sample step).
+fn t_final_in_range(s: &Scenario, t_final: &str, delay: &str) -> Result<(), InputError> {
+    let longest = T_FINAL_MAX;
+    if s.t_final.is_finite() && s.t_final > s.delay && s.t_final <= longest {
+        return Ok(());
+    }
+    Err(InputError(format!(
+        "--t-final = {}: must be in (--delay = {}, {} s] (end after the first pulse starts; at most {} grid samples of {} s)",
+        t_final.trim(),
+        delay.trim(),
+        super::fmt::num(longest),
+        super::fmt::num(longest / s.step),
+        super::fmt::num(s.step)
+    )))
+}
+
+/// The longest `--t-final`, s: 1e7 samples of the 1 ms grid, inside the simulator's 2e7 (a
+/// longer horizon was refused as "parameter `samples`" or "the sample step", not as this flag).
+const T_FINAL_MAX: f64 = 1e4;
 
 pub fn run(a: &DisturbArgs) -> anyhow::Result<String> {
     let scenario = scenario(a)?;

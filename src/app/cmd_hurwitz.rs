@@ -27,7 +27,7 @@ pub fn run(a: &HurwitzArgs) -> anyhow::Result<String> {
         return output(a, &hurwitz(Subject::Polynomial(&p), a.amplitude)?, false);
     }
     if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = polyarg::transfer_function(n, d)?;
+        let g = polyarg::open_loop(n, d)?;
         return output(a, &hurwitz(Subject::OpenLoop(&g), a.amplitude)?, false);
     }
     let v = variant(a.model.variant);

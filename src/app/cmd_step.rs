@@ -57,7 +57,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
     let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let cases = if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = polyarg::transfer_function(n, d)?;
+        let g = polyarg::proper_transfer_function(n, d)?;
         let case = tf_step(&g, &opts)?;
         vec![Case {
             label: format!("G(s) = {g}"),

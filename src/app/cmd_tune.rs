@@ -29,6 +29,11 @@ fn form(f: FormArg) -> Form {
     }
 }
 
+/// The largest `--gain-margin` accepted, dB (a factor of 10^5 in gain).
+const GM_MAX_DB: f64 = 100.0;
+/// The largest `--phase-margin` accepted, degrees.
+const PM_MAX_DEG: f64 = 90.0;
+
 /// The tuning target of the flags.
 fn target(a: &TuneArgs) -> anyhow::Result<Target> {
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
@@ -42,23 +47,28 @@ fn target(a: &TuneArgs) -> anyhow::Result<Target> {
         .parse()
         .map_err(|_| {
             InputError(format!(
-                "--gain-margin = {gm_text:?}: not a number of dB (e.g. 6dB)"
+                "--gain-margin = {gm_text:?}: not a number of dB (e.g. 6dB); accepted: [0, {GM_MAX_DB}] dB"
             ))
         })?;
+    // The accepted ranges (docs/cli.md): a specification outside them is no design target
+    // (a gain margin of 1e300 dB, a phase margin above 90° that no loop of this kind reaches).
     if !(overshoot.is_finite() && (0.0..100.0).contains(&overshoot)) {
         return Err(InputError(format!(
             "--overshoot = {}: must be in [0, 100) %",
-            a.overshoot
+            a.overshoot.trim()
         ))
         .into());
     }
-    if !(gain_margin_db.is_finite() && gain_margin_db >= 0.0) {
-        return Err(InputError(format!("--gain-margin = {gm_text}: must be >= 0 dB")).into());
-    }
-    if !(a.phase_margin.is_finite() && (0.0..180.0).contains(&a.phase_margin)) {
+    if !(gain_margin_db.is_finite() && (0.0..=GM_MAX_DB).contains(&gain_margin_db)) {
         return Err(InputError(format!(
-            "--phase-margin = {}: must be in [0, 180) degrees",
-            a.phase_margin
+            "--gain-margin = {gm_text}: must be in [0, {GM_MAX_DB}] dB"
+        ))
+        .into());
+    }
+    if !(a.phase_margin.is_finite() && (0.0..=PM_MAX_DEG).contains(&a.phase_margin)) {
+        return Err(InputError(format!(
+            "--phase-margin = {}: must be in [0, {PM_MAX_DEG}] degrees",
+            super::fmt::num(a.phase_margin)
         ))
         .into());
     }
@@ -263,10 +273,10 @@ fn header(
         super::fmt::num(t.settling_time),
         window_low(0.9 * t.settling_time),
         super::fmt::num(t.settling_time),
-        t.band * 100.0,
-        t.overshoot,
-        t.phase_margin,
-        t.gain_margin_db
+        super::fmt::num(t.band * 100.0),
+        super::fmt::num(t.overshoot),
+        super::fmt::num(t.phase_margin),
+        super::fmt::num(t.gain_margin_db)
     )?;
     writeln!(
         o,

@@ -1,6 +1,7 @@
 //! The only code that touches files, the terminal and JSON. Each subcommand lives in its own
 //! module and turns core results into text or JSON.
 
+mod accepted;
 mod cli;
 mod cmd_bode;
 mod cmd_disturb;
@@ -117,7 +118,7 @@ pub fn main() -> ExitCode {
             };
         }
         Err(Parsed::Error(line)) => {
-            eprintln!("error: {line}");
+            eprintln!("error: {}", fmt::readable_numbers(&line));
             return ExitCode::from(2);
         }
     };
@@ -131,10 +132,10 @@ pub fn main() -> ExitCode {
                 if let Err(code) = emit_checked(&fmt::readable_numbers(&u.output)) {
                     return code;
                 }
-                eprintln!("not met: {}", one_line(&u.summary));
+                eprintln!("not met: {}", fmt::readable_numbers(&one_line(&u.summary)));
                 return ExitCode::from(1);
             }
-            eprintln!("error: {}", error_line(&e, &words));
+            eprintln!("error: {}", fmt::readable_numbers(&error_line(&e, &words)));
             ExitCode::from(exit_code(&e))
         }
     }
@@ -173,9 +174,12 @@ where
         let parsed = cmd
             .try_get_matches_from_mut(&argv)
             .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m));
+        let sub = argv.get(1).map(|a| a.to_string_lossy().into_owned());
         parsed.map_err(|e| match clap_error_line(&e) {
             None => Parsed::Help(e),
-            Some(line) => Parsed::Error(line),
+            Some(line) => {
+                Parsed::Error(line + &not_a_number(&e, sub.as_deref().unwrap_or_default()))
+            }
         })
     })
 }
@@ -268,6 +272,28 @@ pub(crate) fn clap_error_line(e: &clap::Error) -> Option<String> {
         }
     }
     Some(fmt::readable_numbers(&one_line(&line)))
+}
+
+/// For a value that is not a number: what its flag accepts ([`accepted::accepted`]), e.g.
+/// "; --bore takes a plain number (no units, commas or hex) in [1, 1000] mm".
+/// Empty for any other error.
+fn not_a_number(e: &clap::Error, sub: &str) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    if e.kind() != clap::error::ErrorKind::ValueValidation
+        || !e.to_string().contains("is not a number")
+    {
+        return String::new();
+    }
+    let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+        return String::new();
+    };
+    let flag = arg.split(' ').next().unwrap_or(arg);
+    match accepted::accepted(sub, flag) {
+        Some(what) => {
+            format!("; {flag} takes a plain number (no units, commas or hex), {what}")
+        }
+        None => format!("; {flag} takes a plain number (no units, commas or hex)"),
+    }
 }
 
 /// Any text as one line: line breaks and the indentation after them become one space.

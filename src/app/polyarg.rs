@@ -67,6 +67,37 @@ pub fn transfer_function(num: &str, den: &str) -> anyhow::Result<pumpgrind::Tf> 
     )?)
 }
 
+/// [`transfer_function`], refused unless proper (deg `--num` ≤ deg `--den`), as a step
+/// response needs: the core's refusal named neither flag.
+pub fn proper_transfer_function(num: &str, den: &str) -> anyhow::Result<pumpgrind::Tf> {
+    let (n, d) = (parse("--num", num, true)?, parse("--den", den, false)?);
+    let (dn, dd) = (n.degree().unwrap_or(0), d.degree().unwrap_or(0));
+    if dn > dd {
+        return Err(InputError(format!(
+            "--num {:?} has degree {dn} and --den {:?} degree {dd}: the numerator degree must be <= the denominator degree (an improper transfer function has no step response)",
+            num.trim(),
+            den.trim()
+        ))
+        .into());
+    }
+    Ok(pumpgrind::Tf::new(n, d)?)
+}
+
+/// [`transfer_function`] of an open loop to be closed with unity feedback, refused when the
+/// closed loop's characteristic polynomial `--den` + `--num` is zero (`--num -1 --den 1`).
+pub fn open_loop(num: &str, den: &str) -> anyhow::Result<pumpgrind::Tf> {
+    let (n, d) = (parse("--num", num, true)?, parse("--den", den, false)?);
+    if (&d + &n).is_zero() {
+        return Err(InputError(format!(
+            "--num {:?} and --den {:?}: the closed loop's characteristic polynomial --den + --num is zero (the loop 1 + G = 0 has no transfer function); give a --num other than minus --den",
+            num.trim(),
+            den.trim()
+        ))
+        .into());
+    }
+    Ok(pumpgrind::Tf::new(n, d)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
