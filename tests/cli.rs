@@ -1189,3 +1189,117 @@ fn hurwitz_formula_lines_agree_with_the_verdict_for_a_reversed_valve_gain() {
     let s = text(&["hurwitz", "--bore", "80", "--stroke", "100"]);
     assert!(s.contains("> f_min: stable by the closed form"), "{s}");
 }
+
+/// Regressions of a CLI probe: refusals that named an internal key (`delay`, `ki`, "the
+/// polynomial"), no flag at all, or no accepted range. Each names the user's flag, its value
+/// and what is accepted, in one line, exit 2.
+#[test]
+fn probe_refusals_name_the_flag_and_the_range() {
+    // Degrees of --num/--den: the numerator's must not exceed the denominator's.
+    bad(
+        &["step", "--num", "1 0 0", "--den", "1 1"],
+        &[
+            "--num \"1 0 0\"",
+            "degree 2",
+            "--den \"1 1\"",
+            "degree 1",
+            "<=",
+        ],
+    );
+    // den + num = 0: the closed loop has no characteristic polynomial.
+    for cmd in ["hurwitz", "bode"] {
+        bad(
+            &[cmd, "--num", "-1", "--den", "1"],
+            &["--num \"-1\"", "--den \"1\"", "--den + --num is zero"],
+        );
+    }
+    // Not a number: the flag's range and units.
+    for v in ["1,5", "0x10", "80mm"] {
+        bad(
+            &["step", "--bore", v, "--stroke", "100"],
+            &["--bore", v, "not a number", "[1, 1000] mm"],
+        );
+    }
+    bad(
+        &["tune", "--gain-margin", "1,5"],
+        &["--gain-margin", "1,5", "[0, 100] dB"],
+    );
+    // --t-final: after --delay and at most 1e4 s, named as the user's flag.
+    for v in ["1e-300", "1e300", "20000"] {
+        bad(
+            &["disturb", "--t-final", v],
+            &["--t-final = ", v, "(--delay = 100s, 10000 s]"],
+        );
+    }
+    // A path value that starts with '-' reaches the validator (clap took it for a flag).
+    bad(
+        &["bode", "--bore", "80", "--stroke", "100", "--plot", "-.pdf"],
+        &["--plot -.pdf", ".svg or .png"],
+    );
+    // A settling target no controller can be represented for names --target-settle.
+    bad(
+        &[
+            "tune",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+            "--target-settle",
+            "5e-324",
+        ],
+        &["--target-settle = 5e-324"],
+    );
+}
+
+/// Regression: `tune --gain-margin 1e300` was accepted and printed a 300-digit "GM ≥ 1000…";
+/// the margins have ranges (GM [0, 100] dB, PM [0, 90]°, overshoot [0, 100) %), and a tiny
+/// overshoot target is printed readably on stdout and stderr.
+#[test]
+fn tune_targets_have_ranges_and_readable_numbers() {
+    bad(
+        &["tune", "--gain-margin", "1e300"],
+        &["--gain-margin = 1e300", "[0, 100] dB"],
+    );
+    bad(
+        &["tune", "--gain-margin", "101dB"],
+        &["--gain-margin = 101dB", "[0, 100] dB"],
+    );
+    bad(
+        &["tune", "--phase-margin", "91"],
+        &["--phase-margin = 91", "[0, 90] degrees"],
+    );
+    bad(
+        &["tune", "--overshoot", "100%"],
+        &["--overshoot = 100%", "[0, 100) %"],
+    );
+    let o = pumpgrind()
+        .args([
+            "tune",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+            "--overshoot",
+            "1e-300",
+        ])
+        .output()
+        .unwrap();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        out.contains("overshoot ≤ 1.0000000000000001e-298%"),
+        "{out}"
+    );
+    // No number longer than a shortest round-trip float (17 significant digits).
+    for text in [&out, &err] {
+        let longest = text
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest <= 17, "a {longest}-digit run: {text}");
+    }
+}

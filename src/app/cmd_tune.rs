@@ -29,6 +29,27 @@ fn form(f: FormArg) -> Form {
     }
 }
 
+/// A tuned gain refused as input (`ki = inf` for `--target-settle 5e-324`) comes from the
+/// targets, not from a flag the user gave: the message names `--target-settle` and its value.
+fn gain_from_target(e: anyhow::Error, a: &TuneArgs) -> anyhow::Error {
+    let core = e.chain().find_map(|c| {
+        c.downcast_ref::<ctrlkit::Error>()
+            .or_else(|| match c.downcast_ref() {
+                Some(pumpgrind::Error::Core(k)) => Some(k),
+                _ => None,
+            })
+    });
+    match core.and_then(ctrlkit::Error::param).and_then(super::pid_part) {
+        Some(_) => InputError(format!(
+            "--target-settle = {}: no controller of this form is representable for it ({}); give a longer settling time",
+            a.target_settle.trim(),
+            core.map(ToString::to_string).unwrap_or_default()
+        ))
+        .into(),
+        None => e,
+    }
+}
+
 /// The largest `--gain-margin` accepted, dB (a factor of 10^5 in gain).
 const GM_MAX_DB: f64 = 100.0;
 /// The largest `--phase-margin` accepted, degrees.
@@ -161,7 +182,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        rows?
+        rows.map_err(|e| gain_from_target(e.into(), a))?
     };
     if let Some(t) = &plot_out {
         let fig = figure(&rows, &plants, v, l, target)?;

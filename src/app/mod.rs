@@ -665,7 +665,11 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
     for (i, (p, name)) in parts.iter().zip(["KP", "KI", "KD", "TF"]).enumerate() {
         v[i] = p
             .parse()
-            .map_err(|_| InputError(format!("--pid: {name} = {p:?} is not a number")))?;
+            .map_err(|_| {
+                InputError(format!(
+                    "--pid: {name} = {p:?} is not a number; KP, KI, KD are finite numbers, TF a finite time constant >= 0 s (> 0 when KD != 0)"
+                ))
+            })?;
         if !v[i].is_finite() {
             return Err(InputError(format!(
                 "--pid: {name} = {}: must be finite",
