@@ -1224,6 +1224,22 @@ fn probe_refusals_name_the_flag_and_the_range() {
         &["tune", "--gain-margin", "1,5"],
         &["--gain-margin", "1,5", "[0, 100] dB"],
     );
+    bad(
+        &["tune", "--overshoot", "1,5"],
+        &["--overshoot", "1,5", "[0, 100) %"],
+    );
+    bad(
+        &["step", "--bore", "80", "--stroke", "100", "--settle-band", "x"],
+        &["--settle-band", "\"x\"", "(0, 50) %"],
+    );
+    bad(
+        &["disturb", "--width", "5pc"],
+        &["--width", "5pc", "(0, 100) %"],
+    );
+    bad(
+        &["disturb", "--t-final", "1,5"],
+        &["--t-final", "1,5", "a finite time > 0"],
+    );
     // --t-final: after --delay and at most 1e4 s, named as the user's flag.
     for v in ["1e-300", "1e300", "20000"] {
         bad(

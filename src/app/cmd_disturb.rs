@@ -25,7 +25,8 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
         reference: a.reference,
         amplitude: a.amplitude,
         period: dur("--period", &a.period)?,
-        width: units::fraction("--width", &a.width).map_err(InputError)?,
+        width: units::fraction_in("--width", &a.width, "(0, 100) %, i.e. (0, 1)")
+            .map_err(InputError)?,
         delay: {
             let t = a.delay.trim();
             if t == "0" || t == "0s" {

@@ -58,8 +58,10 @@ const PM_MAX_DEG: f64 = 90.0;
 /// The tuning target of the flags.
 fn target(a: &TuneArgs) -> anyhow::Result<Target> {
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
-    let overshoot = 100.0 * units::fraction("--overshoot", &a.overshoot).map_err(InputError)?;
-    let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
+    let overshoot = 100.0
+        * units::fraction_in("--overshoot", &a.overshoot, "[0, 100) %").map_err(InputError)?;
+    let band = units::fraction_in("--settle-band", &a.settle_band, "(0, 50) %, i.e. (0, 0.5)")
+        .map_err(InputError)?;
     let gm_text = a.gain_margin.trim();
     let gain_margin_db: f64 = gm_text
         .strip_suffix("dB")

@@ -49,7 +49,7 @@ pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
         flag,
         text,
         number,
-        "not a duration (write e.g. 2s, 500ms, 1.5min)",
+        "not a duration (a finite time > 0 with its unit, e.g. 2s, 500ms, 1.5min)",
     )?;
     let s = x * factor;
     if !(s.is_finite() && s > 0.0) {
@@ -104,6 +104,18 @@ pub fn length(flag: &str, text: &str, bare: f64) -> Result<f64, String> {
         return Err(format!("{flag} = {text:?}: must be a finite length"));
     }
     Ok(m)
+}
+
+/// [`fraction`], with what `flag` accepts (`range`, e.g. "[0, 100) %") added to the message of
+/// a value that is not a number: the caller's range check never sees such a value.
+pub fn fraction_in(flag: &str, text: &str, range: &str) -> Result<f64, String> {
+    fraction(flag, text).map_err(|e| {
+        if e.contains("not a number") {
+            format!("{e}; accepted: {range}")
+        } else {
+            e
+        }
+    })
 }
 
 /// Parse a fraction for `flag`: "2%" is 0.02, a bare number is taken as is.
