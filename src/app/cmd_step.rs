@@ -32,7 +32,8 @@ struct Case {
 type CylKey = (f64, f64, f64, Loop);
 
 fn options(a: &StepArgs) -> anyhow::Result<StepOptions> {
-    let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
+    let band = units::fraction_in("--settle-band", &a.settle_band, "(0, 50) %, i.e. (0, 0.5)")
+        .map_err(InputError)?;
     let t_final = a
         .t_final
         .as_deref()
@@ -57,7 +58,7 @@ pub fn run(a: &StepArgs) -> anyhow::Result<String> {
         output::OutputTarget::plot_and_csv(a.plot.as_deref(), a.csv.as_deref())?;
     let (set, params) = super::load_params(a.common.params.as_deref(), &a.model.valve)?;
     let cases = if let (Some(n), Some(d)) = (&a.num, &a.den) {
-        let g = polyarg::transfer_function(n, d)?;
+        let g = polyarg::proper_transfer_function(n, d)?;
         let case = tf_step(&g, &opts)?;
         vec![Case {
             label: format!("G(s) = {g}"),

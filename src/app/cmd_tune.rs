@@ -29,11 +29,39 @@ fn form(f: FormArg) -> Form {
     }
 }
 
+/// A tuned gain refused as input (`ki = inf` for `--target-settle 5e-324`) comes from the
+/// targets, not from a flag the user gave: the message names `--target-settle` and its value.
+fn gain_from_target(e: anyhow::Error, a: &TuneArgs) -> anyhow::Error {
+    let core = e.chain().find_map(|c| {
+        c.downcast_ref::<ctrlkit::Error>()
+            .or_else(|| match c.downcast_ref() {
+                Some(pumpgrind::Error::Core(k)) => Some(k),
+                _ => None,
+            })
+    });
+    match core.and_then(ctrlkit::Error::param).and_then(super::pid_part) {
+        Some(_) => InputError(format!(
+            "--target-settle = {}: no controller of this form is representable for it ({}); give a longer settling time",
+            a.target_settle.trim(),
+            core.map(ToString::to_string).unwrap_or_default()
+        ))
+        .into(),
+        None => e,
+    }
+}
+
+/// The largest `--gain-margin` accepted, dB (a factor of 10^5 in gain).
+const GM_MAX_DB: f64 = 100.0;
+/// The largest `--phase-margin` accepted, degrees.
+const PM_MAX_DEG: f64 = 90.0;
+
 /// The tuning target of the flags.
 fn target(a: &TuneArgs) -> anyhow::Result<Target> {
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
-    let overshoot = 100.0 * units::fraction("--overshoot", &a.overshoot).map_err(InputError)?;
-    let band = units::fraction("--settle-band", &a.settle_band).map_err(InputError)?;
+    let overshoot = 100.0
+        * units::fraction_in("--overshoot", &a.overshoot, "[0, 100) %").map_err(InputError)?;
+    let band = units::fraction_in("--settle-band", &a.settle_band, "(0, 50) %, i.e. (0, 0.5)")
+        .map_err(InputError)?;
     let gm_text = a.gain_margin.trim();
     let gain_margin_db: f64 = gm_text
         .strip_suffix("dB")
@@ -42,23 +70,28 @@ fn target(a: &TuneArgs) -> anyhow::Result<Target> {
         .parse()
         .map_err(|_| {
             InputError(format!(
-                "--gain-margin = {gm_text:?}: not a number of dB (e.g. 6dB)"
+                "--gain-margin = {gm_text:?}: not a number of dB (e.g. 6dB); accepted: [0, {GM_MAX_DB}] dB"
             ))
         })?;
+    // The accepted ranges (docs/cli.md): a specification outside them is no design target
+    // (a gain margin of 1e300 dB, a phase margin above 90° that no loop of this kind reaches).
     if !(overshoot.is_finite() && (0.0..100.0).contains(&overshoot)) {
         return Err(InputError(format!(
             "--overshoot = {}: must be in [0, 100) %",
-            a.overshoot
+            a.overshoot.trim()
         ))
         .into());
     }
-    if !(gain_margin_db.is_finite() && gain_margin_db >= 0.0) {
-        return Err(InputError(format!("--gain-margin = {gm_text}: must be >= 0 dB")).into());
-    }
-    if !(a.phase_margin.is_finite() && (0.0..180.0).contains(&a.phase_margin)) {
+    if !(gain_margin_db.is_finite() && (0.0..=GM_MAX_DB).contains(&gain_margin_db)) {
         return Err(InputError(format!(
-            "--phase-margin = {}: must be in [0, 180) degrees",
-            a.phase_margin
+            "--gain-margin = {gm_text}: must be in [0, {GM_MAX_DB}] dB"
+        ))
+        .into());
+    }
+    if !(a.phase_margin.is_finite() && (0.0..=PM_MAX_DEG).contains(&a.phase_margin)) {
+        return Err(InputError(format!(
+            "--phase-margin = {}: must be in [0, {PM_MAX_DEG}] degrees",
+            super::fmt::num(a.phase_margin)
         ))
         .into());
     }
@@ -151,7 +184,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<String> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        rows?
+        rows.map_err(|e| gain_from_target(e.into(), a))?
     };
     if let Some(t) = &plot_out {
         let fig = figure(&rows, &plants, v, l, target)?;
@@ -263,10 +296,10 @@ fn header(
         super::fmt::num(t.settling_time),
         window_low(0.9 * t.settling_time),
         super::fmt::num(t.settling_time),
-        t.band * 100.0,
-        t.overshoot,
-        t.phase_margin,
-        t.gain_margin_db
+        super::fmt::num(t.band * 100.0),
+        super::fmt::num(t.overshoot),
+        super::fmt::num(t.phase_margin),
+        super::fmt::num(t.gain_margin_db)
     )?;
     writeln!(
         o,

@@ -1,6 +1,7 @@
 //! The only code that touches files, the terminal and JSON. Each subcommand lives in its own
 //! module and turns core results into text or JSON.
 
+mod accepted;
 mod cli;
 mod cmd_bode;
 mod cmd_disturb;
@@ -66,18 +67,37 @@ pub struct WriteError(pub String);
 use pumpgrind::Param as DomainParam;
 use pumpgrind::error::CoreParam;
 
-/// Print a command's output. With `-` as an output target stdout carries that file, so the
-/// summary goes to stderr. A reader that went away (`pumpgrind report | head -0`) is not an
-/// error of ours: `print!` would panic on the broken pipe, so the write error is ignored.
-fn emit(out: &str) {
+/// Print a command's output: the one path by which the command's text reaches the terminal.
+/// With `-` as an output target stdout carries that file, so the text goes to stderr. The
+/// write is flushed and checked: a full disk is an error (exit 1). A reader that went away
+/// (`pumpgrind report | head -0`) is not an error of ours, so a broken pipe is ignored.
+fn emit(text: &str) -> std::io::Result<()> {
     use std::io::Write as _;
-    let text = fmt::readable_numbers(out);
-    let _ = if output::stdout_taken() {
-        std::io::stderr().lock().write_all(text.as_bytes())
+    let written = if output::stdout_taken() {
+        let mut e = std::io::stderr().lock();
+        e.write_all(text.as_bytes()).and_then(|()| e.flush())
     } else {
         let mut o = std::io::stdout().lock();
         o.write_all(text.as_bytes()).and_then(|()| o.flush())
     };
+    match written {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    }
+}
+
+/// [`emit`] (help and version text as clap renders it, a command's output through
+/// [`fmt::readable_numbers`] first), and on a failed write the one line on stderr; `Err` carries the exit code.
+fn emit_checked(text: &str) -> Result<(), ExitCode> {
+    emit(text).map_err(|e| {
+        let stream = if output::stdout_taken() {
+            "standard error"
+        } else {
+            "standard output"
+        };
+        eprintln!("error: writing to {stream}: {e}");
+        ExitCode::from(1)
+    })
 }
 
 /// Parse the command line, run, print any error as one line on stderr, map it to an exit code.
@@ -91,26 +111,31 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         // Help and version print as clap formats them, on stdout, exit 0.
         Err(Parsed::Help(e)) => {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
+            let text = e.render().to_string();
+            return match emit_checked(&text) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(code) => code,
+            };
         }
         Err(Parsed::Error(line)) => {
-            eprintln!("error: {line}");
+            eprintln!("error: {}", fmt::readable_numbers(&line));
             return ExitCode::from(2);
         }
     };
     match run(cli) {
-        Ok(out) => {
-            emit(&out);
-            ExitCode::SUCCESS
-        }
+        Ok(out) => match emit_checked(&fmt::readable_numbers(&out)) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(code) => code,
+        },
         Err(e) => {
             if let Some(u) = e.downcast_ref::<Unmet>() {
-                emit(&u.output);
-                eprintln!("not met: {}", one_line(&u.summary));
+                if let Err(code) = emit_checked(&fmt::readable_numbers(&u.output)) {
+                    return code;
+                }
+                eprintln!("not met: {}", fmt::readable_numbers(&one_line(&u.summary)));
                 return ExitCode::from(1);
             }
-            eprintln!("error: {}", error_line(&e, &words));
+            eprintln!("error: {}", fmt::readable_numbers(&error_line(&e, &words)));
             ExitCode::from(exit_code(&e))
         }
     }
@@ -149,9 +174,12 @@ where
         let parsed = cmd
             .try_get_matches_from_mut(&argv)
             .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m));
+        let sub = argv.get(1).map(|a| a.to_string_lossy().into_owned());
         parsed.map_err(|e| match clap_error_line(&e) {
             None => Parsed::Help(e),
-            Some(line) => Parsed::Error(line),
+            Some(line) => {
+                Parsed::Error(line + &not_a_number(&e, sub.as_deref().unwrap_or_default()))
+            }
         })
     })
 }
@@ -244,6 +272,28 @@ pub(crate) fn clap_error_line(e: &clap::Error) -> Option<String> {
         }
     }
     Some(fmt::readable_numbers(&one_line(&line)))
+}
+
+/// For a value that is not a number: what its flag accepts ([`accepted::accepted`]), e.g.
+/// "; --bore takes a plain number (no units, commas or hex) in [1, 1000] mm".
+/// Empty for any other error.
+fn not_a_number(e: &clap::Error, sub: &str) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    if e.kind() != clap::error::ErrorKind::ValueValidation
+        || !e.to_string().contains("is not a number")
+    {
+        return String::new();
+    }
+    let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+        return String::new();
+    };
+    let flag = arg.split(' ').next().unwrap_or(arg);
+    match accepted::accepted(sub, flag) {
+        Some(what) => {
+            format!("; {flag} takes a plain number (no units, commas or hex), {what}")
+        }
+        None => format!("; {flag} takes a plain number (no units, commas or hex)"),
+    }
 }
 
 /// Any text as one line: line breaks and the indentation after them become one space.
@@ -615,7 +665,11 @@ fn parse_pid(text: &str) -> Result<pumpgrind::control::Pid, InputError> {
     for (i, (p, name)) in parts.iter().zip(["KP", "KI", "KD", "TF"]).enumerate() {
         v[i] = p
             .parse()
-            .map_err(|_| InputError(format!("--pid: {name} = {p:?} is not a number")))?;
+            .map_err(|_| {
+                InputError(format!(
+                    "--pid: {name} = {p:?} is not a number; KP, KI, KD are finite numbers, TF a finite time constant >= 0 s (> 0 when KD != 0)"
+                ))
+            })?;
         if !v[i].is_finite() {
             return Err(InputError(format!(
                 "--pid: {name} = {}: must be finite",
