@@ -1229,8 +1229,16 @@ fn probe_refusals_name_the_flag_and_the_range() {
         &["--overshoot", "1,5", "[0, 100) %"],
     );
     bad(
-        &["step", "--bore", "80", "--stroke", "100", "--settle-band", "x"],
-        &["--settle-band", "\"x\"", "(0, 50) %"],
+        &[
+            "step",
+            "--bore",
+            "80",
+            "--stroke",
+            "100",
+            "--settle-band",
+            "x",
+        ],
+        &["--settle-band", "\"x\"", "[1e-10, 50) %"],
     );
     bad(
         &["disturb", "--width", "5pc"],

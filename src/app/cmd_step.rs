@@ -32,8 +32,12 @@ struct Case {
 type CylKey = (f64, f64, f64, Loop);
 
 fn options(a: &StepArgs) -> anyhow::Result<StepOptions> {
-    let band = units::fraction_in("--settle-band", &a.settle_band, "(0, 50) %, i.e. (0, 0.5)")
-        .map_err(InputError)?;
+    let band = units::fraction_in(
+        "--settle-band",
+        &a.settle_band,
+        "[1e-10, 50) %, i.e. [1e-12, 0.5)",
+    )
+    .map_err(InputError)?;
     let t_final = a
         .t_final
         .as_deref()

@@ -60,8 +60,12 @@ fn target(a: &TuneArgs) -> anyhow::Result<Target> {
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
     let overshoot = 100.0
         * units::fraction_in("--overshoot", &a.overshoot, "[0, 100) %").map_err(InputError)?;
-    let band = units::fraction_in("--settle-band", &a.settle_band, "(0, 50) %, i.e. (0, 0.5)")
-        .map_err(InputError)?;
+    let band = units::fraction_in(
+        "--settle-band",
+        &a.settle_band,
+        "[1e-10, 50) %, i.e. [1e-12, 0.5)",
+    )
+    .map_err(InputError)?;
     let gm_text = a.gain_margin.trim();
     let gain_margin_db: f64 = gm_text
         .strip_suffix("dB")
