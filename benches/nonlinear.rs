@@ -65,6 +65,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("nonlinear");
     g.sample_size(10);
     for (name, rtol, method) in [
+        ("position_10s_10mm_rtol1e-9_default", 1e-9, None),
         ("position_10s_10mm_rtol1e-8", 1e-8, None),
         ("position_10s_10mm_rtol1e-6", 1e-6, None),
         (
@@ -82,6 +83,9 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("force_contact_10s_100N_rtol1e-8", |b| {
         b.iter(|| black_box(force_10s(black_box(1e-8), 100.0)))
+    });
+    g.bench_function("force_contact_10s_100N_rtol1e-9_default", |b| {
+        b.iter(|| black_box(force_10s(black_box(1e-9), 100.0)))
     });
     g.finish();
 }
