@@ -336,14 +336,13 @@ impl<'a> Evaluator<'a> {
         // 0.553 for a loop still rising there, at a 0.1-s target), and the metrics that steer
         // the search the exact ones it is judged by, cheaper than the grid's (tune --all,
         // PI: 390 k instructions per candidate against 530 k; 1059 M → 935 M in all).
-        {
-            self.spend(MODAL_WORK);
-            let certified =
-                step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
-            if let Some(i) = certified {
-                return Ok(i);
-            }
+        self.spend(MODAL_WORK);
+        let certified = step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
+        if let Some(i) = certified {
+            return Ok(i);
         }
+        // Declined (a repeated pole, a response it cannot certify): the sampled modal form
+        // when the grid would be too fine, else the grid.
         if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
             return Ok(i);
         }
