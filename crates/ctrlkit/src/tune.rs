@@ -368,10 +368,7 @@ impl<'a> Evaluator<'a> {
     /// The series pieces of one step of the grid over `horizon` resolving `omega`: ‖A‖∞·h/4,
     /// the pieces the continuous response between two samples is cut into.
     fn pieces_per_step(&self, cl: &StateSpace, horizon: f64, omega: f64) -> f64 {
-        let a = cl.a();
-        let norm = (0..a.nrows())
-            .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
+        let norm = cl.a_norm_inf();
         self.norm_a.set(norm);
         let h = horizon / (samples_for(horizon, omega) - 1) as f64;
         norm * h / 4.0

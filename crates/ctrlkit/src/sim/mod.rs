@@ -336,10 +336,7 @@ fn check_grid_step(
     (t_final, samples): (f64, usize),
     explicit: bool,
 ) -> Result<()> {
-    let a = sys.a();
-    let norm = (0..a.nrows())
-        .map(|i| a.row(i).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+    let norm = sys.a_norm_inf();
     let h = t_final / samples.saturating_sub(1).max(1) as f64;
     let step_norm = norm * h;
     if step_norm.is_nan() || step_norm <= MAX_STEP_NORM {

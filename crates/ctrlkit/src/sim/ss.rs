@@ -100,6 +100,14 @@ impl StateSpace {
     pub fn a(&self) -> &DMatrix<f64> {
         &self.a
     }
+
+    /// ‖A‖∞, the largest absolute row sum of A: the rate, 1/s, that bounds how fast any
+    /// state can change relative to the state's size (0 for a system without states).
+    pub fn a_norm_inf(&self) -> f64 {
+        (0..self.a.nrows())
+            .map(|i| self.a.row(i).iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    }
     /// B (n×m).
     pub fn b(&self) -> &DMatrix<f64> {
         &self.b
