@@ -1314,7 +1314,8 @@ fn tune_targets_have_ranges_and_readable_numbers() {
     );
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        out.contains("overshoot ≤ 1.0000000000000001e-298%"),
+        // 1e-300 as a fraction is 1e-298 %, read rounded (not 1.0000000000000001e-298).
+        out.contains("overshoot ≤ 1e-298%") && out.contains("overshoot ≤ 1e-298 %, PM"),
         "{out}"
     );
     // No number longer than a shortest round-trip float (17 significant digits).

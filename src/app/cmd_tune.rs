@@ -300,10 +300,10 @@ fn header(
         super::fmt::num(t.settling_time),
         window_low(0.9 * t.settling_time),
         super::fmt::num(t.settling_time),
-        super::fmt::num(t.band * 100.0),
-        super::fmt::num(t.overshoot),
-        super::fmt::num(t.phase_margin),
-        super::fmt::num(t.gain_margin_db)
+        super::fmt::rounded(t.band * 100.0),
+        super::fmt::rounded(t.overshoot),
+        super::fmt::rounded(t.phase_margin),
+        super::fmt::rounded(t.gain_margin_db)
     )?;
     writeln!(
         o,

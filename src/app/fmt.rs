@@ -63,6 +63,12 @@ pub fn num(x: f64) -> String {
     pumpgrind::error::number(x)
 }
 
+/// A derived value (a fraction as %, a unit conversion) as echoed: 12 significant digits,
+/// then as [`num`] (an overshoot limit of 1e-300 reads 1e-298 %, not 1.0000000000000001e-298).
+pub fn rounded(x: f64) -> String {
+    pumpgrind::error::rounded(x)
+}
+
 /// Metres to millimetres, rounded to 12 significant digits so that 0.08 m prints as 80 mm,
 /// not 80.00000000000001, while a rod of 1e-10 mm stays 1e-10 mm (not 0).
 pub fn mm(x: f64) -> f64 {

@@ -475,9 +475,32 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// A derived value (a unit conversion, such as a fraction × 100 %) as echoed: rounded to 12
+/// significant digits, then as [`number`]. An overshoot limit of 1e-300 as a fraction reads
+/// 1e-298 %, not 1.0000000000000001e-298 %; 3e-7 reads 3e-5 %, not 0.000029999999999999997.
+pub fn rounded(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return number(x);
+    }
+    number(format!("{x:.11e}").parse::<f64>().unwrap_or(x))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{bound, number};
+    use super::{bound, number, rounded};
+
+    #[test]
+    fn derived_values_read_in_twelve_digits() {
+        assert_eq!(rounded(1e-300 * 100.0), "1e-298");
+        assert_eq!(rounded(3e-7 * 100.0), "3e-5");
+        assert_eq!(rounded(0.02 * 100.0), "2");
+        assert_eq!(rounded(0.07 * 100.0), "7");
+        assert_eq!(number(0.07 * 100.0), "7.000000000000001");
+        assert_eq!(rounded(1.0 / 3.0), "0.333333333333");
+        assert_eq!(rounded(f64::INFINITY), "inf");
+        assert_eq!(rounded(-0.0), "0");
+        assert_eq!(rounded(f64::MAX), "1.79769313486e308");
+    }
 
     #[test]
     fn bounds_read_in_six_digits_on_the_accepted_side() {

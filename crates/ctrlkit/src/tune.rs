@@ -7,8 +7,9 @@
 //! bisection (in log Kp) on the *exact* settling time of the closed loop, aiming at 0.995·T
 //! (the slow end of the window [0.9·T, T], where the margins are largest) and, if that finds
 //! nothing inside the window, at 0.95·T. Every candidate is checked on the exact
-//! step metrics over [0, ∞) — simulated over 4·T, the tail beyond from the partial fractions
-//! of the closed loop, so no metric is cut off by a horizon — and the exact margins (`freq`);
+//! step metrics over [0, ∞) — the certified modal form of the closed loop, or the same
+//! metrics' own grid where that form declines, so no metric is cut off by a horizon and each
+//! is the one `step` reports for the loop — and the exact margins (`freq`);
 //! among those that meet every limit the one with the largest phase margin wins. A plant of
 //! negative gain is tuned with negative gains. When none meets the target, the settling time
 //! is scanned away from T for the nearest one a design of the form meets with every other
@@ -19,16 +20,19 @@
 //! margin of a P loop is K_crit/K and at a 2 s target the 6 dB limit leaves a window of a few
 //! per cent in Kp; bisection on the exact settling time lands inside it.
 
-use crate::C64;
 use crate::control::{Form, Pid};
-use crate::error::{Error, Param, Result};
+use crate::error::{Error, Param, Result, rounded};
 use crate::freq::{Margins, margins};
+use crate::sim::Modes;
 use crate::sim::signal::Signal;
 use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::{DisturbanceAt, StateSpace, closed_loop};
-use crate::sim::stepinfo::{NotSettled, Shape, StepInfo, StepWorkspace, step_metrics_modal};
-use crate::sim::{Modes, StepOptions, step_response};
+use crate::sim::stepinfo::{
+    METRIC_BUDGET, NotSettled, StepInfo, StepWorkspace, step_metrics_modal, step_metrics_on_grid,
+};
 use crate::tf::Tf;
+
+mod polish;
 
 /// What the engineer asks for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,9 +160,9 @@ pub enum StopReason {
 pub const MAX_EVALUATIONS: usize = 5000;
 
 /// Work ([`Tuned::work`]) after which the searches stop starting new evaluations. One
-/// evaluation during a search costs at most 2·10^4 samples of at most 16 pieces each, or
-/// two modal tails of 10^5 samples, so the searches stay within this plus one evaluation;
-/// the exact re-evaluations (at most 25) add at most 2·10^6 tail samples each.
+/// evaluation during a search costs at most [`SEARCH_GRID_POINTS`] grid points, so the
+/// searches stay within this plus one evaluation; the exact re-evaluations (at most 25) add
+/// at most [`METRIC_BUDGET`] points each.
 pub const WORK_BUDGET: usize = 20_000_000;
 
 /// Evaluations kept back from the searches for the exact re-evaluations (at most three) and
@@ -241,9 +245,7 @@ pub struct Tuned {
 }
 
 /// The evaluator of controllers on one plant: every candidate judged alike and exactly — the
-/// step simulated over 4·T on a grid fine enough for the fastest plant or controller mode,
-/// its tail beyond 4·T taken from the modal form of the closed loop (so no metric is cut off
-/// by the horizon).
+/// step metrics over [0, ∞) ([`Evaluator::step_metrics`]) and the margins.
 pub struct Evaluator<'a> {
     plant: &'a Tf,
     plant_ss: StateSpace,
@@ -252,26 +254,16 @@ pub struct Evaluator<'a> {
     /// Work done so far ([`Tuned::work`]): grid points simulated (each weighted by the
     /// series pieces a step's continuous response costs) and modal tail samples.
     work: std::cell::Cell<usize>,
-    /// ‖A‖∞ of the closed loop of the last controller evaluated, for the cost of its steps.
-    norm_a: std::cell::Cell<f64>,
-    /// Resolve only the oscillatory modes (and real ones up to 40/T): for the search, where
-    /// a derivative filter's fast real pole would otherwise set the grid. The chosen design is
-    /// always re-evaluated with every mode resolved.
+    /// The search's evaluator: a response the modal form declines is followed on a grid of
+    /// at most [`SEARCH_GRID_POINTS`] (the chosen design is always judged on the whole one).
     search: bool,
     /// The buffers of the certified modal form ([`step_metrics_modal`]).
     ws: std::cell::RefCell<StepWorkspace>,
 }
 
-/// The precision of the metrics beyond the simulated horizon, relative to the step's change:
-/// the tail is followed until every mode is below it.
-pub const TAIL_TOLERANCE: f64 = 1e-10;
-
-/// The same during the search (the winner is re-evaluated with [`TAIL_TOLERANCE`]).
-const SEARCH_TOLERANCE: f64 = 1e-6;
-
-/// During the search, the series pieces one grid step may cost at most (see
-/// [`Evaluator::step_metrics`]); a costlier grid is replaced by the modal form.
-const MAX_PIECES: f64 = 16.0;
+/// During the search, the grid points a response the modal form declines may cost at most
+/// ([`Evaluator::step_metrics`]): about a millisecond.
+const SEARCH_GRID_POINTS: usize = 20_000;
 
 /// The work one certified modal-form evaluation is counted as ([`Tuned::work`]): about the
 /// cost of 1,000 grid points (tens of µs).
@@ -287,7 +279,6 @@ impl<'a> Evaluator<'a> {
             target,
             count: std::cell::Cell::new(0),
             work: std::cell::Cell::new(0),
-            norm_a: std::cell::Cell::new(0.0),
             search: false,
             ws: std::cell::RefCell::new(StepWorkspace::default()),
         })
@@ -305,82 +296,29 @@ impl<'a> Evaluator<'a> {
         closed_loop(&self.plant_ss, Some(&c), None, DisturbanceAt::Output)
     }
 
-    /// Exact step metrics of the closed loop `cl` (poles `poles`, channel Y/R `channel`):
-    /// simulated over [0, 4·T] (longer when the 90 % level is reached later), the tail
-    /// beyond from the modal form.
-    fn step_metrics(
-        &self,
-        cl: &StateSpace,
-        channel: &Tf,
-        poles: &[C64],
-        modes: &Modes,
-        exact: bool,
-    ) -> Result<StepInfo> {
-        let t = &self.target;
-        let omega = self.fastest_resolved(poles, modes);
-        let horizon = 4.0 * t.settling_time;
-        // When the grid would need more than 2·10^4 samples: the modal form, if it reproduces
-        // the realisation's y(0+) = D and y'(0+) = C·B — the whole response, each mode
-        // resolved only while it lives.
-        //
-        // During the search the grid resolves only the slower modes (`fastest_resolved`), but
-        // every step of the windowed metrics is still followed in continuous time in pieces
-        // of ‖A‖·length ≤ 4: a step longer than [`MAX_PIECES`] of them (a fast mode, a
-        // time-scale separation, a long target) makes the grid as costly as a fine one.
-        let pieces = self.pieces_per_step(cl, horizon, omega);
-        let stiff = horizon * omega / 0.25 > 20_000.0 || (self.search && pieces > MAX_PIECES);
-        // First the certified modal form (exact over [0, ∞), its cost that of the response's
-        // turns, not of its time scales), then the sampled one. Every design is tried on it
-        // first: the returned design's metrics are then those `step` reports for the same
-        // loop (the grid over 4·T with its modal tail read settling_min at the grid's end:
-        // 0.553 for a loop still rising there, at a 0.1-s target), and the metrics that steer
-        // the search the exact ones it is judged by, cheaper than the grid's (tune --all,
-        // PI: 390 k instructions per candidate against 530 k; 1059 M → 935 M in all).
+    /// Exact step metrics of the closed loop `cl` (channel Y/R `channel`) over [0, ∞) — the
+    /// metrics `step` reports for the same loop: from the certified modal form, else (a
+    /// repeated pole, a response the form cannot certify) from the same metrics' own grid
+    /// ([`step_metrics_on_grid`]). During the search that grid is followed only up to
+    /// [`SEARCH_GRID_POINTS`]: a costlier response is unresolved, which only steers the search
+    /// away (the returned design is always judged on the whole grid).
+    fn step_metrics(&self, cl: &StateSpace, channel: &Tf) -> Result<StepInfo> {
+        let band = self.target.band;
+        let mut ws = self.ws.borrow_mut();
+        // The modal form's cost is that of the response's turns, not of its time scales
+        // (tune --all, PI: 390 k instructions per candidate against 530 k on a grid).
         self.spend(MODAL_WORK);
-        let certified = step_metrics_modal(cl, 0, 0, channel, t.band, &mut self.ws.borrow_mut())?;
-        if let Some(i) = certified {
+        if let Some(i) = step_metrics_modal(cl, 0, 0, channel, band, &mut ws)? {
             return Ok(i);
         }
-        // Declined (a repeated pole, a response it cannot certify): the sampled modal form
-        // when the grid would be too fine, else the grid.
-        if stiff && let Some(i) = self.modal_whole(cl, channel, poles) {
-            return Ok(i);
-        }
-        if stiff && self.search {
-            // Not worth a fine simulation for steering the search.
-            return Ok(StepInfo::unsettled(NotSettled::Unresolved, None, t.band));
-        }
-        // The windowed metrics of the search follow steps in pieces; the exact ones
-        // (`step_metrics`) follow a grid of their own, bounded by `RESOLVE_BUDGET`.
-        let weight = if self.search {
-            pieces.ceil().max(1.0)
+        ws.set_grid_budget(if self.search {
+            SEARCH_GRID_POINTS
         } else {
-            1.0
-        };
-        self.spend(samples_for(horizon, omega).saturating_mul(weight as usize));
-        let (head, y_end) = self.simulate(cl, channel, horizon, omega)?;
-        if head.not_settled() == Some(NotSettled::Unresolved) || !exact {
-            return Ok(head);
-        }
-        self.with_modal_tail(cl, channel, poles, head, (horizon, y_end))
-    }
-
-    /// The series pieces of one step of the grid over `horizon` resolving `omega`: ‖A‖∞·h/4,
-    /// the pieces the continuous response between two samples is cut into.
-    fn pieces_per_step(&self, cl: &StateSpace, horizon: f64, omega: f64) -> f64 {
-        let norm = cl.a_norm_inf();
-        self.norm_a.set(norm);
-        let h = horizon / (samples_for(horizon, omega) - 1) as f64;
-        norm * h / 4.0
-    }
-
-    /// The modal form of the unit step of `channel`, with the tail budget of this evaluator.
-    fn modal(&self, channel: &Tf, poles: &[C64]) -> Option<Modal> {
-        let mut m = Modal::of(channel, poles, 1.0)?;
-        if self.search {
-            m.budget = SEARCH_TAIL_BUDGET;
-        }
-        Some(m)
+            METRIC_BUDGET
+        });
+        let info = step_metrics_on_grid(cl, 0, 0, channel, band, &mut ws)?;
+        self.spend(ws.grid_points());
+        Ok(info)
     }
 
     /// Count `units` of work.
@@ -391,160 +329,6 @@ impl<'a> Evaluator<'a> {
     /// Work done so far (see [`Tuned::work`]).
     pub fn work(&self) -> usize {
         self.work.get()
-    }
-
-    /// The fastest mode the simulation grid must resolve, rad/s: every mode's when judging,
-    /// during the search only the oscillatory ones and real ones up to 40/T.
-    fn fastest_resolved(&self, poles: &[C64], modes: &Modes) -> f64 {
-        if !self.search {
-            return modes.omega_max;
-        }
-        poles
-            .iter()
-            .map(|p| {
-                if p.im.abs() > 1e-3 * p.norm() {
-                    p.norm()
-                } else {
-                    p.norm().min(40.0 / self.target.settling_time)
-                }
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// The precision asked of the modal tail, relative to `scale`.
-    fn tolerance(&self, scale: f64) -> f64 {
-        let relative = if self.search {
-            SEARCH_TOLERANCE
-        } else {
-            TAIL_TOLERANCE
-        };
-        relative * scale
-    }
-
-    /// The unit step simulated over [0, `horizon`] on a grid for modes up to `omega`: its
-    /// metrics and its last sample.
-    fn simulate(
-        &self,
-        cl: &StateSpace,
-        channel: &Tf,
-        horizon: f64,
-        omega: f64,
-    ) -> Result<(StepInfo, f64)> {
-        let opts = StepOptions {
-            amplitude: 1.0,
-            band: self.target.band,
-            t_final: Some(horizon),
-            samples: Some(samples_for(horizon, omega)),
-            resolve: self.search.then_some(omega),
-        };
-        let r = step_response(cl, 0, 0, channel, &opts)?;
-        let last = r.trajectory.y()[0].last().copied().unwrap_or(f64::NAN);
-        Ok((r.info, last))
-    }
-
-    /// The whole response from the modal form alone, when that form reproduces the
-    /// realisation's y(0+) = D and y'(0+) = C·B (and the step changes the output).
-    fn modal_whole(&self, cl: &StateSpace, channel: &Tf, poles: &[C64]) -> Option<StepInfo> {
-        let t = &self.target;
-        let m = self.modal(channel, poles)?;
-        let delta = -m.dev(0.0);
-        let d = cl.d()[(0, 0)];
-        let cb = (cl.c().rows(0, 1) * cl.b().columns(0, 1))[(0, 0)];
-        let slope_scale: f64 = m.terms.iter().map(|&(p, r)| (r * p).norm()).sum();
-        let consistent = (m.yf - delta - d).abs() <= 1e-7 * delta.abs()
-            && (m.slope(0.0) - cb).abs() <= 1e-7 * slope_scale.max(cb.abs());
-        if delta == 0.0 || !consistent {
-            return None;
-        }
-        let dir = delta.signum();
-        let tol = self.tolerance(delta.abs());
-        let whole = m.whole(t.band * delta.abs(), dir, delta, tol, t.band);
-        self.spend(m.samples.get());
-        whole
-    }
-
-    /// The simulated `head` (over [0, horizon], ending at `y_end`) completed beyond the
-    /// horizon from the modal form, where that form agrees with the simulation at the
-    /// horizon; else [`Evaluator::fallback`].
-    fn with_modal_tail(
-        &self,
-        cl: &StateSpace,
-        channel: &Tf,
-        poles: &[C64],
-        head: StepInfo,
-        (horizon, y_end): (f64, f64),
-    ) -> Result<StepInfo> {
-        let t = &self.target;
-        let Some(modal) = self.modal(channel, poles) else {
-            return self.fallback(cl, channel, head);
-        };
-        let y0 = modal.yf + modal.dev(0.0);
-        let delta = modal.yf - y0;
-        let scale = if delta != 0.0 {
-            delta.abs()
-        } else {
-            modal.bound(0.0).max(f64::MIN_POSITIVE)
-        };
-        let tol = self.tolerance(scale);
-        // The modal form must reproduce the simulation where they meet, or it is not used.
-        let agrees = |y_end: f64, horizon: f64| {
-            (modal.yf + modal.dev(horizon) - y_end).abs() <= 1e-7 * scale + 1e-9 * modal.bound(0.0)
-        };
-        if !agrees(y_end, horizon) {
-            return self.fallback(cl, channel, head);
-        }
-        if modal.bound(horizon) <= tol && head.is_settled() {
-            return Ok(head);
-        }
-        let dir = if delta < 0.0 { -1.0 } else { 1.0 };
-        let limit = t.band * scale;
-        // The head's extremes as deviations y − y_f (it starts at y0 = y_f − Δ).
-        let os = head.overshoot().unwrap_or(0.0) / 100.0 * delta.abs();
-        let known = if dir > 0.0 {
-            (os, -delta.abs())
-        } else {
-            (delta.abs(), -os)
-        };
-        let tail = modal.tail(horizon, limit, [f64::NEG_INFINITY; 2], dir, tol, known);
-        self.spend(modal.samples.get());
-        let Some(tail) = tail else {
-            return Ok(StepInfo::unsettled(
-                NotSettled::Unresolved,
-                Some(modal.yf),
-                t.band,
-            ));
-        };
-        if head.rise_time().is_none() && delta != 0.0 {
-            // The 90 % level is reached only in the tail: the whole response from the modal
-            // form.
-            let before = modal.samples.get();
-            let whole = modal.whole(limit, dir, delta, tol, t.band);
-            self.spend(modal.samples.get() - before);
-            return Ok(whole.unwrap_or_else(|| {
-                StepInfo::unsettled(NotSettled::Unresolved, Some(modal.yf), t.band)
-            }));
-        }
-        Ok(merge(head, &tail, y0, modal.yf, true))
-    }
-
-    /// When the modal form is not usable (a repeated pole): the automatic horizon of
-    /// [`step_response`], which is extended until the response settles.
-    fn fallback(&self, cl: &StateSpace, channel: &Tf, head: StepInfo) -> Result<StepInfo> {
-        if self.search {
-            // Steering only: the head's metrics will do.
-            return Ok(head);
-        }
-        Ok(step_response(
-            cl,
-            0,
-            0,
-            channel,
-            &StepOptions {
-                band: self.target.band,
-                ..StepOptions::default()
-            },
-        )?
-        .info)
     }
 
     /// Evaluate one controller.
@@ -558,13 +342,8 @@ impl<'a> Evaluator<'a> {
         let modes = Modes::of(&poles);
         let stable = modes.max_real < 0.0 && !modes.undamped;
         let m = margins(&l)?;
-        // A search candidate that fails a margin cannot be chosen as meeting the target: its
-        // metrics over the horizon only steer the search (the design returned is always
-        // re-evaluated exactly).
-        let exact = !self.search
-            || (m.phase_margin >= t.phase_margin && m.gain_margin_db >= t.gain_margin_db);
         let step = if stable {
-            self.step_metrics(&cl, &channel, &poles, &modes, exact)?
+            self.step_metrics(&cl, &channel)?
         } else {
             let reason = if modes.max_real > 0.0 {
                 NotSettled::Unstable
@@ -641,507 +420,6 @@ fn samples_for(horizon: f64, omega: f64) -> usize {
     } else {
         400_001
     }
-}
-
-/// The step response of a stable channel Y/R = N/D in modal form,
-/// y(t) = y_f + Σ r_i·e^{p_i·t} with r_i = a·N(p_i)/(p_i·D'(p_i)) (simple poles p_i ≠ 0, step
-/// amplitude a): the tail of a response beyond a simulated horizon, computed exactly.
-#[derive(Debug, Clone)]
-struct Modal {
-    yf: f64,
-    terms: Vec<(C64, C64)>,
-    /// Tail samples taken so far (the evaluator's work).
-    samples: std::cell::Cell<usize>,
-    /// Tail samples allowed for one tail ([`TAIL_BUDGET`], [`SEARCH_TAIL_BUDGET`]).
-    budget: usize,
-}
-
-/// Extremes of the tail of a response beyond a horizon, as deviations y − y_f.
-#[derive(Debug, Clone, Copy)]
-struct Tail {
-    /// The last time |y − y_f| leaves the band (reaching it from outside going in), if it is
-    /// outside the band somewhere in the tail.
-    last_exit: Option<f64>,
-    /// Supremum of y − y_f with the time it is reached (`None`: approached as t → ∞, value 0).
-    max: (f64, Option<f64>),
-    /// Infimum of y − y_f, likewise.
-    min: (f64, Option<f64>),
-    /// First times y − y_f reaches each level asked for (dir·(y − y_f) ≥ level).
-    first_level: [Option<f64>; 2],
-}
-
-/// Tail samples at most (beyond it the tail is reported as unresolved).
-const TAIL_BUDGET: usize = 2_000_000;
-
-/// The same during the search: a candidate whose tail needs more only steers the search as
-/// unresolved (the design returned is re-evaluated with [`TAIL_BUDGET`]).
-const SEARCH_TAIL_BUDGET: usize = 100_000;
-
-impl Modal {
-    /// The modal form from the channel and its poles; `None` when a pole is repeated (to
-    /// rounding) or at the origin, or the residues are not finite.
-    fn of(channel: &Tf, poles: &[C64], amplitude: f64) -> Option<Modal> {
-        let (n, d) = (channel.num(), channel.den());
-        if d.degree() != Some(poles.len()) || d.coeff(0) == 0.0 {
-            return None;
-        }
-        let dd = d.derivative();
-        let yf = amplitude * n.coeff(0) / d.coeff(0);
-        let mut terms = Vec::with_capacity(poles.len());
-        for &p in poles {
-            let r = amplitude * n.eval_complex(p) / (p * dd.eval_complex(p));
-            if !(r.re.is_finite() && r.im.is_finite()) || p.norm() == 0.0 {
-                return None;
-            }
-            terms.push((p, r));
-        }
-        yf.is_finite().then_some(Modal {
-            yf,
-            terms,
-            samples: std::cell::Cell::new(0),
-            budget: TAIL_BUDGET,
-        })
-    }
-
-    /// y(t) − y_f.
-    fn dev(&self, t: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(p, r)| (r * (p * t).exp()).re)
-            .sum()
-    }
-
-    /// The metrics of the whole response [0, ∞) from the modal form (for a response that
-    /// rises beyond the simulated horizon).
-    fn whole(&self, limit: f64, dir: f64, delta: f64, tol: f64, band: f64) -> Option<StepInfo> {
-        let levels = [-0.9 * delta.abs(), -0.1 * delta.abs()];
-        let all = self.tail(0.0, limit, levels, dir, tol, (0.0, 0.0))?;
-        let (t10, t90) = (all.first_level[0]?, all.first_level[1]?);
-        let after = self.tail(t90, limit, [f64::NEG_INFINITY; 2], dir, tol, (0.0, 0.0))?;
-        let y0 = self.yf - delta;
-        let (toward, away) = if dir > 0.0 {
-            (all.max.0, all.min.0)
-        } else {
-            (all.min.0, all.max.0)
-        };
-        let cands = [all.max, all.min].map(|(d, t)| ((self.yf + d).abs(), t));
-        let peak = if cands[0].0 >= cands[1].0 {
-            cands[0]
-        } else {
-            cands[1]
-        };
-        Some(StepInfo::Settled {
-            settling_time: all.last_exit.unwrap_or(0.0),
-            steady_state: self.yf,
-            shape: Shape {
-                rise_time: Some(t90 - t10),
-                settling_min: Some(self.yf + after.min.0),
-                settling_max: Some(self.yf + after.max.0),
-                overshoot: Some(100.0 * (dir * toward / delta.abs()).max(0.0)),
-                undershoot: Some(100.0 * (dir * (y0 - (self.yf + away)) / delta.abs()).max(0.0)),
-                peak: peak.0,
-                peak_time: peak.1,
-            },
-            band,
-        })
-    }
-
-    /// d/dt y(t).
-    fn slope(&self, t: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(p, r)| (r * p * (p * t).exp()).re)
-            .sum()
-    }
-
-    /// d²/dt² y(t).
-    fn curvature(&self, t: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(p, r)| (r * p * p * (p * t).exp()).re)
-            .sum()
-    }
-
-    /// An upper bound of |y(t') − y_f| for every t' ≥ t: Σ |r_i|·e^{Re p_i·t}.
-    fn bound(&self, t: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(p, r)| r.norm() * (p.re * t).exp())
-            .sum()
-    }
-
-    /// The response over [t0, ∞) to within `tol` (absolute), in phases: each samples with a
-    /// step resolving the fastest mode still larger than `tol`, until those modes are below
-    /// it; crossings and extrema refined between samples. `levels`: deviations y − y_f whose
-    /// first reach (dir·(y − y_f) ≥ level) is reported. `None` beyond [`TAIL_BUDGET`] samples.
-    ///
-    /// `known` = (max, min) of y − y_f before t0: once no mode can pass them, nor leave the
-    /// band, the rest of the tail cannot change a metric and is not sampled.
-    fn tail(
-        &self,
-        t0: f64,
-        limit: f64,
-        levels: [f64; 2],
-        dir: f64,
-        tol: f64,
-        known: (f64, f64),
-    ) -> Option<Tail> {
-        let n = self.terms.len().max(1) as f64;
-        // When a mode falls below `floor` for good.
-        let death = |&(p, r): &(C64, C64), floor: f64| (r.norm() / floor).ln() / -p.re;
-        let v0 = self.dev(t0);
-        let mut tail = Tail {
-            last_exit: None,
-            max: (0.0, None),
-            min: (0.0, None),
-            first_level: [None, None],
-        };
-        let mut consider = |tail: &mut Tail, t: f64, x: f64| {
-            if x > tail.max.0 {
-                tail.max = (x, Some(t));
-            }
-            if x < tail.min.0 {
-                tail.min = (x, Some(t));
-            }
-        };
-        consider(&mut tail, t0, v0);
-        for (slot, &level) in tail.first_level.iter_mut().zip(&levels) {
-            if dir * v0 >= level {
-                *slot = Some(t0);
-            }
-        }
-        if self.terms.iter().any(|t| t.0.re >= 0.0 || t.0.re.is_nan()) {
-            return None;
-        }
-        let mut start = t0;
-        let mut budget = self.budget;
-        loop {
-            // What the rest may still change: modes above this size.
-            let pending = tail.first_level.iter().any(Option::is_none);
-            let top = tail.max.0.max(known.0);
-            let bottom = -(tail.min.0.min(known.1));
-            let stop_floor = if pending {
-                tol
-            } else {
-                tol.max(limit.min(top).min(bottom))
-            } / n;
-            // Beyond `stop` no mode is above it: the tail is done.
-            let stop = self
-                .terms
-                .iter()
-                .map(|m| death(m, stop_floor))
-                .fold(f64::NEG_INFINITY, f64::max);
-            if stop <= start {
-                return Some(tail);
-            }
-            // Sampled: the modes above the tolerance.
-            let floor = tol / n;
-            let alive: Vec<(C64, C64)> = self
-                .terms
-                .iter()
-                .copied()
-                .filter(|m| death(m, floor) > start)
-                .collect();
-            if alive.is_empty() {
-                return Some(tail);
-            }
-            let omega = alive.iter().map(|t| t.0.norm()).fold(0.0, f64::max);
-            // This phase ends when the modes within a factor 2 of the fastest have died (or
-            // all of them, when they are all that fast), or at the stop.
-            let end = alive
-                .iter()
-                .filter(|t| t.0.norm() > 0.5 * omega)
-                .map(|m| death(m, floor))
-                .fold(start, f64::max)
-                .min(stop);
-            let part = Modal {
-                yf: self.yf,
-                terms: alive,
-                samples: std::cell::Cell::new(0),
-                budget: self.budget,
-            };
-            let h = 0.25 / omega;
-            let steps = ((end - start) / h).ceil().max(1.0);
-            if !(steps.is_finite() && steps <= budget as f64) {
-                return None;
-            }
-            budget -= steps as usize;
-            self.samples.set(self.samples.get() + steps as usize);
-            part.phase(
-                start,
-                end,
-                steps as usize,
-                limit,
-                levels,
-                dir,
-                &mut tail,
-                &mut consider,
-            );
-            start = end;
-        }
-    }
-
-    /// One phase of [`Modal::tail`]: `steps` equal steps over [a, b].
-    #[allow(clippy::too_many_arguments)]
-    fn phase(
-        &self,
-        a: f64,
-        b: f64,
-        steps: usize,
-        limit: f64,
-        levels: [f64; 2],
-        dir: f64,
-        tail: &mut Tail,
-        consider: &mut impl FnMut(&mut Tail, f64, f64),
-    ) {
-        let h = (b - a) / steps as f64;
-        let time = |k: usize| if k == steps { b } else { a + k as f64 * h };
-        // Samples by the modal recurrence z_i(t + h) = z_i(t)·e^{p_i·h}, re-anchored every
-        // 1024 steps so the rounding does not accumulate.
-        let mut v = Vec::with_capacity(steps + 1);
-        let mut s = Vec::with_capacity(steps + 1);
-        let q: Vec<C64> = self.terms.iter().map(|&(p, _)| (p * h).exp()).collect();
-        let mut z: Vec<C64> = Vec::new();
-        for k in 0..=steps {
-            if k % 1024 == 0 {
-                let t = time(k);
-                z = self.terms.iter().map(|&(p, r)| r * (p * t).exp()).collect();
-            }
-            let (mut dv, mut ds) = (0.0, 0.0);
-            for (zi, &(p, _)) in z.iter().zip(&self.terms) {
-                dv += zi.re;
-                ds += (zi * p).re;
-            }
-            v.push(dv);
-            s.push(ds);
-            for (zi, qi) in z.iter_mut().zip(&q) {
-                *zi *= qi;
-            }
-        }
-        // The extremum inside (t_k, t_{k+1}) where the slope changes sign: Newton on the slope
-        // kept inside the bracket, bisection when it steps out.
-        let refine = |k: usize| -> (f64, f64) {
-            let (mut lo, mut hi) = (time(k), time(k + 1));
-            let sa = s[k];
-            let mut t = 0.5 * (lo + hi);
-            for _ in 0..60 {
-                let st = self.slope(t);
-                if (st > 0.0) == (sa > 0.0) {
-                    lo = t;
-                } else {
-                    hi = t;
-                }
-                let c = self.curvature(t);
-                let nt = if c != 0.0 { t - st / c } else { f64::NAN };
-                let next = if nt > lo && nt < hi {
-                    nt
-                } else {
-                    0.5 * (lo + hi)
-                };
-                let done = (next - t).abs() <= 1e-12 * h || hi - lo <= 1e-12 * h;
-                t = next;
-                if done {
-                    break;
-                }
-            }
-            (t, self.dev(t))
-        };
-        let turn = |k: usize| s[k] != 0.0 && (s[k] > 0.0) != (s[k + 1] > 0.0);
-        // How far y can pass its samples inside (t_k, t_{k+1}): |f| ≤ h·max|f'| at the ends
-        // plus h²/2·max|f''| (Σ|r_i|·|p_i|²·e^{Re p_i·t_k} bounds |f''| over the interval).
-        let c0: Vec<f64> = self
-            .terms
-            .iter()
-            .map(|&(p, r)| r.norm() * p.norm_sqr())
-            .collect();
-        let excursion = |k: usize| {
-            let t = time(k);
-            let c: f64 = self
-                .terms
-                .iter()
-                .zip(&c0)
-                .map(|(&(p, _), c)| c * (p.re * t).exp())
-                .sum();
-            h * s[k].abs().max(s[k + 1].abs()) + 0.5 * h * h * c
-        };
-        // Interior extrema that can matter, refined: (interval, time, value). One can matter
-        // when it may pass the extremes of the samples, leave the band after the last sample
-        // outside it, or reach a level before the first sample that does.
-        for k in 0..steps {
-            consider(tail, time(k + 1), v[k + 1]);
-        }
-        let out = |x: f64| x.abs() > limit;
-        let last_out = (0..=steps).rev().find(|&k| out(v[k])).unwrap_or(0);
-        let first_reach = levels.map(|l| {
-            if tail
-                .first_level
-                .iter()
-                .zip(&levels)
-                .any(|(f, &m)| m == l && f.is_some())
-            {
-                0
-            } else {
-                (0..=steps).find(|&k| dir * v[k] >= l).unwrap_or(steps)
-            }
-        });
-        let mut turns: Vec<(usize, f64, f64)> = Vec::new();
-        for k in 0..steps {
-            if !turn(k) {
-                continue;
-            }
-            let (hi, lo) = (v[k].max(v[k + 1]), v[k].min(v[k + 1]));
-            let e = excursion(k);
-            let toward = if dir > 0.0 { hi } else { -lo };
-            let matters = hi + e > tail.max.0
-                || lo - e < tail.min.0
-                || (k >= last_out && hi.abs().max(lo.abs()) + e > limit)
-                || levels
-                    .iter()
-                    .zip(&first_reach)
-                    .any(|(&l, &f)| k < f && toward + e >= l);
-            if matters {
-                let (t, x) = refine(k);
-                consider(tail, t, x);
-                turns.push((k, t, x));
-            }
-        }
-        // First reach of each level.
-        for (slot, &level) in tail.first_level.iter_mut().zip(&levels) {
-            if slot.is_some() {
-                continue;
-            }
-            let reached = |x: f64| dir * x >= level;
-            let mut ti = turns.iter().peekable();
-            for k in 0..steps {
-                let mut upto = None;
-                while let Some(&&(kt, t, x)) = ti.peek() {
-                    if kt > k {
-                        break;
-                    }
-                    ti.next();
-                    if kt == k && reached(x) {
-                        upto = Some(t);
-                    }
-                }
-                let hi = upto.or_else(|| reached(v[k + 1]).then(|| time(k + 1)));
-                if let Some(hi) = hi {
-                    *slot = Some(bisect(|t| dir * self.dev(t) - level, time(k), hi).unwrap_or(hi));
-                    break;
-                }
-            }
-        }
-        // The last exit: the last point outside the band (a sample or an interior extremum),
-        // then the crossing of the band after it.
-        let mut ti = turns.iter().rev().peekable();
-        for k in (0..=steps).rev() {
-            let mut from = None;
-            while let Some(&&(kt, t, x)) = ti.peek() {
-                if kt < k {
-                    break;
-                }
-                ti.next();
-                if from.is_none() && out(x) {
-                    from = Some((t, kt + 1));
-                }
-            }
-            let from = from.or_else(|| out(v[k]).then_some((time(k), k + 1)));
-            if let Some((t_out, next)) = from {
-                if next > steps {
-                    // Outside at the end of the phase: a later phase has the exit.
-                    tail.last_exit = None;
-                    return;
-                }
-                let end = time(next);
-                let sign = if self.dev(t_out) > 0.0 { 1.0 } else { -1.0 };
-                tail.last_exit =
-                    Some(bisect(|t| sign * self.dev(t) - limit, t_out, end).unwrap_or(end));
-                return;
-            }
-        }
-    }
-}
-
-/// A root of `f` in [a, b] where f(a) and f(b) differ in sign (f(a) ≥ 0 ≥ f(b) or the
-/// reverse), by bisection to the last bit.
-fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> Option<f64> {
-    let fa = f(a);
-    if fa == 0.0 {
-        return Some(a);
-    }
-    if (fa > 0.0) == (f(b) > 0.0) {
-        return None;
-    }
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
-            break;
-        }
-        if (f(m) > 0.0) == (fa > 0.0) {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    Some(0.5 * (a + b))
-}
-
-/// The step metrics over [0, ∞): those of the simulated horizon [0, t0] (`head`) merged with
-/// the exact tail beyond it. `y0` is y(0), `yf` the steady state. A head without metrics
-/// (none was computed) is returned as it is: its shape is unknown.
-fn merge(head: StepInfo, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> StepInfo {
-    let (Some(shape), Some(steady_state)) = (head.shape(), head.steady_state()) else {
-        return head;
-    };
-    let shape = merge_shape(shape.clone(), tail, y0, yf, t90_in_head);
-    let band = head.band();
-    match tail.last_exit.or(head.settling_time()) {
-        Some(settling_time) => StepInfo::Settled {
-            settling_time,
-            steady_state,
-            shape,
-            band,
-        },
-        None => StepInfo::Unsettled {
-            reason: NotSettled::Horizon,
-            steady_state: Some(steady_state),
-            within_horizon: Some(shape),
-            band,
-        },
-    }
-}
-
-/// The head's shape with the tail's extremes and peak.
-fn merge_shape(mut i: Shape, tail: &Tail, y0: f64, yf: f64, t90_in_head: bool) -> Shape {
-    let delta = yf - y0;
-    let dir = if delta < 0.0 { -1.0 } else { 1.0 };
-    if delta != 0.0 {
-        let (toward, away) = if dir > 0.0 {
-            (tail.max.0, tail.min.0)
-        } else {
-            (tail.min.0, tail.max.0)
-        };
-        let os = 100.0 * (dir * toward / delta.abs()).max(0.0);
-        let us = 100.0 * (dir * (y0 - (yf + away)) / delta.abs()).max(0.0);
-        i.overshoot = i.overshoot.map(|o| o.max(os));
-        i.undershoot = i.undershoot.map(|u| u.max(us));
-    }
-    if t90_in_head {
-        i.settling_max = i.settling_max.map(|m| m.max(yf + tail.max.0));
-        i.settling_min = i.settling_min.map(|m| m.min(yf + tail.min.0));
-    }
-    // The peak: the head's, unless the tail goes further (a head peak on its last sample is
-    // only the approach to the tail).
-    let cands = [tail.max, tail.min].map(|(d, t)| ((yf + d).abs(), t));
-    let best = if cands[0].0 >= cands[1].0 {
-        cands[0]
-    } else {
-        cands[1]
-    };
-    if best.0 >= i.peak {
-        i.peak = best.0;
-        i.peak_time = best.1;
-    }
-    i
 }
 
 /// The controller of a shape (ω_i = Ki/Kp, T_d = Kd/Kp) with gain kp (negative for a plant
@@ -1560,7 +838,9 @@ impl std::fmt::Display for Explanation {
         let (target, i) = (&self.target, &self.infeasibility);
         let limits = format!(
             "overshoot ≤ {} %, PM ≥ {}°, GM ≥ {} dB",
-            target.overshoot, target.phase_margin, target.gain_margin_db
+            rounded(target.overshoot),
+            rounded(target.phase_margin),
+            rounded(target.gain_margin_db)
         );
         let ach = match i.achievable_settling_time {
             Some(ts) => sig(ts),
@@ -1572,10 +852,11 @@ impl std::fmt::Display for Explanation {
                 value,
                 kp_cap,
             }) => {
+                let v = rounded(value);
                 let what = match limit {
-                    Limit::GainMargin => format!("GM ≥ {value} dB"),
-                    Limit::PhaseMargin => format!("PM ≥ {value}°"),
-                    Limit::Overshoot => format!("overshoot ≤ {value} %"),
+                    Limit::GainMargin => format!("GM ≥ {v} dB"),
+                    Limit::PhaseMargin => format!("PM ≥ {v}°"),
+                    Limit::Overshoot => format!("overshoot ≤ {v} %"),
                     _ => "stability".to_string(),
                 };
                 write!(
@@ -1647,6 +928,9 @@ fn sig(x: f64) -> String {
         format!("{x:.3e}")
     }
 }
+
+/// Designs the polish of an infeasible target's answer evaluates at most ([`Scan::polish`]).
+const POLISH_EVALUATIONS: usize = 600;
 
 /// Designs evaluated at most while scanning the settling time of an infeasible target.
 pub const SCAN_BUDGET: usize = 4000;
@@ -1794,68 +1078,81 @@ impl Scan<'_> {
         };
         // The searches at different settling times try different shapes, so a design of an
         // earlier search may settle nearer the target's window, with every other limit met,
-        // than the one met at the nearest scanned settling time: the nearer one is returned.
+        // than the one met at the nearest scanned settling time: the nearer one is polished
+        // ([`Scan::polish`]) and returned.
         let goal = target.settling_time;
         let far_distance = far
             .as_ref()
             .and_then(|(_, e)| admissible_settling(e))
             .map(|ts| window_distance(ts, goal));
-        if let Some(a) = self.admissible.take()
-            && let Some(ts_a) = admissible_settling(&a)
-            && far_distance.is_none_or(|d| window_distance(ts_a, goal) < d)
-        {
-            let e = self.exact(target, &a.pid)?;
+        let admissible = self.admissible.take().filter(|a| {
+            admissible_settling(a)
+                .is_some_and(|ts| far_distance.is_none_or(|d| window_distance(ts, goal) < d))
+        });
+        let start = admissible.or_else(|| far.as_ref().map(|(_, e)| e.clone()));
+        if let Some(start) = start {
+            let polished = self.polish(&start)?;
+            let e = self.exact(target, &polished.pid)?;
             if e.meets() {
                 return Ok(self.met(e));
             }
             if let Some(ts) = admissible_settling(&e) {
                 return self.finish(e, ts, ts < goal);
             }
-        }
-        let Some((far_t, far_e)) = far else {
-            let e = self.exact(target, &closest.pid)?;
-            if e.meets() {
-                return Ok(self.met(e));
+            if polished.pid != start.pid {
+                let e = self.exact(target, &start.pid)?;
+                if e.meets() {
+                    return Ok(self.met(e));
+                }
+                if let Some(ts) = admissible_settling(&e) {
+                    return self.finish(e, ts, ts < goal);
+                }
             }
-            let missed = e.binding();
-            let stop = if self.exhausted {
-                StopReason::IterationLimit
-            } else {
-                StopReason::Infeasible { binding: missed }
-            };
-            return Ok(Tuned {
-                best: e,
-                stop,
-                evaluations: self.used,
-                infeasibility: Some(Infeasibility {
-                    missed,
-                    cause: None,
-                    achievable_settling_time: None,
-                    scanned: (target.settling_time, near),
-                    never_stable: self.never_stable,
-                }),
-                work: self.work,
-            });
+        }
+        let (e, near) = match far {
+            // Met at `far_t` in its search, yet not admissible when judged exactly.
+            Some((far_t, far_e)) => (self.exact(target, &far_e.pid)?, far_t),
+            None => (self.exact(target, &closest.pid)?, near),
         };
-        let e = self.exact(target, &far_e.pid)?;
         if e.meets() {
             return Ok(self.met(e));
         }
         let missed = e.binding();
-        let cause = cause_at(self.plant, &far_e, far_t, target, down, &mut self)?;
+        let stop = if self.exhausted {
+            StopReason::IterationLimit
+        } else {
+            StopReason::Infeasible { binding: missed }
+        };
         Ok(Tuned {
+            best: e,
+            stop,
+            evaluations: self.used,
             infeasibility: Some(Infeasibility {
                 missed,
-                cause: Some(cause),
-                achievable_settling_time: e.step.settling_time(),
-                scanned: (target.settling_time, far_t),
-                never_stable: None,
+                cause: None,
+                achievable_settling_time: None,
+                scanned: (target.settling_time, near),
+                never_stable: self.never_stable,
             }),
-            best: e,
-            stop: StopReason::Infeasible { binding: missed },
-            evaluations: self.used,
             work: self.work,
         })
+    }
+
+    /// The admissible design `d` (every limit met but the settling window) polished
+    /// ([`polish`]): the nearest design to the window a local search of the gains reaches.
+    fn polish(&mut self, d: &Evaluation) -> Result<Evaluation> {
+        let ev = Evaluator::new(self.plant, self.target)?.for_search();
+        let budget = POLISH_EVALUATIONS.min((MAX_EVALUATIONS - RESERVED).saturating_sub(self.used));
+        let p = polish::Polish {
+            ev: &ev,
+            form: self.form,
+            sign: self.sign,
+            goal: self.target.settling_time,
+            budget,
+        }
+        .run(d)?;
+        self.count(&ev);
+        Ok(p)
     }
 
     /// The answer with design `e` (exact, against the target), which meets every limit but
@@ -2047,6 +1344,59 @@ mod tests {
         assert!(r.evaluations < MAX_EVALUATIONS);
     }
 
+    /// A closed loop the certified modal form declines (a double pole) is judged on the step
+    /// metrics' own grid, over [0, ∞), in the search and in the judgement alike: 1/(s(s + 2))
+    /// under P control with Kp = 1 closes to 1/(s + 1)², y = 1 − (1 + t)·e^{−t}, monotone:
+    /// settling where (1 + t)·e^{−t} = 0.02 (t = 5.83392), 90 % at (1 + t)·e^{−t} = 0.1
+    /// (t = 3.88972), 10 % at 0.9 (t = 0.53181), so settling_min = 0.9, settling_max → 1, no
+    /// overshoot. (The sampled
+    /// fallback this replaced read settling_min at the end of a 4·T grid.)
+    #[test]
+    fn a_double_pole_is_judged_on_the_exact_grid() {
+        let g = Tf::from_descending(&[1.0], &[1.0, 2.0, 0.0]).unwrap();
+        let pid = Pid {
+            kp: 1.0,
+            ki: 0.0,
+            kd: 0.0,
+            tf: 0.0,
+        };
+        // (1 + t)·e^{−t} = c, by bisection: it falls from 1 at t = 0.
+        let at = |c: f64| {
+            let (mut lo, mut hi) = (0.0_f64, 50.0_f64);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if (1.0 + mid) * (-mid).exp() > c {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let (ts, t90, t10) = (at(0.02), at(0.1), at(0.9));
+        assert!((ts - 5.83392).abs() < 1e-5 && (t90 - 3.88972).abs() < 1e-5);
+        assert!((t10 - 0.53181).abs() < 1e-5);
+        let target = Target {
+            settling_time: 1.0,
+            ..Target::default()
+        };
+        for ev in [
+            Evaluator::new(&g, target).unwrap(),
+            Evaluator::new(&g, target).unwrap().for_search(),
+        ] {
+            let e = ev.evaluate(&pid).unwrap();
+            assert!(!ev.ws.borrow().used_modal_form());
+            assert!(ev.ws.borrow().grid_points() > 0);
+            let s = e.step.shape().unwrap();
+            assert!((e.step.settling_time().unwrap() - ts).abs() < 1e-6, "{e:?}");
+            assert!((s.rise_time.unwrap() - (t90 - t10)).abs() < 1e-6, "{s:?}");
+            assert!((s.settling_min.unwrap() - 0.9).abs() < 1e-9, "{s:?}");
+            assert!((s.settling_max.unwrap() - 1.0).abs() < 1e-12, "{s:?}");
+            assert_eq!(s.overshoot, Some(0.0));
+            assert_eq!(e.binding(), Limit::TooSlow);
+        }
+    }
+
     /// Targets at the ends of the accepted range are tuned (K/s: the closed form
     /// Kp = ln 50/t_s holds at both), just outside they are refused as input (at 1e300 s the
     /// tuner returned a P controller of Kp = 0 for a PI request).
@@ -2139,6 +1489,28 @@ mod tests {
             .explain(&tt)
             .to_string();
             assert!(e.ends_with(&format!("(target {shown} s)")), "{e}");
+        }
+        // Limits converted from fractions read rounded: `--overshoot 1e-300` is 1e-298 %
+        // (1e-300 × 100 = 1.0000000000000001e-298), 3e-7 is 3e-5 %.
+        for (os, shown) in [(1e-300 * 100.0, "1e-298"), (3e-7 * 100.0, "3e-5")] {
+            let tt = Target { overshoot: os, ..t };
+            let caps = Cause::Caps {
+                limit: Limit::Overshoot,
+                value: os,
+                kp_cap: 1.0,
+            };
+            let e = Infeasibility {
+                missed: Limit::TooSlow,
+                cause: Some(caps),
+                achievable_settling_time: None,
+                scanned: (2.0, 2.0),
+                never_stable: None,
+            }
+            .explain(&tt)
+            .to_string();
+            let once = format!("overshoot ≤ {shown} % caps");
+            let twice = format!("with overshoot ≤ {shown} %, PM");
+            assert!(e.starts_with(&once) && e.contains(&twice), "{e}");
         }
     }
 

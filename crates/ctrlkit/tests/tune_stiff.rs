@@ -101,3 +101,62 @@ fn a_fast_target_is_explained_by_the_fastest_design_found() {
     );
     meets_the_limits(&r2.best.pid, &near);
 }
+
+/// The fastest PI design is the same from any infeasible target, and it is the P limit: on
+/// K/(s·(τs + 1)) the integral only adds a slow tail (settling grows with ω_i = Ki/Kp), so
+/// the infimum over PI is P control with the overshoot at its 2 % cap, a second-order loop
+/// s² + s/τ + K·Kp/τ of ζ = −ln 0.02/√(π² + ln² 0.02) = 0.7797, ω_n = 1/(2ζτ). Its peak
+/// touches 1.02, so it settles when it first reaches 0.98:
+/// 1 − e^{−ζω_n t}·(cos ω_d t + ζ/√(1 − ζ²)·sin ω_d t) = 0.98 (t = 751.1 s for τ = 133.7 s;
+/// the fast lag moves it by about 1/(ω_f·τ)). The searches alone found 1030 s from a 2-s
+/// target and 835 s from a 300-s one.
+#[test]
+fn the_fastest_pi_design_is_the_p_limit_from_any_target() {
+    let z = {
+        let l = 0.02f64.ln();
+        -l / (std::f64::consts::PI.powi(2) + l * l).sqrt()
+    };
+    let wn = 1.0 / (2.0 * z * TAU);
+    let wd = wn * (1.0 - z * z).sqrt();
+    let y = |t: f64| {
+        1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
+    };
+    // y rises monotonically to its peak at π/ω_d: bisect y = 0.98 below it.
+    let (mut lo, mut hi) = (0.0, std::f64::consts::PI / wd);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if y(m) < 0.98 {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    let p_limit = lo;
+    assert!((p_limit - 751.1).abs() < 0.1, "{p_limit}");
+    let kp_limit = wn * wn * TAU / K;
+    let mut found = Vec::new();
+    for t in [2.0, 30.0, 300.0] {
+        let target = Target {
+            settling_time: t,
+            ..Target::default()
+        };
+        let r = tune(&plant(), Form::Pi, target).unwrap();
+        assert!(matches!(r.stop, StopReason::Infeasible { .. }), "{r:?}");
+        let fastest = r.infeasibility.unwrap().achievable_settling_time.unwrap();
+        let ts = meets_the_limits(&r.best.pid, &target);
+        assert!((ts - fastest).abs() <= 1e-6 * ts, "{ts} vs {fastest}");
+        assert!(
+            (fastest / p_limit - 1.0).abs() < 2e-4,
+            "T = {t}: {fastest} vs the P limit {p_limit}"
+        );
+        assert!(
+            (r.best.pid.kp / kp_limit - 1.0).abs() < 2e-3,
+            "{:?}",
+            r.best.pid
+        );
+        found.push(fastest);
+    }
+    let spread = found.iter().cloned().fold(0.0, f64::max)
+        / found.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(spread < 1.0 + 1e-4, "{found:?}");
+}

@@ -290,6 +290,11 @@ pub struct StepWorkspace {
     form: ModalForm,
     /// The last call's metrics came from the modal form.
     modal_path: bool,
+    /// The most grid points a call may plan ([`StepWorkspace::set_grid_budget`]); 0: the
+    /// default, [`METRIC_BUDGET`].
+    grid_budget: usize,
+    /// The grid points the last call planned (0 when it answered without a grid).
+    grid_points: usize,
 }
 
 impl StepWorkspace {
@@ -297,6 +302,18 @@ impl StepWorkspace {
     /// (`false`: from its grid, or it returned before either).
     pub fn used_modal_form(&self) -> bool {
         self.modal_path
+    }
+
+    /// Plan at most `points` grid points per call (clamped to [`METRIC_BUDGET`]): a response
+    /// needing more is answered as [`NotSettled::Unresolved`]. For a caller that would rather
+    /// skip a costly response than follow it (a tuner's search).
+    pub fn set_grid_budget(&mut self, points: usize) {
+        self.grid_budget = points.min(METRIC_BUDGET);
+    }
+
+    /// The grid points the last call planned: its cost (0 when it answered without a grid).
+    pub fn grid_points(&self) -> usize {
+        self.grid_points
     }
 }
 
@@ -395,6 +412,7 @@ fn metrics(
     path: Path,
 ) -> Result<StepInfo> {
     ws.modal_path = false;
+    ws.grid_points = 0;
     sys.check_channel(input, output)?;
     let poles = sys.poles()?;
     let yf = match steady_state(&poles, channel) {
@@ -551,7 +569,8 @@ fn steady_state(
 /// (powers of two of the first step, so each segment's Φ is doubled from the previous
 /// one's), until every mode has decayed by e⁻⁴⁸. Every decaying pole counts, however slow
 /// next to the fastest (a separation of 1e12 is a real slow mode when the DC gain is
-/// finite). `false` when the grid would exceed [`METRIC_BUDGET`].
+/// finite). `false` when the grid would exceed the workspace's budget
+/// ([`StepWorkspace::set_grid_budget`], by default [`METRIC_BUDGET`]).
 fn plan_grid(poles: &[C64], ws: &mut StepWorkspace) -> bool {
     ws.modes.clear();
     ws.modes.extend(
@@ -595,7 +614,14 @@ fn plan_grid(poles: &[C64], ws: &mut StepWorkspace) -> bool {
         });
         start += count * h;
     }
-    total <= METRIC_BUDGET as f64 && h0.is_finite() && h0 > 0.0 && start.is_finite()
+    let budget = if ws.grid_budget == 0 {
+        METRIC_BUDGET
+    } else {
+        ws.grid_budget
+    };
+    let ok = total <= budget as f64 && h0.is_finite() && h0 > 0.0 && start.is_finite();
+    ws.grid_points = if ok { total as usize } else { 0 };
+    ok
 }
 
 /// The sign of y' just after 0: that of the first non-zero Markov parameter C·A^j·B·u.
