@@ -1328,3 +1328,128 @@ fn tune_targets_have_ranges_and_readable_numbers() {
         assert!(longest <= 17, "a {longest}-digit run: {text}");
     }
 }
+
+/// Input files must be regular: `--params FIFO` blocked until a writer came (forever), and
+/// `--params /dev/zero` read without end (2.5 GB in 5 s). Both are refused at once, in one
+/// line naming the file and what it is (the 20-s timeout only keeps a regression from hanging
+/// the suite; a refusal takes milliseconds).
+#[test]
+fn input_files_that_are_not_regular_are_refused_at_once() {
+    let d = scratch_dir();
+    let fifo = d.join("in.fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    let mut cases: Vec<(Vec<String>, &str)> = Vec::new();
+    let f = fifo.display().to_string();
+    if made.is_ok_and(|s| s.success()) {
+        cases.push((
+            vec!["params".into(), "--params".into(), f.clone()],
+            "(a FIFO)",
+        ));
+        cases.push((
+            vec![
+                "size".into(),
+                "--force".into(),
+                "300".into(),
+                "--catalogue".into(),
+                f,
+            ],
+            "(a FIFO)",
+        ));
+    } else {
+        println!("skipped the FIFO cases: mkfifo is not available");
+    }
+    if std::path::Path::new("/dev/zero").exists() {
+        for args in [
+            vec!["params", "--params", "/dev/zero"],
+            vec!["size", "--force", "300", "--catalogue", "/dev/zero"],
+        ] {
+            cases.push((
+                args.into_iter().map(String::from).collect(),
+                "(a character device)",
+            ));
+        }
+    }
+    assert!(!cases.is_empty());
+    for (args, kind) in cases {
+        let out = pumpgrind()
+            .args(&args)
+            .timeout(std::time::Duration::from_secs(20))
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains(kind) && err.contains(args.last().unwrap().as_str()),
+            "{args:?}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Small grinding forces read in significant digits, as the JSON has them: f_r = 1e-4 mm,
+/// f_av = 1e-3 m/min, v_w = 1e-2 m/min give F_t = 169·1e-4^0.62·1e-3^0.44·1e-2^0.69 =
+/// 169·10^(−2.48 − 1.32 − 1.38) = 169·10^−5.18 = 1.1166e-3 N, and F_n = 1.5·F_t … 3·F_t; the
+/// text printed 0.00 N for all three.
+#[test]
+fn small_grinding_forces_are_not_printed_as_zero() {
+    let by_hand = 169.0 * 10f64.powf(-5.18);
+    assert!((by_hand - 1.1166e-3).abs() < 1e-7);
+    let args = [
+        "force",
+        "--depth-mm",
+        "1e-4",
+        "--feed-m-min",
+        "0.001",
+        "--speed-m-min",
+        "0.01",
+    ];
+    let out = pumpgrind().args(args).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("= 1.1166e-3 N"), "{text}");
+    assert!(text.contains("1.6749e-3 – 3.3497e-3 N"), "{text}");
+    assert!(!text.contains("0.00 N"), "{text}");
+    let v = run_json(&args);
+    let ft = v["tangential_n"].as_f64().unwrap();
+    assert!((ft / by_hand - 1.0).abs() < 1e-12, "{ft}");
+}
+
+/// disturb's horizon and delay messages offer only what would be accepted: for the first
+/// pulse (at `--delay` = 100 s) "a horizon of at most 100 s (before it)" was offered and then
+/// refused, since the horizon must end after the first pulse starts; the default horizon was
+/// named as if typed; `--delay 0s` is accepted, so the bound is ≥ 0, not > 0.
+#[test]
+fn disturb_messages_offer_only_accepted_values() {
+    let err = |args: &[&str]| {
+        let out = pumpgrind().args(args).assert().code(2);
+        let e = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert_eq!(e.lines().count(), 1, "{e}");
+        e
+    };
+    let e = err(&["disturb", "--t-final", "100.5s"]);
+    assert!(e.contains("at least 120 s (its whole period)"), "{e}");
+    assert!(!e.contains("before it"), "{e}");
+    // The second pulse (at 120 s): ending before it is a real alternative.
+    let e = err(&["disturb", "--t-final", "120.5s"]);
+    assert!(
+        e.contains("at least 140 s (its whole period) or at most 120 s (before it)"),
+        "{e}"
+    );
+    pumpgrind()
+        .args(["disturb", "--t-final", "120s"])
+        .assert()
+        .success();
+    let e = err(&["disturb", "--delay", "200s"]);
+    assert!(
+        e.starts_with("error: the default --t-final = 200 s:"),
+        "{e}"
+    );
+    let e = err(&["disturb", "--delay", "-1s"]);
+    assert!(
+        e.contains("--delay = \"-1s\": must be a finite time ≥ 0"),
+        "{e}"
+    );
+    pumpgrind()
+        .args(["disturb", "--delay", "0s", "--t-final", "30s"])
+        .assert()
+        .success();
+}

@@ -520,9 +520,9 @@ pub struct DisturbArgs {
     /// Start of the first pulse.
     #[arg(long, default_value = "100s", allow_hyphen_values = true)]
     pub delay: String,
-    /// Simulated horizon.
-    #[arg(long, default_value = "200s", allow_hyphen_values = true)]
-    pub t_final: String,
+    /// Simulated horizon [default: 200s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub t_final: Option<String>,
     /// Where the pulses enter.
     #[arg(long, value_enum, default_value_t = AtArg::Output)]
     pub at: AtArg,

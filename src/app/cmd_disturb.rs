@@ -27,22 +27,18 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
         period: dur("--period", &a.period)?,
         width: units::fraction_in("--width", &a.width, "(0, 100) %, i.e. (0, 1)")
             .map_err(InputError)?,
-        delay: {
-            let t = a.delay.trim();
-            if t == "0" || t == "0s" {
-                0.0
-            } else {
-                dur("--delay", t)?
-            }
+        delay: units::start_time("--delay", &a.delay).map_err(InputError)?,
+        t_final: match &a.t_final {
+            Some(t) => dur("--t-final", t)?,
+            None => DEFAULT_T_FINAL,
         },
-        t_final: dur("--t-final", &a.t_final)?,
         at: match a.at {
             AtArg::Input => DisturbanceAt::Input,
             AtArg::Output => DisturbanceAt::Output,
         },
         ..Scenario::default()
     };
-    t_final_in_range(&scenario, &a.t_final, &a.delay)?;
+    t_final_in_range(&scenario, a.t_final.as_deref(), &a.delay)?;
     scenario.validate()?;
     scenario.validate_pulses()?;
     Ok(scenario)
@@ -50,20 +46,30 @@ fn scenario(a: &DisturbArgs) -> anyhow::Result<Scenario> {
 
 /// `--t-final` within (`--delay`, the longest horizon the grid holds]: named as the user's
 /// flag with both ends (the domain's checks name `delay` and the grid's sample step).
-fn t_final_in_range(s: &Scenario, t_final: &str, delay: &str) -> Result<(), InputError> {
+fn t_final_in_range(s: &Scenario, t_final: Option<&str>, delay: &str) -> Result<(), InputError> {
     let longest = T_FINAL_MAX;
     if s.t_final.is_finite() && s.t_final > s.delay && s.t_final <= longest {
         return Ok(());
     }
+    // The default horizon, when the user did not give one, is named as such.
+    let (who, value) = match t_final {
+        Some(t) => ("--t-final", t.trim().to_string()),
+        None => (
+            "the default --t-final",
+            format!("{} s", super::fmt::num(DEFAULT_T_FINAL)),
+        ),
+    };
     Err(InputError(format!(
-        "--t-final = {}: must be in (--delay = {}, {} s] (end after the first pulse starts; at most {} grid samples of {} s)",
-        t_final.trim(),
+        "{who} = {value}: must be in (--delay = {}, {} s] (end after the first pulse starts; at most {} grid samples of {} s)",
         delay.trim(),
         super::fmt::num(longest),
         super::fmt::num(longest / s.step),
         super::fmt::num(s.step)
     )))
 }
+
+/// The horizon when `--t-final` is not given, s (Fig. 19's).
+const DEFAULT_T_FINAL: f64 = 200.0;
 
 /// The longest `--t-final`, s: 1e7 samples of the 1 ms grid, inside the simulator's 2e7 (a
 /// longer horizon was refused as "parameter `samples`" or "the sample step", not as this flag).

@@ -36,24 +36,37 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
     )?;
     writeln!(
         out,
-        "  F_t = 169·f_r^0.62·f_av^0.44·v_w^0.69 = {:.2} N",
-        s.tangential_n
+        "  F_t = 169·f_r^0.62·f_av^0.44·v_w^0.69 = {} N",
+        newtons(s.tangential_n)
     )?;
     if s.ratio.0 == s.ratio.1 {
         writeln!(
             out,
-            "  F_n = ratio·F_t = {}·F_t = {:.2} N   (force setpoint)",
+            "  F_n = ratio·F_t = {}·F_t = {} N   (force setpoint)",
             num(s.ratio.0),
-            s.normal_n.0
+            newtons(s.normal_n.0)
         )?;
     } else {
         writeln!(
             out,
-            "  F_n = ratio·F_t, ratio {}–{} (paper §2): {:.2} – {:.2} N   (give --ratio for one setpoint)",
-            RATIO_RANGE.0, RATIO_RANGE.1, s.normal_n.0, s.normal_n.1
+            "  F_n = ratio·F_t, ratio {}–{} (paper §2): {} – {} N   (give --ratio for one setpoint)",
+            RATIO_RANGE.0,
+            RATIO_RANGE.1,
+            newtons(s.normal_n.0),
+            newtons(s.normal_n.1)
         )?;
     }
     Ok(out)
+}
+
+/// A force in N: two decimals from 10 N up (186.73), five significant digits below
+/// (1.1166e-3, 0.02 N was 1 digit; 0.0011 N printed as 0.00) and from 1e9 N on.
+fn newtons(x: f64) -> String {
+    if (10.0..1e9).contains(&x.abs()) {
+        format!("{x:.2}")
+    } else {
+        super::fmt::sci(x)
+    }
 }
 
 /// `force --json`: the conditions, then the setpoint's fields (docs/json.md).

@@ -193,6 +193,12 @@ fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
             )?,
         }
     }
+    for (power, k) in &s.routh.scaled {
+        writeln!(
+            o,
+            "    row z^{power} multiplied by 2^{k} to stay inside the floats (a positive factor changes no sign)"
+        )?;
+    }
     Ok(())
 }
 

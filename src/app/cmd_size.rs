@@ -135,8 +135,8 @@ fn catalogue(path: Option<&std::path::Path>) -> anyhow::Result<Vec<CatalogueValv
         return Ok(pumpgrind::pneumatic::catalogue::default()?);
     };
     let shown = path.display();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("--catalogue {shown}: cannot read it: {e}")))?;
+    let text = super::input::read_text(path)
+        .map_err(|e| InputError(format!("--catalogue {shown}: {e}")))?;
     pumpgrind::pneumatic::catalogue::parse(&text)
         .map_err(|e| InputError(format!("--catalogue {shown}: {e}")).into())
 }

@@ -270,12 +270,10 @@ fn validate_disturb(a: &super::cli::DisturbArgs, set: &ParamSet) -> anyhow::Resu
     if let Some(p) = &a.pid {
         parse_pid(p)?;
     }
-    for (flag, t) in [
-        ("--period", &a.period),
-        ("--delay", &a.delay),
-        ("--t-final", &a.t_final),
-    ] {
-        units::duration(flag, t).map_err(InputError)?;
+    units::duration("--period", &a.period).map_err(InputError)?;
+    units::start_time("--delay", &a.delay).map_err(InputError)?;
+    if let Some(t) = &a.t_final {
+        units::duration("--t-final", t).map_err(InputError)?;
     }
     units::fraction("--width", &a.width).map_err(InputError)?;
     Ok(())

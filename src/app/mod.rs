@@ -25,6 +25,7 @@ use cmd_valve::check as check_valve;
 #[cfg(test)]
 mod error_tests;
 mod fmt;
+mod input;
 #[cfg(test)]
 mod input_props;
 mod output;

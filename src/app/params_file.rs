@@ -18,7 +18,7 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<(ParamSet, Params)> {
         return Ok((set, params));
     };
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| InputError(format!("{name}: cannot read: {e}")))?;
+    let bytes = super::input::read(path).map_err(|e| InputError(format!("{name}: {e}")))?;
     params_text::parse(&bytes, &name).map_err(|e| InputError(e.to_string()).into())
 }
 

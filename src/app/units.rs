@@ -31,6 +31,25 @@ fn quantity(flag: &str, text: &str, number: &str, what: &str) -> Result<f64, Str
 
 /// Parse a duration in seconds for `flag`; it must be finite and > 0.
 pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
+    let s = seconds(flag, text, "> 0")?;
+    if !(s.is_finite() && s > 0.0) {
+        return Err(format!("{flag} = {text:?}: must be a finite duration > 0"));
+    }
+    Ok(s)
+}
+
+/// Parse a time in seconds for `flag` that may be 0 (a start time, `--delay`): finite, ≥ 0.
+pub fn start_time(flag: &str, text: &str) -> Result<f64, String> {
+    let s = seconds(flag, text, "≥ 0")?;
+    if !(s.is_finite() && s >= 0.0) {
+        return Err(format!("{flag} = {text:?}: must be a finite time ≥ 0"));
+    }
+    Ok(s + 0.0)
+}
+
+/// The seconds of `text` (a number with a unit of time, or bare seconds), unchecked;
+/// `bound` completes the message of a text that is not one ("a finite time > 0").
+fn seconds(flag: &str, text: &str, bound: &str) -> Result<f64, String> {
     let t = text.trim();
     let (number, factor) = if let Some(v) = t.strip_suffix("ms") {
         (v, 1e-3)
@@ -45,17 +64,9 @@ pub fn duration(flag: &str, text: &str) -> Result<f64, String> {
     } else {
         (t, 1.0)
     };
-    let x = quantity(
-        flag,
-        text,
-        number,
-        "not a duration (a finite time > 0 with its unit, e.g. 2s, 500ms, 1.5min)",
-    )?;
-    let s = x * factor;
-    if !(s.is_finite() && s > 0.0) {
-        return Err(format!("{flag} = {text:?}: must be a finite duration > 0"));
-    }
-    Ok(s)
+    let what =
+        format!("not a duration (a finite time {bound} with its unit, e.g. 2s, 500ms, 1.5min)");
+    Ok(quantity(flag, text, number, &what)? * factor)
 }
 
 /// Parse a force in newtons for `flag` ("373N", "0.373kN", a bare number is N); it must be

@@ -114,17 +114,23 @@ fn check_last_recovery(s: &Scenario, o: &Outcome) -> Result<()> {
     if t_end >= whole || error_pct <= 100.0 * s.band {
         return Ok(());
     }
+    // A horizon ending before this pulse is an alternative only when an earlier pulse exists:
+    // the horizon must end after the first one starts.
+    let before = if last_start > s.delay {
+        format!(" or at most {} s (before it)", number(last_start))
+    } else {
+        String::new()
+    };
     Err(Error::invalid(
         Param::Scenario(ScenarioField::TFinal),
         format!("{} s", number(s.t_final)),
         format!(
-            "ends {} s into the period of the pulse at {} s while the error is still {} % (outside the {} % band): that pulse's recovery is not known; give a horizon of at least {} s (its whole period) or at most {} s (before it)",
+            "ends {} s into the period of the pulse at {} s while the error is still {} % (outside the {} % band): that pulse's recovery is not known; give a horizon of at least {} s (its whole period){before}",
             number(round_to(t_end - last_start, 4)),
             number(last_start),
             number(round_to(error_pct, 4)),
             number(100.0 * s.band),
             number(whole),
-            number(last_start)
         ),
     ))
 }

@@ -227,7 +227,15 @@ struct Shown<'a> {
     #[serde(serialize_with = "rows")]
     routh: &'a [Vec<f64>],
     routh_special: Vec<Special<'a>>,
+    routh_scaled: Vec<ScaledRow>,
     steady_state: Option<SteadyShown>,
+}
+
+/// A Routh row multiplied by 2^log2_factor to stay inside the floats.
+#[derive(Serialize)]
+struct ScaledRow {
+    power: usize,
+    log2_factor: i32,
 }
 
 /// The keys a cylinder's loop adds to its case.
@@ -339,6 +347,12 @@ impl<'a> Shown<'a> {
             }),
             routh: &s.routh.rows,
             routh_special: s.routh.specials.iter().map(Special::of).collect(),
+            routh_scaled: s
+                .routh
+                .scaled
+                .iter()
+                .map(|&(power, log2_factor)| ScaledRow { power, log2_factor })
+                .collect(),
             steady_state: c.steady_state.as_ref().map(|e| SteadyShown {
                 system_type: e.constants.system_type,
                 kp: e.constants.kp,

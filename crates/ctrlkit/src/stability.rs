@@ -297,6 +297,11 @@ pub struct Routh {
     pub imag_roots: usize,
     /// A second all-zero row appeared: imaginary-axis roots are repeated.
     pub repeated_imaginary: bool,
+    /// Rows multiplied by a power of two to keep the array inside the floats: (power of s of
+    /// the row, k) for a row scaled by 2^k. A Routh row may be multiplied by any positive
+    /// number without changing a sign of the first column (the rows below scale with it or
+    /// not at all); the row's error bounds are scaled alike, so certification is unaffected.
+    pub scaled: Vec<(usize, i32)>,
     /// No special case was met and every first-column entry exceeds
     /// [`CERTIFY_FACTOR`] times its first-order rounding-error bound: the signs, hence the
     /// counts, are those of the exact array of the polynomial as stored.
@@ -342,6 +347,7 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         rhp_roots,
         imag_roots,
         repeated_imaginary: specials.repeated,
+        scaled: specials.scaled,
         certified,
     })
 }
@@ -358,6 +364,8 @@ struct Specials {
     first_zero_row: Option<usize>,
     /// A second all-zero row was met.
     repeated: bool,
+    /// Rows scaled by 2^k ([`Routh::scaled`]).
+    scaled: Vec<(usize, i32)>,
 }
 
 /// The rows of the Routh array of `p` (degree `n`, n ≥ 0) from s^n down to s^0, the running
@@ -389,9 +397,41 @@ fn routh_array(p: &Poly, n: usize) -> (Vec<Vec<f64>>, Vec<f64>, Specials) {
     for i in 2..=n {
         let mut new = next_row(&rows[i - 2], &rows[i - 1], &mut errs, &mut scale);
         fix_row(&rows[i - 1], &mut new, Some(&scale), n - i, &mut specials);
+        let at = errs.len() - width;
+        if let Some(k) = rescale(&mut new, &mut errs[at..]) {
+            specials.scaled.push((n - i, k));
+        }
         rows.push(new);
     }
     (rows, errs, specials)
+}
+
+/// The largest entry of a Routh row kept inside [2^−[`ROW_RANGE`], 2^[`ROW_RANGE`]], so the
+/// products of the next rows stay finite: each ε of the ε method is 1e-9 of the row above and
+/// the rows below grow by its inverse, so a polynomial with many special rows (1 + s + … +
+/// s^100 has 42) overflowed to inf and NaN.
+const ROW_RANGE: i32 = 400;
+
+/// Multiply `row` and its error bounds `errs` by a power of two 2^k that brings its largest
+/// entry near 1, when that entry lies outside [2^−ROW_RANGE, 2^ROW_RANGE]; `Some(k)` if it did
+/// (exact: a power of two changes no digit).
+fn rescale(row: &mut [f64], errs: &mut [f64]) -> Option<i32> {
+    let big = row.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return None;
+    }
+    let e = big.log2().round() as i32;
+    if e.abs() <= ROW_RANGE {
+        return None;
+    }
+    let k = -e;
+    // 2^k in two halves: |k| may exceed the exponent range of one float (2^1074).
+    let (h1, h2) = (k / 2, k - k / 2);
+    let (f1, f2) = (2f64.powi(h1), 2f64.powi(h2));
+    for x in row.iter_mut().chain(errs.iter_mut()) {
+        *x = *x * f1 * f2;
+    }
+    Some(k)
 }
 
 /// The Routh row below `prev2` and `prev1`, before its special cases are treated; the error

@@ -291,3 +291,27 @@ fn well_conditioned_polynomials_take_the_float_path() {
     let s = analyze(&poly(&[2.8498e-7, 1.1399e-6, 1.0910e-2, 2.1341e-3])).unwrap();
     assert_eq!(s.method, ctrlkit::stability::CountMethod::Float);
 }
+
+/// 1 + s + … + s^n has the (n+1)-th roots of unity but 1 as its roots, e^{2πjk/(n+1)},
+/// k = ±1 … ±⌊n/2⌋: in the right half-plane where |k| < (n+1)/4, on the axis where
+/// |k| = (n+1)/4 (never for the degrees below: n+1 is odd). Its Routh array meets a zero
+/// first entry on most rows, and each ε (1e-9 of the row above) made the rows below grow by
+/// 1e9: the float array overflowed to inf and NaN from degree 88 on. Rows are now kept in
+/// range by powers of two, and every entry is finite.
+#[test]
+fn many_epsilon_rows_stay_finite() {
+    for n in [88usize, 94, 100, 120, 150, 200] {
+        let p = poly(&vec![1.0; n + 1]);
+        let r = routh(&p).unwrap();
+        assert!(
+            r.rows.iter().flatten().all(|x| x.is_finite()),
+            "degree {n}: {:?}",
+            r.rows
+        );
+        assert!(!r.scaled.is_empty(), "degree {n}: no row needed scaling?");
+        let expected = 2 * (1..=n / 2).filter(|&k| 4 * k < n + 1).count();
+        let s = analyze(&p).unwrap();
+        assert_eq!(s.rhp_roots, Some(expected), "degree {n}");
+        assert_eq!(s.imag_roots, Some(0), "degree {n}");
+    }
+}
