@@ -1296,6 +1296,14 @@ fn tune_targets_have_ranges_and_readable_numbers() {
         &["tune", "--overshoot", "100%"],
         &["--overshoot = 100%", "[0, 100) %"],
     );
+    // A bare 2 is the fraction 2 (200 %): said so, since "2" alone reads as inside the range.
+    bad(
+        &["tune", "--overshoot", "2"],
+        &[
+            "--overshoot = 2 (a bare number is a fraction: 200 %",
+            "[0, 100) %",
+        ],
+    );
     let o = pumpgrind()
         .args([
             "tune",

@@ -390,3 +390,37 @@ fn two_hard_links_to_one_file_are_refused() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// An append-only folder (`chattr +a`) lets files be created but not renamed or removed: the
+/// step was computed, its rename over the target failed (exit 1), and the full 2.3 MB
+/// temporary file stayed beside the probe's. Now refused before any work (exit 2); only the
+/// probe's empty file remains, which such a folder keeps whatever is done. Skipped, saying
+/// so, where chattr is missing or the file system has no such attribute.
+#[test]
+fn an_append_only_folder_is_refused_before_any_work() {
+    let d = scratch("append-only");
+    let made = std::process::Command::new("chattr")
+        .arg("+a")
+        .arg(&d)
+        .status();
+    if !made.is_ok_and(|s| s.success()) {
+        println!("skipped: chattr +a is not available here (not root, or no such attribute)");
+        return;
+    }
+    let target = d.join("n.csv");
+    let t = target.display().to_string();
+    let mut args = STEP.to_vec();
+    args.extend(["--csv", t.as_str()]);
+    let err = refused(&args, "--csv", &t);
+    let left = names(&d);
+    let _ = std::process::Command::new("chattr")
+        .arg("-a")
+        .arg(&d)
+        .status();
+    assert!(err.contains("append-only"), "{err}");
+    assert!(
+        left.iter().all(|n| n.starts_with(".pumpgrind-probe.")),
+        "{left:?}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

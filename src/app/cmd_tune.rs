@@ -80,8 +80,18 @@ fn target(a: &TuneArgs) -> anyhow::Result<Target> {
     // The accepted ranges (docs/cli.md): a specification outside them is no design target
     // (a gain margin of 1e300 dB, a phase margin above 90° that no loop of this kind reaches).
     if !(overshoot.is_finite() && (0.0..100.0).contains(&overshoot)) {
+        // A bare number is a fraction: "2" is 200 %, which reads as inside [0, 100) unless
+        // the message says what it was taken for.
+        let taken = if a.overshoot.trim().ends_with('%') {
+            String::new()
+        } else {
+            format!(
+                " (a bare number is a fraction: {} %; write e.g. 2% or 0.02)",
+                super::fmt::rounded(overshoot)
+            )
+        };
         return Err(InputError(format!(
-            "--overshoot = {}: must be in [0, 100) %",
+            "--overshoot = {}{taken}: must be in [0, 100) %",
             a.overshoot.trim()
         ))
         .into());
@@ -438,10 +448,10 @@ fn figure(
 /// The window's lower end: three decimals as always from 0.1 s up; below, in [`super::fmt::num`]'s
 /// form (a target of 1e-6 s has the window 9e-7–1e-6 s, not "0.000–0.000001 s").
 fn window_low(x: f64) -> String {
-    if x >= 0.1 {
+    if (0.1..1e6).contains(&x) {
         format!("{x:.3}")
     } else {
-        super::fmt::num(x)
+        super::fmt::rounded(x)
     }
 }
 
@@ -452,5 +462,8 @@ mod probe_tests {
     fn window_low_is_readable_below_a_tenth_of_a_second() {
         assert_eq!(super::window_low(1.8), "1.800");
         assert_eq!(super::window_low(0.9e-6), "9e-7");
+        // `--target-settle 1e9s` printed "window 900000000.000–1e9 s".
+        assert_eq!(super::window_low(0.9 * 1e9), "9e8");
+        assert_eq!(super::window_low(0.9 * 0.5), "0.450");
     }
 }

@@ -328,8 +328,11 @@ fn remove_stale_temps(real: &Path) {
     }
 }
 
-/// Check that files can be created in `dir` by creating (and removing) one: permission bits
-/// do not tell (root, read-only mounts, /proc).
+/// Check that files can be created in `dir`, and removed again, by creating (and removing)
+/// one: permission bits do not tell (root, read-only mounts, /proc). A folder that lets files
+/// be created but not removed or renamed (append-only, `chattr +a`) is refused too: the
+/// atomic write's rename over the target would fail after the work, leaving its temporary
+/// file (the probe's empty file is all that folder keeps).
 pub fn probe_dir(dir: &Path) -> Result<(), String> {
     let probe = dir.join(format!(".pumpgrind-probe.{}.tmp", std::process::id()));
     match std::fs::OpenOptions::new()
@@ -337,10 +340,12 @@ pub fn probe_dir(dir: &Path) -> Result<(), String> {
         .create_new(true)
         .open(&probe)
     {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
+        Ok(_) => std::fs::remove_file(&probe).map_err(|e| {
+            format!(
+                "cannot replace files in {} (files can be created there but not removed: {e}; is it append-only?)",
+                dir.display()
+            )
+        }),
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(()),
         Err(e) => Err(format!("cannot create files in {}: {e}", dir.display())),
     }
