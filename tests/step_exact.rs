@@ -4,6 +4,10 @@
 //! dense evaluation of their partial-fraction response (an independent path: the poles are
 //! chosen by the test, the residues computed here, nothing shared with the library).
 
+// The core's shared random-case helpers (one expansion of a polynomial from its roots).
+#[path = "../crates/ctrlkit/tests/common/mod.rs"]
+mod common;
+
 use proptest::prelude::*;
 use pumpgrind::sim::ss::StateSpace;
 use pumpgrind::sim::stepinfo::{
@@ -502,19 +506,6 @@ impl Modal {
     }
 }
 
-fn poly_from_poles(poles: &[C64]) -> Vec<f64> {
-    let mut c = vec![C64::new(1.0, 0.0)];
-    for &p in poles {
-        let mut next = vec![C64::new(0.0, 0.0); c.len() + 1];
-        for (i, &a) in c.iter().enumerate() {
-            next[i] += a;
-            next[i + 1] -= a * p;
-        }
-        c = next;
-    }
-    c.iter().map(|z| z.re).collect()
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
 
@@ -544,7 +535,7 @@ proptest! {
             Some((z, lhp)) if poles.len() >= 2 => vec![gain / z, if lhp { gain } else { -gain }],
             _ => vec![gain],
         };
-        let den = poly_from_poles(&poles);
+        let den = common::from_roots(&poles, 1.0);
         let g = Tf::from_descending(&num, &den).unwrap();
         let i = default_info(&g);
         let exact = Modal::new(&num, &poles);
