@@ -193,6 +193,12 @@ fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
             )?,
         }
     }
+    if let Some(power) = s.routh.overflow {
+        writeln!(
+            o,
+            "    row z^{power} leaves the floats (an entry beyond 1.8e308): the array stops above it, and the counts come from exact arithmetic"
+        )?;
+    }
     for (power, k) in &s.routh.scaled {
         writeln!(
             o,

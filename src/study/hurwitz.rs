@@ -228,6 +228,7 @@ struct Shown<'a> {
     routh: &'a [Vec<f64>],
     routh_special: Vec<Special<'a>>,
     routh_scaled: Vec<ScaledRow>,
+    routh_overflow: Option<usize>,
     steady_state: Option<SteadyShown>,
 }
 
@@ -353,6 +354,7 @@ impl<'a> Shown<'a> {
                 .iter()
                 .map(|&(power, log2_factor)| ScaledRow { power, log2_factor })
                 .collect(),
+            routh_overflow: s.routh.overflow,
             steady_state: c.steady_state.as_ref().map(|e| SteadyShown {
                 system_type: e.constants.system_type,
                 kp: e.constants.kp,

@@ -302,6 +302,10 @@ pub struct Routh {
     /// number without changing a sign of the first column (the rows below scale with it or
     /// not at all); the row's error bounds are scaled alike, so certification is unaffected.
     pub scaled: Vec<(usize, i32)>,
+    /// The power of s of the row where an entry left the floats (beyond 1.8e308 even after
+    /// scaling, from entries spread over more than that within two rows): the array stops
+    /// above it, `rows` holds the rows before it, and the counts are not the float array's.
+    pub overflow: Option<usize>,
     /// No special case was met and every first-column entry exceeds
     /// [`CERTIFY_FACTOR`] times its first-order rounding-error bound: the signs, hence the
     /// counts, are those of the exact array of the polynomial as stored.
@@ -336,11 +340,22 @@ pub fn routh(p: &Poly) -> Result<Routh> {
     let (rows, errs, specials) = routh_array(p, n);
     let first: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let certified = specials.list.is_empty()
+        && specials.overflow.is_none()
         && first
             .iter()
             .zip(errs.chunks(width))
             .all(|(x, e)| x.is_finite() && x.abs() > CERTIFY_FACTOR * e[0]);
-    let (rhp_roots, imag_roots) = first_column_counts(&first, specials.first_zero_row);
+    // An array cut short by an overflow counts only the sign changes it has (uncertified:
+    // `analyze` counts exactly instead).
+    let (rhp_roots, imag_roots) = if specials.overflow.is_some() {
+        let changes = first
+            .windows(2)
+            .filter(|w| (w[0] > 0.0) != (w[1] > 0.0))
+            .count();
+        (changes, 0)
+    } else {
+        first_column_counts(&first, specials.first_zero_row)
+    };
     Ok(Routh {
         rows,
         specials: specials.list,
@@ -348,6 +363,7 @@ pub fn routh(p: &Poly) -> Result<Routh> {
         imag_roots,
         repeated_imaginary: specials.repeated,
         scaled: specials.scaled,
+        overflow: specials.overflow,
         certified,
     })
 }
@@ -366,6 +382,8 @@ struct Specials {
     repeated: bool,
     /// Rows scaled by 2^k ([`Routh::scaled`]).
     scaled: Vec<(usize, i32)>,
+    /// The row whose entries left the floats ([`Routh::overflow`]).
+    overflow: Option<usize>,
 }
 
 /// The rows of the Routh array of `p` (degree `n`, n ≥ 0) from s^n down to s^0, the running
@@ -400,6 +418,13 @@ fn routh_array(p: &Poly, n: usize) -> (Vec<Vec<f64>>, Vec<f64>, Specials) {
         let at = errs.len() - width;
         if let Some(k) = rescale(&mut new, &mut errs[at..]) {
             specials.scaled.push((n - i, k));
+        }
+        if new.iter().any(|x| !x.is_finite()) {
+            // Beyond the floats even so: the rows below would be inf and NaN. The array ends
+            // here, uncertified (the counts come from exact arithmetic).
+            specials.overflow = Some(n - i);
+            errs.truncate(at);
+            break;
         }
         rows.push(new);
     }
@@ -449,12 +474,14 @@ fn next_row(prev2: &[f64], prev1: &[f64], errs: &mut Vec<f64>, scale: &mut [f64]
     let f = (prev2[0] / prev1[0]).abs();
     let rel_f = errs[base2] / prev2[0].abs().max(f64::MIN_POSITIVE)
         + errs[base1] / prev1[0].abs().max(f64::MIN_POSITIVE);
-    let inv_abs = 1.0 / prev1[0].abs();
+    // new = c − (prev2[0]/prev1[0])·d, not (prev1[0]·c − prev2[0]·d)/prev1[0]: the same
+    // number, but the products of two entries of rows that span 1e±150 overflowed (to inf,
+    // then NaN) where the ratio form stays finite.
+    let ratio = prev2[0] / prev1[0];
     for j in 0..width - 1 {
-        let a = prev1[0] * prev2[j + 1];
-        let b = prev2[0] * prev1[j + 1];
-        new[j] = (a - b) / prev1[0];
-        scale[j] = a.abs().max(b.abs()) * inv_abs;
+        let b = ratio * prev1[j + 1];
+        new[j] = prev2[j + 1] - b;
+        scale[j] = prev2[j + 1].abs().max(b.abs());
         let e = errs[base2 + j + 1]
             + f * errs[base1 + j + 1]
             + prev1[j + 1].abs() * f * rel_f

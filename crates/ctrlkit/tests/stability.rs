@@ -315,3 +315,49 @@ fn many_epsilon_rows_stay_finite() {
         assert_eq!(s.imag_roots, Some(0), "degree {n}");
     }
 }
+
+/// Coefficients spread over 1e±150 (the probe's 1e-50 s⁵ + 1e108 s⁴ + 1e-23 s³ + 1e148 s² +
+/// 1e144 s + 1e-13 among them): the products of two Routh entries overflowed, the text printed
+/// inf and NaN and the JSON failed. Every array is now finite (or says where it stopped), and
+/// the counts equal the exact Sturm counts of the coefficients (an independent algorithm:
+/// integer arithmetic, no Routh array).
+#[test]
+fn coefficients_spread_over_the_floats_give_finite_arrays_and_exact_counts() {
+    let mut seed = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut cases: Vec<Vec<f64>> = vec![vec![1e-50, 1e108, 1e-23, 1e148, 1e144, 1e-13]];
+    for _ in 0..300 {
+        let n = 3 + (next() * 10.0) as usize;
+        cases.push(
+            (0..=n)
+                .map(|_| {
+                    let sign = if next() < 0.15 { -1.0 } else { 1.0 };
+                    sign * 10f64.powf(300.0 * next() - 150.0)
+                })
+                .collect(),
+        );
+    }
+    let mut compared = 0;
+    for desc in &cases {
+        let p = poly(desc);
+        let r = routh(&p).unwrap();
+        assert!(r.rows.iter().flatten().all(|x| x.is_finite()), "{desc:?}");
+        let s = analyze(&p).unwrap();
+        let asc: Vec<f64> = desc.iter().rev().copied().collect();
+        if let Ok(c) = ctrlkit::poly::exact::root_counts(&asc) {
+            assert_eq!(s.rhp_roots, Some(c.rhp), "{desc:?}");
+            assert_eq!(s.imag_roots, Some(c.imag), "{desc:?}");
+            compared += 1;
+        }
+    }
+    assert!(compared >= 250, "{compared}");
+    // The probe's case: 2 roots in the right half-plane (mpmath), from a certified array.
+    let s = analyze(&poly(&cases[0])).unwrap();
+    assert_eq!(s.rhp_roots, Some(2));
+    assert!(s.routh.certified);
+}

@@ -164,7 +164,7 @@ impl Polish<'_, '_> {
         Ok(Some(best))
     }
 
-    /// A golden-section search of |Kp| (in log) over `(a, b)` for the design of shape `s`
+    /// A golden-ratio search of |Kp| (in log) over `(a, b)` for the design of shape `s`
     /// settling nearest (inadmissible designs count as infinitely far), from `best`.
     fn golden(&self, s: [f64; 2], (a, b): (f64, f64), mut best: Point) -> Result<Point> {
         let r = (5f64.sqrt() - 1.0) / 2.0;
