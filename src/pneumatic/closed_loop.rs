@@ -29,7 +29,8 @@
 //! accuracy, not to an output grid). The sampled controller's instants k·h are time events.
 
 use ctrlkit::ode::{
-    self, Action, Event, EventKind, Method, Options, Output, Solution, Stats, System,
+    self, Action, Event, EventKind, EventRecord, Method, Observer, Options, Output, Solution,
+    Stats, System,
 };
 use ctrlkit::runtime::{Law, Sampled};
 
@@ -450,6 +451,58 @@ pub fn simulate<M: Measured>(
     Ok((r, sol))
 }
 
+/// [`simulate`] without keeping the solution: every output point (each accepted step and
+/// event, as [`Output::Steps`]) and event goes to `observer` as it is computed, and the
+/// [`Response`] comes back with its traces (`t`, `y`, `u`, `p1`, `p2`) empty and every other
+/// fact folded point by point ([`Tally`]), equal to [`simulate`]'s. The run's memory is then
+/// the observer's, whatever its number of steps.
+pub fn simulate_observed<M: Measured, O: Observer<ClosedLoop<M>>>(
+    sys: &mut ClosedLoop<M>,
+    x0: &[f64; STATES],
+    t_final: f64,
+    opts: &Options,
+    observer: &mut O,
+) -> Result<Response> {
+    let h = sys.plant.cylinder.stroke() / 2.0;
+    let mut live = Live {
+        tally: Tally::new(sys.plant.voltage_limit, h),
+        band: sys.band_events(),
+        last_band: 0.0,
+        inner: observer,
+    };
+    let sol = ode::integrate_observed(sys, 0.0, x0, t_final, opts, &mut live)?;
+    let mut r = live.tally.response(&sol);
+    if (sys.measured.output(&sol.x_end) - sys.setpoint).abs() < sys.step_size() {
+        r.settling_time = Some(live.last_band);
+    }
+    Ok(r)
+}
+
+/// The observer of [`simulate_observed`]: the run's facts, the last band crossing, and the
+/// caller's observer.
+struct Live<'o, O> {
+    tally: Tally,
+    band: [usize; 2],
+    last_band: f64,
+    inner: &'o mut O,
+}
+
+impl<M: Measured, O: Observer<ClosedLoop<M>>> Observer<ClosedLoop<M>> for Live<'_, O> {
+    fn point(&mut self, sys: &ClosedLoop<M>, t: f64, x: &[f64]) {
+        self.tally.point(t, x, |t, x| sys.voltage(t, x));
+        self.inner.point(sys, t, x);
+    }
+
+    fn event(&mut self, sys: &ClosedLoop<M>, record: EventRecord) {
+        // As `last_crossing`: the latest crossing of either band event.
+        if matches!(record.event.kind, EventKind::State { index, .. } if self.band.contains(&index))
+        {
+            self.last_band = self.last_band.max(record.event.t);
+        }
+        self.inner.event(sys, record);
+    }
+}
+
 /// The overshoot of a step response from `y0` to `setpoint`, as a fraction of the step:
 /// the largest (y − r)·sign(r − y0)/|r − y0| over the output times (every accepted step and
 /// event), 0 if y never passes r. Read on the steps, not located: a peak between two steps
@@ -487,33 +540,104 @@ pub(crate) fn reduce(
     h: f64,
 ) -> Response {
     let n = sol.t.len();
-    let mut r = Response {
-        t: sol.t.clone(),
-        y: Vec::with_capacity(n),
-        u: Vec::with_capacity(n),
-        p1: Vec::with_capacity(n),
-        p2: Vec::with_capacity(n),
-        settling_time: None,
-        saturated_s: 0.0,
-        hit_end_stop: false,
-        peak_pressure: (0.0, 0.0),
-        air_mass_kg: sol.x_end[MS],
-        x_end: sol.x_end.clone(),
-        stats: sol.stats,
-    };
+    let mut tally = Tally::new(umax, h);
+    let (mut y, mut u, mut p1, mut p2) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for (t, x) in sol.t.iter().zip(&sol.x) {
-        r.y.push(x[Y]);
-        r.u.push(voltage(*t, x).1);
-        r.p1.push(x[P1]);
-        r.p2.push(x[P2]);
-        r.peak_pressure.0 = r.peak_pressure.0.max(x[P1]);
-        r.peak_pressure.1 = r.peak_pressure.1.max(x[P2]);
-        r.hit_end_stop |= x[Y].abs() >= h;
+        y.push(x[Y]);
+        u.push(tally.point(*t, x, &voltage));
+        p1.push(x[P1]);
+        p2.push(x[P2]);
     }
-    // Between outputs no limit is crossed (crossings are events), so the state at the
-    // interval's midpoint tells whether the whole interval was saturated.
-    r.saturated_s = time_where(sol, |t, x| voltage(t, x).0.abs() >= umax);
-    r
+    Response {
+        t: sol.t.clone(),
+        y,
+        u,
+        p1,
+        p2,
+        ..tally.response(sol)
+    }
+}
+
+/// The facts of a run that every loop reports, folded over its output points in time order
+/// (each step and event): the time at the voltage limit, end stops (half stroke `h`), peak
+/// pressures. It keeps only the previous point, so [`simulate`] (a stored solution replayed)
+/// and [`simulate_observed`] (live) fold the same points the same way.
+#[derive(Debug, Clone)]
+pub(crate) struct Tally {
+    umax: f64,
+    h: f64,
+    saturated_s: f64,
+    hit_end_stop: bool,
+    peak_pressure: (f64, f64),
+    prev: Option<(f64, [f64; STATES])>,
+}
+
+impl Tally {
+    pub(crate) fn new(umax: f64, h: f64) -> Tally {
+        Tally {
+            umax,
+            h,
+            saturated_s: 0.0,
+            hit_end_stop: false,
+            peak_pressure: (0.0, 0.0),
+            prev: None,
+        }
+    }
+
+    /// Folds the point (t, x) in; `voltage(t, x)` gives the (unlimited, limited) controller
+    /// output. Returns the limited voltage at the point. Between two points no limit is
+    /// crossed (crossings are events), so the state at the interval's midpoint tells whether
+    /// the whole interval was saturated (as [`time_where`]).
+    pub(crate) fn point(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        voltage: impl Fn(f64, &[f64]) -> (f64, f64),
+    ) -> f64 {
+        self.peak_pressure.0 = self.peak_pressure.0.max(x[P1]);
+        self.peak_pressure.1 = self.peak_pressure.1.max(x[P2]);
+        self.hit_end_stop |= x[Y].abs() >= self.h;
+        if let Some((t0, x0)) = &self.prev {
+            let dt = t - t0;
+            if dt > 0.0 {
+                let mut mid = [0.0; STATES];
+                for (m, (a, b)) in mid.iter_mut().zip(x0.iter().zip(x)) {
+                    *m = 0.5 * (a + b);
+                }
+                if voltage(0.5 * (t + t0), &mid).0.abs() >= self.umax {
+                    self.saturated_s += dt;
+                }
+            }
+        }
+        let mut keep = [0.0; STATES];
+        keep.copy_from_slice(x);
+        self.prev = Some((t, keep));
+        voltage(t, x).1
+    }
+
+    /// The facts as a [`Response`] of the run that ended in `sol` (its traces empty, its
+    /// settling time `None`).
+    pub(crate) fn response(&self, sol: &Solution) -> Response {
+        Response {
+            t: Vec::new(),
+            y: Vec::new(),
+            u: Vec::new(),
+            p1: Vec::new(),
+            p2: Vec::new(),
+            settling_time: None,
+            saturated_s: self.saturated_s,
+            hit_end_stop: self.hit_end_stop,
+            peak_pressure: self.peak_pressure,
+            air_mass_kg: sol.x_end[MS],
+            x_end: sol.x_end.clone(),
+            stats: sol.stats,
+        }
+    }
 }
 
 /// The time over which `holds(t, x)` is true, judged at each output interval's midpoint

@@ -53,10 +53,12 @@ use crate::sim::simulate::{Grid, simulate};
 use crate::sim::ss::DisturbanceAt;
 use crate::sim::{DEFAULT_BAND, StepOptions};
 use crate::{Params, Variant};
-use ctrlkit::ode::{Options, Solution};
+use ctrlkit::ode::Options;
 
 mod reach;
+mod record;
 pub use reach::ForceReach;
+use record::{Record, StepFold};
 
 /// The longest horizon of the nonlinear simulation, s: its cost grows with the horizon (≈ 0.8 s
 /// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
@@ -704,15 +706,11 @@ fn linear_metrics(plant: &CylinderPlant, l: Loop, pid: &Pid, a: f64) -> Result<S
     Ok(StepMetrics::from(&r.info))
 }
 
-/// A nonlinear run on its solver's steps, pieces joined.
-#[derive(Debug, Clone, Default)]
+/// A nonlinear run, pieces joined: its grid samples and step metrics folded step by step
+/// ([`Record`]: the memory is the grid's, not the solver steps'), and its facts.
+#[derive(Debug, Clone)]
 struct NlRun {
-    t: Vec<f64>,
-    y: Vec<f64>,
-    v: Vec<f64>,
-    u: Vec<f64>,
-    p1: Vec<f64>,
-    p2: Vec<f64>,
+    record: Record,
     saturated_s: f64,
     hit_end_stop: bool,
     peak: (f64, f64),
@@ -743,19 +741,19 @@ fn nonlinear_run(
     match spec.loop_kind {
         Loop::Position => {
             let sys = PositionLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut PositionLoop, x: &[f64; STATES], t: f64, o: &Options| {
-                let (r, sol) = closed_loop::simulate(s, x, t, o)?;
-                Ok((r, sol, false))
-            };
+            let piece =
+                |s: &mut PositionLoop, x: &[f64; STATES], t: f64, o: &Options, rec: &mut Record| {
+                    Ok((closed_loop::simulate_observed(s, x, t, o, rec)?, false))
+                };
             let (run, _) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, None))
         }
         Loop::Force(_) => {
             let sys = ForceLoop::new(params, spec.cylinder, drive, 0.0);
-            let piece = |s: &mut ForceLoop, x: &[f64; STATES], t: f64, o: &Options| {
-                let (fr, sol) = closed_loop::force::simulate(s, x, t, o)?;
-                Ok((fr.response, sol, fr.contact_opened))
-            };
+            let piece =
+                |s: &mut ForceLoop, x: &[f64; STATES], t: f64, o: &Options, rec: &mut Record| {
+                    closed_loop::force::simulate_observed(s, x, t, o, rec)
+                };
             let (run, opened) = piecewise(params, sys, spec, stairs, &opts, piece)?;
             Ok((run, Some(opened)))
         }
@@ -800,7 +798,8 @@ fn piecewise<M: Measured>(
         &[f64; STATES],
         f64,
         &Options,
-    ) -> Result<(Response, Solution, bool)>,
+        &mut Record,
+    ) -> Result<(Response, bool)>,
 ) -> Result<(NlRun, bool)> {
     let first = stairs
         .first()
@@ -809,7 +808,15 @@ fn piecewise<M: Measured>(
     sys.setpoint = base + first;
     let mut x = sys.initial_state(params);
     let offset = sys.start;
-    let mut run = NlRun::default();
+    let mut run = NlRun {
+        record: Record::new(grid_times(spec.t_final)?, spec.setpoint.step(), offset),
+        saturated_s: 0.0,
+        hit_end_stop: false,
+        peak: (0.0, 0.0),
+        air_mass_kg: 0.0,
+        settling_time: None,
+        steps: 0,
+    };
     let mut opened = false;
     let mut ends: Vec<f64> = stairs.iter().map(|s| s.0).filter(|&t| t > 0.0).collect();
     ends.push(spec.t_final);
@@ -834,18 +841,9 @@ fn piecewise<M: Measured>(
             max_steps: opts.max_steps - run.steps,
             ..opts.clone()
         };
-        let (resp, sol, o) = piece(&mut sys, &x, end - start, &left)
+        run.record.piece(start);
+        let (resp, o) = piece(&mut sys, &x, end - start, &left, &mut run.record)
             .map_err(|e| in_run(e, start, opts.max_steps, spec.t_final))?;
-        let skip = usize::from(!run.t.is_empty());
-        run.t.extend(resp.t.iter().skip(skip).map(|t| t + start));
-        let points = sol.t.iter().zip(&sol.x).skip(skip);
-        for (&t, s) in points {
-            run.y.push(sys.measured.output(s) - offset);
-            run.v.push(sys.output_rate(t, s));
-        }
-        run.u.extend(resp.u.iter().skip(skip));
-        run.p1.extend(resp.p1.iter().skip(skip));
-        run.p2.extend(resp.p2.iter().skip(skip));
         run.saturated_s += resp.saturated_s;
         run.hit_end_stop |= resp.hit_end_stop;
         run.peak.0 = run.peak.0.max(resp.peak_pressure.0);
@@ -857,6 +855,7 @@ fn piecewise<M: Measured>(
         x.copy_from_slice(&resp.x_end);
         start = end;
     }
+    run.record.finish();
     Ok((run, opened))
 }
 
@@ -898,14 +897,13 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
     let stairs = spec.setpoint.staircase(spec.t_final);
     let (run, contact_opened) = nonlinear_run(params, spec, &stairs)?;
     let t = grid_times(spec.t_final)?;
-    let y = hermite_on(&run, &t);
-    let u = linear_on(&run.t, &run.u, &t);
-    let p1 = linear_on(&run.t, &run.p1, &t);
-    let p2 = linear_on(&run.t, &run.p2, &t);
-    let step_info = spec
-        .setpoint
-        .step()
-        .map(|a| trajectory_metrics(&run, a, DEFAULT_BAND));
+    let step_info = run
+        .record
+        .step
+        .as_ref()
+        .map(|s| trajectory_metrics(s, run.settling_time, DEFAULT_BAND));
+    let peak_voltage = run.record.peak_voltage;
+    let samples = run.record.samples;
     Ok(Case {
         label: label(spec, "nonlinear", plant),
         model: "nonlinear",
@@ -914,7 +912,7 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
         step_info,
         saturated_s: Some(run.saturated_s),
         beyond_limit_s: None,
-        peak_voltage: run.u.iter().fold(0.0, |m, u| m.max(u.abs())),
+        peak_voltage,
         hit_end_stop: Some(run.hit_end_stop),
         contact_opened,
         peak_pressure_mpa: Some(vec![run.peak.0 / 1e6, run.peak.1 / 1e6]),
@@ -924,9 +922,9 @@ fn nonlinear_case(params: &Params, plant: &CylinderPlant, spec: &Spec) -> Result
         trace: Trace {
             r: t.iter().map(|&x| stair_value(&stairs, x)).collect(),
             t,
-            y,
-            u,
-            p: Some((p1, p2)),
+            y: samples.y,
+            u: samples.u,
+            p: Some((samples.p1, samples.p2)),
         },
     })
 }
@@ -952,150 +950,35 @@ fn hermite_slope(t0: f64, t1: f64, y: (f64, f64), v: (f64, f64), t: f64) -> f64 
         + (3.0 * s2 - 2.0 * s) * v.1
 }
 
-/// Index k of the interval [t_k, t_k+1] (positive length) holding `t`, from `from`.
-fn interval(ts: &[f64], t: f64, from: usize) -> usize {
-    let mut k = from;
-    while k + 2 < ts.len() && (ts[k + 1] < t || ts[k + 1] <= ts[k]) {
-        k += 1;
-    }
-    k
-}
-
-/// The nonlinear position at the times `at` (ascending) by the Hermite interpolant.
-fn hermite_on(run: &NlRun, at: &[f64]) -> Vec<f64> {
-    let mut k = 0;
-    at.iter()
-        .map(|&t| {
-            k = interval(&run.t, t, k);
-            let (t0, t1) = (run.t[k], run.t[k + 1]);
-            if t1 <= t0 {
-                return run.y[k + 1];
-            }
-            hermite(
-                t0,
-                t1,
-                (run.y[k], run.y[k + 1]),
-                (run.v[k], run.v[k + 1]),
-                t,
-            )
-        })
-        .collect()
-}
-
-/// A signal known at `ts` evaluated at `at` by linear interpolation.
-fn linear_on(ts: &[f64], xs: &[f64], at: &[f64]) -> Vec<f64> {
-    let mut k = 0;
-    at.iter()
-        .map(|&t| {
-            k = interval(ts, t, k);
-            let (t0, t1) = (ts[k], ts[k + 1]);
-            if t1 <= t0 {
-                return xs[k + 1];
-            }
-            let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
-            xs[k] + s * (xs[k + 1] - xs[k])
-        })
-        .collect()
-}
-
-/// First time the Hermite interpolant of the run reaches `level` (normalised z = y/a ≥
-/// level), by bisection inside the step where it is crossed.
-fn first_crossing(run: &NlRun, a: f64, level: f64) -> Option<f64> {
-    let z = |k: usize| run.y[k] / a;
-    let k = (1..run.t.len()).find(|&k| z(k) >= level)?;
-    let (t0, t1) = (run.t[k - 1], run.t[k]);
-    if t1 <= t0 {
-        return Some(t1);
-    }
-    let f = |t: f64| {
-        hermite(
-            t0,
-            t1,
-            (run.y[k - 1], run.y[k]),
-            (run.v[k - 1], run.v[k]),
-            t,
-        ) / a
-            - level
-    };
-    let (mut lo, mut hi) = (t0, t1);
-    for _ in 0..60 {
-        let m = 0.5 * (lo + hi);
-        if f(m) >= 0.0 {
-            hi = m;
-        } else {
-            lo = m;
-        }
-    }
-    Some(hi)
-}
-
-/// The extremes of the run's interpolant over steps from index `from`: (min, t_min), (max,
-/// t_max) of y. Inside a step where v changes sign the interpolant's slope (a quadratic) is
-/// solved for its root.
-fn extremes(run: &NlRun, from: usize) -> ((f64, f64), (f64, f64)) {
-    let mut lo = (f64::INFINITY, 0.0);
-    let mut hi = (f64::NEG_INFINITY, 0.0);
-    let mut see = |y: f64, t: f64| {
-        if y < lo.0 {
-            lo = (y, t);
-        }
-        if y > hi.0 {
-            hi = (y, t);
-        }
-    };
-    for k in from..run.t.len() {
-        see(run.y[k], run.t[k]);
-        if k + 1 < run.t.len() && run.t[k + 1] > run.t[k] && run.v[k] * run.v[k + 1] < 0.0 {
-            let (t0, t1) = (run.t[k], run.t[k + 1]);
-            let yy = (run.y[k], run.y[k + 1]);
-            let vv = (run.v[k], run.v[k + 1]);
-            let (mut a, mut b) = (t0, t1);
-            let sa = vv.0.signum();
-            for _ in 0..60 {
-                let m = 0.5 * (a + b);
-                if hermite_slope(t0, t1, yy, vv, m).signum() == sa {
-                    a = m;
-                } else {
-                    b = m;
-                }
-            }
-            let tm = 0.5 * (a + b);
-            see(hermite(t0, t1, yy, vv, tm), tm);
-        }
-    }
-    (lo, hi)
-}
-
-/// Step metrics of a nonlinear step of height `a` from its trajectory (module docs): the
-/// definitions of [`crate::sim::stepinfo`] with y_final = the setpoint `a`, y(0) = 0.
-fn trajectory_metrics(run: &NlRun, a: f64, band: f64) -> StepMetrics {
-    let t10 = first_crossing(run, a, 0.1);
-    let t90 = first_crossing(run, a, 0.9);
+/// Step metrics of a nonlinear step from its trajectory (module docs), folded over the run
+/// ([`StepFold`], of the step height a) with its settling time: the definitions of
+/// [`crate::sim::stepinfo`] with y_final = the setpoint a, y(0) = 0.
+fn trajectory_metrics(fold: &StepFold, settling_time: Option<f64>, band: f64) -> StepMetrics {
+    let a = fold.a();
+    let (t10, t90) = (fold.t10, fold.t90);
     let rise = t10.zip(t90).map(|(x, y)| y - x);
-    let after = t90.map(|t| run.t.partition_point(|&s| s < t).saturating_sub(1));
-    let settled = run.settling_time.is_some();
-    let (smin, smax) = match after {
-        Some(k) => {
-            let ((lo, _), (hi, _)) = extremes(run, k);
-            (Some(lo), Some(hi))
-        }
+    let settled = settling_time.is_some();
+    let (smin, smax) = match &fold.after {
+        Some(e) => (Some(e.lo.0), Some(e.hi.0)),
         None => (None, None),
     };
-    let ((lo, _), (hi, thi)) = extremes(run, 0);
+    let none = (f64::INFINITY, 0.0);
+    let ((lo, tlo), (hi, thi)) = fold
+        .all
+        .map_or((none, (f64::NEG_INFINITY, 0.0)), |e| (e.lo, e.hi));
     let (zmax, zmin) = if a > 0.0 {
         (hi / a, lo / a)
     } else {
         (lo / a, hi / a)
     };
-    let ((plo, tlo), _) = extremes(run, 0);
-    let (peak, peak_time) = if hi.abs() >= plo.abs() {
+    let (peak, peak_time) = if hi.abs() >= lo.abs() {
         (hi.abs(), thi)
     } else {
-        (plo.abs(), tlo)
+        (lo.abs(), tlo)
     };
     StepMetrics {
         rise_time: rise,
-        settling_time: run.settling_time,
+        settling_time,
         settling_min: smin,
         settling_max: smax,
         overshoot: t90.map(|_| 100.0 * (zmax - 1.0).max(0.0)),
@@ -1186,8 +1069,11 @@ fn sweep_row(params: &Params, plant: &CylinderPlant, spec: &Spec, a: f64) -> Res
     let lin = linear_metrics(plant, l, &s.pid, a)?;
     let lt = linear_trace(plant, l, &s.pid, &stairs, s.t_final)?;
     let (run, opened) = nonlinear_run(params, &s, &stairs)?;
-    let nl = trajectory_metrics(&run, a, DEFAULT_BAND);
-    let traj = max_diff(&lt.y, &hermite_on(&run, &lt.t)) / a.abs();
+    // A step setpoint always folds its metrics; an empty fold stands in otherwise.
+    let empty = StepFold::new(a);
+    let fold = run.record.step.as_ref().unwrap_or(&empty);
+    let nl = trajectory_metrics(fold, run.settling_time, DEFAULT_BAND);
+    let traj = max_diff(&lt.y, &run.record.samples.y) / a.abs();
     let d = Differences {
         settling_time: rel(lin.settling_time, nl.settling_time),
         rise_time: rel(lin.rise_time, nl.rise_time),
@@ -1301,20 +1187,31 @@ mod tests {
         assert_eq!(stair_value(&pr.staircase(5.0), 2.0), 3.0);
     }
 
+    /// The metrics folded over a run given as points (t, y, v), on an output grid `grid`.
+    fn folded(a: f64, t: &[f64], y: impl Fn(f64) -> f64, v: impl Fn(f64) -> f64) -> Record {
+        let mut r = Record::new(vec![0.0], Some(a), 0.0);
+        for &t in t {
+            r.push(record::Point {
+                t,
+                y: y(t),
+                v: v(t),
+                u: 0.0,
+                p1: 0.0,
+                p2: 0.0,
+            });
+        }
+        r.finish();
+        r
+    }
+
     /// A first-order step a·(1 − e^(−t)) on a coarse, uneven grid: 10 → 90 % in ln 9 s, no
     /// overshoot; a damped oscillation's overshoot e^(−ζπ/√(1−ζ²)) found between steps.
     #[test]
     fn trajectory_metrics_match_closed_forms() {
         let a = -2e-3;
         let t: Vec<f64> = (0..=60).map(|k| (k as f64 * 0.1).powf(1.3)).collect();
-        let run = NlRun {
-            y: t.iter().map(|t| a * (1.0 - (-t).exp())).collect(),
-            v: t.iter().map(|t| a * (-t).exp()).collect(),
-            t: t.clone(),
-            settling_time: Some(50f64.ln()),
-            ..NlRun::default()
-        };
-        let m = trajectory_metrics(&run, a, 0.02);
+        let run = folded(a, &t, |t| a * (1.0 - (-t).exp()), |t| a * (-t).exp());
+        let m = trajectory_metrics(run.step.as_ref().unwrap(), Some(50f64.ln()), 0.02);
         let rise = m.rise_time.unwrap();
         assert!((rise - 9f64.ln()).abs() < 2e-4, "{rise}");
         assert!(m.overshoot.unwrap() < 1e-9);
@@ -1328,14 +1225,8 @@ mod tests {
         let y = |t: f64| 1.0 - (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin());
         let v = |t: f64| (-z * w * t).exp() * (w * w / wd) * (wd * t).sin();
         let t: Vec<f64> = (0..=200).map(|k| k as f64 * 0.13).collect();
-        let run = NlRun {
-            y: t.iter().map(|&t| y(t)).collect(),
-            v: t.iter().map(|&t| v(t)).collect(),
-            t: t.clone(),
-            settling_time: None,
-            ..NlRun::default()
-        };
-        let m = trajectory_metrics(&run, 1.0, 0.02);
+        let run = folded(1.0, &t, y, v);
+        let m = trajectory_metrics(run.step.as_ref().unwrap(), None, 0.02);
         let os = 100.0 * (-z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp();
         assert!(
             (m.overshoot.unwrap() - os).abs() < 1e-3,
@@ -1353,6 +1244,117 @@ mod tests {
             m.not_settled,
             Some("not settled within the simulated horizon")
         );
+        // From the interval where 90 % is reached on, the lowest y is the lower of that
+        // interval's start and the first trough, at 2π/ωd: 1 − e^(−2ζπ/√(1−ζ²)); the highest
+        // is the first peak.
+        let t90 = run.step.as_ref().unwrap().t90.unwrap();
+        let before = t.iter().rev().find(|&&s| s < t90).copied().unwrap();
+        let trough = 1.0 - (-2.0 * z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp();
+        let low = y(before).min(trough);
+        assert!(y(before) < 0.9 && y(before) < trough, "{}", y(before));
+        assert!(
+            (m.settling_min.unwrap() - low).abs() < 1e-12,
+            "{:?}",
+            m.settling_min
+        );
+        assert!((m.settling_max.unwrap() - (1.0 + os / 100.0)).abs() < 1e-5);
+    }
+
+    /// The grid samples: a cubic y (exact under the Hermite interpolant) and a linear u on
+    /// uneven points with a repeated instant (an event), sampled on a grid that falls between
+    /// points, on them and past the last (the last interval extrapolated).
+    #[test]
+    fn grid_samples_interpolate_each_interval() {
+        let y = |t: f64| t * t * t - t;
+        let v = |t: f64| 3.0 * t * t - 1.0;
+        let grid: Vec<f64> = (0..=12).map(|k| k as f64 * 0.25).collect();
+        let mut r = Record::new(grid.clone(), None, 0.0);
+        for t in [0.0, 0.3, 0.3, 1.0, 1.7, 2.0, 2.9] {
+            r.push(record::Point {
+                t,
+                y: y(t),
+                v: v(t),
+                u: 2.0 * t,
+                p1: 1.0,
+                p2: t,
+            });
+        }
+        r.finish();
+        assert_eq!(r.samples.y.len(), grid.len());
+        for (k, &t) in grid.iter().enumerate() {
+            assert!(
+                (r.samples.y[k] - y(t)).abs() < 1e-12,
+                "{t}: {}",
+                r.samples.y[k]
+            );
+            // u is linear inside the points; past the last one it is held (s clamped to 1).
+            let u = 2.0 * t.min(2.9);
+            assert!(
+                (r.samples.u[k] - u).abs() < 1e-12,
+                "{t}: {}",
+                r.samples.u[k]
+            );
+        }
+        assert_eq!(r.points, 7);
+        assert!(r.held_points() <= 3);
+    }
+
+    /// Memory (the hardening issue): a run of many more solver steps than output samples holds the
+    /// grid's samples and a few points, not its steps — the record of a 100 s run of the
+    /// tuned loop (its limit cycle makes thousands of steps) keeps [`GRID_POINTS`] samples
+    /// per trace and at most the current instant's points, while its fold saw every point.
+    #[test]
+    fn a_run_holds_its_grid_not_its_steps() {
+        let params = Params::defaults().unwrap();
+        let c = Cylinder::from_mm(80.0, 25.0, 100.0).unwrap();
+        let pid = tuned_pid_for(&params, c, Loop::Position).unwrap();
+        let spec = Spec {
+            cylinder: c,
+            loop_kind: Loop::Position,
+            models: Models::Nonlinear,
+            setpoint: Setpoint::Step(1e-3),
+            pid,
+            anti_windup: AntiWindup::Clamping,
+            rate_hz: None,
+            rtol: 1e-7,
+            t_final: 100.0,
+            sweep: false,
+            sweep_t_final: 100.0,
+        };
+        let stairs = spec.setpoint.staircase(spec.t_final);
+        let (run, _) = nonlinear_run(&params, &spec, &stairs).unwrap();
+        assert!(run.steps > 10 * GRID_POINTS, "{} steps", run.steps);
+        assert!(
+            run.record.points > run.steps,
+            "{} points",
+            run.record.points
+        );
+        let s = &run.record.samples;
+        for len in [s.y.len(), s.u.len(), s.p1.len(), s.p2.len()] {
+            assert_eq!(len, GRID_POINTS);
+        }
+        assert!(
+            run.record.held_points() <= 3,
+            "{}",
+            run.record.held_points()
+        );
+        // The streamed samples are the stored run's: the same loop integrated with every
+        // step kept gives the same final position at t_final.
+        let mut sys = PositionLoop::new(&params, c, drive(&params, &spec).unwrap(), 1e-3);
+        let x0 = sys.initial_state(&params);
+        let opts = closed_loop::options(scaled_rtol(&spec, &stairs));
+        let (resp, _) = closed_loop::simulate(&mut sys, &x0, spec.t_final, &opts).unwrap();
+        assert_eq!(resp.stats.steps, run.steps);
+        assert_eq!(resp.y.len(), run.record.points);
+        let end = *resp.y.last().unwrap();
+        assert!(
+            (s.y[GRID_POINTS - 1] - end).abs() < 1e-12,
+            "{} vs {end}",
+            s.y[GRID_POINTS - 1]
+        );
+        let peak = resp.u.iter().fold(0.0, |m: f64, u| m.max(u.abs()));
+        assert_eq!(run.record.peak_voltage, peak);
+        assert_eq!(run.saturated_s, resp.saturated_s);
     }
 
     /// The force loop takes a finite non-zero force step or pulse height, or a finite profile

@@ -337,6 +337,39 @@ pub struct Solution {
     pub stats: Stats,
 }
 
+/// Receives the solution of [`integrate_observed`] as the integration computes it: every point
+/// that [`Output::Steps`] would store (t0, each accepted step, each event before and after its
+/// reset, in time order) and every event record, with the system as it is at that moment
+/// (after an event, in the mode its [`System::on_event`] left). What it keeps is its own
+/// choice: a fold of the points (a maximum, an integral, samples on a grid) keeps the
+/// integration's memory independent of its number of steps.
+pub trait Observer<S: ?Sized> {
+    /// The state `x` at time `t`.
+    fn point(&mut self, sys: &S, t: f64, x: &[f64]);
+
+    /// An event acted on or observed (the default drops it).
+    fn event(&mut self, _sys: &S, _record: EventRecord) {}
+}
+
+/// The observer behind [`integrate`]: it stores every point and event in the [`Solution`].
+#[derive(Default)]
+struct Store {
+    t: Vec<f64>,
+    x: Vec<Vec<f64>>,
+    events: Vec<EventRecord>,
+}
+
+impl<S: ?Sized> Observer<S> for Store {
+    fn point(&mut self, _sys: &S, t: f64, x: &[f64]) {
+        self.t.push(t);
+        self.x.push(x.to_vec());
+    }
+
+    fn event(&mut self, _sys: &S, record: EventRecord) {
+        self.events.push(record);
+    }
+}
+
 fn check_finite_positive(name: OdeParam, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -501,6 +534,44 @@ pub fn integrate<S: System>(
     output: &Output,
     opts: &Options,
 ) -> Result<Solution> {
+    let mut store = Store::default();
+    let mut sol = integrate_into(sys, t0, x0, t_final, output, opts, &mut store)?;
+    sol.t = store.t;
+    sol.x = store.x;
+    sol.events = store.events;
+    Ok(sol)
+}
+
+/// Integrates `sys` as [`integrate`] does with [`Output::Steps`], handing each point and
+/// event to `observer` instead of storing them: the returned [`Solution`] has empty `t`, `x`
+/// and `events` (its end, termination and statistics are filled), so the memory the
+/// integration holds does not grow with its steps. The steps, events and points are exactly
+/// those of [`integrate`] with [`Output::Steps`].
+///
+/// # Errors
+///
+/// As [`integrate`].
+pub fn integrate_observed<S: System, O: Observer<S>>(
+    sys: &mut S,
+    t0: f64,
+    x0: &[f64],
+    t_final: f64,
+    opts: &Options,
+    observer: &mut O,
+) -> Result<Solution> {
+    integrate_into(sys, t0, x0, t_final, &Output::Steps, opts, observer)
+}
+
+/// [`integrate`] with its output handed to `observer`.
+fn integrate_into<S: System, O: Observer<S>>(
+    sys: &mut S,
+    t0: f64,
+    x0: &[f64],
+    t_final: f64,
+    output: &Output,
+    opts: &Options,
+    observer: &mut O,
+) -> Result<Solution> {
     let n = sys.dim();
     validate(n, t0, x0, t_final, output, opts)?;
     let mut f0 = vec![0.0; n];
@@ -568,12 +639,13 @@ pub fn integrate<S: System>(
         output,
         opts,
         &mut sol,
+        observer,
     )?;
     Ok(sol)
 }
 
 #[allow(clippy::too_many_arguments)]
-fn drive_method<Eqn, S>(
+fn drive_method<Eqn, S, O>(
     problem: &mut diffsol::OdeSolverProblem<Eqn>,
     cell: &RefCell<&mut S>,
     probe: &RefCell<StageProbe>,
@@ -584,10 +656,12 @@ fn drive_method<Eqn, S>(
     output: &Output,
     opts: &Options,
     sol: &mut Solution,
+    observer: &mut O,
 ) -> Result<()>
 where
     Eqn: diffsol::OdeEquationsImplicit<M = M, V = FaerVec<f64>, T = f64, C = FaerContext>,
     S: System,
+    O: Observer<S>,
 {
     // Our own budget is the one that counts (with a clear message); diffsol's is set above it.
     problem.ode_options.max_number_timesteps = opts.max_steps.saturating_add(1);
@@ -601,10 +675,18 @@ where
         opts,
     };
     match opts.method {
-        Method::Bdf => d.run(single(problem.bdf::<LS>().map_err(setup)?), sol),
-        Method::Esdirk34 => d.run(single(problem.esdirk34::<LS>().map_err(setup)?), sol),
-        Method::TrBdf2 => d.run(single(problem.tr_bdf2::<LS>().map_err(setup)?), sol),
-        Method::Tsit45 => d.run(single(problem.tsit45().map_err(setup)?), sol),
+        Method::Bdf => d.run(single(problem.bdf::<LS>().map_err(setup)?), sol, observer),
+        Method::Esdirk34 => d.run(
+            single(problem.esdirk34::<LS>().map_err(setup)?),
+            sol,
+            observer,
+        ),
+        Method::TrBdf2 => d.run(
+            single(problem.tr_bdf2::<LS>().map_err(setup)?),
+            sol,
+            observer,
+        ),
+        Method::Tsit45 => d.run(single(problem.tsit45().map_err(setup)?), sol, observer),
         Method::Auto => {
             let atol = if opts.atol.len() == 1 {
                 vec![opts.atol[0]; x0.len()]
@@ -619,7 +701,7 @@ where
                 atol,
                 opts.rtol,
             );
-            d.run(stepper, sol)
+            d.run(stepper, sol, observer)
         }
     }
 }
@@ -792,17 +874,21 @@ impl<S: System> Driver<'_, '_, S> {
     /// and splitting it would thread five `&mut` through each piece; the parts that need
     /// no loop state are [`Self::next_stop`] and [`Self::find_event`].
     #[allow(clippy::too_many_lines)]
-    fn run<St: Stepper>(&self, mut solver: St, sol: &mut Solution) -> Result<()> {
+    fn run<St: Stepper, O: Observer<S>>(
+        &self,
+        mut solver: St,
+        sol: &mut Solution,
+        obs: &mut O,
+    ) -> Result<()> {
         let cell = self.cell;
         let times: &[f64] = match self.output {
             Output::Times(ts) => ts,
             Output::Steps => &[],
         };
         let steps_out = matches!(self.output, Output::Steps);
-        let push = |sol: &mut Solution, t: f64, x: &[f64]| {
+        let push = |obs: &mut O, t: f64, x: &[f64]| {
             if steps_out {
-                sol.t.push(t);
-                sol.x.push(x.to_vec());
+                obs.point(&**cell.borrow(), t, x);
             }
         };
         let mut next_out = 0usize;
@@ -810,11 +896,10 @@ impl<S: System> Driver<'_, '_, S> {
         let mut x = solver.y();
         // Output times at t0 are the initial state.
         while next_out < times.len() && times[next_out] <= t {
-            sol.t.push(times[next_out]);
-            sol.x.push(x.clone());
+            obs.point(&**cell.borrow(), times[next_out], &x);
             next_out += 1;
         }
-        push(sol, t, &x);
+        push(obs, t, &x);
         let mut g_prev = vec![0.0; self.nroots];
         events_at(&**cell.borrow(), t, &x, &mut g_prev)?;
         let mut g_step = vec![0.0; self.nroots];
@@ -853,14 +938,15 @@ impl<S: System> Driver<'_, '_, S> {
                     .interpolate(to)
                     .map_err(|e| failure(to, &x_step, e))?;
                 sol.stats.observed += 1;
-                sol.events.push(EventRecord {
+                let record = EventRecord {
                     event: Event {
                         t: to,
                         kind: EventKind::State { index, rising },
                     },
                     before: xo.clone(),
                     after: xo,
-                });
+                };
+                obs.event(&**cell.borrow(), record);
             }
             // Output times inside the step, up to the event if there is one.
             let t_upto = found.map_or(t_step, |(tr, _, _)| tr);
@@ -868,8 +954,7 @@ impl<S: System> Driver<'_, '_, S> {
                 let y = solver
                     .interpolate(times[next_out])
                     .map_err(|e| failure(t_step, &x_step, e))?;
-                sol.t.push(times[next_out]);
-                sol.x.push(y);
+                obs.point(&**cell.borrow(), times[next_out], &y);
                 next_out += 1;
             }
             let event = if let Some((tr, index, rising)) = found {
@@ -893,7 +978,7 @@ impl<S: System> Driver<'_, '_, S> {
                 }
                 if tstop && t >= self.t_final {
                     t = self.t_final;
-                    push(sol, t, &x);
+                    push(obs, t, &x);
                     break;
                 }
                 (tstop && is_time_event).then_some(Event {
@@ -901,20 +986,21 @@ impl<S: System> Driver<'_, '_, S> {
                     kind: EventKind::Time,
                 })
             };
-            push(sol, t, &x);
+            push(obs, t, &x);
             let Some(event) = event else {
                 std::mem::swap(&mut g_prev, &mut g_step);
                 continue;
             };
             let (after, action) = act(&mut solver, cell, event, &x)?;
             sol.stats.restarts += 1;
-            sol.events.push(EventRecord {
+            let record = EventRecord {
                 event,
                 before: x.clone(),
                 after: after.clone(),
-            });
+            };
+            obs.event(&**cell.borrow(), record);
             x = after;
-            push(sol, t, &x);
+            push(obs, t, &x);
             if action == Action::Stop {
                 sol.termination = Termination::Stopped;
                 break;

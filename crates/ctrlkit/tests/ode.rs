@@ -7,7 +7,8 @@
 use ctrlkit::Error;
 use ctrlkit::error::{InputError, NumericalError};
 use ctrlkit::ode::{
-    Action, Direction, Event, EventKind, Method, Options, Output, System, Termination, integrate,
+    Action, Direction, Event, EventKind, EventRecord, Method, Observer, Options, Output, System,
+    Termination, integrate, integrate_observed,
 };
 use proptest::prelude::*;
 
@@ -361,6 +362,57 @@ fn bouncing_ball_contacts_match_the_closed_form() {
         // The ball never goes below the ground.
         assert!(sol.x.iter().all(|x| x[0] > -1e-7), "{m:?}");
         assert_eq!(sol.stats.restarts, 8);
+    }
+}
+
+/// An observer that counts the points and keeps only the highest one and the events' times.
+#[derive(Default)]
+struct Highest {
+    points: usize,
+    top: f64,
+    last: (f64, Vec<f64>),
+    events: Vec<f64>,
+}
+impl Observer<Ball> for Highest {
+    fn point(&mut self, _sys: &Ball, t: f64, x: &[f64]) {
+        self.points += 1;
+        self.top = self.top.max(x[0]);
+        self.last = (t, x.to_vec());
+    }
+    fn event(&mut self, _sys: &Ball, record: EventRecord) {
+        self.events.push(record.event.t);
+    }
+}
+
+/// `integrate_observed` hands over exactly the points and events `integrate` stores with
+/// `Output::Steps` (same steps, same values), and stores none itself.
+#[test]
+fn observed_integration_sees_the_stored_points() {
+    let (h, g, e) = (2.0, 9.81, 0.8);
+    let t_final = contact_times(h, g, e, 8)[7] + 0.01;
+    for m in METHODS {
+        let ball = || Ball {
+            g,
+            e,
+            stop_after: usize::MAX,
+            contacts: 0,
+        };
+        let o = opts(1e-10, 1e-12, m);
+        let stored = integrate(&mut ball(), 0.0, &[h, 0.0], t_final, &Output::Steps, &o).unwrap();
+        let mut obs = Highest::default();
+        let live = integrate_observed(&mut ball(), 0.0, &[h, 0.0], t_final, &o, &mut obs).unwrap();
+        assert!(live.t.is_empty() && live.x.is_empty() && live.events.is_empty());
+        assert_eq!(obs.points, stored.t.len(), "{m:?}");
+        assert!(obs.points > 8 * 2, "{m:?}: {} points", obs.points);
+        let top = stored.x.iter().fold(0.0, |a: f64, x| a.max(x[0]));
+        assert_eq!(obs.top, top, "{m:?}");
+        assert_eq!(obs.top, h);
+        assert_eq!(obs.last.0, *stored.t.last().unwrap());
+        assert_eq!(&obs.last.1, stored.x.last().unwrap());
+        let times: Vec<f64> = stored.events.iter().map(|r| r.event.t).collect();
+        assert_eq!(obs.events, times, "{m:?}");
+        assert_eq!(live.stats, stored.stats);
+        assert_eq!(live.x_end, stored.x_end);
     }
 }
 

@@ -38,7 +38,7 @@
 //!
 //! States and their order are the position loop's ([`super::STATES`]).
 
-use ctrlkit::ode::{EventKind, Options, Solution};
+use ctrlkit::ode::{EventKind, EventRecord, Observer, Options, Solution};
 
 use super::{ClosedLoop, Drive, Measured, OUTPUT_EVENTS, Response, STATES, V, Y, time_where};
 use crate::error::Result;
@@ -229,6 +229,68 @@ pub fn simulate(
         peak_force,
     };
     Ok((r, sol))
+}
+
+/// [`simulate`] without keeping the solution ([`super::simulate_observed`]): every output
+/// point and event goes to `observer`; returns the [`Response`] with empty traces and whether
+/// the contact opened after the first contact (as [`ForceResponse::contact_opened`]).
+pub fn simulate_observed<O: Observer<ForceLoop>>(
+    sys: &mut ForceLoop,
+    x0: &[f64; STATES],
+    t_final: f64,
+    opts: &Options,
+    observer: &mut O,
+) -> Result<(Response, bool)> {
+    let mut watch = Opening {
+        first_contact: (sys.contact().penetration(x0[Y]) > 0.0).then_some(0.0),
+        prev: None,
+        opened: false,
+        inner: observer,
+    };
+    let r = super::simulate_observed(sys, x0, t_final, opts, &mut watch)?;
+    Ok((r, watch.opened))
+}
+
+/// The observer of [`simulate_observed`]: the first contact (a located δ = 0 rising, unless
+/// in contact from the start) and an output interval after it with F_c = 0 at its midpoint
+/// (as [`simulate`]: the contact state changes only at events).
+struct Opening<'o, O> {
+    first_contact: Option<f64>,
+    prev: Option<(f64, [f64; STATES])>,
+    opened: bool,
+    inner: &'o mut O,
+}
+
+impl<O: Observer<ForceLoop>> Observer<ForceLoop> for Opening<'_, O> {
+    fn point(&mut self, sys: &ForceLoop, t: f64, x: &[f64]) {
+        if let (Some(t1), Some((t0, x0))) = (self.first_contact, &self.prev)
+            && t > *t0
+        {
+            let mut mid = [0.0; STATES];
+            for (m, (a, b)) in mid.iter_mut().zip(x0.iter().zip(x)) {
+                *m = 0.5 * (a + b);
+            }
+            self.opened |= 0.5 * (t + t0) > t1 && sys.contact_force(&mid) == 0.0;
+        }
+        let mut keep = [0.0; STATES];
+        keep.copy_from_slice(x);
+        self.prev = Some((t, keep));
+        self.inner.point(sys, t, x);
+    }
+
+    fn event(&mut self, sys: &ForceLoop, record: EventRecord) {
+        let touch = matches!(
+            record.event.kind,
+            EventKind::State {
+                index: EV_TOUCH,
+                rising: true
+            }
+        );
+        if touch && self.first_contact.is_none() {
+            self.first_contact = Some(record.event.t);
+        }
+        self.inner.event(sys, record);
+    }
 }
 
 #[cfg(test)]

@@ -346,3 +346,41 @@ fn a_fast_approach_bounces_off_the_part() {
             .all(|y| *y < sys.measured.contact.surface + 0.02)
     );
 }
+
+/// An observer that only counts the points it is handed.
+struct Count(usize);
+impl ode::Observer<ForceLoop> for Count {
+    fn point(&mut self, _sys: &ForceLoop, _t: f64, _x: &[f64]) {
+        self.0 += 1;
+    }
+}
+
+/// The live fold ([`simulate_observed`]) gives the stored run's facts, exactly: a bounce off
+/// the part (the first contact a located event, then an opening) and a small step that
+/// stays in contact, with every point handed over and no trace kept.
+#[test]
+fn observed_run_folds_the_stored_facts() {
+    let (p, c) = setup(PRELOAD);
+    let make = |gap: Option<f64>, df: f64| {
+        let sys = ForceLoop::new(&p, c, Drive::Continuous(law(&p, FORCE_PID)), PRELOAD + df);
+        gap.map_or(sys.clone(), |g| sys.with_gap(g))
+    };
+    for (gap, df, opens) in [(Some(0.01), 0.0, true), (None, 1.0, false)] {
+        let (_, stored, sol) = run_loop(make(gap, df), &p, 0.5, 1e-8);
+        let mut sys = make(gap, df);
+        let x0 = sys.initial_state(&p);
+        let mut n = Count(0);
+        let (live, opened) = simulate_observed(&mut sys, &x0, 0.5, &options(1e-8), &mut n).unwrap();
+        assert_eq!(opened, opens);
+        assert_eq!(opened, stored.contact_opened);
+        assert_eq!(n.0, sol.t.len());
+        assert!(live.t.is_empty() && live.u.is_empty());
+        let s = &stored.response;
+        assert_eq!(live.settling_time, s.settling_time);
+        assert_eq!(live.saturated_s, s.saturated_s);
+        assert_eq!(live.peak_pressure, s.peak_pressure);
+        assert_eq!(live.hit_end_stop, s.hit_end_stop);
+        assert_eq!(live.air_mass_kg, s.air_mass_kg);
+        assert_eq!(live.stats, s.stats);
+    }
+}
