@@ -333,7 +333,7 @@ fn profile_stroke_error_names_the_file() {
 
 /// `simulate --step 1mm --no-sweep --t-final 1e6s` ran for 12 s (release; over a minute in
 /// debug) and then failed at the solver's step limit with a dump of the state. The horizon
-/// is bounded (the nonlinear solver's time and memory grow with it): refused before any
+/// is bounded (the nonlinear solver's time grows with it): refused before any
 /// work, naming the flag and the range; the default horizon stays inside it.
 #[test]
 fn nonlinear_horizon_beyond_its_bound_is_refused_before_work() {

@@ -796,3 +796,27 @@ fn a_sampled_controller_beyond_the_step_budget_is_refused() {
         &["--t-final", "2.5 s", "2.5e6 samples", "horizon ≤ 2 s"],
     );
 }
+
+/// `simulate` parses its own `--pid` (three or four numbers); a part that is not a number is
+/// refused in the one line every `--pid` gets (`disturb --pid`'s, word for word): the flag,
+/// the part and its text, and what each part accepts — exit 2, before any simulation.
+#[test]
+fn a_pid_part_that_is_not_a_number_names_the_part_and_the_accepted_range() {
+    let stderr = |cmd: &str, pid: &str| {
+        let out = pumpgrind().args([cmd, "--pid", pid]).assert().code(2);
+        String::from_utf8_lossy(&out.get_output().stderr).to_string()
+    };
+    let range = "KP, KI, KD are finite numbers, TF a finite time constant >= 0 s";
+    for (pid, part) in [
+        ("abc,0,0,0", "KP = \"abc\""),
+        ("1,x,0,0", "KI = \"x\""),
+        ("1,0,0,y", "TF = \"y\""),
+    ] {
+        let err = stderr("simulate", pid);
+        assert_eq!(err, stderr("disturb", pid), "{pid}");
+        bad(&["--pid", pid], &["--pid", part, "is not a number", range]);
+    }
+    // The three-number form (TF = 0) names the same part and range.
+    bad(&["--pid", "1,0,z"], &["--pid", "KD = \"z\"", range]);
+    bad(&["--pid", "abc,0,0"], &["--pid", "KP = \"abc\"", range]);
+}

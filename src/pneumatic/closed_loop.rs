@@ -375,8 +375,9 @@ pub(crate) fn scaled_jacobian_times<S: System>(
 }
 
 /// The solver's step budget of a closed-loop run (`simulate` shares it between the pieces
-/// of a staircase setpoint): at ≈ 1–3 µs a step and 88 bytes of trajectory a step (release
-/// build), 2e6 steps bound a run to seconds and ≈ 0.2–0.3 GB.
+/// of a staircase setpoint): at ≈ 1–3 µs a step (release build), 2e6 steps bound a run to
+/// seconds. A run through [`simulate`] stores every step (≈ 0.3 GB at the budget); one
+/// through [`simulate_observed`], as `pumpgrind simulate` runs, stores none.
 pub const MAX_STEPS: usize = 2_000_000;
 
 /// The options of a closed-loop run: rtol and per-state absolute tolerances scaled by

@@ -21,6 +21,9 @@
 //!   nonlinear loop is integrated piece by piece, the state carried across each change.
 //! - Both are compared on a common uniform grid of [`GRID_POINTS`] points; the nonlinear
 //!   trajectory is evaluated there by the same Hermite interpolant.
+//! - The nonlinear run is folded as the solver computes it ([`record`]): each output point
+//!   (every accepted step and event) updates the grid samples and the metrics above and is
+//!   dropped, so a run's memory is its grid's ([`MAX_T_FINAL`]), not its steps'.
 //!
 //! The force loop through the contact ([`Loop::Force`] with [`Contact::SpringDamper`]) runs
 //! the same way on [`closed_loop::force`]: the nonlinear loop starts in contact at rest under
@@ -60,9 +63,16 @@ mod record;
 pub use reach::ForceReach;
 use record::{Record, StepFold};
 
-/// The longest horizon of the nonlinear simulation, s: its cost grows with the horizon (≈ 0.8 s
-/// of CPU and 70 MB at 1000 s on the release build, 6.7 s and 540 MB at 10,000 s), so a
-/// longer one is refused before any work rather than run into the solver's step limit.
+/// The longest horizon of the nonlinear simulation, s: its time grows with the horizon (≈ 1 s
+/// of CPU at 1000 s on the release build for the tuned 5 mm step), so a longer one is refused
+/// before any work rather than run into the solver's step limit.
+///
+/// Memory bound: a nonlinear run keeps what is written — [`GRID_POINTS`] samples of y, u, P1
+/// and P2 on the output grid and, for a step, its metrics, folded as the solver steps
+/// (`record::Record`) — and no solver step beyond the current instant's, so its memory does
+/// not grow with the horizon or the steps (≈ 8–9 MB peak RSS for the whole command, also for
+/// a run that spends the whole step budget [`closed_loop::MAX_STEPS`]); the cases and sweep
+/// rows each hold one such run.
 pub const MAX_T_FINAL: f64 = 1000.0;
 
 /// The shortest horizon of a nonlinear simulation, s.
@@ -294,7 +304,7 @@ impl Spec {
                 Param::Scenario(ScenarioField::TFinal),
                 format!("{} s", crate::error::number(bad)),
                 format!(
-                    "a duration in [{MIN_T_FINAL:e}, {MAX_T_FINAL}] s (the nonlinear solver's time and memory grow with the horizon)"
+                    "a duration in [{MIN_T_FINAL:e}, {MAX_T_FINAL}] s (the nonlinear solver's time grows with the horizon)"
                 ),
             ));
         }
