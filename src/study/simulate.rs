@@ -21,7 +21,7 @@
 //!   nonlinear loop is integrated piece by piece, the state carried across each change.
 //! - Both are compared on a common uniform grid of [`GRID_POINTS`] points; the nonlinear
 //!   trajectory is evaluated there by the same Hermite interpolant.
-//! - The nonlinear run is folded as the solver computes it ([`record`]): each output point
+//! - The nonlinear run is folded as the solver computes it (`record`): each output point
 //!   (every accepted step and event) updates the grid samples and the metrics above and is
 //!   dropped, so a run's memory is its grid's ([`MAX_T_FINAL`]), not its steps'.
 //!

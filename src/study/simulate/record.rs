@@ -32,7 +32,8 @@ pub(super) struct Point {
 #[derive(Debug, Clone)]
 pub(super) struct Samples {
     grid: Vec<f64>,
-    /// Grid times sampled so far.
+    /// y (m or N), u (V), P1 and P2 (Pa) at the grid times sampled so far (all of them
+    /// once the run is finished).
     pub y: Vec<f64>,
     pub u: Vec<f64>,
     pub p1: Vec<f64>,
@@ -51,10 +52,11 @@ impl Samples {
         }
     }
 
-    /// The grid times up to `a.t..=b.t` sampled on the interval [a, b] (of positive length).
-    fn interval(&mut self, a: &Point, b: &Point, upto: f64) {
+    /// The grid times not yet sampled up to b's time, sampled on [a, b] (of positive length:
+    /// the first such interval that ends at or after them).
+    fn interval(&mut self, a: &Point, b: &Point) {
         while let Some(&t) = self.grid.get(self.y.len()) {
-            if t > upto {
+            if t > b.t {
                 break;
             }
             self.sample(a, b, t);
@@ -273,7 +275,7 @@ impl Record {
         if let Some(q) = &prev
             && p.t > q.t
         {
-            self.samples.interval(q, &p, p.t);
+            self.samples.interval(q, &p);
         }
         if let Some(s) = &mut self.step {
             s.next(prev.as_ref(), &p, &self.instant);
