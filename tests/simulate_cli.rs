@@ -820,3 +820,57 @@ fn a_pid_part_that_is_not_a_number_names_the_part_and_the_accepted_range() {
     bad(&["--pid", "1,0,z"], &["--pid", "KD = \"z\"", range]);
     bad(&["--pid", "abc,0,0"], &["--pid", "KP = \"abc\"", range]);
 }
+
+/// Steps below what the nonlinear solver resolves are refused: below 1e-4 mm (0.01 N) its
+/// tolerance, tightened in proportion to the step down to 1e-4 × that of a 1-mm (100-N) step,
+/// stays put while the response shrinks. A 1e-12 mm step reported 317 % overshoot, 1e-9 mm
+/// settled at 7.07 s against the linear 1.84 s. At the bound the nonlinear metrics equal the
+/// linear ones (a small step is linear) to 1e-5 (force: 1e-4); a profile row at a time the solver cannot
+/// start from (1e-20 s) is refused, and a FIFO as the profile.
+#[test]
+fn steps_below_the_solvers_resolution_are_refused() {
+    bad(
+        &["--step", "1e-9mm", "--no-sweep"],
+        &["--step = 1e-9mm", "at least 0.0001 mm"],
+    );
+    bad(
+        &["--step", "0.99e-4mm", "--pulses"],
+        &["--step = 0.99e-4mm with --pulses", "at least 0.0001 mm"],
+    );
+    bad(
+        &["--loop", "force", "--step", "1e-7N", "--no-sweep"],
+        &["--step = 1e-7N", "at least 0.01 N"],
+    );
+    for (args, tol) in [
+        (vec!["--step", "1e-4mm", "--no-sweep"], 1e-5),
+        // 2e-5 apart here: the loop's own nonlinearity (1.7e-3 at a 1-N step), not noise.
+        (
+            vec!["--loop", "force", "--step", "0.01N", "--no-sweep"],
+            1e-4,
+        ),
+    ] {
+        let v = json(&args);
+        let cases = v["cases"].as_array().unwrap();
+        let (lin, nl) = (&cases[0]["step_info"], &cases[1]["step_info"]);
+        for key in ["settling_time", "overshoot", "rise_time"] {
+            let (a, b) = (f(&lin[key]), f(&nl[key]));
+            assert!((a - b).abs() <= tol * a.abs(), "{args:?} {key}: {a} vs {b}");
+        }
+    }
+    let d = dir();
+    let p = d.join("tiny-time.csv");
+    std::fs::write(&p, "0,1\n1e-20,2\n").unwrap();
+    let ps = p.display().to_string();
+    bad(
+        &["--profile", &ps, "--no-sweep"],
+        &["line 2", "time must be 0 or at least 1e-12 s"],
+    );
+    std::fs::write(&p, "0,1\n1e-12,2\n").unwrap();
+    json(&["--profile", &ps, "--no-sweep"]);
+    let fifo = d.join("profile.fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let fs = fifo.display().to_string();
+        bad(&["--profile", &fs, "--no-sweep"], &["(a FIFO)"]);
+    }
+}

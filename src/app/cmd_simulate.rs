@@ -177,6 +177,7 @@ fn setpoint(
             }
         };
         check_force(&setpoint, &study::ForceReach::of(params, cylinder), a)?;
+        check_resolution(&setpoint, (study::SMALLEST_STEP.1, "N", 1.0), a)?;
         return Ok((Loop::Force(Contact::SpringDamper), setpoint));
     }
     let stroke = cylinder.stroke();
@@ -187,7 +188,41 @@ fn setpoint(
         (None, false) => Setpoint::Step(step),
     };
     check_setpoint(&setpoint, stroke, a)?;
+    check_resolution(&setpoint, (study::SMALLEST_STEP.0, "mm", 1e3), a)?;
     Ok((Loop::Position, setpoint))
+}
+
+/// A setpoint the nonlinear solver resolves: a step (the pulses' height, a profile's largest
+/// row) of at least [`study::SMALLEST_STEP`] (`smallest`, SI, with its unit and the factor
+/// from SI to it): 1e-4 mm or 0.01 N.
+fn check_resolution(
+    s: &Setpoint,
+    (smallest, unit, to_unit): (f64, &str, f64),
+    a: &SimulateArgs,
+) -> Result<(), InputError> {
+    let (r, flag) = match s {
+        Setpoint::Step(r) => (r.abs(), format!("--step = {}", a.step.trim())),
+        Setpoint::Pulses { amplitude, .. } => (
+            amplitude.abs(),
+            format!("--step = {} with --pulses", a.step.trim()),
+        ),
+        Setpoint::Profile(rows) => (
+            rows.iter().fold(0.0, |m: f64, r| m.max(r.1.abs())),
+            format!(
+                "--profile {} (its largest setpoint)",
+                a.profile
+                    .as_deref()
+                    .map_or(String::new(), |p| p.display().to_string())
+            ),
+        ),
+    };
+    if r >= smallest {
+        return Ok(());
+    }
+    Err(InputError(format!(
+        "{flag}: below what the nonlinear solver resolves; accepted: at least {} {unit} in size (the smallest step whose tolerance it tightens in proportion; below it the metrics turn into rounding noise)",
+        super::fmt::rounded(smallest * to_unit),
+    )))
 }
 
 fn check_rtol(rtol: f64) -> Result<(), InputError> {
@@ -340,12 +375,15 @@ fn check_force(
     }
 }
 
+/// The smallest positive time of a profile row, s.
+const MIN_PROFILE_TIME: f64 = 1e-12;
+
 /// The profile CSV: rows `time,setpoint` (s, `unit`; the setpoint multiplied by `factor` to
 /// SI), an optional header, times ≥ 0 strictly ascending. Errors name the file and the line.
 fn profile(path: &Path, unit: &str, factor: f64) -> Result<Vec<(f64, f64)>, InputError> {
     let shown = path.display();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("--profile {shown}: cannot read it: {e}")))?;
+    let text =
+        super::input::read_text(path).map_err(|e| InputError(format!("--profile {shown}: {e}")))?;
     // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first row: left
     // in, it made that row a "header" and dropped it.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
@@ -378,6 +416,13 @@ fn profile(path: &Path, unit: &str, factor: f64) -> Result<Vec<(f64, f64)>, Inpu
         }
         if t < 0.0 {
             return Err(bad("time must be >= 0 s"));
+        }
+        // The solver cannot start a piece that short from t = 0 ("stop time is at the
+        // current state time" below about 1e-16 s); nothing the loop does is that fast.
+        if t > 0.0 && t < MIN_PROFILE_TIME {
+            return Err(bad(&format!(
+                "time must be 0 or at least {MIN_PROFILE_TIME:e} s"
+            )));
         }
         if rows.last().is_some_and(|p| t <= p.0) {
             return Err(bad("times must be strictly ascending"));

@@ -785,9 +785,24 @@ fn scaled_rtol(spec: &Spec, stairs: &[(f64, f64)]) -> f64 {
         Loop::Position => TOLERANCE_STEP.0,
         Loop::Force(_) => TOLERANCE_STEP.1,
     };
-    let factor = (size / reference).clamp(1e-4, 1.0);
+    let factor = (size / reference).clamp(1.0 / TIGHTEN_MAX, 1.0);
     (spec.rtol * factor).max(1e-13)
 }
+
+/// How far [`scaled_rtol`] tightens the tolerance at most.
+const TIGHTEN_MAX: f64 = 1e4;
+
+/// The smallest step (the pulses' height, a profile's largest row) accepted, m for the
+/// position loop and N for the force loop: the smallest whose tolerance [`scaled_rtol`] still
+/// tightens in proportion, 1e-4 mm and 0.01 N. Below it the tolerance stays put while the
+/// response shrinks, and the metrics degrade into rounding noise (at the default --rtol: 4e-4
+/// relative at 1e-7 mm, 0.7 % at 1e-8 mm, a 1e-12 mm step "overshooting" 317 %; 1 % at
+/// 1e-7 N); at it they equal the linear model's (a small step is linear) to 1e-5 (position)
+/// and 2e-5 (force, the loop's own nonlinearity: 1.7e-3 at 1 N).
+pub const SMALLEST_STEP: (f64, f64) = (
+    TOLERANCE_STEP.0 / TIGHTEN_MAX,
+    TOLERANCE_STEP.1 / TIGHTEN_MAX,
+);
 
 /// The loop `sys` on the staircase, piece by piece, the state carried across each change.
 /// The setpoint of each piece is the output at rest before [`ClosedLoop::initial_state`]
