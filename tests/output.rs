@@ -393,7 +393,8 @@ fn two_hard_links_to_one_file_are_refused() {
 
 /// An append-only folder (`chattr +a`) lets files be created but not renamed or removed: the
 /// step was computed, its rename over the target failed (exit 1), and the full 2.3 MB
-/// temporary file stayed beside the probe's. Now refused before any work (exit 2); only the
+/// temporary file stayed beside the probe's (`valve --plot` alike; `report --out` left its
+/// working folder). Now refused before any work (exit 2); only the
 /// probe's empty file remains, which such a folder keeps whatever is done. Skipped, saying
 /// so, where chattr is missing or the file system has no such attribute.
 #[test]
@@ -407,17 +408,28 @@ fn an_append_only_folder_is_refused_before_any_work() {
         println!("skipped: chattr +a is not available here (not root, or no such attribute)");
         return;
     }
-    let target = d.join("n.csv");
-    let t = target.display().to_string();
-    let mut args = STEP.to_vec();
-    args.extend(["--csv", t.as_str()]);
-    let err = refused(&args, "--csv", &t);
+    let (csv, svg, rep) = (d.join("n.csv"), d.join("v.svg"), d.join("rep"));
+    let [csv, svg, rep] = [csv, svg, rep].map(|p| p.display().to_string());
+    let mut step = STEP.to_vec();
+    step.extend(["--csv", csv.as_str()]);
+    let cases: [(Vec<&str>, &str, &str); 3] = [
+        (step, "--csv", &csv),
+        (vec!["valve", "--plot", &svg], "--plot", &svg),
+        // The report's working folder would have stayed beside the target.
+        (vec!["report", "--out", &rep], "--out", &rep),
+    ];
+    let errs: Vec<String> = cases
+        .iter()
+        .map(|(args, flag, path)| refused(args, flag, path))
+        .collect();
     let left = names(&d);
     let _ = std::process::Command::new("chattr")
         .arg("-a")
         .arg(&d)
         .status();
-    assert!(err.contains("append-only"), "{err}");
+    for err in &errs {
+        assert!(err.contains("append-only"), "{err}");
+    }
     assert!(
         left.iter().all(|n| n.starts_with(".pumpgrind-probe.")),
         "{left:?}"

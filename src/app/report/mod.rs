@@ -272,6 +272,9 @@ impl OutFolder {
             }
         }
         clean_stale(&real);
+        // A parent that keeps what is created in it (append-only) would keep the working
+        // folder too: the move into place fails only after the work.
+        output::probe_dir(&output::parent_of(&real)).map_err(say)?;
         let tmp = TempPath::new(sibling(&real, "tmp", std::process::id()));
         {
             let _lock = output::critical();
