@@ -1461,3 +1461,33 @@ fn disturb_messages_offer_only_accepted_values() {
         .assert()
         .success();
 }
+
+/// Values are echoed as typed and tables say what they cannot show: `--points 1e308` was
+/// echoed as 1000000000000000 (a saturated cast), `--samples 1` gave no upper bound,
+/// `--target-settle 1e-10s` read 0.0000000001, `--pid -0,…` printed "Kp = -0.0000e0", and a
+/// zero controller's bode printed an empty table without saying why.
+#[test]
+fn values_echo_as_typed_and_empty_tables_say_why() {
+    bad(&["valve", "--points", "1e308"], &["'1e308'", "[2, 100001]"]);
+    bad(&["bode", "--points", "1e308"], &["'1e308'", "[2, 100000]"]);
+    bad(&["step", "--samples", "1"], &["--samples = 1", "[2, 2e7]"]);
+    bad(
+        &["tune", "--target-settle", "1e-10s"],
+        &["--target-settle = 1e-10:", "[1e-9, 1e9] s"],
+    );
+    let out = pumpgrind()
+        .args([
+            "bode", "--bore", "80", "--stroke", "100", "--pid", "-0,0,0,0",
+        ])
+        .assert();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(
+        text.contains("Kp = 0.0000e0") && !text.contains("-0.0"),
+        "{text}"
+    );
+    assert!(
+        text.contains("no frequency response to tabulate: L(s) ≡ 0"),
+        "{text}"
+    );
+    assert!(!text.contains("ω (rad/s)"), "{text}");
+}

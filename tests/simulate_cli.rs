@@ -874,3 +874,34 @@ fn steps_below_the_solvers_resolution_are_refused() {
         bad(&["--profile", &fs, "--no-sweep"], &["(a FIFO)"]);
     }
 }
+
+/// The sweep's text table says "unsettled" where one model does not settle (its difference is
+/// infinite: JSON "inf"); it printed inf.
+#[test]
+fn the_sweep_table_says_unsettled_not_inf() {
+    let args = [
+        "simulate", "--loop", "force", "--pulses", "--step", "100N", "--rate", "10Hz",
+    ];
+    let out = pumpgrind().args(args).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let rows: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Amplitude sweep"))
+        .collect();
+    assert!(rows.iter().any(|l| l.contains("unsettled")), "{text}");
+    assert!(
+        !rows
+            .iter()
+            .any(|l| l.split_whitespace().any(|w| w == "inf")),
+        "{text}"
+    );
+    let v = json(&args[1..]);
+    let d = &v["amplitude_sweep"];
+    assert!(
+        d.as_array()
+            .unwrap()
+            .iter()
+            .any(|r| r["difference"] == "inf"),
+        "{d}"
+    );
+}

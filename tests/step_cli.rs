@@ -354,3 +354,60 @@ fn heavy_viscous_damping_settles_in_every_loop() {
         assert!(c["step_info"]["settling_time"].as_f64().unwrap() > 0.0);
     }
 }
+
+/// The time axis of `step --plot` is the horizon asked for: with `--t-final` the plot showed
+/// its own window (twice the settling time, 5.83 s for 1/(s + 1)²): a 3-s horizon on an axis
+/// to 6 s, 100 s on one to 12 s (118 of 1001 samples drawn), 1e10 s with no curve at all. The
+/// axis's tick labels (after the y ticks 0.0 … 1.0) now end at the horizon, and the curve has
+/// every sample; the settling-time marker is drawn only inside it.
+#[test]
+fn the_plot_shows_the_horizon_asked_for() {
+    let d = dir();
+    for (t, last, marker) in [
+        ("3s", "3.0", false),
+        ("100s", "100", true),
+        ("1e10s", "1e10", true),
+    ] {
+        let p = d.join(format!("horizon-{t}.svg"));
+        pumpgrind()
+            .args(["step", "--num", "1", "--den", "1 2 1", "--t-final", t])
+            .args(["--plot", p.to_str().unwrap()])
+            .assert()
+            .success();
+        let svg = std::fs::read_to_string(&p).unwrap().replace('\n', "");
+        let texts: Vec<&str> = svg
+            .split("</text>")
+            .filter_map(|s| s.rsplit('>').next())
+            .collect();
+        let band = texts.iter().position(|s| s.contains("band")).unwrap();
+        assert_eq!(texts[band - 1], last, "{t}: {texts:?}");
+        assert_eq!(texts.iter().any(|s| s.starts_with("t_s = ")), marker, "{t}");
+        // The curve (the first series colour) reaches the last tick: its rightmost point is
+        // at that label's x (the old plot stopped at twice the settling time).
+        let chunk = svg.split("</text>").nth(band - 1).unwrap();
+        let tick_x: f64 = attr(chunk.rsplit("<text").next().unwrap(), "x");
+        let curve = svg.split("stroke=\"#1F77B4\"").nth(1).unwrap();
+        let points = curve
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let right = points
+            .split_whitespace()
+            .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        assert!(
+            (right - tick_x).abs() <= 2.0,
+            "{t}: curve ends at {right}, axis at {tick_x}"
+        );
+    }
+}
+
+/// The number of attribute `name` in an SVG tag's text.
+fn attr(tag: &str, name: &str) -> f64 {
+    let key = format!(" {name}=\"");
+    let v = tag.split(&key).nth(1).unwrap().split('"').next().unwrap();
+    v.parse().unwrap()
+}

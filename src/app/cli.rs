@@ -743,35 +743,48 @@ pub struct SizeArgs {
 
 /// A count given as a whole number, also in exponent form (`1e3`, `400.0`); its range is
 /// checked by the command, so `--points 1e9` is refused with the range, not as "not a whole
-/// number". Counts beyond 1e15 saturate there (still out of every range).
-fn whole_count(text: &str) -> Option<usize> {
+/// number". `Err(true)`: a whole number beyond 1e15, out of every range (refused here, so the
+/// message echoes what was typed: saturated, 1e308 was echoed as 1000000000000000).
+fn whole_count(text: &str) -> Result<usize, bool> {
     let t = text.trim();
-    if let Ok(n) = t.parse::<usize>() {
-        return Some(n);
+    if let Ok(n) = t.parse::<usize>()
+        && n as f64 <= 1e15
+    {
+        return Ok(n);
     }
-    let x: f64 = t.parse().ok()?;
-    (x.is_finite() && x >= 0.0 && x.fract() == 0.0).then(|| x.min(1e15) as usize)
+    let x: f64 = t.parse().map_err(|_| false)?;
+    if !(x.is_finite() && x >= 0.0 && x.fract() == 0.0) {
+        return Err(false);
+    }
+    if x > 1e15 {
+        return Err(true);
+    }
+    Ok(x as usize)
+}
+
+/// A count flag's parser: [`whole_count`], refused with what `what` counts and its range.
+fn count_of(text: &str, what: &str, example: u32, range: &str) -> Result<usize, String> {
+    whole_count(text).map_err(|too_many| {
+        if too_many {
+            format!("must be in {range} ({what})")
+        } else {
+            format!(
+                "{:?} is not a whole number of {what} (write e.g. {example}; accepted: {range})",
+                text.trim()
+            )
+        }
+    })
 }
 
 /// `--points N`: a whole number; its range is checked by `bode`. A negative or fractional
 /// value is named with what was expected, instead of Rust's "invalid digit".
 fn points(text: &str) -> Result<usize, String> {
-    whole_count(text).ok_or_else(|| {
-        format!(
-            "{:?} is not a whole number of frequency points (write e.g. 400; accepted: [2, 100000])",
-            text.trim()
-        )
-    })
+    count_of(text, "frequency points", 400, "[2, 100000]")
 }
 
 /// `valve --points N`: a whole number; its range is checked by the study.
 fn curve_points(text: &str) -> Result<usize, String> {
-    whole_count(text).ok_or_else(|| {
-        format!(
-            "{:?} is not a whole number of curve points (write e.g. 101; accepted: [2, 100001])",
-            text.trim()
-        )
-    })
+    count_of(text, "curve points", 101, "[2, 100001]")
 }
 
 /// An f64 option from its literal ([`super::units::literal`]).

@@ -100,12 +100,17 @@ fn text(label: &str, fr: &FrequencyResponse) -> anyhow::Result<String> {
             " — the margins above do not describe a stable loop"
         }
     )?;
+    let points = &fr.frequency;
+    if points.is_empty() {
+        // L ≡ 0 (a zero controller): no magnitude in dB, no phase.
+        writeln!(o, "  no frequency response to tabulate: L(s) ≡ 0")?;
+        return Ok(o);
+    }
     writeln!(
         o,
         "  {:>12} {:>12} {:>12}",
         "ω (rad/s)", "|L| (dB)", "∠L (deg)"
     )?;
-    let points = &fr.frequency;
     let stride = (points.len() / 24).max(1);
     for p in points.iter().step_by(stride) {
         writeln!(

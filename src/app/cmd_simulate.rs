@@ -603,7 +603,12 @@ fn sweep_text(o: &mut String, out: &Outcome, l: Loop) -> anyhow::Result<()> {
             sci(r.amplitude_mm.unwrap_or(r.amplitude * scale)),
             opt(r.linear.settling_time, " s"),
             opt(r.nonlinear.settling_time, " s"),
-            opt(Some(100.0 * r.difference), " %"),
+            // Infinite when only one model settles: said, not printed as inf (JSON: "inf").
+            if r.difference.is_finite() {
+                opt(Some(100.0 * r.difference), " %")
+            } else {
+                "unsettled".to_string()
+            },
             format!("{} s", sci(r.saturated_s)),
             match (l, r.hit_end_stop, r.contact_opened) {
                 (Loop::Position, true, _) => "hit",

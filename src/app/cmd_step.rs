@@ -163,7 +163,7 @@ fn parse_samples(s: &str) -> Result<usize, InputError> {
     let max = pumpgrind::sim::simulate::MAX_SAMPLES as f64;
     if !(x.is_finite() && x.fract() == 0.0 && x >= 2.0) {
         return Err(InputError(format!(
-            "--samples = {s}: must be a whole number >= 2"
+            "--samples = {s}: must be a whole number in [2, {max:e}]"
         )));
     }
     if x > max {
@@ -278,13 +278,15 @@ fn text(cases: &[Case], band: f64) -> anyhow::Result<String> {
 }
 
 /// Time and output of a case, decimated to at most `PLOT_POINTS` points (min and max of each
-/// bucket, in time order) and cut at twice the settling time where there is one.
-fn series(c: &Case, label: String) -> Series {
+/// bucket, in time order) and, on the automatic horizon, cut at twice the settling time
+/// where there is one; a horizon the user gave (`whole`) is plotted whole (a 100-s
+/// `--t-final` showed 12 s of it, 1e10 s no curve at all).
+fn series(c: &Case, label: String, whole: bool) -> Series {
     let tr = &c.response.trajectory;
     let t = tr.times();
     let y = &tr.y()[0];
     let end = match c.response.info.settling_time() {
-        Some(ts) if ts > 0.0 => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
+        Some(ts) if ts > 0.0 && !whole => t.partition_point(|&x| x <= 2.0 * ts).max(2).min(t.len()),
         _ => t.len(),
     };
     let (xs, ys) = super::plot::decimate(&t[..end], &y[..end], PLOT_POINTS);
@@ -324,11 +326,21 @@ fn band_lines(c: &Case) -> Vec<HLine> {
     }
 }
 
-/// The figure of a single case, its band and settling time marked.
-fn single(c: &Case) -> Figure {
+/// The time axis of a horizon the user gave (`whole`): [0, its last sample], so the axis is
+/// the horizon asked for (a 3-s `--t-final` ran its axis to 6 s); `None` lets the axis fit.
+fn time_range(c: &Case, whole: bool) -> Option<(f64, f64)> {
+    let end = c.response.trajectory.times().last().copied()?;
+    (whole && end > 0.0).then_some((0.0, end))
+}
+
+/// The figure of a single case, its band and settling time (when inside the plotted horizon)
+/// marked.
+fn single(c: &Case, whole: bool) -> Figure {
     let i = &c.response.info;
+    let shown = |ts: f64| time_range(c, whole).is_none_or(|(_, end)| ts <= end);
     let vlines = i
         .settling_time()
+        .filter(|&ts| shown(ts))
         .map(|ts| VLine {
             x: ts,
             label: Some(format!("t_s = {:.4} s", ts)),
@@ -345,11 +357,11 @@ fn single(c: &Case) -> Figure {
             title: c.short.clone(),
             x_label: "time t (s)".into(),
             y_label: y_label(c),
-            series: vec![series(c, label)],
+            series: vec![series(c, label, whole)],
             hlines: band_lines(c),
             vlines,
             log_x: false,
-            x_range: None,
+            x_range: time_range(c, whole),
             y_range: None,
         }],
         columns: 1,
@@ -360,8 +372,9 @@ fn single(c: &Case) -> Figure {
 
 fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
     let kind = if a.open { "open" } else { "closed" };
+    let whole = a.t_final.is_some();
     if let [c] = cases {
-        return single(c);
+        return single(c, whole);
     }
     // The paper's layout: one panel per bore (its strokes), then one per stroke (its bores).
     let mut bores: Vec<f64> = Vec::new();
@@ -392,12 +405,15 @@ fn figure(cases: &[Case], a: &StepArgs, table: &str) -> Figure {
                 y_label: members.first().map_or_else(String::new, |c| y_label(c)),
                 series: members
                     .iter()
-                    .filter_map(|c| c.cylinder.map(|cy| series(c, label_of(c, name(&cy)))))
+                    .filter_map(|c| {
+                        c.cylinder
+                            .map(|cy| series(c, label_of(c, name(&cy)), whole))
+                    })
                     .collect(),
                 hlines: members.first().map_or_else(Vec::new, |c| band_lines(c)),
                 vlines: Vec::new(),
                 log_x: false,
-                x_range: None,
+                x_range: members.first().and_then(|c| time_range(c, whole)),
                 y_range: None,
             }
         };

@@ -127,6 +127,7 @@ pub fn readable_numbers(text: &str) -> String {
 /// Kd = 0.01, Tf = 0.01 s".
 pub fn pid(c: &pumpgrind::control::Pid) -> String {
     let g = |x: f64| {
+        let x = x + 0.0; // −0 reads as 0
         let s = format!("{x:.4e}");
         // 4 significant digits, plain where that reads better.
         if (1e-3..1e4).contains(&x.abs()) {

@@ -969,7 +969,7 @@ pub fn tune(plant: &Tf, form: Form, target: Target) -> Result<Tuned> {
     if !(MIN_TARGET_SETTLE..=MAX_TARGET_SETTLE).contains(&target.settling_time) {
         return Err(Error::invalid(
             Param::TargetSettle,
-            format!("{}", target.settling_time),
+            crate::error::number(target.settling_time),
             "must be in [1e-9, 1e9] s",
         ));
     }
