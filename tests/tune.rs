@@ -807,3 +807,39 @@ fn undamped_plant_is_infeasible_by_stability_with_the_routh_reason() {
     }
     assert_eq!(cylinders, 16);
 }
+
+/// The fastest design "found" for an infeasible target no longer depends on the target asked
+/// (the searches' shapes are scaled to each settling time scanned; the polish then moves the
+/// gains to a local optimum): force loop, D80/L100, PID. The probe saw 0.2269 s from a 1e-9-s
+/// target, 0.1880 s from 1e-7 s, 0.2356 s from 1e-6 s, and a 0.2-s target reported NOT MET
+/// (fastest 0.2094 s) though its 1e-7-s design settles at 0.188 s with every limit met. Now
+/// every claim agrees to 0.5 %, and a target just above the claim is met.
+#[test]
+fn the_fastest_design_claimed_does_not_depend_on_the_target() {
+    let base = [
+        "tune", "--bore", "80", "--stroke", "100", "--form", "pid", "--loop", "force",
+    ];
+    let claim = |t: &str| {
+        let mut args = base.to_vec();
+        args.extend(["--target-settle", t]);
+        let (v, code) = json(&args);
+        assert_eq!(code, 1, "{t}: {v}");
+        f(&v["results"][0]["infeasibility"]["achievable_settling_time"])
+    };
+    let claims: Vec<f64> = ["1e-9s", "1e-7s", "1e-6s", "1e-3s", "0.1s"]
+        .iter()
+        .map(|t| claim(t))
+        .collect();
+    let (lo, hi) = claims
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(a, b), &c| (a.min(c), b.max(c)));
+    assert!(hi / lo < 1.005, "{claims:?}");
+    // The 0.2-s target (window [0.18, 0.2] s) lies above every claim: met.
+    assert!(hi < 0.2, "{claims:?}");
+    let mut args = base.to_vec();
+    args.extend(["--target-settle", "0.2s"]);
+    let (v, code) = json(&args);
+    assert_eq!(code, 0, "{v}");
+    let ts = f(&v["results"][0]["step_info"]["settling_time"]);
+    assert!((0.18..=0.2).contains(&ts), "{ts}");
+}
