@@ -7,7 +7,7 @@ use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use serde::Serialize;
 
 use super::cli::ForceArgs;
-use super::fmt::num;
+use super::fmt::{newtons, num};
 use super::{params_file, render};
 
 pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
@@ -57,16 +57,6 @@ pub fn run(a: &ForceArgs) -> anyhow::Result<String> {
         )?;
     }
     Ok(out)
-}
-
-/// A force in N: two decimals from 10 N up (186.73), five significant digits below
-/// (1.1166e-3, 0.02 N was 1 digit; 0.0011 N printed as 0.00) and from 1e9 N on.
-fn newtons(x: f64) -> String {
-    if (10.0..1e9).contains(&x.abs()) {
-        format!("{x:.2}")
-    } else {
-        super::fmt::sci(x)
-    }
 }
 
 /// `force --json`: the conditions, then the setpoint's fields (docs/json.md).

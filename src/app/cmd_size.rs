@@ -7,11 +7,13 @@ use std::fmt::Write as _;
 use pumpgrind::grinding::{Conditions, RATIO_RANGE, setpoint};
 use pumpgrind::pneumatic;
 use pumpgrind::pneumatic::catalogue::CatalogueValve;
-use pumpgrind::study::sizing::{self, CylinderSizing, Sizing, Spec, size};
+use pumpgrind::study::sizing::{
+    self, CylinderSizing, Sizing, Spec, figure, load_factor, mm_per_s, size,
+};
 use pumpgrind::tune::Target;
 
 use super::cli::SizeArgs;
-use super::fmt::num;
+use super::fmt::{newtons, num};
 use super::output::OutputTarget;
 use super::{InputError, Unmet, cylinder, params_file, render, size_table, units, variant};
 
@@ -118,12 +120,7 @@ pub fn run(a: &SizeArgs) -> anyhow::Result<String> {
     }
     Err(Unmet {
         output: out,
-        summary: format!(
-            "no cylinder of the {} meets the load factor {} and the settling target {} s",
-            s.cylinders.len(),
-            num(s.load_factor_limit),
-            num(s.settling_target_s)
-        ),
+        summary: s.unmet().unwrap_or_default(),
     }
     .into())
 }
@@ -137,22 +134,67 @@ fn catalogue(path: Option<&std::path::Path>) -> anyhow::Result<Vec<CatalogueValv
     let shown = path.display();
     let text = super::input::read_text(path)
         .map_err(|e| InputError(format!("--catalogue {shown}: {e}")))?;
-    pumpgrind::pneumatic::catalogue::parse(&text)
-        .map_err(|e| InputError(format!("--catalogue {shown}: {e}")).into())
+    pumpgrind::pneumatic::catalogue::parse(&text).map_err(|e| {
+        InputError(format!(
+            "--catalogue {shown}: {}",
+            catalogue_error(&e, &text)
+        ))
+        .into()
+    })
+}
+
+/// A refused catalogue in the file's words: "not a valve catalogue: …", or the entry by its
+/// index and name, then its key: "valves[1] (\"tiny\"): nominal_flow_l_min = 0.001: …".
+fn catalogue_error(e: &pumpgrind::Error, text: &str) -> String {
+    use pumpgrind::error::{CatalogueField, InputError as Refused};
+    let pumpgrind::Error::Input(Refused::Invalid {
+        param,
+        value,
+        accepted,
+    }) = e
+    else {
+        return e.to_string();
+    };
+    match param {
+        pumpgrind::Param::Catalogue => format!("{value}: {accepted}"),
+        pumpgrind::Param::CatalogueEntry(i, field) => {
+            let key = param.to_string();
+            let key = key.split_once("].").map_or(key.as_str(), |(_, k)| k);
+            // The name is the value of a refused name; else the entry's, from the text.
+            let name = (*field != CatalogueField::Name)
+                .then(|| entry_name(text, *i))
+                .flatten()
+                .map_or(String::new(), |n| format!(" ({n:?})"));
+            format!("valves[{i}]{name}: {key} = {value}: {accepted}")
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// The name of entry `i` of a catalogue's text, if it has one.
+fn entry_name(text: &str, i: usize) -> Option<String> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let v: serde_json::Value = serde_json::from_str(text).ok()?;
+    v["valves"][i]["name"].as_str().map(String::from)
 }
 
 /// The text: what was sized for, the table, the recommendation and every other reason.
 fn text(s: &Sizing, source: &Source) -> anyhow::Result<String> {
     let mut o = String::new();
-    write!(o, "Cylinder sizing for F = {:.2} N", s.required_force_n)?;
+    write!(
+        o,
+        "Cylinder sizing for F = {} N",
+        newtons(s.required_force_n)
+    )?;
     match source {
         Source::Given => writeln!(o, " (--force)")?,
         Source::Eq1(c, ft, ratio, given) => writeln!(
             o,
-            " (Eq. 1: f_r = {} mm, f_av = {} m/min, v_w = {} m/min, F_t = {ft:.2} N, F_n = {}·F_t{})",
+            " (Eq. 1: f_r = {} mm, f_av = {} m/min, v_w = {} m/min, F_t = {} N, F_n = {}·F_t{})",
             num(c.depth_mm),
             num(c.feed_m_min),
             num(c.speed_m_min),
+            newtons(*ft),
             num(*ratio),
             if *given {
                 ""
@@ -211,20 +253,20 @@ fn recommendation(o: &mut String, s: &Sizing) -> std::fmt::Result {
     match &s.recommended {
         Some(r) => writeln!(
             o,
-            "\nRecommended: D = {} mm, d = {} mm, L = {} mm: load factor {:.3}, settles in {} s, {} NL per double stroke, {} NL/min, valve {}.",
+            "\nRecommended: D = {} mm, d = {} mm, L = {} mm: load factor {}, settles in {} s, {} NL per double stroke, {} NL/min, valve {}.",
             r.dims.bore_mm,
             r.dims.rod_mm,
             r.dims.stroke_mm,
-            r.load_factor,
-            opt(r.settling_time_s, 3),
-            opt(r.air_nl_per_cycle, 4),
-            opt(r.air_nl_per_min, 3),
+            load_factor(r.load_factor),
+            sig(r.settling_time_s, 3, 0.1),
+            sig(r.air_nl_per_cycle, 4, 0.01),
+            sig(r.air_nl_per_min, 3, 0.1),
             r.valve.as_ref().map_or("—".into(), |v| format!(
-                "{} ({} l/min: {:.1} mm/s at the operating pressures, {:.1} mm/s required)",
+                "{} ({} l/min: {} mm/s at the operating pressures, {} mm/s required)",
                 v.name,
                 num(v.nominal_flow_l_min),
-                v.speed_mm_s,
-                v.required_speed_mm_s
+                mm_per_s(v.speed_mm_s),
+                mm_per_s(v.required_speed_mm_s)
             ))
         ),
         None => writeln!(o, "\nNo cylinder passes."),
@@ -235,7 +277,8 @@ fn is_recommended(s: &Sizing, r: &CylinderSizing) -> bool {
     s.recommended.as_ref().is_some_and(|b| b.dims == r.dims)
 }
 
-/// A number to `digits` decimals, `—` for none, `inf` for ∞.
+/// A number to `digits` decimals, `—` for none, `inf` for ∞ (the overshoot and the margins:
+/// their last decimal is already below any meaning).
 fn opt(x: Option<f64>, digits: usize) -> String {
     match x {
         None => "—".into(),
@@ -244,23 +287,30 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     }
 }
 
+/// A figure that a fixed decimal could lose (a time, a pressure, an air volume):
+/// `decimals` decimals from `plain_from` up, else five significant digits ([`figure`]), `—`
+/// for none.
+fn sig(x: Option<f64>, decimals: usize, plain_from: f64) -> String {
+    x.map_or("—".into(), |v| figure(v, decimals, plain_from))
+}
+
 fn row_line(o: &mut String, r: &CylinderSizing) -> std::fmt::Result {
     writeln!(
         o,
-        "{:>5} {:>4} {:>5} {:>9.2} {:>6.3} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13}  {}",
+        "{:>5} {:>4} {:>5} {:>9} {:>6} {:>8} {:>8} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13}  {}",
         r.dims.bore_mm,
         r.dims.rod_mm,
         r.dims.stroke_mm,
-        r.theoretical_force_n,
-        r.load_factor,
-        opt(r.p1_mpa, 4),
-        opt(r.p2_mpa, 4),
-        opt(r.settling_time_s, 4),
+        newtons(r.theoretical_force_n),
+        load_factor(r.load_factor),
+        sig(r.p1_mpa, 4, 0.01),
+        sig(r.p2_mpa, 4, 0.01),
+        sig(r.settling_time_s, 4, 0.01),
         opt(r.overshoot_pct, 3),
         opt(r.gain_margin_db, 2),
         opt(r.phase_margin_deg, 2),
-        opt(r.air_nl_per_cycle, 4),
-        opt(r.air_nl_per_min, 3),
+        sig(r.air_nl_per_cycle, 4, 0.01),
+        sig(r.air_nl_per_min, 3, 0.1),
         r.valve.as_ref().map_or("—", |v| v.name.as_str()),
         if r.ok { "ok" } else { "fails" }
     )

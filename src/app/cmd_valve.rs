@@ -3,10 +3,9 @@
 
 use std::fmt::Write as _;
 
-use pumpgrind::pneumatic::catalogue::NOMINAL_FLOW_RANGE;
-use pumpgrind::pneumatic::iso6358::conductance_from_nominal_flow;
+use pumpgrind::pneumatic::catalogue::checked_conductance;
 use pumpgrind::pneumatic::operating::OperatingPoint;
-use pumpgrind::pneumatic::params::{Accepted, Origin};
+use pumpgrind::pneumatic::params::Origin;
 use pumpgrind::study::valve::{Law, ValveStudy, valve_study};
 use pumpgrind::{ParamKey, ParamSet, Params};
 
@@ -82,38 +81,8 @@ fn apply_flags(a: &ValveCmdArgs, set: &mut ParamSet) -> anyhow::Result<()> {
         }
     }
     if let Some(q) = a.nominal_flow {
-        let range = Accepted::Closed(NOMINAL_FLOW_RANGE.0, NOMINAL_FLOW_RANGE.1);
-        if !range.check(q) {
-            return Err(pumpgrind::Error::invalid(
-                pumpgrind::Param::NominalFlow,
-                pumpgrind::error::number(q),
-                format!("out of range: {}", range.describe_in("l/min ANR")),
-            )
-            .into());
-        }
-        let c = conductance_from_nominal_flow(q, set.resolve()?.iso_shape());
-        // C ∝ Q_N for the set's b and m: a flow inside --nominal-flow's own range may still
-        // give a C outside C's; refused naming --nominal-flow, with the flows that fit.
-        if let Accepted::Closed(c_lo, c_hi) = ParamKey::SonicConductance.spec().accepted
-            && !(c_lo..=c_hi).contains(&c)
-        {
-            let n = num;
-            let round4 = |x: f64| format!("{x:.3e}").parse().unwrap_or(x);
-            let lo = round4((q * c_lo / c).max(NOMINAL_FLOW_RANGE.0) * (1.0 + 1e-3));
-            let hi = round4((q * c_hi / c).min(NOMINAL_FLOW_RANGE.1) * (1.0 - 1e-3));
-            return Err(InputError(format!(
-                "--nominal-flow = {}: gives C = {} m³/(s·Pa) ANR, outside C's range [{}, {}]; with b = {}, m = {} accepted: [{}, {}] l/min ANR",
-                n(q),
-                num(round4(c)),
-                n(c_lo),
-                n(c_hi),
-                num(round4(set.resolve()?.iso_shape().b)),
-                num(round4(set.resolve()?.iso_shape().m)),
-                n(lo),
-                n(hi)
-            ))
-            .into());
-        }
+        // The check every nominal flow gets (a catalogue entry's too), for the set's b and m.
+        let c = checked_conductance(q, set.resolve()?.iso_shape(), pumpgrind::Param::NominalFlow)?;
         set.set(
             ParamKey::SonicConductance.as_str(),
             Some(c),

@@ -57,6 +57,13 @@ pub fn dc_gain(g: DcGain, unit: &str) -> String {
     }
 }
 
+/// A force in N: two decimals from 10 N up (186.73), five significant digits below
+/// (1.1166e-3: 0.02 N was 1 digit, 0.0011 N printed as 0.00) and from 1e9 N on. The sizing
+/// study's own (its reasons print forces so), so a force reads the same everywhere.
+pub fn newtons(x: f64) -> String {
+    pumpgrind::study::sizing::newtons(x)
+}
+
 /// A user value as echoed in text and errors: readable at any magnitude (`1e308`, `1e-10`,
 /// `0.02`, `80`), never hundreds of digits. The same function as the core's error values.
 pub fn num(x: f64) -> String {

@@ -14,7 +14,7 @@ use serde::Deserialize;
 
 use super::Cylinder;
 use super::iso6358::{IsoShape, anr_density, conductance_from_nominal_flow};
-use super::params::{Accepted, Params};
+use super::params::{Accepted, ParamKey, Params};
 use super::valve::{FlowLaw, Orifice};
 use crate::error::{CatalogueField, Error, Param, Result};
 
@@ -30,6 +30,47 @@ pub fn default() -> Result<Vec<CatalogueValve>> {
 
 /// Accepted nominal flow of a catalogue valve, l/min ANR.
 pub const NOMINAL_FLOW_RANGE: (f64, f64) = (1e-3, 1e7);
+
+/// The sonic conductance C (m³/(s·Pa) ANR) of a valve of nominal flow `q` (l/min ANR, 6 → 5
+/// bar gauge) and ISO 6358 shape `shape`, checked as every nominal flow is (`valve
+/// --nominal-flow`, a catalogue entry): `q` in [`NOMINAL_FLOW_RANGE`], and the C it gives in
+/// the accepted range of `sonic_conductance_m3_per_s_pa` (C ∝ q for a shape, so a flow inside
+/// its own range may still give a C outside C's: refused with the flows that fit, rounded
+/// inwards to 4 digits). A refusal names `param`, the flow and the accepted range.
+pub fn checked_conductance(q: f64, shape: IsoShape, param: Param) -> Result<f64> {
+    let n = crate::error::number;
+    let range = Accepted::Closed(NOMINAL_FLOW_RANGE.0, NOMINAL_FLOW_RANGE.1);
+    if !range.check(q) {
+        return Err(Error::invalid(
+            param,
+            n(q),
+            format!("out of range: {}", range.describe_in("l/min ANR")),
+        ));
+    }
+    let c = conductance_from_nominal_flow(q, shape);
+    if let Accepted::Closed(c_lo, c_hi) = ParamKey::SonicConductance.spec().accepted
+        && !(c_lo..=c_hi).contains(&c)
+    {
+        let round4 = |x: f64| format!("{x:.3e}").parse().unwrap_or(x);
+        let lo = round4((q * c_lo / c).max(NOMINAL_FLOW_RANGE.0) * (1.0 + 1e-3));
+        let hi = round4((q * c_hi / c).min(NOMINAL_FLOW_RANGE.1) * (1.0 - 1e-3));
+        return Err(Error::invalid(
+            param,
+            n(q),
+            format!(
+                "gives C = {} m³/(s·Pa) ANR, outside C's range [{}, {}]; with b = {}, m = {} accepted: [{}, {}] l/min ANR",
+                n(round4(c)),
+                n(c_lo),
+                n(c_hi),
+                n(round4(shape.b)),
+                n(round4(shape.m)),
+                n(lo),
+                n(hi)
+            ),
+        ));
+    }
+    Ok(c)
+}
 
 /// One valve of a catalogue.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -90,15 +131,18 @@ struct Entry {
     subsonic_index: f64,
 }
 
-/// Parse a catalogue from its JSON text, each entry checked (nominal flow in
-/// [`NOMINAL_FLOW_RANGE`], b in (0, 1), m in (0, 10], a non-empty name) and its C derived;
-/// the entries are returned by ascending nominal flow. A malformed text or an entry out of
-/// range is refused naming it.
+/// Parse a catalogue from its JSON text (a leading UTF-8 byte-order mark is skipped, as in a
+/// parameter file), each entry checked (a non-empty name without control characters and
+/// unlike every other entry's, the nominal flow by [`checked_conductance`] for its own b and
+/// m, b in (0, 1), m in (0, 10]) and its C derived; the entries are returned by ascending
+/// nominal flow. A malformed text is refused as `not a valve catalogue`, an entry naming its
+/// index (in the file's order) and field.
 pub fn parse(text: &str) -> Result<Vec<CatalogueValve>> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let file: File = serde_json::from_str(text).map_err(|e| {
         Error::invalid(
             Param::Catalogue,
-            "not a catalogue",
+            "not a valve catalogue",
             format!("{e} (expected {{\"valves\": [{{\"name\", \"nominal_flow_l_min\", \"critical_pressure_ratio\", \"subsonic_index\"}}]}})"),
         )
     })?;
@@ -109,12 +153,27 @@ pub fn parse(text: &str) -> Result<Vec<CatalogueValve>> {
             "list at least one valve",
         ));
     }
-    let mut out = Vec::with_capacity(file.valves.len());
+    let mut out: Vec<CatalogueValve> = Vec::with_capacity(file.valves.len());
     for (i, e) in file.valves.into_iter().enumerate() {
-        out.push(entry(i, e)?);
+        let v = entry(i, e)?;
+        // The table and the CSV show only the name: two alike could not be told apart.
+        if let Some(j) = out.iter().position(|o| o.name.trim() == v.name.trim()) {
+            return Err(Error::invalid(
+                Param::CatalogueEntry(i, CatalogueField::Name),
+                format!("{:?}", v.name),
+                format!("the name of valves[{j}] too: give each valve its own name"),
+            ));
+        }
+        out.push(v);
     }
     out.sort_by(|a, b| a.nominal_flow_l_min.total_cmp(&b.nominal_flow_l_min));
     Ok(out)
+}
+
+/// A character that would break a line of the text table: a control character (newline,
+/// tab, …) or a Unicode line or paragraph separator.
+fn breaks_a_line(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{2028}' | '\u{2029}')
 }
 
 /// One entry, checked.
@@ -130,19 +189,21 @@ fn entry(i: usize, e: Entry) -> Result<CatalogueValve> {
             ))
         }
     };
-    if e.name.trim().is_empty() {
-        return Err(Error::invalid(
+    let name = |accepted: &str| {
+        Err(Error::invalid(
             Param::CatalogueEntry(i, CatalogueField::Name),
-            "\"\"",
-            "give the valve a name",
-        ));
+            format!("{:?}", e.name),
+            accepted,
+        ))
+    };
+    if e.name.trim().is_empty() {
+        return name("give the valve a name");
     }
-    let (lo, hi) = NOMINAL_FLOW_RANGE;
-    check(
-        CatalogueField::NominalFlow,
-        e.nominal_flow_l_min,
-        Accepted::Closed(lo, hi),
-    )?;
+    if e.name.chars().any(breaks_a_line) {
+        return name(
+            "must not contain a control character (newline, tab, …): it would break the table",
+        );
+    }
     check(
         CatalogueField::CriticalRatio,
         e.critical_pressure_ratio,
@@ -157,8 +218,13 @@ fn entry(i: usize, e: Entry) -> Result<CatalogueValve> {
         b: e.critical_pressure_ratio,
         m: e.subsonic_index,
     };
+    let c = checked_conductance(
+        e.nominal_flow_l_min,
+        shape,
+        Param::CatalogueEntry(i, CatalogueField::NominalFlow),
+    )?;
     Ok(CatalogueValve {
-        sonic_conductance_m3_per_s_pa: conductance_from_nominal_flow(e.nominal_flow_l_min, shape),
+        sonic_conductance_m3_per_s_pa: c,
         name: e.name,
         nominal_flow_l_min: e.nominal_flow_l_min,
         critical_pressure_ratio: e.critical_pressure_ratio,

@@ -48,6 +48,38 @@ pub const ANR_TEMPERATURE: f64 = 293.15;
 /// The loop the cylinders are sized with: force, through the contact.
 pub const SIZED_LOOP: Loop = Loop::Force(Contact::SpringDamper);
 
+/// A sizing figure as the text and the reasons print it, readable at any magnitude:
+/// `decimals` decimals from `plain_from` up to 1e9 (and 0 as 0), else five significant
+/// digits in scientific notation (`1.0000e-3`: a force of 1 mN printed as 0.00 N in two
+/// decimals, a speed of 0.02 mm/s as 0.0 mm/s); ∞ as `inf`. `newtons` is
+/// `figure(x, 2, 10.0)`.
+pub fn figure(x: f64, decimals: usize, plain_from: f64) -> String {
+    if !x.is_finite() {
+        return number(x);
+    }
+    if x == 0.0 || (plain_from..1e9).contains(&x.abs()) {
+        format!("{:.decimals$}", x + 0.0)
+    } else {
+        format!("{:.4e}", x + 0.0)
+    }
+}
+
+/// A force, N: two decimals from 10 N up (186.73), five significant digits below (1.1166e-3)
+/// and from 1e9 N on ([`figure`]).
+pub fn newtons(x: f64) -> String {
+    figure(x, 2, 10.0)
+}
+
+/// A load factor: three decimals from 0.1 up (0.774), five significant digits below.
+pub fn load_factor(x: f64) -> String {
+    figure(x, 3, 0.1)
+}
+
+/// A piston speed, mm/s: one decimal from 10 mm/s up (12.5), five significant digits below.
+pub fn mm_per_s(x: f64) -> String {
+    figure(x, 1, 10.0)
+}
+
 /// What the cylinders are sized for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Spec {
@@ -162,15 +194,18 @@ impl std::fmt::Display for Reason {
         match self {
             Reason::TooSmall { theoretical_n } => write!(
                 f,
-                "too small: the force is above its theoretical force (Ps − Pa)·A1 = {theoretical_n:.2} N"
+                "too small: the force is above its theoretical force (Ps − Pa)·A1 = {} N",
+                newtons(*theoretical_n)
             ),
             Reason::BelowBalance { smallest_n } => write!(
                 f,
-                "too large: its equal-drop balance holds only forces above {smallest_n:.2} N (P1 = P2)"
+                "too large: its equal-drop balance holds only forces above {} N (P1 = P2)",
+                newtons(*smallest_n)
             ),
             Reason::LoadFactor { load_factor, limit } => write!(
                 f,
-                "load factor {load_factor:.3} above the limit {}",
+                "load factor {} above the limit {}",
+                self::load_factor(*load_factor),
                 number(*limit)
             ),
             Reason::Target(t) => write!(f, "settling target missed: {t}"),
@@ -181,7 +216,9 @@ impl std::fmt::Display for Reason {
             } => match largest {
                 Some((name, v)) => write!(
                     f,
-                    "no valve of the catalogue gives {required_mm_s:.1} mm/s: the largest, {name}, gives {v:.1} mm/s"
+                    "no valve of the catalogue gives {} mm/s: the largest, {name}, gives {} mm/s",
+                    mm_per_s(*required_mm_s),
+                    mm_per_s(*v)
                 ),
                 None => f.write_str("no valve: the catalogue is empty"),
             },
@@ -190,8 +227,10 @@ impl std::fmt::Display for Reason {
             ),
             Reason::MoreAir { extra_nl, than } => write!(
                 f,
-                "passes, but uses {extra_nl:.4} NL more air per double stroke than D = {} mm, L = {} mm",
-                than.bore_mm, than.stroke_mm
+                "passes, but uses {} NL more air per double stroke than D = {} mm, L = {} mm",
+                figure(*extra_nl, 4, 0.01),
+                than.bore_mm,
+                than.stroke_mm
             ),
         }
     }
@@ -297,6 +336,166 @@ pub struct Sizing {
     pub recommended: Option<CylinderSizing>,
 }
 
+/// How many cylinders a limit excludes, and the one that comes nearest to it (its figure).
+#[derive(Default)]
+struct Tally {
+    count: usize,
+    nearest: Option<(f64, Dimensions)>,
+}
+
+impl Tally {
+    /// Count a cylinder; keep it as the nearest when `closer(x, nearest so far)`.
+    fn add(&mut self, x: f64, d: Dimensions, closer: fn(f64, f64) -> bool) {
+        self.count += 1;
+        if self.nearest.is_none_or(|(b, _)| closer(x, b)) {
+            self.nearest = Some((x, d));
+        }
+    }
+}
+
+/// "D = 25 mm, d = 10 mm, L = 100 mm".
+fn dims_text(d: &Dimensions) -> String {
+    format!(
+        "D = {} mm, d = {} mm, L = {} mm",
+        number(d.bore_mm),
+        number(d.rod_mm),
+        number(d.stroke_mm)
+    )
+}
+
+impl Sizing {
+    /// Why no cylinder passes, `None` when one does: each limit that excludes cylinders, as
+    /// the rows' reasons give it, with how many it excludes and the cylinder nearest to it (a
+    /// force below every equal-drop balance names the lowest force any of them holds, not the
+    /// load factor or the settling target, which it never reached).
+    pub fn unmet(&self) -> Option<String> {
+        if self.recommended.is_some() {
+            return None;
+        }
+        let (mut small, mut large, mut eta, mut target, mut untunable) = Default::default();
+        let mut valve = (0, None::<(f64, String, f64, f64, Dimensions)>);
+        for r in &self.cylinders {
+            for why in &r.reasons {
+                match why {
+                    Reason::TooSmall { theoretical_n } => {
+                        Tally::add(&mut small, *theoretical_n, r.dims, |x, b| x > b)
+                    }
+                    Reason::BelowBalance { smallest_n } => {
+                        Tally::add(&mut large, *smallest_n, r.dims, |x, b| x < b)
+                    }
+                    Reason::LoadFactor { load_factor, .. } => {
+                        Tally::add(&mut eta, *load_factor, r.dims, |x, b| x < b)
+                    }
+                    Reason::Target(_) => Tally::add(&mut target, 0.0, r.dims, |_, _| false),
+                    Reason::Untunable(_) => Tally::add(&mut untunable, 0.0, r.dims, |_, _| false),
+                    Reason::NoValve {
+                        required_mm_s,
+                        largest,
+                    } => {
+                        valve.0 += 1;
+                        if let Some((name, v)) = largest {
+                            let share = v / required_mm_s;
+                            if valve.1.as_ref().is_none_or(|b| share > b.0) {
+                                valve.1 = Some((share, name.clone(), *v, *required_mm_s, r.dims));
+                            }
+                        }
+                    }
+                    Reason::Recommended | Reason::MoreAir { .. } => {}
+                }
+            }
+        }
+        let n = self.cylinders.len();
+        let who = |k: usize, one: &str, many: &str| match (n, k) {
+            (1, _) => format!("it {one}"),
+            _ if k == n => format!("all {n} {many}"),
+            (_, 1) => format!("1 {one}"),
+            _ => format!("{k} {many}"),
+        };
+        let f = newtons(self.required_force_n);
+        // Which cylinder a figure is of: implied when there is only one.
+        let of = |which: &str, d: &Dimensions| {
+            if n == 1 {
+                String::new()
+            } else {
+                format!(" ({which}, {})", dims_text(d))
+            }
+        };
+        let mut parts = Vec::new();
+        if let Tally {
+            count: k @ 1..,
+            nearest: Some((th, d)),
+        } = small
+        {
+            parts.push(format!(
+                "{} too small: F = {f} N is above the theoretical force (Ps − Pa)·A1 = {} N{}",
+                who(k, "is", "are"),
+                newtons(th),
+                of("the largest", &d)
+            ));
+        }
+        if let Tally {
+            count: k @ 1..,
+            nearest: Some((lo, d)),
+        } = large
+        {
+            parts.push(format!(
+                "{} too large: F = {f} N is not above the smallest force the equal-drop balance holds, (Ps − Pa)·(A1 − A2)/2 = {} N (P1 = P2){}",
+                who(k, "is", "are"),
+                newtons(lo),
+                of("the lowest", &d)
+            ));
+        }
+        if let Tally {
+            count: k @ 1..,
+            nearest: Some((x, d)),
+        } = eta
+        {
+            parts.push(format!(
+                "{} above the load factor limit {}: η = {}{}",
+                who(k, "is", "are"),
+                number(self.load_factor_limit),
+                load_factor(x),
+                of("the lowest", &d)
+            ));
+        }
+        if target.count > 0 {
+            parts.push(format!(
+                "{} the settling target {} s",
+                who(target.count, "misses", "miss"),
+                number(self.settling_target_s)
+            ));
+        }
+        if untunable.count > 0 {
+            parts.push(format!(
+                "{} no tunable force loop",
+                who(untunable.count, "has", "have")
+            ));
+        }
+        if valve.0 > 0 {
+            let nearest = valve.1.map_or(String::new(), |(_, name, v, req, d)| {
+                format!(
+                    ": the largest, {name}, gives {} of {} mm/s{}",
+                    mm_per_s(v),
+                    mm_per_s(req),
+                    of("the nearest", &d)
+                )
+            });
+            parts.push(format!(
+                "{} no valve of the catalogue fast enough{nearest}",
+                who(valve.0, "has", "have")
+            ));
+        }
+        let head = match &self.cylinders[..] {
+            [one] => format!("no cylinder passes ({})", dims_text(&one.dims)),
+            _ => format!("no cylinder of the {n} passes"),
+        };
+        if parts.is_empty() {
+            return Some(head);
+        }
+        Some(format!("{head}: {}", parts.join("; ")))
+    }
+}
+
 /// F_th = (Ps − Pa)·A1, N: the force of the rodless chamber at supply against the atmosphere.
 pub fn theoretical_force(params: &Params, c: &Cylinder) -> f64 {
     (params.ps() - params.pa()) * c.a1()
@@ -359,21 +558,27 @@ fn reachable(params: &Params, cylinders: &[Cylinder], f: f64) -> Result<()> {
         },
     );
     match largest {
-        Some((c, hi)) if f > hi => Err(Error::invalid(
-            Param::Sizing(SizingField::Force),
-            // 7 significant digits: a force the user wrote prints as written; the Eq. 1
-            // force derived from the grinding conditions printed "9.225883353152608e6".
-            number(format!("{f:.6e}").parse().unwrap_or(f)),
-            format!(
-                "above what any cylinder of the set can give: the largest, D = {} mm, d = {} mm, gives (Ps − Pa)·A1 = {:.2} N at Ps = {} MPa and holds at most {} N; accepted: (0, {}] N",
-                super::mm(c.bore()),
-                super::mm(c.rod()),
-                theoretical_force(params, c),
-                number(params.ps() / 1e6),
-                number((hi * 100.0).floor() / 100.0),
-                number((hi * 100.0).floor() / 100.0),
-            ),
-        )),
+        Some((c, hi)) if f > hi => {
+            // Two decimals, rounded down (3015.91), as far as they go; six digits below 10 N.
+            let top = if hi >= 10.0 {
+                number((hi * 100.0).floor() / 100.0)
+            } else {
+                crate::error::bound(hi, false)
+            };
+            Err(Error::invalid(
+                Param::Sizing(SizingField::Force),
+                // 7 significant digits: a force the user wrote prints as written; the Eq. 1
+                // force derived from the grinding conditions printed "9.225883353152608e6".
+                number(format!("{f:.6e}").parse().unwrap_or(f)),
+                format!(
+                    "above what any cylinder of the set can give: the largest, D = {} mm, d = {} mm, gives (Ps − Pa)·A1 = {} N at Ps = {} MPa and holds at most {top} N; accepted: (0, {top}] N",
+                    super::mm(c.bore()),
+                    super::mm(c.rod()),
+                    newtons(theoretical_force(params, c)),
+                    number(params.ps() / 1e6),
+                ),
+            ))
+        }
         _ => Ok(()),
     }
 }

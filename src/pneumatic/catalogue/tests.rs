@@ -66,7 +66,7 @@ fn smallest_for_speed_picks_the_first_that_reaches() {
 fn malformed_catalogues_are_refused_naming_the_entry() {
     let e = parse("{").unwrap_err().to_string();
     assert!(
-        e.starts_with("parameter `valve catalogue` = not a catalogue:"),
+        e.starts_with("parameter `valve catalogue` = not a valve catalogue:"),
         "{e}"
     );
     assert!(parse(r#"{"valves": []}"#).is_err());
@@ -79,7 +79,7 @@ fn malformed_catalogues_are_refused_naming_the_entry() {
     let e = parse(&one("-5", "0.3", "0.5")).unwrap_err().to_string();
     assert_eq!(
         e,
-        "parameter `valves[0].nominal_flow_l_min` = -5: out of range: must be in [0.001, 1e7]"
+        "parameter `valves[0].nominal_flow_l_min` = -5: out of range: must be in [0.001, 1e7] l/min ANR"
     );
     let e = parse(&one("100", "1", "0.5")).unwrap_err().to_string();
     assert_eq!(
