@@ -517,3 +517,385 @@ fn a_catalogue_file_and_its_refusals() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// stdout, stderr and exit code of a run.
+fn run(args: &[&str]) -> (String, String, i32) {
+    let out = pumpgrind().args(args).output().expect("runs");
+    (
+        String::from_utf8(out.stdout).expect("UTF-8"),
+        String::from_utf8(out.stderr).expect("UTF-8"),
+        out.status.code().expect("exited"),
+    )
+}
+
+/// The "Why not the others" reason of each cylinder in the text, in the table's order.
+fn text_reasons(text: &str) -> Vec<String> {
+    let (_, rest) = text
+        .split_once("Why not the others:\n")
+        .expect("the reasons");
+    rest.lines()
+        .map(|l| {
+            l.split_once(" mm: ")
+                .expect("D = …, L = … mm: why")
+                .1
+                .to_string()
+        })
+        .collect()
+}
+
+/// A force of 1 mN (and 1e-300 N, and Eq. 1's F_n of tiny conditions) printed as 0.00 N, its
+/// η as 0.000, and the run ended "not met: … the load factor 0.5 and the settling target" —
+/// while no cylinder can hold so small a force at all. By hand: η = F/F_th, for D = 80
+/// F_th = 0.6e6·π·0.08²/4 = 3015.93 N, η = 1e-3/3015.93 = 3.3157e-7; for D = 25, F_th =
+/// 294.52 N, η = 3.3953e-6. The equal-drop balance holds only F > (Ps − Pa)·(A1 − A2)/2 =
+/// 0.6e6·π·d²/8: the lowest is D = 25/d = 10's 0.6e6·π·0.01²/8 = 23.562 N.
+#[test]
+fn a_tiny_force_reads_in_significant_digits_and_names_the_balance_limit() {
+    let (text, err, code) = run(&["size", "--force", "0.001N"]);
+    assert_eq!(code, 1);
+    assert!(
+        text.starts_with("Cylinder sizing for F = 1.0000e-3 N (--force)"),
+        "{text}"
+    );
+    let eta = |d: f64| 1e-3 / (0.6e6 * PI * (d / 1e3).powi(2) / 4.0);
+    assert_eq!(format!("{:.4e}", eta(80.0)), "3.3157e-7");
+    assert_eq!(format!("{:.4e}", eta(25.0)), "3.3953e-6");
+    assert!(
+        text.contains("   80   25   100   3015.93 3.3157e-7 ")
+            && text.contains("   25   10    25    294.52 3.3953e-6 "),
+        "{text}"
+    );
+    let lowest = 0.6e6 * PI * 0.01_f64.powi(2) / 8.0;
+    assert!((lowest - 23.562).abs() < 1e-3, "{lowest}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for needle in [
+        "not met: no cylinder of the 16 passes: all 16 are too large",
+        "F = 1.0000e-3 N is not above the smallest force the equal-drop balance holds",
+        "(Ps − Pa)·(A1 − A2)/2 = 23.56 N",
+        "(the lowest, D = 25 mm, d = 10 mm, L = 100 mm)",
+    ] {
+        assert!(err.contains(needle), "{err} lacks {needle}");
+    }
+    assert!(
+        !err.contains("load factor") && !err.contains("settling"),
+        "{err}"
+    );
+    // The JSON says the same as the text, cylinder by cylinder.
+    let (json_out, _, code) = run(&["size", "--force", "0.001N", "--json"]);
+    assert_eq!(code, 1);
+    let v: Value = serde_json::from_str(&json_out).unwrap();
+    let reasons: Vec<String> = v["cylinders"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["reason"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(reasons, text_reasons(&text));
+    assert_eq!(
+        f(&row(&v, 80.0, 100.0)["load_factor"]),
+        1e-3 / f(&row(&v, 80.0, 100.0)["theoretical_force_n"])
+    );
+    // 1e-300 N: not 0.00 either.
+    let (text, _, _) = run(&["size", "--force", "1e-300"]);
+    assert!(
+        text.starts_with("Cylinder sizing for F = 1.0000e-300 N"),
+        "{text}"
+    );
+    // Eq. 1 at f_r = 1e-4 mm, f_av = 0.001 m/min, v_w = 0.01 m/min, ratio 2:
+    // F_t = 169·10^(−4·0.62 − 3·0.44 − 2·0.69) = 169·10^−5.18 = 1.1166e-3 N, F_n = 2.2331e-3 N.
+    let ft = 169.0 * 10f64.powf(-4.0 * 0.62 - 3.0 * 0.44 - 2.0 * 0.69);
+    assert_eq!(format!("{ft:.4e}"), "1.1166e-3");
+    assert_eq!(format!("{:.4e}", 2.0 * ft), "2.2331e-3");
+    let (text, err, code) = run(&[
+        "size",
+        "--depth-mm",
+        "1e-4",
+        "--feed-m-min",
+        "0.001",
+        "--speed-m-min",
+        "0.01",
+        "--ratio",
+        "2",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        text.starts_with("Cylinder sizing for F = 2.2331e-3 N (Eq. 1:")
+            && text.contains("F_t = 1.1166e-3 N"),
+        "{text}"
+    );
+    assert!(
+        err.contains("all 16 are too large: F = 2.2331e-3 N"),
+        "{err}"
+    );
+}
+
+/// The not-met line names the limit that excludes each group, with the nearest figure.
+/// One D = 80/d = 25 at 100 N: its balance holds only F > 0.6e6·π·0.025²/8 = 147.26 N.
+/// The set at 373 N with the load factor limit 0.1: D = 25 is too small (F_th = 294.52 N,
+/// 4 strokes), every other has η = 373/F_th above 0.1, the lowest D = 80's
+/// 373/3015.93 = 0.1237 (12 cylinders); none is excluded by the settling target.
+#[test]
+fn the_not_met_line_names_the_limit_that_excludes() {
+    let by_hand = 0.6e6 * PI * 0.025_f64.powi(2) / 8.0;
+    assert!((by_hand - 147.262).abs() < 1e-3);
+    let (_, err, code) = run(&["size", "--force", "100N", "--bore", "80", "--stroke", "100"]);
+    assert_eq!(code, 1);
+    assert_eq!(
+        err.trim_end(),
+        "not met: no cylinder passes (D = 80 mm, d = 25 mm, L = 100 mm): it is too large: F = 100.00 N is not above the smallest force the equal-drop balance holds, (Ps − Pa)·(A1 − A2)/2 = 147.26 N (P1 = P2)"
+    );
+    let (_, err, code) = run(&["size", "--force", "373N", "--load-factor", "0.1"]);
+    assert_eq!(code, 1);
+    let eta = 373.0 / (0.6e6 * PI * 0.08_f64.powi(2) / 4.0);
+    assert!((eta - 0.1237).abs() < 1e-4, "{eta}");
+    assert_eq!(
+        err.trim_end(),
+        "not met: no cylinder of the 16 passes: 4 are too small: F = 373.00 N is above the theoretical force (Ps − Pa)·A1 = 294.52 N (the largest, D = 25 mm, d = 10 mm, L = 100 mm); 12 are above the load factor limit 0.1: η = 0.124 (the lowest, D = 80 mm, d = 25 mm, L = 100 mm)"
+    );
+}
+
+/// A catalogue file in a fresh folder of this test's own.
+fn catalogue_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("pumpgrind-size-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn valve_json(name: &str, q: &str, b: &str, m: &str) -> String {
+    format!(
+        r#"{{"name": {}, "nominal_flow_l_min": {q}, "critical_pressure_ratio": {b}, "subsonic_index": {m}}}"#,
+        serde_json::to_string(name).unwrap()
+    )
+}
+
+/// A small speed printed as 0.0 mm/s: required 0.001 mm/s read "0.0 mm/s required", and a
+/// valve too small for 1 mm/s "gives 0.0 mm/s". The steady speed is linear in the valve's
+/// conductance C (both edges' flows are C·ρ0·P_u·ψ at fixed pressures), and C ∝ the nominal
+/// flow for one b, m: a valve of 0.003 l/min gives 0.003/100 of what one of 100 l/min with
+/// the same b = 0.3, m = 0.5 gives on the same cylinder.
+#[test]
+fn small_speeds_read_in_significant_digits() {
+    let (text, _, code) = run(&[
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--speed-mm-s",
+        "0.001",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        text.contains("mm/s at the operating pressures, 1.0000e-3 mm/s required)"),
+        "{text}"
+    );
+    let dir = catalogue_dir("slow");
+    let big = dir.join("big.json");
+    let pin = dir.join("pin.json");
+    std::fs::write(
+        &big,
+        format!(
+            r#"{{"valves": [{}]}}"#,
+            valve_json("big", "100", "0.3", "0.5")
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        &pin,
+        format!(
+            r#"{{"valves": [{}]}}"#,
+            valve_json("pin", "0.003", "0.3", "0.5")
+        ),
+    )
+    .unwrap();
+    let args = |cat: &std::path::Path| {
+        [
+            "size",
+            "--force",
+            "373N",
+            "--bore",
+            "50",
+            "--stroke",
+            "25",
+            "--speed-mm-s",
+            "1",
+            "--catalogue",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([cat.to_str().unwrap().to_string()])
+        .collect::<Vec<String>>()
+    };
+    let a = args(&big);
+    let v = json(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let fast = f(&v["cylinders"][0]["valve"]["speed_mm_s"]);
+    let slow = fast * 0.003 / 100.0;
+    assert!(slow < 0.05, "{slow}: printed 0.0 mm/s in one decimal");
+    let a = args(&pin);
+    let (text, _, code) = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(code, 1);
+    let expected = format!(
+        "no valve of the catalogue gives 1.0000e0 mm/s: the largest, pin, gives {slow:.4e} mm/s"
+    );
+    assert!(text.contains(&expected), "{text} lacks {expected}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A catalogue with a UTF-8 byte-order mark (as a --params file may have) reads as without;
+/// a file that is not a catalogue says so in the file's words, not as "parameter `valve
+/// catalogue` = not a catalogue".
+#[test]
+fn a_catalogue_with_a_bom_and_one_that_is_not_a_catalogue() {
+    let dir = catalogue_dir("bom");
+    let text = format!(
+        r#"{{"valves": [{}]}}"#,
+        valve_json("mine-300", "300", "0.3", "0.5")
+    );
+    let plain = dir.join("plain.json");
+    let bom = dir.join("bom.json");
+    std::fs::write(&plain, &text).unwrap();
+    std::fs::write(&bom, format!("\u{feff}{text}")).unwrap();
+    let base = [
+        "size",
+        "--force",
+        "373N",
+        "--bore",
+        "50",
+        "--stroke",
+        "25",
+        "--catalogue",
+    ];
+    let with = |p: &std::path::Path| {
+        let mut a = base.to_vec();
+        a.push(p.to_str().unwrap());
+        json(&a)
+    };
+    let (a, b) = (with(&plain), with(&bom));
+    assert_eq!(b["cylinders"][0]["valve"]["name"], "mine-300");
+    assert_eq!(a, b);
+    let c14 = dir.join("c14.json");
+    std::fs::write(&c14, "valves: []").unwrap();
+    let mut a = base.to_vec();
+    a.push(c14.to_str().unwrap());
+    bad(
+        &a,
+        &[&format!(
+            "error: --catalogue {}: not a valve catalogue: expected value at line 1 column 1 (",
+            c14.display()
+        )],
+    );
+    let (_, err, _) = run(&a);
+    assert!(
+        !err.contains("parameter") && !err.contains("valve catalogue` ="),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A catalogue entry's nominal flow gets the check of `valve --nominal-flow`: its C within
+/// C's range [1e-13, 1e-4]. By hand (ISO 6358, b = 0.3, m = 0.5, from 0.7 to 0.6 MPa abs.):
+/// ψ = [1 − ((6/7 − 0.3)/0.7)²]^0.5 = (1 − 0.795918²)^0.5 = 0.605404, so
+/// C = Q/(0.7e6·ψ) = (0.001/60000)/423 783 = 3.933e-14 < 1e-13 for 0.001 l/min, and
+/// 3.933e-4 > 1e-4 for 1e7 l/min; the flows that fit: 0.001·1e-13/3.933e-14 = 0.002543 up.
+/// The refusal names the file, the entry and its name, the key and the range, and reads as
+/// `valve --nominal-flow`'s for the same b, m (the valve's set: b = 0.5283, m = 0.5).
+#[test]
+fn catalogue_nominal_flows_are_checked_as_the_valve_flag() {
+    let psi = (1.0 - ((6.0 / 7.0 - 0.3) / 0.7_f64).powi(2)).sqrt();
+    assert!((psi - 0.605404).abs() < 1e-6, "{psi}");
+    let c = |q: f64| q / 60_000.0 / (0.7e6 * psi);
+    assert_eq!(format!("{:.3e}", c(0.001)), "3.933e-14");
+    assert_eq!(format!("{:.3e}", c(1e7)), "3.933e-4");
+    assert!((0.001 * 1e-13 / c(0.001) - 0.002543).abs() < 1e-6);
+    let dir = catalogue_dir("flow");
+    let file = dir.join("cat.json");
+    let path = file.to_str().unwrap();
+    let args = ["size", "--force", "373N", "--catalogue", path];
+    for (q, shown) in [("0.001", "3.933e-14"), ("1e7", "0.0003933")] {
+        std::fs::write(
+            &file,
+            format!(
+                r#"{{"valves": [{}, {}]}}"#,
+                valve_json("ok", "100", "0.3", "0.5"),
+                valve_json("tiny", q, "0.3", "0.5")
+            ),
+        )
+        .unwrap();
+        bad(
+            &args,
+            &[
+                &format!(
+                    "--catalogue {path}: valves[1] (\"tiny\"): nominal_flow_l_min = {q}: gives C = {shown} m³/(s·Pa) ANR"
+                ),
+                "outside C's range [1e-13, 0.0001]",
+                "with b = 0.3, m = 0.5 accepted: [0.002545, 2.54e6] l/min ANR",
+            ],
+        );
+        // The same check as the flag's, for the flag's b and m.
+        std::fs::write(
+            &file,
+            format!(r#"{{"valves": [{}]}}"#, valve_json("x", q, "0.5283", "0.5")),
+        )
+        .unwrap();
+        let (_, cat_err, _) = run(&args);
+        let (_, flag_err, code) = run(&["valve", "--nominal-flow", q]);
+        assert_eq!(code, 2);
+        let tail = |e: &str, head: &str| e.split_once(head).unwrap().1.to_string();
+        assert_eq!(
+            tail(&cat_err, &format!("nominal_flow_l_min = {q}: ")),
+            tail(&flag_err, &format!("--nominal-flow = {q}: ")),
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Two valves of one name (the table and the CSV show only the name: which was chosen?), and
+/// names with a control character (a newline or a tab breaks the text table), are refused
+/// naming the entry; the name is shown escaped.
+#[test]
+fn duplicate_and_control_character_names_are_refused() {
+    let dir = catalogue_dir("names");
+    let file = dir.join("cat.json");
+    let path = file.to_str().unwrap();
+    let args = ["size", "--force", "373N", "--catalogue", path];
+    std::fs::write(
+        &file,
+        format!(
+            r#"{{"valves": [{}, {}, {}]}}"#,
+            valve_json("a", "100", "0.3", "0.5"),
+            valve_json("b", "200", "0.3", "0.5"),
+            valve_json("a", "300", "0.3", "0.5")
+        ),
+    )
+    .unwrap();
+    bad(
+        &args,
+        &[&format!(
+            "--catalogue {path}: valves[2]: name = \"a\": the name of valves[0] too"
+        )],
+    );
+    for (name, escaped) in [
+        ("a\nb", r#""a\nb""#),
+        ("a\tb", r#""a\tb""#),
+        ("x\u{7f}", r#""x\u{7f}""#),
+    ] {
+        std::fs::write(
+            &file,
+            format!(
+                r#"{{"valves": [{}]}}"#,
+                valve_json(name, "100", "0.3", "0.5")
+            ),
+        )
+        .unwrap();
+        bad(
+            &args,
+            &[
+                &format!("--catalogue {path}: valves[0]: name = {escaped}"),
+                "must not contain a control character",
+            ],
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

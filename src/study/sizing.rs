@@ -897,6 +897,22 @@ mod tests {
         assert_eq!(rec.dims.bore_mm, 25.0);
     }
 
+    /// Fixed decimals lose a small figure (1 mN read 0.00 N): below `plain_from`, five
+    /// significant digits; 0 and ∞ as themselves.
+    #[test]
+    fn figures_keep_small_values() {
+        assert_eq!(newtons(186.7312), "186.73");
+        assert_eq!(newtons(1e-3), "1.0000e-3");
+        assert_eq!(newtons(1e-300), "1.0000e-300");
+        assert_eq!(newtons(2e9), "2.0000e9");
+        assert_eq!(load_factor(0.7738), "0.774");
+        assert_eq!(load_factor(1e-3 / 3015.93), "3.3157e-7");
+        assert_eq!(mm_per_s(12.5), "12.5");
+        assert_eq!(mm_per_s(0.02), "2.0000e-2");
+        assert_eq!(figure(0.0, 4, 0.01), "0.0000");
+        assert_eq!(figure(f64::INFINITY, 4, 0.01), "inf");
+    }
+
     #[test]
     fn bad_inputs_name_their_parameter() {
         let set = ParamSet::defaults();

@@ -95,3 +95,50 @@ fn malformed_catalogues_are_refused_naming_the_entry() {
     // An unknown field is a typo, refused.
     assert!(parse(&one("100", "0.3", "0.5").replace("\"name\"", "\"nam\"")).is_err());
 }
+
+/// A byte-order mark is skipped (as in a parameter file); two entries of one name, a name
+/// with a control character and a nominal flow whose C leaves C's range are refused naming
+/// the entry. C for 0.001 l/min at b = 0.3, m = 0.5: ψ(6/7) = [1 − ((6/7 − 0.3)/0.7)²]^0.5 =
+/// 0.605404, C = (0.001/60000)/(0.7e6·0.605404) = 3.933e-14 < 1e-13.
+#[test]
+fn bom_duplicate_names_control_characters_and_conductance_range() {
+    let v = |name: &str, q: f64| {
+        format!(
+            r#"{{"name": {}, "nominal_flow_l_min": {q}, "critical_pressure_ratio": 0.3, "subsonic_index": 0.5}}"#,
+            serde_json::to_string(name).unwrap()
+        )
+    };
+    let one = format!(r#"{{"valves": [{}]}}"#, v("a", 100.0));
+    assert_eq!(
+        parse(&format!("\u{feff}{one}")).unwrap(),
+        parse(&one).unwrap()
+    );
+    let e = parse(&format!(
+        r#"{{"valves": [{}, {}]}}"#,
+        v("a", 100.0),
+        v("a ", 200.0)
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("parameter `valves[1].name` = \"a \": the name of valves[0]"),
+        "{e}"
+    );
+    for bad in ["a\nb", "\tx", "x\u{1b}", "x\u{2028}"] {
+        let e = parse(&format!(r#"{{"valves": [{}]}}"#, v(bad, 100.0)))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("valves[0].name") && e.contains("control character"),
+            "{e}"
+        );
+    }
+    let e = parse(&format!(r#"{{"valves": [{}]}}"#, v("t", 0.001)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("parameter `valves[0].nominal_flow_l_min` = 0.001: gives C = 3.933e-14"),
+        "{e}"
+    );
+    assert!(parse(&format!(r#"{{"valves": [{}]}}"#, v("t", 1e7))).is_err());
+}
