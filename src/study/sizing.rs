@@ -363,6 +363,64 @@ fn dims_text(d: &Dimensions) -> String {
     )
 }
 
+/// What excludes the cylinders of a sizing: a [`Tally`] per limit, from the rows' reasons.
+#[derive(Default)]
+struct Excluded {
+    /// F above (Ps − Pa)·A1; nearest: the largest F_th.
+    small: Tally,
+    /// F not above the equal-drop balance's smallest force; nearest: the lowest of those.
+    large: Tally,
+    /// η above the limit; nearest: the lowest η.
+    eta: Tally,
+    /// The settling target missed.
+    target: Tally,
+    /// No controller computed.
+    untunable: Tally,
+    /// No valve fast enough.
+    valve: usize,
+    /// The largest valve's speed as a share of the required one, at its best: (share,
+    /// valve, its speed, the required speed, mm/s, the cylinder).
+    valve_nearest: Option<(f64, String, f64, f64, Dimensions)>,
+}
+
+impl Excluded {
+    fn of(rows: &[CylinderSizing]) -> Excluded {
+        let mut x = Excluded::default();
+        for r in rows {
+            for why in &r.reasons {
+                match why {
+                    Reason::TooSmall { theoretical_n } => {
+                        x.small.add(*theoretical_n, r.dims, |x, b| x > b)
+                    }
+                    Reason::BelowBalance { smallest_n } => {
+                        x.large.add(*smallest_n, r.dims, |x, b| x < b)
+                    }
+                    Reason::LoadFactor { load_factor, .. } => {
+                        x.eta.add(*load_factor, r.dims, |x, b| x < b)
+                    }
+                    Reason::Target(_) => x.target.add(0.0, r.dims, |_, _| false),
+                    Reason::Untunable(_) => x.untunable.add(0.0, r.dims, |_, _| false),
+                    Reason::NoValve {
+                        required_mm_s,
+                        largest,
+                    } => {
+                        x.valve += 1;
+                        if let Some((name, v)) = largest {
+                            let share = v / required_mm_s;
+                            if x.valve_nearest.as_ref().is_none_or(|b| share > b.0) {
+                                x.valve_nearest =
+                                    Some((share, name.clone(), *v, *required_mm_s, r.dims));
+                            }
+                        }
+                    }
+                    Reason::Recommended | Reason::MoreAir { .. } => {}
+                }
+            }
+        }
+        x
+    }
+}
+
 impl Sizing {
     /// Why no cylinder passes, `None` when one does: each limit that excludes cylinders, as
     /// the rows' reasons give it, with how many it excludes and the cylinder nearest to it (a
@@ -372,127 +430,88 @@ impl Sizing {
         if self.recommended.is_some() {
             return None;
         }
-        let (mut small, mut large, mut eta, mut target, mut untunable) = Default::default();
-        let mut valve = (0, None::<(f64, String, f64, f64, Dimensions)>);
-        for r in &self.cylinders {
-            for why in &r.reasons {
-                match why {
-                    Reason::TooSmall { theoretical_n } => {
-                        Tally::add(&mut small, *theoretical_n, r.dims, |x, b| x > b)
-                    }
-                    Reason::BelowBalance { smallest_n } => {
-                        Tally::add(&mut large, *smallest_n, r.dims, |x, b| x < b)
-                    }
-                    Reason::LoadFactor { load_factor, .. } => {
-                        Tally::add(&mut eta, *load_factor, r.dims, |x, b| x < b)
-                    }
-                    Reason::Target(_) => Tally::add(&mut target, 0.0, r.dims, |_, _| false),
-                    Reason::Untunable(_) => Tally::add(&mut untunable, 0.0, r.dims, |_, _| false),
-                    Reason::NoValve {
-                        required_mm_s,
-                        largest,
-                    } => {
-                        valve.0 += 1;
-                        if let Some((name, v)) = largest {
-                            let share = v / required_mm_s;
-                            if valve.1.as_ref().is_none_or(|b| share > b.0) {
-                                valve.1 = Some((share, name.clone(), *v, *required_mm_s, r.dims));
-                            }
-                        }
-                    }
-                    Reason::Recommended | Reason::MoreAir { .. } => {}
-                }
-            }
-        }
-        let n = self.cylinders.len();
+        let head = match &self.cylinders[..] {
+            [one] => format!("no cylinder passes ({})", dims_text(&one.dims)),
+            all => format!("no cylinder of the {} passes", all.len()),
+        };
+        let parts = Excluded::of(&self.cylinders).parts(self);
+        Some(if parts.is_empty() {
+            head
+        } else {
+            format!("{head}: {}", parts.join("; "))
+        })
+    }
+}
+
+impl Excluded {
+    /// One phrase per limit that excludes any cylinder of `s`: who, the limit, the nearest.
+    fn parts(self, s: &Sizing) -> Vec<String> {
+        let n = s.cylinders.len();
+        // "it is" for the only cylinder, "all 16 are", "1 is", "4 are".
         let who = |k: usize, one: &str, many: &str| match (n, k) {
             (1, _) => format!("it {one}"),
             _ if k == n => format!("all {n} {many}"),
             (_, 1) => format!("1 {one}"),
             _ => format!("{k} {many}"),
         };
-        let f = newtons(self.required_force_n);
         // Which cylinder a figure is of: implied when there is only one.
-        let of = |which: &str, d: &Dimensions| {
-            if n == 1 {
-                String::new()
-            } else {
-                format!(" ({which}, {})", dims_text(d))
-            }
+        let of = |which: &str, d: &Dimensions| match n {
+            1 => String::new(),
+            _ => format!(" ({which}, {})", dims_text(d)),
         };
+        let f = newtons(s.required_force_n);
         let mut parts = Vec::new();
-        if let Tally {
-            count: k @ 1..,
-            nearest: Some((th, d)),
-        } = small
-        {
-            parts.push(format!(
-                "{} too small: F = {f} N is above the theoretical force (Ps − Pa)·A1 = {} N{}",
-                who(k, "is", "are"),
+        let mut each =
+            |t: &Tally, one: &str, many: &str, what: &dyn Fn(f64, &Dimensions) -> String| {
+                if let (k @ 1.., Some((x, d))) = (t.count, &t.nearest) {
+                    parts.push(format!("{} {}", who(k, one, many), what(*x, d)));
+                }
+            };
+        each(&self.small, "is", "are", &|th, d| {
+            format!(
+                "too small: F = {f} N is above the theoretical force (Ps − Pa)·A1 = {} N{}",
                 newtons(th),
-                of("the largest", &d)
-            ));
-        }
-        if let Tally {
-            count: k @ 1..,
-            nearest: Some((lo, d)),
-        } = large
-        {
-            parts.push(format!(
-                "{} too large: F = {f} N is not above the smallest force the equal-drop balance holds, (Ps − Pa)·(A1 − A2)/2 = {} N (P1 = P2){}",
-                who(k, "is", "are"),
+                of("the largest", d)
+            )
+        });
+        each(&self.large, "is", "are", &|lo, d| {
+            format!(
+                "too large: F = {f} N is not above the smallest force the equal-drop balance holds, (Ps − Pa)·(A1 − A2)/2 = {} N (P1 = P2){}",
                 newtons(lo),
-                of("the lowest", &d)
-            ));
-        }
-        if let Tally {
-            count: k @ 1..,
-            nearest: Some((x, d)),
-        } = eta
-        {
-            parts.push(format!(
-                "{} above the load factor limit {}: η = {}{}",
-                who(k, "is", "are"),
-                number(self.load_factor_limit),
+                of("the lowest", d)
+            )
+        });
+        each(&self.eta, "is", "are", &|x, d| {
+            format!(
+                "above the load factor limit {}: η = {}{}",
+                number(s.load_factor_limit),
                 load_factor(x),
-                of("the lowest", &d)
-            ));
-        }
-        if target.count > 0 {
-            parts.push(format!(
-                "{} the settling target {} s",
-                who(target.count, "misses", "miss"),
-                number(self.settling_target_s)
-            ));
-        }
-        if untunable.count > 0 {
-            parts.push(format!(
-                "{} no tunable force loop",
-                who(untunable.count, "has", "have")
-            ));
-        }
-        if valve.0 > 0 {
-            let nearest = valve.1.map_or(String::new(), |(_, name, v, req, d)| {
-                format!(
-                    ": the largest, {name}, gives {} of {} mm/s{}",
-                    mm_per_s(v),
-                    mm_per_s(req),
-                    of("the nearest", &d)
-                )
-            });
+                of("the lowest", d)
+            )
+        });
+        each(&self.target, "misses", "miss", &|_, _| {
+            format!("the settling target {} s", number(s.settling_target_s))
+        });
+        each(&self.untunable, "has", "have", &|_, _| {
+            "no tunable force loop".into()
+        });
+        if self.valve > 0 {
+            let nearest = self
+                .valve_nearest
+                .map_or(String::new(), |(_, name, v, req, d)| {
+                    format!(
+                        ": the largest, {name}, gives {} of {} mm/s{}",
+                        mm_per_s(v),
+                        mm_per_s(req),
+                        of("the nearest", &d)
+                    )
+                });
             parts.push(format!(
                 "{} no valve of the catalogue fast enough{nearest}",
-                who(valve.0, "has", "have")
+                who(self.valve, "has", "have")
             ));
         }
-        let head = match &self.cylinders[..] {
-            [one] => format!("no cylinder passes ({})", dims_text(&one.dims)),
-            _ => format!("no cylinder of the {n} passes"),
-        };
-        if parts.is_empty() {
-            return Some(head);
-        }
-        Some(format!("{head}: {}", parts.join("; ")))
+        parts
     }
 }
 
