@@ -233,7 +233,7 @@ fn bad_inputs() {
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--samples", "1"],
-        &["--samples", ">= 2"],
+        &["--samples", "[2, 2e7]"],
     );
     bad(
         &["step", "--num", "1", "--den", "1 1", "--samples", "1e9"],
