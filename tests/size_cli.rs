@@ -324,10 +324,12 @@ fn bad_inputs_are_refused_in_one_line() {
     bad(&["size", "--force", "NaN"], &["--force", range]);
     bad(&["size", "--force", "inf"], &["--force", range]);
     bad(&["size", "--force", "5 lbf"], &["--force", range]);
-    for lf in ["0", "1.5", "-0.2", "150%", "NaN"] {
+    // Echoed as typed: 100.0001% was echoed as 1.0000010000000001.
+    for lf in ["0", "1.5", "-0.2", "150%", "NaN", "100.0001%"] {
+        let typed = format!("--load-factor = {lf}:");
         bad(
             &["size", "--force", "373N", "--load-factor", lf],
-            &["--load-factor =", "must be in (0, 1]"],
+            &[typed.as_str(), "must be in (0, 1]"],
         );
     }
     for c in ["0", "-1", "1e5", "NaN"] {

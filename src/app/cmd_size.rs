@@ -65,12 +65,17 @@ fn inputs(
 ) -> anyhow::Result<(Spec, Source, Vec<pumpgrind::Cylinder>)> {
     let (force_n, source) = required_force(a)?;
     let settle = units::duration("--target-settle", &a.target_settle).map_err(InputError)?;
-    let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(|_| {
+    let refuse = || {
         InputError(format!(
-            "--load-factor = {:?}: must be in (0, 1] (e.g. 0.5 or 50%)",
-            a.load_factor
+            "--load-factor = {}: must be in (0, 1] (0.5 for a dynamic load, 0.7 for a static one; e.g. 0.5 or 50%)",
+            a.load_factor.trim()
         ))
-    })?;
+    };
+    let load_factor = units::fraction("--load-factor", &a.load_factor).map_err(|_| refuse())?;
+    // Checked here, so the value is echoed as typed (100.0001% read 1.0000010000000001).
+    if !(load_factor > 0.0 && load_factor <= 1.0) {
+        return Err(refuse().into());
+    }
     let spec = Spec {
         force_n,
         load_factor,
