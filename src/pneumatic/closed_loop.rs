@@ -455,7 +455,7 @@ pub fn simulate<M: Measured>(
 /// [`simulate`] without keeping the solution: every output point (each accepted step and
 /// event, as [`Output::Steps`]) and event goes to `observer` as it is computed, and the
 /// [`Response`] comes back with its traces (`t`, `y`, `u`, `p1`, `p2`) empty and every other
-/// fact folded point by point ([`Tally`]), equal to [`simulate`]'s. The run's memory is then
+/// fact folded point by point (by a `Tally`), equal to [`simulate`]'s. The run's memory is then
 /// the observer's, whatever its number of steps.
 pub fn simulate_observed<M: Measured, O: Observer<ClosedLoop<M>>>(
     sys: &mut ClosedLoop<M>,

@@ -793,7 +793,7 @@ fn scaled_rtol(spec: &Spec, stairs: &[(f64, f64)]) -> f64 {
 const TIGHTEN_MAX: f64 = 1e4;
 
 /// The smallest step (the pulses' height, a profile's largest row) accepted, m for the
-/// position loop and N for the force loop: the smallest whose tolerance [`scaled_rtol`] still
+/// position loop and N for the force loop: the smallest whose tolerance the solver (`scaled_rtol`) still
 /// tightens in proportion, 1e-4 mm and 0.01 N. Below it the tolerance stays put while the
 /// response shrinks, and the metrics degrade into rounding noise (at the default --rtol: 4e-4
 /// relative at 1e-7 mm, 0.7 % at 1e-8 mm, a 1e-12 mm step "overshooting" 317 %; 1 % at

@@ -245,7 +245,8 @@ pub struct Tuned {
 }
 
 /// The evaluator of controllers on one plant: every candidate judged alike and exactly — the
-/// step metrics over [0, ∞) ([`Evaluator::step_metrics`]) and the margins.
+/// step metrics over [0, ∞) (from the certified modal form, else the metrics' own grid:
+/// those `step` reports for the loop) and the margins.
 pub struct Evaluator<'a> {
     plant: &'a Tf,
     plant_ss: StateSpace,
@@ -261,9 +262,10 @@ pub struct Evaluator<'a> {
     ws: std::cell::RefCell<StepWorkspace>,
 }
 
-/// During the search, the grid points a response the modal form declines may cost at most
-/// ([`Evaluator::step_metrics`]): about a millisecond.
-const SEARCH_GRID_POINTS: usize = 20_000;
+/// During the search, the grid points a response the certified modal form declines may cost
+/// at most (about a millisecond); beyond, the candidate is unresolved and only steers the
+/// search. The design returned is judged on the whole grid.
+pub const SEARCH_GRID_POINTS: usize = 20_000;
 
 /// The work one certified modal-form evaluation is counted as ([`Tuned::work`]): about the
 /// cost of 1,000 grid points (tens of µs).
