@@ -867,6 +867,14 @@ fn steps_below_the_solvers_resolution_are_refused() {
     );
     std::fs::write(&p, "0,1\n1e-12,2\n").unwrap();
     json(&["--profile", &ps, "--no-sweep"]);
+    // Two rows one ulp apart: a piece the solver cannot run either (it failed, exit 1).
+    std::fs::write(&p, "0,1\n0.1,2\n0.10000000000000002,3\n").unwrap();
+    bad(
+        &["--profile", &ps, "--no-sweep"],
+        &["line 3", "at least 1e-12 s apart"],
+    );
+    // A tolerance too loose for any metric (at 1e-2 a 1-mm step "overshot" 115 %).
+    bad(&["--rtol", "1e-5"], &["--rtol = 1e-5", "(0, 1e-6]"]);
     let fifo = d.join("profile.fifo");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
     if made.is_ok_and(|s| s.success()) {

@@ -25,7 +25,7 @@ const ACCEPTED: &[(Option<&str>, &str, &str)] = &[
     (None, "--amplitude", "finite and non-zero"),
     (None, "--reference", "finite and non-zero"),
     (None, "--phase-margin", "in [0, 90] degrees"),
-    (None, "--rtol", "in (0, 0.01]"),
+    (None, "--rtol", "in (0, 1e-6]"),
     (
         None,
         "--cycles-per-min",

@@ -18,8 +18,10 @@ use super::fmt::sci;
 use super::plot::{Figure, HLine, Panel, Series};
 use super::{InputError, output, render, units};
 
-/// Largest relative tolerance accepted.
-const MAX_RTOL: f64 = 1e-2;
+/// Largest relative tolerance accepted: at 1e-6 a 1-mm step's overshoot is 4e-4 from the
+/// converged one (1.9512 % against 1.9505 % at 1e-7 and 1e-9); at 1e-4 its settling time was
+/// 6.31 s against 1.81 s, and at the old top, 1e-2, the "metrics" were noise (115 % overshoot).
+const MAX_RTOL: f64 = 1e-6;
 
 /// The most rows a profile may have.
 const MAX_PROFILE_ROWS: usize = 100_000;
@@ -230,7 +232,7 @@ fn check_rtol(rtol: f64) -> Result<(), InputError> {
         Ok(())
     } else {
         Err(InputError(format!(
-            "--rtol = {}: accepted: (0, {MAX_RTOL}]",
+            "--rtol = {}: accepted: (0, {MAX_RTOL:e}]",
             super::fmt::num(rtol)
         )))
     }
@@ -375,7 +377,7 @@ fn check_force(
     }
 }
 
-/// The smallest positive time of a profile row, s.
+/// The smallest positive time of a profile row, and the smallest spacing of two, s.
 const MIN_PROFILE_TIME: f64 = 1e-12;
 
 /// The profile CSV: rows `time,setpoint` (s, `unit`; the setpoint multiplied by `factor` to
@@ -426,6 +428,15 @@ fn profile(path: &Path, unit: &str, factor: f64) -> Result<Vec<(f64, f64)>, Inpu
         }
         if rows.last().is_some_and(|p| t <= p.0) {
             return Err(bad("times must be strictly ascending"));
+        }
+        // Nor can it run a piece between two rows that close (0.1 and 0.1 + 1 ulp failed).
+        if let Some(p) = rows.last()
+            && t - p.0 < MIN_PROFILE_TIME
+        {
+            return Err(bad(&format!(
+                "times must be at least {MIN_PROFILE_TIME:e} s apart (this row is {} s after the last)",
+                super::fmt::rounded(t - p.0)
+            )));
         }
         if rows.len() == MAX_PROFILE_ROWS {
             return Err(bad(&format!("more than {MAX_PROFILE_ROWS} rows")));

@@ -302,7 +302,7 @@ impl Spec {
             };
             return Err(Error::invalid(
                 Param::Scenario(ScenarioField::TFinal),
-                format!("{} s", crate::error::number(bad)),
+                format!("{} s", crate::error::rounded(bad)),
                 format!(
                     "a duration in [{MIN_T_FINAL:e}, {MAX_T_FINAL}] s (the nonlinear solver's time grows with the horizon)"
                 ),
