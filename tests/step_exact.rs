@@ -627,3 +627,24 @@ fn a_45_fold_pole_does_not_overshoot() {
     );
     assert!(rel(i.settling_time().unwrap(), ts) < 1e-6, "{i:?} vs {ts}");
 }
+
+/// A growing pair beside a very fast pole is unstable, whatever the spread:
+/// F/((s + F)(s² − 2σs + 1)) = F/(s³ + (F − 2σ)s² + (1 − 2σF)s + F) has poles −F and
+/// σ ± j√(1 − σ²). With σ = 1e-3 and F = 1e12 the eigenvalues of the realisation put the pair
+/// on the stable side (their rounding, about 64·n·ε·F = 0.04, exceeds σ) and `step` said "not
+/// settled within the simulated horizon" with a steady state of 1. The certified count of the
+/// denominator decides such near-axis poles; the mirrored pair (σ = −1e-3) is not unstable.
+#[test]
+fn a_growing_pair_beside_a_fast_pole_is_unstable() {
+    for f in [1e6, 1e10, 1e12, 1e13] {
+        for sigma in [1e-3, -1e-3] {
+            let g = tf(&[f], &[1.0, f - 2.0 * sigma, 1.0 - 2.0 * sigma * f, f]);
+            let i = default_info(&g);
+            let unstable = i.not_settled() == Some(NotSettled::Unstable);
+            assert_eq!(unstable, sigma > 0.0, "F = {f:e}, σ = {sigma}: {i:?}");
+            if unstable {
+                assert_eq!(i.steady_state(), None, "F = {f:e}");
+            }
+        }
+    }
+}

@@ -539,6 +539,26 @@ fn from_modal_form(
     })
 }
 
+/// How near the axis, relative to the fastest pole, a computed pole must lie for its side of
+/// the axis to be checked by the certified count ([`unstable_by_count`]): 1000 times the
+/// rounding tolerance of the pole classification (64·n·ε·ω_max, [`Modes`]).
+const NEAR_AXIS: f64 = 1000.0 * 64.0 * f64::EPSILON;
+
+/// The channel's denominator has a root in the right half-plane by the certified (or exact)
+/// count of [`crate::stability::analyze`], checked only when a computed pole lies within
+/// [`NEAR_AXIS`]·n·ω_max of the axis, where the eigenvalues' rounding may have moved it
+/// across: 1e12/((s + 1e12)(s² − 0.002 s + 1)) has poles +0.001 ± j, which the eigenvalues
+/// of its realisation put on the stable side, and `step` reported "not settled within the
+/// horizon" with a steady state of 1.
+fn unstable_by_count(poles: &[C64], channel: &Tf) -> bool {
+    let omega_max = poles.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let near = NEAR_AXIS * poles.len() as f64 * omega_max;
+    if !poles.iter().any(|z| z.re.abs() <= near) {
+        return false;
+    }
+    crate::stability::analyze(channel.den()).is_ok_and(|s| s.rhp_roots.is_some_and(|k| k > 0))
+}
+
 /// y_final of a response that settles, or why it does not (unstable, integrating, undamped)
 /// with the steady state it has, if any.
 fn steady_state(
@@ -546,7 +566,7 @@ fn steady_state(
     channel: &Tf,
 ) -> std::result::Result<f64, (NotSettled, Option<f64>)> {
     let modes = Modes::of(poles);
-    if modes.max_real > 0.0 || modes.repeated_on_axis {
+    if modes.max_real > 0.0 || modes.repeated_on_axis || unstable_by_count(poles, channel) {
         return Err((NotSettled::Unstable, None));
     }
     let yf = match channel.dc_gain() {
