@@ -244,3 +244,43 @@ fn subnormal_pid_gains_are_refused() {
         "{text}"
     );
 }
+
+/// Hurwitz minors that floating point cannot compute are said to be, never printed as NaN:
+/// 1e130 s² + 2e-204 s − 1e93 normalises to z² + 4.6e-316 z − 0.53, whose elimination divides
+/// by the subnormal pivot (Δ2 printed "NaNe0", the reason "Δ2 ≈ 0" was false: Δ2 = a1·a0 < 0);
+/// 1e-114 s³ + 2e182 s² + 3e-188 s − 7e118 failed its JSON ("internal error … NaN") while the
+/// text exited 0. Both have one root in the right half-plane (one sign change of their
+/// coefficients, and the product of the roots' signs). A degree-30 polynomial whose Routh
+/// array stops at an overflow labels the rows it shows with their own powers (they read z^2,
+/// z^1, z^0 for z^30 … z^28).
+#[test]
+fn minors_beyond_floating_point_are_said_not_computable() {
+    for poly in ["1e+130 2e-204 -1e+93", "1e-114 2e+182 3e-188 -7e+118"] {
+        let (code, text) = run(&["hurwitz", "--poly", poly]);
+        assert_eq!(code, 0, "{text}");
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+        assert!(text.contains("not computable in floating point"), "{text}");
+        assert!(!text.contains("≈ 0"), "{text}");
+        let (code, json) = run(&["hurwitz", "--poly", poly, "--json"]);
+        assert_eq!(code, 0, "{json}");
+        let v: Value = serde_json::from_str(&json).unwrap();
+        let c = &v;
+        assert_eq!(c["rhp_roots"], 1, "{c}");
+        assert_eq!(c["verdict"], "unstable");
+        let minors = c["minors"].as_array().unwrap();
+        assert!(minors.iter().any(|m| m == "not computable"), "{c}");
+        assert!(!json.contains("NaN"), "{json}");
+    }
+    let p30 = "50671.508949673975 2.69710162033623e+52 6.254697535355251e-190 13969582.44394353 8.504173854606198e+77 6.111157995867839e+175 2.979022185553279e-244 1.0983925402355637e-118 2.52535533561343e-246 6.119565961397172e+185 1.1563505858151875e+116 1.3433891052965996e-275 2.07039151560009e+289 7.155972704494744e+278 2.2569405542256278e+92 2.17581891131134e+69 3.136585165284457e-206 1.0010186519785976e-291 1.0684635284311354e+17 5.378523881637273e-265 1.3333914891486993e-186 1.4649007424945925e-155 1.120865585153597e-282 2.294440151450909e-22 2.0829075490891842e-36 2.859414473531515e+205 298173373182.8256 1.4963209326593444e+84 0.7309561493711004 2.9493012454668004e+97 2.499936398012461e-26";
+    let (_, text) = run(&["hurwitz", "--poly", p30]);
+    assert!(!text.contains("NaN"), "{text}");
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("z^") && l.contains('|'))
+        .collect();
+    assert!(rows[0].trim_start().starts_with("z^30 "), "{rows:?}");
+    assert!(
+        !rows.iter().any(|r| r.trim_start().starts_with("z^0 ")),
+        "{rows:?}"
+    );
+}

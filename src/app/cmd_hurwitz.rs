@@ -144,9 +144,22 @@ fn hurwitz_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
     writeln!(o, "  Hurwitz matrix of the normalised polynomial (Eq. 29):")?;
     for row in &s.hurwitz_matrix {
         let cells: Vec<String> = row.iter().map(|&x| format!("{:>11}", sci(x))).collect();
-        writeln!(o, "    [{} ]", cells.join(""))?;
+        writeln!(o, "    [{} ]", cells.join(" "))?;
     }
     for (k, (d, r)) in s.minors_split.iter().zip(&s.relative_minors).enumerate() {
+        if !d.is_computed() {
+            let n = s.minors_split.len();
+            let which = if k + 1 == n {
+                format!("Δ{n}")
+            } else {
+                format!("Δ{} … Δ{n}", k + 1)
+            };
+            writeln!(
+                o,
+                "  {which}: not computable in floating point (the elimination leaves the f64 range; the root counts below decide)"
+            )?;
+            break;
+        }
         writeln!(
             o,
             "  Δ{} = {:>11}   (Δ{}/scale = {:.3e})",
@@ -162,14 +175,19 @@ fn hurwitz_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
 /// The Routh array, the roots removed at the origin, and the special cases met.
 fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
     writeln!(o, "  Routh array of the normalised polynomial:")?;
-    let n = s.routh.rows.len();
+    // The power of the first row: the degree (the rows run down to z^0, or stop above the
+    // row that overflowed, z^p: then there are degree − p of them).
+    let top = match s.routh.overflow {
+        Some(p) => s.routh.rows.len() + p,
+        None => s.routh.rows.len().saturating_sub(1),
+    };
     for (i, row) in s.routh.rows.iter().enumerate() {
         let cells: Vec<String> = row.iter().map(|&x| format!("{:>12}", sci(x))).collect();
         writeln!(
             o,
             "    z^{:<2} |{}",
-            n - 1 - i + s.zero_roots,
-            cells.join("")
+            top - i + s.zero_roots,
+            cells.join(" ")
         )?;
     }
     if s.zero_roots > 0 {
@@ -196,7 +214,7 @@ fn routh_text(o: &mut String, s: &Stability) -> anyhow::Result<()> {
     if let Some(power) = s.routh.overflow {
         writeln!(
             o,
-            "    row z^{power} leaves the floats (an entry beyond 1.8e308): the array stops above it, and the counts come from exact arithmetic"
+            "    row z^{power} leaves the floats (an entry beyond 1.8e308): the array stops above it, and the counts do not come from it"
         )?;
     }
     for (power, k) in &s.routh.scaled {

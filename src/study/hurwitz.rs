@@ -157,13 +157,19 @@ fn case(
 /// A Hurwitz minor as text, five significant digits (`2.1341e-3`), from its split form
 /// beyond the f64 range (a degree-60 minor can exceed 1e308).
 pub fn minor_text(m: Split) -> String {
-    if m.in_range() {
+    if !m.is_computed() {
+        NOT_COMPUTABLE.to_string()
+    } else if m.in_range() {
         format!("{:.4e}", m.value() + 0.0)
     } else {
         let (d, k) = m.decimal();
         format!("{d:.4}e{k}")
     }
 }
+
+/// How a minor (or its relative value) that floating point could not compute reads, in text
+/// and JSON (`Split::NOT_COMPUTABLE`).
+pub const NOT_COMPUTABLE: &str = "not computable";
 
 /// Why the final-value theorem applies to a loop's steady state or does not.
 pub fn final_value_theorem(e: &SteadyState) -> String {
@@ -211,7 +217,7 @@ struct Shown<'a> {
     hurwitz_matrix: &'a [Vec<f64>],
     #[serde(serialize_with = "minors")]
     minors: &'a [Split],
-    #[serde(serialize_with = "crate::num::vec_f64")]
+    #[serde(serialize_with = "relative_minors")]
     relative_minors: &'a [f64],
     stable: bool,
     marginal: bool,
@@ -411,10 +417,27 @@ fn minors<S: Serializer>(ms: &[Split], s: S) -> std::result::Result<S::Ok, S::Er
         Text(String),
     }
     s.collect_seq(ms.iter().map(|&m| {
-        if m.in_range() {
+        if m.is_computed() && m.in_range() {
             Minor::Number(Num(m.value()))
         } else {
             Minor::Text(minor_text(m))
+        }
+    }))
+}
+
+/// Δk/scale: a number, or [`NOT_COMPUTABLE`] where the minor is (NaN, never printed).
+fn relative_minors<S: Serializer>(rs: &[f64], s: S) -> std::result::Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    #[serde(untagged)]
+    enum Relative {
+        Number(Num),
+        Text(&'static str),
+    }
+    s.collect_seq(rs.iter().map(|&r| {
+        if r.is_nan() {
+            Relative::Text(NOT_COMPUTABLE)
+        } else {
+            Relative::Number(Num(r))
         }
     }))
 }

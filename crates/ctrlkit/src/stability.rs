@@ -115,6 +115,14 @@ pub struct Split {
 }
 
 impl Split {
+    /// A minor that floating point could not compute ([`leading_minors_split`]).
+    pub const NOT_COMPUTABLE: Split = Split { m: f64::NAN, e: 0 };
+
+    /// Whether this is a computed minor (not [`Split::NOT_COMPUTABLE`]).
+    pub fn is_computed(self) -> bool {
+        self.m.is_finite()
+    }
+
     fn new(x: f64) -> Split {
         let (m, e) = crate::poly::frexp(x);
         Split { m, e }
@@ -226,6 +234,16 @@ pub fn leading_minors_split(h: &[Vec<f64>]) -> (Vec<Split>, Vec<f64>) {
             crate::poly::ldexp(d.m / bound.m, d.e - bound.e)
         });
         minors.push(d);
+    }
+    // An elimination whose entries left the floats (a pivot of 1e-316 beside 1e130: its
+    // multipliers overflow, then inf − inf) gives NaN or ±inf: that minor and every later one
+    // is not computable in floating point, marked [`Split::NOT_COMPUTABLE`] (the root counts
+    // decide the verdict). They printed as NaN.
+    if let Some(k) = (0..n).find(|&k| !minors[k].m.is_finite() || !rel[k].is_finite()) {
+        for i in k..n {
+            minors[i] = Split::NOT_COMPUTABLE;
+            rel[i] = f64::NAN;
+        }
     }
     (minors, rel)
 }
@@ -722,6 +740,12 @@ pub enum Minors {
         /// Δk/scale.
         relative: f64,
     },
+    /// Δk (1-based) and the later minors are not computable in floating point (their
+    /// elimination left the f64 range); the minors before are positive.
+    NotComputable {
+        /// k, 1-based.
+        k: usize,
+    },
 }
 
 /// Where the roots are, by the Routh counts.
@@ -773,6 +797,10 @@ impl std::fmt::Display for Minors {
                 )
             }
             Minors::Negative { k, relative } => write!(f, "Δ{k} < 0 (Δ{k}/scale = {relative:.3e})"),
+            Minors::NotComputable { k } => write!(
+                f,
+                "Δ{k} is not computable in floating point (its elimination leaves the f64 range)"
+            ),
         }
     }
 }
@@ -938,8 +966,9 @@ fn reason(
     if verdict == Verdict::Undecided {
         return Basis::OverBudget;
     }
-    let first_bad = rel.iter().position(|&r| r <= ZERO_REL_TOL);
+    let first_bad = rel.iter().position(|&r| r <= ZERO_REL_TOL || r.is_nan());
     let minors = match first_bad {
+        Some(k) if rel[k].is_nan() => Minors::NotComputable { k: k + 1 },
         None => Minors::AllPositive {
             smallest: rel.iter().copied().fold(f64::INFINITY, f64::min),
         },
