@@ -78,7 +78,8 @@ def test_plant_arrays_are_float64_and_poles_complex128():
 HURWITZ_KEYS = {
     "label", "characteristic", "normalized", "scaling", "hurwitz_matrix", "minors",
     "relative_minors", "stable", "marginal", "verdict", "reason", "rhp_roots", "imag_roots",
-    "count_method", "root_check", "routh", "routh_special", "steady_state",
+    "count_method", "root_check", "routh", "routh_special", "routh_scaled", "routh_overflow",
+    "steady_state",
 }
 CYLINDER_KEYS = {"bore_mm", "rod_mm", "stroke_mm", "loop", "variant", "f_min", "k_crit", "w_crit"}
 

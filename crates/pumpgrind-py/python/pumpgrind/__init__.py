@@ -268,7 +268,8 @@ def hurwitz(
     --amplitude``. Keys: ``label``, ``characteristic``, ``normalized``, ``scaling``,
     ``hurwitz_matrix``, ``minors``, ``relative_minors``, ``stable``, ``marginal``,
     ``verdict``, ``reason``, ``rhp_roots``, ``imag_roots``, ``count_method``, ``root_check``,
-    ``routh``, ``routh_special``, ``steady_state`` (``None`` for a polynomial).
+    ``routh``, ``routh_special``, ``routh_scaled``, ``routh_overflow``, ``steady_state``
+    (``None`` for a polynomial).
 
     ``hurwitz(plant)`` (a :class:`Plant`) or ``hurwitz()`` (every cylinder of the table,
     ``variant`` and ``params`` apply): the ``loop`` (``"position"`` or ``"force"``, through
