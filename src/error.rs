@@ -11,7 +11,7 @@ pub use crate::pneumatic::params::ParamKey;
 
 pub use ctrlkit::error::{
     Cause, InputError as CoreInputError, Matrix, NumericalError, Param as CoreParam, SignalField,
-    SignalName, bound, number, rounded,
+    SignalName, bound, number, rounded, significant,
 };
 
 /// Everything the domain library can refuse or fail at.

@@ -7,7 +7,7 @@ use super::CylinderPlant;
 use super::metrics::Gains;
 use crate::control::Pid;
 use crate::disturbance::{Outcome, Scenario, simulate_scenario};
-use crate::error::{Error, Param, Result, ScenarioField, number};
+use crate::error::{Error, Param, Result, ScenarioField, number, significant};
 use crate::paper;
 use crate::pneumatic::loops::{Contact, Loop, refer_force_pid};
 
@@ -126,18 +126,11 @@ fn check_last_recovery(s: &Scenario, o: &Outcome) -> Result<()> {
         format!("{} s", number(s.t_final)),
         format!(
             "ends {} s into the period of the pulse at {} s while the error is still {} % (outside the {} % band): that pulse's recovery is not known; give a horizon of at least {} s (its whole period){before}",
-            number(round_to(t_end - last_start, 4)),
+            number(significant(t_end - last_start, 4)),
             number(last_start),
-            number(round_to(error_pct, 4)),
+            number(significant(error_pct, 4)),
             number(100.0 * s.band),
             number(whole),
         ),
     ))
-}
-
-/// `x` to `digits` significant digits, for a message.
-fn round_to(x: f64, digits: usize) -> f64 {
-    format!("{x:.*e}", digits.saturating_sub(1))
-        .parse()
-        .unwrap_or(x)
 }

@@ -479,10 +479,16 @@ pub fn number(x: f64) -> String {
 /// significant digits, then as [`number`]. An overshoot limit of 1e-300 as a fraction reads
 /// 1e-298 %, not 1.0000000000000001e-298 %; 3e-7 reads 3e-5 %, not 0.000029999999999999997.
 pub fn rounded(x: f64) -> String {
+    number(significant(x, 12))
+}
+
+/// `x` rounded to `digits` significant digits (at least 1), for a message; non-finite values
+/// and 0 as they are.
+pub fn significant(x: f64, digits: usize) -> f64 {
     if !x.is_finite() || x == 0.0 {
-        return number(x);
+        return x;
     }
-    number(format!("{x:.11e}").parse::<f64>().unwrap_or(x))
+    format!("{x:.*e}", digits.max(1) - 1).parse().unwrap_or(x)
 }
 
 #[cfg(test)]
